@@ -1,0 +1,41 @@
+"""The one exception hierarchy of hexaband: every error a user can meet derives from HexabandError."""
+
+from __future__ import annotations
+
+__all__ = ["HexabandError", "ConfigError", "UnreachablePoseError", "InputError"]
+
+
+class HexabandError(Exception):
+    """Root of all hexaband errors."""
+
+
+class ConfigError(HexabandError):
+    """A robot file (or another configuration) is invalid.
+
+    Parameters
+    ----------
+    problems : list of (path, message)
+        Each problem names the field path (``bands[2].thickness``) and what is wrong,
+        with the value found and what is allowed.
+    source : str, optional
+        Where the configuration came from (a file name), for the message.
+    """
+
+    def __init__(self, problems: list[tuple[str, str]], source: str | None = None):
+        self.problems = list(problems)
+        self.source = source
+        head = f"invalid robot file {source}" if source else "invalid robot configuration"
+        lines = [f"  {path}: {message}" if path else f"  {message}" for path, message in self.problems]
+        super().__init__(head + ":\n" + "\n".join(lines))
+
+
+class InputError(HexabandError, ValueError):
+    """An argument has the wrong shape, is not finite, or is outside what is allowed."""
+
+
+class UnreachablePoseError(HexabandError):
+    """A pose breaks one or more reachability constraints; ``reasons`` lists them by name."""
+
+    def __init__(self, message: str, reasons: list[str]):
+        self.reasons = list(reasons)
+        super().__init__(message + ("\n  " + "\n  ".join(self.reasons) if self.reasons else ""))

@@ -1,0 +1,238 @@
+"""The robot file: a TOML schema validated with pydantic, SI units throughout.
+
+A robot file names the six bands' joints, drums and transmissions, the platform's inertia,
+the joint limits and the home pose. ``[band_defaults]`` holds values shared by all bands;
+each ``[[bands]]`` entry may override any of them. Errors name the field path
+(``bands[2].thickness``), the value found and what is allowed.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import numpy as np
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    ConfigDict,
+    Field,
+    FiniteFloat,
+    PositiveFloat,
+    PositiveInt,
+    ValidationError,
+    model_validator,
+)
+
+from ..errors import ConfigError
+
+__all__ = ["BandConfig", "PlatformConfig", "LimitsConfig", "RobotConfig", "load_config", "parse_config"]
+
+Vector3 = tuple[FiniteFloat, FiniteFloat, FiniteFloat]
+
+
+def _nonzero(v: Vector3) -> Vector3:
+    if math.hypot(*v) < 1e-12:
+        raise ValueError(f"direction vector {list(v)} has zero length; give a non-zero vector")
+    return v
+
+
+Direction3 = Annotated[Vector3, AfterValidator(_nonzero)]
+
+
+def _ordered(v: tuple[float, float]) -> tuple[float, float]:
+    if not v[0] < v[1]:
+        raise ValueError(f"range [{v[0]}, {v[1]}] must have min < max")
+    return v
+
+
+Range = Annotated[tuple[FiniteFloat, FiniteFloat], AfterValidator(_ordered)]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class BandConfig(_Strict):
+    """One band: its joints, hinge, drum, band material and transmission (SI units)."""
+
+    base_joint: Vector3 = Field(description="m, base frame: point on the hinge axis where the ideal band starts (b_i)")
+    platform_joint: Vector3 = Field(description="m, platform frame: centre of the ball joint (p_i)")
+    hinge_axis: Direction3 | None = Field(
+        None, description="unit vector, base frame: swivel axis of the motor seat (normalised on load); "
+        "default: horizontal and perpendicular to the band at the home pose")
+    swivel_reference: Direction3 | None = Field(
+        None, description="vector, base frame: in-plane band direction at swivel angle 0 (made perpendicular "
+        "to the hinge axis on load); default: the band direction at the home pose")
+    ball_axis: Direction3 | None = Field(
+        None, description="vector, platform frame: axis of the ball joint's cone; default: along the band "
+        "towards the base at the home pose")
+    drum_centre: tuple[FiniteFloat, FiniteFloat] | None = Field(
+        None, description="m, seat frame [along the hinge axis, across it towards the band]: drum centre; "
+        "the band leaves the drum on its +hinge side; default [-core_radius, 0]")
+    core_radius: PositiveFloat = Field(description="m: effective drum radius with no band wound (r0)")
+    thickness: PositiveFloat = Field(description="m: band thickness t; each drum turn adds t to the radius")
+    width: PositiveFloat = Field(description="m: band width")
+    youngs_modulus: PositiveFloat = Field(description="Pa: band Young's modulus E")
+    total_length: PositiveFloat = Field(description="m: band length from its anchor on the drum core to the ball joint")
+    zero_offset: FiniteFloat = Field(0.0, description="m: motor length (band at nominal radius) at encoder count 0")
+    nominal_radius: PositiveFloat | None = Field(
+        None, description="m: drum radius that converts motor angle to motor length; default: the wound radius "
+        "at the home pose")
+    free_length: Range = Field(description="m [min, max]: allowed free band length from drum to ball joint")
+    force: Range = Field(description="N [f_min, f_max]: allowed band tension")
+    axis: Annotated[int, Field(ge=0, le=7)] = Field(description="controller axis 0..7 (X Y Z T A B C D) of this motor")
+    belt_ratio: PositiveFloat = Field(description="motor revolutions per drum revolution")
+    counts_per_rev: PositiveInt = Field(description="encoder counts per motor revolution")
+    direction: Literal[1, -1] = Field(1, description="+1: counts increase as the band pays out; -1: the reverse")
+
+    @model_validator(mode="after")
+    def _lengths_fit(self) -> "BandConfig":
+        if self.total_length <= self.free_length[1]:
+            raise ValueError(
+                f"total_length {self.total_length} m must exceed the largest free length "
+                f"{self.free_length[1]} m, or the drum runs empty inside the allowed range")
+        return self
+
+
+class PlatformConfig(_Strict):
+    """The moving platform as a rigid body."""
+
+    mass: PositiveFloat = Field(description="kg: platform mass with its payload")
+    centre_of_mass: Vector3 = Field((0.0, 0.0, 0.0), description="m, platform frame")
+    inertia: tuple[Vector3, Vector3, Vector3] = Field(
+        description="kg·m², platform axes, about the centre of mass: symmetric positive-definite 3×3")
+
+    @model_validator(mode="after")
+    def _inertia_valid(self) -> "PlatformConfig":
+        inertia = np.array(self.inertia)
+        if not np.allclose(inertia, inertia.T, rtol=1e-9, atol=1e-12):
+            raise ValueError(f"inertia {inertia.tolist()} kg·m² must be symmetric")
+        if np.linalg.eigvalsh(inertia).min() <= 0.0:
+            raise ValueError(f"inertia {inertia.tolist()} kg·m² must be positive-definite")
+        return self
+
+
+class LimitsConfig(_Strict):
+    """Joint and workspace limits used by reachability checks."""
+
+    hinge_range: Range = Field(description="rad [min, max]: swivel angle of each motor seat about its hinge axis")
+    ball_cone_half_angle: Annotated[float, Field(gt=0.0, le=math.pi)] = Field(
+        description="rad: largest angle between a band and its ball joint's axis")
+    band_clearance: Annotated[float, Field(ge=0.0)] = Field(
+        0.0, description="m: smallest allowed distance between any two free bands")
+    condition_max: Annotated[float, Field(gt=1.0)] = Field(
+        description="largest allowed condition number of the scaled Jacobian")
+    characteristic_length: PositiveFloat | None = Field(
+        None, description="m: scales the Jacobian's angular columns; default: the platform joints' mean radius")
+
+
+class RobotConfig(_Strict):
+    """A whole robot file."""
+
+    name: str = Field(description="a name for people")
+    description: str = Field("", description="free text")
+    gravity: Vector3 = Field((0.0, 0.0, -9.81), description="m/s², base frame")
+    home_pose: tuple[FiniteFloat, FiniteFloat, FiniteFloat, FiniteFloat, FiniteFloat, FiniteFloat] = Field(
+        description="[x, y, z, a, b, c] in m and rad, R = Rz(a)·Ry(b)·Rx(c): pose at start and after homing")
+    platform: PlatformConfig
+    limits: LimitsConfig
+    band_defaults: dict[str, Any] = Field(default_factory=dict, description="values shared by all [[bands]]")
+    bands: Annotated[list[BandConfig], Field(min_length=6, max_length=6)] = Field(
+        description="exactly six bands, band 1 first")
+
+    @model_validator(mode="after")
+    def _distinct(self) -> "RobotConfig":
+        axes = [b.axis for b in self.bands]
+        if len(set(axes)) != 6:
+            raise ValueError(f"bands[*].axis {axes} must name six different controller axes")
+        for key in ("base_joint", "platform_joint"):
+            points = np.array([getattr(b, key) for b in self.bands])
+            for i in range(6):
+                for j in range(i + 1, 6):
+                    if np.linalg.norm(points[i] - points[j]) < 1e-6:
+                        raise ValueError(
+                            f"bands[{i}].{key} and bands[{j}].{key} coincide at {points[i].tolist()} m; "
+                            "joints must be at least 1e-6 m apart")
+        return self
+
+
+_BAND_FIELDS = set(BandConfig.model_fields)
+
+
+def _path(loc: tuple[Any, ...]) -> str:
+    out = ""
+    for part in loc:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        else:
+            out += ("." if out else "") + str(part)
+    return out
+
+
+def parse_config(raw: dict[str, Any], source: str | None = None) -> RobotConfig:
+    """Validate a robot file already read into a dict.
+
+    Parameters
+    ----------
+    raw : dict
+        The TOML document as a dict.
+    source : str, optional
+        Where it came from, for error messages.
+
+    Raises
+    ------
+    ConfigError
+        Naming every invalid field with its path, value and what is allowed.
+    """
+    raw = dict(raw)
+    defaults = raw.get("band_defaults", {})
+    problems: list[tuple[str, str]] = []
+    if not isinstance(defaults, dict):
+        raise ConfigError([("band_defaults", f"must be a table, got {defaults!r}")], source)
+    for key in defaults:
+        if key not in _BAND_FIELDS:
+            problems.append((f"band_defaults.{key}", f"unknown key; allowed: {', '.join(sorted(_BAND_FIELDS))}"))
+    if problems:
+        raise ConfigError(problems, source)
+    bands = raw.get("bands")
+    if isinstance(bands, list):
+        raw["bands"] = [{**defaults, **b} if isinstance(b, dict) else b for b in bands]
+    try:
+        return RobotConfig.model_validate(raw)
+    except ValidationError as exc:
+        for err in exc.errors():
+            loc = tuple(err["loc"])
+            message = err["msg"].removeprefix("Value error, ")
+            if err["type"] == "extra_forbidden":
+                message = "unknown key"
+            elif "input" in err and not isinstance(err["input"], dict):
+                message += f" (got {err['input']!r})"
+            if len(loc) >= 3 and loc[0] == "bands" and isinstance(bands, list) and isinstance(loc[1], int):
+                entry = bands[loc[1]] if loc[1] < len(bands) else {}
+                if isinstance(entry, dict) and loc[2] in defaults and loc[2] not in entry:
+                    message += " [value from band_defaults]"
+            problems.append((_path(loc), message))
+        raise ConfigError(problems, source) from None
+
+
+def load_config(path: str | Path) -> RobotConfig:
+    """Read and validate a robot file (TOML).
+
+    Raises
+    ------
+    ConfigError
+        If the file cannot be read, is not TOML, or fails validation.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ConfigError([("", f"cannot read the file: {exc.strerror}")], str(path)) from None
+    try:
+        raw = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError([("", f"not valid TOML: {exc}")], str(path)) from None
+    return parse_config(raw, str(path))

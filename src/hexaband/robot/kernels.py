@@ -1,0 +1,395 @@
+"""Numba kernels for the kinematics hot loops: rotations, band transmission, Jacobians, Newton FK.
+
+Everything here works on flat float64 arrays, one pose per row, SI units (m, rad). The plain
+Python API around it (``rotation``, ``kinematics``, ``transmission``) handles shapes and checks.
+
+The band geometry ``g`` is a tuple of arrays, one row per band:
+``(base (6,3), platform (6,3), hinge (6,3), swivel_ref (6,3), drum_centre (6,2),
+core_radius (6,), thickness (6,), total_length (6,), nominal_radius (6,), motor_reference (6,))``.
+
+The motor length of band i is ``m = motor_reference_i − nominal_radius_i·θ_i`` with θ_i the drum
+angle; ``motor_reference`` is chosen so that m equals the point-to-point length at the home pose
+under the full model (see ``Robot``), which makes the ideal model exactly m = |t + R·p_i − b_i|.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+TWO_PI = 2.0 * math.pi
+
+# Transmission model levels.
+LEVEL_IDEAL = 0    # straight line from the base joint, constant drum radius (the paper's listing)
+LEVEL_WINDING = 1  # straight line from the base joint, drum radius grows with the wound band
+LEVEL_FULL = 2     # band leaves the swivelling drum tangentially, spiral winding
+
+# Columns of the per-band detail array.
+AUX_HINGE_ANGLE = 0   # rad, swivel of the motor seat about its hinge axis
+AUX_WRAP_ANGLE = 1    # rad, angle of the tangent departure point past the reference
+AUX_FREE_LENGTH = 2   # m, band from departure point to ball joint
+AUX_PAID_OUT = 3      # m, band beyond the drum's reference point (free length + r·wrap)
+AUX_DRUM_ANGLE = 4    # rad, angle of band wound on the drum up to the reference point
+AUX_RADIUS = 5        # m, current outer winding radius
+AUX_DEPARTURE = 6     # 6, 7, 8: departure point T, m, base frame
+AUX_DIRECTION = 9     # 9, 10, 11: unit vector from T to the ball joint, base frame
+AUX_JOINT = 12        # 12, 13, 14: ball joint centre, m, base frame
+AUX_SIZE = 15
+
+
+@njit(cache=True)
+def rotation_into(a, b, c, R):
+    """Fill R (3,3) with Rz(a)·Ry(b)·Rx(c)."""
+    ca, sa = math.cos(a), math.sin(a)
+    cb, sb = math.cos(b), math.sin(b)
+    cc, sc = math.cos(c), math.sin(c)
+    R[0, 0] = ca * cb
+    R[0, 1] = ca * sb * sc - sa * cc
+    R[0, 2] = ca * sb * cc + sa * sc
+    R[1, 0] = sa * cb
+    R[1, 1] = sa * sb * sc + ca * cc
+    R[1, 2] = sa * sb * cc - ca * sc
+    R[2, 0] = -sb
+    R[2, 1] = cb * sc
+    R[2, 2] = cb * cc
+
+
+@njit(cache=True)
+def _nearest_turn(angle, near):
+    return near + ((angle - near + math.pi) % TWO_PI) - math.pi
+
+
+@njit(cache=True)
+def angles_into(R, near_a, near_c, out):
+    """Fill out (3,) with (a, b, c) of R, a and c within π of near_a, near_c; gimbal lock keeps c = near_c."""
+    sb = min(1.0, max(-1.0, -R[2, 0]))
+    cb = math.hypot(R[0, 0], R[1, 0])
+    b = math.atan2(sb, cb)
+    if cb < 1e-12:
+        c = near_c
+        if sb > 0.0:
+            a = c - math.atan2(R[0, 1], R[1, 1])
+        else:
+            a = math.atan2(-R[0, 1], R[1, 1]) - c
+    else:
+        a = math.atan2(R[1, 0], R[0, 0])
+        c = math.atan2(R[2, 1], R[2, 2])
+    out[0] = _nearest_turn(a, near_a)
+    out[1] = b
+    out[2] = _nearest_turn(c, near_c)
+
+
+@njit(cache=True)
+def matrices_kernel(angles, out):
+    for k in range(angles.shape[0]):
+        rotation_into(angles[k, 0], angles[k, 1], angles[k, 2], out[k])
+
+
+@njit(cache=True)
+def angles_kernel(R, near, out):
+    for k in range(R.shape[0]):
+        angles_into(R[k], near[k, 0], near[k, 2], out[k])
+
+
+@njit(cache=True)
+def _joint_in_base(pose, R, plat, i, p):
+    for r in range(3):
+        p[r] = pose[r] + R[r, 0] * plat[i, 0] + R[r, 1] * plat[i, 1] + R[r, 2] * plat[i, 2]
+
+
+@njit(cache=True)
+def _twist_row(R, plat, i, u, scale, row):
+    """row = scale·[u, (R p_i) × u]: d(length)/d[v, ω]."""
+    rx = R[0, 0] * plat[i, 0] + R[0, 1] * plat[i, 1] + R[0, 2] * plat[i, 2]
+    ry = R[1, 0] * plat[i, 0] + R[1, 1] * plat[i, 1] + R[1, 2] * plat[i, 2]
+    rz = R[2, 0] * plat[i, 0] + R[2, 1] * plat[i, 1] + R[2, 2] * plat[i, 2]
+    row[0] = scale * u[0]
+    row[1] = scale * u[1]
+    row[2] = scale * u[2]
+    row[3] = scale * (ry * u[2] - rz * u[1])
+    row[4] = scale * (rz * u[0] - rx * u[2])
+    row[5] = scale * (rx * u[1] - ry * u[0])
+
+
+@njit(cache=True)
+def wound_length(theta, r0, t):
+    """Band length ℓ(θ) = r0·θ + t·θ²/(4π) on a spiral of core radius r0, thickness t (m, rad)."""
+    return r0 * theta + t * theta * theta / (4.0 * math.pi)
+
+
+@njit(cache=True)
+def wound_angle(length, r0, t):
+    """Inverse of wound_length: θ(ℓ) = (2π/t)(√(r0² + tℓ/π) − r0), written to stay exact as t → 0."""
+    root = math.sqrt(r0 * r0 + t * length / math.pi)
+    # (2π/t)(root − r0) = 2ℓ / (root + r0): same value, no cancellation for small t.
+    return 2.0 * length / (root + r0)
+
+
+@njit(cache=True)
+def band_eval(pose, R, g, i, level, grad, aux):
+    """Motor length of band i (m) at a pose, its gradient d/d[v, ω] into grad (6,), details into aux.
+
+    Returns NaN (and NaN details) where the geometry is degenerate: the joint on the hinge axis,
+    inside the drum, or a band so short that the winding has no real solution.
+    """
+    base, plat, hinge, sref, drum_c, r0s, thick, total, r_nom_all, m_ref = g
+    p = aux[AUX_JOINT:AUX_JOINT + 3]
+    _joint_in_base(pose, R, plat, i, p)
+    d0 = p[0] - base[i, 0]
+    d1 = p[1] - base[i, 1]
+    d2 = p[2] - base[i, 2]
+    h0, h1, h2 = hinge[i, 0], hinge[i, 1], hinge[i, 2]
+    along = d0 * h0 + d1 * h1 + d2 * h2
+    w0, w1, w2 = d0 - along * h0, d1 - along * h1, d2 - along * h2
+    rho = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
+    e00, e01, e02 = sref[i, 0], sref[i, 1], sref[i, 2]
+    n0, n1, n2 = h1 * e02 - h2 * e01, h2 * e00 - h0 * e02, h0 * e01 - h1 * e00
+    aux[AUX_HINGE_ANGLE] = math.atan2(w0 * n0 + w1 * n1 + w2 * n2, w0 * e00 + w1 * e01 + w2 * e02)
+    r0, t, L, r_nom, M = r0s[i], thick[i], total[i], r_nom_all[i], m_ref[i]
+    u = aux[AUX_DIRECTION:AUX_DIRECTION + 3]
+    T = aux[AUX_DEPARTURE:AUX_DEPARTURE + 3]
+    dist = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+    if level != LEVEL_FULL:
+        u[0], u[1], u[2] = d0 / dist, d1 / dist, d2 / dist
+        T[0], T[1], T[2] = base[i, 0], base[i, 1], base[i, 2]
+        aux[AUX_WRAP_ANGLE] = 0.0
+        aux[AUX_FREE_LENGTH] = dist
+        aux[AUX_PAID_OUT] = dist
+        if level == LEVEL_IDEAL:
+            theta = (M - dist) / r_nom
+            radius = r_nom
+        else:
+            wound = L - dist
+            if r0 * r0 + t * wound / math.pi < 0.0:
+                theta = math.nan
+            else:
+                theta = wound_angle(wound, r0, t)
+            radius = r0 + t * theta / TWO_PI
+        aux[AUX_DRUM_ANGLE] = theta
+        aux[AUX_RADIUS] = radius
+        _twist_row(R, plat, i, u, r_nom / radius, grad)
+        return M - r_nom * theta
+    # Full model, in the drum plane: coordinates (along hinge, across towards the joint).
+    if rho < 1e-12:
+        for k in range(AUX_SIZE):
+            aux[k] = math.nan
+        for k in range(6):
+            grad[k] = math.nan
+        return math.nan
+    ex, ey, ez = w0 / rho, w1 / rho, w2 / rho
+    qu = along - drum_c[i, 0]
+    qv = rho - drum_c[i, 1]
+    D = math.hypot(qu, qv)
+    alpha = math.atan2(qv, qu)
+    # Start from the winding model, then Newton on G(θ) = ℓ(θ) + r·φ_T(r) + l_f(r) − L.
+    theta = wound_angle(max(L - dist, 0.0), r0, t)
+    radius = r0
+    phi = 0.0
+    free = 0.0
+    ok = False
+    for _ in range(30):
+        radius = r0 + t * theta / TWO_PI
+        if radius >= D or radius <= 0.0:
+            break
+        phi = alpha - math.acos(radius / D)
+        free = math.sqrt(D * D - radius * radius)
+        G = wound_length(theta, r0, t) + radius * phi + free - L
+        dG = radius + t * phi / TWO_PI
+        step = G / dG
+        theta -= step
+        if abs(step) * radius < 1e-15:
+            radius = r0 + t * theta / TWO_PI
+            if radius < D:
+                phi = alpha - math.acos(radius / D)
+                free = math.sqrt(D * D - radius * radius)
+                ok = True
+            break
+    if not ok:
+        for k in range(AUX_SIZE):
+            aux[k] = math.nan
+        for k in range(6):
+            grad[k] = math.nan
+        return math.nan
+    cu = drum_c[i, 0] + radius * math.cos(phi)
+    cv = drum_c[i, 1] + radius * math.sin(phi)
+    T[0] = base[i, 0] + cu * h0 + cv * ex
+    T[1] = base[i, 1] + cu * h1 + cv * ey
+    T[2] = base[i, 2] + cu * h2 + cv * ez
+    u[0], u[1], u[2] = (p[0] - T[0]) / free, (p[1] - T[1]) / free, (p[2] - T[2]) / free
+    aux[AUX_WRAP_ANGLE] = phi
+    aux[AUX_FREE_LENGTH] = free
+    aux[AUX_PAID_OUT] = free + radius * phi
+    aux[AUX_DRUM_ANGLE] = theta
+    aux[AUX_RADIUS] = radius
+    # dθ/dp = −u/G'(θ), and the r-derivatives of r·φ_T and l_f cancel: see the README's derivation.
+    _twist_row(R, plat, i, u, r_nom / (radius + t * phi / TWO_PI), grad)
+    return M - r_nom * theta
+
+
+@njit(cache=True)
+def lengths_kernel(poses, base, plat, out):
+    """Point-to-point lengths |t + R p_i − b_i| (m) for each pose row."""
+    R = np.empty((3, 3))
+    for k in range(poses.shape[0]):
+        rotation_into(poses[k, 3], poses[k, 4], poses[k, 5], R)
+        for i in range(6):
+            s = 0.0
+            for r in range(3):
+                v = poses[k, r] + R[r, 0] * plat[i, 0] + R[r, 1] * plat[i, 1] + R[r, 2] * plat[i, 2] - base[i, r]
+                s += v * v
+            out[k, i] = math.sqrt(s)
+
+
+@njit(cache=True)
+def _evaluate(pose, R, g, level, values, J, aux):
+    """All six bands at one pose: values (6,), J (6,6), aux (6, AUX_SIZE)."""
+    rotation_into(pose[3], pose[4], pose[5], R)
+    for i in range(6):
+        values[i] = band_eval(pose, R, g, i, level, J[i], aux[i])
+
+
+@njit(cache=True)
+def transmission_kernel(poses, g, level, values, J, aux):
+    """Motor lengths (N,6), their Jacobians (N,6,6) and band details (N,6,AUX_SIZE) for each pose."""
+    R = np.empty((3, 3))
+    for k in range(poses.shape[0]):
+        _evaluate(poses[k], R, g, level, values[k], J[k], aux[k])
+
+
+@njit(cache=True)
+def _solve6(A, b, x):
+    """Solve A x = b (6×6) by LU with partial pivoting; returns |smallest pivot| / |largest pivot|."""
+    M = A.copy()
+    y = b.copy()
+    pmax = 0.0
+    pmin = math.inf
+    for col in range(6):
+        piv = col
+        for r in range(col + 1, 6):
+            if abs(M[r, col]) > abs(M[piv, col]):
+                piv = r
+        if piv != col:
+            for c in range(6):
+                M[col, c], M[piv, c] = M[piv, c], M[col, c]
+            y[col], y[piv] = y[piv], y[col]
+        pv = abs(M[col, col])
+        pmax = max(pmax, pv)
+        pmin = min(pmin, pv)
+        if pv == 0.0:
+            return 0.0
+        for r in range(col + 1, 6):
+            f = M[r, col] / M[col, col]
+            for c in range(col, 6):
+                M[r, c] -= f * M[col, c]
+            y[r] -= f * y[col]
+    for r in range(5, -1, -1):
+        s = y[r]
+        for c in range(r + 1, 6):
+            s -= M[r, c] * x[c]
+        x[r] = s / M[r, r]
+    return pmin / pmax
+
+
+@njit(cache=True)
+def _apply_step(pose, step, alpha, out, R, dR, Rn):
+    """out = pose moved by alpha·step, step = [δt (m), δφ (rad, base-frame rotation vector)]."""
+    for r in range(3):
+        out[r] = pose[r] + alpha * step[r]
+    wx, wy, wz = alpha * step[3], alpha * step[4], alpha * step[5]
+    th = math.sqrt(wx * wx + wy * wy + wz * wz)
+    if th < 1e-8:
+        s, c = 1.0 - th * th / 6.0, 0.5 - th * th / 24.0
+    else:
+        s, c = math.sin(th) / th, (1.0 - math.cos(th)) / (th * th)
+    K = np.array(((0.0, -wz, wy), (wz, 0.0, -wx), (-wy, wx, 0.0)))
+    KK = K @ K
+    for r in range(3):
+        for q in range(3):
+            dR[r, q] = (1.0 if r == q else 0.0) + s * K[r, q] + c * KK[r, q]
+    rotation_into(pose[3], pose[4], pose[5], R)
+    for r in range(3):
+        for q in range(3):
+            Rn[r, q] = dR[r, 0] * R[0, q] + dR[r, 1] * R[1, q] + dR[r, 2] * R[2, q]
+    angles = np.empty(3)
+    angles_into(Rn, pose[3], pose[5], angles)
+    out[3], out[4], out[5] = angles[0], angles[1], angles[2]
+
+
+@njit(cache=True)
+def forward_kernel(targets, guesses, g, level, length_scale, tol, max_iter, pivot_min,
+                   poses_out, converged, iterations, residuals):
+    """Newton–Raphson forward kinematics for each row of targets (motor lengths, m).
+
+    The step solves J·[δt; δφ] = −e with the angular columns scaled by ``length_scale`` (m), applies
+    δφ as a rotation R ← exp([δφ]×)·R, and halves it until the residual norm falls (at most 10 times).
+    A pivot ratio below ``pivot_min`` is a singular configuration: the item stops unconverged.
+    Unconverged items get NaN poses; iterations and the final max |e| (m) are reported for all.
+    """
+    R = np.empty((3, 3))
+    dR = np.empty((3, 3))
+    Rn = np.empty((3, 3))
+    values = np.empty(6)
+    J = np.empty((6, 6))
+    aux = np.empty((6, AUX_SIZE))
+    e = np.empty(6)
+    neg = np.empty(6)
+    step = np.empty(6)
+    pose = np.empty(6)
+    trial = np.empty(6)
+    for k in range(targets.shape[0]):
+        pose[:] = guesses[k]
+        _evaluate(pose, R, g, level, values, J, aux)
+        norm = 0.0
+        worst = 0.0
+        for i in range(6):
+            e[i] = values[i] - targets[k, i]
+            norm += e[i] * e[i]
+            worst = max(worst, abs(e[i]))
+        ok = False
+        it = 0
+        while True:
+            if not math.isfinite(norm):
+                break
+            if worst <= tol:
+                ok = True
+                break
+            if it >= max_iter:
+                break
+            for i in range(6):
+                neg[i] = -e[i]
+                for c in range(3, 6):
+                    J[i, c] /= length_scale
+            if _solve6(J, neg, step) < pivot_min:
+                break
+            for c in range(3, 6):
+                step[c] /= length_scale
+            it += 1
+            alpha = 1.0
+            accepted = False
+            for _ in range(11):
+                _apply_step(pose, step, alpha, trial, R, dR, Rn)
+                _evaluate(trial, R, g, level, values, J, aux)
+                tnorm = 0.0
+                for i in range(6):
+                    d = values[i] - targets[k, i]
+                    tnorm += d * d
+                if tnorm < norm:
+                    accepted = True
+                    break
+                alpha *= 0.5
+            if not accepted:
+                break
+            pose[:] = trial
+            norm = 0.0
+            worst = 0.0
+            for i in range(6):
+                e[i] = values[i] - targets[k, i]
+                norm += e[i] * e[i]
+                worst = max(worst, abs(e[i]))
+        iterations[k] = it
+        residuals[k] = worst if math.isfinite(worst) else math.inf
+        converged[k] = ok
+        for c in range(6):
+            poses_out[k, c] = pose[c] if ok else math.nan

@@ -1,0 +1,367 @@
+"""The Robot: geometry, transmission and limits from a robot file, with kinematics on top."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..errors import ConfigError, InputError
+from . import kernels
+from .arrays import as_batch
+from .config import RobotConfig, load_config, parse_config
+from .rotation import matrix_from_angles, rate_map
+
+if TYPE_CHECKING:
+    from .reachability import CheckResult
+    from .transmission import Transmission
+
+__all__ = ["Robot", "ForwardResult", "Conditioning", "load_robot", "robot_from_dict", "default_robot_path", "conditioning_of"]
+
+FORWARD_TOLERANCE = 1e-10   # m, largest |Δl| accepted as converged
+FORWARD_MAX_ITERATIONS = 60
+# LU pivot ratio below which the scaled Jacobian counts as singular (a cheap condition guard).
+FORWARD_PIVOT_MIN = 1e-12
+
+
+def default_robot_path() -> Path:
+    """Path of the packaged default robot file."""
+    return Path(str(resources.files("hexaband") / "robots" / "default.toml"))
+
+
+@dataclass(frozen=True)
+class ForwardResult:
+    """Outcome of forward kinematics.
+
+    Attributes
+    ----------
+    pose : ndarray, shape (..., 6)
+        [x, y, z, a, b, c] in m and rad; NaN where not converged.
+    converged : ndarray of bool, shape (...)
+        Whether every |Δl| ≤ 1e-10 m was reached.
+    iterations : ndarray of int, shape (...)
+        Newton steps taken.
+    residual : ndarray, shape (...)
+        Final max |Δl| in m.
+    """
+
+    pose: NDArray[np.float64]
+    converged: NDArray[np.bool_] | bool
+    iterations: NDArray[np.int64] | int
+    residual: NDArray[np.float64] | float
+
+
+@dataclass(frozen=True)
+class Conditioning:
+    """Conditioning of the Jacobian with angular columns divided by a characteristic length.
+
+    Attributes
+    ----------
+    smallest_singular_value : ndarray, shape (...)
+        Smallest singular value of the scaled Jacobian (dimensionless).
+    condition_number : ndarray, shape (...)
+        Largest over smallest singular value; inf at a singularity.
+    """
+
+    smallest_singular_value: NDArray[np.float64]
+    condition_number: NDArray[np.float64]
+
+
+def _unit(v: NDArray[np.float64]) -> NDArray[np.float64]:
+    return v / np.linalg.norm(v, axis=-1, keepdims=True)
+
+
+class Robot:
+    """A six-band parallel robot built from a validated robot file.
+
+    All arrays are SI: m, rad, kg, N; poses are [x, y, z, a, b, c] with R = Rz(a)·Ry(b)·Rx(c),
+    the position of the platform frame's origin and its orientation in the base frame.
+
+    Attributes
+    ----------
+    config : RobotConfig
+        The validated robot file.
+    base_joints : ndarray, shape (6, 3)
+        b_i in m, base frame.
+    platform_joints : ndarray, shape (6, 3)
+        p_i in m, platform frame.
+    home_pose : ndarray, shape (6,)
+    hinge_axes, swivel_references : ndarray, shape (6, 3)
+        Unit hinge axes and the perpendicular in-plane reference directions, base frame.
+    ball_axes : ndarray, shape (6, 3)
+        Unit ball-joint cone axes, platform frame.
+    drum_centres : ndarray, shape (6, 2)
+        m, seat frame [along hinge, across].
+    core_radius, thickness, width, youngs_modulus, total_length, zero_offset, nominal_radius : ndarray, shape (6,)
+    motor_reference : ndarray, shape (6,)
+        m; motor length = motor_reference − nominal_radius·drum angle, so that it equals the
+        point-to-point length at the home pose.
+    free_length_limits, force_limits : ndarray, shape (6, 2)
+    axes : ndarray of int, shape (6,)
+        Controller axis of each band's motor.
+    belt_ratio, counts_per_rev, direction : ndarray, shape (6,)
+    mass : float
+    centre_of_mass : ndarray, shape (3,)
+    inertia : ndarray, shape (3, 3)
+    gravity : ndarray, shape (3,)
+    characteristic_length : float
+        m, divides the Jacobian's angular columns for conditioning and Newton steps.
+    """
+
+    def __init__(self, config: RobotConfig, source: str | None = None):
+        self.config = config
+        self.source = source
+        bands = config.bands
+        self.base_joints = np.array([b.base_joint for b in bands], dtype=np.float64)
+        self.platform_joints = np.array([b.platform_joint for b in bands], dtype=np.float64)
+        self.home_pose = np.array(config.home_pose, dtype=np.float64)
+        self.gravity = np.array(config.gravity, dtype=np.float64)
+        self.mass = float(config.platform.mass)
+        self.centre_of_mass = np.array(config.platform.centre_of_mass, dtype=np.float64)
+        self.inertia = np.array(config.platform.inertia, dtype=np.float64)
+
+        def per_band(name: str, dtype: type = np.float64) -> NDArray:
+            return np.array([getattr(b, name) for b in bands], dtype=dtype)
+
+        self.core_radius = per_band("core_radius")
+        self.thickness = per_band("thickness")
+        self.width = per_band("width")
+        self.youngs_modulus = per_band("youngs_modulus")
+        self.total_length = per_band("total_length")
+        self.zero_offset = per_band("zero_offset")
+        self.free_length_limits = per_band("free_length")
+        self.force_limits = per_band("force")
+        self.axes = per_band("axis", np.int64)
+        self.belt_ratio = per_band("belt_ratio")
+        self.counts_per_rev = per_band("counts_per_rev")
+        self.direction = per_band("direction")
+        limits = config.limits
+        self.hinge_range = np.array(limits.hinge_range)
+        self.ball_cone_half_angle = float(limits.ball_cone_half_angle)
+        self.band_clearance = float(limits.band_clearance)
+        self.condition_max = float(limits.condition_max)
+        self.characteristic_length = float(
+            limits.characteristic_length or np.linalg.norm(self.platform_joints[:, :2], axis=1).mean())
+
+        # Defaults that follow from the home pose: seat axes square to the home band, ball axes along it.
+        R_home = matrix_from_angles(self.home_pose[3:])
+        joints_home = self.home_pose[:3] + self.platform_joints @ R_home.T
+        band_home = _unit(joints_home - self.base_joints)
+        down = _unit(self.gravity) if np.linalg.norm(self.gravity) > 0 else np.array([0.0, 0.0, -1.0])
+        problems: list[tuple[str, str]] = []
+        hinge, sref, ball = [], [], []
+        for i, b in enumerate(bands):
+            if b.hinge_axis is not None:
+                h = _unit(np.array(b.hinge_axis))
+            else:
+                h = np.cross(band_home[i], down)
+                if np.linalg.norm(h) < 1e-9:
+                    h = np.cross(band_home[i], [1.0, 0.0, 0.0])
+                h = _unit(h)
+            e0 = np.array(b.swivel_reference) if b.swivel_reference is not None else band_home[i]
+            e0 = e0 - (e0 @ h) * h
+            if np.linalg.norm(e0) < 1e-9:
+                problems.append((f"bands[{i}].swivel_reference", f"{e0.tolist()} is parallel to the hinge axis "
+                                 f"{h.tolist()}; it must have a component perpendicular to it"))
+                e0 = np.cross(h, [1.0, 0.0, 0.0]) if abs(h[0]) < 0.9 else np.cross(h, [0.0, 1.0, 0.0])
+            hinge.append(h)
+            sref.append(_unit(e0))
+            ball.append(_unit(np.array(b.ball_axis)) if b.ball_axis is not None else -band_home[i] @ R_home)
+        if problems:
+            raise ConfigError(problems, source)
+        self.hinge_axes = np.array(hinge)
+        self.swivel_references = np.array(sref)
+        self.ball_axes = np.array(ball)
+        self.drum_centres = np.array(
+            [b.drum_centre if b.drum_centre is not None else (-b.core_radius, 0.0) for b in bands], dtype=np.float64)
+        # The drum angle and radius do not depend on the motor coordinate, so placeholders do here.
+        self.nominal_radius = self.core_radius.copy()
+        self.motor_reference = self.total_length.copy()
+        at_home = self.transmission("full").bands(self.home_pose)
+        home_radius = at_home.radius
+        self.nominal_radius = np.array(
+            [b.nominal_radius if b.nominal_radius is not None else home_radius[i] for i, b in enumerate(bands)])
+        # Motor length = point-to-point length at home: one map from drum angle to motor length for all levels.
+        self.motor_reference = self.inverse(self.home_pose) + self.nominal_radius * at_home.drum_angle
+        if not np.all(np.isfinite(home_radius)):
+            raise ConfigError([("home_pose", f"{list(self.home_pose)}: a platform joint lies on its hinge axis or "
+                                "inside its drum; the band geometry has no solution there")], source)
+
+    # ----- geometry tuple for the kernels -------------------------------------------------------
+    def kernel_geometry(self) -> tuple[NDArray[np.float64], ...]:
+        """Band geometry as the tuple the numba kernels take (see ``kernels``)."""
+        return (self.base_joints, self.platform_joints, self.hinge_axes, self.swivel_references,
+                self.drum_centres, self.core_radius, self.thickness, self.total_length, self.nominal_radius,
+                self.motor_reference)
+
+    # ----- kinematics ---------------------------------------------------------------------------
+    def inverse(self, poses: ArrayLike) -> NDArray[np.float64]:
+        """Point-to-point band lengths |t + R·p_i − b_i|.
+
+        Parameters
+        ----------
+        poses : array-like, shape (..., 6)
+            [x, y, z, a, b, c] in m and rad.
+
+        Returns
+        -------
+        lengths : ndarray, shape (..., 6)
+            m, one per band.
+        """
+        poses = as_batch(poses, "poses", unit="m and rad")
+        flat = np.ascontiguousarray(poses.reshape(-1, 6))
+        out = np.empty_like(flat)
+        kernels.lengths_kernel(flat, self.base_joints, self.platform_joints, out)
+        return out.reshape(poses.shape)
+
+    def forward(self, lengths: ArrayLike, guess: ArrayLike | None = None) -> ForwardResult:
+        """Pose from point-to-point band lengths by Newton–Raphson.
+
+        Parameters
+        ----------
+        lengths : array-like, shape (..., 6)
+            m, one per band.
+        guess : array-like, shape (..., 6) or (6,), optional
+            Starting pose (m, rad); default the home pose. A good guess (the last pose) makes
+            a few iterations enough and picks the assembly mode near it.
+
+        Returns
+        -------
+        ForwardResult
+            Arrays for a batch, scalars (and a (6,) pose) for one set of lengths.
+        """
+        return self.solve_forward(lengths, guess, kernels.LEVEL_IDEAL, "lengths")
+
+    def solve_forward(self, targets: ArrayLike, guess: ArrayLike | None, level: int, name: str) -> ForwardResult:
+        """Newton forward kinematics on point-to-point lengths (level ideal) or a transmission model."""
+        targets = as_batch(targets, name, unit="m")
+        shape = targets.shape[:-1]
+        flat = np.ascontiguousarray(targets.reshape(-1, 6))
+        start = self.home_pose if guess is None else as_batch(guess, "guess", unit="m and rad")
+        try:
+            start = np.ascontiguousarray(np.broadcast_to(start, targets.shape).reshape(-1, 6))
+        except ValueError:
+            raise InputError(f"guess: shape {np.shape(start)} does not match {name} of shape {targets.shape}; "
+                             "give one pose (6,) or one per item") from None
+        n = flat.shape[0]
+        poses = np.empty((n, 6))
+        converged = np.empty(n, dtype=np.bool_)
+        iterations = np.empty(n, dtype=np.int64)
+        residuals = np.empty(n)
+        kernels.forward_kernel(flat, start, self.kernel_geometry(), level, self.characteristic_length,
+                               FORWARD_TOLERANCE, FORWARD_MAX_ITERATIONS, FORWARD_PIVOT_MIN,
+                               poses, converged, iterations, residuals)
+        if shape == ():
+            return ForwardResult(poses[0], bool(converged[0]), int(iterations[0]), float(residuals[0]))
+        return ForwardResult(poses.reshape(shape + (6,)), converged.reshape(shape),
+                             iterations.reshape(shape), residuals.reshape(shape))
+
+    def jacobian(self, poses: ArrayLike) -> NDArray[np.float64]:
+        """Twist Jacobian of the point-to-point lengths: L̇ = J·[v; ω].
+
+        Parameters
+        ----------
+        poses : array-like, shape (..., 6)
+
+        Returns
+        -------
+        J : ndarray, shape (..., 6, 6)
+            Row i is [u_iᵀ, ((R·p_i) × u_i)ᵀ], u_i the unit vector from b_i to the platform joint;
+            v in m/s and ω in rad/s, both in the base frame. Statics: the platform wrench is Jᵀ·f.
+        """
+        poses = as_batch(poses, "poses", unit="m and rad")
+        values, J, _ = self._evaluate(poses, kernels.LEVEL_IDEAL)
+        return J
+
+    def jacobian_euler(self, poses: ArrayLike) -> NDArray[np.float64]:
+        """Jacobian in pose-rate form: L̇ = J_e·[ẋ, ẏ, ż, ȧ, ḃ, ċ] (m/s and rad/s).
+
+        Returns
+        -------
+        J_e : ndarray, shape (..., 6, 6)
+            The twist Jacobian with its angular block multiplied by the rate map E(a, b, c).
+        """
+        poses = as_batch(poses, "poses", unit="m and rad")
+        J = self.jacobian(poses)
+        out = J.copy()
+        out[..., 3:] = J[..., 3:] @ rate_map(poses[..., 3:])
+        return out
+
+    def conditioning(self, poses: ArrayLike) -> Conditioning:
+        """Smallest singular value and condition number of the scaled twist Jacobian.
+
+        The angular columns are divided by ``characteristic_length`` (m) so that metres and
+        radians compare; a singular pose has condition number inf.
+        """
+        J = self.jacobian(poses).copy()
+        return conditioning_of(J, self.characteristic_length)
+
+    def transmission(self, level: str = "full") -> "Transmission":
+        """The band transmission at one model level: "ideal", "winding" or "full"."""
+        from .transmission import Transmission
+
+        return Transmission(self, level)
+
+    def check(self, poses: ArrayLike) -> "CheckResult":
+        """Reachability of each pose with every constraint it breaks, by name.
+
+        See ``hexaband.robot.reachability.check``.
+        """
+        from .reachability import check
+
+        return check(self, poses)
+
+    def _evaluate(self, poses: NDArray[np.float64], level: int):
+        flat = np.ascontiguousarray(poses.reshape(-1, 6))
+        n = flat.shape[0]
+        values = np.empty((n, 6))
+        J = np.empty((n, 6, 6))
+        aux = np.empty((n, 6, kernels.AUX_SIZE))
+        kernels.transmission_kernel(flat, self.kernel_geometry(), level, values, J, aux)
+        shape = poses.shape[:-1]
+        return values.reshape(shape + (6,)), J.reshape(shape + (6, 6)), aux.reshape(shape + (6, kernels.AUX_SIZE))
+
+    def __repr__(self) -> str:
+        return f"Robot({self.config.name!r}, source={self.source!r})"
+
+
+def conditioning_of(J: NDArray[np.float64], length_scale: float) -> Conditioning:
+    """Conditioning of twist Jacobians (..., 6, 6) with angular columns divided by ``length_scale`` (m)."""
+    J = np.array(J, dtype=np.float64)
+    J[..., 3:] /= length_scale
+    finite = np.all(np.isfinite(J), axis=(-2, -1))
+    sv = np.linalg.svd(np.where(finite[..., None, None], J, 0.0), compute_uv=False)
+    smallest = np.where(finite, sv[..., -1], np.nan)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cond = np.where(finite, np.where(sv[..., -1] > 0, sv[..., 0] / sv[..., -1], np.inf), np.nan)
+    return Conditioning(smallest, cond)
+
+
+def load_robot(path: str | Path | None = None) -> Robot:
+    """Load a robot file; ``None`` loads the packaged default (``hexaband/robots/default.toml``).
+
+    Raises
+    ------
+    ConfigError
+        If the file is invalid, naming each field, its value and what is allowed, or if the
+        home pose is not reachable.
+    """
+    path = default_robot_path() if path is None else Path(path)
+    return _reachable_home(Robot(load_config(path), str(path)))
+
+
+def robot_from_dict(raw: dict, source: str | None = None) -> Robot:
+    """Build and check a Robot from a robot file's contents as a dict, as ``load_robot`` does."""
+    return _reachable_home(Robot(parse_config(raw, source), source))
+
+
+def _reachable_home(robot: Robot) -> Robot:
+    verdict = robot.check(robot.home_pose)
+    if not verdict.ok:
+        raise ConfigError([("home_pose", f"{list(robot.home_pose)} is not reachable: "
+                            + "; ".join(verdict.reasons()))], robot.source)
+    return robot

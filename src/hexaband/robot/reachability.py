@@ -1,0 +1,208 @@
+"""Reachability: which constraints a pose breaks, by name, with the measured values.
+
+Constraints (names are stable; per band unless noted):
+
+``geometry``        the band has no solution: joint on the hinge axis or inside the drum
+``band_exhausted``  the drum would run empty (negative wound angle)
+``free_length``     free band length outside [min, max]
+``hinge_range``     seat swivel about the hinge axis outside the hinge range
+``ball_cone``       band outside its ball joint's cone
+``band_clearance``  two free bands closer than the clearance (per pose)
+``conditioning``    scaled Jacobian's condition number above the limit (per pose)
+``band_force``      static band tension under gravity outside [f_min, f_max]
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from itertools import combinations
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from . import kernels
+from .arrays import as_batch
+
+if TYPE_CHECKING:
+    from .model import Robot
+
+__all__ = ["CheckResult", "check", "CONSTRAINTS", "segment_distances", "static_band_forces"]
+
+CONSTRAINTS = ("geometry", "band_exhausted", "free_length", "hinge_range", "ball_cone",
+               "band_clearance", "conditioning", "band_force")
+PAIRS = np.array(list(combinations(range(6), 2)))
+
+
+@dataclass(frozen=True)
+class CheckResult:
+    """Reachability of a batch of poses.
+
+    Attributes
+    ----------
+    ok : ndarray of bool, shape (...), or bool for one pose
+        True where no constraint is broken.
+    violations : dict of name -> ndarray of bool
+        Shape (..., 6) for per-band constraints, (...) for per-pose ones.
+    values : dict of name -> ndarray
+        What was measured, SI: ``free_length`` (..., 6) m, ``hinge_angle`` (..., 6) rad,
+        ``cone_angle`` (..., 6) rad, ``drum_angle`` (..., 6) rad, ``clearance`` (...) m,
+        ``closest_pair`` (..., 2) band indices, ``condition_number`` (...),
+        ``band_force`` (..., 6) N.
+    """
+
+    ok: NDArray[np.bool_] | bool
+    violations: dict[str, NDArray[np.bool_]]
+    values: dict[str, NDArray[np.float64]]
+    robot: "Robot" = field(repr=False)
+
+    def violated(self, index: tuple[int, ...] | int = ()) -> list[str]:
+        """Names of the constraints broken at one pose (``index`` into the batch)."""
+        return [name for name in CONSTRAINTS if np.any(self.violations[name][index])]
+
+    def reasons(self, index: tuple[int, ...] | int = ()) -> list[str]:
+        """Sentences for people, one per broken constraint and band (mm, degrees, N)."""
+        v, val, r = self.violations, self.values, self.robot
+        out: list[str] = []
+
+        def bands(name: str) -> list[int]:
+            return [int(i) for i in np.flatnonzero(v[name][index])]
+
+        for i in bands("geometry"):
+            out.append(f"geometry: band {i + 1} has no solution (ball joint on the hinge axis or inside the drum)")
+        for i in bands("band_exhausted"):
+            out.append(f"band_exhausted: band {i + 1} needs more band than the drum holds "
+                       f"(wound angle {np.degrees(val['drum_angle'][index][i]):.1f} deg < 0)")
+        for i in bands("free_length"):
+            lo, hi = r.free_length_limits[i] * 1e3
+            out.append(f"free_length: band {i + 1} is {val['free_length'][index][i] * 1e3:.2f} mm, "
+                       f"allowed [{lo:.2f}, {hi:.2f}] mm")
+        for i in bands("hinge_range"):
+            lo, hi = np.degrees(r.hinge_range)
+            out.append(f"hinge_range: band {i + 1} seat swivel {np.degrees(val['hinge_angle'][index][i]):.2f} deg, "
+                       f"allowed [{lo:.2f}, {hi:.2f}] deg")
+        for i in bands("ball_cone"):
+            out.append(f"ball_cone: band {i + 1} is {np.degrees(val['cone_angle'][index][i]):.2f} deg off its "
+                       f"ball-joint axis, allowed {np.degrees(r.ball_cone_half_angle):.2f} deg")
+        if np.any(v["band_clearance"][index]):
+            a, b = val["closest_pair"][index]
+            out.append(f"band_clearance: bands {a + 1} and {b + 1} are {val['clearance'][index] * 1e3:.2f} mm apart, "
+                       f"allowed at least {r.band_clearance * 1e3:.2f} mm")
+        if np.any(v["conditioning"][index]):
+            out.append(f"conditioning: condition number {val['condition_number'][index]:.4g}, "
+                       f"allowed at most {r.condition_max:.4g} (near a singularity)")
+        for i in bands("band_force"):
+            lo, hi = r.force_limits[i]
+            out.append(f"band_force: band {i + 1} static tension {val['band_force'][index][i]:.2f} N, "
+                       f"allowed [{lo:.2f}, {hi:.2f}] N")
+        return out
+
+
+def segment_distances(p0: NDArray, p1: NDArray, q0: NDArray, q1: NDArray) -> NDArray[np.float64]:
+    """Shortest distances between segments p0–p1 and q0–q1, points of shape (..., 3), m.
+
+    Closest points of two segments (clamped parameters), vectorised over leading dimensions.
+    """
+    d1, d2, w = p1 - p0, q1 - q0, p0 - q0
+    a = np.einsum("...i,...i", d1, d1)
+    e = np.einsum("...i,...i", d2, d2)
+    b = np.einsum("...i,...i", d1, d2)
+    c = np.einsum("...i,...i", d1, w)
+    f = np.einsum("...i,...i", d2, w)
+    denom = a * e - b * b
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.where(denom > 1e-18 * a * e, np.clip((b * f - c * e) / denom, 0.0, 1.0), 0.0)
+        t = (b * s + f) / e
+        t_clamped = np.clip(t, 0.0, 1.0)
+        s = np.where(t != t_clamped, np.clip((b * t_clamped - c) / a, 0.0, 1.0), s)
+    diff = p0 + s[..., None] * d1 - (q0 + t_clamped[..., None] * d2)
+    return np.linalg.norm(diff, axis=-1)
+
+
+def static_band_forces(robot: "Robot", poses: NDArray, directions: NDArray, joints: NDArray) -> NDArray[np.float64]:
+    """Band tensions (N, (..., 6)) that hold the platform still under gravity.
+
+    Solves Σ f_i·[u_i; (R·p_i) × u_i] = [m·g; (R·c) × m·g] with u_i the band directions
+    (departure point → ball joint, base frame); NaN where the bands cannot balance gravity.
+    """
+    from .rotation import matrix_from_angles
+
+    R = matrix_from_angles(poses[..., 3:])
+    arms = joints - poses[..., None, :3]
+    A = np.concatenate([directions, np.cross(arms, directions)], axis=-1)   # (..., 6 bands, 6)
+    weight = robot.mass * robot.gravity
+    com = np.einsum("...ij,j->...i", R, robot.centre_of_mass)
+    wrench = np.concatenate([np.broadcast_to(weight, com.shape), np.cross(com, weight)], axis=-1)
+    At = np.swapaxes(A, -1, -2)
+    finite = np.all(np.isfinite(At), axis=(-2, -1))
+    safe = np.where(finite[..., None, None], At, np.eye(6))
+    try:
+        forces = np.linalg.solve(safe, wrench[..., None])[..., 0]
+    except np.linalg.LinAlgError:
+        forces = np.einsum("...ij,...j->...i", np.linalg.pinv(safe), wrench)
+    forces[~finite] = np.nan
+    return forces
+
+
+def check(robot: "Robot", poses: ArrayLike) -> CheckResult:
+    """Check poses against every constraint of the robot file.
+
+    Parameters
+    ----------
+    robot : Robot
+    poses : array-like, shape (..., 6)
+        [x, y, z, a, b, c] in m and rad.
+
+    Returns
+    -------
+    CheckResult
+        ``ok`` is a plain bool for a single pose.
+    """
+    from .model import conditioning_of
+    from .rotation import matrix_from_angles
+
+    poses = as_batch(poses, "poses", unit="m and rad")
+    _, _, aux = robot._evaluate(poses, kernels.LEVEL_FULL)
+    K = kernels
+    geometry = ~np.isfinite(aux[..., K.AUX_FREE_LENGTH])
+    free = aux[..., K.AUX_FREE_LENGTH]
+    hinge = aux[..., K.AUX_HINGE_ANGLE]
+    drum = aux[..., K.AUX_DRUM_ANGLE]
+    T = aux[..., K.AUX_DEPARTURE:K.AUX_DEPARTURE + 3]
+    u = aux[..., K.AUX_DIRECTION:K.AUX_DIRECTION + 3]
+    joint = aux[..., K.AUX_JOINT:K.AUX_JOINT + 3]
+
+    R = matrix_from_angles(poses[..., 3:])
+    ball = np.einsum("...ij,kj->...ki", R, robot.ball_axes)
+    cone = np.arccos(np.clip(-np.einsum("...i,...i", u, ball), -1.0, 1.0))
+
+    gaps = segment_distances(T[..., PAIRS[:, 0], :], joint[..., PAIRS[:, 0], :],
+                             T[..., PAIRS[:, 1], :], joint[..., PAIRS[:, 1], :])
+    gaps = np.where(np.isnan(gaps), np.inf, gaps)
+    closest = np.argmin(gaps, axis=-1)
+    clearance = np.take_along_axis(gaps, closest[..., None], axis=-1)[..., 0]
+
+    arms = joint - poses[..., None, :3]
+    J = np.concatenate([u, np.cross(arms, u)], axis=-1)
+    cond = conditioning_of(J, robot.characteristic_length).condition_number
+    forces = static_band_forces(robot, poses, u, joint)
+
+    with np.errstate(invalid="ignore"):
+        violations = {
+            "geometry": geometry,
+            "band_exhausted": ~geometry & (drum < 0.0),
+            "free_length": ~geometry & ((free < robot.free_length_limits[:, 0]) | (free > robot.free_length_limits[:, 1])),
+            "hinge_range": ~geometry & ((hinge < robot.hinge_range[0]) | (hinge > robot.hinge_range[1])),
+            "ball_cone": ~geometry & (cone > robot.ball_cone_half_angle),
+            "band_clearance": clearance < robot.band_clearance,
+            "conditioning": ~np.all(geometry, axis=-1) & ~(cond <= robot.condition_max),
+            "band_force": ~geometry & ~((forces >= robot.force_limits[:, 0]) & (forces <= robot.force_limits[:, 1])),
+        }
+    bad = np.zeros(poses.shape[:-1], dtype=bool)
+    for name, flags in violations.items():
+        bad |= flags if flags.shape == bad.shape else np.any(flags, axis=-1)
+    values = {"free_length": free, "hinge_angle": hinge, "cone_angle": cone, "drum_angle": drum,
+              "clearance": clearance, "closest_pair": PAIRS[closest], "condition_number": cond,
+              "band_force": forces}
+    ok = bool(~bad) if bad.shape == () else ~bad
+    return CheckResult(ok, violations, values, robot)
