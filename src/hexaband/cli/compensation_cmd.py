@@ -1,0 +1,51 @@
+"""`hexaband compensation`: how far the ideal and winding models are from the full band model."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+import typer
+from rich.table import Table
+
+from ..analysis import compare_levels
+from ..robot import sample_poses
+from .common import JsonOption, RobotOption, console, print_json, robot_from_option
+
+
+def register(app: typer.Typer) -> None:
+    app.command()(compensation)
+
+
+def compensation(samples: Annotated[int, typer.Option(help="Random reachable poses to compare at.")] = 2000,
+                 seed: Annotated[int, typer.Option(help="Seed of the pose sampler.")] = 0,
+                 position_range: Annotated[float, typer.Option(help="Half-width of the sampled box, mm.")] = 200.0,
+                 angle_range: Annotated[float, typer.Option(help="Half-width of the sampled angles, deg.")] = 45.0,
+                 robot_file: RobotOption = None, json: JsonOption = False) -> None:
+    """Compare the ideal and winding transmission models with the full model across the workspace.
+
+    Band error: motor length difference. Pose error: where the real (full-model) robot goes when its
+    motors follow the simpler model's lengths.
+    """
+    import numpy as np
+
+    robot = robot_from_option(robot_file)
+    poses = sample_poses(robot, samples, seed=seed, position_range=position_range / 1e3,
+                         angle_range=float(np.radians(angle_range)))
+    rows = compare_levels(robot, poses)
+    data = {"samples": samples, "seed": seed, "levels": [{
+        "level": c.level, "band_error_max_mm": c.band_error_max * 1e3, "band_error_rms_mm": c.band_error_rms * 1e3,
+        "position_error_max_mm": c.position_error_max * 1e3, "position_error_rms_mm": c.position_error_rms * 1e3,
+        "orientation_error_max_deg": float(np.degrees(c.orientation_error_max)), "unsolved": c.unsolved}
+        for c in rows]}
+    if json:
+        print_json(data)
+        return
+    table = Table("level vs full", "band max mm", "band rms mm", "position max mm", "position rms mm",
+                  "orientation max deg")
+    for row in data["levels"]:
+        table.add_row(row["level"], f"{row['band_error_max_mm']:.4f}", f"{row['band_error_rms_mm']:.4f}",
+                      f"{row['position_error_max_mm']:.4f}", f"{row['position_error_rms_mm']:.4f}",
+                      f"{row['orientation_error_max_deg']:.4f}")
+    console.print(f"{samples} reachable poses within ±{position_range:g} mm, ±{angle_range:g} deg of home "
+                  f"(seed {seed})")
+    console.print(table)
