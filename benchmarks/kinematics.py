@@ -16,7 +16,9 @@ What is measured (every numba kernel is compiled and warmed up before any timing
               speed-ups of the package over them.
 ``controller_cycle_budget``  fraction of a 1 ms cycle one single-pose call costs.
 
-Throughputs report the best, the median and the worst of several repeats (poses/s: best = highest).
+Throughputs report the best, the median and the worst of several timed repeats (poses/s: best =
+highest), each after one untimed run of the same call so that first-touch page faults of the output
+arrays are not counted.
 Correctness is checked in the same run; ``agrees`` is true only if every check passes.
 """
 
@@ -35,7 +37,7 @@ import numpy as np
 
 import hexaband
 from hexaband.robot import kernels, load_robot, robot_from_dict, sample_poses
-from hexaband.robot.model import default_robot_path
+from hexaband.robot.model import FORWARD_TOLERANCE, default_robot_path
 from hexaband.robot.rotation import rate_map
 
 SEED = 20240601
@@ -49,16 +51,24 @@ N_BASE_FK = 200             # naive Python Newton FK
 REPEATS = 5
 CYCLE_S = 1e-3              # 1 kHz controller cycle
 AGREE_IK_M = 1e-12          # naive listing vs robot.inverse, m
-AGREE_FK_POSE = 1e-9        # FK pose errors, m and rad
+# FK stops at max |Δl| <= 1e-10 m; pose errors (m, rad) are that divided by the smallest singular value,
+# so allow 1e-8 and check the length residual separately against FORWARD_TOLERANCE.
+AGREE_FK_POSE = 1e-8
 PERTURB_M, PERTURB_RAD = 1e-3, 1e-3
 
 
 # ----- timing helpers ---------------------------------------------------------------------------
 
 def repeat(fn, repeats=REPEATS):
-    """Run fn() ``repeats`` times; return (list of wall times in s, last result)."""
-    times, result = [], None
+    """One untimed run (first touch of the output memory), then ``repeats`` timed runs.
+
+    The previous result is released before each run, so every run can reuse the same memory
+    instead of faulting in a fresh output array while the old one is still alive.
+    Returns (list of wall times in s, last result).
+    """
+    times, result = [], fn()
     for _ in range(repeats):
+        result = None
         t0 = time.perf_counter()
         result = fn()
         times.append(time.perf_counter() - t0)
@@ -260,10 +270,10 @@ def planar_copy():
 
 
 def trajectory(robot, n):
-    """A smooth 1 kHz path around home: ~0.9 m/s and ~1 mrad/ms peak, so steps are ~1 mm / ~1 mrad."""
+    """A smooth 1 kHz path around home: ~0.9 m/s and ~1 rad/s peak, so steps are ~1 mm / ~1 mrad."""
     t = np.arange(n) * CYCLE_S
-    amp = np.array([0.10, 0.08, 0.05, 0.30, 0.20, 0.20])
-    freq = np.array([1.5, 1.1, 1.3, 0.55, 0.6, 0.7])
+    amp = np.array([0.05, 0.04, 0.03, 0.10, 0.08, 0.08])
+    freq = np.array([3.0, 2.3, 2.9, 1.6, 1.9, 2.1])
     phase = np.array([0.0, 0.5, 1.0, 1.5, 2.0, 2.5])
     return robot.home_pose + amp * np.sin(2 * np.pi * freq * t[:, None] + phase)
 
@@ -332,9 +342,13 @@ def main():
              ("robot.forward", "warm_start", lambda: robot.forward(fk_lengths, guess=fk_guess), fk_lengths),
              ('transmission("full").forward', "home_guess", lambda: full.forward(fk_motor), fk_motor),
              ('transmission("full").forward', "warm_start", lambda: full.forward(fk_motor, guess=fk_guess), fk_motor)]
-    for name, start, fn, _ in cases:
+    for name, start, fn, targets in cases:
         times, res = repeat(fn)
         entry = throughput(times, N_FK)
+        model = robot.inverse if name == "robot.forward" else full.motor_lengths
+        residual = float(np.abs(model(res.pose[res.converged]) - targets[res.converged]).max())
+        entry["max_length_residual_m"] = residual
+        checks[f"fk {name} {start}: length residual <= FORWARD_TOLERANCE"] = residual <= FORWARD_TOLERANCE
         entry["mean_iterations"] = float(res.iterations.mean())
         entry["max_iterations"] = int(res.iterations.max())
         entry["converged_fraction"] = float(res.converged.mean())
@@ -441,7 +455,6 @@ def main():
     def run_naive_fk():
         return [naive_forward(fk_base_lengths[k], home, B, P) for k in range(N_BASE_FK)]
 
-    run_naive_fk()  # first-call overheads of numpy's linalg/cross paths
     times, naive = repeat(run_naive_fk, repeats=3)
     naive_pose = np.array([r[0] for r in naive])
     naive_conv = np.array([r[2] for r in naive])
@@ -495,7 +508,8 @@ def main():
         "baseline": baseline,
         "controller_cycle_budget": cycle,
         "machine": machine_info(),
-        "settings": {"repeats": REPEATS, "baseline_repeats": 3, "seed": SEED, "timer": "time.perf_counter",
+        "settings": {"repeats": REPEATS, "baseline_repeats": 3,
+                     "untimed_runs_before_repeats": 1, "seed": SEED, "timer": "time.perf_counter",
                      "setup_s": setup_s, "warmup_s": warmup_s,
                      "summary": "poses_per_s best = fastest repeat, worst = slowest repeat"},
     }

@@ -325,7 +325,8 @@ def forward_kernel(targets, guesses, g, level, length_scale, tol, max_iter, pivo
     The step solves J·[δt; δφ] = −e with the angular columns scaled by ``length_scale`` (m), applies
     δφ as a rotation R ← exp([δφ]×)·R, and halves it until the residual norm falls (at most 10 times).
     A pivot ratio below ``pivot_min`` is a singular configuration: the item stops unconverged.
-    Unconverged items get NaN poses; iterations and the final max |e| (m) are reported for all.
+    Once max |e| ≤ tol one polishing step follows. Unconverged items get NaN poses; iterations and
+    the final max |e| (m) are reported for all.
     """
     R = np.empty((3, 3))
     dR = np.empty((3, 3))
@@ -348,13 +349,18 @@ def forward_kernel(targets, guesses, g, level, length_scale, tol, max_iter, pivo
             norm += e[i] * e[i]
             worst = max(worst, abs(e[i]))
         ok = False
+        polished = False
         it = 0
         while True:
             if not math.isfinite(norm):
                 break
             if worst <= tol:
                 ok = True
-                break
+                # One more Newton step once converged: quadratic convergence takes the pose error from
+                # ~cond·tol down to rounding, at the cost of one iteration.
+                if polished or worst < 1e-14:
+                    break
+                polished = True
             if it >= max_iter:
                 break
             for i in range(6):
@@ -380,7 +386,7 @@ def forward_kernel(targets, guesses, g, level, length_scale, tol, max_iter, pivo
                     break
                 alpha *= 0.5
             if not accepted:
-                break
+                break  # converged items keep ok; others stop unconverged
             pose[:] = trial
             norm = 0.0
             worst = 0.0
