@@ -36,7 +36,7 @@ def elementary(a: float, b: float, c: float) -> np.ndarray:
 angle = st.floats(-2 * math.pi, 2 * math.pi, allow_nan=False)
 
 
-@settings(max_examples=200, derandomize=True, deadline=None)
+@settings(max_examples=200, derandomize=True, deadline=None, database=None)
 @given(angle, angle, angle)
 def test_matrix_matches_listing_terms(a, b, c):
     R = matrix_from_angles([a, b, c])
@@ -63,7 +63,7 @@ def test_matrix_is_active_rotation_about_named_axes():
     assert_allclose(matrix_from_angles([0, 0, HALF_PI]) @ [0, 1, 0], [0, 0, 1], atol=1e-15)
 
 
-@settings(max_examples=200, derandomize=True, deadline=None)
+@settings(max_examples=200, derandomize=True, deadline=None, database=None)
 @given(st.floats(-math.pi, math.pi - 1e-9), st.floats(-HALF_PI + 1e-6, HALF_PI - 1e-6),
        st.floats(-math.pi, math.pi - 1e-9))
 def test_angles_round_trip_principal(a, b, c):

@@ -28,7 +28,7 @@ from pydantic import (
 
 from ..errors import ConfigError
 
-__all__ = ["BandConfig", "PlatformConfig", "LimitsConfig", "RobotConfig", "load_config", "parse_config"]
+__all__ = ["BandConfig", "PlatformConfig", "LimitsConfig", "ControllerConfig", "RobotConfig", "load_config", "parse_config"]
 
 Vector3 = tuple[FiniteFloat, FiniteFloat, FiniteFloat]
 
@@ -87,6 +87,23 @@ class BandConfig(_Strict):
     belt_ratio: PositiveFloat = Field(description="motor revolutions per drum revolution")
     counts_per_rev: PositiveInt = Field(description="encoder counts per motor revolution")
     direction: Literal[1, -1] = Field(1, description="+1: counts increase as the band pays out; -1: the reverse")
+    # Drive and band dynamics (digital twin).
+    rotor_inertia: PositiveFloat = Field(3.0e-5, description="kg·m² at the motor shaft: rotor and motor pulley")
+    drum_inertia: PositiveFloat = Field(8.0e-5, description="kg·m² at the drum shaft: drum, pulley, wound band")
+    viscous_friction: Annotated[float, Field(ge=0.0)] = Field(
+        2.0e-5, description="N·m·s/rad at the motor shaft")
+    coulomb_friction: Annotated[float, Field(ge=0.0)] = Field(0.005, description="N·m at the motor shaft")
+    torque_limit: PositiveFloat = Field(1.3, description="N·m: peak motor torque")
+    band_damping: Annotated[float, Field(ge=0.0)] = Field(30.0, description="N·s/m: axial damping of the free band")
+    # Servo loop gains in motor-length units (m of band at the nominal radius); None: derived, see sim.servo.
+    position_gain: PositiveFloat | None = Field(None, description="1/s: velocity command per position error")
+    velocity_gain: PositiveFloat | None = Field(None, description="N·m per m/s: torque per velocity error")
+    velocity_integrator: Annotated[float, Field(ge=0.0)] | None = Field(
+        None, description="Hz: corner of the velocity loop's PI")
+    acceleration_feedforward: Annotated[float, Field(ge=0.0)] | None = Field(
+        None, description="N·m per m/s²: torque per commanded acceleration")
+    critical_position_error: PositiveFloat = Field(
+        0.002, description="m: |PE| above this is a critical position error fault (CERRV)")
 
     @model_validator(mode="after")
     def _lengths_fit(self) -> "BandConfig":
@@ -129,6 +146,29 @@ class LimitsConfig(_Strict):
         None, description="m: scales the Jacobian's angular columns; default: the platform joints' mean radius")
 
 
+class ControllerConfig(_Strict):
+    """Timing and sensors of the controller and its digital twin."""
+
+    cycle_time: Annotated[float, Field(gt=0.0, le=0.1)] = Field(0.001, description="s: controller cycle (CTIME)")
+    servo_rate: Annotated[float, Field(ge=1000.0, le=100000.0)] = Field(
+        20000.0, description="Hz: servo loop rate; a whole number of servo ticks per cycle")
+    accelerometer: Vector3 = Field((0.0, 0.0, 0.0), description="m, platform frame: accelerometer position")
+    velocity_filter: PositiveFloat = Field(
+        2000.0, description="Hz: bandwidth of the tracking observer that estimates FVEL from the encoder")
+
+    model_feedforward: bool = Field(
+        True, description="add inverse-dynamics torque feed-forward through the bands to each servo "
+        "(hexaband's choice; off: per-axis acceleration feed-forward only)")
+
+    @model_validator(mode="after")
+    def _whole_ticks(self) -> "ControllerConfig":
+        ticks = self.cycle_time * self.servo_rate
+        if abs(ticks - round(ticks)) > 1e-9 or round(ticks) < 1:
+            raise ValueError(f"cycle_time {self.cycle_time} s × servo_rate {self.servo_rate} Hz = {ticks:g} servo "
+                             "ticks per cycle; it must be a whole number ≥ 1")
+        return self
+
+
 class RobotConfig(_Strict):
     """A whole robot file."""
 
@@ -139,6 +179,7 @@ class RobotConfig(_Strict):
         description="[x, y, z, a, b, c] in m and rad, R = Rz(a)·Ry(b)·Rx(c): pose at start and after homing")
     platform: PlatformConfig
     limits: LimitsConfig
+    controller: ControllerConfig = Field(default_factory=ControllerConfig)
     band_defaults: dict[str, Any] = Field(default_factory=dict, description="values shared by all [[bands]]")
     bands: Annotated[list[BandConfig], Field(min_length=6, max_length=6)] = Field(
         description="exactly six bands, band 1 first")
@@ -172,6 +213,18 @@ def _path(loc: tuple[Any, ...]) -> str:
     return out
 
 
+def _allowed_keys(parent: tuple[Any, ...]) -> list[str]:
+    """Field names of the table at ``parent`` (a pydantic error location without its last part)."""
+    sections = {"platform": PlatformConfig, "limits": LimitsConfig, "controller": ControllerConfig}
+    if not parent:
+        model: type[BaseModel] = RobotConfig
+    elif parent[0] == "bands":
+        model = BandConfig
+    else:
+        model = sections.get(str(parent[0]), RobotConfig)
+    return sorted(model.model_fields)
+
+
 def parse_config(raw: dict[str, Any], source: str | None = None) -> RobotConfig:
     """Validate a robot file already read into a dict.
 
@@ -195,19 +248,19 @@ def parse_config(raw: dict[str, Any], source: str | None = None) -> RobotConfig:
     for key in defaults:
         if key not in _BAND_FIELDS:
             problems.append((f"band_defaults.{key}", f"unknown key; allowed: {', '.join(sorted(_BAND_FIELDS))}"))
-    if problems:
-        raise ConfigError(problems, source)
+    # Unknown defaults are reported once, here, and left out of the bands so the rest still validates.
+    defaults = {k: v for k, v in defaults.items() if k in _BAND_FIELDS}
     bands = raw.get("bands")
     if isinstance(bands, list):
         raw["bands"] = [{**defaults, **b} if isinstance(b, dict) else b for b in bands]
     try:
-        return RobotConfig.model_validate(raw)
+        config = RobotConfig.model_validate(raw)
     except ValidationError as exc:
         for err in exc.errors():
             loc = tuple(err["loc"])
             message = err["msg"].removeprefix("Value error, ")
             if err["type"] == "extra_forbidden":
-                message = "unknown key"
+                message = f"unknown key; allowed: {', '.join(_allowed_keys(loc[:-1]))}"
             elif "input" in err and not isinstance(err["input"], dict):
                 message += f" (got {err['input']!r})"
             if len(loc) >= 3 and loc[0] == "bands" and isinstance(bands, list) and isinstance(loc[1], int):
@@ -216,6 +269,9 @@ def parse_config(raw: dict[str, Any], source: str | None = None) -> RobotConfig:
                     message += " [value from band_defaults]"
             problems.append((_path(loc), message))
         raise ConfigError(problems, source) from None
+    if problems:
+        raise ConfigError(problems, source)
+    return config
 
 
 def load_config(path: str | Path) -> RobotConfig:

@@ -128,18 +128,14 @@ def wound_angle(length, r0, t):
 
 
 @njit(cache=True)
-def band_eval(pose, R, g, i, level, grad, aux):
-    """Motor length of band i (m) at a pose, its gradient d/d[v, ω] into grad (6,), details into aux.
+def _seat_plane(p, g, i, aux):
+    """Drum-plane coordinates of joint p (base frame) for band i: (along hinge, across, unit e).
 
-    Returns NaN (and NaN details) where the geometry is degenerate: the joint on the hinge axis,
-    inside the drum, or a band so short that the winding has no real solution.
+    The seat swivels about its hinge axis until the drum plane holds p; the swivel (hinge angle,
+    rad from the reference direction) goes into aux.
     """
-    base, plat, hinge, sref, drum_c, r0s, thick, total, r_nom_all, m_ref = g
-    p = aux[AUX_JOINT:AUX_JOINT + 3]
-    _joint_in_base(pose, R, plat, i, p)
-    d0 = p[0] - base[i, 0]
-    d1 = p[1] - base[i, 1]
-    d2 = p[2] - base[i, 2]
+    base, hinge, sref = g[0], g[2], g[3]
+    d0, d1, d2 = p[0] - base[i, 0], p[1] - base[i, 1], p[2] - base[i, 2]
     h0, h1, h2 = hinge[i, 0], hinge[i, 1], hinge[i, 2]
     along = d0 * h0 + d1 * h1 + d2 * h2
     w0, w1, w2 = d0 - along * h0, d1 - along * h1, d2 - along * h2
@@ -147,13 +143,72 @@ def band_eval(pose, R, g, i, level, grad, aux):
     e00, e01, e02 = sref[i, 0], sref[i, 1], sref[i, 2]
     n0, n1, n2 = h1 * e02 - h2 * e01, h2 * e00 - h0 * e02, h0 * e01 - h1 * e00
     aux[AUX_HINGE_ANGLE] = math.atan2(w0 * n0 + w1 * n1 + w2 * n2, w0 * e00 + w1 * e01 + w2 * e02)
-    r0, t, L, r_nom, M = r0s[i], thick[i], total[i], r_nom_all[i], m_ref[i]
-    u = aux[AUX_DIRECTION:AUX_DIRECTION + 3]
+    if rho < 1e-12:
+        return along, rho, math.nan, math.nan, math.nan
+    return along, rho, w0 / rho, w1 / rho, w2 / rho
+
+
+@njit(cache=True)
+def drum_departure(p, g, i, theta, aux):
+    """Band i wound to drum angle θ (rad) and running to joint p (m, base frame): the full model.
+
+    Fills the hinge and wrap angles, free length, paid-out length, drum angle, radius, departure
+    point and band direction into aux, and returns the band's stretch (m)
+    G = ℓ(θ) + r·φ_T + l_f − total_length: zero when the band is just taut, positive when stretched.
+    NaN where the joint lies on the hinge axis or inside the drum. dG/dθ = r + t·φ_T/2π.
+    """
+    base, hinge, drum_c, r0, t, L = g[0], g[2], g[4], g[5][i], g[6][i], g[7][i]
+    along, rho, ex, ey, ez = _seat_plane(p, g, i, aux)
+    radius = r0 + t * theta / TWO_PI
+    qu = along - drum_c[i, 0]
+    qv = rho - drum_c[i, 1]
+    D = math.hypot(qu, qv)
+    if not (radius < D and radius > 0.0 and rho >= 1e-12):
+        return math.nan
+    phi = math.atan2(qv, qu) - math.acos(radius / D)
+    free = math.sqrt(D * D - radius * radius)
+    cu = drum_c[i, 0] + radius * math.cos(phi)
+    cv = drum_c[i, 1] + radius * math.sin(phi)
     T = aux[AUX_DEPARTURE:AUX_DEPARTURE + 3]
+    T[0] = base[i, 0] + cu * hinge[i, 0] + cv * ex
+    T[1] = base[i, 1] + cu * hinge[i, 1] + cv * ey
+    T[2] = base[i, 2] + cu * hinge[i, 2] + cv * ez
+    u = aux[AUX_DIRECTION:AUX_DIRECTION + 3]
+    u[0], u[1], u[2] = (p[0] - T[0]) / free, (p[1] - T[1]) / free, (p[2] - T[2]) / free
+    aux[AUX_WRAP_ANGLE] = phi
+    aux[AUX_FREE_LENGTH] = free
+    aux[AUX_PAID_OUT] = free + radius * phi
+    aux[AUX_DRUM_ANGLE] = theta
+    aux[AUX_RADIUS] = radius
+    return wound_length(theta, r0, t) + radius * phi + free - L
+
+
+@njit(cache=True)
+def _invalid(grad, aux):
+    for k in range(AUX_SIZE):
+        aux[k] = math.nan
+    for k in range(6):
+        grad[k] = math.nan
+    return math.nan
+
+
+@njit(cache=True)
+def band_eval(pose, R, g, i, level, grad, aux):
+    """Motor length of band i (m) at a pose, its gradient d/d[v, ω] into grad (6,), details into aux.
+
+    Returns NaN (and NaN details) where the geometry is degenerate: the joint on the hinge axis,
+    inside the drum, or a band so short that the winding has no real solution.
+    """
+    base, plat, r0, t, L, r_nom, M = g[0], g[1], g[5][i], g[6][i], g[7][i], g[8][i], g[9][i]
+    p = aux[AUX_JOINT:AUX_JOINT + 3]
+    _joint_in_base(pose, R, plat, i, p)
+    d0, d1, d2 = p[0] - base[i, 0], p[1] - base[i, 1], p[2] - base[i, 2]
     dist = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
     if level != LEVEL_FULL:
+        _seat_plane(p, g, i, aux)
+        u = aux[AUX_DIRECTION:AUX_DIRECTION + 3]
         u[0], u[1], u[2] = d0 / dist, d1 / dist, d2 / dist
-        T[0], T[1], T[2] = base[i, 0], base[i, 1], base[i, 2]
+        aux[AUX_DEPARTURE], aux[AUX_DEPARTURE + 1], aux[AUX_DEPARTURE + 2] = base[i, 0], base[i, 1], base[i, 2]
         aux[AUX_WRAP_ANGLE] = 0.0
         aux[AUX_FREE_LENGTH] = dist
         aux[AUX_PAID_OUT] = dist
@@ -163,68 +218,29 @@ def band_eval(pose, R, g, i, level, grad, aux):
         else:
             wound = L - dist
             if r0 * r0 + t * wound / math.pi < 0.0:
-                theta = math.nan
-            else:
-                theta = wound_angle(wound, r0, t)
+                return _invalid(grad, aux)
+            theta = wound_angle(wound, r0, t)
             radius = r0 + t * theta / TWO_PI
         aux[AUX_DRUM_ANGLE] = theta
         aux[AUX_RADIUS] = radius
         _twist_row(R, plat, i, u, r_nom / radius, grad)
         return M - r_nom * theta
-    # Full model, in the drum plane: coordinates (along hinge, across towards the joint).
-    if rho < 1e-12:
-        for k in range(AUX_SIZE):
-            aux[k] = math.nan
-        for k in range(6):
-            grad[k] = math.nan
-        return math.nan
-    ex, ey, ez = w0 / rho, w1 / rho, w2 / rho
-    qu = along - drum_c[i, 0]
-    qv = rho - drum_c[i, 1]
-    D = math.hypot(qu, qv)
-    alpha = math.atan2(qv, qu)
-    # Start from the winding model, then Newton on G(θ) = ℓ(θ) + r·φ_T(r) + l_f(r) − L.
+    # Full model: Newton on the stretch G(θ) = 0 from the winding model's drum angle.
     theta = wound_angle(max(L - dist, 0.0), r0, t)
-    radius = r0
-    phi = 0.0
-    free = 0.0
-    ok = False
     for _ in range(30):
-        radius = r0 + t * theta / TWO_PI
-        if radius >= D or radius <= 0.0:
-            break
-        phi = alpha - math.acos(radius / D)
-        free = math.sqrt(D * D - radius * radius)
-        G = wound_length(theta, r0, t) + radius * phi + free - L
-        dG = radius + t * phi / TWO_PI
-        step = G / dG
+        stretch = drum_departure(p, g, i, theta, aux)
+        if not math.isfinite(stretch):
+            return _invalid(grad, aux)
+        slope = aux[AUX_RADIUS] + t * aux[AUX_WRAP_ANGLE] / TWO_PI
+        step = stretch / slope
         theta -= step
-        if abs(step) * radius < 1e-15:
-            radius = r0 + t * theta / TWO_PI
-            if radius < D:
-                phi = alpha - math.acos(radius / D)
-                free = math.sqrt(D * D - radius * radius)
-                ok = True
+        if abs(step) * aux[AUX_RADIUS] < 1e-15:
             break
-    if not ok:
-        for k in range(AUX_SIZE):
-            aux[k] = math.nan
-        for k in range(6):
-            grad[k] = math.nan
-        return math.nan
-    cu = drum_c[i, 0] + radius * math.cos(phi)
-    cv = drum_c[i, 1] + radius * math.sin(phi)
-    T[0] = base[i, 0] + cu * h0 + cv * ex
-    T[1] = base[i, 1] + cu * h1 + cv * ey
-    T[2] = base[i, 2] + cu * h2 + cv * ez
-    u[0], u[1], u[2] = (p[0] - T[0]) / free, (p[1] - T[1]) / free, (p[2] - T[2]) / free
-    aux[AUX_WRAP_ANGLE] = phi
-    aux[AUX_FREE_LENGTH] = free
-    aux[AUX_PAID_OUT] = free + radius * phi
-    aux[AUX_DRUM_ANGLE] = theta
-    aux[AUX_RADIUS] = radius
+    if not math.isfinite(drum_departure(p, g, i, theta, aux)):
+        return _invalid(grad, aux)
     # dθ/dp = −u/G'(θ), and the r-derivatives of r·φ_T and l_f cancel: see the README's derivation.
-    _twist_row(R, plat, i, u, r_nom / (radius + t * phi / TWO_PI), grad)
+    slope = aux[AUX_RADIUS] + t * aux[AUX_WRAP_ANGLE] / TWO_PI
+    _twist_row(R, plat, i, aux[AUX_DIRECTION:AUX_DIRECTION + 3], r_nom / slope, grad)
     return M - r_nom * theta
 
 

@@ -162,11 +162,13 @@ class Robot:
                 if np.linalg.norm(h) < 1e-9:
                     h = np.cross(band_home[i], [1.0, 0.0, 0.0])
                 h = _unit(h)
-            e0 = np.array(b.swivel_reference) if b.swivel_reference is not None else band_home[i]
-            e0 = e0 - (e0 @ h) * h
-            if np.linalg.norm(e0) < 1e-9:
-                problems.append((f"bands[{i}].swivel_reference", f"{e0.tolist()} is parallel to the hinge axis "
-                                 f"{h.tolist()}; it must have a component perpendicular to it"))
+            given = np.array(b.swivel_reference) if b.swivel_reference is not None else band_home[i]
+            e0 = given - (given @ h) * h
+            if np.linalg.norm(e0) < 1e-9 * np.linalg.norm(given):
+                what = "bands[{}].swivel_reference".format(i) if b.swivel_reference is not None else \
+                    f"bands[{i}] (band direction at home, the default swivel_reference)"
+                problems.append((what, f"{given.tolist()} is parallel to the hinge axis {h.tolist()}; "
+                                 "it must have a component perpendicular to it"))
                 e0 = np.cross(h, [1.0, 0.0, 0.0]) if abs(h[0]) < 0.9 else np.cross(h, [0.0, 1.0, 0.0])
             hinge.append(h)
             sref.append(_unit(e0))
@@ -188,7 +190,7 @@ class Robot:
         # Motor length = point-to-point length at home: one map from drum angle to motor length for all levels.
         self.motor_reference = self.inverse(self.home_pose) + self.nominal_radius * at_home.drum_angle
         if not np.all(np.isfinite(home_radius)):
-            raise ConfigError([("home_pose", f"{list(self.home_pose)}: a platform joint lies on its hinge axis or "
+            raise ConfigError([("home_pose", f"{self.home_pose.tolist()}: a platform joint lies on its hinge axis or "
                                 "inside its drum; the band geometry has no solution there")], source)
 
     # ----- geometry tuple for the kernels -------------------------------------------------------
@@ -362,6 +364,6 @@ def robot_from_dict(raw: dict, source: str | None = None) -> Robot:
 def _reachable_home(robot: Robot) -> Robot:
     verdict = robot.check(robot.home_pose)
     if not verdict.ok:
-        raise ConfigError([("home_pose", f"{list(robot.home_pose)} is not reachable: "
+        raise ConfigError([("home_pose", f"{robot.home_pose.tolist()} is not reachable: "
                             + "; ".join(verdict.reasons()))], robot.source)
     return robot

@@ -63,4 +63,4 @@ def sample_poses(robot: "Robot", n: int, seed: int = 0, position_range: float = 
     if count < n:
         raise InputError(f"sample_poses: only {count} of {n} reachable poses found in a box of ±{position_range} m, "
                          f"±{angle_range} rad around home; use a smaller box")
-    return np.concatenate(found)[:n]
+    return np.concatenate(found)[:n] if found else np.zeros((0, 6))

@@ -14,7 +14,9 @@ Three model levels share one contract (the ``Transmission`` methods):
 
 Every level ends in the same linear motor coordinate, the *motor length* m (m):
 ``m = motor_reference − nominal_radius·θ``, θ the drum angle wound up to the reference point, with
-``motor_reference`` set so that m equals the point-to-point length at the home pose. It is the band
+``motor_reference`` set so that m equals the point-to-point length at the home pose under the full
+model (and so under the ideal one; the winding model, which lacks the departure geometry, is about
+1 µm off there on the packaged robot). It is the band
 length the motor axis shows in user units (the paper's RPOS), and counts follow from it:
 ``counts = direction·(m − zero_offset)·belt_ratio·counts_per_rev / (2π·nominal_radius)``.
 """

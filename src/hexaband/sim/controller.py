@@ -1,0 +1,532 @@
+"""SimController: the digital twin behind the Controller API (``hexaband.connect("sim")``).
+
+It owns the engine's arrays, plans PTP motion with ruckig, plugs CONNECT formulas into axes, injects
+faults and records data; simulated time runs as fast as it can unless ``realtime`` is set.
+"""
+
+from __future__ import annotations
+
+import time as wallclock
+from typing import Callable, Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from ruckig import InputParameter, Result, Ruckig, Synchronization, Trajectory
+
+from ..control.state import ControllerState, Fault
+from ..errors import HexabandError, InputError, UnreachablePoseError
+from ..robot import Robot
+from ..robot.arrays import as_batch
+from ..robot.reachability import static_band_forces
+from . import bits as B
+from . import engine as E
+from .params import drive_parameters
+from .plant import BODY_POS, initial_body
+from .recording import Recording, resolve_channels
+
+__all__ = ["SimController", "ControllerError"]
+
+FAULT_KINDS = {"drive": E.INJECT_DRIVE, "encoder": E.INJECT_ENCODER, "left_limit": E.INJECT_LEFT_SWITCH,
+               "right_limit": E.INJECT_RIGHT_SWITCH}
+# Default profiles of the pose axes, user units: mm for X Y Z, degrees for A B C.
+TRANSLATION_PROFILE = {"VEL": 100.0, "ACC": 1000.0, "DEC": 1000.0, "JERK": 20000.0, "KDEC": 3000.0}
+ROTATION_PROFILE = {"VEL": 20.0, "ACC": 200.0, "DEC": 200.0, "JERK": 4000.0, "KDEC": 600.0}
+CHUNK_CYCLES = 100
+
+
+class ControllerError(HexabandError):
+    """A command the controller refuses, with the controller's error code (``?NNNN``)."""
+
+    def __init__(self, code: int, message: str):
+        self.code = code
+        super().__init__(f"?{code}: {message}")
+
+
+class SimController:
+    """The digital twin: a SPiiPlus-style controller driving a dynamic model of the robot.
+
+    Parameters
+    ----------
+    robot : Robot
+    realtime : bool
+        Pace simulated time to the wall clock.
+    servo_rate : float, optional
+        Hz; default the robot file's ``[controller] servo_rate``.
+    cycle_time : float, optional
+        s; default the robot file's ``[controller] cycle_time``.
+    """
+
+    def __init__(self, robot: Robot, realtime: bool = False, servo_rate: float | None = None,
+                 cycle_time: float | None = None):
+        self.robot = robot
+        self.realtime = realtime
+        cfg = robot.config.controller
+        self.cycle_time = float(cycle_time or cfg.cycle_time)
+        self.servo_rate = float(servo_rate or cfg.servo_rate)
+        ticks = self.cycle_time * self.servo_rate
+        if abs(ticks - round(ticks)) > 1e-9 or round(ticks) < 1:
+            raise InputError(f"cycle_time {self.cycle_time} s × servo_rate {self.servo_rate} Hz = {ticks:g} ticks; "
+                             "it must be a whole number ≥ 1")
+        self.drive = drive_parameters(robot)
+        self._formulas: dict[int, Callable[[NDArray[np.float64]], float]] = {}
+        self._recordings: list[Recording] = []
+        self._homed = False
+        self._last_feedback = robot.home_pose.copy()
+        self._build_arrays(int(round(ticks)))
+
+    # ----- set-up -------------------------------------------------------------------------------
+    def _build_arrays(self, ticks: int) -> None:
+        robot, drive = self.robot, self.drive
+        self.axr = np.zeros((8, E.AXR_SIZE))
+        self.axi = np.zeros((8, E.AXI_SIZE), dtype=np.int64)
+        self.axi[:, E.MOTOR] = -1
+        self.axi[:, E.FMASK] = -1   # every fault enabled
+        self.pose_axes = np.array(B.POSE_AXES, dtype=np.int64)
+        for k, a in enumerate(B.POSE_AXES):
+            profile = TRANSLATION_PROFILE if k < 3 else ROTATION_PROFILE
+            for name, value in profile.items():
+                self.axr[a, getattr(E, name)] = value
+        for a in (3, 7):
+            for name, value in TRANSLATION_PROFILE.items():
+                self.axr[a, getattr(E, name)] = value
+        home_user = self.user_from_pose(robot.home_pose)
+        self.axr[self.pose_axes, E.APOS] = home_user
+        self.tables = np.zeros((8, 3, 2))
+        self.mot = np.zeros((6, E.MOT_SIZE))
+        tx = robot.transmission("full")
+        state = tx.bands(robot.home_pose)
+        for i in range(6):
+            a = int(robot.axes[i])
+            self.axi[a, E.MOTOR] = i
+            self.axi[a, E.CONNECT_MODE] = E.CONNECT_TRANSMISSION
+            lo, hi = robot.free_length_limits[i] * 1e3
+            self.axr[a, E.SLLIMIT], self.axr[a, E.SRLIMIT] = lo, hi
+            # Limit switches sit 10 mm beyond the software limits (a setting of the twin).
+            self.axr[a, E.LEFT_SWITCH], self.axr[a, E.RIGHT_SWITCH] = lo - 10.0, hi + 10.0
+            self.axr[a, E.CERRV] = robot.config.bands[i].critical_position_error * 1e3
+            self.axr[a, E.TARGRAD] = 0.02
+        m = self.mot
+        m[:, E.KP], m[:, E.KV] = drive.position_gain, drive.velocity_gain
+        m[:, E.KI], m[:, E.KA] = drive.velocity_integrator, drive.acceleration_feedforward
+        m[:, E.TORQUE_LIMIT] = drive.torque_limit
+        m[:, E.MPC], m[:, E.ZERO], m[:, E.DIRECTION] = tx.metres_per_count, robot.zero_offset, robot.direction
+        m[:, E.MREF], m[:, E.RNOM] = robot.motor_reference, robot.nominal_radius
+        m[:, E.FORCE_MIN], m[:, E.FORCE_MAX] = robot.force_limits[:, 0], robot.force_limits[:, 1]
+        # The platform starts at home, at rest and in equilibrium: each drum wound past taut by the
+        # stretch that carries the static tension. Brakes hold the drums.
+        f0 = static_band_forces(robot, robot.home_pose, state.direction, state.joint)
+        slope = state.radius + robot.thickness * state.wrap_angle / (2 * np.pi)
+        self.theta = state.drum_angle + f0 * state.free_length / drive.band_stiffness_ea / slope
+        self.theta_dot = np.zeros(6)
+        self.brake = np.ones(6, dtype=np.bool_)
+        self.body = initial_body(robot, robot.home_pose)
+        fpos = (robot.motor_reference - robot.nominal_radius * self.theta)
+        counts = np.rint(robot.direction * (fpos - robot.zero_offset) / tx.metres_per_count)
+        fpos_q = robot.zero_offset + robot.direction * counts * tx.metres_per_count
+        m[:, E.FPOS_PREV] = fpos_q
+        m[:, E.EST_POS] = fpos_q
+        motor_axes = robot.axes
+        self.axr[motor_axes, E.FPOS] = fpos_q * 1e3
+        self.axr[motor_axes, E.RPOS] = state.motor_length * 1e3
+        m[:, E.REF_PREV] = state.motor_length
+        self.glob = np.zeros(E.GLOB_SIZE)
+        self.glob[E.CYCLE], self.glob[E.TICKS] = self.cycle_time, ticks
+        # Observer bandwidth ω_o (rad/s), critically damped: gains 2ω_o and ω_o².
+        self.glob[E.VEL_ALPHA] = 2 * np.pi * robot.config.controller.velocity_filter
+        self.glob[E.MODEL_FF] = float(robot.config.controller.model_feedforward)
+        self.sensors = np.zeros(E.SENSOR_SIZE)
+        self.sensors[E.SENSOR_FORCE:E.SENSOR_FORCE + 6] = f0
+        self.sensors[E.SENSOR_POSE:E.SENSOR_POSE + 6] = robot.home_pose
+        self.dc_spec = np.zeros((1, 3), dtype=np.int64)
+        self.dc_buf = np.zeros((1, 1))
+        self._plant = (robot.platform_joints - robot.centre_of_mass, drive.band_stiffness_ea, drive.band_damping,
+                       drive.belt, drive.inertia_drum, drive.viscous_drum, drive.coulomb_drum, robot.mass,
+                       robot.inertia, robot.gravity, robot.centre_of_mass,
+                       np.array(robot.config.controller.accelerometer, dtype=np.float64))
+        self._geometry = robot.kernel_geometry()
+
+    # ----- units --------------------------------------------------------------------------------
+    @staticmethod
+    def user_from_pose(pose: NDArray[np.float64]) -> NDArray[np.float64]:
+        """SI pose (m, rad) → pose-axis user units (mm, deg)."""
+        return np.concatenate([np.asarray(pose[:3]) * 1e3, np.degrees(pose[3:])])
+
+    @staticmethod
+    def pose_from_user(values: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Pose-axis user units (mm, deg) → SI pose (m, rad)."""
+        return np.concatenate([np.asarray(values[:3]) * 1e-3, np.radians(values[3:])])
+
+    # ----- time ---------------------------------------------------------------------------------
+    @property
+    def time(self) -> float:
+        """Simulated controller time, s."""
+        return float(self.glob[E.TIME])
+
+    def _run(self, cycles: int, until_idle: bool = False) -> None:
+        """Run the engine for up to ``cycles`` cycles (fewer if until_idle and all is still)."""
+        remaining = cycles
+        while remaining > 0:
+            chunk = 1 if self._formulas else min(remaining, CHUNK_CYCLES)
+            if self._formulas:
+                # Python formulas: the motion phase runs first, the formulas see this cycle's APOS.
+                E.advance_profiles(self.axr, self.axi, self.tables, self.glob)
+                apos = self.axr[:, E.APOS].copy()
+                for axis, formula in self._formulas.items():
+                    self.axr[axis, E.EXT_RPOS] = float(formula(apos))
+            started = wallclock.perf_counter()
+            done = E.run_cycles(chunk, until_idle, bool(self._formulas), self.axr, self.axi, self.tables, self.mot,
+                                self.glob, self.theta, self.theta_dot, self.brake, self.body, self._geometry,
+                                self.pose_axes, self._plant, self.sensors, self.dc_spec, self.dc_buf)
+            remaining -= done
+            self._after_chunk()
+            if self.realtime:
+                lag = done * self.cycle_time - (wallclock.perf_counter() - started)
+                if lag > 0:
+                    wallclock.sleep(lag)
+            if until_idle and not self.moving and done < chunk:
+                break
+
+    def sleep(self, seconds: float) -> None:
+        """Let the twin run for ``seconds`` of simulated time."""
+        if not np.isfinite(seconds) or seconds < 0:
+            raise InputError(f"sleep: {seconds} s; give a finite time ≥ 0")
+        self._run(int(round(seconds / self.cycle_time)))
+
+    def wait(self, timeout: float = 60.0) -> None:
+        """Run until no axis moves (or ``timeout`` s of simulated time pass)."""
+        cycles = int(round(timeout / self.cycle_time))
+        start = self.glob[E.TIME]
+        while self.moving and (self.glob[E.TIME] - start) < timeout - 1e-12:
+            self._run(cycles - int(round((self.glob[E.TIME] - start) / self.cycle_time)), until_idle=True)
+
+    @property
+    def moving(self) -> bool:
+        """True while any axis runs a motion profile or a stop."""
+        return bool(np.any(self.axi[:, E.ACTIVE] != 0) or self.glob[E.STOPPING] != 0.0)
+
+    # ----- enable / disable ---------------------------------------------------------------------
+    def _motor_axes(self) -> NDArray[np.int64]:
+        return self.robot.axes
+
+    def enable(self) -> None:
+        """Enable the six motors and release their brakes.
+
+        The drives take over the load they find: each velocity integrator starts at the torque that
+        holds the band's present tension, so releasing the brakes does not drop the platform.
+        """
+        self._refuse_if_faulted("enable")
+        self._sync_references()
+        radius = self.robot.core_radius + self.robot.thickness * self.theta / (2 * np.pi)
+        holding = -self.sensors[E.SENSOR_FORCE:E.SENSOR_FORCE + 6] * radius / self.drive.belt
+        # With model feed-forward the feed-forward carries the load; otherwise the integrator does.
+        self.mot[:, E.INTEG] = 0.0 if self.glob[E.MODEL_FF] else holding / self.drive.velocity_gain
+        self.mot[:, E.TORQUE_FF] = holding if self.glob[E.MODEL_FF] else 0.0
+        self.mot[:, E.VFILT] = 0.0
+        self.mot[:, E.EST_POS] = self.mot[:, E.FPOS_PREV]
+        self.axi[self._motor_axes(), E.MST] |= B.MST_ENABLE
+
+    def disable(self) -> None:
+        """Stop motion at once and disable the motors; their brakes hold the drums."""
+        self.axi[:, E.ACTIVE] = 0
+        self.glob[E.STOPPING] = 0.0
+        self.axi[:, E.MST] &= ~(B.MST_ENABLE | B.MST_MOVE | B.MST_ACC)
+
+    @property
+    def enabled(self) -> NDArray[np.bool_]:
+        """Per band: motor enabled."""
+        return (self.axi[self._motor_axes(), E.MST] & B.MST_ENABLE) != 0
+
+    def _sync_references(self) -> None:
+        """Set APOS of the pose axes to the feedback pose so that enabling makes no jump."""
+        fb = self._feedback_pose()
+        self.axr[self.pose_axes, E.APOS] = self.user_from_pose(fb)
+        self.axi[:, E.ACTIVE] = 0
+        motor_lengths = self.robot.transmission("full").motor_lengths(fb)
+        self.mot[:, E.REF_PREV] = motor_lengths
+        self.mot[:, E.VFF_PREV] = 0.0
+        self.axr[self._motor_axes(), E.RPOS] = motor_lengths * 1e3
+
+    # ----- motion -------------------------------------------------------------------------------
+    def _refuse_if_faulted(self, what: str) -> None:
+        faults = self.faults
+        if faults:
+            raise ControllerError(B.ERR_MOTOR_DISABLED, f"{what} refused: faults latched, clear them first: "
+                                  + "; ".join(str(f) for f in faults))
+
+    def _require_enabled(self, axes: Sequence[int], what: str) -> None:
+        self._refuse_if_faulted(what)
+        motors = [a for a in axes if self.axi[a, E.MOTOR] >= 0 or self.axi[a, E.CONNECT_MODE] != E.CONNECT_NONE]
+        needed = set(int(x) for x in self._motor_axes()) if any(a in B.POSE_AXES for a in axes) else set(motors)
+        off = [a for a in sorted(needed) if not self.axi[a, E.MST] & B.MST_ENABLE]
+        if off:
+            raise ControllerError(B.ERR_MOTOR_DISABLED, f"{what} refused: motor must be enabled on axes {off}")
+
+    def move_to(self, pose: ArrayLike, limits: dict[str, float] | None = None) -> float:
+        """Start a synchronised jerk-limited PTP of the pose axes to ``pose`` and return its duration (s).
+
+        Parameters
+        ----------
+        pose : array-like (6,)
+            Target [x, y, z, a, b, c] in m and rad.
+        limits : dict, optional
+            Overrides of the pose axes' profile for this move, user units: ``translation_velocity``
+            (mm/s), ``translation_acceleration`` (mm/s²), ``translation_jerk`` (mm/s³),
+            ``rotation_velocity`` (deg/s), ``rotation_acceleration``, ``rotation_jerk``.
+
+        Raises
+        ------
+        UnreachablePoseError
+            If the target or any point of the planned straight line breaks a constraint; nothing moves.
+        ControllerError
+            If motors are disabled, faults are latched or a motion is in progress.
+        """
+        target = as_batch(pose, "pose", unit="m and rad")
+        if target.shape != (6,):
+            raise InputError(f"pose: shape {target.shape}; give one pose of 6 values")
+        axes = list(B.POSE_AXES)
+        self._require_enabled(axes, "move_to")
+        if self.moving:
+            raise ControllerError(B.ERR_MOTION_IN_PROGRESS, "move_to refused: motion in progress")
+        start = self.pose_from_user(self.axr[self.pose_axes, E.APOS])
+        verdict = self.robot.check(target)
+        if not verdict.ok:
+            raise UnreachablePoseError(f"move_to refused: target {target.tolist()} is not reachable",
+                                       verdict.reasons())
+        line = start + np.linspace(0.0, 1.0, 41)[:, None] * (target - start)
+        along = self.robot.check(line)
+        if not np.all(along.ok):
+            k = int(np.flatnonzero(~along.ok)[0])
+            raise UnreachablePoseError(f"move_to refused: the straight line leaves the workspace at "
+                                       f"{k / 40:.0%} of the way", along.reasons(k))
+        vel, acc, jerk = self._profile(axes, limits)
+        return self._start_ptp(axes, self.user_from_pose(target), vel, acc, jerk)
+
+    def move_axes(self, axes: Sequence[int], positions: Sequence[float], relative: bool = False) -> float:
+        """PTP of any axes to positions in their user units (mm or deg), synchronised; returns the duration (s).
+
+        Moving a pose axis moves the platform through CONNECT (the target pose is checked first).
+        """
+        axes = [int(a) for a in axes]
+        if any(a < 0 or a > 7 for a in axes) or len(set(axes)) != len(axes) or len(axes) != len(positions):
+            raise InputError(f"move_axes: axes {axes} must be distinct axes 0..7, one position each "
+                             f"(got {len(positions)} positions)")
+        goal = np.array(positions, dtype=float) + (self.axr[axes, E.APOS] if relative else 0.0)
+        if not np.all(np.isfinite(goal)):
+            raise InputError(f"move_axes: positions {list(positions)} must be finite")
+        if any(a in B.POSE_AXES for a in axes):
+            user = self.axr[self.pose_axes, E.APOS].copy()
+            for a, v in zip(axes, goal):
+                if a in B.POSE_AXES:
+                    user[B.POSE_AXES.index(a)] = v
+            target = self.pose_from_user(user)
+            verdict = self.robot.check(target)
+            if not verdict.ok:
+                raise UnreachablePoseError("move_axes refused: the target pose is not reachable", verdict.reasons())
+        self._require_enabled(axes, "move_axes")
+        if np.any(self.axi[axes, E.ACTIVE]) or self.glob[E.STOPPING]:
+            raise ControllerError(B.ERR_MOTION_IN_PROGRESS, f"move_axes refused: motion in progress on {axes}")
+        vel, acc, jerk = self._profile(axes, None)
+        return self._start_ptp(axes, goal, vel, acc, jerk)
+
+    def _profile(self, axes: list[int], limits: dict[str, float] | None):
+        vel = self.axr[axes, E.VEL].copy()
+        acc = self.axr[axes, E.ACC].copy()
+        jerk = self.axr[axes, E.JERK].copy()
+        if limits:
+            allowed = {f"{kind}_{what}" for kind in ("translation", "rotation")
+                       for what in ("velocity", "acceleration", "jerk")}
+            for key, value in limits.items():
+                if key not in allowed:
+                    raise InputError(f"limits: {key!r} not known; allowed: {', '.join(sorted(allowed))}")
+                if not np.isfinite(value) or value <= 0:
+                    raise InputError(f"limits: {key} = {value}; give a positive number")
+                kind, what = key.split("_")
+                cols = [k for k, a in enumerate(axes) if (B.POSE_AXES.index(a) < 3) == (kind == "translation")]
+                {"velocity": vel, "acceleration": acc, "jerk": jerk}[what][cols] = value
+        return vel, acc, jerk
+
+    def _start_ptp(self, axes: list[int], goal: NDArray[np.float64], vel, acc, jerk) -> float:
+        n = len(axes)
+        inp = InputParameter(n)
+        inp.current_position = self.axr[axes, E.APOS].tolist()
+        inp.current_velocity = [0.0] * n
+        inp.current_acceleration = [0.0] * n
+        inp.target_position = goal.tolist()
+        inp.max_velocity, inp.max_acceleration, inp.max_jerk = vel.tolist(), acc.tolist(), jerk.tolist()
+        inp.synchronization = Synchronization.Phase
+        trajectory = Trajectory(n)
+        result = Ruckig(n).calculate(inp, trajectory)
+        if result not in (Result.Working, Result.Finished):
+            inp.synchronization = Synchronization.Time
+            result = Ruckig(n).calculate(inp, trajectory)
+        if result not in (Result.Working, Result.Finished):
+            raise InputError(f"motion planning failed for target {goal.tolist()}: ruckig {result}")
+        duration = trajectory.duration
+        samples = max(int(np.ceil(duration / self.cycle_time)), 1) + 1
+        length = max(self.tables.shape[2], samples)
+        if length > self.tables.shape[2]:
+            grown = np.zeros((8, 3, length))
+            grown[:, :, :self.tables.shape[2]] = self.tables
+            self.tables = grown
+        times = np.minimum(np.arange(samples) * self.cycle_time, duration)
+        for k, t in enumerate(times):
+            p, v, a = trajectory.at_time(float(t))
+            self.tables[axes, 0, k], self.tables[axes, 1, k], self.tables[axes, 2, k] = p, v, a
+        self.tables[axes, :, samples:] = self.tables[axes, :, samples - 1:samples]
+        self.axi[axes, E.TABLE_LEN] = samples
+        self.axr[axes, E.CURSOR] = 0.0
+        self.axi[axes, E.ACTIVE] = 1
+        return float(duration)
+
+    def home(self) -> None:
+        """Move to the home pose and wait; the twin's encoders are referenced from the start."""
+        self.move_to(self.robot.home_pose)
+        self.wait()
+        self._homed = True
+
+    @property
+    def homed(self) -> bool:
+        """True after home() reached the home pose."""
+        return self._homed
+
+    def halt(self) -> None:
+        """Stop all motion along the path with each axis's DEC; motors stay enabled."""
+        E._start_stop(self.axr, self.axi, self.glob, E.STOP_HALT)
+
+    def kill(self) -> None:
+        """Stop all motion along the path with each axis's KDEC; motors stay enabled."""
+        E._start_stop(self.axr, self.axi, self.glob, E.STOP_KILL)
+
+    # ----- faults -------------------------------------------------------------------------------
+    def inject_fault(self, kind: str, band: int | None = None) -> None:
+        """Inject a fault: ``drive``, ``encoder``, ``left_limit``, ``right_limit`` on a band (1..6), or ``estop``."""
+        if kind == "estop":
+            self.glob[E.ESTOP] = 1.0
+            return
+        if kind not in FAULT_KINDS:
+            raise InputError(f"inject_fault: kind {kind!r} not known; allowed: estop, {', '.join(FAULT_KINDS)}")
+        if band is None or not 1 <= int(band) <= 6:
+            raise InputError(f"inject_fault: band {band!r}; give a band 1..6 for a {kind} fault")
+        self.axi[self.robot.axes[int(band) - 1], E.INJECT] |= FAULT_KINDS[kind]
+
+    def clear_faults(self) -> None:
+        """Remove injected causes and clear latched FAULT bits and MERR codes (motors stay disabled)."""
+        self.glob[E.ESTOP] = 0.0
+        self.axi[:, E.INJECT] = 0
+        self.axi[:, E.FAULT] = 0
+        self.axi[:, E.MERR] = 0
+
+    @property
+    def faults(self) -> list[Fault]:
+        """Latched faults, one entry per faulted axis."""
+        out = []
+        for a in range(8):
+            bits = int(self.axi[a, E.FAULT])
+            if bits:
+                code = int(self.axi[a, E.MERR])
+                band = int(self.axi[a, E.MOTOR]) + 1 if self.axi[a, E.MOTOR] >= 0 else None
+                out.append(Fault(a, band, B.fault_names(bits), code, B.MERR_TEXT.get(code, "")))
+        return out
+
+    # ----- CONNECT ------------------------------------------------------------------------------
+    def set_connect(self, axis: int, formula: Callable[[NDArray[np.float64]], float] | None) -> None:
+        """Plug a CONNECT formula into an axis: RPOS(axis) = formula(APOS of all 8 axes), user units.
+
+        ``None`` restores the default: the band transmission for a motor axis, RPOS = APOS otherwise.
+        As on the controller, the mapping cannot change while the axis's motor is enabled (?1078).
+        """
+        if not 0 <= axis <= 7:
+            raise InputError(f"set_connect: axis {axis}; give 0..7")
+        if self.axi[axis, E.MST] & B.MST_ENABLE:
+            raise ControllerError(B.ERR_MFLAGS_WHILE_ENABLED, f"MFLAGS({axis}) cannot change while the motor is enabled")
+        if formula is None:
+            self._formulas.pop(axis, None)
+            self.axi[axis, E.CONNECT_MODE] = E.CONNECT_TRANSMISSION if self.axi[axis, E.MOTOR] >= 0 else E.CONNECT_NONE
+        else:
+            self._formulas[axis] = formula
+            self.axi[axis, E.CONNECT_MODE] = E.CONNECT_EXTERNAL
+
+    # ----- state and recording ------------------------------------------------------------------
+    def _feedback_pose(self) -> NDArray[np.float64]:
+        counts = self._counts()
+        result = self.robot.transmission("full").pose_from_counts(counts, guess=self._last_feedback)
+        if result.converged:
+            self._last_feedback = result.pose
+        return self._last_feedback
+
+    def _counts(self) -> NDArray[np.int64]:
+        r = self.robot
+        fpos = self.axr[r.axes, E.FPOS] * 1e-3
+        return np.rint(r.direction * (fpos - r.zero_offset) / self.mot[:, E.MPC]).astype(np.int64)
+
+    def state(self) -> ControllerState:
+        """A snapshot: commanded and feedback pose, motor lengths and counts, band forces, faults."""
+        axes = self.robot.axes
+        feedback = self._feedback_pose()
+        return ControllerState(
+            time=self.time,
+            pose_command=self.pose_from_user(self.axr[self.pose_axes, E.APOS]),
+            pose_feedback=feedback.copy(),
+            motor_lengths_command=self.axr[axes, E.RPOS] * 1e-3,
+            motor_lengths_feedback=self.axr[axes, E.FPOS] * 1e-3,
+            following_error=self.axr[axes, E.PE] * 1e-3,
+            motor_counts=self._counts(),
+            band_lengths=self.robot.transmission("full").bands(feedback).free_length,
+            band_force=self.sensors[E.SENSOR_FORCE:E.SENSOR_FORCE + 6].copy(),
+            enabled=self.enabled,
+            moving=self.moving,
+            faults=self.faults,
+            pose_true=self.sensors[E.SENSOR_POSE:E.SENSOR_POSE + 6].copy(),
+        )
+
+    def record(self, channels: Sequence[str], period: float | None = None, path: str | None = None,
+               capacity: int = 1 << 20) -> Recording:
+        """Start data collection of named channels every ``period`` s (default every cycle).
+
+        Channels: ``time``, ``APOS(i)``, ``RPOS(i)``, ``FPOS(i)``, ``FVEL(i)``, ``PE(i)``, ``MST(i)``,
+        ``FAULT(i)`` for axes i = 0..7 (or letters, ``X_FPOS``), ``band_force(k)`` for bands 1..6,
+        ``accel(x|y|z)``, ``pose(x|y|z|a|b|c)``, ``velocity(vx|vy|vz|wx|wy|wz)``. Values are in the
+        controller's user units (mm, deg) for axis variables and SI for sensors. With ``path`` the
+        samples also go to an HDF5 file, flushed as they come. Stop with ``recording.stop()``.
+        """
+        if self._recordings:
+            raise ControllerError(B.ERR_MOTION_IN_PROGRESS, "data collection already running; stop it first")
+        if period is None:
+            period = self.cycle_time
+        cycles = period / self.cycle_time
+        if not np.isfinite(cycles) or cycles < 1 - 1e-9 or abs(cycles - round(cycles)) > 1e-6:
+            raise InputError(f"record: period {period} s must be a whole number of cycles of {self.cycle_time} s")
+        spec = resolve_channels(channels)
+        self.dc_spec = spec
+        self.dc_buf = np.zeros((len(spec), min(capacity, 1 << 16)))
+        self.glob[E.DC_PERIOD] = round(cycles)
+        self.glob[E.DC_COUNT] = 0
+        self.glob[E.DC_PHASE] = 0
+        recording = Recording(list(channels), period, path, self._stop_recording)
+        self._recordings.append(recording)
+        return recording
+
+    def _after_chunk(self) -> None:
+        if not self._recordings:
+            return
+        n = int(self.glob[E.DC_COUNT])
+        if n:
+            self._recordings[0].append(self.dc_buf[:, :n])
+            self.glob[E.DC_COUNT] = 0
+
+    def _stop_recording(self, recording: Recording) -> None:
+        self._after_chunk()
+        self.glob[E.DC_PERIOD] = 0
+        self._recordings.remove(recording)
+
+    def close(self) -> None:
+        """Stop recordings and motion (the twin holds no other resources)."""
+        for recording in list(self._recordings):
+            recording.stop()
+        self.disable()
+
+    def __enter__(self) -> "SimController":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
