@@ -141,7 +141,7 @@ class SimController:
         self.dc_buf = np.zeros((1, 1))
         self._plant = (robot.platform_joints - robot.centre_of_mass, drive.band_stiffness_ea, drive.band_damping,
                        drive.belt, drive.inertia_drum, drive.viscous_drum, drive.coulomb_drum, robot.mass,
-                       robot.inertia, robot.gravity, robot.centre_of_mass,
+                       robot.inertia, np.linalg.inv(robot.inertia), robot.gravity, robot.centre_of_mass,
                        np.array(robot.config.controller.accelerometer, dtype=np.float64))
         self._geometry = robot.kernel_geometry()
 
@@ -363,20 +363,65 @@ class SimController:
             raise InputError(f"motion planning failed for target {goal.tolist()}: ruckig {result}")
         duration = trajectory.duration
         samples = max(int(np.ceil(duration / self.cycle_time)), 1) + 1
-        length = max(self.tables.shape[2], samples)
-        if length > self.tables.shape[2]:
-            grown = np.zeros((8, 3, length))
+        times = np.minimum(np.arange(samples) * self.cycle_time, duration)
+        profile = np.array([trajectory.at_time(float(t)) for t in times])   # (samples, 3, n)
+        self._load_tables(axes, profile[:, 0].T, profile[:, 1].T, profile[:, 2].T)
+        return float(duration)
+
+    def move_along(self, poses: ArrayLike) -> float:
+        """Follow a pose trajectory sampled at the controller cycle; returns its duration (s).
+
+        Parameters
+        ----------
+        poses : array-like, shape (n, 6)
+            Commanded pose (m, rad) at each of the next n cycles. It must start within one cycle's
+            travel of the present command, keep every pose axis within its VEL, and pass ``check``
+            at every sample; the pose axes then follow it through CONNECT, as a PATH would.
+
+        Raises
+        ------
+        UnreachablePoseError
+            Naming the first sample that breaks a constraint; nothing moves.
+        InputError
+            For a jump or a speed above the axes' VEL.
+        """
+        path = as_batch(poses, "poses", unit="m and rad")
+        if path.ndim != 2 or len(path) < 2:
+            raise InputError(f"poses: shape {path.shape}; give (n, 6) samples with n ≥ 2")
+        axes = list(B.POSE_AXES)
+        self._require_enabled(axes, "move_along")
+        if self.moving:
+            raise ControllerError(B.ERR_MOTION_IN_PROGRESS, "move_along refused: motion in progress")
+        user = np.array([self.user_from_pose(p) for p in path])
+        current = self.axr[self.pose_axes, E.APOS]
+        steps = np.abs(np.diff(np.vstack([current, user]), axis=0))
+        limit = self.axr[self.pose_axes, E.VEL] * self.cycle_time * 1.000001
+        if np.any(steps > limit):
+            k, j = np.argwhere(steps > limit)[0]
+            raise InputError(f"poses[{k}]: axis {B.AXIS_LETTERS[B.POSE_AXES[j]]} moves {steps[k, j]:.4g} in one cycle, "
+                             f"above VEL·CTIME = {limit[j]:.4g} (a jump from the present command or too fast)")
+        verdict = self.robot.check(path)
+        if not np.all(verdict.ok):
+            k = int(np.flatnonzero(~verdict.ok)[0])
+            raise UnreachablePoseError(f"move_along refused: sample {k} is not reachable", verdict.reasons(k))
+        samples = np.vstack([current, user])
+        vel = np.gradient(samples, self.cycle_time, axis=0)
+        acc = np.gradient(vel, self.cycle_time, axis=0)
+        self._load_tables(axes, samples.T, vel.T, acc.T)
+        return float((len(samples) - 1) * self.cycle_time)
+
+    def _load_tables(self, axes: list[int], pos: NDArray, vel: NDArray, acc: NDArray) -> None:
+        """Profiles (len(axes), n) per cycle into the engine's tables and start them."""
+        samples = pos.shape[1]
+        if samples > self.tables.shape[2]:
+            grown = np.zeros((8, 3, samples))
             grown[:, :, :self.tables.shape[2]] = self.tables
             self.tables = grown
-        times = np.minimum(np.arange(samples) * self.cycle_time, duration)
-        for k, t in enumerate(times):
-            p, v, a = trajectory.at_time(float(t))
-            self.tables[axes, 0, k], self.tables[axes, 1, k], self.tables[axes, 2, k] = p, v, a
+        self.tables[axes, 0, :samples], self.tables[axes, 1, :samples], self.tables[axes, 2, :samples] = pos, vel, acc
         self.tables[axes, :, samples:] = self.tables[axes, :, samples - 1:samples]
         self.axi[axes, E.TABLE_LEN] = samples
         self.axr[axes, E.CURSOR] = 0.0
         self.axi[axes, E.ACTIVE] = 1
-        return float(duration)
 
     def home(self) -> None:
         """Move to the home pose and wait; the twin's encoders are referenced from the start."""
@@ -391,11 +436,16 @@ class SimController:
 
     def halt(self) -> None:
         """Stop all motion along the path with each axis's DEC; motors stay enabled."""
-        E._start_stop(self.axr, self.axi, self.glob, E.STOP_HALT)
+        self._stop(E.STOP_HALT)
 
     def kill(self) -> None:
         """Stop all motion along the path with each axis's KDEC; motors stay enabled."""
-        E._start_stop(self.axr, self.axi, self.glob, E.STOP_KILL)
+        self._stop(E.STOP_KILL)
+
+    def _stop(self, kind: int) -> None:
+        plant = self._plant
+        E._start_stop(self.axr, self.axi, self.glob, kind, self._geometry, self.pose_axes, self.mot, plant[7],
+                      plant[8], plant[10], plant[11])
 
     # ----- faults -------------------------------------------------------------------------------
     def inject_fault(self, kind: str, band: int | None = None) -> None:
@@ -415,6 +465,8 @@ class SimController:
         self.axi[:, E.INJECT] = 0
         self.axi[:, E.FAULT] = 0
         self.axi[:, E.MERR] = 0
+        # A repaired encoder reads the motor again at once.
+        self.axr[self.robot.axes, E.FPOS] = self.mot[:, E.FPOS_PREV] * 1e3
 
     @property
     def faults(self) -> list[Fault]:

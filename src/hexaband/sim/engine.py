@@ -40,6 +40,9 @@ MOT_SIZE = 20
  MOTION_ENDED, CYCLES_DONE, SLACK_BITS, DC_PERIOD, DC_COUNT, DC_PHASE, MODEL_FF) = range(17)
 GLOB_SIZE = 17
 STOP_HALT, STOP_KILL, STOP_FAULT = 0, 1, 2
+# The plant solves the full band geometry every GEOMETRY_EVERY servo ticks (and at each cycle's first)
+# and uses its linearisation in between (see plant.band_forces).
+GEOMETRY_EVERY = 5
 # injected faults (axi[INJECT] bits)
 INJECT_DRIVE, INJECT_ENCODER, INJECT_LEFT_SWITCH, INJECT_RIGHT_SWITCH = 1, 2, 4, 8
 # sensors
@@ -64,8 +67,14 @@ def _fault(axi, glob, axis, bit, code):
 
 
 @njit(cache=True)
-def _start_stop(axr, axi, glob, kind):
-    """Begin a stop along the current path: every profile slows by the same factor ρ(τ)."""
+def _start_stop(axr, axi, glob, kind, g, pose_axes, mot, mass, inertia_body, gravity, com):
+    """Begin a stop along the current path: every profile slows by the same factor ρ(τ).
+
+    ρ = ½(1 + cos(πτ/T)) peaks at a deceleration (π/2)·v/T. T is the longer of what each axis's
+    DEC (halt) or KDEC (kill, fault) allows and what keeps every band's tension inside
+    [f_min, f_max] with a 10 % margin: the stop's deceleration, −(π/2T)·v along the path, adds
+    tensions linear in 1/T to the static ones, so the bound on T is explicit.
+    """
     if glob[STOPPING] != 0.0 and glob[STOP_KIND] >= kind:
         return
     ratio = 0.0
@@ -73,20 +82,56 @@ def _start_stop(axr, axi, glob, kind):
         if axi[a, ACTIVE] != 0:
             dec = axr[a, KDEC] if kind != STOP_HALT else axr[a, DEC]
             ratio = max(ratio, abs(axr[a, RVEL]) / max(dec, 1e-12))
+    duration = max(0.5 * math.pi * ratio, glob[CYCLE])
+    moving_pose = False
+    for k in range(6):
+        if axi[pose_axes[k], ACTIVE] != 0 and axr[pose_axes[k], RVEL] != 0.0:
+            moving_pose = True
+    if moving_pose:
+        pose = np.empty(6)
+        for k in range(6):
+            v = axr[pose_axes[k], APOS]
+            pose[k] = v * 1e-3 if k < 3 else v * math.pi / 180.0
+        values = np.empty(6)
+        J = np.empty((6, 6))
+        aux = np.empty((6, K.AUX_SIZE))
+        R = np.empty((3, 3))
+        K._evaluate(pose, R, g, K.LEVEL_FULL, values, J, aux)
+        acc_t = np.empty(3)
+        alpha = np.empty(3)
+        _pose_accelerations(axr, pose_axes, RVEL, pose, acc_t, alpha)   # the velocity as an "acceleration"
+        static = np.zeros(6)
+        per_rate = np.zeros(6)
+        zero = np.zeros(3)
+        if (_band_tensions(pose, aux, zero, zero, 1.0, mass, inertia_body, gravity, com, static)
+                and _band_tensions(pose, aux, acc_t, alpha, 0.0, mass, inertia_body, gravity, com, per_rate)):
+            # Tension at peak deceleration κ = π/(2T): static − κ·per_rate.
+            kappa = math.inf
+            for i in range(6):
+                lo, hi = mot[i, FORCE_MIN], mot[i, FORCE_MAX]
+                margin = 0.1 * (hi - lo)
+                lo_m, hi_m = lo + min(margin, 0.5 * max(static[i] - lo, 0.0)), hi - margin
+                if per_rate[i] > 0.0:
+                    kappa = min(kappa, max(static[i] - lo_m, 0.0) / per_rate[i])
+                elif per_rate[i] < 0.0:
+                    kappa = min(kappa, max(hi_m - static[i], 0.0) / -per_rate[i])
+            if kappa > 0.0 and math.isfinite(kappa):
+                duration = max(duration, 0.5 * math.pi / kappa)
     glob[STOPPING] = 1.0
     glob[STOP_KIND] = kind
     glob[STOP_ELAPSED] = 0.0
-    # ρ = ½(1 + cos(πτ/T)) has peak deceleration (π/2)·v/T: T = (π/2)·v/dec keeps it at dec.
-    glob[STOP_DURATION] = max(0.5 * math.pi * ratio, glob[CYCLE])
+    glob[STOP_DURATION] = duration
 
 
 @njit(cache=True)
 def _profiles(axr, axi, tables, glob):
     rho = 1.0
+    rho_rate = 0.0   # dρ/dt, 1/s
     if glob[STOPPING] != 0.0:
         tau = glob[STOP_ELAPSED]
         T = glob[STOP_DURATION]
         rho = 0.5 * (1.0 + math.cos(math.pi * min(tau / T, 1.0)))
+        rho_rate = -0.5 * math.pi / T * math.sin(math.pi * min(tau / T, 1.0))
         glob[STOP_ELAPSED] = tau + glob[CYCLE]
     for a in range(8):
         if axi[a, ACTIVE] == 0:
@@ -106,8 +151,10 @@ def _profiles(axr, axi, tables, glob):
             continue
         f = cur - k
         axr[a, APOS] = tables[a, 0, k] * (1.0 - f) + tables[a, 0, k + 1] * f
-        axr[a, RVEL] = rho * (tables[a, 1, k] * (1.0 - f) + tables[a, 1, k + 1] * f)
-        axr[a, RACC] = rho * rho * (tables[a, 2, k] * (1.0 - f) + tables[a, 2, k + 1] * f)
+        # Path time runs at rate ρ: velocity ρ·v(σ), acceleration ρ²·a(σ) + ρ̇·v(σ).
+        v_path = tables[a, 1, k] * (1.0 - f) + tables[a, 1, k + 1] * f
+        axr[a, RVEL] = rho * v_path
+        axr[a, RACC] = rho * rho * (tables[a, 2, k] * (1.0 - f) + tables[a, 2, k + 1] * f) + rho_rate * v_path
     if glob[STOPPING] != 0.0 and rho <= 0.0:
         for a in range(8):
             if axi[a, ACTIVE] != 0:
@@ -149,29 +196,38 @@ def _connect(axr, axi, g, pose_axes, pose, values, J, aux):
 
 
 @njit(cache=True)
-def _model_feedforward(axr, pose_axes, pose, aux, mass, inertia_body, gravity, com, belt, mot):
-    """Motor torques (N·m) that hold and accelerate the platform along the commanded pose profile.
+def _pose_accelerations(axr, pose_axes, column, pose, acc_t, alpha):
+    """Translational (m/s²) and angular (rad/s², base frame) acceleration from the pose axes' column.
 
-    Inverse dynamics through the bands: the tensions f with Σ f_i·[u_i; (R·p_i) × u_i] =
-    [m(g − a_c); (R·c) × m(g − a_c) − I·α] give each motor −f_i·r_i/N_i. Centripetal and gyroscopic
-    terms are left out (they are second order at the profiles' speeds).
+    The column holds pose-axis accelerations in user units (mm/s², deg/s²); α = E(a, b)·[ä, b̈, c̈],
+    leaving out the Ė·ė term.
+    """
+    deg = math.pi / 180.0
+    e0 = axr[pose_axes[3], column] * deg
+    e1 = axr[pose_axes[4], column] * deg
+    e2 = axr[pose_axes[5], column] * deg
+    for k in range(3):
+        acc_t[k] = axr[pose_axes[k], column] * 1e-3
+    a, b = pose[3], pose[4]
+    alpha[0] = -math.sin(a) * e1 + math.cos(a) * math.cos(b) * e2
+    alpha[1] = math.cos(a) * e1 + math.sin(a) * math.cos(b) * e2
+    alpha[2] = e0 - math.sin(b) * e2
+
+
+@njit(cache=True)
+def _band_tensions(pose, aux, acc_t, alpha, gravity_scale, mass, inertia_body, gravity, com, f):
+    """Tensions f (N) that give the platform accelerations acc_t (m/s²) and α (rad/s²) at a pose.
+
+    Σ f_i·[u_i; (R·p_i) × u_i] = [m(s·g − a_c); (R·c) × m(s·g − a_c) − I·α] with s = gravity_scale
+    (1: with the weight, 0: the inertial part alone); centripetal and gyroscopic terms are left out.
+    Returns False where the bands cannot balance it (singular).
     """
     R = np.empty((3, 3))
     K.rotation_into(pose[3], pose[4], pose[5], R)
-    deg = math.pi / 180.0
-    acc_t = np.empty(3)
-    eul = np.empty(3)
-    for k in range(3):
-        acc_t[k] = axr[pose_axes[k], RACC] * 1e-3
-        eul[k] = axr[pose_axes[3 + k], RACC] * deg
-    a, b = pose[3], pose[4]
-    alpha = np.array([-math.sin(a) * eul[1] + math.cos(a) * math.cos(b) * eul[2],
-                      math.cos(a) * eul[1] + math.sin(a) * math.cos(b) * eul[2],
-                      eul[0] - math.sin(b) * eul[2]])
     rc = R @ com
     ac = acc_t + np.array([alpha[1] * rc[2] - alpha[2] * rc[1], alpha[2] * rc[0] - alpha[0] * rc[2],
                            alpha[0] * rc[1] - alpha[1] * rc[0]])
-    load = mass * (gravity - ac)
+    load = mass * (gravity_scale * gravity - ac)
     spin = R @ inertia_body @ R.T @ alpha
     wrench = np.empty(6)
     wrench[0], wrench[1], wrench[2] = load[0], load[1], load[2]
@@ -188,8 +244,21 @@ def _model_feedforward(axr, pose_axes, pose, aux, mass, inertia_body, gravity, c
         At[3, i] = py * u[2] - pz * u[1]
         At[4, i] = pz * u[0] - px * u[2]
         At[5, i] = px * u[1] - py * u[0]
+    return _solve_small(At, wrench, f)
+
+
+@njit(cache=True)
+def _model_feedforward(axr, pose_axes, pose, aux, mass, inertia_body, gravity, com, belt, mot):
+    """Motor torques (N·m) that hold and accelerate the platform along the commanded pose profile.
+
+    Inverse dynamics through the bands (``_band_tensions`` with the commanded acceleration and the
+    weight) gives each motor −f_i·r_i/N_i.
+    """
+    acc_t = np.empty(3)
+    alpha = np.empty(3)
+    _pose_accelerations(axr, pose_axes, RACC, pose, acc_t, alpha)
     f = np.zeros(6)
-    if _solve_small(At, wrench, f):
+    if _band_tensions(pose, aux, acc_t, alpha, 1.0, mass, inertia_body, gravity, com, f):
         for i in range(6):
             mot[i, TORQUE_FF] = -f[i] * aux[i, K.AUX_RADIUS] / belt[i]
 
@@ -221,7 +290,7 @@ def run_cycles(n_cycles, until_idle, profiles_done, axr, axi, tables, mot, glob,
     evaluating CONNECT formulas in Python runs ``advance_profiles`` first). ``plant`` = (plat_rel, ea, damping, belt, inertia_drum, viscous_drum,
     coulomb_drum, mass, inertia_body, gravity, com, accelerometer).
     """
-    plat_rel, ea, damping, belt, Jd, vis, cou, mass, inertia_body, gravity, com, acc_point = plant
+    plat_rel, ea, damping, belt, Jd, vis, cou, mass, inertia_body, inertia_inv, gravity, com, acc_point = plant
     ticks = int(glob[TICKS])
     cycle = glob[CYCLE]
     dt = cycle / ticks
@@ -233,6 +302,8 @@ def run_cycles(n_cycles, until_idle, profiles_done, axr, axi, tables, mot, glob,
     values = np.empty(6)
     J = np.empty((6, 6))
     aux = np.empty((6, K.AUX_SIZE))
+    band_aux = np.empty((6, K.AUX_SIZE))
+    lin = np.empty((6, 6))
     torque = np.zeros(6)
     forces = np.zeros(6)
     accel = np.zeros(6)
@@ -293,7 +364,8 @@ def run_cycles(n_cycles, until_idle, profiles_done, axr, axi, tables, mot, glob,
                     mot[i, INTEG] = integ   # integrate only while unsaturated (anti-windup)
                 torque[i] = tq
             slack = plant_step(theta, theta_dot, brake, body, torque, dt, g, plat_rel, ea, damping, belt, Jd, vis,
-                               cou, mass, inertia_body, gravity, forces, aux, accel)
+                               cou, mass, inertia_inv, inertia_body, gravity, forces, band_aux, accel, lin,
+                               s % GEOMETRY_EVERY == 0)
         for i in range(6):
             mot[i, REF_PREV] = ref_end[i]
             mot[i, VFF_PREV] = vff[i]
@@ -367,7 +439,7 @@ def run_cycles(n_cycles, until_idle, profiles_done, axr, axi, tables, mot, glob,
             glob[DC_PHASE] -= 1.0
         # 7. fault reaction: a coordinated stop along the path, then the motors are disabled
         if glob[NEW_FAULT] != 0.0:
-            _start_stop(axr, axi, glob, STOP_FAULT)
+            _start_stop(axr, axi, glob, STOP_FAULT, g, pose_axes, mot, mass, inertia_body, gravity, com)
         if glob[STOPPING] != 0.0:
             idle = True
             for a in range(8):

@@ -48,31 +48,45 @@ def body_pose(body, com, out):
 
 
 @njit(cache=True)
-def band_forces(theta, theta_dot, body, g, plat_rel, ea, damping, forces, aux):
+def band_forces(theta, theta_dot, body, g, plat_rel, ea, damping, forces, aux, lin, refresh):
     """Band tensions (N) into forces (6,) and band details into aux (6, AUX_SIZE); returns slack mask bits.
 
     plat_rel (6, 3): platform joints relative to the centre of mass, platform frame, m.
+    With ``refresh`` the full band geometry is solved and its linearisation stored in lin (6, 6):
+    [stretch, dG/dθ, θ, joint (3)]. Otherwise the stretch is G + u·Δp + (dG/dθ)·Δθ from that
+    linearisation: within the few servo ticks between refreshes the joint moves well under a
+    millimetre, and the neglected term (|Δp_⊥|²/2l_f) is below a nanometre.
     """
-    R = body[BODY_ROT:BODY_ROT + 9].reshape(3, 3)
-    w = body[BODY_OMEGA:BODY_OMEGA + 3]
+    R = body[BODY_ROT:BODY_ROT + 9]
+    w0, w1, w2 = body[BODY_OMEGA], body[BODY_OMEGA + 1], body[BODY_OMEGA + 2]
     slack = 0
     for i in range(6):
         p = aux[i, K.AUX_JOINT:K.AUX_JOINT + 3]
-        arm = np.empty(3)
-        for r in range(3):
-            arm[r] = R[r, 0] * plat_rel[i, 0] + R[r, 1] * plat_rel[i, 1] + R[r, 2] * plat_rel[i, 2]
-            p[r] = body[BODY_POS + r] + arm[r]
-        stretch = K.drum_departure(p, g, i, theta[i], aux[i])
+        q0, q1, q2 = plat_rel[i, 0], plat_rel[i, 1], plat_rel[i, 2]
+        a0 = R[0] * q0 + R[1] * q1 + R[2] * q2
+        a1 = R[3] * q0 + R[4] * q1 + R[5] * q2
+        a2 = R[6] * q0 + R[7] * q1 + R[8] * q2
+        p[0] = body[BODY_POS] + a0
+        p[1] = body[BODY_POS + 1] + a1
+        p[2] = body[BODY_POS + 2] + a2
+        u = aux[i, K.AUX_DIRECTION:K.AUX_DIRECTION + 3]
+        if refresh:
+            stretch = K.drum_departure(p, g, i, theta[i], aux[i])
+            lin[i, 0] = stretch
+            lin[i, 1] = aux[i, K.AUX_RADIUS] + g[6][i] * aux[i, K.AUX_WRAP_ANGLE] / K.TWO_PI
+            lin[i, 2] = theta[i]
+            lin[i, 3], lin[i, 4], lin[i, 5] = p[0], p[1], p[2]
+        else:
+            stretch = (lin[i, 0] + u[0] * (p[0] - lin[i, 3]) + u[1] * (p[1] - lin[i, 4])
+                       + u[2] * (p[2] - lin[i, 5]) + lin[i, 1] * (theta[i] - lin[i, 2]))
         if not math.isfinite(stretch) or stretch <= 0.0:
             forces[i] = 0.0
             slack |= 1 << i
             continue
-        u = aux[i, K.AUX_DIRECTION:K.AUX_DIRECTION + 3]
-        vx = body[BODY_VEL + 0] + w[1] * arm[2] - w[2] * arm[1]
-        vy = body[BODY_VEL + 1] + w[2] * arm[0] - w[0] * arm[2]
-        vz = body[BODY_VEL + 2] + w[0] * arm[1] - w[1] * arm[0]
-        slope = aux[i, K.AUX_RADIUS] + g[6][i] * aux[i, K.AUX_WRAP_ANGLE] / K.TWO_PI
-        rate = u[0] * vx + u[1] * vy + u[2] * vz + slope * theta_dot[i]
+        vx = body[BODY_VEL + 0] + w1 * a2 - w2 * a1
+        vy = body[BODY_VEL + 1] + w2 * a0 - w0 * a2
+        vz = body[BODY_VEL + 2] + w0 * a1 - w1 * a0
+        rate = u[0] * vx + u[1] * vy + u[2] * vz + lin[i, 1] * theta_dot[i]
         f = ea[i] / aux[i, K.AUX_FREE_LENGTH] * stretch + damping[i] * rate
         forces[i] = f if f > 0.0 else 0.0
     return slack
@@ -80,20 +94,18 @@ def band_forces(theta, theta_dot, body, g, plat_rel, ea, damping, forces, aux):
 
 @njit(cache=True)
 def plant_step(theta, theta_dot, brake, body, torque, dt, g, plat_rel, ea, damping, belt, inertia_drum,
-               viscous_drum, coulomb_drum, mass, inertia_body, gravity, forces, aux, accel):
+               viscous_drum, coulomb_drum, mass, inertia_inv, inertia_body, gravity, forces, aux, accel, lin, refresh):
     """Advance the plant by dt (s) with motor torques (N·m, + pays out) by semi-implicit Euler.
 
-    inertia_drum, viscous_drum, coulomb_drum: per drum, reflected to the drum shaft.
+    inertia_drum, viscous_drum, coulomb_drum: per drum, reflected to the drum shaft; inertia_body and
+    its inverse inertia_inv: platform, body axes, about the centre of mass.
     Fills forces (6,) N, aux (6, AUX_SIZE) and accel (6,) = [a_com (3) m/s², α (3) rad/s²] at the
-    start of the step; returns the slack bits.
+    start of the step; returns the slack bits. ``lin`` and ``refresh``: see band_forces.
     """
-    slack = band_forces(theta, theta_dot, body, g, plat_rel, ea, damping, forces, aux)
-    R = body[BODY_ROT:BODY_ROT + 9].reshape(3, 3)
-    w = body[BODY_OMEGA:BODY_OMEGA + 3].copy()
-    F = np.empty(3)
-    T = np.zeros(3)
-    for r in range(3):
-        F[r] = mass * gravity[r]
+    slack = band_forces(theta, theta_dot, body, g, plat_rel, ea, damping, forces, aux, lin, refresh)
+    R = body[BODY_ROT:BODY_ROT + 9]
+    F0, F1, F2 = mass * gravity[0], mass * gravity[1], mass * gravity[2]
+    T0 = T1 = T2 = 0.0
     for i in range(6):
         f = forces[i]
         if f == 0.0:
@@ -102,33 +114,53 @@ def plant_step(theta, theta_dot, brake, body, torque, dt, g, plat_rel, ea, dampi
         p = aux[i, K.AUX_JOINT:K.AUX_JOINT + 3]
         ax, ay, az = p[0] - body[BODY_POS], p[1] - body[BODY_POS + 1], p[2] - body[BODY_POS + 2]
         fx, fy, fz = -f * u[0], -f * u[1], -f * u[2]
-        F[0] += fx
-        F[1] += fy
-        F[2] += fz
-        T[0] += ay * fz - az * fy
-        T[1] += az * fx - ax * fz
-        T[2] += ax * fy - ay * fx
-    Iw = R @ inertia_body @ R.T
-    Iw_w = Iw @ w
-    gyro = np.array([w[1] * Iw_w[2] - w[2] * Iw_w[1], w[2] * Iw_w[0] - w[0] * Iw_w[2], w[0] * Iw_w[1] - w[1] * Iw_w[0]])
-    alpha = np.linalg.solve(Iw, T - gyro)
+        F0 += fx
+        F1 += fy
+        F2 += fz
+        T0 += ay * fz - az * fy
+        T1 += az * fx - ax * fz
+        T2 += ax * fy - ay * fx
+    # Euler's equations in body axes, where the inertia is constant: I·ω̇_b = τ_b − ω_b × I·ω_b.
+    w0, w1, w2 = body[BODY_OMEGA], body[BODY_OMEGA + 1], body[BODY_OMEGA + 2]
+    wb0 = R[0] * w0 + R[3] * w1 + R[6] * w2
+    wb1 = R[1] * w0 + R[4] * w1 + R[7] * w2
+    wb2 = R[2] * w0 + R[5] * w1 + R[8] * w2
+    tb0 = R[0] * T0 + R[3] * T1 + R[6] * T2
+    tb1 = R[1] * T0 + R[4] * T1 + R[7] * T2
+    tb2 = R[2] * T0 + R[5] * T1 + R[8] * T2
+    I = inertia_body
+    h0 = I[0, 0] * wb0 + I[0, 1] * wb1 + I[0, 2] * wb2
+    h1 = I[1, 0] * wb0 + I[1, 1] * wb1 + I[1, 2] * wb2
+    h2 = I[2, 0] * wb0 + I[2, 1] * wb1 + I[2, 2] * wb2
+    r0 = tb0 - (wb1 * h2 - wb2 * h1)
+    r1 = tb1 - (wb2 * h0 - wb0 * h2)
+    r2 = tb2 - (wb0 * h1 - wb1 * h0)
+    Ii = inertia_inv
+    ab0 = Ii[0, 0] * r0 + Ii[0, 1] * r1 + Ii[0, 2] * r2
+    ab1 = Ii[1, 0] * r0 + Ii[1, 1] * r1 + Ii[1, 2] * r2
+    ab2 = Ii[2, 0] * r0 + Ii[2, 1] * r1 + Ii[2, 2] * r2
+    accel[0], accel[1], accel[2] = F0 / mass, F1 / mass, F2 / mass
+    accel[3] = R[0] * ab0 + R[1] * ab1 + R[2] * ab2
+    accel[4] = R[3] * ab0 + R[4] * ab1 + R[5] * ab2
+    accel[5] = R[6] * ab0 + R[7] * ab1 + R[8] * ab2
     for r in range(3):
-        accel[r] = F[r] / mass
-        accel[3 + r] = alpha[r]
         body[BODY_VEL + r] += accel[r] * dt
         body[BODY_POS + r] += body[BODY_VEL + r] * dt
-        body[BODY_OMEGA + r] += alpha[r] * dt
-    # R ← exp([ω dt]×)·R keeps R a rotation to rounding.
+        body[BODY_OMEGA + r] += accel[3 + r] * dt
+    # R ← exp([ω dt]×)·R (Rodrigues) keeps R a rotation to rounding.
     wx, wy, wz = body[BODY_OMEGA] * dt, body[BODY_OMEGA + 1] * dt, body[BODY_OMEGA + 2] * dt
-    th = math.sqrt(wx * wx + wy * wy + wz * wz)
-    if th > 0.0:
-        s, c = (math.sin(th) / th, (1.0 - math.cos(th)) / (th * th)) if th > 1e-8 else (1.0, 0.5)
-        Kx = np.array(((0.0, -wz, wy), (wz, 0.0, -wx), (-wy, wx, 0.0)))
-        dR = np.eye(3) + s * Kx + c * (Kx @ Kx)
-        Rn = dR @ R
-        for r in range(3):
-            for q in range(3):
-                body[BODY_ROT + 3 * r + q] = Rn[r, q]
+    th2 = wx * wx + wy * wy + wz * wz
+    if th2 > 0.0:
+        th = math.sqrt(th2)
+        s, c = (math.sin(th) / th, (1.0 - math.cos(th)) / th2) if th > 1e-6 else (1.0 - th2 / 6.0, 0.5 - th2 / 24.0)
+        d00, d01, d02 = 1.0 - c * (wy * wy + wz * wz), -s * wz + c * wx * wy, s * wy + c * wx * wz
+        d10, d11, d12 = s * wz + c * wx * wy, 1.0 - c * (wx * wx + wz * wz), -s * wx + c * wy * wz
+        d20, d21, d22 = -s * wy + c * wx * wz, s * wx + c * wy * wz, 1.0 - c * (wx * wx + wy * wy)
+        for q in range(3):
+            x0, x1, x2 = R[q], R[3 + q], R[6 + q]
+            R[q] = d00 * x0 + d01 * x1 + d02 * x2
+            R[3 + q] = d10 * x0 + d11 * x1 + d12 * x2
+            R[6 + q] = d20 * x0 + d21 * x1 + d22 * x2
     for i in range(6):
         if brake[i]:
             theta_dot[i] = 0.0
