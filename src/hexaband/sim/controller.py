@@ -32,6 +32,11 @@ FAULT_KINDS = {"drive": E.INJECT_DRIVE, "encoder": E.INJECT_ENCODER, "left_limit
 TRANSLATION_PROFILE = {"VEL": 100.0, "ACC": 1000.0, "DEC": 1000.0, "JERK": 20000.0, "KDEC": 3000.0}
 ROTATION_PROFILE = {"VEL": 20.0, "ACC": 200.0, "DEC": 200.0, "JERK": 4000.0, "KDEC": 600.0}
 CHUNK_CYCLES = 100
+_REAL_VARIABLES = {name: getattr(E, name) for name in
+                   ("APOS", "RPOS", "FPOS", "FVEL", "PE", "VEL", "ACC", "DEC", "JERK", "KDEC", "SLLIMIT", "SRLIMIT",
+                    "CERRV", "TARGRAD")}
+_INT_VARIABLES = {"MST": E.MST, "FAULT": E.FAULT, "FMASK": E.FMASK, "MERR": E.MERR}
+_WRITABLE = {"VEL", "ACC", "DEC", "JERK", "KDEC", "SLLIMIT", "SRLIMIT", "CERRV", "TARGRAD", "FMASK"}
 
 
 class ControllerError(HexabandError):
@@ -479,6 +484,55 @@ class SimController:
                 band = int(self.axi[a, E.MOTOR]) + 1 if self.axi[a, E.MOTOR] >= 0 else None
                 out.append(Fault(a, band, B.fault_names(bits), code, B.MERR_TEXT.get(code, "")))
         return out
+
+    # ----- controller variables -----------------------------------------------------------------
+    def variable(self, name: str, axis: int) -> float:
+        """Read a per-axis controller variable in user units (APOS, RPOS, FPOS, FVEL, PE, VEL, ACC, DEC,
+        JERK, KDEC, SLLIMIT, SRLIMIT, CERRV, TARGRAD, EFAC) or bits (MST, FAULT, FMASK, MERR, MFLAGS)."""
+        key, axis = self._variable_key(name, axis)
+        if key == "EFAC":
+            motor = self.axi[axis, E.MOTOR]
+            return float(self.mot[motor, E.MPC] * 1e3) if motor >= 0 else 1.0
+        if key == "MFLAGS":
+            # Bit 17 (#DEFCON) is 1 while RPOS simply follows APOS.
+            return float((1 << 17) if self.axi[axis, E.CONNECT_MODE] == E.CONNECT_NONE else 0)
+        if key in _INT_VARIABLES:
+            return float(self.axi[axis, _INT_VARIABLES[key]])
+        return float(self.axr[axis, _REAL_VARIABLES[key]])
+
+    def set_variable(self, name: str, axis: int, value: float) -> None:
+        """Write a per-axis setting: VEL, ACC, DEC, JERK, KDEC (> 0), SLLIMIT < SRLIMIT, CERRV and TARGRAD (> 0),
+        FMASK (bits). Positions and states change only through motion and the controller itself."""
+        key, axis = self._variable_key(name, axis)
+        if key not in _WRITABLE:
+            raise InputError(f"{key}({axis}) is read-only here; writable: {', '.join(sorted(_WRITABLE))}")
+        value = float(value)
+        if not np.isfinite(value):
+            raise InputError(f"{key}({axis}) = {value}: give a finite value")
+        if key == "FMASK":
+            self.axi[axis, E.FMASK] = int(value)
+            return
+        if key in ("VEL", "ACC", "DEC", "JERK", "KDEC", "CERRV", "TARGRAD") and value <= 0:
+            raise InputError(f"{key}({axis}) = {value}: must be > 0")
+        if key == "SLLIMIT" and value >= self.axr[axis, E.SRLIMIT]:
+            raise InputError(f"SLLIMIT({axis}) = {value} must stay below SRLIMIT({axis}) = {self.axr[axis, E.SRLIMIT]}")
+        if key == "SRLIMIT" and value <= self.axr[axis, E.SLLIMIT]:
+            raise InputError(f"SRLIMIT({axis}) = {value} must stay above SLLIMIT({axis}) = {self.axr[axis, E.SLLIMIT]}")
+        self.axr[axis, _REAL_VARIABLES[key]] = value
+
+    @staticmethod
+    def _variable_key(name: str, axis: int) -> tuple[str, int]:
+        key = name.upper()
+        known = set(_REAL_VARIABLES) | set(_INT_VARIABLES) | {"EFAC", "MFLAGS"}
+        if key not in known:
+            raise InputError(f"variable {name!r} not known; known: {', '.join(sorted(known))}")
+        if isinstance(axis, str):
+            if len(axis) != 1 or axis.upper() not in B.AXIS_LETTERS:
+                raise InputError(f"{key}({axis!r}): axis must be 0..7 or one of {B.AXIS_LETTERS}")
+            axis = B.AXIS_LETTERS.index(axis.upper())
+        if not 0 <= int(axis) <= 7:
+            raise InputError(f"{key}({axis}): axis must be 0..7")
+        return key, int(axis)
 
     # ----- CONNECT ------------------------------------------------------------------------------
     def set_connect(self, axis: int, formula: Callable[[NDArray[np.float64]], float] | None) -> None:
