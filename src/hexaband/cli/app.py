@@ -7,7 +7,7 @@ import sys
 import typer
 
 from ..errors import HexabandError
-from . import compensation_cmd, demo_cmd, kinematics_cmd, robot_cmd
+from . import compensation_cmd, demo_cmd, kinematics_cmd, robot_cmd, tour_cmd
 from .common import err_console
 
 app = typer.Typer(
@@ -21,6 +21,7 @@ app = typer.Typer(
 app.add_typer(robot_cmd.app, name="robot")
 kinematics_cmd.register(app)
 compensation_cmd.register(app)
+tour_cmd.register(app)
 demo_cmd.register(app)
 
 

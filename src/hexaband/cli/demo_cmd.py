@@ -1,81 +1,99 @@
-"""`hexaband demo`: poses → band lengths → encoder counts → poses again, with the errors."""
+"""`hexaband demo`: a recorded session on the digital twin (moves, large rotations, a circle) with a summary."""
 
 from __future__ import annotations
 
 import time
+from pathlib import Path
+from typing import Annotated, Any
 
-import numpy as np
 import typer
 from rich.table import Table
 
+from ..analysis import summarise_recording
+from ..control import connect
 from .common import JsonOption, RobotOption, console, print_json, robot_from_option
+from .demo_session import SessionResult, run_session
+
+OutOption = Annotated[Path, typer.Option("--out", help="Directory for recording.h5 and the plots.",
+                                         file_okay=False)]
+PlotsOption = Annotated[bool, typer.Option("--plots/--no-plots", help="Write PNG plots of the recording.")]
 
 
 def register(app: typer.Typer) -> None:
     app.command()(demo)
 
 
-def demo_poses(home: np.ndarray) -> tuple[list[str], np.ndarray]:
-    """A tour around home: offsets, large rotations and a 50 mm circle (m, rad)."""
-    names = ["home", "x +80 mm", "y -80 mm", "z +150 mm", "a +20 deg", "b -25 deg", "c +25 deg",
-             "combined"]
-    offsets = [
-        [0, 0, 0, 0, 0, 0], [0.08, 0, 0, 0, 0, 0], [0, -0.08, 0, 0, 0, 0], [0, 0, 0.15, 0, 0, 0],
-        [0, 0, 0, np.radians(20), 0, 0], [0, 0, 0, 0, np.radians(-25), 0], [0, 0, 0, 0, 0, np.radians(25)],
-        [0.04, 0.03, 0.05, np.radians(10), np.radians(-8), np.radians(12)],
-    ]
-    for k, phi in enumerate(np.linspace(0.0, 2 * np.pi, 8, endpoint=False)):
-        names.append(f"circle {k * 45} deg")
-        offsets.append([0.05 * np.cos(phi), 0.05 * np.sin(phi), 0, 0, 0, 0])
-    return names, home + np.array(offsets)
-
-
-def demo(robot_file: RobotOption = None, json: JsonOption = False) -> None:
-    """Kinematics tour on the robot model: each pose to counts (full band model) and back by FK."""
-    robot = robot_from_option(robot_file)
-    names, poses = demo_poses(robot.home_pose)
-    verdict = robot.check(poses)
-    full, ideal = robot.transmission("full"), robot.transmission("ideal")
-    started = time.perf_counter()
-    counts = full.counts(poses)
-    back = full.pose_from_counts(counts, guess=robot.home_pose)
-    # What a controller using the paper's ideal model would do: the real robot reaches this pose.
-    reached_ideal = full.forward(ideal.motor_lengths(poses), guess=poses)
-    elapsed = time.perf_counter() - started
-    pos_err = np.linalg.norm(back.pose[:, :3] - poses[:, :3], axis=-1)
-    ang_err = np.max(np.abs(back.pose[:, 3:] - poses[:, 3:]), axis=-1)
-    ideal_err = np.linalg.norm(reached_ideal.pose[:, :3] - poses[:, :3], axis=-1)
-    rows = []
-    for i, name in enumerate(names):
-        rows.append({
-            "name": name, "reachable": bool(verdict.ok[i]),
-            "position_mm": (poses[i, :3] * 1e3).tolist(), "angles_deg": np.degrees(poses[i, 3:]).tolist(),
-            "band_lengths_mm": (robot.inverse(poses[i]) * 1e3).tolist(), "counts": counts[i].tolist(),
-            "fk_converged": bool(back.converged[i]), "fk_iterations": int(back.iterations[i]),
-            "roundtrip_position_error_um": pos_err[i] * 1e6, "roundtrip_angle_error_mdeg": np.degrees(ang_err[i]) * 1e3,
-            "ideal_model_position_error_mm": ideal_err[i] * 1e3,
-        })
-    summary = {
-        "robot": robot.config.name, "poses": len(names), "all_reachable": bool(np.all(verdict.ok)),
-        "max_roundtrip_position_error_um": float(pos_err.max() * 1e6),
-        "max_roundtrip_angle_error_mdeg": float(np.degrees(ang_err.max()) * 1e3),
-        "max_ideal_model_position_error_mm": float(ideal_err.max() * 1e3),
-        "um_per_count": (full.metres_per_count * 1e6).tolist(), "compute_time_ms": elapsed * 1e3, "rows": rows,
+def session_summary(result: SessionResult, robot_name: str, motor_axes, force_limits,
+                    plots: list[Path]) -> dict[str, Any]:
+    """The demo's summary as a JSON-ready dict (units in the key names)."""
+    stats = summarise_recording(result.data, motor_axes)
+    return {
+        "robot": robot_name,
+        "realtime_factor": result.simulated_s / result.wall_s,
+        "simulated_s": result.simulated_s,
+        "wall_s": result.wall_s,
+        "max_tracking_error_mm": stats.position_error_max_mm,
+        "max_tracking_error_deg": stats.angle_error_max_deg,
+        "max_following_error_um": stats.following_error_max_um,
+        "band_force_min_n": stats.band_force_min_n,
+        "band_force_max_n": stats.band_force_max_n,
+        "band_force_limits_n": [float(force_limits[:, 0].min()), float(force_limits[:, 1].max())],
+        "faults": result.faults,
+        "steps": result.steps,
+        "skipped": result.skipped,
+        "samples": stats.samples,
+        "circle_samples": result.circle_samples,
+        "recording": str(result.recording),
+        "plots": [str(p) for p in plots],
     }
+
+
+def demo(out: OutOption = Path("out/demo"), robot_file: RobotOption = None, plots: PlotsOption = True,
+         json: JsonOption = False) -> None:
+    """A recorded session on the digital twin, summarised. Exit code 1 if a fault latched.
+
+    Enable, home, ±40 mm in x and y, z +60 mm, ±20° about each axis, a 35 mm circle with
+    move_along, back home; every 1 ms cycle recorded into OUT/recording.h5, plotted into OUT/*.png.
+    """
+    robot = robot_from_option(robot_file)
+    ctl = connect("sim", robot=robot)
+    try:
+        result = run_session(ctl, out / "recording.h5")
+    finally:
+        ctl.close()
+    written: list[Path] = []
+    plot_s = 0.0
+    if plots:
+        from ..io import plot_recording
+
+        started = time.perf_counter()
+        written = plot_recording(result.data, out, robot.axes, robot.force_limits)
+        plot_s = time.perf_counter() - started
+    summary = session_summary(result, robot.config.name, robot.axes, robot.force_limits, written)
+    summary["plot_s"] = plot_s
     if json:
         print_json(summary)
-        return
-    table = Table("pose", "ok", "band 1 mm", "band 1 counts", "FK it", "err µm", "err mdeg", "ideal err mm")
-    for r in rows:
-        table.add_row(r["name"], "yes" if r["reachable"] else "[red]no[/]", f"{r['band_lengths_mm'][0]:.3f}",
-                      str(r["counts"][0]), str(r["fk_iterations"]), f"{r['roundtrip_position_error_um']:.2f}",
-                      f"{r['roundtrip_angle_error_mdeg']:.2f}", f"{r['ideal_model_position_error_mm']:.3f}")
-    console.print(f"[bold]{robot.config.name}[/]: pose → band lengths → encoder counts (full band model) → pose")
-    console.print(table)
-    console.print(f"round trip through the encoders: ≤ {summary['max_roundtrip_position_error_um']:.2f} µm, "
-                  f"≤ {summary['max_roundtrip_angle_error_mdeg']:.2f} mdeg (encoder quantisation, "
-                  f"{np.mean(summary['um_per_count']):.2f} µm/count)")
-    console.print(f"the paper's ideal band model would leave the platform up to "
-                  f"{summary['max_ideal_model_position_error_mm']:.3f} mm off these poses")
-    if not summary["all_reachable"]:
+    else:
+        _print(summary)
+    if summary["faults"]:
         raise typer.Exit(1)
+
+
+def _print(s: dict[str, Any]) -> None:
+    console.print(f"[bold]{s['robot']}[/] on the digital twin: {len(s['steps'])} steps, {s['samples']} samples")
+    table = Table("quantity", "value", show_header=False)
+    table.add_row("max tracking error (true − command)",
+                  f"{s['max_tracking_error_mm']:.4f} mm, {s['max_tracking_error_deg']:.4f} deg")
+    table.add_row("max following error |PE|", f"{s['max_following_error_um']:.2f} µm")
+    lo, hi = s["band_force_limits_n"]
+    table.add_row("band force range", f"{s['band_force_min_n']:.2f} … {s['band_force_max_n']:.2f} N "
+                  f"(allowed {lo:g} … {hi:g} N)")
+    table.add_row("faults", "[red]" + "; ".join(s["faults"]) + "[/]" if s["faults"] else "[green]none[/]")
+    table.add_row("simulated time", f"{s['simulated_s']:.3f} s")
+    table.add_row("wall time", f"{s['wall_s']:.3f} s")
+    table.add_row("real-time factor", f"{s['realtime_factor']:.2f}× (simulated / wall)")
+    table.add_row("recording", s["recording"])
+    table.add_row("plots", "\n".join(s["plots"]) or "(none: --no-plots)")
+    console.print(table, highlight=False)
+    for skipped in s["skipped"]:
+        console.print(f"[yellow]skipped[/] {skipped}", highlight=False)

@@ -188,7 +188,7 @@ class SimController:
                 lag = done * self.cycle_time - (wallclock.perf_counter() - started)
                 if lag > 0:
                     wallclock.sleep(lag)
-            if until_idle and not self.moving and done < chunk:
+            if until_idle and not self.moving:
                 break
 
     def sleep(self, seconds: float) -> None:
@@ -586,14 +586,15 @@ class SimController:
         )
 
     def record(self, channels: Sequence[str], period: float | None = None, path: str | None = None,
-               capacity: int = 1 << 20) -> Recording:
+               capacity: int = 1 << 20, flush_every: int = 1000) -> Recording:
         """Start data collection of named channels every ``period`` s (default every cycle).
 
         Channels: ``time``, ``APOS(i)``, ``RPOS(i)``, ``FPOS(i)``, ``FVEL(i)``, ``PE(i)``, ``MST(i)``,
         ``FAULT(i)`` for axes i = 0..7 (or letters, ``X_FPOS``), ``band_force(k)`` for bands 1..6,
         ``accel(x|y|z)``, ``pose(x|y|z|a|b|c)``, ``velocity(vx|vy|vz|wx|wy|wz)``. Values are in the
         controller's user units (mm, deg) for axis variables and SI for sensors. With ``path`` the
-        samples also go to an HDF5 file, flushed as they come. Stop with ``recording.stop()``.
+        samples also go to an HDF5 file, written and flushed every ``flush_every`` samples. Stop with
+        ``recording.stop()``.
         """
         if self._recordings:
             raise ControllerError(B.ERR_MOTION_IN_PROGRESS, "data collection already running; stop it first")
@@ -603,12 +604,12 @@ class SimController:
         if not np.isfinite(cycles) or cycles < 1 - 1e-9 or abs(cycles - round(cycles)) > 1e-6:
             raise InputError(f"record: period {period} s must be a whole number of cycles of {self.cycle_time} s")
         spec = resolve_channels(channels)
+        recording = Recording(list(channels), period, path, self._stop_recording, flush_every)
         self.dc_spec = spec
         self.dc_buf = np.zeros((len(spec), min(capacity, 1 << 16)))
         self.glob[E.DC_PERIOD] = round(cycles)
         self.glob[E.DC_COUNT] = 0
         self.glob[E.DC_PHASE] = 0
-        recording = Recording(list(channels), period, path, self._stop_recording)
         self._recordings.append(recording)
         return recording
 

@@ -1,8 +1,10 @@
 """Data collection: channel names → engine sources, and recordings kept in memory and in HDF5.
 
 An HDF5 recording has one resizable dataset per channel (float64, unit in its ``unit`` attribute)
-and the period in the file's ``period_s`` attribute; it is flushed after every block of samples,
-so a run that is interrupted keeps what was recorded up to the last block.
+and the period in the file's ``period_s`` attribute; it is written and flushed every ``flush_every``
+samples (default 1000: one second at the 1 ms cycle), so a run that is interrupted keeps what was
+recorded up to the last flush. Writing less often than every chunk of cycles keeps HDF5's per-write
+cost (tens of µs per dataset) out of the twin's real-time factor.
 """
 
 from __future__ import annotations
@@ -103,14 +105,20 @@ class Recording:
     period : float
         s between samples.
     path : Path or None
+    flush_every : int
+        Samples between writes to the file.
     """
 
     def __init__(self, channels: list[str], period: float, path: str | Path | None,
-                 on_stop: Callable[["Recording"], None]):
+                 on_stop: Callable[["Recording"], None], flush_every: int = 1000):
+        if flush_every < 1:
+            raise InputError(f"record: flush_every {flush_every} samples; give a whole number ≥ 1")
         self.channels = channels
         self.period = period
         self.path = Path(path) if path is not None else None
+        self.flush_every = int(flush_every)
         self._blocks: list[NDArray[np.float64]] = []
+        self._unwritten = 0     # samples at the end of _blocks not yet in the file
         self._on_stop = on_stop
         self._file = None
         self.active = True
@@ -121,22 +129,39 @@ class Recording:
             self._file = h5py.File(self.path, "w")
             self._file.attrs["period_s"] = period
             self._file.attrs["channels"] = list(channels)
+            self._datasets = []
             for name in channels:
                 ds = self._file.create_dataset(name, shape=(0,), maxshape=(None,), dtype="f8", chunks=(4096,))
                 ds.attrs["unit"] = channel_unit(name)
+                self._datasets.append(ds)
             self._file.flush()
 
     def append(self, block: NDArray[np.float64]) -> None:
-        """Add samples (n_channels, n) and flush them to the file."""
+        """Add samples (n_channels, n); write and flush them once ``flush_every`` are waiting."""
         block = np.array(block, dtype=np.float64)
         self._blocks.append(block)
-        if self._file is not None:
-            for k, name in enumerate(self.channels):
-                ds = self._file[name]
-                n = ds.shape[0]
-                ds.resize((n + block.shape[1],))
-                ds[n:] = block[k]
-            self._file.flush()
+        self._unwritten += block.shape[1]
+        if self._unwritten >= self.flush_every:
+            self._write()
+
+    def _write(self) -> None:
+        """Write the unwritten samples to the file and flush it."""
+        if self._file is None or self._unwritten == 0:
+            self._unwritten = 0
+            return
+        waiting, count = [], 0
+        for block in reversed(self._blocks):
+            if count >= self._unwritten:
+                break
+            waiting.append(block)
+            count += block.shape[1]
+        pending = np.concatenate(waiting[::-1], axis=1)[:, -self._unwritten:]
+        n = self._datasets[0].shape[0]
+        for k, ds in enumerate(self._datasets):
+            ds.resize((n + pending.shape[1],))
+            ds.write_direct(np.ascontiguousarray(pending[k]), dest_sel=np.s_[n:])
+        self._file.flush()
+        self._unwritten = 0
 
     def stop(self) -> None:
         """End data collection and close the file."""
@@ -144,6 +169,7 @@ class Recording:
             return
         self._on_stop(self)
         self.active = False
+        self._write()
         if self._file is not None:
             self._file.close()
             self._file = None

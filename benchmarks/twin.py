@@ -1,0 +1,262 @@
+"""Digital-twin benchmark: real-time factor of ``hexaband.connect("sim")`` on one core.
+
+Run ``python benchmarks/twin.py``; it prints one JSON object to stdout (nothing else) and takes
+well under two minutes. The twin is the packaged robot: 6 motors, 20 kHz servo, 1 kHz cycle.
+
+What is measured, each over ``REPEATS`` repeats on a fresh, enabled controller (best = highest
+real-time factor, worst = lowest):
+
+``idle``              ``sleep(IDLE_S)`` after enable: servo loops, plant and feedback, no motion.
+``ptp``               ``move_to`` x +40 mm, a +10° and back (ruckig planning included), to rest.
+``circle``            ``move_along`` of a 35 mm circle in the xy plane around home (quintic speed
+                      ramp, 80 mm/s peak axis speed) to rest; the path is built and the circle's
+                      start reached outside the timing.
+``ptp_recording``     the ``ptp`` case with the demo's 28 channels recorded every cycle in memory.
+``ptp_recording_hdf5``  the same into an HDF5 file (flushed every 100 cycles).
+
+real-time factor = simulated seconds / wall seconds of the timed call(s).
+
+``baseline``: the cost of one plain-Python call of ``robot.transmission("full").motor_lengths(pose)``
+(one pose (6,), the transmission object built in the call, as written) per 1 ms cycle — what a naive
+host-side loop would pay each cycle for inverse kinematics alone — and how many such calls fit into
+the twin's wall time per simulated cycle. Also the same call on a pre-built transmission.
+"""
+
+from __future__ import annotations
+
+import os
+
+for _var in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import gc  # noqa: E402
+import json  # noqa: E402
+import math  # noqa: E402
+import platform  # noqa: E402
+import sys  # noqa: E402
+import tempfile  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+from typing import Any, Callable  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+import hexaband  # noqa: E402
+from hexaband.cli.demo_session import demo_channels  # noqa: E402
+from hexaband.motion import circle_poses  # noqa: E402
+
+REPEATS = 5
+IDLE_S = 2.0                 # s simulated per idle repeat
+PTP_OFFSET = np.array([0.04, 0.0, 0.0, np.radians(10.0), 0.0, 0.0])   # m, rad from home
+CIRCLE_RADIUS = 0.035        # m
+CIRCLE_SPEED = 0.08          # m/s peak axis speed (80 % of VEL)
+N_BASELINE = 3000            # single IK calls timed
+
+
+def pin_one_core() -> list[int] | None:
+    """Pin this process to one CPU (the lowest it may use); returns the affinity set or None."""
+    try:
+        cpu = min(os.sched_getaffinity(0))
+        os.sched_setaffinity(0, {cpu})
+        return sorted(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return None
+
+
+def machine_info(affinity: list[int] | None) -> dict[str, Any]:
+    """CPU model, core count and the versions that matter."""
+    import numba
+
+    info: dict[str, Any] = {"cpu_model": None, "cpu_count": os.cpu_count(), "affinity": affinity,
+                            "platform": platform.platform(), "python": sys.version.split()[0],
+                            "numpy": np.__version__, "numba": numba.__version__,
+                            "hexaband": hexaband.__version__}
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8", errors="replace") as fh:
+            for line in fh:
+                if line.lower().startswith("model name"):
+                    info["cpu_model"] = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    return info
+
+
+def stats(values: list[float], higher_is_better: bool = True) -> dict[str, float]:
+    """best / median / worst of repeats."""
+    v = np.asarray(values, dtype=float)
+    best, worst = (v.max(), v.min()) if higher_is_better else (v.min(), v.max())
+    return {"best": float(best), "median": float(np.median(v)), "worst": float(worst)}
+
+
+def fresh_controller():
+    """An enabled, homed twin of the packaged robot."""
+    ctl = hexaband.connect("sim")
+    ctl.enable()
+    ctl.home()
+    return ctl
+
+
+def timed(ctl, run: Callable[[], None]) -> tuple[float, float]:
+    """(simulated s, wall s) of ``run()`` on ``ctl``."""
+    gc.collect()
+    sim0, wall0 = ctl.time, time.perf_counter()
+    run()
+    return ctl.time - sim0, time.perf_counter() - wall0
+
+
+def ptp(ctl) -> None:
+    home = ctl.robot.home_pose
+    ctl.move_to(home + PTP_OFFSET)
+    ctl.wait()
+    ctl.move_to(home)
+    ctl.wait()
+
+
+def case_idle(ctl) -> tuple[float, float]:
+    return timed(ctl, lambda: ctl.sleep(IDLE_S))
+
+
+def case_ptp(ctl) -> tuple[float, float]:
+    return timed(ctl, lambda: ptp(ctl))
+
+
+def case_circle(ctl) -> tuple[float, float]:
+    path = circle_poses(ctl.robot.home_pose, CIRCLE_RADIUS, ctl.cycle_time, CIRCLE_SPEED)
+    ctl.move_to(path[0])
+    ctl.wait()
+
+    def run() -> None:
+        ctl.move_along(path)
+        ctl.wait()
+
+    result = timed(ctl, run)
+    ctl.move_to(ctl.robot.home_pose)
+    ctl.wait()
+    return result
+
+
+def case_recording(ctl, hdf5: bool) -> tuple[float, float]:
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "bench.h5" if hdf5 else None
+        channels = demo_channels(ctl.robot.axes)
+
+        def run() -> None:
+            recording = ctl.record(channels, path=path)
+            ptp(ctl)
+            recording.stop()
+
+        return timed(ctl, run)
+
+
+CASES: dict[str, Callable] = {
+    "idle": case_idle,
+    "ptp": case_ptp,
+    "circle": case_circle,
+    "ptp_recording": lambda ctl: case_recording(ctl, hdf5=False),
+    "ptp_recording_hdf5": lambda ctl: case_recording(ctl, hdf5=True),
+}
+
+
+def baseline(robot) -> dict[str, Any]:
+    """Single-pose full-model IK calls along the circle, µs per call."""
+    path = circle_poses(robot.home_pose, CIRCLE_RADIUS, 1e-3, CIRCLE_SPEED)
+    poses = [path[k % len(path)].copy() for k in range(N_BASELINE)]
+    tx = robot.transmission("full")
+    for pose in poses[:50]:
+        robot.transmission("full").motor_lengths(pose)
+
+    def per_call(fn: Callable[[np.ndarray], Any]) -> np.ndarray:
+        out = np.empty(N_BASELINE)
+        for k, pose in enumerate(poses):
+            t0 = time.perf_counter()
+            fn(pose)
+            out[k] = time.perf_counter() - t0
+        return out * 1e6
+
+    as_written = per_call(lambda pose: robot.transmission("full").motor_lengths(pose))
+    prebuilt = per_call(tx.motor_lengths)
+
+    def summary(us: np.ndarray) -> dict[str, float]:
+        return {"median": float(np.median(us)), "p99": float(np.percentile(us, 99)), "min": float(us.min()),
+                "max": float(us.max())}
+
+    return {"call": 'robot.transmission("full").motor_lengths(pose), pose (6,)', "unit": "us", "n": N_BASELINE,
+            "as_written": summary(as_written), "prebuilt_transmission": summary(prebuilt)}
+
+
+def main() -> None:
+    t_start = time.perf_counter()
+    affinity = pin_one_core()
+    # Warm-up: load the cached numba kernels and touch every path once (not timed).
+    ctl = fresh_controller()
+    for case in CASES.values():
+        case(ctl)
+    ctl.close()
+    warmup_s = time.perf_counter() - t_start
+
+    runs: dict[str, list[tuple[float, float]]] = {name: [] for name in CASES}
+    for _ in range(REPEATS):
+        for name, case in CASES.items():
+            ctl = fresh_controller()
+            runs[name].append(case(ctl))
+            ctl.close()
+    robot = ctl.robot
+    base = baseline(robot)
+    ik_us = base["as_written"]["median"]
+    ik_pre_us = base["prebuilt_transmission"]["median"]
+    cycle_s = ctl.cycle_time
+
+    results: dict[str, Any] = {}
+    for name, samples in runs.items():
+        rtf = [sim / wall for sim, wall in samples]
+        per_cycle_us = [wall / (sim / cycle_s) * 1e6 for sim, wall in samples]
+        med_cycle = float(np.median(per_cycle_us))
+        results[name] = {
+            "realtime_factor": stats(rtf),
+            "wall_us_per_cycle": stats(per_cycle_us, higher_is_better=False),
+            "wall_us_per_servo_tick_median": med_cycle / (ctl.servo_rate * cycle_s),
+            "simulated_s_per_repeat": float(np.median([s for s, _ in samples])),
+            "ik_calls_per_twin_cycle_median": med_cycle / ik_us,
+            "ik_calls_prebuilt_per_twin_cycle_median": med_cycle / ik_pre_us,
+        }
+    out = {
+        "benchmark": "hexaband digital twin",
+        "robot": robot.config.name,
+        "twin": {"motors": 6, "servo_rate_hz": ctl.servo_rate, "cycle_s": cycle_s,
+                 "servo_ticks_per_cycle": int(round(ctl.servo_rate * cycle_s))},
+        "cases": results,
+        "baseline": {
+            **base,
+            "what": ("one plain-Python call per 1 ms cycle of the full band-model IK, what a naive host-side "
+                     "loop pays per cycle for IK alone; ik_calls_per_twin_cycle = the twin's wall time per "
+                     "simulated cycle / one such call"),
+            "ik_only_loop_realtime_factor_bound": cycle_s / (ik_us * 1e-6),
+            "ik_call_fraction_of_cycle": ik_us * 1e-6 / cycle_s,
+        },
+        "machine": machine_info(affinity),
+        "settings": {"repeats": REPEATS, "idle_s": IDLE_S, "ptp_offset_mm_deg": [40.0, 0, 0, 10.0, 0, 0],
+                     "circle_radius_mm": CIRCLE_RADIUS * 1e3, "circle_peak_axis_speed_mm_s": CIRCLE_SPEED * 1e3,
+                     "timer": "time.perf_counter", "summary": "best = highest real-time factor / lowest time",
+                     "warmup_s": warmup_s, "threads": "NUMBA/OMP/OPENBLAS/MKL_NUM_THREADS=1 unless set"},
+    }
+    out["settings"]["total_runtime_s"] = time.perf_counter() - t_start
+    print(json.dumps(_finite(out), indent=2, allow_nan=False))
+
+
+def _finite(obj: Any) -> Any:
+    """Strict JSON: numpy scalars to Python, non-finite floats to strings."""
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_finite(v) for v in obj]
+    if isinstance(obj, (np.integer,)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        v = float(obj)
+        return v if math.isfinite(v) else str(v)
+    return obj
+
+
+if __name__ == "__main__":
+    main()
