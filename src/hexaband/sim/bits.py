@@ -64,6 +64,8 @@ MERR_TEXT = {
 ERR_MOTION_IN_PROGRESS = 3065
 ERR_MOTOR_DISABLED = 3254
 ERR_MFLAGS_WHILE_ENABLED = 1078
+ERR_CONNECT_DEFCON = 3320        # hexaband (unverified): CONNECT while #DEFCON is set
+ERR_COMMAND_REFUSED = 3100       # hexaband: a command the twin does not carry out
 
 
 def fault_names(bits: int) -> list[str]:

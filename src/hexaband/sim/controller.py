@@ -7,7 +7,7 @@ faults and records data; simulated time runs as fast as it can unless ``realtime
 from __future__ import annotations
 
 import time as wallclock
-from typing import Callable, Sequence
+from typing import TYPE_CHECKING, Callable, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -24,6 +24,9 @@ from .params import drive_parameters
 from .plant import BODY_POS, initial_body
 from .recording import Recording, resolve_channels
 
+if TYPE_CHECKING:
+    from ..acspl.interpreter import ProgramManager
+
 __all__ = ["SimController", "ControllerError"]
 
 FAULT_KINDS = {"drive": E.INJECT_DRIVE, "encoder": E.INJECT_ENCODER, "left_limit": E.INJECT_LEFT_SWITCH,
@@ -32,6 +35,7 @@ FAULT_KINDS = {"drive": E.INJECT_DRIVE, "encoder": E.INJECT_ENCODER, "left_limit
 TRANSLATION_PROFILE = {"VEL": 100.0, "ACC": 1000.0, "DEC": 1000.0, "JERK": 20000.0, "KDEC": 3000.0}
 ROTATION_PROFILE = {"VEL": 20.0, "ACC": 200.0, "DEC": 200.0, "JERK": 4000.0, "KDEC": 600.0}
 CHUNK_CYCLES = 100
+JOG_LIMIT_S = 60.0     # s: longest jog of axes without a workspace (a twin setting)
 _REAL_VARIABLES = {name: getattr(E, name) for name in
                    ("APOS", "RPOS", "FPOS", "FVEL", "PE", "VEL", "ACC", "DEC", "JERK", "KDEC", "SLLIMIT", "SRLIMIT",
                     "CERRV", "TARGRAD")}
@@ -74,6 +78,8 @@ class SimController:
                              "it must be a whole number ≥ 1")
         self.drive = drive_parameters(robot)
         self._formulas: dict[int, Callable[[NDArray[np.float64]], float]] = {}
+        self._depends: dict[int, list[int]] = {}
+        self._programs: ProgramManager | None = None
         self._recordings: list[Recording] = []
         self._homed = False
         self._last_feedback = robot.home_pose.copy()
@@ -171,15 +177,19 @@ class SimController:
         """Run the engine for up to ``cycles`` cycles (fewer if until_idle and all is still)."""
         remaining = cycles
         while remaining > 0:
-            chunk = 1 if self._formulas else min(remaining, CHUNK_CYCLES)
-            if self._formulas:
-                # Python formulas: the motion phase runs first, the formulas see this cycle's APOS.
+            per_cycle = bool(self._formulas) or (self._programs is not None and self._programs.active)
+            chunk = 1 if per_cycle else min(remaining, CHUNK_CYCLES)
+            if per_cycle:
+                # Each cycle: motion profiles → program buffers (one line each) → CONNECT formulas →
+                # servo. The formulas thus see this cycle's APOS and what a BLOCK computed from it.
                 E.advance_profiles(self.axr, self.axi, self.tables, self.glob)
-                apos = self.axr[:, E.APOS].copy()
+                if self._programs is not None:
+                    self._programs.cycle()
+                apos = self.axr[:, E.APOS]
                 for axis, formula in self._formulas.items():
                     self.axr[axis, E.EXT_RPOS] = float(formula(apos))
             started = wallclock.perf_counter()
-            done = E.run_cycles(chunk, until_idle, bool(self._formulas), self.axr, self.axi, self.tables, self.mot,
+            done = E.run_cycles(chunk, until_idle, per_cycle, self.axr, self.axi, self.tables, self.mot,
                                 self.glob, self.theta, self.theta_dot, self.brake, self.body, self._geometry,
                                 self.pose_axes, self._plant, self.sensors, self.dc_spec, self.dc_buf)
             remaining -= done
@@ -213,28 +223,69 @@ class SimController:
     def _motor_axes(self) -> NDArray[np.int64]:
         return self.robot.axes
 
-    def enable(self) -> None:
-        """Enable the six motors and release their brakes.
+    def enable(self, axes: Sequence[int] | None = None) -> None:
+        """Enable motors (default all six) and release their brakes.
 
         The drives take over the load they find: each velocity integrator starts at the torque that
         holds the band's present tension, so releasing the brakes does not drop the platform.
+
+        Parameters
+        ----------
+        axes : sequence of int, optional
+            Controller axes whose motors to enable (ACSPL+ ``ENABLE``); axes without a motor are
+            ignored, as the controller ignores axes without a drive.
         """
         self._refuse_if_faulted("enable")
-        self._sync_references()
+        motors = self._motors_of(axes)
+        if self.moving and not np.all(self.enabled[motors]):
+            raise ControllerError(B.ERR_MOTION_IN_PROGRESS, "enable refused: motion in progress")
+        fresh = motors[~self.enabled[motors]]
+        if len(fresh) == 0:
+            return
+        if not np.any(self.enabled):
+            self._sync_references()
         radius = self.robot.core_radius + self.robot.thickness * self.theta / (2 * np.pi)
         holding = -self.sensors[E.SENSOR_FORCE:E.SENSOR_FORCE + 6] * radius / self.drive.belt
         # With model feed-forward the feed-forward carries the load; otherwise the integrator does.
-        self.mot[:, E.INTEG] = 0.0 if self.glob[E.MODEL_FF] else holding / self.drive.velocity_gain
-        self.mot[:, E.TORQUE_FF] = holding if self.glob[E.MODEL_FF] else 0.0
-        self.mot[:, E.VFILT] = 0.0
-        self.mot[:, E.EST_POS] = self.mot[:, E.FPOS_PREV]
-        self.axi[self._motor_axes(), E.MST] |= B.MST_ENABLE
+        m = self.mot
+        m[fresh, E.INTEG] = 0.0 if self.glob[E.MODEL_FF] else holding[fresh] / self.drive.velocity_gain
+        m[fresh, E.TORQUE_FF] = holding[fresh] if self.glob[E.MODEL_FF] else 0.0
+        m[fresh, E.VFILT] = 0.0
+        m[fresh, E.EST_POS] = m[fresh, E.FPOS_PREV]
+        self.axi[self.robot.axes[fresh], E.MST] |= B.MST_ENABLE
 
-    def disable(self) -> None:
-        """Stop motion at once and disable the motors; their brakes hold the drums."""
+    def disable(self, axes: Sequence[int] | None = None) -> None:
+        """Disable motors (default all six); their brakes hold the drums. Motion in progress ends at once.
+
+        Parameters
+        ----------
+        axes : sequence of int, optional
+            Controller axes whose motors to disable (ACSPL+ ``DISABLE``).
+        """
+        motors = self._motors_of(axes)
         self.axi[:, E.ACTIVE] = 0
         self.glob[E.STOPPING] = 0.0
-        self.axi[:, E.MST] &= ~(B.MST_ENABLE | B.MST_MOVE | B.MST_ACC)
+        self.axi[:, E.MST] &= ~(B.MST_MOVE | B.MST_ACC)
+        self.axi[self.robot.axes[motors], E.MST] &= ~B.MST_ENABLE
+
+    def _motors_of(self, axes: Sequence[int] | None) -> NDArray[np.int64]:
+        """Band indices (0..5) of the motors on the given controller axes (all six for None)."""
+        if axes is None:
+            return np.arange(6)
+        checked = [self._axis_number(a, "axis") for a in axes]
+        return np.array(sorted({int(self.axi[a, E.MOTOR]) for a in checked if self.axi[a, E.MOTOR] >= 0}),
+                        dtype=np.int64)
+
+    @staticmethod
+    def _axis_number(axis: int | str, what: str) -> int:
+        """0..7 from an axis number or letter; InputError otherwise."""
+        if isinstance(axis, str):
+            if len(axis) != 1 or axis.upper() not in B.AXIS_LETTERS:
+                raise InputError(f"{what} {axis!r}: give 0..7 or one of {B.AXIS_LETTERS}")
+            return B.AXIS_LETTERS.index(axis.upper())
+        if not float(axis).is_integer() or not 0 <= int(axis) <= 7:
+            raise InputError(f"{what} {axis!r}: give 0..7 or one of {B.AXIS_LETTERS}")
+        return int(axis)
 
     @property
     def enabled(self) -> NDArray[np.bool_]:
@@ -306,10 +357,12 @@ class SimController:
         vel, acc, jerk = self._profile(axes, limits)
         return self._start_ptp(axes, self.user_from_pose(target), vel, acc, jerk)
 
-    def move_axes(self, axes: Sequence[int], positions: Sequence[float], relative: bool = False) -> float:
+    def move_axes(self, axes: Sequence[int], positions: Sequence[float], relative: bool = False,
+                  velocity: float | None = None) -> float:
         """PTP of any axes to positions in their user units (mm or deg), synchronised; returns the duration (s).
 
         Moving a pose axis moves the platform through CONNECT (the target pose is checked first).
+        ``velocity`` (user units/s) replaces the axes' VEL for this move, as ``PTP/v`` does.
         """
         axes = [int(a) for a in axes]
         if any(a < 0 or a > 7 for a in axes) or len(set(axes)) != len(axes) or len(axes) != len(positions):
@@ -331,7 +384,59 @@ class SimController:
         if np.any(self.axi[axes, E.ACTIVE]) or self.glob[E.STOPPING]:
             raise ControllerError(B.ERR_MOTION_IN_PROGRESS, f"move_axes refused: motion in progress on {axes}")
         vel, acc, jerk = self._profile(axes, None)
+        if velocity is not None:
+            if not np.isfinite(velocity) or velocity <= 0:
+                raise InputError(f"move_axes: velocity {velocity}; give a finite velocity > 0")
+            vel[:] = velocity
         return self._start_ptp(axes, goal, vel, acc, jerk)
+
+    def jog(self, axes: Sequence[int], velocity: float | None = None) -> float:
+        """Move axes at constant velocity until HALT or KILL (ACSPL+ ``JOG``); returns the time (s) it may run.
+
+        ``velocity`` is in user units/s, its sign the direction (default +VEL). A jog of pose axes runs
+        along a straight line in pose space and ends, decelerating, at the last reachable pose on it
+        (checked in advance), so a forgotten jog cannot drive the platform out of its workspace; other
+        axes jog for at most JOG_LIMIT_S.
+        """
+        axes = [self._axis_number(a, "jog axis") for a in axes]
+        if not axes:
+            raise InputError("jog: give at least one axis")
+        speeds = self.axr[axes, E.VEL].copy()
+        if velocity is not None:
+            if not np.isfinite(velocity) or velocity == 0:
+                raise InputError(f"jog: velocity {velocity}; give a finite, non-zero velocity")
+            speeds[:] = abs(velocity)
+        sign = -1.0 if velocity is not None and velocity < 0 else 1.0
+        direction = np.full(len(axes), sign)
+        start = self.axr[axes, E.APOS].copy()
+        reach = float(speeds.max()) * JOG_LIMIT_S
+        pose_axes = [k for k, a in enumerate(axes) if a in B.POSE_AXES]
+        if pose_axes:
+            reach = self._jog_reach(axes, start, direction * speeds / speeds.max(), reach)
+            if reach <= 0:
+                raise UnreachablePoseError("jog refused: the first step leaves the workspace",
+                                           ["no reachable pose in the jog direction"])
+        return self.move_axes(axes, list(start + direction * speeds / speeds.max() * reach),
+                              velocity=None if velocity is None else abs(velocity))
+
+    def _jog_reach(self, axes: list[int], start: NDArray, unit: NDArray, reach: float) -> float:
+        """Longest travel (user units along ``unit``) up to ``reach`` over which the pose stays reachable."""
+        user = self.axr[self.pose_axes, E.APOS].copy()
+        index = [B.POSE_AXES.index(a) if a in B.POSE_AXES else -1 for a in axes]
+        steps = np.linspace(0.0, reach, 2001)
+        poses = np.tile(user, (len(steps), 1))
+        for k, j in enumerate(index):
+            if j >= 0:
+                poses[:, j] = start[k] + unit[k] * steps
+        ok = self.robot.check(np.array([self.pose_from_user(p) for p in poses])).ok
+        bad = np.flatnonzero(~ok)
+        return float(reach if len(bad) == 0 else steps[max(bad[0] - 1, 0)])
+
+    def axis_moving(self, axis: int) -> bool:
+        """True while the axis, or an axis it DEPENDS on, runs a profile, or a stop is in progress."""
+        if self.glob[E.STOPPING]:
+            return True
+        return any(self.axi[a, E.ACTIVE] for a in [axis] + self._depends.get(axis, []))
 
     def _profile(self, axes: list[int], limits: dict[str, float] | None):
         vel = self.axr[axes, E.VEL].copy()
@@ -551,6 +656,92 @@ class SimController:
         else:
             self._formulas[axis] = formula
             self.axi[axis, E.CONNECT_MODE] = E.CONNECT_EXTERNAL
+
+    def connect_formula(self, axis: int, formula: Callable[[NDArray[np.float64]], float]) -> None:
+        """ACSPL+ ``CONNECT RPOS(axis) = formula``: allowed once MFLAGS(axis).#DEFCON is 0, also while
+        enabled (the program's formula replaces the default connect in the next cycle)."""
+        axis = self._axis_number(axis, "CONNECT axis")
+        if self.axi[axis, E.CONNECT_MODE] == E.CONNECT_NONE:
+            raise ControllerError(B.ERR_CONNECT_DEFCON, f"CONNECT RPOS({axis}) refused: MFLAGS({axis}).#DEFCON is 1; "
+                                  "clear it (with the motor disabled) first")
+        self._formulas[axis] = formula
+        self.axi[axis, E.CONNECT_MODE] = E.CONNECT_EXTERNAL
+
+    def set_depends(self, axis: int, axes: Sequence[int]) -> None:
+        """ACSPL+ ``DEPENDS axis, (axes)``: the axes whose motion the connected axis follows (its
+        ``MST.#MOVE`` and ``PTP/e`` waits include them)."""
+        axis = self._axis_number(axis, "DEPENDS axis")
+        self._depends[axis] = [self._axis_number(a, "DEPENDS axis") for a in axes]
+
+    def set_defcon(self, axis: int, value: float) -> None:
+        """Write MFLAGS(axis).#DEFCON: 1 makes RPOS follow APOS, 0 lets CONNECT drive RPOS.
+
+        Refused (?1078) while the axis's motor is enabled. With 0 and no CONNECT yet, a motor axis
+        keeps the default band-transmission connect and other axes hold their RPOS.
+        """
+        axis = self._axis_number(axis, "MFLAGS axis")
+        if self.axi[axis, E.MST] & B.MST_ENABLE:
+            raise ControllerError(B.ERR_MFLAGS_WHILE_ENABLED, f"MFLAGS({axis}) cannot change while the motor is enabled")
+        if value:
+            self._formulas.pop(axis, None)
+            self.axi[axis, E.CONNECT_MODE] = E.CONNECT_NONE
+        elif self.axi[axis, E.CONNECT_MODE] == E.CONNECT_NONE:
+            if self.axi[axis, E.MOTOR] >= 0:
+                self.axi[axis, E.CONNECT_MODE] = E.CONNECT_TRANSMISSION
+            else:
+                self.axr[axis, E.EXT_RPOS] = self.axr[axis, E.RPOS]
+                self.axi[axis, E.CONNECT_MODE] = E.CONNECT_EXTERNAL
+
+    def set_position(self, name: str, axis: int, value: float) -> None:
+        """ACSPL+ ``SET APOS(axis) = value``: redefine an idle axis's reference position (user units).
+
+        Only APOS is supported in the twin, on an axis that is not moving and that no enabled motor
+        follows through the default connect (that would make the platform jump).
+        """
+        axis = self._axis_number(axis, "SET axis")
+        if name.upper() != "APOS":
+            raise ControllerError(B.ERR_COMMAND_REFUSED, f"SET {name.upper()}({axis}) is not supported by the twin; "
+                                  "SET APOS only")
+        if not np.isfinite(value):
+            raise InputError(f"SET APOS({axis}) = {value}: give a finite value")
+        if self.axis_moving(axis):
+            raise ControllerError(B.ERR_MOTION_IN_PROGRESS, f"SET APOS({axis}) refused: axis is moving")
+        if axis in B.POSE_AXES and np.any(self.enabled):
+            raise ControllerError(B.ERR_COMMAND_REFUSED, f"SET APOS({axis}) refused: the pose axes carry the "
+                                  "platform pose while motors are enabled")
+        self.axr[axis, E.APOS] = float(value)
+
+    @property
+    def programs(self) -> "ProgramManager":
+        """The ACSPL+ program buffers and global variables (created on first use)."""
+        if self._programs is None:
+            from ..acspl.interpreter import ProgramManager
+
+            self._programs = ProgramManager(self)
+        return self._programs
+
+    def load_program(self, buffer: int, text: str) -> None:
+        """Compile ACSPL+ ``text`` into a program buffer (0..9); a CompileError names buffer, line, column."""
+        self.programs.load(buffer, text)
+
+    def start_program(self, buffer: int, label: str | None = None) -> None:
+        """Start a loaded buffer at its first line or a label; it runs as simulated time advances."""
+        self.programs.start(buffer, label)
+
+    def stop_program(self, buffer: int) -> None:
+        """Stop a buffer."""
+        self.programs.stop(buffer)
+
+    def program_status(self, buffer: int) -> dict[str, object]:
+        """A buffer's state: ``running``, ``line`` (1-based, last executed), ``error`` (text or None),
+        ``error_code`` (int or None)."""
+        return self.programs.status(buffer)
+
+    def wait_program(self, buffer: int, timeout: float = 60.0) -> None:
+        """Run until the buffer's program stops (ends, STOPs or fails) or ``timeout`` s of simulated time pass."""
+        end = self.time + timeout
+        while self.programs.running(buffer) and self.time < end - 1e-12:
+            self._run(1)
 
     # ----- state and recording ------------------------------------------------------------------
     def _feedback_pose(self) -> NDArray[np.float64]:

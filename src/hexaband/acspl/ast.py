@@ -1,0 +1,210 @@
+"""ACSPL+ syntax tree: expression and statement dataclasses, each with its source line and column."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+
+@dataclass(frozen=True)
+class Node:
+    line: int
+    column: int
+
+
+# ----- expressions ------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Number(Node):
+    value: float
+
+
+@dataclass(frozen=True)
+class Name(Node):
+    """A user variable or constant, with array indices: A, A(i), A(i)(j)."""
+
+    name: str
+    indices: tuple["Expr", ...] = ()
+
+
+@dataclass(frozen=True)
+class AxisVariable(Node):
+    """A standard per-axis variable: APOS(0), APOS(X), X_APOS."""
+
+    name: str
+    axis: "Expr"
+
+
+@dataclass(frozen=True)
+class SystemVariable(Node):
+    """A standard variable without an axis: TIME."""
+
+    name: str
+
+
+@dataclass(frozen=True)
+class Bit(Node):
+    """Bit access: MST(0).#MOVE."""
+
+    target: "Expr"
+    bit: str
+
+
+@dataclass(frozen=True)
+class Unary(Node):
+    op: str
+    operand: "Expr"
+
+
+@dataclass(frozen=True)
+class Binary(Node):
+    op: str
+    left: "Expr"
+    right: "Expr"
+
+
+@dataclass(frozen=True)
+class Call(Node):
+    function: str
+    args: tuple["Expr", ...]
+
+
+Expr = Number | Name | AxisVariable | SystemVariable | Bit | Unary | Binary | Call
+
+
+# ----- statements -------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Declare(Node):
+    scope: str            # GLOBAL or LOCAL
+    kind: str             # REAL or INT
+    names: tuple[tuple[str, tuple[int, ...]], ...]   # name and array dimensions
+
+
+@dataclass(frozen=True)
+class Assign(Node):
+    target: Expr
+    value: Expr
+
+
+@dataclass(frozen=True)
+class While(Node):
+    condition: Expr
+    body: tuple["Stmt", ...]
+    end_line: int
+
+
+@dataclass(frozen=True)
+class Loop(Node):
+    count: Expr
+    body: tuple["Stmt", ...]
+    end_line: int
+
+
+@dataclass(frozen=True)
+class If(Node):
+    branches: tuple[tuple[Expr, tuple["Stmt", ...], int], ...]   # condition, body, line of the condition
+    otherwise: tuple["Stmt", ...]
+    end_line: int
+
+
+@dataclass(frozen=True)
+class Block(Node):
+    body: tuple["Stmt", ...]
+    end_line: int
+
+
+@dataclass(frozen=True)
+class Till(Node):
+    condition: Expr
+    timeout: Expr | None
+
+
+@dataclass(frozen=True)
+class Wait(Node):
+    milliseconds: Expr
+
+
+@dataclass(frozen=True)
+class Label(Node):
+    name: str
+
+
+@dataclass(frozen=True)
+class Goto(Node):
+    label: str
+
+
+@dataclass(frozen=True)
+class CallLabel(Node):
+    label: str
+
+
+@dataclass(frozen=True)
+class Ret(Node):
+    pass
+
+
+@dataclass(frozen=True)
+class On(Node):
+    condition: Expr
+    body: tuple["Stmt", ...]
+
+
+@dataclass(frozen=True)
+class Start(Node):
+    buffer: Expr
+    label: str | None
+
+
+@dataclass(frozen=True)
+class Stop(Node):
+    buffer: Expr | None   # None: this program ends
+
+
+@dataclass(frozen=True)
+class Connect(Node):
+    axis: Expr
+    formula: Expr
+
+
+@dataclass(frozen=True)
+class Depends(Node):
+    axis: Expr
+    axes: tuple[Expr, ...]
+
+
+@dataclass(frozen=True)
+class Motion(Node):
+    """ENABLE, DISABLE, PTP, JOG, HALT, KILL with their switches, axes and arguments."""
+
+    command: str
+    switches: str
+    axes: tuple[Expr, ...]
+    args: tuple[Expr, ...]
+
+
+@dataclass(frozen=True)
+class SetVariable(Node):
+    target: Expr
+    value: Expr
+
+
+@dataclass(frozen=True)
+class DataCollection(Node):
+    array: str
+    samples: Expr
+    period: Expr
+    variables: tuple[Expr, ...]
+
+
+@dataclass(frozen=True)
+class StopDataCollection(Node):
+    pass
+
+
+Stmt = (Declare | Assign | While | Loop | If | Block | Till | Wait | Label | Goto | CallLabel | Ret | On | Start | Stop
+        | Connect | Depends | Motion | SetVariable | DataCollection | StopDataCollection)
+
+
+@dataclass(frozen=True)
+class Program:
+    statements: tuple[Stmt, ...]
+    autoroutines: tuple[On, ...] = field(default=())

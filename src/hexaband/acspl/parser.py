@@ -1,0 +1,419 @@
+"""ACSPL+ parser: tokens → syntax tree (recursive descent), errors with line, column and code."""
+
+from __future__ import annotations
+
+from . import ast as A
+from . import errors as codes
+from .errors import CompileError
+from .lexer import Token, tokenize
+
+__all__ = ["parse", "AXIS_VARIABLES", "SYSTEM_VARIABLES", "AXIS_LETTERS", "FUNCTIONS"]
+
+AXIS_LETTERS = "XYZTABCD"
+AXIS_VARIABLES = {"APOS", "RPOS", "FPOS", "FVEL", "PE", "VEL", "ACC", "DEC", "JERK", "KDEC", "MST", "AST", "FAULT",
+                  "FMASK", "MFLAGS", "MERR", "SLLIMIT", "SRLIMIT", "CERRV", "TARGRAD", "EFAC", "RVEL", "RACC"}
+SYSTEM_VARIABLES = {"TIME"}
+FUNCTIONS = {"SIN": 1, "COS": 1, "TAN": 1, "ASIN": 1, "ACOS": 1, "ATAN": 1, "ATAN2": 2, "SQRT": 1, "ABS": 1,
+             "POW": 2, "EXP": 1, "LOG": 1, "LOG10": 1, "FLOOR": 1, "CEIL": 1, "MIN": 2, "MAX": 2, "SIGN": 1,
+             "ROUND": 1, "TRUNC": 1}
+MOTION_COMMANDS = {"ENABLE", "DISABLE", "PTP", "JOG", "HALT", "KILL"}
+BLOCK_ENDS = {"END", "ELSE", "ELSEIF"}
+# Binary operators by precedence, lowest first; "~" between operands is exclusive or.
+PRECEDENCE = [("|", "~"), ("&",), ("=", "<>", "<", ">", "<=", ">="), ("+", "-"), ("*", "/")]
+
+
+class _Parser:
+    def __init__(self, tokens: list[Token], buffer: int | None):
+        self.tokens = tokens
+        self.pos = 0
+        self.buffer = buffer
+
+    # ----- token helpers --------------------------------------------------------------------------
+    @property
+    def tok(self) -> Token:
+        return self.tokens[self.pos]
+
+    def error(self, message: str, tok: Token | None = None, code: int = codes.SYNTAX) -> CompileError:
+        tok = tok or self.tok
+        return CompileError(code, message, self.buffer, tok.line, tok.column)
+
+    def next(self) -> Token:
+        tok = self.tokens[self.pos]
+        self.pos += 1
+        return tok
+
+    def at(self, kind: str, text: str | None = None) -> bool:
+        return self.tok.kind == kind and (text is None or self.tok.text == text)
+
+    def accept(self, kind: str, text: str | None = None) -> Token | None:
+        return self.next() if self.at(kind, text) else None
+
+    def expect(self, kind: str, text: str | None = None, what: str | None = None) -> Token:
+        if not self.at(kind, text):
+            found = "end of line" if self.tok.kind == "NEWLINE" else repr(self.tok.text or self.tok.kind)
+            raise self.error(f"expected {what or text or kind}, found {found}",
+                             code=codes.ARGUMENT_MISSING if self.tok.kind in ("NEWLINE", "EOF") else codes.SYNTAX)
+        return self.next()
+
+    def end_of_statement(self) -> None:
+        if not (self.at("NEWLINE") or self.at("EOF")):
+            raise self.error(f"unexpected {self.tok.text!r} after the statement")
+        while self.accept("NEWLINE"):
+            pass
+
+    # ----- program and statements -----------------------------------------------------------------
+    def program(self) -> A.Program:
+        while self.accept("NEWLINE"):
+            pass
+        body = self.statements(stop=set())
+        if not self.at("EOF"):
+            raise self.error(f"{self.tok.text} without a matching block", code=codes.UNBALANCED_BLOCK)
+        autos = tuple(s for s in body if isinstance(s, A.On))
+        return A.Program(tuple(s for s in body if not isinstance(s, A.On)), autos)
+
+    def statements(self, stop: set[str]) -> tuple[A.Stmt, ...]:
+        out: list[A.Stmt] = []
+        while not self.at("EOF"):
+            if self.at("NAME") and self.tok.text in stop:
+                break
+            if self.at("NAME") and self.tok.text in BLOCK_ENDS:
+                raise self.error(f"{self.tok.text} without a matching block", code=codes.UNBALANCED_BLOCK)
+            out.append(self.statement())
+        return tuple(out)
+
+    def block_body(self, opener: Token, stop: set[str]) -> tuple[A.Stmt, ...]:
+        self.end_of_statement()
+        body = self.statements(stop)
+        if self.at("EOF"):
+            raise self.error(f"{opener.text} at line {opener.line} has no END", opener, code=codes.UNBALANCED_BLOCK)
+        return body
+
+    def statement(self) -> A.Stmt:
+        tok = self.tok
+        if tok.kind != "NAME":
+            raise self.error(f"a statement cannot start with {tok.text!r}")
+        # label
+        if self.tokens[self.pos + 1].kind == "OP" and self.tokens[self.pos + 1].text == ":":
+            self.pos += 2
+            while self.accept("NEWLINE"):
+                pass
+            return A.Label(tok.line, tok.column, tok.text)
+        word = tok.text
+        handler = getattr(self, f"stmt_{word.lower()}", None)
+        if handler is not None and word not in AXIS_VARIABLES:
+            self.next()
+            return handler(tok)
+        if word in MOTION_COMMANDS:
+            self.next()
+            return self.motion(tok)
+        target = self.postfix()
+        self.expect("OP", "=", "'=' of an assignment")
+        value = self.expression()
+        self.end_of_statement()
+        if isinstance(target, (A.Number, A.Call, A.SystemVariable)):
+            raise self.error("this cannot be assigned to", tok, code=codes.READ_ONLY)
+        return A.Assign(tok.line, tok.column, target, value)
+
+    def stmt_global(self, tok: Token) -> A.Stmt:
+        return self.declaration(tok, "GLOBAL")
+
+    def stmt_local(self, tok: Token) -> A.Stmt:
+        return self.declaration(tok, "LOCAL")
+
+    def stmt_real(self, tok: Token) -> A.Stmt:
+        self.pos -= 1
+        return self.declaration(tok, "LOCAL")
+
+    stmt_int = stmt_real
+
+    def declaration(self, tok: Token, scope: str) -> A.Declare:
+        kind_tok = self.expect("NAME", what="REAL or INT")
+        if kind_tok.text not in ("REAL", "INT"):
+            raise self.error(f"type {kind_tok.text!r} not known; allowed: REAL, INT", kind_tok)
+        names = []
+        while True:
+            name = self.expect("NAME", what="a variable name")
+            if name.text in AXIS_VARIABLES or name.text in SYSTEM_VARIABLES or name.text in FUNCTIONS \
+                    or (len(name.text) == 1 and name.text in AXIS_LETTERS):
+                raise self.error(f"{name.text} is a reserved name", name, code=codes.DUPLICATE_NAME)
+            dims = []
+            while self.accept("OP", "("):
+                size = self.expect("NUMBER", what="an array size")
+                if size.value is None or size.value < 1 or size.value != int(size.value):
+                    raise self.error(f"array size {size.text} must be a whole number ≥ 1", size, codes.BAD_ARGUMENT)
+                dims.append(int(size.value))
+                self.expect("OP", ")")
+            names.append((name.text, tuple(dims)))
+            if not self.accept("OP", ","):
+                break
+        self.end_of_statement()
+        return A.Declare(tok.line, tok.column, scope, kind_tok.text, tuple(names))
+
+    def stmt_while(self, tok: Token) -> A.Stmt:
+        cond = self.expression()
+        body = self.block_body(tok, {"END"})
+        end = self.next()
+        self.end_of_statement()
+        return A.While(tok.line, tok.column, cond, body, end.line)
+
+    def stmt_loop(self, tok: Token) -> A.Stmt:
+        count = self.expression()
+        body = self.block_body(tok, {"END"})
+        end = self.next()
+        self.end_of_statement()
+        return A.Loop(tok.line, tok.column, count, body, end.line)
+
+    def stmt_block(self, tok: Token) -> A.Stmt:
+        body = self.block_body(tok, {"END"})
+        end = self.next()
+        self.end_of_statement()
+        for stmt in body:
+            if not isinstance(stmt, (A.Assign, A.Declare, A.If, A.SetVariable, A.While, A.Loop)):
+                raise self.error(f"{type(stmt).__name__.upper()} is not allowed inside BLOCK",
+                                 A_token(stmt), code=codes.SYNTAX)
+        return A.Block(tok.line, tok.column, body, end.line)
+
+    def stmt_if(self, tok: Token) -> A.Stmt:
+        branches = []
+        cond = self.expression()
+        cond_line = tok.line
+        while True:
+            body = self.block_body(tok, {"END", "ELSE", "ELSEIF"})
+            branches.append((cond, body, cond_line))
+            word = self.next()
+            if word.text == "ELSEIF":
+                cond_line = word.line
+                cond = self.expression()
+                continue
+            if word.text == "ELSE":
+                otherwise = self.block_body(tok, {"END"})
+                end = self.next()
+                self.end_of_statement()
+                return A.If(tok.line, tok.column, tuple(branches), otherwise, end.line)
+            self.end_of_statement()
+            return A.If(tok.line, tok.column, tuple(branches), (), word.line)
+
+    def stmt_till(self, tok: Token) -> A.Stmt:
+        cond = self.expression()
+        timeout = self.expression() if self.accept("OP", ",") else None
+        self.end_of_statement()
+        return A.Till(tok.line, tok.column, cond, timeout)
+
+    def stmt_wait(self, tok: Token) -> A.Stmt:
+        ms = self.expression()
+        self.end_of_statement()
+        return A.Wait(tok.line, tok.column, ms)
+
+    def stmt_goto(self, tok: Token) -> A.Stmt:
+        label = self.expect("NAME", what="a label")
+        self.end_of_statement()
+        return A.Goto(tok.line, tok.column, label.text)
+
+    def stmt_call(self, tok: Token) -> A.Stmt:
+        label = self.expect("NAME", what="a label")
+        self.end_of_statement()
+        return A.CallLabel(tok.line, tok.column, label.text)
+
+    def stmt_ret(self, tok: Token) -> A.Stmt:
+        self.end_of_statement()
+        return A.Ret(tok.line, tok.column)
+
+    def stmt_on(self, tok: Token) -> A.Stmt:
+        cond = self.expression()
+        body = self.block_body(tok, {"RET"})
+        self.next()
+        self.end_of_statement()
+        return A.On(tok.line, tok.column, cond, body)
+
+    def stmt_start(self, tok: Token) -> A.Stmt:
+        buffer = self.expression()
+        label = None
+        if self.accept("OP", ","):
+            label = self.expect("NAME", what="a label").text
+        self.end_of_statement()
+        return A.Start(tok.line, tok.column, buffer, label)
+
+    def stmt_stop(self, tok: Token) -> A.Stmt:
+        buffer = None if (self.at("NEWLINE") or self.at("EOF")) else self.expression()
+        self.end_of_statement()
+        return A.Stop(tok.line, tok.column, buffer)
+
+    def stmt_connect(self, tok: Token) -> A.Stmt:
+        target = self.postfix()
+        if not (isinstance(target, A.AxisVariable) and target.name == "RPOS"):
+            raise self.error("CONNECT needs RPOS(axis) = formula", tok, code=codes.BAD_ARGUMENT)
+        self.expect("OP", "=")
+        formula = self.expression()
+        self.end_of_statement()
+        return A.Connect(tok.line, tok.column, target.axis, formula)
+
+    def stmt_depends(self, tok: Token) -> A.Stmt:
+        axis = self.axes()
+        self.expect("OP", ",", "',' and the axes it depends on")
+        axes = self.axes()
+        self.end_of_statement()
+        if len(axis) != 1:
+            raise self.error("DEPENDS names one connected axis first", tok, code=codes.BAD_ARGUMENT)
+        return A.Depends(tok.line, tok.column, axis[0], axes)
+
+    def stmt_set(self, tok: Token) -> A.Stmt:
+        target = self.postfix()
+        if not isinstance(target, A.AxisVariable) or target.name not in ("APOS", "RPOS", "FPOS"):
+            raise self.error("SET needs APOS, RPOS or FPOS of an axis", tok, code=codes.BAD_ARGUMENT)
+        self.expect("OP", "=")
+        value = self.expression()
+        self.end_of_statement()
+        return A.SetVariable(tok.line, tok.column, target, value)
+
+    def stmt_dc(self, tok: Token) -> A.Stmt:
+        self.accept("SWITCH")
+        array = self.expect("NAME", what="the array to fill").text
+        self.expect("OP", ",")
+        samples = self.expression()
+        self.expect("OP", ",")
+        period = self.expression()
+        variables = []
+        while self.accept("OP", ","):
+            variables.append(self.expression())
+        if not variables:
+            raise self.error("DC needs at least one variable to collect", tok, code=codes.ARGUMENT_MISSING)
+        self.end_of_statement()
+        return A.DataCollection(tok.line, tok.column, array, samples, period, tuple(variables))
+
+    def stmt_stopdc(self, tok: Token) -> A.Stmt:
+        self.end_of_statement()
+        return A.StopDataCollection(tok.line, tok.column)
+
+    def motion(self, tok: Token) -> A.Stmt:
+        switches = self.accept("SWITCH")
+        axes = self.axes()
+        args = []
+        while self.accept("OP", ","):
+            args.append(self.expression())
+        self.end_of_statement()
+        return A.Motion(tok.line, tok.column, tok.text, switches.text if switches else "", axes, tuple(args))
+
+    def axes(self) -> tuple[A.Expr, ...]:
+        """An axis, (a, b, ...), ALL, or run-together letters such as XYZABC."""
+        tok = self.tok
+        if self.accept("OP", "("):
+            out = [self.expression()]
+            while self.accept("OP", ","):
+                out.append(self.expression())
+            self.expect("OP", ")")
+            return tuple(out)
+        if tok.kind == "NAME" and tok.text == "ALL":
+            self.next()
+            return tuple(A.Number(tok.line, tok.column, float(a)) for a in range(8))
+        if tok.kind == "NAME" and len(tok.text) > 1 and all(ch in AXIS_LETTERS for ch in tok.text) \
+                and not (self.tokens[self.pos + 1].kind == "OP" and self.tokens[self.pos + 1].text == "("):
+            self.next()
+            return tuple(A.Number(tok.line, tok.column, float(AXIS_LETTERS.index(ch))) for ch in tok.text)
+        return (self.expression(),)
+
+    # ----- expressions ------------------------------------------------------------------------------
+    def expression(self, level: int = 0) -> A.Expr:
+        if level == len(PRECEDENCE):
+            return self.unary()
+        left = self.expression(level + 1)
+        while self.tok.kind == "OP" and self.tok.text in PRECEDENCE[level]:
+            op = self.next()
+            right = self.expression(level + 1)
+            left = A.Binary(op.line, op.column, op.text, left, right)
+        return left
+
+    def unary(self) -> A.Expr:
+        tok = self.tok
+        if tok.kind == "OP" and tok.text in ("-", "+", "^", "~"):
+            self.next()
+            return A.Unary(tok.line, tok.column, tok.text, self.unary())
+        return self.postfix()
+
+    def postfix(self) -> A.Expr:
+        expr = self.atom()
+        while self.at("BIT"):
+            bit = self.next()
+            expr = A.Bit(bit.line, bit.column, expr, bit.text)
+        return expr
+
+    def arguments(self) -> list[A.Expr]:
+        self.expect("OP", "(")
+        if self.accept("OP", ")"):
+            return []
+        args = [self.expression()]
+        while self.accept("OP", ","):
+            args.append(self.expression())
+        self.expect("OP", ")")
+        return args
+
+    def atom(self) -> A.Expr:
+        tok = self.tok
+        if tok.kind == "NUMBER":
+            self.next()
+            return A.Number(tok.line, tok.column, float(tok.value))
+        if tok.kind == "OP" and tok.text == "(":
+            self.next()
+            inner = self.expression()
+            self.expect("OP", ")")
+            return inner
+        if tok.kind != "NAME":
+            found = "end of line" if tok.kind in ("NEWLINE", "EOF") else repr(tok.text)
+            raise self.error(f"expected a value, found {found}",
+                             code=codes.ARGUMENT_MISSING if tok.kind in ("NEWLINE", "EOF") else codes.SYNTAX)
+        self.next()
+        name = tok.text
+        followed_by_paren = self.at("OP", "(")
+        if name == "PI":
+            return A.Number(tok.line, tok.column, 3.141592653589793)
+        if len(name) == 1 and name in AXIS_LETTERS:
+            return A.Number(tok.line, tok.column, float(AXIS_LETTERS.index(name)))
+        if len(name) > 2 and name[1] == "_" and name[0] in AXIS_LETTERS and name[2:] in AXIS_VARIABLES:
+            return A.AxisVariable(tok.line, tok.column, name[2:],
+                                  A.Number(tok.line, tok.column, float(AXIS_LETTERS.index(name[0]))))
+        if name in AXIS_VARIABLES:
+            if not followed_by_paren:
+                raise self.error(f"{name} needs an axis: {name}(0) or {name}(X)", tok, codes.ARGUMENT_MISSING)
+            args = self.arguments()
+            if len(args) != 1:
+                raise self.error(f"{name} takes one axis, got {len(args)}", tok, codes.BAD_ARGUMENT)
+            return A.AxisVariable(tok.line, tok.column, name, args[0])
+        if name in SYSTEM_VARIABLES:
+            return A.SystemVariable(tok.line, tok.column, name)
+        if name in FUNCTIONS:
+            args = self.arguments() if followed_by_paren else []
+            if len(args) != FUNCTIONS[name]:
+                raise self.error(f"{name} takes {FUNCTIONS[name]} argument(s), got {len(args)}", tok,
+                                 codes.ARGUMENT_MISSING if len(args) < FUNCTIONS[name] else codes.BAD_ARGUMENT)
+            return A.Call(tok.line, tok.column, name, tuple(args))
+        indices = []
+        while self.at("OP", "("):
+            args = self.arguments()
+            if len(args) != 1:
+                raise self.error(f"array {name} is indexed one dimension at a time: {name}(i)(j)", tok,
+                                 codes.BAD_ARGUMENT)
+            indices.append(args[0])
+        return A.Name(tok.line, tok.column, name, tuple(indices))
+
+
+def A_token(stmt: A.Node) -> Token:
+    return Token("NAME", type(stmt).__name__, stmt.line, stmt.column)
+
+
+def parse(text: str, buffer: int | None = None) -> A.Program:
+    """Parse ACSPL+ program text.
+
+    Raises
+    ------
+    CompileError
+        With the buffer, line, column and code of the first problem.
+    """
+    return _Parser(tokenize(text, buffer), buffer).program()
+
+
+def parse_expression(text: str) -> A.Expr:
+    """Parse one ACSPL+ expression (a terminal query ``?expr`` without its ``?``)."""
+    parser = _Parser(tokenize(text, None), None)
+    expr = parser.expression()
+    if parser.tok.kind not in ("NEWLINE", "EOF"):
+        raise parser.error(f"unexpected {parser.tok.text!r} after the expression")
+    return expr
