@@ -174,8 +174,10 @@ def advance_profiles(axr, axi, tables, glob):
 
 
 @njit(cache=True)
-def _connect(axr, axi, g, pose_axes, pose, values, J, aux):
-    need = False
+def _connect(axr, axi, g, pose_axes, pose, values, J, aux, need_model):
+    # The band model runs when an axis uses the default connect, or when the model feed-forward
+    # needs the pose, tensions and Jacobian it leaves in pose/aux (also with program formulas).
+    need = need_model
     for a in range(8):
         if axi[a, CONNECT_MODE] == CONNECT_TRANSMISSION:
             need = True
@@ -317,7 +319,7 @@ def run_cycles(n_cycles, until_idle, profiles_done, axr, axi, tables, mot, glob,
         # 1. motion profiles → APOS; 2. CONNECT → RPOS
         if c > 0 or not profiles_done:
             _profiles(axr, axi, tables, glob)
-        _connect(axr, axi, g, pose_axes, pose, values, J, aux)
+        _connect(axr, axi, g, pose_axes, pose, values, J, aux, glob[MODEL_FF] != 0.0)
         if glob[MODEL_FF] != 0.0:
             _model_feedforward(axr, pose_axes, pose, aux, mass, inertia_body, gravity, com, belt, mot)
         # 3. software limits on the motor references
