@@ -123,6 +123,40 @@ def record_run():
     return run
 
 
+STATE_ARRAYS = ("axr", "axi", "mot", "glob", "tables", "theta", "theta_dot", "brake", "body", "sensors")
+
+
+@dataclass
+class Snapshot:
+    """Copies of every array that holds the twin's state: engine, servo, plant, sensors and time."""
+
+    arrays: dict
+
+    def changed(self, controller) -> list[str]:
+        """Names of the arrays of ``controller`` that differ from the snapshot (NaN equals NaN)."""
+        return [name for name, before in self.arrays.items()
+                if not np.array_equal(before, getattr(controller, name), equal_nan=True)]
+
+    def assert_nothing_moves(self, controller, seconds: float = 0.05) -> None:
+        """Nothing changed since the snapshot, and ``seconds`` later APOS and RPOS of every axis are
+        still bit for bit the same with no motion running."""
+        assert self.changed(controller) == [], "the twin's state changed"
+        controller.sleep(seconds)
+        assert not controller.moving
+        for column in (E.APOS, E.RPOS):
+            assert np.array_equal(controller.axr[:, column], self.arrays["axr"][:, column]), "APOS or RPOS changed"
+
+
+@pytest.fixture(scope="session")
+def snapshot():
+    """``snapshot(ctl)``: a Snapshot of the twin's state, to show that a refused command changed nothing."""
+
+    def take(controller) -> Snapshot:
+        return Snapshot({name: np.array(getattr(controller, name), copy=True) for name in STATE_ARRAYS})
+
+    return take
+
+
 @pytest.fixture(scope="session")
 def counts_per_metre(robot) -> np.ndarray:
     """Encoder counts per metre of motor length, per band (6,)."""

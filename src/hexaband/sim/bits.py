@@ -32,11 +32,13 @@ FAULT_CL = 0x10000
 FAULT_ES = 0x10000000   # emergency stop
 FAULT_BAND_SLACK = 0x100000     # hexaband: band tension below f_min
 FAULT_BAND_OVERLOAD = 0x200000  # hexaband: band tension above f_max
+FAULT_CONNECT = 0x400000        # hexaband: the axis's CONNECT formula failed to evaluate
 
 FAULT_NAMES = {
     FAULT_RL: "RL", FAULT_LL: "LL", FAULT_HOT: "HOT", FAULT_SRL: "SRL", FAULT_SLL: "SLL", FAULT_ENCNC: "ENCNC",
     FAULT_DRIVE: "DRIVE", FAULT_ENC: "ENC", FAULT_PE: "PE", FAULT_CPE: "CPE", FAULT_VL: "VL", FAULT_AL: "AL",
     FAULT_CL: "CL", FAULT_ES: "ES", FAULT_BAND_SLACK: "BAND_SLACK", FAULT_BAND_OVERLOAD: "BAND_OVERLOAD",
+    FAULT_CONNECT: "CONNECT",
 }
 
 # MERR codes. 5010/5011/5015/5016/5023 are public; the others are hexaband's choice (unverified).
@@ -50,6 +52,7 @@ MERR_ENCODER_FAULT = 5018       # hexaband (unverified)
 MERR_EMERGENCY_STOP = 5017      # hexaband (unverified)
 MERR_BAND_SLACK = 5101          # hexaband
 MERR_BAND_OVERLOAD = 5102       # hexaband
+MERR_CONNECT_FORMULA = 5103     # hexaband: CONNECT formula error
 MERR_KILLED = 5001              # hexaband: motion killed by command (unverified)
 
 MERR_TEXT = {
@@ -57,7 +60,8 @@ MERR_TEXT = {
     MERR_SOFT_RIGHT_LIMIT: "software right limit", MERR_SOFT_LEFT_LIMIT: "software left limit",
     MERR_CRITICAL_POSITION_ERROR: "critical position error", MERR_DRIVE_FAULT: "drive fault",
     MERR_ENCODER_FAULT: "encoder fault", MERR_EMERGENCY_STOP: "emergency stop",
-    MERR_BAND_SLACK: "band slack", MERR_BAND_OVERLOAD: "band overload", MERR_KILLED: "killed",
+    MERR_BAND_SLACK: "band slack", MERR_BAND_OVERLOAD: "band overload",
+    MERR_CONNECT_FORMULA: "CONNECT formula error", MERR_KILLED: "killed",
 }
 
 # Controller error replies (?NNNN), public where noted in the README.

@@ -79,6 +79,7 @@ class SimController:
         self.drive = drive_parameters(robot)
         self._formulas: dict[int, Callable[[NDArray[np.float64]], float]] = {}
         self._depends: dict[int, list[int]] = {}
+        self.connect_errors: dict[int, str] = {}
         self._programs: ProgramManager | None = None
         self._recordings: list[Recording] = []
         self._homed = False
@@ -185,9 +186,7 @@ class SimController:
                 E.advance_profiles(self.axr, self.axi, self.tables, self.glob)
                 if self._programs is not None:
                     self._programs.cycle()
-                apos = self.axr[:, E.APOS]
-                for axis, formula in self._formulas.items():
-                    self.axr[axis, E.EXT_RPOS] = float(formula(apos))
+                self._evaluate_formulas()
             started = wallclock.perf_counter()
             done = E.run_cycles(chunk, until_idle, per_cycle, self.axr, self.axi, self.tables, self.mot,
                                 self.glob, self.theta, self.theta_dot, self.brake, self.body, self._geometry,
@@ -200,6 +199,29 @@ class SimController:
                     wallclock.sleep(lag)
             if until_idle and not self.moving:
                 break
+
+    def _evaluate_formulas(self) -> None:
+        """RPOS of every axis with a Python/ACSPL+ CONNECT formula, from this cycle's APOS.
+
+        A formula that fails (a math domain error at this pose, an index out of range, ...) leaves
+        its axis's RPOS where it was, latches the CONNECT fault (MERR 5103) and stops the robot as
+        any fault does; ``connect_errors`` keeps the message.
+        """
+        apos = self.axr[:, E.APOS]
+        for axis, formula in self._formulas.items():
+            try:
+                value = float(formula(apos))
+                if not np.isfinite(value):
+                    raise ValueError(f"RPOS({axis}) = {value}")
+            except Exception as exc:     # noqa: BLE001 - any failure of user code is a fault, not a crash
+                self.connect_errors[axis] = f"CONNECT RPOS({axis}): {type(exc).__name__}: {exc}"
+                if not self.axi[axis, E.FAULT] & B.FAULT_CONNECT:
+                    self.axi[axis, E.FAULT] |= B.FAULT_CONNECT
+                    if self.axi[axis, E.MERR] == 0:
+                        self.axi[axis, E.MERR] = B.MERR_CONNECT_FORMULA
+                    self._stop(E.STOP_FAULT)
+                continue
+            self.axr[axis, E.EXT_RPOS] = value
 
     def sleep(self, seconds: float) -> None:
         """Let the twin run for ``seconds`` of simulated time."""
@@ -283,7 +305,8 @@ class SimController:
             if len(axis) != 1 or axis.upper() not in B.AXIS_LETTERS:
                 raise InputError(f"{what} {axis!r}: give 0..7 or one of {B.AXIS_LETTERS}")
             return B.AXIS_LETTERS.index(axis.upper())
-        if not float(axis).is_integer() or not 0 <= int(axis) <= 7:
+        if isinstance(axis, bool) or not isinstance(axis, (int, float, np.integer, np.floating)) \
+                or not float(axis).is_integer() or not 0 <= int(axis) <= 7:
             raise InputError(f"{what} {axis!r}: give 0..7 or one of {B.AXIS_LETTERS}")
         return int(axis)
 
@@ -532,6 +555,7 @@ class SimController:
         self.axi[axes, E.TABLE_LEN] = samples
         self.axr[axes, E.CURSOR] = 0.0
         self.axi[axes, E.ACTIVE] = 1
+        self.axi[axes, E.MST] |= B.MST_MOVE     # moving from the command on, as MST reads on the controller
 
     def home(self) -> None:
         """Move to the home pose and wait; the twin's encoders are referenced from the start."""
@@ -554,8 +578,8 @@ class SimController:
 
     def _stop(self, kind: int) -> None:
         plant = self._plant
-        E._start_stop(self.axr, self.axi, self.glob, kind, self._geometry, self.pose_axes, self.mot, plant[7],
-                      plant[8], plant[10], plant[11])
+        E._start_stop(self.axr, self.axi, self.tables, self.glob, kind, self._geometry, self.pose_axes, self.mot,
+                      plant[7], plant[8], plant[10], plant[11])
 
     # ----- faults -------------------------------------------------------------------------------
     def inject_fault(self, kind: str, band: int | None = None) -> None:
@@ -565,7 +589,7 @@ class SimController:
             return
         if kind not in FAULT_KINDS:
             raise InputError(f"inject_fault: kind {kind!r} not known; allowed: estop, {', '.join(FAULT_KINDS)}")
-        if band is None or not 1 <= int(band) <= 6:
+        if band is None or not isinstance(band, (int, np.integer)) or not 1 <= int(band) <= 6:
             raise InputError(f"inject_fault: band {band!r}; give a band 1..6 for a {kind} fault")
         self.axi[self.robot.axes[int(band) - 1], E.INJECT] |= FAULT_KINDS[kind]
 
@@ -575,6 +599,7 @@ class SimController:
         self.axi[:, E.INJECT] = 0
         self.axi[:, E.FAULT] = 0
         self.axi[:, E.MERR] = 0
+        self.connect_errors.clear()
         # A repaired encoder reads the motor again at once.
         self.axr[self.robot.axes, E.FPOS] = self.mot[:, E.FPOS_PREV] * 1e3
 
@@ -631,13 +656,10 @@ class SimController:
         known = set(_REAL_VARIABLES) | set(_INT_VARIABLES) | {"EFAC", "MFLAGS"}
         if key not in known:
             raise InputError(f"variable {name!r} not known; known: {', '.join(sorted(known))}")
-        if isinstance(axis, str):
-            if len(axis) != 1 or axis.upper() not in B.AXIS_LETTERS:
-                raise InputError(f"{key}({axis!r}): axis must be 0..7 or one of {B.AXIS_LETTERS}")
-            axis = B.AXIS_LETTERS.index(axis.upper())
-        if not 0 <= int(axis) <= 7:
-            raise InputError(f"{key}({axis}): axis must be 0..7")
-        return key, int(axis)
+        try:
+            return key, SimController._axis_number(axis, f"{key} axis")
+        except InputError:
+            raise InputError(f"{key}({axis!r}): axis must be 0..7 or one of {B.AXIS_LETTERS}") from None
 
     # ----- CONNECT ------------------------------------------------------------------------------
     def set_connect(self, axis: int, formula: Callable[[NDArray[np.float64]], float] | None) -> None:
@@ -646,8 +668,7 @@ class SimController:
         ``None`` restores the default: the band transmission for a motor axis, RPOS = APOS otherwise.
         As on the controller, the mapping cannot change while the axis's motor is enabled (?1078).
         """
-        if not 0 <= axis <= 7:
-            raise InputError(f"set_connect: axis {axis}; give 0..7")
+        axis = self._axis_number(axis, "set_connect axis")
         if self.axi[axis, E.MST] & B.MST_ENABLE:
             raise ControllerError(B.ERR_MFLAGS_WHILE_ENABLED, f"MFLAGS({axis}) cannot change while the motor is enabled")
         if formula is None:
@@ -777,7 +798,7 @@ class SimController:
         )
 
     def record(self, channels: Sequence[str], period: float | None = None, path: str | None = None,
-               capacity: int = 1 << 20, flush_every: int = 1000) -> Recording:
+               flush_every: int = 1000) -> Recording:
         """Start data collection of named channels every ``period`` s (default every cycle).
 
         Channels: ``time``, ``APOS(i)``, ``RPOS(i)``, ``FPOS(i)``, ``FVEL(i)``, ``PE(i)``, ``MST(i)``,
@@ -797,7 +818,8 @@ class SimController:
         spec = resolve_channels(channels)
         recording = Recording(list(channels), period, path, self._stop_recording, flush_every)
         self.dc_spec = spec
-        self.dc_buf = np.zeros((len(spec), min(capacity, 1 << 16)))
+        # The engine fills dc_buf within one call of at most CHUNK_CYCLES cycles; _after_chunk drains it.
+        self.dc_buf = np.zeros((len(spec), CHUNK_CYCLES))
         self.glob[E.DC_PERIOD] = round(cycles)
         self.glob[E.DC_COUNT] = 0
         self.glob[E.DC_PHASE] = 0

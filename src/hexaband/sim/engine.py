@@ -37,8 +37,13 @@ CONNECT_NONE, CONNECT_TRANSMISSION, CONNECT_EXTERNAL = 0, 1, 2
 MOT_SIZE = 20
 # glob entries
 (TIME, CYCLE, TICKS, STOPPING, STOP_KIND, STOP_ELAPSED, STOP_DURATION, ESTOP, VEL_ALPHA, NEW_FAULT,
- MOTION_ENDED, CYCLES_DONE, SLACK_BITS, DC_PERIOD, DC_COUNT, DC_PHASE, MODEL_FF) = range(17)
-GLOB_SIZE = 17
+ MOTION_ENDED, CYCLES_DONE, SLACK_BITS, DC_PERIOD, DC_COUNT, DC_PHASE, MODEL_FF, SETTLE_ELAPSED) = range(18)
+GLOB_SIZE = 18
+# After a fault stop's profile ends the drives hold until every motor is still (|FVEL| below
+# STANDSTILL_VEL, mm/s) or SETTLE_MAX s pass, and only then disable and brake: braking a drum
+# that still swings makes the platform sway.
+STANDSTILL_VEL = 0.2
+SETTLE_MAX = 0.2
 STOP_HALT, STOP_KILL, STOP_FAULT = 0, 1, 2
 # The plant solves the full band geometry every GEOMETRY_EVERY servo ticks (and at each cycle's first)
 # and uses its linearisation in between (see plant.band_forces).
@@ -67,25 +72,64 @@ def _fault(axi, glob, axis, bit, code):
 
 
 @njit(cache=True)
-def _start_stop(axr, axi, glob, kind, g, pose_axes, mot, mass, inertia_body, gravity, com):
+def _start_stop(axr, axi, tables, glob, kind, g, pose_axes, mot, mass, inertia_body, gravity, com):
     """Begin a stop along the current path: every profile slows by the same factor ρ(τ).
 
     ρ = ½(1 + cos(πτ/T)) peaks at a deceleration (π/2)·v/T. T is the longer of what each axis's
     DEC (halt) or KDEC (kill, fault) allows and what keeps every band's tension inside
     [f_min, f_max] with a 10 % margin: the stop's deceleration, −(π/2T)·v along the path, adds
-    tensions linear in 1/T to the static ones, so the bound on T is explicit.
+    tensions linear in 1/T to the static ones, so the bound on T is explicit. A stop that begins
+    while the profile still accelerates meets faster path velocities v(σ) ahead of the cursor, so
+    T is planned for the fastest velocity the stop can reach on its path (fixed-point on T).
     """
     if glob[STOPPING] != 0.0 and glob[STOP_KIND] >= kind:
         return
+    plan = np.zeros((8, 1))
+    for a in range(8):
+        plan[a, 0] = axr[a, RVEL]
+    duration = _stop_duration(axr, axi, plan, kind, glob[CYCLE], g, pose_axes, mot, mass, inertia_body, gravity,
+                              com)
+    for _ in range(3):
+        # The stop covers ∫ρ dτ = T/2 of path time: the window of table samples it can reach.
+        window = int(0.5 * duration / glob[CYCLE]) + 2
+        best, best_j = -1.0, 0
+        for j in range(window + 1):
+            score = 0.0
+            for a in range(8):
+                if axi[a, ACTIVE] != 0:
+                    k = min(int(axr[a, CURSOR]) + j, axi[a, TABLE_LEN] - 1)
+                    dec = axr[a, KDEC] if kind != STOP_HALT else axr[a, DEC]
+                    score += (tables[a, 1, k] / max(dec, 1e-12)) ** 2
+            if score > best:
+                best, best_j = score, j
+        for a in range(8):
+            if axi[a, ACTIVE] != 0:
+                k = min(int(axr[a, CURSOR]) + best_j, axi[a, TABLE_LEN] - 1)
+                plan[a, 0] = tables[a, 1, k]
+        longer = _stop_duration(axr, axi, plan, kind, glob[CYCLE], g, pose_axes, mot, mass, inertia_body, gravity,
+                                com)
+        if longer <= duration * (1.0 + 1e-9):
+            break
+        duration = longer
+    glob[STOPPING] = 1.0
+    glob[STOP_KIND] = kind
+    glob[STOP_ELAPSED] = 0.0
+    glob[SETTLE_ELAPSED] = 0.0
+    glob[STOP_DURATION] = duration
+
+
+@njit(cache=True)
+def _stop_duration(axr, axi, plan, kind, cycle, g, pose_axes, mot, mass, inertia_body, gravity, com):
+    """Stop duration T (s) for path velocities ``plan`` (8, 1) in user units/s at the present pose."""
     ratio = 0.0
     for a in range(8):
         if axi[a, ACTIVE] != 0:
             dec = axr[a, KDEC] if kind != STOP_HALT else axr[a, DEC]
-            ratio = max(ratio, abs(axr[a, RVEL]) / max(dec, 1e-12))
-    duration = max(0.5 * math.pi * ratio, glob[CYCLE])
+            ratio = max(ratio, abs(plan[a, 0]) / max(dec, 1e-12))
+    duration = max(0.5 * math.pi * ratio, cycle)
     moving_pose = False
     for k in range(6):
-        if axi[pose_axes[k], ACTIVE] != 0 and axr[pose_axes[k], RVEL] != 0.0:
+        if axi[pose_axes[k], ACTIVE] != 0 and plan[pose_axes[k], 0] != 0.0:
             moving_pose = True
     if moving_pose:
         pose = np.empty(6)
@@ -99,7 +143,7 @@ def _start_stop(axr, axi, glob, kind, g, pose_axes, mot, mass, inertia_body, gra
         K._evaluate(pose, R, g, K.LEVEL_FULL, values, J, aux)
         acc_t = np.empty(3)
         alpha = np.empty(3)
-        _pose_accelerations(axr, pose_axes, RVEL, pose, acc_t, alpha)   # the velocity as an "acceleration"
+        _pose_accelerations(plan, pose_axes, 0, pose, acc_t, alpha)   # the velocity as an "acceleration"
         static = np.zeros(6)
         per_rate = np.zeros(6)
         zero = np.zeros(3)
@@ -117,10 +161,7 @@ def _start_stop(axr, axi, glob, kind, g, pose_axes, mot, mass, inertia_body, gra
                     kappa = min(kappa, max(hi_m - static[i], 0.0) / -per_rate[i])
             if kappa > 0.0 and math.isfinite(kappa):
                 duration = max(duration, 0.5 * math.pi / kappa)
-    glob[STOPPING] = 1.0
-    glob[STOP_KIND] = kind
-    glob[STOP_ELAPSED] = 0.0
-    glob[STOP_DURATION] = duration
+    return duration
 
 
 @njit(cache=True)
@@ -441,16 +482,26 @@ def run_cycles(n_cycles, until_idle, profiles_done, axr, axi, tables, mot, glob,
             glob[DC_PHASE] -= 1.0
         # 7. fault reaction: a coordinated stop along the path, then the motors are disabled
         if glob[NEW_FAULT] != 0.0:
-            _start_stop(axr, axi, glob, STOP_FAULT, g, pose_axes, mot, mass, inertia_body, gravity, com)
+            _start_stop(axr, axi, tables, glob, STOP_FAULT, g, pose_axes, mot, mass, inertia_body, gravity, com)
         if glob[STOPPING] != 0.0:
             idle = True
             for a in range(8):
                 if axi[a, ACTIVE] != 0:
                     idle = False
-            if idle:
-                if glob[STOP_KIND] == STOP_FAULT:
+            if idle and glob[STOP_KIND] == STOP_FAULT:
+                still = True
+                for i in range(6):
+                    a = motor_axis[i]
+                    # A failed encoder's frozen FVEL says nothing: its drive stops on its own feedback.
+                    if axi[a, INJECT] & INJECT_ENCODER == 0 and abs(axr[a, FVEL]) > STANDSTILL_VEL:
+                        still = False
+                glob[SETTLE_ELAPSED] += cycle
+                if still or glob[SETTLE_ELAPSED] >= SETTLE_MAX - 1e-12:
                     for a in range(8):
                         axi[a, MST] &= ~B.MST_ENABLE
+                    glob[STOPPING] = 0.0
+                    glob[SETTLE_ELAPSED] = 0.0
+            elif idle:
                 glob[STOPPING] = 0.0
         done += 1
         if glob[NEW_FAULT] != 0.0 or glob[MOTION_ENDED] != 0.0:
