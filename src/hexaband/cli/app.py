@@ -7,7 +7,7 @@ import sys
 import typer
 
 from ..errors import HexabandError
-from . import acspl_cmd, compensation_cmd, demo_cmd, kinematics_cmd, robot_cmd, tour_cmd
+from . import acspl_cmd, compensation_cmd, demo_cmd, kinematics_cmd, robot_cmd, server_cmd, tour_cmd
 from .common import err_console
 
 app = typer.Typer(
@@ -23,6 +23,7 @@ kinematics_cmd.register(app)
 compensation_cmd.register(app)
 tour_cmd.register(app)
 demo_cmd.register(app)
+server_cmd.register(app)
 acspl_cmd.register(app)
 
 

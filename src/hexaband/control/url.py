@@ -7,24 +7,27 @@ from typing import TYPE_CHECKING, Any
 from ..errors import InputError
 
 if TYPE_CHECKING:
+    from ..link.client import LinkController
     from ..robot import Robot
     from ..sim.controller import SimController
 
 __all__ = ["connect"]
 
 
-def connect(url: str = "sim", robot: "Robot | None" = None, **settings: Any) -> "SimController":
+def connect(url: str = "sim", robot: "Robot | None" = None, **settings: Any) -> "SimController | LinkController":
     """Open a controller.
 
     Parameters
     ----------
     url : str
-        ``"sim"``: the in-process digital twin (the default).
+        ``"sim"``: the in-process digital twin (the default); ``"acs://host[:port]"``: a controller
+        (or ``hexaband sim-server``) over the text protocol on TCP, port 701 by default.
     robot : Robot, optional
         The robot; default the packaged robot.
     **settings
         Back-end settings; for ``sim``: ``realtime`` (bool, pace simulated time to the wall clock),
-        ``servo_rate`` (Hz), ``cycle_time`` (s).
+        ``servo_rate`` (Hz), ``cycle_time`` (s); for ``acs://``: ``timeout`` (s per reply), ``poll``
+        (s between status polls).
     """
     from ..robot import load_robot
 
@@ -33,4 +36,10 @@ def connect(url: str = "sim", robot: "Robot | None" = None, **settings: Any) -> 
         from ..sim.controller import SimController
 
         return SimController(robot, **settings)
-    raise InputError(f"controller URL {url!r} not supported; supported: 'sim' (the in-process twin)")
+    if isinstance(url, str) and url.lower().startswith("acs://"):
+        from ..link.client import LinkController, parse_url
+
+        host, port = parse_url(url)
+        return LinkController(robot, host, port, **settings)
+    raise InputError(f"controller URL {url!r} not supported; supported: 'sim' (the in-process twin), "
+                     "'acs://host[:port]' (a controller over TCP)")

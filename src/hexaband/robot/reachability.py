@@ -27,7 +27,10 @@ from .arrays import as_batch
 if TYPE_CHECKING:
     from .model import Robot
 
-__all__ = ["CheckResult", "check", "CONSTRAINTS", "segment_distances", "static_band_forces"]
+__all__ = ["CheckResult", "check", "CONSTRAINTS", "segment_distances", "static_band_forces", "require_reachable",
+           "require_reachable_line", "LINE_SAMPLES"]
+
+LINE_SAMPLES = 41   # poses checked along a straight move, ends included
 
 CONSTRAINTS = ("geometry", "band_exhausted", "free_length", "hinge_range", "ball_cone",
                "band_clearance", "conditioning", "band_force")
@@ -206,3 +209,31 @@ def check(robot: "Robot", poses: ArrayLike) -> CheckResult:
               "band_force": forces}
     ok = bool(~bad) if bad.shape == () else ~bad
     return CheckResult(ok, violations, values, robot)
+
+
+def require_reachable(robot: "Robot", target: ArrayLike, what: str) -> None:
+    """Raise UnreachablePoseError with the reasons from ``check`` unless ``target`` (6,) (m, rad) is reachable.
+
+    ``what`` names the refused command for the message (``"move_to"``).
+    """
+    from ..errors import UnreachablePoseError
+
+    target = np.asarray(target, dtype=np.float64)
+    verdict = check(robot, target)
+    if not verdict.ok:
+        raise UnreachablePoseError(f"{what} refused: target {target.tolist()} is not reachable", verdict.reasons())
+
+
+def require_reachable_line(robot: "Robot", start: ArrayLike, target: ArrayLike, what: str) -> None:
+    """Raise UnreachablePoseError unless the straight line from ``start`` to ``target`` (m, rad),
+    sampled at LINE_SAMPLES poses, passes ``check``; the message says how far along it fails."""
+    from ..errors import UnreachablePoseError
+
+    start, target = np.asarray(start, dtype=np.float64), np.asarray(target, dtype=np.float64)
+    steps = LINE_SAMPLES - 1
+    line = start + np.linspace(0.0, 1.0, LINE_SAMPLES)[:, None] * (target - start)
+    along = check(robot, line)
+    if not np.all(along.ok):
+        k = int(np.flatnonzero(~along.ok)[0])
+        raise UnreachablePoseError(f"{what} refused: the straight line leaves the workspace at {k / steps:.0%} "
+                                   "of the way", along.reasons(k))

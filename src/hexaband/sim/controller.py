@@ -17,7 +17,7 @@ from ..control.state import ControllerState, Fault
 from ..errors import HexabandError, InputError, UnreachablePoseError
 from ..robot import Robot
 from ..robot.arrays import as_batch
-from ..robot.reachability import static_band_forces
+from ..robot.reachability import require_reachable, require_reachable_line, static_band_forces
 from . import bits as B
 from . import engine as E
 from .params import drive_parameters
@@ -366,17 +366,8 @@ class SimController:
         self._require_enabled(axes, "move_to")
         if self.moving:
             raise ControllerError(B.ERR_MOTION_IN_PROGRESS, "move_to refused: motion in progress")
-        start = self.pose_from_user(self.axr[self.pose_axes, E.APOS])
-        verdict = self.robot.check(target)
-        if not verdict.ok:
-            raise UnreachablePoseError(f"move_to refused: target {target.tolist()} is not reachable",
-                                       verdict.reasons())
-        line = start + np.linspace(0.0, 1.0, 41)[:, None] * (target - start)
-        along = self.robot.check(line)
-        if not np.all(along.ok):
-            k = int(np.flatnonzero(~along.ok)[0])
-            raise UnreachablePoseError(f"move_to refused: the straight line leaves the workspace at "
-                                       f"{k / 40:.0%} of the way", along.reasons(k))
+        require_reachable(self.robot, target, "move_to")
+        require_reachable_line(self.robot, self.pose_from_user(self.axr[self.pose_axes, E.APOS]), target, "move_to")
         vel, acc, jerk = self._profile(axes, limits)
         return self._start_ptp(axes, self.user_from_pose(target), vel, acc, jerk)
 
@@ -400,9 +391,7 @@ class SimController:
                 if a in B.POSE_AXES:
                     user[B.POSE_AXES.index(a)] = v
             target = self.pose_from_user(user)
-            verdict = self.robot.check(target)
-            if not verdict.ok:
-                raise UnreachablePoseError("move_axes refused: the target pose is not reachable", verdict.reasons())
+            require_reachable(self.robot, target, "move_axes")
         self._require_enabled(axes, "move_axes")
         if np.any(self.axi[axes, E.ACTIVE]) or self.glob[E.STOPPING]:
             raise ControllerError(B.ERR_MOTION_IN_PROGRESS, f"move_axes refused: motion in progress on {axes}")

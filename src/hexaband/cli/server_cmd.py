@@ -1,0 +1,41 @@
+"""`hexaband sim-server`: the digital twin as a TCP server speaking the controller's text protocol."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+import typer
+
+from .common import RobotOption, console, err_console, robot_from_option
+
+HostOption = Annotated[str, typer.Option("--host", help="Address to listen on; anything but loopback is "
+                                                      "reachable from other machines.")]
+PortOption = Annotated[int, typer.Option("--port", help="TCP port (the controller's is 701, which needs "
+                                                      "privileges); 0 picks a free port.")]
+RealtimeOption = Annotated[bool, typer.Option("--realtime/--no-realtime",
+                                              help="Pace the twin to the wall clock, or run it as fast as "
+                                                   "possible (for tests).")]
+
+
+def register(app: typer.Typer) -> None:
+    app.command("sim-server")(sim_server)
+
+
+def sim_server(host: HostOption = "127.0.0.1", port: PortOption = 701, robot_file: RobotOption = None,
+               realtime: RealtimeOption = True) -> None:
+    """Serve the digital twin over TCP: ACSPL+ lines ended by CR, replies ended by CR and ':'.
+
+    Connect with hexaband.connect("acs://HOST:PORT") or any terminal (e.g. `nc HOST PORT`, then
+    ?FPOS(0)). Stop with Ctrl-C.
+    """
+    from ..link.server import TwinServer
+
+    robot = robot_from_option(robot_file)
+    server = TwinServer(robot, host=host, port=port, realtime=realtime)
+    if server.warning:
+        err_console.print(f"[bold yellow]{server.warning}[/]", highlight=False)
+    bound_host, bound_port = server.address
+    mode = "real time" if realtime else "fast (not paced to the wall clock)"
+    console.print(f"hexaband twin server on {bound_host}:{bound_port} ({server.url}), {mode}; robot: "
+                  f"{robot.config.name}. Ctrl-C stops it.", highlight=False, soft_wrap=True)
+    server.serve_forever()

@@ -1,0 +1,121 @@
+"""The host's end of the text protocol: send a line, read its reply, turn ``?NNNN`` into LinkError.
+
+One request is on the wire at a time (a lock), so the heartbeat thread and the caller can share a
+connection. A reply that does not come within the timeout closes the connection: a late reply would
+otherwise be taken for the answer to the next line.
+"""
+
+from __future__ import annotations
+
+import re
+import socket
+import threading
+import time
+
+from .protocol import CR, MAX_LINE, PROMPT, LinkError
+
+__all__ = ["Connection"]
+
+_ERROR = re.compile(r"^\?(\d+)$")
+_END = (CR + PROMPT).encode()
+
+
+class Connection:
+    """A TCP connection to a controller speaking the text protocol.
+
+    Parameters
+    ----------
+    host : str
+    port : int
+    timeout : float
+        s to wait for each reply (and for the connection to open).
+    """
+
+    def __init__(self, host: str, port: int, timeout: float = 10.0):
+        if not timeout > 0:
+            raise LinkError(f"timeout {timeout} s: give a time > 0")
+        self.host, self.port, self.timeout = host, int(port), float(timeout)
+        self._lock = threading.RLock()
+        self._buffer = b""
+        try:
+            self._sock: socket.socket | None = socket.create_connection((host, self.port), timeout=self.timeout)
+        except OSError as exc:
+            raise LinkError(f"cannot connect to {host}:{port}: {exc}") from exc
+        self._sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+
+    @property
+    def closed(self) -> bool:
+        return self._sock is None
+
+    def request(self, line: str, timeout: float | None = None) -> str:
+        """Send one line and return the reply text (rows joined by CR).
+
+        Raises
+        ------
+        LinkError
+            With the controller's code and message (fetched with ``??NNNN``) for an error reply;
+            without a code when the link fails or no reply comes within the timeout.
+        """
+        with self._lock:
+            reply = self.exchange([line], timeout)
+            m = _ERROR.match(reply)
+            if m is None:
+                return reply
+            code = int(m.group(1))
+            try:
+                text = self.exchange([f"??{code}"], timeout)
+            except LinkError:
+                text = "(no text: the explanation could not be read)"
+            raise LinkError(text, code, line)
+
+    def exchange(self, lines: list[str], timeout: float | None = None) -> str:
+        """Send lines that together get one reply (a command, or a ``#nW`` … ``#`` write); return it raw."""
+        for line in lines:
+            if "\r" in line or "\n" in line or len(line) > MAX_LINE:
+                raise LinkError(f"line {line[:60]!r}… cannot be sent: it must hold no CR or LF and at most "
+                                f"{MAX_LINE} characters (it has {len(line)})")
+        with self._lock:
+            sock = self._open()
+            try:
+                sock.sendall("".join(line + CR for line in lines).encode("utf-8"))
+                return self._read_reply(sock, timeout if timeout is not None else self.timeout, lines[0])
+            except OSError as exc:
+                self.close()
+                raise LinkError(f"link to {self.host}:{self.port} failed: {exc}", command=lines[0]) from exc
+
+    def _open(self) -> socket.socket:
+        if self._sock is None:
+            raise LinkError(f"the link to {self.host}:{self.port} is closed")
+        return self._sock
+
+    def _read_reply(self, sock: socket.socket, timeout: float, line: str) -> str:
+        deadline = time.monotonic() + timeout
+        while True:
+            if self._buffer.startswith(PROMPT.encode()):       # a bare prompt: an empty reply
+                self._buffer = self._buffer[1:]
+                return ""
+            end = self._buffer.find(_END)
+            if end >= 0:
+                reply, self._buffer = self._buffer[:end], self._buffer[end + len(_END):]
+                return reply.decode("utf-8", errors="replace")
+            left = deadline - time.monotonic()
+            if left <= 0:
+                self.close()
+                raise LinkError(f"no reply within {timeout:g} s; the link is closed", command=line)
+            sock.settimeout(left)
+            try:
+                data = sock.recv(1 << 16)
+            except TimeoutError:
+                continue
+            if not data:
+                self.close()
+                raise LinkError(f"the controller at {self.host}:{self.port} closed the link", command=line)
+            self._buffer += data
+
+    def close(self) -> None:
+        with self._lock:
+            if self._sock is not None:
+                try:
+                    self._sock.close()
+                finally:
+                    self._sock = None

@@ -1,0 +1,175 @@
+"""One client's conversation with the twin server: a line in, a framed reply out (no sockets here).
+
+The protocol is described in :mod:`hexaband.link.protocol`. A Session holds what belongs to one
+connection: the last error's message (for ``??``) and a program buffer being written (``#nW``).
+Every command runs under the twin's lock, so it executes between two controller cycles.
+"""
+
+from __future__ import annotations
+
+import re
+from typing import TYPE_CHECKING
+
+from ..acspl import errors as codes
+from ..errors import HexabandError, InputError
+from .protocol import code_text, frame, frame_error, one_line, strip_code
+
+if TYPE_CHECKING:
+    from .server import TwinHost
+
+__all__ = ["Session", "error_of"]
+
+_BUFFER_COMMAND = re.compile(r"^#\s*(\d+)\s*([WLS])$", re.IGNORECASE)
+_EXPLAIN = re.compile(r"^\?\?\s*(\d*)$")
+MAX_PROGRAM_LINES = 20_000
+
+
+def error_of(exc: BaseException) -> tuple[int, str]:
+    """(code, one-line message) for an exception raised by a command, a query or the twin.
+
+    Errors that carry a ``code`` (ACSPL+ errors, ControllerError) keep it; Python errors of an
+    expression map as a running program's would; anything else is ?3100 "internal error".
+    """
+    code = getattr(exc, "code", None)
+    if isinstance(exc, HexabandError) and isinstance(code, int):
+        return code, one_line(strip_code(str(exc)))
+    if isinstance(exc, ZeroDivisionError):
+        return codes.DIVISION_BY_ZERO, "division by zero"
+    if isinstance(exc, IndexError):
+        return codes.INDEX_OUT_OF_RANGE, one_line(str(exc))
+    if isinstance(exc, InputError):
+        return codes.BAD_ARGUMENT, one_line(str(exc))
+    if isinstance(exc, RecursionError):
+        return codes.SYNTAX, "expression nested too deeply"
+    if isinstance(exc, (ValueError, OverflowError)):
+        return codes.MATH_DOMAIN, one_line(str(exc))
+    if isinstance(exc, HexabandError):
+        return codes.COMMAND_REFUSED, one_line(str(exc))
+    return codes.COMMAND_REFUSED, one_line(f"internal error: {type(exc).__name__}: {exc}")
+
+
+class Session:
+    """The protocol state of one connection.
+
+    Parameters
+    ----------
+    host : TwinHost
+        The twin and its lock.
+    """
+
+    def __init__(self, host: "TwinHost"):
+        self.host = host
+        self.last_error: tuple[int, str] | None = None
+        self._writing: int | None = None         # buffer being written
+        self._lines: list[str] = []
+        self._write_problem: tuple[int, str] | None = None
+
+    @property
+    def writing(self) -> bool:
+        """True between ``#nW`` and ``#``."""
+        return self._writing is not None
+
+    def handle(self, line: str | int) -> bytes | None:
+        """The framed reply to one received line (None while a buffer is being written).
+
+        ``line`` is the decoded text, or the error code (``LINE_TOO_LONG``, ``NOT_TEXT``) of a line that
+        could not be taken.
+        """
+        if self._writing is not None:
+            return self._write_line(line)
+        try:
+            if isinstance(line, int):
+                raise _LinkProblem(line, code_text(line))
+            reply = self._dispatch(line.strip())
+            return None if self._writing is not None else frame(reply)
+        except Exception as exc:       # every failure is a reply; the server never falls over
+            return self._error_reply(*error_of(exc))
+
+    def _error_reply(self, code: int, message: str) -> bytes:
+        self.last_error = (code, message)
+        return frame_error(code)
+
+    def _dispatch(self, line: str) -> str:
+        explain = _EXPLAIN.match(line)
+        if explain:
+            return self._explain(explain.group(1))
+        if line.startswith("?"):
+            with self.host.locked():
+                return self.host.controller.programs.query(line[1:])
+        if line.startswith("#"):
+            return self._buffer_command(line)
+        with self.host.locked():
+            result = self.host.controller.programs.immediate(line)
+        if result.wait_axes:
+            self.host.wait_motion(result.wait_axes)
+        return ""
+
+    def _explain(self, digits: str) -> str:
+        if not digits:
+            if self.last_error is None:
+                return "no error"
+            return self.last_error[1]
+        code = int(digits)
+        if self.last_error is not None and self.last_error[0] == code:
+            return self.last_error[1]
+        return code_text(code)
+
+    # ----- program buffers ----------------------------------------------------------------------
+    def _buffer_command(self, line: str) -> str:
+        m = _BUFFER_COMMAND.match(line)
+        if m is None:
+            if line == "#":
+                raise InputError("# ends a buffer write, but no #nW started one")
+            raise InputError(f"buffer command {line!r} not understood; use #nW (write), #nL (list), #nS (status)")
+        buffer, what = int(m.group(1)), m.group(2).upper()
+        programs = self.host.controller.programs
+        if what == "W":
+            self._writing, self._lines, self._write_problem = buffer, [], None
+            return ""
+        with self.host.locked():
+            if what == "L":
+                return "\r".join(programs.listing(buffer).splitlines())
+            status = programs.status(buffer)
+            error = programs.error(buffer)
+        if error is not None:
+            self.last_error = error_of(error)
+        return f"{int(status['running'])} {status['line']} {status['error_code'] or 0}"
+
+    def _write_line(self, line: str | int) -> bytes | None:
+        if isinstance(line, str) and line.strip() == "#":
+            return self._finish_write()
+        if self._write_problem is not None:
+            return None                         # the write has failed; its text is no longer kept
+        if isinstance(line, int):
+            self._write_problem = (line, f"buffer {self._writing}, line {len(self._lines) + 1}: {code_text(line)}")
+        elif len(self._lines) >= MAX_PROGRAM_LINES:
+            self._write_problem = (codes.COMMAND_REFUSED, f"buffer {self._writing}: more than "
+                                                          f"{MAX_PROGRAM_LINES} lines")
+        else:
+            self._lines.append(line)
+        return None
+
+    def _finish_write(self) -> bytes:
+        buffer, text, problem = self._writing, "\n".join(self._lines) + "\n", self._write_problem
+        self.abandon()
+        if problem is not None:
+            return self._error_reply(*problem)
+        try:
+            with self.host.locked():
+                self.host.controller.programs.load(buffer, text)
+        except Exception as exc:
+            return self._error_reply(*error_of(exc))
+        return frame("")
+
+    def abandon(self) -> None:
+        """Drop a buffer write in progress (the connection closed before its ``#``)."""
+        self._writing, self._lines, self._write_problem = None, [], None
+
+
+class _LinkProblem(HexabandError):
+    """A line the server could not take (too long, not text)."""
+
+    def __init__(self, code: int, message: str):
+        self.code = code
+        super().__init__(message)
+
