@@ -159,7 +159,6 @@ def test_faults_over_the_link(link, server):
     assert err.value.code == 3254 and err.value.text.startswith("enable refused: faults latched")
 
 
-@pytest.mark.xfail(strict=True, reason="the twin's ACSPL+ interpreter has no FCLEAR command (?1001)")
 def test_clear_faults_over_the_link(link, server):
     with server.twin.locked():
         server.controller.inject_fault("drive", 2)

@@ -1,15 +1,19 @@
 """ACSPL+ compiler: syntax tree → instructions whose expressions are compiled Python code.
 
-Expressions and straight-line statements become Python source compiled once (a BLOCK body becomes
-one function), so a running program never re-parses. Names resolve at compile time: user variables
-must be declared (``?1064`` otherwise), standard variables index the controller's arrays directly.
+Expressions and straight-line statements become Python source compiled once (a BLOCK of
+assignments, SET, IF, WHILE and LOOP becomes one function; a BLOCK with commands runs its
+instructions without a cycle break), so a running program never re-parses. Names resolve at compile
+time: user variables must be declared (``?1064`` otherwise), standard variables index the
+controller's arrays directly.
 """
 
 from __future__ import annotations
 
 import math
+import re
+from contextlib import contextmanager
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import Any, Callable, Iterator
 
 import numpy as np
 
@@ -86,6 +90,15 @@ def _axis(a: float) -> int:
     return k
 
 
+_ARITHMETIC = {"+": 1, "-": 1, "*": 2, "/": 2}
+_UNARY, _ATOM = 3, 4
+
+
+def _time_ms(controller: Any) -> float:
+    """TIME in ms, rounded to a µs so that sums of cycle times read as whole numbers of ms."""
+    return round(controller.time * 1000.0, 3)
+
+
 class _Gen:
     """Python source for expressions and statements of one program."""
 
@@ -136,36 +149,50 @@ class _Gen:
         return f"M.variable({node.name!r}, {a})"
 
     def expr(self, node: A.Expr) -> str:
+        return self._expr(node)[0]
+
+    def _expr(self, node: A.Expr) -> tuple[str, int]:
+        """Python source of an expression and its precedence (_ATOM for calls, names and numbers).
+
+        Arithmetic is written with the fewest parentheses (Python's + - * / and unary minus bind as
+        ACSPL+'s do), so a long sum does not hit Python's limit on nested parentheses.
+        """
         if isinstance(node, A.Number):
-            return repr(float(node.value))
+            return repr(float(node.value)), _ATOM
         if isinstance(node, A.Name):
-            return self.name_ref(node)
+            return self.name_ref(node), _ATOM
         if isinstance(node, A.AxisVariable):
-            return self.axis_read(node)
+            return self.axis_read(node), _ATOM
         if isinstance(node, A.SystemVariable):
-            return "(M.time * 1000.0)"
+            return "_time_ms(M)", _ATOM
         if isinstance(node, A.Bit):
             bit = self.bit_number(node)
-            return f"float((int({self.expr(node.target)}) >> {bit}) & 1)"
+            return f"float((int({self.expr(node.target)}) >> {bit}) & 1)", _ATOM
         if isinstance(node, A.Unary):
-            inner = self.expr(node.operand)
-            return {"-": f"(-{inner})", "+": f"(+{inner})", "^": f"float(not {inner})",
-                    "~": f"float(~int({inner}))"}[node.op]
+            inner, prec = self._expr(node.operand)
+            if node.op in ("-", "+"):
+                return f"{node.op}{inner if prec >= _UNARY else f'({inner})'}", _UNARY
+            return {"^": f"float(not {inner})", "~": f"float(~int({inner}))"}[node.op], _ATOM
         if isinstance(node, A.Binary):
+            if node.op in _ARITHMETIC:
+                prec = _ARITHMETIC[node.op]
+                left, lp = self._expr(node.left)
+                right, rp = self._expr(node.right)
+                left = left if lp >= prec else f"({left})"
+                right = right if rp > prec else f"({right})"
+                return f"{left} {node.op} {right}", prec
             left, right = self.expr(node.left), self.expr(node.right)
-            if node.op in ("+", "-", "*", "/"):
-                return f"({left} {node.op} {right})"
             if node.op in ("<", ">", "<=", ">="):
-                return f"float({left} {node.op} {right})"
+                return f"float({left} {node.op} {right})", _ATOM
             if node.op == "=":
-                return f"float({left} == {right})"
+                return f"float({left} == {right})", _ATOM
             if node.op == "<>":
-                return f"float({left} != {right})"
+                return f"float({left} != {right})", _ATOM
             py = {"&": "&", "|": "|", "~": "^"}[node.op]
-            return f"float(int({left}) {py} int({right}))"
+            return f"float(int({left}) {py} int({right}))", _ATOM
         if isinstance(node, A.Call):
             args = ", ".join(self.expr(a) for a in node.args)
-            return f"float({_FUNCTIONS[node.function]}({args}))"
+            return f"float({_FUNCTIONS[node.function]}({args}))", _ATOM
         raise self.error(node, f"unsupported expression {type(node).__name__}", codes.SYNTAX)
 
     def bit_number(self, node: A.Bit) -> int:
@@ -204,37 +231,53 @@ class _Gen:
         raise self.error(stmt, "this cannot be assigned to", codes.READ_ONLY)
 
     def straight(self, statements: tuple[A.Stmt, ...], indent: str = "    ") -> list[str]:
-        """Python lines for assignments and IFs (the contents of a BLOCK)."""
+        """Python lines for the contents of a BLOCK: assignments, SET, IF, WHILE and LOOP. Each line
+        ends in a ``# @line:column`` comment naming its ACSPL+ statement (see ``positions``)."""
         out: list[str] = []
         for stmt in statements:
+            at = f"  # @{stmt.line}:{stmt.column}"
             if isinstance(stmt, A.Assign):
-                out.append(indent + self.assign(stmt))
+                out.append(indent + self.assign(stmt) + at)
             elif isinstance(stmt, A.Declare):
                 continue
             elif isinstance(stmt, A.If):
-                for k, (cond, body, _) in enumerate(stmt.branches):
-                    out.append(f"{indent}{'if' if k == 0 else 'elif'} {self.expr(cond)}:")
+                for k, (cond, body, line) in enumerate(stmt.branches):
+                    out.append(f"{indent}{'if' if k == 0 else 'elif'} {self.expr(cond)}:  # @{line}:"
+                               f"{stmt.column if k == 0 else 0}")
                     out.extend(self.straight(body, indent + "    ") or [indent + "    pass"])
                 if stmt.otherwise:
                     out.append(f"{indent}else:")
                     out.extend(self.straight(stmt.otherwise, indent + "    ") or [indent + "    pass"])
             elif isinstance(stmt, A.SetVariable):
                 out.append(f"{indent}M.set_position({stmt.target.name!r}, {self.axis(stmt.target.axis)}, "
-                           f"{self.expr(stmt.value)})")
+                           f"{self.expr(stmt.value)}){at}")
             elif isinstance(stmt, A.While):
                 # A bounded loop: a WHILE that never ends inside a BLOCK would stall the controller cycle.
                 out.append(f"{indent}for _ in _BLOCK_LOOP_LIMIT:")
-                out.append(f"{indent}    if not ({self.expr(stmt.condition)}):")
+                out.append(f"{indent}    if not ({self.expr(stmt.condition)}):{at}")
                 out.append(f"{indent}        break")
                 out.extend(self.straight(stmt.body, indent + "    "))
                 out.append(f"{indent}else:")
-                out.append(f"{indent}    _loop_too_long()")
+                out.append(f"{indent}    _loop_too_long(){at}")
             elif isinstance(stmt, A.Loop):
-                out.append(f"{indent}for _ in range(int({self.expr(stmt.count)})):")
+                out.append(f"{indent}for _ in range(_loop_count({self.expr(stmt.count)})):{at}")
                 out.extend(self.straight(stmt.body, indent + "    ") or [indent + "    pass"])
             else:
                 raise self.error(stmt, f"{type(stmt).__name__.upper()} is not allowed inside BLOCK", codes.SYNTAX)
         return out
+
+
+_POSITION = re.compile(r"# @(\d+):(\d+)$")
+
+
+def positions(body_lines: list[str]) -> dict[int, tuple[int, int]]:
+    """Line number in the generated function (its ``def`` is line 1) → ACSPL+ (line, column)."""
+    out = {}
+    for k, text in enumerate(body_lines):
+        m = _POSITION.search(text)
+        if m:
+            out[k + 2] = (int(m.group(1)), int(m.group(2)))
+    return out
 
 
 def block_scalars(statements: tuple[A.Stmt, ...]) -> tuple[set[str], set[str]]:
@@ -258,11 +301,20 @@ def block_scalars(statements: tuple[A.Stmt, ...]) -> tuple[set[str], set[str]]:
     return used, assigned
 
 
-BLOCK_LOOP_LIMIT = 1_000_000
+# Most turns a WHILE or LOOP inside a BLOCK may take in one cycle (as many as a cycle's instructions).
+BLOCK_LOOP_LIMIT = 100_000
 
 
 def _loop_too_long() -> None:
     raise RuntimeFault(codes.COMMAND_REFUSED, f"a WHILE inside BLOCK ran {BLOCK_LOOP_LIMIT} times in one cycle")
+
+
+def _loop_count(count: float) -> int:
+    n = int(count)
+    if n > BLOCK_LOOP_LIMIT:
+        raise RuntimeFault(codes.COMMAND_REFUSED, f"LOOP {n} inside BLOCK: more than {BLOCK_LOOP_LIMIT} turns in "
+                           "one cycle")
+    return n
 
 
 def _setbit(word: float, bit: int, value: float) -> int:
@@ -272,7 +324,8 @@ def _setbit(word: float, bit: int, value: float) -> int:
 
 _RUNTIME = {"math": math, "abs": abs, "min": min, "max": max, "round": round, "float": float, "int": int,
             "_sign": _sign, "_index": _index, "_axis": _axis, "_setbit": _setbit, "np": np,
-            "_BLOCK_LOOP_LIMIT": range(BLOCK_LOOP_LIMIT), "_loop_too_long": _loop_too_long}
+            "_BLOCK_LOOP_LIMIT": range(BLOCK_LOOP_LIMIT), "_loop_too_long": _loop_too_long, "_time_ms": _time_ms,
+            "_loop_count": _loop_count}
 
 
 def _function(source: str, env: dict[str, Any], name: str = "f") -> Callable[..., Any]:
@@ -283,8 +336,19 @@ def _function(source: str, env: dict[str, Any], name: str = "f") -> Callable[...
 
 def compile_expression(node: A.Expr, symbols: Symbols, env: dict[str, Any], buffer: int | None = None):
     """A callable f(G, L) for one expression (used for CONNECT formulas and DC variables)."""
-    source = f"def f(G, L):\n    return {_Gen(symbols, buffer).expr(node)}\n"
-    return _function(source, env)
+    with _too_complex(buffer, node):
+        source = f"def f(G, L):\n    return {_Gen(symbols, buffer).expr(node)}\n"
+        return _function(source, env)
+
+
+@contextmanager
+def _too_complex(buffer: int | None, node: A.Node) -> Iterator[None]:
+    """Python's own limits (nesting depth of the generated code) as a compile error at the statement."""
+    try:
+        yield
+    except (SyntaxError, RecursionError, MemoryError) as exc:
+        raise CompileError(codes.SYNTAX, f"statement too complex to compile ({type(exc).__name__}: {exc})",
+                           buffer, node.line, node.column) from None
 
 
 class _Compiler:
@@ -299,6 +363,7 @@ class _Compiler:
         self.fixups: list[tuple[Instr, str, A.Node]] = []
         self.loops = 0
         self.new_globals: dict[str, tuple[str, tuple[int, ...]]] = {}
+        self.declared: dict[str, int] = {}     # name → line of its declaration in this program
         self.text = text
 
     def emit(self, kind: str, node: A.Node, line: int | None = None, **kw: Any) -> Instr:
@@ -336,18 +401,24 @@ class _Compiler:
         return self.fn([f"    return {self.gen.expr(node)}"])
 
     def declare_all(self, statements: tuple[A.Stmt, ...]) -> None:
-        """Declarations take effect at compile time, wherever they stand (the controller's rule)."""
+        """Declarations take effect at compile time, wherever they stand (the controller's rule).
+
+        A name may be declared once per program. A GLOBAL that another buffer declared already must
+        have the same type and dimensions; a LOCAL may hide a global of the same name.
+        """
         for stmt in statements:
             if isinstance(stmt, A.Declare):
                 table = self.symbols.globals_ if stmt.scope == "GLOBAL" else self.symbols.locals_
                 for name, dims in stmt.names:
-                    if name in table and table[name] != (stmt.kind, dims):
+                    if name in self.declared:
+                        raise CompileError(codes.DUPLICATE_NAME, f"{name} is declared twice in this program "
+                                           f"(first at line {self.declared[name]})", self.buffer, stmt.line,
+                                           stmt.column)
+                    self.declared[name] = stmt.line
+                    if stmt.scope == "GLOBAL" and name in table and table[name] != (stmt.kind, dims):
                         raise CompileError(codes.DUPLICATE_NAME, f"{name} is already declared as "
                                            f"{table[name][0]}{''.join(f'({d})' for d in table[name][1])}",
                                            self.buffer, stmt.line, stmt.column)
-                    other = self.symbols.locals_ if stmt.scope == "GLOBAL" else self.symbols.globals_
-                    if name in other and stmt.scope == "LOCAL":
-                        pass   # a local hides a global of the same name
                     table[name] = (stmt.kind, dims)
                     if stmt.scope == "GLOBAL":
                         self.new_globals[name] = (stmt.kind, dims)
@@ -366,7 +437,8 @@ class _Compiler:
             start = len(self.code)
             self.statements(on.body)
             self.emit("RET", on)
-            autos.append((self.expr_fn(on.condition), start, on.line))
+            with _too_complex(self.buffer, on):
+                autos.append((self.expr_fn(on.condition), start, on.line))
         for ins, label, node in self.fixups:
             if label not in self.labels:
                 raise CompileError(codes.UNKNOWN_LABEL, f"label {label} is not defined", self.buffer,
@@ -376,7 +448,8 @@ class _Compiler:
 
     def statements(self, statements: tuple[A.Stmt, ...]) -> None:
         for stmt in statements:
-            self.statement(stmt)
+            with _too_complex(self.buffer, stmt):
+                self.statement(stmt)
 
     def statement(self, s: A.Stmt) -> None:
         g = self.gen
@@ -388,7 +461,12 @@ class _Compiler:
             self.emit("EXEC", s, fn=self.fn(g.straight((s,))))
         elif isinstance(s, A.Block):
             self.emit("BLOCK", s)
-            self.emit("EXEC", s, fn=self.fn(self.block_body(s)))
+            if _straight_only(s.body):
+                body = self.block_body(s)
+                self.emit("EXEC", s, fn=self.fn(body), data=positions(body))
+            else:
+                # Commands inside: their instructions, run without a cycle break until ENDBLOCK.
+                self.statements(s.body)
             self.emit("ENDBLOCK", s, line=s.end_line)
         elif isinstance(s, A.While):
             top = len(self.code)
@@ -467,6 +545,12 @@ class _Compiler:
             self.emit("STOPDC", s)
         else:
             raise CompileError(codes.SYNTAX, f"unsupported statement {type(s).__name__}", self.buffer, s.line, s.column)
+
+
+def _straight_only(statements: tuple[A.Stmt, ...]) -> bool:
+    """True when a BLOCK holds only what ``_Gen.straight`` turns into one Python function."""
+    return all(isinstance(s, (A.Assign, A.Declare, A.If, A.SetVariable, A.While, A.Loop))
+               and all(_straight_only(body) for body in _children(s)) for s in statements)
 
 
 def _children(stmt: A.Stmt) -> list[tuple[A.Stmt, ...]]:

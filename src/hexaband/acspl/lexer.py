@@ -2,13 +2,18 @@
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass
 
 from . import errors as codes
 from .errors import CompileError
 
-__all__ = ["Token", "tokenize"]
+__all__ = ["Token", "tokenize", "SWITCH_COMMANDS"]
+
+# Commands that take switches (PTP/rv): a "/" right after one of these, at the start of a
+# statement, begins switches; everywhere else "/" divides.
+SWITCH_COMMANDS = {"PTP", "JOG", "DC", "HALT", "KILL", "ENABLE", "DISABLE", "MPTP", "PATH", "TRACK"}
 
 
 @dataclass(frozen=True)
@@ -26,18 +31,25 @@ _TOKEN = re.compile(r"""
     (?P<space>[ \t\r]+)
   | (?P<comment>!.*)
   | (?P<newline>\n)
-  | (?P<number>(?:\d+\.\d*|\.\d+|\d+)(?:[eE][+-]?\d+)?|0x[0-9A-Fa-f]+)
+  | (?P<number>0[xX][0-9A-Fa-f]+|(?:\d+\.\d*|\.\d+|\d+)(?:[eE][+-]?\d+)?)
   | (?P<bit>\.\#[A-Za-z_][A-Za-z0-9_]*)
   | (?P<name>[A-Za-z_][A-Za-z0-9_]*)
   | (?P<op><>|<=|>=|[-+*/()=<>,;:&|^~.\[\]])
 """, re.VERBOSE)
+_LETTERS = re.compile(r"[A-Za-z]+")
+
+
+def _starts_statement(tokens: list[Token], k: int) -> bool:
+    """True if tokens[k] begins a statement: first of the text or of a line, or after a label."""
+    return k == 0 or tokens[k - 1].kind == "NEWLINE" or (tokens[k - 1].text == ":" and k >= 2
+                                                         and tokens[k - 2].kind == "NAME")
 
 
 def tokenize(text: str, buffer: int | None = None) -> list[Token]:
     """Split ACSPL+ text into tokens; ``;`` becomes a statement separator like a newline does.
 
-    A ``/`` that directly follows a name (no space) and is followed by letters is a command switch
-    (``PTP/rv``); elsewhere ``/`` divides.
+    A ``/`` that directly follows a command of SWITCH_COMMANDS at the start of a statement (no
+    space) and is followed by letters is a command switch (``PTP/rv``); elsewhere ``/`` divides.
     """
     tokens: list[Token] = []
     line, line_start, pos = 1, 0, 0
@@ -54,15 +66,18 @@ def tokenize(text: str, buffer: int | None = None) -> list[Token]:
             line_start = m.end()
         elif kind == "number":
             value = float(int(lexeme, 16)) if lexeme.lower().startswith("0x") else float(lexeme)
+            if not math.isfinite(value):
+                raise CompileError(codes.BAD_ARGUMENT, f"number {lexeme} is out of range", buffer, line, column)
             tokens.append(Token("NUMBER", lexeme, line, column, value))
         elif kind == "bit":
             tokens.append(Token("BIT", lexeme[2:].upper(), line, column))
         elif kind == "name":
             tokens.append(Token("NAME", lexeme.upper(), line, column))
         elif kind == "op":
-            if lexeme == "/" and tokens and tokens[-1].kind == "NAME" and pos > 0 and text[pos - 1] not in " \t" \
-                    and re.match(r"[A-Za-z]+", text[pos + 1:]):
-                letters = re.match(r"[A-Za-z]+", text[pos + 1:]).group()
+            letters = _LETTERS.match(text, pos + 1) if lexeme == "/" else None
+            if letters and tokens and tokens[-1].kind == "NAME" and tokens[-1].text in SWITCH_COMMANDS \
+                    and text[pos - 1] not in " \t" and _starts_statement(tokens, len(tokens) - 1):
+                letters = letters.group()
                 tokens.append(Token("SWITCH", letters.upper(), line, column))
                 pos = pos + 1 + len(letters)
                 continue

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 from . import ast as A
 from . import errors as codes
 from .errors import CompileError
@@ -16,8 +18,12 @@ SYSTEM_VARIABLES = {"TIME"}
 FUNCTIONS = {"SIN": 1, "COS": 1, "TAN": 1, "ASIN": 1, "ACOS": 1, "ATAN": 1, "ATAN2": 2, "SQRT": 1, "ABS": 1,
              "POW": 2, "EXP": 1, "LOG": 1, "LOG10": 1, "FLOOR": 1, "CEIL": 1, "MIN": 2, "MAX": 2, "SIGN": 1,
              "ROUND": 1, "TRUNC": 1}
-MOTION_COMMANDS = {"ENABLE", "DISABLE", "PTP", "JOG", "HALT", "KILL"}
+MOTION_COMMANDS = {"ENABLE", "DISABLE", "PTP", "JOG", "HALT", "KILL", "FCLEAR"}
 BLOCK_ENDS = {"END", "ELSE", "ELSEIF"}
+MAX_ARRAY_ELEMENTS = 1_000_000      # per array (a twin setting; the controller's memory is smaller still)
+# Statements a BLOCK may hold (PTP/e excepted: it waits).
+BLOCK_STATEMENTS = (A.Assign, A.Declare, A.If, A.SetVariable, A.While, A.Loop, A.Motion, A.Connect, A.Depends,
+                    A.Start, A.Stop, A.DataCollection, A.StopDataCollection)
 # Binary operators by precedence, lowest first; "~" between operands is exclusive or.
 PRECEDENCE = [("|", "~"), ("&",), ("=", "<>", "<", ">", "<=", ">="), ("+", "-"), ("*", "/")]
 
@@ -133,8 +139,7 @@ class _Parser:
         names = []
         while True:
             name = self.expect("NAME", what="a variable name")
-            if name.text in AXIS_VARIABLES or name.text in SYSTEM_VARIABLES or name.text in FUNCTIONS \
-                    or (len(name.text) == 1 and name.text in AXIS_LETTERS):
+            if _reserved(name.text):
                 raise self.error(f"{name.text} is a reserved name", name, code=codes.DUPLICATE_NAME)
             dims = []
             while self.accept("OP", "("):
@@ -143,6 +148,11 @@ class _Parser:
                     raise self.error(f"array size {size.text} must be a whole number ≥ 1", size, codes.BAD_ARGUMENT)
                 dims.append(int(size.value))
                 self.expect("OP", ")")
+                if len(dims) > 2:
+                    raise self.error(f"{name.text}: arrays have one or two dimensions", size, codes.BAD_ARGUMENT)
+                if math.prod(dims) > MAX_ARRAY_ELEMENTS:
+                    raise self.error(f"{name.text}: {math.prod(dims)} elements, more than {MAX_ARRAY_ELEMENTS}",
+                                     size, codes.BAD_ARGUMENT)
             names.append((name.text, tuple(dims)))
             if not self.accept("OP", ","):
                 break
@@ -167,11 +177,18 @@ class _Parser:
         body = self.block_body(tok, {"END"})
         end = self.next()
         self.end_of_statement()
-        for stmt in body:
-            if not isinstance(stmt, (A.Assign, A.Declare, A.If, A.SetVariable, A.While, A.Loop)):
-                raise self.error(f"{type(stmt).__name__.upper()} is not allowed inside BLOCK",
-                                 A_token(stmt), code=codes.SYNTAX)
+        self.check_block(body)
         return A.Block(tok.line, tok.column, body, end.line)
+
+    def check_block(self, body: tuple[A.Stmt, ...]) -> None:
+        """A BLOCK runs within one cycle: nothing in it may wait, jump or nest another BLOCK."""
+        for stmt in body:
+            waits = isinstance(stmt, A.Motion) and "E" in stmt.switches
+            if not isinstance(stmt, BLOCK_STATEMENTS) or waits:
+                what = f"{stmt.command}/{stmt.switches.lower()}" if waits else type(stmt).__name__.upper()
+                raise self.error(f"{what} is not allowed inside BLOCK", A_token(stmt), code=codes.SYNTAX)
+            for child in _bodies(stmt):
+                self.check_block(child)
 
     def stmt_if(self, tok: Token) -> A.Stmt:
         branches = []
@@ -285,13 +302,33 @@ class _Parser:
         return A.StopDataCollection(tok.line, tok.column)
 
     def motion(self, tok: Token) -> A.Stmt:
-        switches = self.accept("SWITCH")
-        axes = self.axes()
+        switches_tok = self.accept("SWITCH")
+        switches = switches_tok.text if switches_tok else ""
+        if tok.text == "FCLEAR" and self.tok.kind in ("NEWLINE", "EOF"):
+            # FCLEAR alone clears the faults of every axis.
+            axes = tuple(A.Number(tok.line, tok.column, float(a)) for a in range(8))
+        else:
+            axes = self.axes()
         args = []
         while self.accept("OP", ","):
+            if tok.text == "JOG" and self.tok.kind == "OP" and self.tok.text in "+-" \
+                    and self.tokens[self.pos + 1].kind in ("NEWLINE", "EOF"):
+                # JOG X, - : the direction alone
+                sign = self.next()
+                args.append(A.Number(sign.line, sign.column, -1.0 if sign.text == "-" else 1.0))
+                switches += "D"
+                continue
             args.append(self.expression())
         self.end_of_statement()
-        return A.Motion(tok.line, tok.column, tok.text, switches.text if switches else "", axes, tuple(args))
+        if tok.text == "PTP":
+            wanted = len(axes) + (1 if "V" in switches else 0)
+            if len(args) != wanted:
+                what = f"{len(axes)} position(s)" + (" and a velocity" if "V" in switches else "")
+                raise self.error(f"PTP{'/' + switches.lower() if switches else ''} needs {what}, got {len(args)} "
+                                 "value(s)", tok, codes.ARGUMENT_MISSING if len(args) < wanted else codes.BAD_ARGUMENT)
+        if tok.text == "JOG" and len(args) > 1:
+            raise self.error("JOG takes one velocity (with /v) or a direction", tok, codes.BAD_ARGUMENT)
+        return A.Motion(tok.line, tok.column, tok.text, switches, axes, tuple(args))
 
     def axes(self) -> tuple[A.Expr, ...]:
         """An axis, (a, b, ...), ALL, or run-together letters such as XYZABC."""
@@ -395,8 +432,28 @@ class _Parser:
         return A.Name(tok.line, tok.column, name, tuple(indices))
 
 
+def _reserved(name: str) -> bool:
+    """Names a declaration may not take: keywords, standard variables and functions, axis letters
+    and the X_APOS form."""
+    return (name in AXIS_VARIABLES or name in SYSTEM_VARIABLES or name in FUNCTIONS or name in KEYWORDS
+            or (len(name) == 1 and name in AXIS_LETTERS)
+            or (len(name) > 2 and name[1] == "_" and name[0] in AXIS_LETTERS and name[2:] in AXIS_VARIABLES))
+
+
+def _bodies(stmt: A.Stmt) -> list[tuple[A.Stmt, ...]]:
+    if isinstance(stmt, (A.While, A.Loop)):
+        return [stmt.body]
+    if isinstance(stmt, A.If):
+        return [b for _, b, _ in stmt.branches] + [stmt.otherwise]
+    return []
+
+
 def A_token(stmt: A.Node) -> Token:
     return Token("NAME", type(stmt).__name__, stmt.line, stmt.column)
+
+
+KEYWORDS = ({name[5:].upper() for name in dir(_Parser) if name.startswith("stmt_")} | MOTION_COMMANDS | BLOCK_ENDS
+            | {"PI", "ALL", "RET"})
 
 
 def parse(text: str, buffer: int | None = None) -> A.Program:
@@ -407,13 +464,20 @@ def parse(text: str, buffer: int | None = None) -> A.Program:
     CompileError
         With the buffer, line, column and code of the first problem.
     """
-    return _Parser(tokenize(text, buffer), buffer).program()
+    parser = _Parser(tokenize(text, buffer), buffer)
+    try:
+        return parser.program()
+    except RecursionError:
+        raise parser.error("expression or blocks nested too deeply") from None
 
 
 def parse_expression(text: str) -> A.Expr:
     """Parse one ACSPL+ expression (a terminal query ``?expr`` without its ``?``)."""
     parser = _Parser(tokenize(text, None), None)
-    expr = parser.expression()
+    try:
+        expr = parser.expression()
+    except RecursionError:
+        raise parser.error("expression nested too deeply") from None
     if parser.tok.kind not in ("NEWLINE", "EOF"):
         raise parser.error(f"unexpected {parser.tok.text!r} after the expression")
     return expr

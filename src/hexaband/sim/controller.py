@@ -48,6 +48,7 @@ class ControllerError(HexabandError):
 
     def __init__(self, code: int, message: str):
         self.code = code
+        self.detail = message
         super().__init__(f"?{code}: {message}")
 
 

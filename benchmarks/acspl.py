@@ -1,0 +1,162 @@
+"""ACSPL+ benchmark: cost per controller cycle of the paper's inverse-kinematics listing in the twin.
+
+Run ``python benchmarks/acspl.py``; it prints one JSON object to stdout (nothing else) and takes
+well under a minute. The twin is the packaged robot (6 motors, 20 kHz servo, 1 kHz cycle), motors
+disabled (the listing's planar formula is not the twin's band model, so its RPOS must not drive
+the motors); the listing runs in buffer 0 with the packaged robot's joints (x, y) as its constants.
+
+Cases, each over ``REPEATS`` repeats on a fresh controller, in the same run:
+
+``baseline``        ``sleep(SLEEP_S)`` of the twin without a program (the engine runs 100 cycles per call).
+``stepped``         the same with a program that only keeps the twin stepping cycle by cycle (an armed
+                    autoroutine whose condition is never true): the price of the per-cycle Python path
+                    alone, without interpretation.
+``listing``         ``sleep(SLEEP_S)`` with the paper's listing running: per cycle, one turn of
+                    ``while 1; block … end; end`` (31 assignments) and six CONNECT formulas.
+
+``listing_cost_us_per_cycle`` = (listing − baseline) wall time / cycles: what the requirement
+(≤ 100 µs per cycle) bounds; ``interpreter_us_per_cycle`` = (listing − stepped) / cycles. Single
+cycles (``sleep(0.001)`` each, ``N_SINGLE`` of them) give the spread: median, p99 and max.
+"""
+
+from __future__ import annotations
+
+import os
+
+for _var in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import gc  # noqa: E402
+import json  # noqa: E402
+import time  # noqa: E402
+from typing import Any, Callable  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+import hexaband  # noqa: E402
+from twin import _finite, machine_info, pin_one_core, stats  # noqa: E402
+
+REPEATS = 7
+SLEEP_S = 2.0           # s simulated per repeat
+N_SINGLE = 2000         # single cycles timed one by one
+REQUIREMENT_US = 100.0
+
+# The paper's listing (§3) as printed; "POX", "POY" is its spelling of P0X, P0Y.
+LISTING = """\
+connect RPOS(0) = sqrt( abs( D0X * D0X + D0Y * D0Y + D0Z * D0Z ) )
+depends X,XYZABC
+connect RPOS(1) = sqrt( abs( D1X * D1X + D1Y * D1Y + D1Z * D1Z ) )
+depends Y,XYZABC
+connect RPOS(2) = sqrt( abs( D2X * D2X + D2Y * D2Y + D2Z * D2Z ) )
+depends Z,XYZABC
+connect RPOS(4) = sqrt( abs( D4X * D4X + D4Y * D4Y + D4Z * D4Z ) )
+depends A,XYZABC
+connect RPOS(5) = sqrt( abs( D5X * D5X + D5Y * D5Y + D5Z * D5Z ) )
+depends B,XYZABC
+connect RPOS(6) = sqrt( abs( D6X * D6X + D6Y * D6Y + D6Z * D6Z ) )
+depends C,XYZABC
+while 1; block
+CA = cos( A_APOS * PI/180 ); SA = sin( A_APOS * PI/180 );
+CB = cos( B_APOS * PI/180 ); SB = sin( B_APOS * PI/180 );
+CC = cos( C_APOS * PI/180 ); SC = sin( C_APOS * PI/180 );
+C00 = CA * CB;
+C01 = CA * SB * SC - SA * CC;
+C10 = SA * CB;
+C11 = SA * SB * SC + CA * CC;
+C20 = -SB;
+C21 = CB * SC;
+""" + "".join(f"""D{i}X = C00 * {p}X + C01 * {p}Y + X_APOS - B{i}X;
+D{i}Y = C10 * {p}X + C11 * {p}Y + Y_APOS - B{i}Y;
+D{i}Z = C20 * {p}X + C21 * {p}Y + Z_APOS;
+""" for i, p in zip("012456", ("PO", "P1", "P2", "P4", "P5", "P6"))) + "end; end\n"
+STEPPED = "GLOBAL INT NEVER\nSTOP\nON NEVER = 1\nRET\n"
+
+
+def listing_program(robot) -> str:
+    """The listing preceded by its declarations and the robot's planar joints in mm."""
+    plat, base = robot.platform_joints[:, :2] * 1e3, robot.base_joints[:, :2] * 1e3
+    pn, bn = ("PO", "P1", "P2", "P4", "P5", "P6"), ("B0", "B1", "B2", "B4", "B5", "B6")
+    lines = ["GLOBAL REAL CA, SA, CB, SB, CC, SC, C00, C01, C10, C11, C20, C21",
+             "GLOBAL REAL " + ", ".join(f"D{a}{c}" for a in "012456" for c in "XYZ"),
+             "GLOBAL REAL " + ", ".join(f"{n}{c}" for n in pn + bn for c in "XY")]
+    for i in range(6):
+        lines.append(f"{pn[i]}X = {plat[i, 0]:.12g}; {pn[i]}Y = {plat[i, 1]:.12g}; "
+                     f"{bn[i]}X = {base[i, 0]:.12g}; {bn[i]}Y = {base[i, 1]:.12g}")
+    return "\n".join(lines) + "\n" + LISTING
+
+
+def controller(robot, program: str | None):
+    """A fresh twin, motors disabled, with ``program`` running in buffer 0 past its set-up lines."""
+    ctl = hexaband.connect("sim", robot=robot)
+    if program is not None:
+        ctl.load_program(0, program)
+        ctl.start_program(0)
+    ctl.sleep(0.05)
+    return ctl
+
+
+def wall(run: Callable[[], None]) -> float:
+    gc.collect()
+    t0 = time.perf_counter()
+    run()
+    return time.perf_counter() - t0
+
+
+def single_cycles_us(ctl) -> np.ndarray:
+    out = np.empty(N_SINGLE)
+    for k in range(N_SINGLE):
+        t0 = time.perf_counter()
+        ctl.sleep(0.001)
+        out[k] = time.perf_counter() - t0
+    return out * 1e6
+
+
+def main() -> None:
+    t_start = time.perf_counter()
+    affinity = pin_one_core()
+    robot = hexaband.load_robot()
+    programs: dict[str, str | None] = {"baseline": None, "stepped": STEPPED, "listing": listing_program(robot)}
+    for program in programs.values():            # warm-up: numba kernels, first compiles
+        controller(robot, program).sleep(0.2)
+
+    cycles = round(SLEEP_S / 1e-3)
+    walls: dict[str, list[float]] = {name: [] for name in programs}
+    for _ in range(REPEATS):                     # interleaved, so that load changes hit all cases alike
+        for name, program in programs.items():
+            ctl = controller(robot, program)
+            walls[name].append(wall(lambda: ctl.sleep(SLEEP_S)))
+            if name == "listing":
+                assert ctl.program_status(0)["running"] and ctl.program_status(0)["error"] is None
+            ctl.close()
+    per_cycle = {name: np.array(w) / cycles * 1e6 for name, w in walls.items()}
+    singles = {name: single_cycles_us(controller(robot, program)) for name, program in programs.items()}
+
+    def spread(us: np.ndarray) -> dict[str, float]:
+        return {"median": float(np.median(us)), "p99": float(np.percentile(us, 99)), "max": float(us.max())}
+
+    cost = per_cycle["listing"] - per_cycle["baseline"]       # paired by repeat
+    interp = per_cycle["listing"] - per_cycle["stepped"]
+    out: dict[str, Any] = {
+        "benchmark": "hexaband ACSPL+: the paper's listing in the twin",
+        "robot": robot.config.name,
+        "twin": {"motors": 6, "motors_enabled": False, "cycle_s": 1e-3, "simulated_s_per_repeat": SLEEP_S},
+        "us_per_cycle": {name: stats(list(v), higher_is_better=False) for name, v in per_cycle.items()},
+        "listing_cost_us_per_cycle": stats(list(cost), higher_is_better=False),
+        "interpreter_us_per_cycle": stats(list(interp), higher_is_better=False),
+        "requirement_us_per_cycle": REQUIREMENT_US,
+        "meets_requirement_median": bool(np.median(cost) <= REQUIREMENT_US),
+        "single_cycle_us": {name: spread(v) for name, v in singles.items()},
+        "single_cycle_listing_minus_baseline_us": {
+            "median": float(np.median(singles["listing"]) - np.median(singles["baseline"])),
+            "p99": float(np.percentile(singles["listing"], 99) - np.percentile(singles["baseline"], 99))},
+        "machine": machine_info(affinity),
+        "settings": {"repeats": REPEATS, "sleep_s": SLEEP_S, "single_cycles": N_SINGLE, "timer": "time.perf_counter",
+                     "summary": "best = lowest time; cost = listing − baseline per repeat (interleaved runs)",
+                     "threads": "NUMBA/OMP/OPENBLAS/MKL_NUM_THREADS=1 unless set"},
+    }
+    out["settings"]["total_runtime_s"] = time.perf_counter() - t_start
+    print(json.dumps(_finite(out), indent=2, allow_nan=False))
+
+
+if __name__ == "__main__":
+    main()
