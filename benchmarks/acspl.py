@@ -90,7 +90,7 @@ def controller(robot, program: str | None):
     ctl = hexaband.connect("sim", robot=robot)
     if program is not None:
         ctl.load_program(0, program)
-        ctl.start_program(0)
+        ctl.start(0)
     ctl.sleep(0.05)
     return ctl
 

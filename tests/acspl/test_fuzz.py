@@ -79,7 +79,7 @@ def test_deep_nesting_is_a_compile_error():
                  "GLOBAL REAL V\nV = " + "sin(" * 300 + "1" + ")" * 300]:
         _load_only_acspl_errors(ctl, text)
     ctl.load_program(5, "GLOBAL REAL V\nV = " + " + ".join(["1"] * 300))     # long but flat: fine
-    ctl.start_program(5)
+    ctl.start(5)
     ctl.sleep(0.002)
     assert ctl.programs.query("V") == "300"
 
@@ -146,7 +146,7 @@ def statements(depth: int, in_block: bool = False):
 def test_random_valid_programs_never_disturb_the_controller(acspl_robot):
     ctl = hexaband.connect("sim", robot=acspl_robot)
     ctl.load_program(0, COUNTER)
-    ctl.start_program(0)
+    ctl.start(0)
 
     @PROGRAMS
     @given(statements(2))
@@ -154,7 +154,7 @@ def test_random_valid_programs_never_disturb_the_controller(acspl_robot):
         text = DECLARATIONS + "\n".join(lines)
         ctl.load_program(3, text)               # valid by construction: it compiles
         count0, t0 = int(ctl.programs.query("COUNT")), ctl.time
-        ctl.start_program(3)
+        ctl.start(3)
         ctl.wait_program(3, timeout=2.0)
         ctl.sleep(0.003)
         status = ctl.program_status(3)
@@ -186,7 +186,7 @@ def test_random_terminal_sessions_leave_the_twin_running(acspl_robot):
         ctl = hexaband.connect("sim", robot=acspl_robot)
         ctl.load_program(3, "GLOBAL INT COUNT3\nWHILE 1; BLOCK; COUNT3 = COUNT3 + 1; END; END")
         ctl.load_program(0, COUNTER)
-        ctl.start_program(0)
+        ctl.start(0)
         for line, ms in session:
             try:
                 ctl.programs.immediate(line)

@@ -54,7 +54,7 @@ def _running(robot: hexaband.Robot, level: str, enable_first: bool = False):
         ctl.enable()
         ctl.sleep(0.05)
     ctl.load_program(0, generate_connect_program(robot, level))
-    ctl.start_program(0)
+    ctl.start(0)
     ctl.sleep(0.02)          # the EFAC check and six CONNECT lines take a cycle each
     status = ctl.program_status(0)
     assert status["running"] and status["error"] is None, status
@@ -142,7 +142,7 @@ def test_efac_mismatch_stops_the_program_before_it_connects(gen_robots):
     robot = gen_robots["default"]
     ctl = hexaband.connect("sim", robot=robot)
     ctl.load_program(0, generate_connect_program(other, "full"))
-    ctl.start_program(0)
+    ctl.start(0)
     ctl.sleep(0.05)
     assert ctl.programs.globals["HXEFAC"] == robot.axes[2] + 1
     assert not ctl.program_status(0)["running"] and ctl.program_status(0)["error"] is None
@@ -188,7 +188,7 @@ def test_program_starts_while_the_motors_are_enabled_without_a_jump(gen_robots):
     ctl.sleep(0.05)
     before = ctl.axr[robot.axes, E.RPOS].copy()
     ctl.load_program(0, generate_connect_program(robot, "full"))
-    ctl.start_program(0)
+    ctl.start(0)
     for _ in range(20):
         ctl.sleep(0.001)
         assert np.abs(ctl.axr[robot.axes, E.RPOS] - before).max() < 1e-9

@@ -20,7 +20,7 @@ COUNTER = "GLOBAL INT COUNT\nWHILE 1; BLOCK; COUNT = COUNT + 1; END; END"
 def run(ctl, text: str, seconds: float, buffer: int = 0) -> None:
     """Load and start a program, then let the twin run ``seconds``."""
     ctl.load_program(buffer, text)
-    ctl.start_program(buffer)
+    ctl.start(buffer)
     ctl.sleep(seconds)
 
 
@@ -110,13 +110,13 @@ def test_till_with_timeout(acspl_ctl):
     run(acspl_ctl, text, 0.050)
     assert value(acspl_ctl, "T1") - value(acspl_ctl, "T0") == 20     # timed out
     # and with the condition met before the timeout
-    acspl_ctl.start_program(0)
+    acspl_ctl.start(0)
     acspl_ctl.sleep(0.005)
     acspl_ctl.programs.immediate("FLAG = 1")
     acspl_ctl.sleep(0.030)
     assert 4 <= value(acspl_ctl, "T1") - value(acspl_ctl, "T0") <= 6
     # a condition true at once passes in the line's own cycle
-    acspl_ctl.start_program(0)
+    acspl_ctl.start(0)
     acspl_ctl.sleep(0.005)
     assert value(acspl_ctl, "T1") - value(acspl_ctl, "T0") == 1
 
@@ -163,7 +163,7 @@ def test_goto_and_labels(acspl_ctl):
 
 def test_start_at_a_label(acspl_ctl):
     acspl_ctl.load_program(0, "GLOBAL INT CNT\nCNT = 1\nSECOND: CNT = CNT + 10")
-    acspl_ctl.start_program(0, "second")
+    acspl_ctl.start(0, "second")
     acspl_ctl.sleep(0.01)
     assert value(acspl_ctl, "CNT") == 10
 
@@ -223,8 +223,8 @@ def test_operators(acspl_ctl):
 def test_int_variables_truncate_and_locals_are_per_buffer(acspl_ctl):
     acspl_ctl.load_program(0, "LOCAL INT K\nGLOBAL REAL G0\nK = 7.9\nG0 = K")
     acspl_ctl.load_program(1, "LOCAL REAL K\nGLOBAL REAL G1\nK = 7.9\nG1 = K")
-    acspl_ctl.start_program(0)
-    acspl_ctl.start_program(1)
+    acspl_ctl.start(0)
+    acspl_ctl.start(1)
     acspl_ctl.sleep(0.01)
     assert (value(acspl_ctl, "G0"), value(acspl_ctl, "G1")) == (7, 7.9)
     with pytest.raises(CompileError) as err:
@@ -460,7 +460,7 @@ def test_runtime_error_stops_only_its_buffer(acspl_ctl, text, code, line, enable
     assert acspl_ctl.time == pytest.approx(t0 + 0.06)
     # the buffer can be fixed and run again
     acspl_ctl.load_program(1, "GLOBAL INT OK\nOK = 1")
-    acspl_ctl.start_program(1)
+    acspl_ctl.start(1)
     acspl_ctl.sleep(0.005)
     assert value(acspl_ctl, "OK") == 1 and acspl_ctl.program_status(1)["error"] is None
 
@@ -512,7 +512,7 @@ def test_load_refused_while_running(acspl_ctl):
     with pytest.raises(AcsplError) as err:
         acspl_ctl.load_program(0, "WAIT 1")
     assert err.value.code == codes.COMMAND_REFUSED
-    acspl_ctl.stop_program(0)
+    acspl_ctl.stop(0)
     acspl_ctl.load_program(0, "WAIT 1")
 
 

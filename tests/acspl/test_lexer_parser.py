@@ -311,7 +311,7 @@ def test_failed_load_keeps_the_previous_program(acspl_ctl):
     with pytest.raises(CompileError):
         acspl_ctl.load_program(1, "V = NOPE")
     assert acspl_ctl.programs.listing(1) == "GLOBAL REAL V\nV = 1"
-    acspl_ctl.start_program(1)
+    acspl_ctl.start(1)
     acspl_ctl.sleep(0.005)
     assert acspl_ctl.programs.query("V") == "1"
 

@@ -197,15 +197,15 @@ def test_programs(link, until):
     text = "GLOBAL INT TICKS\nLOOP 50\n  TICKS = TICKS + 1\nEND\nSTOP\n"
     link.load_program(4, text)
     assert link.program_listing(4) == text.rstrip("\n")
-    link.start_program(4)
+    link.start(4)
     link.wait_program(4, timeout=10.0)
     status = link.program_status(4)
     assert status["running"] is False and status["error_code"] is None
     assert link.query("TICKS") == 50
     link.load_program(5, "GLOBAL INT FOREVER\nWHILE 1\nFOREVER = FOREVER + 1\nEND\n")
-    link.start_program(5)
+    link.start(5)
     assert until(lambda: link.program_status(5)["running"] and link.query("FOREVER") > 5)
-    link.stop_program(5)
+    link.stop(5)
     assert not link.program_status(5)["running"]
 
 
@@ -215,7 +215,7 @@ def test_program_errors_name_the_place(link):
     assert err.value.code in (1001, 2033)
     assert err.value.text.startswith("buffer 6, line 2, column")
     link.load_program(6, "GLOBAL REAL Z6\nZ6 = 1 / 0\n")
-    link.start_program(6)
+    link.start(6)
     link.wait_program(6, timeout=10.0)
     status = link.program_status(6)
     assert status["error_code"] == 3042 and "buffer 6, line 2" in status["error"]
@@ -310,3 +310,18 @@ def test_an_ipv6_loopback_server(robot):
         ctl = hexaband.connect(f"acs://[::1]:{server.address[1]}", robot=robot)
         assert ctl.query("6*7") == 42
         ctl.close()
+
+
+def test_read_and_write_by_name(link):
+    """read/write work on axis variables, globals and their elements, and arrays come back whole."""
+    link.write("VEL(X)", 33.0)
+    assert link.read("VEL(0)") == 33.0
+    link.command("GLOBAL REAL HB_RW(2)(3)")
+    link.write("HB_RW(1)(2)", 2.5)
+    assert link.read("HB_RW(1)(2)") == 2.5
+    whole = link.read("HB_RW")
+    assert whole.shape == (2, 3) and whole[1, 2] == 2.5 and whole.sum() == 2.5
+    with pytest.raises(InputError):
+        link.write("VEL(X)", float("nan"))
+    with pytest.raises(InputError):
+        link.write("VEL(X); KILL ALL", 1.0)

@@ -47,7 +47,7 @@ def test_bad_arguments(kwargs, match):
 
 def test_heartbeats_keep_it_quiet_and_silence_trips_it_on_time(twin, robot):
     twin.load_program(9, watchdog_program(TIMEOUT_MS))
-    twin.start_program(9)
+    twin.start(9)
     twin.move_to(robot.home_pose + LONG_MOVE, limits={"translation_velocity": 20.0})
     for n in range(1, 11):              # 1 s of beats every 50 ms
         twin.sleep(0.05)

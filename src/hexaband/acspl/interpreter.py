@@ -181,16 +181,31 @@ class ProgramManager:
 
         A bare array name gives all its elements, one row per line.
         """
+        return format_value(self.read(text))
+
+    def read(self, text: str) -> "float | np.ndarray":
+        """The value of an ACSPL+ expression: a variable (``RPOS(0)``, ``X_APOS``, ``MST(0).#MOVE``,
+        a global or one of its elements) in user units; a bare array name gives a copy of the array."""
         expr = parse_expression(text)
         if isinstance(expr, A.Name) and not expr.indices:
             kind_dims = self.global_symbols.get(expr.name)
             if kind_dims is not None and kind_dims[1]:
-                return format_value(self.globals[expr.name])
+                return self.globals[expr.name].copy()
         fn = compile_expression(expr, Symbols(dict(self.global_symbols)), self._env())
         try:
-            return format_value(fn(self.globals, {}))
+            return float(fn(self.globals, {}))
         except _RUNTIME_ERRORS as exc:
             raise _runtime_error(exc) from exc
+
+    def write(self, name: str, value: float) -> None:
+        """Assign a finite number to a writable variable or element (``VEL(0)``, ``G``, ``G(3)``), as
+        the terminal line ``name = value`` would; errors name the variable."""
+        number = float(value)
+        if not math.isfinite(number):
+            raise InputError(f"write {name}: value {value!r}; give a finite number")
+        if "\n" in name or "\r" in name or ";" in name:
+            raise InputError(f"write: name {name!r} must be one variable, not several statements")
+        self.immediate(f"{name} = {number!r}")
 
     def immediate(self, text: str) -> "ImmediateResult":
         """Execute a terminal line at once (commands, assignments, declarations, motion).

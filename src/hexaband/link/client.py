@@ -100,6 +100,27 @@ class LinkController:
             raise LinkError(f"reply {reply[:80]!r} to ?{expression} is not a number", command="?" + expression) \
                 from None
 
+    def read(self, name: str) -> "float | NDArray[np.float64]":
+        """A controller variable by its ACSPL+ name (``"RPOS(0)"``, ``"X_APOS"``, a global or its element),
+        user units; a bare array name gives the array (rows by CR, values by spaces in the reply)."""
+        reply = self.link.request("?" + name)
+        try:
+            rows = [[float(v) for v in row.split()] for row in reply.split("\r") if row.strip()]
+        except ValueError:
+            raise LinkError(f"reply {reply[:80]!r} to ?{name} is not a number", command="?" + name) from None
+        if len(rows) == 1 and len(rows[0]) == 1:
+            return rows[0][0]
+        return np.array(rows)
+
+    def write(self, name: str, value: float) -> None:
+        """Assign a writable controller variable or a global (``"VEL(X)"``, ``"MYVAR(2)"``), user units."""
+        number = float(value)
+        if not math.isfinite(number):
+            raise InputError(f"write {name}: value {value!r}; give a finite number")
+        if any(ch in name for ch in "\r\n;"):
+            raise InputError(f"write: name {name!r} must be one variable, not several statements")
+        self.command(f"{name}={format_number(number)}")
+
     def _values(self, name: str, axes: Sequence[int]) -> NDArray[np.float64]:
         return np.array([self.query(f"{name}({int(a)})") for a in axes])
 
@@ -349,13 +370,13 @@ class LinkController:
         """The program text held in a buffer (``#nL``)."""
         return self.command(f"#{self._buffer(buffer)}L").replace("\r", "\n")
 
-    def start_program(self, buffer: int, label: str | None = None) -> None:
+    def start(self, buffer: int, label: str | None = None) -> None:
         """``START n`` (or ``START n, LABEL``)."""
         if label is not None and not _NAME.match(label):
             raise InputError(f"label {label!r}: give an ACSPL+ label name")
         self.command(f"START {self._buffer(buffer)}" + (f", {label}" if label else ""))
 
-    def stop_program(self, buffer: int) -> None:
+    def stop(self, buffer: int) -> None:
         """``STOP n``."""
         self.command(f"STOP {self._buffer(buffer)}")
 
@@ -399,7 +420,7 @@ class LinkController:
         """
         self.stop_watchdog()
         program = watchdog_program(timeout * 1000.0, heartbeat, disable=disable)
-        self.stop_program(buffer)
+        self.stop(buffer)
         self.load_program(buffer, program)
         self.command(f"{trip_variable(heartbeat)}=0")
         beat_link = Connection(self.link.host, self.link.port, self.link.timeout)
@@ -407,7 +428,7 @@ class LinkController:
                          period if period is not None else timeout / 4, on_stop=beat_link.close)
         try:
             beat.beat()
-            self.start_program(buffer)
+            self.start(buffer)
         except Exception:
             beat_link.close()
             raise
@@ -428,7 +449,7 @@ class LinkController:
         self.heartbeat.stop()
         self.heartbeat = None
         if not self.link.closed:
-            self.stop_program(self._watchdog_buffer)
+            self.stop(self._watchdog_buffer)
 
     # ----- state and recording ------------------------------------------------------------------
     def state(self) -> ControllerState:

@@ -735,11 +735,20 @@ class SimController:
         """Compile ACSPL+ ``text`` into a program buffer (0..9); a CompileError names buffer, line, column."""
         self.programs.load(buffer, text)
 
-    def start_program(self, buffer: int, label: str | None = None) -> None:
+    def read(self, name: str) -> "float | NDArray[np.float64]":
+        """A controller variable by its ACSPL+ name, user units: ``"RPOS(0)"``, ``"X_APOS"``,
+        ``"MST(0).#MOVE"``, a program's global or one element of it; a bare array name gives the array."""
+        return self.programs.read(name)
+
+    def write(self, name: str, value: float) -> None:
+        """Assign a writable controller variable or a global (``"VEL(X)"``, ``"MYVAR(2)"``), user units."""
+        self.programs.write(name, value)
+
+    def start(self, buffer: int, label: str | None = None) -> None:
         """Start a loaded buffer at its first line or a label; it runs as simulated time advances."""
         self.programs.start(buffer, label)
 
-    def stop_program(self, buffer: int) -> None:
+    def stop(self, buffer: int) -> None:
         """Stop a buffer."""
         self.programs.stop(buffer)
 
