@@ -14,6 +14,9 @@ Cases, each over ``REPEATS`` repeats on a fresh controller, in the same run:
 ``listing``         ``sleep(SLEEP_S)`` with the paper's listing running: per cycle, one turn of
                     ``while 1; block … end; end`` (31 assignments) and six CONNECT formulas.
 
+``generated``       the same with ``hexaband acspl``'s program for the packaged robot (full band model:
+                    per band the swivel plane, tangent point and a Newton iteration on the stretch).
+
 ``listing_cost_us_per_cycle`` = (listing − baseline) wall time / cycles: what the requirement
 (≤ 100 µs per cycle) bounds; ``interpreter_us_per_cycle`` = (listing − stepped) / cycles. Single
 cycles (``sleep(0.001)`` each, ``N_SINGLE`` of them) give the spread: median, p99 and max.
@@ -34,6 +37,8 @@ from typing import Any, Callable  # noqa: E402
 import numpy as np  # noqa: E402
 
 import hexaband  # noqa: E402
+from hexaband.acspl.generator import generate_connect_program  # noqa: E402
+from hexaband.acspl.paper import paper_program  # noqa: E402
 from twin import _finite, machine_info, pin_one_core, stats  # noqa: E402
 
 REPEATS = 7
@@ -41,48 +46,12 @@ SLEEP_S = 2.0           # s simulated per repeat
 N_SINGLE = 2000         # single cycles timed one by one
 REQUIREMENT_US = 100.0
 
-# The paper's listing (§3) as printed; "POX", "POY" is its spelling of P0X, P0Y.
-LISTING = """\
-connect RPOS(0) = sqrt( abs( D0X * D0X + D0Y * D0Y + D0Z * D0Z ) )
-depends X,XYZABC
-connect RPOS(1) = sqrt( abs( D1X * D1X + D1Y * D1Y + D1Z * D1Z ) )
-depends Y,XYZABC
-connect RPOS(2) = sqrt( abs( D2X * D2X + D2Y * D2Y + D2Z * D2Z ) )
-depends Z,XYZABC
-connect RPOS(4) = sqrt( abs( D4X * D4X + D4Y * D4Y + D4Z * D4Z ) )
-depends A,XYZABC
-connect RPOS(5) = sqrt( abs( D5X * D5X + D5Y * D5Y + D5Z * D5Z ) )
-depends B,XYZABC
-connect RPOS(6) = sqrt( abs( D6X * D6X + D6Y * D6Y + D6Z * D6Z ) )
-depends C,XYZABC
-while 1; block
-CA = cos( A_APOS * PI/180 ); SA = sin( A_APOS * PI/180 );
-CB = cos( B_APOS * PI/180 ); SB = sin( B_APOS * PI/180 );
-CC = cos( C_APOS * PI/180 ); SC = sin( C_APOS * PI/180 );
-C00 = CA * CB;
-C01 = CA * SB * SC - SA * CC;
-C10 = SA * CB;
-C11 = SA * SB * SC + CA * CC;
-C20 = -SB;
-C21 = CB * SC;
-""" + "".join(f"""D{i}X = C00 * {p}X + C01 * {p}Y + X_APOS - B{i}X;
-D{i}Y = C10 * {p}X + C11 * {p}Y + Y_APOS - B{i}Y;
-D{i}Z = C20 * {p}X + C21 * {p}Y + Z_APOS;
-""" for i, p in zip("012456", ("PO", "P1", "P2", "P4", "P5", "P6"))) + "end; end\n"
 STEPPED = "GLOBAL INT NEVER\nSTOP\nON NEVER = 1\nRET\n"
 
 
 def listing_program(robot) -> str:
-    """The listing preceded by its declarations and the robot's planar joints in mm."""
-    plat, base = robot.platform_joints[:, :2] * 1e3, robot.base_joints[:, :2] * 1e3
-    pn, bn = ("PO", "P1", "P2", "P4", "P5", "P6"), ("B0", "B1", "B2", "B4", "B5", "B6")
-    lines = ["GLOBAL REAL CA, SA, CB, SB, CC, SC, C00, C01, C10, C11, C20, C21",
-             "GLOBAL REAL " + ", ".join(f"D{a}{c}" for a in "012456" for c in "XYZ"),
-             "GLOBAL REAL " + ", ".join(f"{n}{c}" for n in pn + bn for c in "XY")]
-    for i in range(6):
-        lines.append(f"{pn[i]}X = {plat[i, 0]:.12g}; {pn[i]}Y = {plat[i, 1]:.12g}; "
-                     f"{bn[i]}X = {base[i, 0]:.12g}; {bn[i]}Y = {base[i, 1]:.12g}")
-    return "\n".join(lines) + "\n" + LISTING
+    """The paper's program with the robot's planar joints (x, y) in mm as its constants."""
+    return paper_program(robot.platform_joints[:, :2] * 1e3, robot.base_joints[:, :2] * 1e3)
 
 
 def controller(robot, program: str | None):
@@ -115,7 +84,8 @@ def main() -> None:
     t_start = time.perf_counter()
     affinity = pin_one_core()
     robot = hexaband.load_robot()
-    programs: dict[str, str | None] = {"baseline": None, "stepped": STEPPED, "listing": listing_program(robot)}
+    programs: dict[str, str | None] = {"baseline": None, "stepped": STEPPED, "listing": listing_program(robot),
+                                       "generated": generate_connect_program(robot, "full")}
     for program in programs.values():            # warm-up: numba kernels, first compiles
         controller(robot, program).sleep(0.2)
 
@@ -125,7 +95,7 @@ def main() -> None:
         for name, program in programs.items():
             ctl = controller(robot, program)
             walls[name].append(wall(lambda: ctl.sleep(SLEEP_S)))
-            if name == "listing":
+            if name in ("listing", "generated"):
                 assert ctl.program_status(0)["running"] and ctl.program_status(0)["error"] is None
             ctl.close()
     per_cycle = {name: np.array(w) / cycles * 1e6 for name, w in walls.items()}
@@ -135,14 +105,16 @@ def main() -> None:
         return {"median": float(np.median(us)), "p99": float(np.percentile(us, 99)), "max": float(us.max())}
 
     cost = per_cycle["listing"] - per_cycle["baseline"]       # paired by repeat
+    generated_cost = per_cycle["generated"] - per_cycle["baseline"]
     interp = per_cycle["listing"] - per_cycle["stepped"]
     out: dict[str, Any] = {
-        "benchmark": "hexaband ACSPL+: the paper's listing in the twin",
+        "benchmark": "hexaband ACSPL+: the paper's listing and the generated program in the twin",
         "robot": robot.config.name,
         "twin": {"motors": 6, "motors_enabled": False, "cycle_s": 1e-3, "simulated_s_per_repeat": SLEEP_S},
         "us_per_cycle": {name: stats(list(v), higher_is_better=False) for name, v in per_cycle.items()},
         "listing_cost_us_per_cycle": stats(list(cost), higher_is_better=False),
         "interpreter_us_per_cycle": stats(list(interp), higher_is_better=False),
+        "generated_full_model_cost_us_per_cycle": stats(list(generated_cost), higher_is_better=False),
         "requirement_us_per_cycle": REQUIREMENT_US,
         "meets_requirement_median": bool(np.median(cost) <= REQUIREMENT_US),
         "single_cycle_us": {name: spread(v) for name, v in singles.items()},

@@ -1,4 +1,4 @@
-"""The paper's listing, cleaned only by declaring its constants, drives the robot in the twin.
+"""The paper's program (rebuilt for the robot's numbers, ``hexaband.acspl.paper``) drives the robot in the twin.
 
 The robot is the packaged one with its platform joints moved into the platform plane (the listing
 leaves out every z term of the joints). The listing writes point-to-point band lengths into RPOS —
@@ -17,7 +17,7 @@ import pytest
 import hexaband
 from hexaband.robot import default_robot_path, robot_from_dict
 
-from .conftest import paper_program
+from hexaband.acspl.paper import paper_program
 
 TARGETS = np.array([[30.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, -25.0, 40.0, 0.0, 0.0, 0.0],
                     [15.0, 10.0, 20.0, 8.0, -6.0, 10.0]])      # mm and deg from home
