@@ -8,7 +8,10 @@ import typer
 
 from ..errors import HexabandError
 from . import acspl_cmd, compensation_cmd, demo_cmd, kinematics_cmd, robot_cmd, server_cmd, tour_cmd
+from . import run_cmd
+from . import calibrate_cmd
 from .common import err_console
+from . import analysis_cmd
 
 app = typer.Typer(
     name="hexaband",
@@ -25,6 +28,9 @@ tour_cmd.register(app)
 demo_cmd.register(app)
 server_cmd.register(app)
 acspl_cmd.register(app)
+analysis_cmd.register(app)
+run_cmd.register(app)
+calibrate_cmd.register(app)
 
 
 def main() -> None:

@@ -1,5 +1,28 @@
-"""Trajectories for the controller: pose paths sampled at the controller cycle."""
+"""Motion: jerk-limited pose trajectories checked in band space, paths, input shaping, execution, programs.
+
+``plan_ptp``, ``plan_path`` and ``plan_curve`` return a ``Plan`` sampled at the controller cycle and
+checked at every sample after inverse kinematics (band speed and acceleration, motor speed and
+torque, band forces under the motion's accelerations, reachability), time-scaled or refused on a
+violation; ``shaper`` / ``residual_vibration`` / ``shape_plan`` shape it; ``execute`` runs it on a
+controller, controller-side or host-side. ``circle_poses`` is the demo's simple circle for
+``move_along``. Programs of steps (TOML) are in ``hexaband.motion.program``.
+"""
 
 from .circle import QUINTIC_PEAK_RATE, circle_duration, circle_poses, quintic
+from .execution import MODES, Execution, ExecutionError, execute
+from .feasibility import Feasibility, Violation, check_motion
+from .limits import BandLimits, PoseLimits
+from .modes import Modes, fit_decay, platform_modes
+from .pathplan import plan_curve, plan_path
+from .paths import Curve, arc, circle, line, pivot_rotation
+from .plan import InfeasibleMotionError, Plan, Samples, shape_plan
+from .ptp import plan_ptp, plan_ptp_lasting
+from .shaping import SHAPER_KINDS, apply_shaper, residual_vibration, shaper, shaper_duration
 
-__all__ = ["QUINTIC_PEAK_RATE", "circle_duration", "circle_poses", "quintic"]
+__all__ = ["QUINTIC_PEAK_RATE", "circle_duration", "circle_poses", "quintic",
+           "shaper", "residual_vibration", "apply_shaper", "shaper_duration", "SHAPER_KINDS",
+           "PoseLimits", "BandLimits", "Violation", "Feasibility", "check_motion",
+           "Plan", "Samples", "InfeasibleMotionError", "plan_ptp", "plan_ptp_lasting", "plan_path", "plan_curve",
+           "shape_plan",
+           "Curve", "line", "arc", "circle", "pivot_rotation",
+           "MODES", "Execution", "ExecutionError", "execute", "Modes", "platform_modes", "fit_decay"]

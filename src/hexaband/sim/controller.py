@@ -325,6 +325,9 @@ class SimController:
         self.mot[:, E.REF_PREV] = motor_lengths
         self.mot[:, E.VFF_PREV] = 0.0
         self.axr[self._motor_axes(), E.RPOS] = motor_lengths * 1e3
+        # A motor axis with #DEFCON set follows its own APOS: it starts on its motor length.
+        defcon = [int(a) for a in self._motor_axes() if self.axi[a, E.CONNECT_MODE] == E.CONNECT_NONE]
+        self.axr[defcon, E.APOS] = self.axr[defcon, E.RPOS]
 
     # ----- motion -------------------------------------------------------------------------------
     def _refuse_if_faulted(self, what: str) -> None:
@@ -528,6 +531,60 @@ class SimController:
             k = int(np.flatnonzero(~verdict.ok)[0])
             raise UnreachablePoseError(f"move_along refused: sample {k} is not reachable", verdict.reasons(k))
         samples = np.vstack([current, user])
+        vel = np.gradient(samples, self.cycle_time, axis=0)
+        acc = np.gradient(vel, self.cycle_time, axis=0)
+        self._load_tables(axes, samples.T, vel.T, acc.T)
+        return float((len(samples) - 1) * self.cycle_time)
+
+    def move_axes_along(self, axes: Sequence[int], positions: ArrayLike) -> float:
+        """Follow a path of any axes sampled at the controller cycle, in user units; returns its duration (s).
+
+        The host-side counterpart of ``move_along``: with #DEFCON set on the motor axes (``set_defcon(axis,
+        1)``) their APOS is the motor length in mm and RPOS follows it, so a host that runs the inverse
+        kinematics itself streams motor lengths here, as PATH/POINT would.
+
+        Parameters
+        ----------
+        axes : sequence of int
+            Distinct controller axes 0..7.
+        positions : array-like, shape (n, len(axes))
+            Position of each axis (mm or deg) at each of the next n cycles. It must start within one
+            cycle's travel of the present reference (APOS; RPOS for a motor axis with #DEFCON set,
+            which is what its motor follows), keep each axis within its VEL, and keep each motor
+            axis with #DEFCON set within its software limits.
+
+        Raises
+        ------
+        InputError
+            For a jump, a speed above VEL or a sample beyond a software limit; nothing moves.
+        ControllerError
+            If motors are disabled, faults are latched or the axes are moving.
+        """
+        axes = [self._axis_number(a, "move_axes_along axis") for a in axes]
+        path = np.asarray(positions, dtype=np.float64)
+        if len(set(axes)) != len(axes) or path.ndim != 2 or path.shape[1] != len(axes) or len(path) < 2:
+            raise InputError(f"move_axes_along: positions of shape {path.shape} for axes {axes}; give (n ≥ 2, "
+                             f"{len(axes)}) samples for distinct axes")
+        if not np.all(np.isfinite(path)):
+            raise InputError("move_axes_along: positions must be finite")
+        self._require_enabled(axes, "move_axes_along")
+        if np.any(self.axi[axes, E.ACTIVE]) or self.glob[E.STOPPING]:
+            raise ControllerError(B.ERR_MOTION_IN_PROGRESS, f"move_axes_along refused: motion in progress on {axes}")
+        defcon = (self.axi[axes, E.CONNECT_MODE] == E.CONNECT_NONE) & (self.axi[axes, E.MOTOR] >= 0)
+        current = np.where(defcon, self.axr[axes, E.RPOS], self.axr[axes, E.APOS])
+        samples = np.vstack([current, path])
+        steps = np.abs(np.diff(samples, axis=0))
+        limit = self.axr[axes, E.VEL] * self.cycle_time * 1.000001
+        if np.any(steps > limit):
+            k, j = np.argwhere(steps > limit)[0]
+            raise InputError(f"positions[{k}]: axis {B.AXIS_LETTERS[axes[j]]} moves {steps[k, j]:.4g} in one cycle, "
+                             f"above VEL·CTIME = {limit[j]:.4g} (a jump from the present reference or too fast)")
+        low, high = self.axr[axes, E.SLLIMIT], self.axr[axes, E.SRLIMIT]
+        outside = defcon & ((path < low) | (path > high))
+        if np.any(outside):
+            k, j = np.argwhere(outside)[0]
+            raise InputError(f"positions[{k}]: axis {B.AXIS_LETTERS[axes[j]]} at {path[k, j]:.4f} is outside its "
+                             f"software limits [{low[j]:.4f}, {high[j]:.4f}]")
         vel = np.gradient(samples, self.cycle_time, axis=0)
         acc = np.gradient(vel, self.cycle_time, axis=0)
         self._load_tables(axes, samples.T, vel.T, acc.T)

@@ -356,12 +356,22 @@ def run_cycles(n_cycles, until_idle, profiles_done, axr, axi, tables, mot, glob,
     done = 0
     glob[NEW_FAULT] = 0.0
     glob[MOTION_ENDED] = 0.0
+    # The model feed-forward reads the platform pose from the pose axes; when every motor follows
+    # its own APOS (#DEFCON set: host-side streaming of motor lengths) they carry no pose, and the
+    # drives keep the holding torque they took over at ENABLE.
+    model_ff = glob[MODEL_FF] != 0.0
+    if model_ff:
+        pose_connected = False
+        for i in range(6):
+            if axi[motor_axis[i], CONNECT_MODE] != CONNECT_NONE:
+                pose_connected = True
+        model_ff = pose_connected
     for c in range(n_cycles):
         # 1. motion profiles → APOS; 2. CONNECT → RPOS
         if c > 0 or not profiles_done:
             _profiles(axr, axi, tables, glob)
-        _connect(axr, axi, g, pose_axes, pose, values, J, aux, glob[MODEL_FF] != 0.0)
-        if glob[MODEL_FF] != 0.0:
+        _connect(axr, axi, g, pose_axes, pose, values, J, aux, model_ff)
+        if model_ff:
             _model_feedforward(axr, pose_axes, pose, aux, mass, inertia_body, gravity, com, belt, mot)
         # 3. software limits on the motor references
         for i in range(6):

@@ -1,0 +1,193 @@
+"""Motion benchmark: planning time with the band-space check, and twin tracking of a fast circle per execution mode.
+
+Run ``python benchmarks/motion.py``; it prints one JSON object to stdout (nothing else) and takes
+about a minute. The robot is the packaged one; one core (as ``benchmarks/twin.py``).
+
+What is measured (medians over ``TARGETS`` seeded reachable targets within ±30 mm and ±6° of home,
+wall time of one call each):
+
+``ptp``            ``plan_ptp`` home → target: ruckig (6 DOF, phase-synchronised), sampling at 1 kHz,
+                   reachability, full band model, band speed/acceleration, motor speed/torque, band
+                   forces by inverse dynamics at every sample.
+``ptp_scaled``     the same with fast limits the bands cannot follow: the check, the bisection on the
+                   time scaling and the re-plan that passes.
+``path_segment``   ``plan_path`` through 5 waypoints with 5 mm blends (8 ruckig segments), per segment.
+``curve``          ``plan_curve`` of a 30 mm circle.
+
+Baselines in the same run: ``ruckig_only`` — the same PTP planned and sampled without any check
+(what the twin's ``move_to`` does), so ``check_overhead`` is what the band-space check costs;
+``naive_check`` — the same samples checked one pose at a time in plain Python (full-model IK,
+static forces and Jacobian per call), so ``vectorised_speedup`` is what batching buys.
+
+Tracking: a 30 mm circle in the xy plane (``plan_curve`` at 0.3 m/s, 3 m/s², the band check passes),
+run on the twin controller-side on the packaged robot (model feed-forward on) and, on a copy with
+``model_feedforward = false`` (host-side streaming needs it, see ``execute``), controller-side and
+host-side: the largest distance between the platform's true position and the planned one (mm),
+the end-pose difference between the two modes, and the real-time factor.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+
+for _var in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import time  # noqa: E402
+import tomllib  # noqa: E402
+from pathlib import Path  # noqa: E402
+from typing import Any, Callable  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).parent))
+from twin import _finite, machine_info, pin_one_core  # noqa: E402
+
+import hexaband  # noqa: E402
+from hexaband.motion import (PoseLimits, circle, execute, plan_curve, plan_path, plan_ptp)  # noqa: E402
+from hexaband.motion.ptp import ruckig_segment  # noqa: E402
+from hexaband.robot import default_robot_path  # noqa: E402
+from hexaband.robot.model import robot_from_dict  # noqa: E402
+from hexaband.robot.reachability import static_band_forces  # noqa: E402
+
+TARGETS = 30
+REPEATS = 3                  # tracking runs per mode
+FAST = PoseLimits(1.0, 30.0, 2000.0, 5.0, 100.0, 5000.0)
+CIRCLE_RADIUS = 0.03         # m
+CIRCLE_LIMITS = PoseLimits(0.3, 3.0, 60.0, 1.0, 10.0, 200.0)
+
+
+def targets(robot) -> np.ndarray:
+    rng = np.random.default_rng(0)
+    out = []
+    while len(out) < TARGETS:
+        t = robot.home_pose + rng.uniform(-1, 1, 6) * [0.03, 0.03, 0.03, 0.1, 0.1, 0.1]
+        if robot.check(t).ok and plan_ptp(robot, robot.home_pose, t, on_violation="refuse").ok:
+            out.append(t)
+    return np.array(out)
+
+
+def wall(fn: Callable[[], Any]) -> tuple[float, Any]:
+    t0 = time.perf_counter()
+    result = fn()
+    return time.perf_counter() - t0, result
+
+
+def summary(values: list[float], unit: str = "ms") -> dict[str, float]:
+    v = np.asarray(values) * (1e3 if unit == "ms" else 1.0)
+    return {"median": float(np.median(v)), "p90": float(np.percentile(v, 90)), "min": float(v.min()),
+            "max": float(v.max()), "unit": unit}
+
+
+def naive_check(robot, poses: np.ndarray, dt: float) -> None:
+    """The baseline: per pose, full IK, band state, static forces and Jacobian, then differences."""
+    tx = robot.transmission("full")
+    lengths = []
+    for pose in poses:
+        state = tx.bands(pose)
+        lengths.append(state.motor_length)
+        static_band_forces(robot, pose, state.direction, state.joint)
+        tx.jacobian(pose)
+        robot.check(pose)
+    m = np.array(lengths)
+    np.diff(np.diff(m, axis=0), axis=0) / dt**2
+
+
+def planning(robot) -> dict[str, Any]:
+    home, dt = robot.home_pose, robot.config.controller.cycle_time
+    goals = targets(robot)
+    ptp_t, ruckig_t, naive_t, scaled_t, scales, samples = [], [], [], [], [], []
+    for g in goals:
+        t, plan = wall(lambda: plan_ptp(robot, home, g))
+        ptp_t.append(t)
+        samples.append(len(plan.times))
+        ruckig_t.append(wall(lambda: ruckig_segment(home, g, PoseLimits(), dt))[0])
+        if len(naive_t) < 5:                      # slow: a few suffice
+            naive_t.append(wall(lambda: naive_check(robot, plan.poses, dt))[0] + ruckig_t[-1])
+        t, fast = wall(lambda: plan_ptp(robot, home, g, FAST))
+        scaled_t.append(t)
+        scales.append(fast.scale)
+    path_t, segments = [], 8
+    for g in goals[:10]:
+        wp = np.array([home, home + (g - home) * [1, 0, 0, 0, 0, 0], g, home + (g - home) * [0, 1, 1, 1, 1, 1],
+                       home])
+        t, plan = wall(lambda: plan_path(robot, wp, blend=0.005))
+        path_t.append(t / segments)
+    curve_t = [wall(lambda: plan_curve(robot, circle(home, CIRCLE_RADIUS), CIRCLE_LIMITS))[0] for _ in range(10)]
+    med = float(np.median(ptp_t))
+    return {
+        "ptp": {**summary(ptp_t), "samples_median": float(np.median(samples))},
+        "ptp_scaled": {**summary(scaled_t), "scale_median": float(np.median(scales))},
+        "path_segment": {**summary(path_t), "segments_per_path": segments},
+        "curve": summary(curve_t),
+        "baseline": {
+            "ruckig_only": summary(ruckig_t),
+            "check_overhead": med / float(np.median(ruckig_t)),
+            "naive_check": summary(naive_t),
+            "vectorised_speedup": float(np.median(naive_t)) / med,
+        },
+    }
+
+
+def robot_without_feedforward():
+    raw = tomllib.loads(default_robot_path().read_text(encoding="utf-8"))
+    raw["controller"] = {"model_feedforward": False}
+    return robot_from_dict(raw, "default, model_feedforward = false")
+
+
+def tracking(robot, mode: str) -> dict[str, Any]:
+    errors, ends, rtf, plan = [], [], [], None
+    for _ in range(REPEATS):
+        ctl = hexaband.connect("sim", robot=robot)
+        ctl.enable()
+        start = ctl.state().pose_command
+        plan = plan_curve(robot, circle(start - [CIRCLE_RADIUS, 0, 0, 0, 0, 0], CIRCLE_RADIUS), CIRCLE_LIMITS)
+        sim0, wall0 = ctl.time, time.perf_counter()
+        done = execute(ctl, plan, mode, settle=0.2)
+        rtf.append((ctl.time - sim0) / (time.perf_counter() - wall0))
+        errors.append(done.max_tracking_error_m * 1e3)
+        ends.append(done.final_pose)
+        assert not ctl.faults
+    peak = float(np.abs(plan.rates[:, :2]).max())
+    return {"max_tracking_error_mm": float(np.median(errors)), "duration_s": plan.duration, "scale": plan.scale,
+            "peak_axis_speed_mm_s": peak * 1e3, "realtime_factor_median": float(np.median(rtf)),
+            "end_pose": np.median(ends, axis=0)}
+
+
+def main() -> None:
+    t_start = time.perf_counter()
+    affinity = pin_one_core()
+    robot = hexaband.load_robot()
+    no_ff = robot_without_feedforward()
+    plan_ptp(robot, robot.home_pose, robot.home_pose + [0.01, 0, 0, 0, 0, 0])        # warm-up
+    tracking(robot, "controller")
+    plans = planning(robot)
+    runs = {"controller_side_model_feedforward": tracking(robot, "controller"),
+            "controller_side": tracking(no_ff, "controller"),
+            "host_side": tracking(no_ff, "host")}
+    gap = runs["controller_side"]["end_pose"] - runs["host_side"]["end_pose"]
+    for run in runs.values():
+        run.pop("end_pose")
+    out = {
+        "benchmark": "hexaband motion planning and execution",
+        "robot": robot.config.name,
+        "planning_wall": plans,
+        "tracking_fast_circle": {
+            **runs,
+            "end_pose_difference_controller_vs_host": {"position_um": float(np.linalg.norm(gap[:3]) * 1e6),
+                                                       "angle_urad": float(np.abs(gap[3:]).max() * 1e6)},
+            "circle": {"radius_mm": CIRCLE_RADIUS * 1e3, "limits_mm_deg": CIRCLE_LIMITS.user_units()},
+        },
+        "machine": machine_info(affinity),
+        "settings": {"targets": TARGETS, "tracking_repeats": REPEATS, "fast_limits_mm_deg": FAST.user_units(),
+                     "timer": "time.perf_counter", "threads": "NUMBA/OMP/OPENBLAS/MKL_NUM_THREADS=1 unless set"},
+    }
+    out["settings"]["total_runtime_s"] = time.perf_counter() - t_start
+    import json
+
+    print(json.dumps(_finite(out), indent=2, allow_nan=False))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,48 @@
+"""PNG plots of a calibration: motor-length residuals before and after, and (synthetic data) the
+parameter errors against their noise bounds.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..io.plots import _figure, _save
+from .calibration import CalibrationResult
+
+__all__ = ["plot_calibration"]
+
+
+def plot_calibration(result: CalibrationResult, path: str | Path, truth: NDArray[np.float64] | None = None,
+                     sigmas: float = 4.0) -> Path:
+    """Residual histograms (µm) and, with ``truth``, |error| / bound per parameter.
+
+    Parameters
+    ----------
+    result : CalibrationResult
+    path : str or Path
+        PNG to write.
+    truth : ndarray (p,), optional
+        True parameter values (synthetic data).
+    sigmas : float
+        The bound is ``sigmas``·std.
+    """
+    panels = 3 if truth is not None else 2
+    fig = _figure(4.2 * panels, 3.6)
+    for k, (data, label) in enumerate(((result.residuals_before, "nominal robot"),
+                                       (result.residuals_after, "calibrated"))):
+        ax = fig.add_subplot(1, panels, k + 1)
+        ax.hist(np.ravel(data) * 1e6, bins=40)
+        ax.set_xlabel("motor-length residual, µm")
+        ax.set_title(f"{label}: rms {np.sqrt(np.mean(np.square(data))) * 1e6:.3g} µm", fontsize=9)
+    if truth is not None:
+        ax = fig.add_subplot(1, panels, 3)
+        ratio = np.abs(result.estimate - truth) / result.bound(sigmas)
+        ax.bar(np.arange(len(ratio)), ratio)
+        ax.axhline(1.0, color="r", lw=1)
+        ax.set_xlabel("parameter (file order)")
+        ax.set_ylabel(f"|error| / ({sigmas:g}σ)")
+        ax.set_title(f"recovery: worst {ratio.max():.2f} of the bound", fontsize=9)
+    return _save(fig, path)

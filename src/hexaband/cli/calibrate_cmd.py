@@ -1,0 +1,261 @@
+"""`hexaband calibrate` (geometry and transmission from measured pairs) and `hexaband accel-range`
+(the safe acceleration and jerk per axis, optimised and checked on the twin)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Any
+
+import numpy as np
+import typer
+from rich.markup import escape
+from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
+from rich.table import Table
+
+from ..errors import InputError
+from ..robot import load_robot
+from .common import NUMBERS, JsonOption, RobotOption, console, err_console, pose_from_user, print_json, robot_from_option
+
+PlotsOption = Annotated[Path | None, typer.Option("--plots", help="Directory for PNG plots.", file_okay=False)]
+
+
+def register(app: typer.Typer) -> None:
+    app.command()(calibrate)
+    app.command("accel-range", context_settings=NUMBERS)(accel_range)
+
+
+# ----- calibrate --------------------------------------------------------------------------------
+def _groups(text: str) -> tuple[str, ...]:
+    from ..analysis.calibration_params import GROUPS
+
+    groups = tuple(g.strip() for g in text.split(",") if g.strip())
+    unknown = [g for g in groups if g not in GROUPS]
+    if unknown or not groups:
+        raise InputError(f"--groups {text!r}: give comma-separated names from {', '.join(GROUPS)}")
+    return groups
+
+
+def _calibration_data(result, data, groups) -> dict[str, Any]:
+    idf = result.identifiability
+
+    def pose_error(d: dict[str, float]) -> dict[str, float]:
+        return {"position_rms_mm": d["position_rms_m"] * 1e3, "position_max_mm": d["position_max_m"] * 1e3,
+                "orientation_max_deg": float(np.degrees(d["orientation_max_rad"])), "unsolved": d["unsolved"]}
+
+    return {
+        "poses": len(data.counts), "parameters": idf.n_parameters, "groups": list(groups),
+        "sigma_position_mm": data.sigma_position * 1e3, "sigma_angle_deg": float(np.degrees(data.sigma_angle)),
+        "datum": "poses measured in the base frame, of the platform frame; total band lengths, hinge axes, "
+                 "swivel references, drum centres and nominal radii (count scale) kept from the robot file",
+        "rank": idf.rank, "condition_number": idf.condition_number,
+        "singular_value_min": float(idf.singular_values[-1]), "rank_tolerance": idf.tolerance,
+        "unidentifiable": idf.unidentifiable,
+        "converged": result.converged, "evaluations": result.evaluations, "chi2_per_dof": result.chi2_per_dof,
+        "residual_rms_before_um": result.residual_rms_before * 1e6,
+        "residual_rms_after_um": result.residual_rms_after * 1e6,
+        "residual_max_after_um": result.residual_max_after * 1e6,
+        "pose_error_before": pose_error(result.pose_error_before),
+        "pose_error_after": pose_error(result.pose_error_after),
+        "estimates": [{"name": n, "nominal_mm": a * 1e3, "estimate_mm": b * 1e3, "std_um": s * 1e6}
+                      for n, a, b, s in zip(result.names, result.nominal, result.estimate, result.std)],
+    }
+
+
+def calibrate(
+        measurements: Annotated[Path | None, typer.Argument(
+            help="Measurement CSV: counts_1..counts_6, x_mm, y_mm, z_mm, a_deg, b_deg, c_deg (one row per pose).",
+            dir_okay=False)] = None,
+        synthetic: Annotated[bool, typer.Option("--synthetic", help="Perturb the robot (seeded), measure it with "
+                                                "noise and recover the perturbation.")] = False,
+        out: Annotated[Path | None, typer.Option("--out", help="Write the corrected robot file (TOML) here.",
+                                                 dir_okay=False)] = None,
+        poses: Annotated[int, typer.Option(help="--synthetic: measured poses.")] = 40,
+        seed: Annotated[int, typer.Option(help="--synthetic: seed of the perturbation, poses and noise.")] = 0,
+        sigma_position: Annotated[float, typer.Option(help="Pose measurement noise per position coordinate, mm.")] = 0.01,
+        sigma_angle: Annotated[float, typer.Option(help="Pose measurement noise per angle, deg.")] = 0.00115,
+        groups: Annotated[str, typer.Option(help="Parameter groups, comma-separated: base_joint, platform_joint, "
+                                            "zero_offset, core_radius, thickness, total_length.")] =
+        "base_joint,platform_joint,zero_offset,core_radius,thickness",
+        bound_sigmas: Annotated[float, typer.Option(help="--synthetic: bound = this many standard deviations.")] = 4.0,
+        save_measurements: Annotated[Path | None, typer.Option(
+            help="--synthetic: also write the measurements as a CSV.", dir_okay=False)] = None,
+        plots: PlotsOption = None, robot_file: RobotOption = None, json: JsonOption = False) -> None:
+    """Identify joint points, zero offsets, drum core radii and band thickness from (counts, pose) pairs.
+
+    Weighted least squares on the motor-length residuals (the pose noise propagated through the band
+    model, the counts' quantisation); reports rank, condition number and unidentifiable combinations
+    of the scaled Jacobian, residuals and pose errors before and after. With --synthetic, exit code 1
+    if any parameter misses its noise bound.
+    """
+    from ..analysis.calibration import Measurements, calibrate as run_calibration, recovery, synthetic_case
+    from ..analysis.calibration_io import read_measurements, write_measurements, write_robot_file
+
+    if synthetic == (measurements is not None):
+        raise InputError("calibrate: give either a MEASUREMENTS.csv file or --synthetic")
+    robot = robot_from_option(robot_file)
+    chosen = _groups(groups)
+    truth = None
+    if synthetic:
+        case = synthetic_case(robot, n_poses=poses, seed=seed, sigma_position=sigma_position / 1e3,
+                              sigma_angle=float(np.radians(sigma_angle)), groups=chosen)
+        data, truth = case.measurements, case.truth
+        if save_measurements is not None:
+            write_measurements(save_measurements, data.counts, data.poses)
+    else:
+        counts, measured = read_measurements(measurements)
+        data = Measurements(counts, measured, sigma_position / 1e3, float(np.radians(sigma_angle)))
+    result = run_calibration(robot, data, chosen)
+    summary = _calibration_data(result, data, chosen)
+    failed = not result.converged
+    if truth is not None:
+        rec = recovery(result, truth, bound_sigmas)
+        summary.update(rec)
+        summary["units"] = {"parameter_error_max": "m", "noise_bound": "m"}
+        failed = failed or not rec["within_bound"]
+    if out is not None:
+        source = "synthetic data" if synthetic else str(measurements)
+        header = (f"{result.robot.config.name}: calibrated by hexaband from {len(data.counts)} measured poses "
+                  f"({source}).\nResidual rms {result.residual_rms_after * 1e6:.3g} µm of motor length; "
+                  f"datum: {summary['datum']}.")
+        write_robot_file(out, result.raw, header)
+        load_robot(out)   # the written file must load and validate
+        summary["corrected_file"] = str(out)
+    if plots is not None:
+        from ..analysis.calibration_plots import plot_calibration
+
+        summary["plots"] = [str(plot_calibration(result, plots / "calibration.png", truth, bound_sigmas))]
+    if json:
+        print_json(summary)
+    else:
+        _print_calibration(summary)
+    if failed:
+        raise typer.Exit(1)
+
+
+def _print_calibration(s: dict[str, Any]) -> None:
+    console.print(f"{s['poses']} poses, {s['parameters']} parameters ({', '.join(s['groups'])}); "
+                  f"rank {s['rank']}, condition {s['condition_number']:.3g}; χ²/dof {s['chi2_per_dof']:.3g}")
+    console.print(f"motor-length residual rms {s['residual_rms_before_um']:.4g} µm → "
+                  f"{s['residual_rms_after_um']:.4g} µm (max {s['residual_max_after_um']:.4g} µm); pose error rms "
+                  f"{s['pose_error_before']['position_rms_mm']:.4g} mm → {s['pose_error_after']['position_rms_mm']:.4g} mm")
+    for combo in s["unidentifiable"]:
+        console.print(escape("unidentifiable: " + " ".join(f"{w:+.3g}·{n}" for n, w in combo["combination"].items())))
+    table = Table("parameter", "nominal mm", "estimate mm", "std µm")
+    worst = sorted(s["estimates"], key=lambda e: -abs(e["estimate_mm"] - e["nominal_mm"]))[:12]
+    for e in worst:
+        table.add_row(escape(e["name"]), f"{e['nominal_mm']:.4f}", f"{e['estimate_mm']:.4f}", f"{e['std_um']:.3g}")
+    console.print("largest corrections:")
+    console.print(table)
+    if "parameter_error_max" in s:
+        console.print(f"synthetic recovery: largest error {s['parameter_error_max'] * 1e6:.3g} µm, its bound "
+                      f"{s['noise_bound'] * 1e6:.3g} µm; worst error/bound {s['error_ratio_max']:.3g} "
+                      f"({escape(s['worst_parameter'])}): {'within' if s['within_bound'] else 'OUTSIDE'} the "
+                      f"{s['bound_sigmas']:g}σ bounds")
+    if "corrected_file" in s:
+        console.print(f"corrected robot file: {s['corrected_file']}")
+
+
+# ----- accel-range ------------------------------------------------------------------------------
+def _axes(text: str) -> tuple[str, ...]:
+    from ..analysis.accel_range import AXES
+
+    axes = tuple(a.strip() for a in text.split(",") if a.strip())
+    if not axes or any(a not in AXES for a in axes):
+        raise InputError(f"--axes {text!r}: give comma-separated axes from {', '.join(AXES)}")
+    return axes
+
+
+def _axis_row(row) -> dict[str, Any]:
+    from dataclasses import asdict
+
+    d = asdict(row)
+    unit = "m" if row.axis in "xyz" else "rad"
+    d.update(acceleration_unit=f"{unit}/s^2", jerk_unit=f"{unit}/s^3", residual_unit="m/s^2")
+    return d
+
+
+def accel_range(
+        pose: Annotated[tuple[float, float, float, float, float, float] | None, typer.Option(
+            "--pose", help="X Y Z in mm and A B C in deg (default: home).")] = None,
+        relative: Annotated[bool, typer.Option("--relative", help="--pose is an offset from home.")] = False,
+        region: Annotated[int, typer.Option(help="Also sample this many reachable poses around the pose "
+                                            "(seeded): the range holds over all of them.")] = 0,
+        region_size: Annotated[float, typer.Option(help="Half-width of the region's positions, mm.")] = 30.0,
+        region_angle: Annotated[float, typer.Option(help="Half-width of the region's angles, deg.")] = 5.0,
+        axes: Annotated[str, typer.Option(help="Axes, comma-separated, from x,y,z,a,b,c.")] = "x,y,z,a,b,c",
+        threshold: Annotated[float, typer.Option(help="Largest residual vibration after the move, m/s².")] = 0.1,
+        distance: Annotated[float, typer.Option(help="Reference translation move, mm.")] = 30.0,
+        velocity: Annotated[float, typer.Option(help="Its velocity limit, mm/s.")] = 300.0,
+        rotation_distance: Annotated[float, typer.Option(help="Reference rotation move, deg.")] = 5.73,
+        rotation_velocity: Annotated[float, typer.Option(help="Its velocity limit, deg/s.")] = 57.3,
+        force_margin: Annotated[float, typer.Option(help="N kept from each band's force limits.")] = 1.0,
+        shapers: Annotated[str, typer.Option(help="Shapers the optimiser may pick: none,zv,zvd,ei.")] =
+        "none,zv,zvd,ei",
+        twin: Annotated[bool, typer.Option("--twin/--model-only", help="Check (and correct) each optimum on "
+                                           "the digital twin.")] = True,
+        seed: Annotated[int, typer.Option(help="Seed of differential evolution and the region.")] = 0,
+        maxiter: Annotated[int, typer.Option(help="Generations of differential evolution.")] = 40,
+        plots: PlotsOption = None, robot_file: RobotOption = None, json: JsonOption = False) -> None:
+    """Largest acceleration per axis within the band-force limits, and the fastest (acceleration, jerk,
+    shaper) whose residual vibration stays under the threshold, by differential evolution (seeded).
+
+    With --twin (default) every optimum runs on the digital twin; where the twin shows more vibration
+    than the model, or a band leaves its force limits, the search repeats with tighter limits.
+    """
+    from ..analysis.accel_range import AccelSettings, safe_acceleration_range
+    from ..analysis.accel_twin import verified_acceleration_range
+    from ..robot import sample_poses
+
+    robot = robot_from_option(robot_file)
+    centre = robot.home_pose.copy() if pose is None else pose_from_user(list(pose), robot, relative)
+    chosen = _axes(axes)
+    settings = AccelSettings(distance=distance / 1e3, velocity=velocity / 1e3,
+                             rotation_distance=float(np.radians(rotation_distance)),
+                             rotation_velocity=float(np.radians(rotation_velocity)), threshold=threshold,
+                             force_margin=force_margin,
+                             shapers=tuple(s.strip() for s in shapers.split(",") if s.strip()))
+    poses = centre[None, :]
+    if region > 0:
+        box = sample_poses(robot, 50 * region, seed=seed, position_range=region_size / 1e3,
+                           angle_range=float(np.radians(region_angle)), reachable=False) - robot.home_pose + centre
+        box = box[np.asarray(robot.check(box).ok)][:region]
+        if len(box) < region:
+            raise InputError(f"--region {region}: only {len(box)} reachable poses found around the pose")
+        poses = np.vstack([poses, box])
+    with Progress(SpinnerColumn(), TextColumn("{task.description}"), TimeElapsedColumn(), console=err_console,
+                  transient=True, disable=json) as bar:
+        task = bar.add_task("accel-range", total=None)
+
+        def progress(axis: str, generation: int) -> None:
+            bar.update(task, description=f"axis {axis}: generation {generation}")
+
+        run = verified_acceleration_range if twin else safe_acceleration_range
+        result = run(robot, poses, chosen, settings, seed=seed, maxiter=maxiter, progress=progress)
+    data = result.as_dict()
+    data["axes"] = [_axis_row(r) for r in result.axes]
+    data["poses_mm_deg"] = [np.concatenate([p[:3] * 1e3, np.degrees(p[3:])]).tolist() for p in result.poses]
+    del data["poses"]
+    data["twin_checked"] = twin
+    if plots is not None:
+        from ..analysis.accel_plots import plot_accel_report
+
+        data["plots"] = [str(p) for p in plot_accel_report(robot, result, plots)]
+    if json:
+        print_json(data)
+        return
+    console.print(f"{len(result.poses)} pose(s); first modes {', '.join(f'{f:.1f}' for f in result.frequencies_hz)} Hz; "
+                  f"residual limit {threshold:g} m/s²; reference move {distance:g} mm at {velocity:g} mm/s, "
+                  f"{rotation_distance:g}° at {rotation_velocity:g}°/s")
+    table = Table("axis", "unit", "F-limit +", "F-limit −", "accel", "jerk", "shaper", "move s", "model",
+                  "twin", "ok")
+    for r in result.axes:
+        table.add_row(r.axis, "m" if r.axis in "xyz" else "rad", f"{r.force_limit_positive:.3g}",
+                      f"{r.force_limit_negative:.3g}", f"{r.acceleration:.3g}", f"{r.jerk:.3g}",
+                      r.shaper if r.shaper == "none" else f"{r.shaper} {r.shaper_frequency_hz:.0f}Hz",
+                      f"{r.move_time_s:.3f}", f"{r.residual:.2g}", f"{r.twin_residual:.2g}",
+                      "yes" if r.feasible else "NO")
+    console.print("per axis: force-limited accelerations (unit/s²), the optimum's acceleration (unit/s²), jerk "
+                  "(unit/s³), shaper, move time; residual vibration (m/s²) on the model and on the twin")
+    console.print(table)
+    for p in data.get("plots", []):
+        console.print(f"plot: {p}")

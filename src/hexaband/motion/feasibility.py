@@ -1,0 +1,222 @@
+"""The band-space check of a sampled pose trajectory, and the time scaling that would make it pass.
+
+Every sample of a trajectory is checked, vectorised over samples and bands:
+
+``reachability``       ``robot.check`` at each pose (workspace, static band forces); cannot be fixed by
+                       slowing down
+``pose_velocity``, ``pose_acceleration``, ``pose_jerk``   per pose coordinate against ``PoseLimits``
+``band_speed``, ``band_acceleration``    motor-length rate and acceleration after the full band model
+``motor_speed``        at the motor shaft
+``motor_torque``       drive inverse dynamics (inertia, friction, tension·radius through the belt)
+``band_force``         tensions under the trajectory's accelerations (platform inverse dynamics)
+
+Running the same path s times as fast (s < 1: slower) multiplies velocities by s, accelerations by
+s² and jerks by s³, and the dynamic tensions by s²; ``max_scale`` is the largest s ≤ 1 for which
+every constraint holds, found by bisection on these laws without re-planning.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..robot import Robot
+from .dynamics import band_tensions, drive_of
+from .limits import BandLimits, PoseLimits
+
+__all__ = ["Violation", "Feasibility", "check_motion", "POSE_LETTERS", "SCALE_MIN"]
+
+POSE_LETTERS = "xyzabc"
+SCALE_MIN = 1e-3          # slowest time scaling tried (a move 1000 times slower than asked)
+_BISECTIONS = 40
+_RTOL = 1e-6              # relative slack on every limit (sampling and rounding)
+
+
+@dataclass(frozen=True)
+class Violation:
+    """One broken constraint of a trajectory.
+
+    Attributes
+    ----------
+    constraint : str
+        ``reachability:<name>`` (names of ``robot.check``), ``pose_velocity``, ``pose_acceleration``,
+        ``pose_jerk``, ``band_speed``, ``band_acceleration``, ``motor_speed``, ``motor_torque``, ``band_force``.
+    item : str
+        ``band 3`` or ``axis x`` or ``pose``.
+    time : float
+        s from the trajectory's start: the first sample where it breaks.
+    value : float
+        The worst value over the trajectory (SI, ``unit``); for reachability the first failing sample's index.
+    limit : float
+        The limit broken (SI, ``unit``); NaN for reachability.
+    unit : str
+    detail : str
+        Reasons from ``robot.check`` for reachability, else empty.
+    """
+
+    constraint: str
+    item: str
+    time: float
+    value: float
+    limit: float
+    unit: str
+    detail: str = ""
+
+    def __str__(self) -> str:
+        if self.constraint.startswith("reachability"):
+            return f"{self.constraint} at t = {self.time:.3f} s: {self.detail}"
+        return (f"{self.constraint}: {self.item} reaches {self.value:.4g} {self.unit} "
+                f"(first at t = {self.time:.3f} s), "
+                f"limit {self.limit:.4g} {self.unit}")
+
+
+@dataclass(frozen=True)
+class Feasibility:
+    """Outcome of ``check_motion``.
+
+    Attributes
+    ----------
+    ok : bool
+    violations : tuple of Violation
+    max_scale : float
+        Largest time scaling s in (0, 1] that makes the trajectory pass (1 if it passes, 0 if no
+        slowing down helps, e.g. a pose outside the workspace).
+    motor_lengths, band_speed, band_acceleration : ndarray (n, 6)
+        m, m/s, m/s² of the motor coordinate.
+    motor_speed : ndarray (n, 6), rad/s.  motor_torque : ndarray (n, 6), N·m.  band_force : ndarray (n, 6), N.
+    """
+
+    ok: bool
+    violations: tuple[Violation, ...]
+    max_scale: float
+    motor_lengths: NDArray[np.float64] = field(repr=False)
+    band_speed: NDArray[np.float64] = field(repr=False)
+    band_acceleration: NDArray[np.float64] = field(repr=False)
+    motor_speed: NDArray[np.float64] = field(repr=False)
+    motor_torque: NDArray[np.float64] = field(repr=False)
+    band_force: NDArray[np.float64] = field(repr=False)
+
+    def reasons(self) -> list[str]:
+        """One sentence per violation."""
+        return [str(v) for v in self.violations]
+
+
+def _derivative(values: NDArray[np.float64], times: NDArray[np.float64]) -> NDArray[np.float64]:
+    return np.gradient(values, times, axis=0) if len(times) > 2 else np.zeros_like(values)
+
+
+def _exceed(what: str, unit: str, items: list[str], values: NDArray, limits: NDArray, times: NDArray,
+            lower: NDArray | None = None) -> list[Violation]:
+    """Violations of |values| ≤ limits (or lower ≤ values ≤ limits), one per column, first time, worst value."""
+    if lower is None:
+        magnitude = np.abs(values)
+        bad = ~(magnitude <= limits * (1 + _RTOL) + 1e-12)
+        worst = np.where(np.isfinite(magnitude), magnitude, np.inf)
+    else:
+        bad = ~((values >= lower - 1e-9) & (values <= limits + 1e-9))
+        worst = np.where(values > limits, values, np.where(values < lower, values, np.nan))
+    out = []
+    for j in np.flatnonzero(bad.any(axis=0)):
+        k = int(np.argmax(bad[:, j]))
+        if lower is None:
+            value, limit = float(np.max(worst[:, j])), float(np.broadcast_to(limits, values.shape)[k, j])
+        else:
+            column = worst[:, j]
+            low = np.nanmin(column) if np.any(column < lower[j]) else np.nan
+            high = np.nanmax(column) if np.any(column > limits[j]) else np.nan
+            value = float(low if np.isfinite(low) else high)
+            limit = float(lower[j] if np.isfinite(low) else limits[j])
+        out.append(Violation(what, items[j], float(times[k]), value, limit, unit))
+    return out
+
+
+def check_motion(robot: Robot, times: NDArray[np.float64], poses: NDArray[np.float64], rates: NDArray[np.float64],
+                 accelerations: NDArray[np.float64], pose_limits: PoseLimits | None = None,
+                 band_limits: BandLimits | None = None) -> Feasibility:
+    """Check a sampled pose trajectory against the pose limits, band-space limits and the workspace.
+
+    Parameters
+    ----------
+    robot : Robot
+    times : ndarray (n,)
+        s, increasing (normally every controller cycle).
+    poses, rates, accelerations : ndarray (n, 6)
+        Pose (m, rad), its rates (m/s, rad/s) and accelerations (m/s², rad/s²).
+    pose_limits : PoseLimits, optional
+        None: pose limits are not checked.
+    band_limits : BandLimits, optional
+        Default ``BandLimits.from_robot(robot)``.
+
+    Returns
+    -------
+    Feasibility
+    """
+    times = np.asarray(times, dtype=np.float64)
+    poses, rates, accelerations = (np.asarray(x, dtype=np.float64) for x in (poses, rates, accelerations))
+    limits = band_limits or BandLimits.from_robot(robot)
+    bands_txt = [f"band {i + 1}" for i in range(6)]
+    violations: list[Violation] = []
+
+    verdict = robot.check(poses)
+    ok_poses = np.atleast_1d(verdict.ok)
+    fixable = bool(np.all(ok_poses))
+    if not fixable:
+        k = int(np.flatnonzero(~ok_poses)[0])
+        for name in verdict.violated(k):
+            reasons = [r for r in verdict.reasons(k) if r.startswith(name)]
+            violations.append(Violation(f"reachability:{name}", "pose", float(times[k]), float(k), math.nan, "",
+                                        "; ".join(reasons)))
+
+    state = robot.transmission("full").bands(poses)
+    m = state.motor_length
+    m_dot = _derivative(m, times)
+    m_ddot = _derivative(m_dot, times)
+    drive = drive_of(robot)
+    motor_speed = m_dot * drive.belt / drive.nominal_radius
+    static, dynamic = band_tensions(robot, poses, rates, accelerations, state)
+    force = static + dynamic
+    torque = drive.torques(m_dot, m_ddot, force, state.radius)
+
+    axes_txt = [f"axis {c}" for c in POSE_LETTERS]
+    if pose_limits is not None:
+        vel, acc, jerk_limit = pose_limits.arrays()
+        jerk = _derivative(accelerations, times)
+        violations += _exceed("pose_velocity", "m/s or rad/s", axes_txt, rates, vel, times)
+        violations += _exceed("pose_acceleration", "m/s² or rad/s²", axes_txt, accelerations, acc, times)
+        violations += _exceed("pose_jerk", "m/s³ or rad/s³", axes_txt, jerk, jerk_limit * 1.02, times)
+    violations += _exceed("band_speed", "m/s", bands_txt, m_dot, limits.band_speed, times)
+    violations += _exceed("band_acceleration", "m/s²", bands_txt, m_ddot, limits.band_acceleration, times)
+    violations += _exceed("motor_speed", "rad/s", bands_txt, motor_speed, limits.motor_speed, times)
+    violations += _exceed("motor_torque", "N·m", bands_txt, torque, limits.motor_torque, times)
+    violations += _exceed("band_force", "N", bands_txt, force, limits.force_max, times, lower=limits.force_min)
+
+    if not violations:
+        scale = 1.0
+    elif not fixable or not np.all(np.isfinite(force)):
+        scale = 0.0
+    else:
+        def passes(s: float) -> bool:
+            f = static + s * s * dynamic
+            tq = drive.torques(s * m_dot, s * s * m_ddot, f, state.radius)
+            good = (np.all(s * np.abs(m_dot) <= limits.band_speed)
+                    and np.all(s * s * np.abs(m_ddot) <= limits.band_acceleration)
+                    and np.all(s * np.abs(motor_speed) <= limits.motor_speed)
+                    and np.all(np.abs(tq) <= limits.motor_torque)
+                    and np.all((f >= limits.force_min) & (f <= limits.force_max)))
+            if good and pose_limits is not None:
+                good = (np.all(s * np.abs(rates) <= vel) and np.all(s * s * np.abs(accelerations) <= acc)
+                        and np.all(s**3 * np.abs(jerk) <= jerk_limit * 1.02))
+            return bool(good)
+
+        if not passes(SCALE_MIN):
+            scale = 0.0
+        else:
+            lo, hi = SCALE_MIN, 1.0
+            for _ in range(_BISECTIONS):
+                mid = 0.5 * (lo + hi)
+                lo, hi = (mid, hi) if passes(mid) else (lo, mid)
+            scale = lo
+    return Feasibility(not violations, tuple(violations), scale, m, m_dot, m_ddot, motor_speed, torque, force)
