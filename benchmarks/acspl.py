@@ -39,7 +39,7 @@ import numpy as np  # noqa: E402
 import hexaband  # noqa: E402
 from hexaband.acspl.generator import generate_connect_program  # noqa: E402
 from hexaband.acspl.paper import paper_program  # noqa: E402
-from twin import _finite, machine_info, pin_one_core, stats  # noqa: E402
+from common import json_ready, machine_info, pin_one_core, stats  # noqa: E402
 
 REPEATS = 7
 SLEEP_S = 2.0           # s simulated per repeat
@@ -127,7 +127,7 @@ def main() -> None:
                      "threads": "NUMBA/OMP/OPENBLAS/MKL_NUM_THREADS=1 unless set"},
     }
     out["settings"]["total_runtime_s"] = time.perf_counter() - t_start
-    print(json.dumps(_finite(out), indent=2, allow_nan=False))
+    print(json.dumps(json_ready(out), indent=2, allow_nan=False))
 
 
 if __name__ == "__main__":

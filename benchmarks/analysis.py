@@ -26,7 +26,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from twin import _finite, machine_info, pin_one_core, stats  # noqa: E402  (sets the thread variables)
+from common import json_ready, machine_info, pin_one_core, stats  # noqa: E402  (sets the thread variables)
 
 import gc  # noqa: E402
 import json  # noqa: E402
@@ -163,7 +163,7 @@ def main() -> None:
            "settings": {"repeats": REPEATS, "timer": "time.perf_counter", "summary": "best / median / worst",
                         "threads": "NUMBA/OMP/OPENBLAS/MKL_NUM_THREADS=1 unless set"}}
     out["settings"]["total_runtime_s"] = time.perf_counter() - t_start
-    print(json.dumps(_finite(out), indent=2, allow_nan=False))
+    print(json.dumps(json_ready(out), indent=2, allow_nan=False))
 
 
 if __name__ == "__main__":

@@ -27,15 +27,13 @@ from __future__ import annotations
 import gc
 import json
 import math
-import os
-import platform
-import sys
 import time
 import tomllib
 
+from common import json_ready, machine_info  # sets the thread variables before numpy loads
+
 import numpy as np
 
-import hexaband
 from hexaband.robot import kernels, load_robot, robot_from_dict, sample_poses
 from hexaband.robot.model import FORWARD_TOLERANCE, default_robot_path
 from hexaband.robot.rotation import rate_map
@@ -232,27 +230,6 @@ def naive_forward(lengths, guess, base, plat, tol=1e-10, max_iter=60):
 
 
 # ----- helpers -------------------------------------------------------------------------------------
-
-def machine_info():
-    info = {"platform": platform.platform(), "processor": platform.processor(), "machine": platform.machine(),
-            "cpu_count": os.cpu_count(), "python": sys.version.split()[0],
-            "python_implementation": platform.python_implementation(),
-            "numpy": np.__version__, "hexaband": getattr(hexaband, "__version__", None), "cpu_model": None}
-    try:
-        import numba
-        info["numba"] = numba.__version__
-    except ImportError:  # pragma: no cover - numba is a hard dependency of hexaband
-        info["numba"] = None
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8", errors="replace") as fh:
-            for line in fh:
-                if line.lower().startswith("model name"):
-                    info["cpu_model"] = line.split(":", 1)[1].strip()
-                    break
-    except OSError:
-        pass
-    return info
-
 
 def perturbed(poses, rng, metres=PERTURB_M, radians=PERTURB_RAD):
     half = np.array([metres] * 3 + [radians] * 3)
@@ -507,7 +484,7 @@ def main():
         "fk_single_call_latency_us": latency,
         "baseline": baseline,
         "controller_cycle_budget": cycle,
-        "machine": machine_info(),
+        "machine": machine_info(None),
         "settings": {"repeats": REPEATS, "baseline_repeats": 3,
                      "untimed_runs_before_repeats": 1, "seed": SEED, "timer": "time.perf_counter",
                      "setup_s": setup_s, "warmup_s": warmup_s,
@@ -515,23 +492,7 @@ def main():
     }
     result["settings"]["total_runtime_s"] = time.perf_counter() - t_start
     gc.collect()
-    print(json.dumps(_finite(result), indent=2, allow_nan=False))
-
-
-def _finite(obj):
-    """Make the result strict JSON: numpy scalars to Python, non-finite floats to strings."""
-    if isinstance(obj, dict):
-        return {k: _finite(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_finite(v) for v in obj]
-    if isinstance(obj, (np.bool_, bool)):
-        return bool(obj)
-    if isinstance(obj, (np.integer,)):
-        return int(obj)
-    if isinstance(obj, (float, np.floating)):
-        v = float(obj)
-        return v if math.isfinite(v) else str(v)
-    return obj
+    print(json.dumps(json_ready(result), indent=2, allow_nan=False))
 
 
 if __name__ == "__main__":

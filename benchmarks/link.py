@@ -23,7 +23,7 @@ from typing import Any
 import hexaband
 from hexaband.link import TwinServer
 from hexaband.link.connection import Connection
-from twin import _finite, machine_info, stats
+from common import json_ready, machine_info, stats
 
 N = 2000
 REPEATS = 5
@@ -76,7 +76,7 @@ def main() -> None:
         "settings": {"requests_per_repeat": N, "repeats": REPEATS, "server": "TwinServer fast mode, in process",
                      "socket": socket.SOCK_STREAM.name, "total_runtime_s": time.perf_counter() - t_start},
     }
-    print(json.dumps(_finite(out), indent=2, allow_nan=False))
+    print(json.dumps(json_ready(out), indent=2, allow_nan=False))
 
 
 if __name__ == "__main__":

@@ -42,7 +42,7 @@ from typing import Any, Callable  # noqa: E402
 import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).parent))
-from twin import _finite, machine_info, pin_one_core  # noqa: E402
+from common import json_ready, machine_info, pin_one_core  # noqa: E402
 
 import hexaband  # noqa: E402
 from hexaband.motion import (PoseLimits, circle, execute, plan_curve, plan_path, plan_ptp)  # noqa: E402
@@ -186,7 +186,7 @@ def main() -> None:
     out["settings"]["total_runtime_s"] = time.perf_counter() - t_start
     import json
 
-    print(json.dumps(_finite(out), indent=2, allow_nan=False))
+    print(json.dumps(json_ready(out), indent=2, allow_nan=False))
 
 
 if __name__ == "__main__":

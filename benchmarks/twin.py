@@ -24,16 +24,10 @@ the twin's wall time per simulated cycle. Also the same call on a pre-built tran
 
 from __future__ import annotations
 
-import os
-
-for _var in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-    os.environ.setdefault(_var, "1")
+from common import json_ready, machine_info, pin_one_core, stats  # sets the thread variables first
 
 import gc  # noqa: E402
 import json  # noqa: E402
-import math  # noqa: E402
-import platform  # noqa: E402
-import sys  # noqa: E402
 import tempfile  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
@@ -51,42 +45,6 @@ PTP_OFFSET = np.array([0.04, 0.0, 0.0, np.radians(10.0), 0.0, 0.0])   # m, rad f
 CIRCLE_RADIUS = 0.035        # m
 CIRCLE_SPEED = 0.08          # m/s peak axis speed (80 % of VEL)
 N_BASELINE = 3000            # single IK calls timed
-
-
-def pin_one_core() -> list[int] | None:
-    """Pin this process to one CPU (the lowest it may use); returns the affinity set or None."""
-    try:
-        cpu = min(os.sched_getaffinity(0))
-        os.sched_setaffinity(0, {cpu})
-        return sorted(os.sched_getaffinity(0))
-    except (AttributeError, OSError):
-        return None
-
-
-def machine_info(affinity: list[int] | None) -> dict[str, Any]:
-    """CPU model, core count and the versions that matter."""
-    import numba
-
-    info: dict[str, Any] = {"cpu_model": None, "cpu_count": os.cpu_count(), "affinity": affinity,
-                            "platform": platform.platform(), "python": sys.version.split()[0],
-                            "numpy": np.__version__, "numba": numba.__version__,
-                            "hexaband": hexaband.__version__}
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8", errors="replace") as fh:
-            for line in fh:
-                if line.lower().startswith("model name"):
-                    info["cpu_model"] = line.split(":", 1)[1].strip()
-                    break
-    except OSError:
-        pass
-    return info
-
-
-def stats(values: list[float], higher_is_better: bool = True) -> dict[str, float]:
-    """best / median / worst of repeats."""
-    v = np.asarray(values, dtype=float)
-    best, worst = (v.max(), v.min()) if higher_is_better else (v.min(), v.max())
-    return {"best": float(best), "median": float(np.median(v)), "worst": float(worst)}
 
 
 def fresh_controller():
@@ -241,21 +199,7 @@ def main() -> None:
                      "warmup_s": warmup_s, "threads": "NUMBA/OMP/OPENBLAS/MKL_NUM_THREADS=1 unless set"},
     }
     out["settings"]["total_runtime_s"] = time.perf_counter() - t_start
-    print(json.dumps(_finite(out), indent=2, allow_nan=False))
-
-
-def _finite(obj: Any) -> Any:
-    """Strict JSON: numpy scalars to Python, non-finite floats to strings."""
-    if isinstance(obj, dict):
-        return {k: _finite(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_finite(v) for v in obj]
-    if isinstance(obj, (np.integer,)):
-        return int(obj)
-    if isinstance(obj, (float, np.floating)):
-        v = float(obj)
-        return v if math.isfinite(v) else str(v)
-    return obj
+    print(json.dumps(json_ready(out), indent=2, allow_nan=False))
 
 
 if __name__ == "__main__":

@@ -16,7 +16,8 @@ import numpy as np
 import pytest
 from scipy.signal import butter, sosfiltfilt
 
-from hexaband.motion import (PoseLimits, execute, fit_decay, plan_ptp, plan_ptp_lasting, platform_modes,
+from hexaband.analysis.stiffness import modes_at
+from hexaband.motion import (PoseLimits, execute, fit_decay, plan_ptp, plan_ptp_lasting,
                              residual_vibration, shape_plan, shaper)
 
 from .conftest import enabled
@@ -44,7 +45,7 @@ def residual(robot, make_plan):
 @pytest.fixture(scope="module")
 def mode(robot):
     _, t, accel, _ = residual(robot, lambda s: plan_ptp(robot, s, s + STEP, LIMITS))
-    model = platform_modes(robot).frequencies_hz[0]
+    model = modes_at(robot, robot.home_pose, drive="brake").frequencies_hz[0]
     freq, damping = fit_decay(t, accel, model)
     return freq, damping, model
 

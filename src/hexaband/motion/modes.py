@@ -1,56 +1,15 @@
-"""The platform's vibration modes on its elastic bands, for choosing an input shaper.
+"""A free decay's frequency and damping, for checking an input shaper against a recorded move.
 
-With the drums held (a stiff position loop), the platform is a rigid body on six axial springs
-k_i = E·A/l_f,i along the free bands. In twist coordinates of the platform origin [v; ω] the
-stiffness is K = Jᵀ·diag(k)·J (J the bands' twist Jacobian, rows [u_i, (R·p_i) × u_i]) and the mass
-matrix M = Sᵀ·diag(m·I, R·I_c·Rᵀ)·S (S moves the twist to the centre of mass); the modes solve
-K·φ = ω²·M·φ. The geometric stiffness of the tensions (a few N against ~10⁵ N/m per band) is left out.
+The modes themselves come from ``hexaband.analysis.stiffness.modes_at`` (with ``drive="brake"``
+for the drums held).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
-from scipy.linalg import eigh
+from numpy.typing import ArrayLike
 
-from ..robot import Robot
-from ..robot.rotation import matrix_from_angles
-
-__all__ = ["Modes", "platform_modes", "fit_decay"]
-
-
-@dataclass(frozen=True)
-class Modes:
-    """Natural frequencies (6,) in Hz, ascending, and mode shapes (6, 6) as columns (twists [v; ω])."""
-
-    frequencies_hz: NDArray[np.float64]
-    shapes: NDArray[np.float64]
-
-
-def platform_modes(robot: Robot, pose: ArrayLike | None = None) -> Modes:
-    """The six band–platform modes at a pose (default home), m and rad.
-
-    Returns
-    -------
-    Modes
-    """
-    pose = robot.home_pose if pose is None else np.asarray(pose, dtype=np.float64)
-    state = robot.transmission("full").bands(pose)
-    u, joints = state.direction, state.joint
-    J = np.concatenate([u, np.cross(joints - pose[:3], u)], axis=-1)
-    k = robot.youngs_modulus * robot.width * robot.thickness / state.free_length
-    K = J.T @ np.diag(k) @ J
-    R = matrix_from_angles(pose[3:])
-    arm = R @ robot.centre_of_mass
-    S = np.eye(6)
-    S[:3, 3:] = -np.array([[0, -arm[2], arm[1]], [arm[2], 0, -arm[0]], [-arm[1], arm[0], 0]])
-    M = np.zeros((6, 6))
-    M[:3, :3] = robot.mass * np.eye(3)
-    M[3:, 3:] = R @ robot.inertia @ R.T
-    w2, shapes = eigh(K, S.T @ M @ S)
-    return Modes(np.sqrt(np.maximum(w2, 0.0)) / (2 * np.pi), shapes)
+__all__ = ["fit_decay"]
 
 
 def fit_decay(times: ArrayLike, signal: ArrayLike, guess_hz: float) -> tuple[float, float]:
@@ -64,7 +23,7 @@ def fit_decay(times: ArrayLike, signal: ArrayLike, guess_hz: float) -> tuple[flo
     signal : array-like (n,)
         Any unit (a recorded acceleration, a position).
     guess_hz : float
-        Starting frequency, Hz (e.g. ``platform_modes(robot).frequencies_hz[0]``).
+        Starting frequency, Hz (e.g. the first of ``modes_at(robot, pose, drive="brake").frequencies_hz``).
     """
     from scipy.optimize import curve_fit
 

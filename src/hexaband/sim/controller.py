@@ -21,7 +21,7 @@ from ..robot.reachability import require_reachable, require_reachable_line, stat
 from . import bits as B
 from . import engine as E
 from .params import drive_parameters
-from .plant import BODY_POS, initial_body
+from .plant import initial_body
 from .recording import Recording, resolve_channels
 
 if TYPE_CHECKING:

@@ -21,7 +21,7 @@ from numba import njit
 
 from ..robot import kernels as K
 from . import bits as B
-from .plant import BODY_OMEGA, BODY_POS, BODY_ROT, BODY_VEL, body_pose, plant_step
+from .plant import BODY_OMEGA, BODY_ROT, BODY_VEL, body_pose, plant_step
 
 # axr columns
 APOS, RPOS, FPOS, FVEL, PE, VEL, ACC, DEC, JERK, KDEC = range(10)
