@@ -34,7 +34,7 @@ def enabled(robot: Robot):
 
 
 class LinkLike:
-    """What the link offers today: move_to and state, no streaming."""
+    """A controller without streaming: move_to and state only (as a minimal SPiiPlus host link)."""
 
     def __init__(self, ctl):
         self._ctl = ctl

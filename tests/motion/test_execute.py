@@ -112,7 +112,8 @@ def test_over_the_link_only_controller_side_ptp_runs(robot):
     assert len(link.moved) == 1
 
 
-def test_over_a_real_link_ptp_runs_and_the_rest_is_refused(robot):
+def test_a_path_runs_over_a_real_link(robot):
+    """A blended path streams over TCP (PATH/POINT/ENDS) and ends at its last waypoint."""
     from hexaband import connect
     from hexaband.link import TwinServer
 
@@ -121,13 +122,8 @@ def test_over_a_real_link_ptp_runs_and_the_rest_is_refused(robot):
         try:
             link.enable()
             start = link.state().pose_command
-            plan = plan_ptp(robot, start, start + OFFSET)
-            with pytest.raises(ExecutionError, match="point-to-point"):
-                execute(link, plan, "host")
-            with pytest.raises(ExecutionError, match="point-to-point"):
-                execute(link, plan_path(robot, [start, start + OFFSET, start]), "controller")
-            done = execute(link, plan, "controller")
+            plan = plan_path(robot, [start, start + OFFSET, start + 0.5 * OFFSET], blend=0.003)
+            done = execute(link, plan, "controller", settle=0.2)
             assert not link.faults and np.linalg.norm(done.final_pose[:3] - plan.end[:3]) < 50e-6
-            assert np.allclose(link.state().pose_command, plan.end, atol=1e-9)
         finally:
             link.close()

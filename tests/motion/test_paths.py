@@ -110,3 +110,15 @@ def test_bad_paths(robot):
         plan_path(robot, robot.home_pose + CORNERS, blend=0.01, pass_fraction=0.0)
     with pytest.raises(InputError, match="radius"):
         circle(robot.home_pose, -1.0)
+
+
+def test_chained_segments_have_no_step_where_they_join(robot):
+    """Out and back along one line with a blend: at every joint of two segments the sampled poses move
+    on at the planned rate (a segment that ended past its target once left a one-cycle step of
+    ~25 µm there, which slackened two bands on the twin)."""
+    start = robot.home_pose
+    offset = np.array([0.03, 0.01, 0.02, 0.1, 0.05, 0.0])
+    plan = plan_path(robot, [start, start + offset, start + 0.5 * offset], blend=0.003)
+    stepped = np.diff(plan.poses, axis=0) / plan.cycle_time
+    planned = 0.5 * (plan.rates[1:] + plan.rates[:-1])
+    assert np.abs(stepped - planned).max() < 2e-3         # m/s, rad/s: the rate change within one cycle

@@ -457,6 +457,13 @@ class ProgramManager:
             if "D" in switches:      # JOG X, -  : the axis's VEL in that direction
                 velocity = args[0] * float(ctl.axr[axes[0], E.VEL])
             ctl.jog(axes, velocity)
+        elif command == "PATH":
+            # PATH/t axes, interval_ms: points follow at that interval (default: one per cycle).
+            ctl.path_begin(axes, args[0] * 1e-3 if args else ctl.cycle_time)
+        elif command == "POINT":
+            ctl.path_point(axes, args)
+        elif command == "ENDS":
+            ctl.path_end(axes)
         elif command == "HALT":
             ctl.halt()
         elif command == "KILL":

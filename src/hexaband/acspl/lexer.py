@@ -13,7 +13,7 @@ __all__ = ["Token", "tokenize", "SWITCH_COMMANDS"]
 
 # Commands that take switches (PTP/rv): a "/" right after one of these, at the start of a
 # statement, begins switches; everywhere else "/" divides.
-SWITCH_COMMANDS = {"PTP", "JOG", "DC", "HALT", "KILL", "ENABLE", "DISABLE", "MPTP", "PATH", "TRACK"}
+SWITCH_COMMANDS = {"PTP", "JOG", "DC", "HALT", "KILL", "ENABLE", "DISABLE", "MPTP", "PATH", "TRACK", "ENDS"}
 
 
 @dataclass(frozen=True)

@@ -18,7 +18,7 @@ SYSTEM_VARIABLES = {"TIME"}
 FUNCTIONS = {"SIN": 1, "COS": 1, "TAN": 1, "ASIN": 1, "ACOS": 1, "ATAN": 1, "ATAN2": 2, "SQRT": 1, "ABS": 1,
              "POW": 2, "EXP": 1, "LOG": 1, "LOG10": 1, "FLOOR": 1, "CEIL": 1, "MIN": 2, "MAX": 2, "SIGN": 1,
              "ROUND": 1, "TRUNC": 1}
-MOTION_COMMANDS = {"ENABLE", "DISABLE", "PTP", "JOG", "HALT", "KILL", "FCLEAR"}
+MOTION_COMMANDS = {"ENABLE", "DISABLE", "PTP", "JOG", "HALT", "KILL", "FCLEAR", "PATH", "POINT", "ENDS"}
 BLOCK_ENDS = {"END", "ELSE", "ELSEIF"}
 MAX_ARRAY_ELEMENTS = 1_000_000      # per array (a twin setting; the controller's memory is smaller still)
 # Statements a BLOCK may hold (PTP/e excepted: it waits).
@@ -328,6 +328,13 @@ class _Parser:
                                  "value(s)", tok, codes.ARGUMENT_MISSING if len(args) < wanted else codes.BAD_ARGUMENT)
         if tok.text == "JOG" and len(args) > 1:
             raise self.error("JOG takes one velocity (with /v) or a direction", tok, codes.BAD_ARGUMENT)
+        if tok.text == "POINT" and len(args) != len(axes):
+            raise self.error(f"POINT needs {len(axes)} position(s), got {len(args)}", tok,
+                             codes.ARGUMENT_MISSING if len(args) < len(axes) else codes.BAD_ARGUMENT)
+        if tok.text == "PATH" and len(args) > 1:
+            raise self.error("PATH takes one point interval in ms (PATH/t axes, ms)", tok, codes.BAD_ARGUMENT)
+        if tok.text == "ENDS" and args:
+            raise self.error("ENDS takes the axes only", tok, codes.BAD_ARGUMENT)
         return A.Motion(tok.line, tok.column, tok.text, switches, axes, tuple(args))
 
     def axes(self) -> tuple[A.Expr, ...]:

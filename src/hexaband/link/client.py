@@ -19,7 +19,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..control.state import ControllerState, Fault
-from ..errors import InputError
+from ..errors import InputError, UnreachablePoseError
 from ..robot import Robot
 from ..robot.arrays import as_batch
 from ..robot.reachability import require_reachable, require_reachable_line
@@ -276,6 +276,39 @@ class LinkController:
         args = [format_number(v) for v in values] + ([format_number(velocity)] if velocity is not None else [])
         self._motion(f"PTP{'/' + switches if switches else ''} {self._axes(axes)}, " + ", ".join(args))
         return math.nan
+
+    def move_axes_along(self, axes: Sequence[int], positions: ArrayLike) -> float:
+        """Stream a path of any axes sampled at the controller cycle (user units) as ``PATH/t`` with one
+        ``POINT`` per cycle and ``ENDS``; returns its duration (s). The controller checks speeds and
+        limits; a refusal raises LinkError (the twin starts the path at ENDS)."""
+        path = np.asarray(positions, dtype=np.float64)
+        axes = [int(a) for a in axes]
+        if path.ndim != 2 or path.shape[1] != len(axes) or len(path) < 1 or not np.all(np.isfinite(path)):
+            raise InputError(f"move_axes_along: positions of shape {path.shape} for axes {axes}; give (n, "
+                             f"{len(axes)}) finite samples")
+        group = self._axes(axes)
+        self.command(f"PATH/t {group}, {format_number(self.cycle_time * 1e3)}")
+        for row in path:
+            self.command(f"POINT {group}, " + ", ".join(format_number(v) for v in row))
+        self._motion(f"ENDS {group}")
+        return float(len(path) * self.cycle_time)
+
+    def move_along(self, poses: ArrayLike) -> float:
+        """Stream a pose trajectory sampled at the controller cycle (m, rad) to the pose axes; every
+        sample is checked with ``robot.check`` before anything is sent."""
+        path = as_batch(poses, "poses", unit="m and rad")
+        if path.ndim != 2 or len(path) < 2:
+            raise InputError(f"poses: shape {path.shape}; give (n, 6) samples with n ≥ 2")
+        verdict = self.robot.check(path)
+        if not np.all(verdict.ok):
+            k = int(np.flatnonzero(~verdict.ok)[0])
+            raise UnreachablePoseError(f"move_along refused: sample {k} is not reachable", verdict.reasons(k))
+        user = np.array([SimController.user_from_pose(p) for p in path])
+        return self.move_axes_along(self.pose_axes, user)
+
+    def set_defcon(self, axis: int, value: float) -> None:
+        """``MFLAGS(axis).#DEFCON = value`` (the controller refuses it while the motor is enabled)."""
+        self.command(f"MFLAGS({int(axis)}).#DEFCON={1 if value else 0}")
 
     def jog(self, axes: Sequence[int], velocity: float | None = None) -> float:
         """``JOG`` axes at ``velocity`` (user units/s, sign = direction; default +VEL) until HALT or KILL."""

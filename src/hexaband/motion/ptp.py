@@ -91,17 +91,50 @@ def ruckig_segment(start: NDArray[np.float64], target: NDArray[np.float64], limi
                 result = exc
                 continue
             break
-        if result in (Result.Working, Result.Finished):
+        if result in (Result.Working, Result.Finished) and _reaches(trajectory, inp):
             break
     else:
         raise InputError(f"ruckig found no profile from {start.tolist()} to {target.tolist()} "
                          f"(velocities {inp.current_velocity} → {inp.target_velocity}): {str(result).strip()[:200]}")
     cycles = max(int(np.ceil(trajectory.duration / cycle_time - 1e-9)), 1)
+    moving_end = target_velocity is not None and np.any(target_velocity != 0.0)
+    if moving_end and abs(trajectory.duration / cycle_time - cycles) > 1e-6:
+        # A segment that ends moving must end on a cycle: held at its target for the rest of a cycle
+        # it would stand still while the next segment, starting a fraction of a cycle late, moves on
+        # — a one-cycle step in the sampled path that the servo turns into an acceleration spike.
+        trajectory = _whole_cycles(inp, cycles * cycle_time, cycle_time, trajectory)
+        cycles = max(int(np.ceil(trajectory.duration / cycle_time - 1e-9)), 1)
     times = np.arange(cycles + 1) * cycle_time
     profile = np.array([trajectory.at_time(float(min(t, trajectory.duration))) for t in times])  # (n, 3, 6)
     poses = start + profile[:, 0]
     poses[0], poses[-1] = start, target
     return Samples(times, poses, profile[:, 1], profile[:, 2])
+
+
+def _whole_cycles(inp: InputParameter, duration: float, cycle_time: float, fallback: Trajectory) -> Trajectory:
+    """The same state-to-state profile stretched to ``duration`` (a whole number of cycles) with
+    ruckig's minimum duration; ``fallback`` if no synchronisation gives exactly that."""
+    inp.minimum_duration = duration
+    inp.duration_discretization = DurationDiscretization.Continuous
+    for sync in (Synchronization.Phase, Synchronization.Time):
+        inp.synchronization = sync
+        trajectory = Trajectory(6)
+        try:
+            result = Ruckig(6, cycle_time).calculate(inp, trajectory)
+        except RuckigError:
+            continue
+        if (result in (Result.Working, Result.Finished) and abs(trajectory.duration - duration) < 1e-9
+                and _reaches(trajectory, inp)):
+            return trajectory
+    return fallback
+
+
+def _reaches(trajectory: Trajectory, inp: InputParameter) -> bool:
+    """True if the profile ends on its target state. ruckig 0.19 returns, for some moves that end
+    moving with a discrete duration, a profile that ends past its target position."""
+    position, velocity, _ = trajectory.at_time(trajectory.duration)
+    return (np.allclose(position, inp.target_position, rtol=0.0, atol=1e-9)
+            and np.allclose(velocity, inp.target_velocity, rtol=0.0, atol=1e-9))
 
 
 def plan_ptp(robot: Robot, start: ArrayLike, target: ArrayLike, limits: PoseLimits | None = None,

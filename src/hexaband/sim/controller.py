@@ -36,6 +36,7 @@ TRANSLATION_PROFILE = {"VEL": 100.0, "ACC": 1000.0, "DEC": 1000.0, "JERK": 20000
 ROTATION_PROFILE = {"VEL": 20.0, "ACC": 200.0, "DEC": 200.0, "JERK": 4000.0, "KDEC": 600.0}
 CHUNK_CYCLES = 100
 JOG_LIMIT_S = 60.0     # s: longest jog of axes without a workspace (a twin setting)
+PATH_MAX_POINTS = 1_000_000   # points of one PATH … ENDS
 _REAL_VARIABLES = {name: getattr(E, name) for name in
                    ("APOS", "RPOS", "FPOS", "FVEL", "PE", "VEL", "ACC", "DEC", "JERK", "KDEC", "SLLIMIT", "SRLIMIT",
                     "CERRV", "TARGRAD")}
@@ -81,6 +82,7 @@ class SimController:
         self._formulas: dict[int, Callable[[NDArray[np.float64]], float]] = {}
         self._depends: dict[int, list[int]] = {}
         self.connect_errors: dict[int, str] = {}
+        self._path: dict | None = None     # a PATH being collected: axes, cycles per point, points
         self._programs: ProgramManager | None = None
         self._recordings: list[Recording] = []
         self._homed = False
@@ -447,6 +449,70 @@ class SimController:
         ok = self.robot.check(np.array([self.pose_from_user(p) for p in poses])).ok
         bad = np.flatnonzero(~ok)
         return float(reach if len(bad) == 0 else steps[max(bad[0] - 1, 0)])
+
+    def path_begin(self, axes: Sequence[int], interval: float) -> None:
+        """ACSPL+ ``PATH/t axes, ms``: begin a path of points ``interval`` s apart (a whole number of cycles).
+
+        The twin collects the POINTs and starts the path at ENDS, from the present reference, with
+        the points linearly interpolated at the controller cycle (a controller starts at once and
+        consumes points as they arrive; the motion is the same when they arrive in time).
+        """
+        axes = [self._axis_number(a, "PATH axis") for a in axes]
+        cycles = interval / self.cycle_time
+        if not np.isfinite(cycles) or cycles < 1 - 1e-9 or abs(cycles - round(cycles)) > 1e-6:
+            raise InputError(f"PATH: point interval {interval * 1e3:g} ms; give a whole number of "
+                             f"{self.cycle_time * 1e3:g} ms cycles")
+        if len(set(axes)) != len(axes):
+            raise InputError(f"PATH: axes {axes} must be distinct")
+        self._path = {"axes": axes, "cycles": int(round(cycles)), "points": []}
+
+    def path_point(self, axes: Sequence[int], values: Sequence[float]) -> None:
+        """ACSPL+ ``POINT axes, values``: the next point (user units) of the path begun by PATH."""
+        path = self._open_path(axes, "POINT")
+        point = np.array(values, dtype=np.float64)
+        if point.shape != (len(path["axes"]),) or not np.all(np.isfinite(point)):
+            raise InputError(f"POINT: {list(values)}; give {len(path['axes'])} finite positions")
+        if len(path["points"]) >= PATH_MAX_POINTS:
+            raise InputError(f"POINT: more than {PATH_MAX_POINTS} points in one path")
+        path["points"].append(point)
+
+    def path_end(self, axes: Sequence[int]) -> float:
+        """ACSPL+ ``ENDS axes``: close the path and start it; returns its duration (s).
+
+        Checked as ``move_axes_along`` checks its samples (speed, software limits, reachability of
+        the pose axes); a refused path is dropped and nothing moves.
+        """
+        path = self._open_path(axes, "ENDS")
+        self._path = None
+        if not path["points"]:
+            raise InputError("ENDS: the path has no POINT")
+        axes, every = path["axes"], path["cycles"]
+        defcon = (self.axi[axes, E.CONNECT_MODE] == E.CONNECT_NONE) & (self.axi[axes, E.MOTOR] >= 0)
+        start = np.where(defcon, self.axr[axes, E.RPOS], self.axr[axes, E.APOS])
+        knots = np.vstack([start, np.array(path["points"])])
+        t_knots = np.arange(len(knots)) * every
+        t = np.arange(1, t_knots[-1] + 1)
+        samples = np.column_stack([np.interp(t, t_knots, knots[:, j]) for j in range(len(axes))])
+        if len(samples) < 2:
+            samples = np.vstack([samples, samples])
+        if any(a in B.POSE_AXES for a in axes) and not np.all(defcon):
+            user = np.tile(self.axr[self.pose_axes, E.APOS], (len(samples), 1))
+            for j, a in enumerate(axes):
+                if a in B.POSE_AXES:
+                    user[:, B.POSE_AXES.index(a)] = samples[:, j]
+            verdict = self.robot.check(np.array([self.pose_from_user(u) for u in user]))
+            if not np.all(verdict.ok):
+                k = int(np.flatnonzero(~verdict.ok)[0])
+                raise UnreachablePoseError(f"ENDS refused: the path leaves the workspace {k + 1} cycles in",
+                                           verdict.reasons(k))
+        return self.move_axes_along(axes, samples)
+
+    def _open_path(self, axes: Sequence[int], what: str) -> dict:
+        if self._path is None:
+            raise ControllerError(B.ERR_COMMAND_REFUSED, f"{what} without PATH")
+        if [self._axis_number(a, f"{what} axis") for a in axes] != self._path["axes"]:
+            raise InputError(f"{what}: axes {list(axes)} differ from the PATH's {self._path['axes']}")
+        return self._path
 
     def axis_moving(self, axis: int) -> bool:
         """True while the axis, or an axis it DEPENDS on, runs a profile, or a stop is in progress."""
