@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..io.plots import _figure, _save
+from ..io.plots import new_figure, save_figure
 from ..robot.model import Robot
 from .accel_range import AXES, AccelRangeResult, axis_directions, move_residual
 from .accel_profile import scurve
@@ -19,7 +19,7 @@ __all__ = ["plot_force_limits", "plot_residual_map", "plot_accel_report"]
 
 def plot_force_limits(result: AccelRangeResult, path: str | Path) -> Path:
     """Bars of the force-limited acceleration along +axis and −axis, with the chosen acceleration."""
-    fig = _figure(9.0, 3.6)
+    fig = new_figure(9.0, 3.6)
     groups = (("x", "y", "z"), ("a", "b", "c"))
     for panel, (names, unit) in enumerate(zip(groups, ("m/s²", "rad/s²"))):
         ax = fig.add_subplot(1, 2, panel + 1)
@@ -35,7 +35,7 @@ def plot_force_limits(result: AccelRangeResult, path: str | Path) -> Path:
         if panel == 0:
             ax.legend(fontsize=8)
     fig.suptitle("Largest acceleration with band forces inside their limits")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def plot_residual_map(robot: Robot, result: AccelRangeResult, axis: str, path: str | Path,
@@ -55,7 +55,7 @@ def plot_residual_map(robot: Robot, result: AccelRangeResult, axis: str, path: s
     ratio = np.geomspace(1.0, settings.jerk_span, points)
     A, Rj = np.meshgrid(acc, ratio)
     kinds = ["none"] + ([row.shaper] if row.shaper != "none" else [])
-    fig = _figure(5.0 * len(kinds) + 0.5, 4.0)
+    fig = new_figure(5.0 * len(kinds) + 0.5, 4.0)
     unit = "m" if axis in "xyz" else "rad"
     for panel, kind in enumerate(kinds):
         ax = fig.add_subplot(1, len(kinds), panel + 1)
@@ -76,7 +76,7 @@ def plot_residual_map(robot: Robot, result: AccelRangeResult, axis: str, path: s
     fig.suptitle(f"Residual vibration after a {distance:g} {unit} move along {axis} (model limit "
                  f"{row.model_threshold:.3g} m/s²; optimum {row.move_time_s:.3f} s, profile {time:.3f} s)",
                  fontsize=9)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def plot_accel_report(robot: Robot, result: AccelRangeResult, directory: str | Path) -> list[Path]:

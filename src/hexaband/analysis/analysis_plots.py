@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from ..io.plots import _figure, _save
+from ..io.plots import new_figure, save_figure
 from .modal import FrequencyResponse, ModalEstimate
 from .workspace import WorkspaceMap
 
@@ -33,7 +33,7 @@ def plot_workspace_slice(ws: WorkspaceMap, across: str, value: float, path: str 
     uu, ulabel = _user(u, ws.axes[u])
     vv, vlabel = _user(v, ws.axes[v])
     at, at_label = _user(across, ws.axes[across][index:index + 1])
-    fig = _figure(11, 4.6)
+    fig = new_figure(11, 4.6)
     left, right = fig.subplots(1, 2)
     left.pcolormesh(uu, vv, ok.T, cmap="Greens", vmin=0, vmax=1, shading="nearest")
     left.set_title(f"reachable ({ok.sum()} of {ok.size}), {at_label.split(' ')[0]} = {at[0]:.4g}")
@@ -51,7 +51,7 @@ def plot_workspace_slice(ws: WorkspaceMap, across: str, value: float, path: str 
         ax.set_xlabel(ulabel)
         ax.set_ylabel(vlabel)
         ax.set_aspect("auto")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def plot_frequency_map(u_axis: str, u: NDArray, v_axis: str, v: NDArray, frequencies_hz: NDArray,
@@ -59,19 +59,19 @@ def plot_frequency_map(u_axis: str, u: NDArray, v_axis: str, v: NDArray, frequen
     """A map of one natural frequency (Hz) over a grid plane (u, v in m or rad), unreachable blank."""
     uu, ulabel = _user(u_axis, u)
     vv, vlabel = _user(v_axis, v)
-    fig = _figure(6.5, 5)
+    fig = new_figure(6.5, 5)
     ax = fig.subplots()
     mesh = ax.pcolormesh(uu, vv, np.where(reachable, frequencies_hz, np.nan).T, cmap="plasma", shading="nearest")
     fig.colorbar(mesh, ax=ax, label="Hz")
     ax.set_xlabel(ulabel)
     ax.set_ylabel(vlabel)
     ax.set_title(title)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def plot_mode_shapes(frequencies_hz: NDArray, shapes: NDArray, length_scale: float, path: str | Path) -> Path:
     """Bars of each mode's shape [x, y, z, a·L, b·L, c·L] (rotations scaled by a length, normalised)."""
-    fig = _figure(11, 5)
+    fig = new_figure(11, 5)
     axes = fig.subplots(2, 3, sharey=True).ravel()
     labels = ["x", "y", "z", "ωx·L", "ωy·L", "ωz·L"]
     for j, ax in enumerate(axes[:len(frequencies_hz)]):
@@ -82,7 +82,7 @@ def plot_mode_shapes(frequencies_hz: NDArray, shapes: NDArray, length_scale: flo
         ax.axhline(0, color="0.5", lw=0.8)
         ax.set_title(f"mode {j + 1}: {frequencies_hz[j]:.2f} Hz")
         ax.grid(alpha=0.3)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def plot_frf(frf: FrequencyResponse, outputs: list[str], path: str | Path,
@@ -91,7 +91,7 @@ def plot_frf(frf: FrequencyResponse, outputs: list[str], path: str | Path,
     """|H| (log), phase and coherence of each output, with identified and predicted frequencies marked."""
     f = frf.freq_hz
     sel = (f > 0) if f_range is None else (f >= f_range[0]) & (f <= f_range[1])
-    fig = _figure(10, 8)
+    fig = new_figure(10, 8)
     mag, phase, coh = fig.subplots(3, 1, sharex=True)
     for k, name in enumerate(outputs):
         mag.semilogy(f[sel], np.abs(frf.frf[k, sel]), lw=0.9, label=name)
@@ -115,13 +115,13 @@ def plot_frf(frf: FrequencyResponse, outputs: list[str], path: str | Path,
     mag.legend(fontsize="small")
     for ax in (mag, phase, coh):
         ax.grid(alpha=0.3)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def plot_psd(freq_hz: NDArray, psd: NDArray, outputs: list[str], path: str | Path,
              estimate: ModalEstimate | None = None) -> Path:
     """Welch PSD of each output (log), identified peaks marked."""
-    fig = _figure(10, 4.5)
+    fig = new_figure(10, 4.5)
     ax = fig.subplots()
     for k, name in enumerate(outputs):
         ax.semilogy(freq_hz[1:], psd[k, 1:], lw=0.9, label=name)
@@ -132,4 +132,4 @@ def plot_psd(freq_hz: NDArray, psd: NDArray, outputs: list[str], path: str | Pat
     ax.set_ylabel("PSD (unit²/Hz)")
     ax.grid(alpha=0.3)
     ax.legend(fontsize="small")
-    return _save(fig, path)
+    return save_figure(fig, path)

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from ..io.plots import _figure, _save
+from ..io.plots import new_figure, save_figure
 from .calibration import CalibrationResult
 
 __all__ = ["plot_calibration"]
@@ -30,7 +30,7 @@ def plot_calibration(result: CalibrationResult, path: str | Path, truth: NDArray
         The bound is ``sigmas``·std.
     """
     panels = 3 if truth is not None else 2
-    fig = _figure(4.2 * panels, 3.6)
+    fig = new_figure(4.2 * panels, 3.6)
     for k, (data, label) in enumerate(((result.residuals_before, "nominal robot"),
                                        (result.residuals_after, "calibrated"))):
         ax = fig.add_subplot(1, panels, k + 1)
@@ -45,4 +45,4 @@ def plot_calibration(result: CalibrationResult, path: str | Path, truth: NDArray
         ax.set_xlabel("parameter (file order)")
         ax.set_ylabel(f"|error| / ({sigmas:g}σ)")
         ax.set_title(f"recovery: worst {ratio.max():.2f} of the bound", fontsize=9)
-    return _save(fig, path)
+    return save_figure(fig, path)

@@ -17,20 +17,20 @@ from numpy.typing import ArrayLike, NDArray
 from ..analysis.tracking import COMMAND_CHANNELS, TRUE_POSE_CHANNELS, pose_errors
 
 __all__ = ["plot_pose", "plot_pose_error", "plot_motor_positions", "plot_band_forces", "plot_following_errors",
-           "plot_recording"]
+           "plot_recording", "new_figure", "save_figure"]
 
 Data = Mapping[str, NDArray[np.float64]]
 DEFAULT_AXES = (0, 1, 2, 4, 5, 6)
 DPI = 110
 
 
-def _figure(width: float, height: float) -> Figure:
+def new_figure(width: float, height: float) -> Figure:
     fig = Figure(figsize=(width, height), layout="constrained")
     FigureCanvasAgg(fig)
     return fig
 
 
-def _save(fig: Figure, path: str | Path) -> Path:
+def save_figure(fig: Figure, path: str | Path) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=DPI)
@@ -48,7 +48,7 @@ def _band_lines(ax, time: NDArray[np.float64], series: list[NDArray[np.float64]]
 def plot_pose(data: Data, path: str | Path) -> Path:
     """Commanded (APOS) and true platform pose: x y z in mm, a b c in deg, one subplot each."""
     time = np.asarray(data["time"])
-    fig = _figure(11, 7.5)
+    fig = new_figure(11, 7.5)
     axes = fig.subplots(3, 2, sharex=True)
     for k, (cmd, true) in enumerate(zip(COMMAND_CHANNELS, TRUE_POSE_CHANNELS)):
         ax = axes[k % 3, k // 3]
@@ -62,14 +62,14 @@ def plot_pose(data: Data, path: str | Path) -> Path:
         ax.set_xlabel("time (s)")
     axes[0, 0].legend(fontsize="small")
     fig.suptitle("Platform pose: command vs true (twin displacement sensors)")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def plot_pose_error(data: Data, path: str | Path) -> Path:
     """True minus commanded pose: position components in µm, angles in millidegrees."""
     time = np.asarray(data["time"])
     position, angle = pose_errors(data)
-    fig = _figure(11, 5.5)
+    fig = new_figure(11, 5.5)
     top, bottom = fig.subplots(2, 1, sharex=True)
     for k in range(3):
         top.plot(time, position[:, k] * 1e3, lw=0.9, label="xyz"[k])
@@ -81,18 +81,18 @@ def plot_pose_error(data: Data, path: str | Path) -> Path:
         ax.grid(alpha=0.3)
         ax.legend(fontsize="small", ncols=3)
     fig.suptitle("Pose tracking error: true − command")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def plot_motor_positions(data: Data, path: str | Path, motor_axes: Sequence[int] = DEFAULT_AXES) -> Path:
     """Motor positions (FPOS of the six motor axes: band motor lengths from the encoders), mm."""
     time = np.asarray(data["time"])
-    fig = _figure(11, 4.5)
+    fig = new_figure(11, 4.5)
     ax = fig.subplots()
     _band_lines(ax, time, [np.asarray(data[f"FPOS({a})"]) for a in motor_axes], motor_axes)
     ax.set_ylabel("motor position FPOS (mm)")
     fig.suptitle("Motor positions (band motor lengths from the encoders)")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def plot_band_forces(data: Data, path: str | Path, force_limits: ArrayLike | None = None) -> Path:
@@ -104,7 +104,7 @@ def plot_band_forces(data: Data, path: str | Path, force_limits: ArrayLike | Non
         N, per band [f_min, f_max] (``robot.force_limits``); limits shared by all bands are drawn once.
     """
     time = np.asarray(data["time"])
-    fig = _figure(11, 4.5)
+    fig = new_figure(11, 4.5)
     ax = fig.subplots()
     for k in range(6):
         ax.plot(time, data[f"band_force({k + 1})"], lw=0.9, label=f"band {k + 1}")
@@ -127,18 +127,18 @@ def plot_band_forces(data: Data, path: str | Path, force_limits: ArrayLike | Non
     ax.grid(alpha=0.3)
     ax.legend(fontsize="small", ncols=4)
     fig.suptitle("Band forces")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def plot_following_errors(data: Data, path: str | Path, motor_axes: Sequence[int] = DEFAULT_AXES) -> Path:
     """Following errors (PE = RPOS − FPOS of the six motor axes), µm."""
     time = np.asarray(data["time"])
-    fig = _figure(11, 4.5)
+    fig = new_figure(11, 4.5)
     ax = fig.subplots()
     _band_lines(ax, time, [np.asarray(data[f"PE({a})"]) * 1e3 for a in motor_axes], motor_axes)
     ax.set_ylabel("following error PE (µm)")
     fig.suptitle("Following errors of the motor axes")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def plot_recording(data: Data, out_dir: str | Path, motor_axes: Sequence[int] = DEFAULT_AXES,
