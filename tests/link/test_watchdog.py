@@ -110,13 +110,13 @@ def test_a_waiting_command_does_not_hold_up_the_heartbeat(realtime_server, robot
     ctl = hexaband.connect(realtime_server.url, robot=robot)
     try:
         ctl.enable()
-        ctl.start_watchdog(TIMEOUT_MS / 1000.0)
+        ctl.start_watchdog(LINK_TIMEOUT_S, period=0.05)
         started = ctl.time
-        ctl.command("PTP/ev (0,1,2,4,5,6), 0, 0, -585, 0, 0, 0, 20")   # 15 mm at 20 mm/s: about 4 timeouts
-        assert ctl.time - started > 3 * TIMEOUT_MS / 1000.0
+        ctl.command("PTP/ev (0,1,2,4,5,6), 0, 0, -560, 0, 0, 0, 20")   # 40 mm at 20 mm/s: about 4 timeouts
         assert ctl.query(trip_variable("WDOG_BEAT")) == 0
+        assert ctl.time - started > 3 * LINK_TIMEOUT_S
         assert ctl.program_status(9)["running"] and np.all(ctl.enabled)
-        assert ctl.variable("APOS", 2) == -585.0
+        assert ctl.variable("APOS", 2) == -560.0
     finally:
         ctl.close()
 
