@@ -274,3 +274,15 @@ def refuse_without_motion(ctl, snapshot, pose, reason) -> UnreachablePoseError:
     assert any(r.startswith(reason + ":") for r in refused.value.reasons), refused.value.reasons
     before.assert_nothing_moves(ctl, 0.1)
     return refused.value
+
+
+def test_a_short_move_back_to_home_is_planned(enabled_ctl):
+    """5 mm out and back: ruckig 0.19 throws on the way back planned in absolute user units
+    (5.000000000000002 mm → 0); the twin plans relative to the start and gets there."""
+    ctl = enabled_ctl
+    home = ctl.robot.home_pose
+    ctl.move_to(home + np.array([0.005, 0, 0, 0, 0, 0]))
+    ctl.wait()
+    ctl.move_to(home)
+    ctl.wait()
+    assert ctl.read("X_APOS") == 0.0 and not ctl.faults

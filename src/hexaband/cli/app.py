@@ -7,11 +7,9 @@ import sys
 import typer
 
 from ..errors import HexabandError
-from . import acspl_cmd, compensation_cmd, demo_cmd, kinematics_cmd, robot_cmd, server_cmd, tour_cmd
-from . import run_cmd
-from . import calibrate_cmd
+from . import (acspl_cmd, analysis_cmd, calibrate_cmd, compensation_cmd, dashboard_cmd, demo_cmd, kinematics_cmd,
+               robot_cmd, run_cmd, server_cmd, tour_cmd)
 from .common import err_console
-from . import analysis_cmd
 
 app = typer.Typer(
     name="hexaband",
@@ -31,6 +29,7 @@ acspl_cmd.register(app)
 analysis_cmd.register(app)
 run_cmd.register(app)
 calibrate_cmd.register(app)
+dashboard_cmd.register(app)
 
 
 def main() -> None:

@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING, Callable, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from ruckig import InputParameter, Result, Ruckig, Synchronization, Trajectory
+from ruckig import InputParameter, Result, Ruckig, RuckigError, Synchronization, Trajectory
 
 from ..control.state import ControllerState, Fault
 from ..errors import HexabandError, InputError, UnreachablePoseError
@@ -539,25 +539,39 @@ class SimController:
 
     def _start_ptp(self, axes: list[int], goal: NDArray[np.float64], vel, acc, jerk) -> float:
         n = len(axes)
+        start = self.axr[axes, E.APOS].copy()
         inp = InputParameter(n)
-        inp.current_position = self.axr[axes, E.APOS].tolist()
+        # Planned relative to the start: ruckig 0.19 throws ("error in step 1") on some short moves
+        # far from 0 (5.000000000000002 mm → 0) that it solves as the same displacement from 0; a
+        # displacement stretched by 1e-12 (the same line) is the last resort.
+        inp.current_position = [0.0] * n
         inp.current_velocity = [0.0] * n
         inp.current_acceleration = [0.0] * n
-        inp.target_position = goal.tolist()
         inp.max_velocity, inp.max_acceleration, inp.max_jerk = vel.tolist(), acc.tolist(), jerk.tolist()
-        inp.synchronization = Synchronization.Phase
         trajectory = Trajectory(n)
-        result = Ruckig(n).calculate(inp, trajectory)
-        if result not in (Result.Working, Result.Finished):
-            inp.synchronization = Synchronization.Time
-            result = Ruckig(n).calculate(inp, trajectory)
-        if result not in (Result.Working, Result.Finished):
-            raise InputError(f"motion planning failed for target {goal.tolist()}: ruckig {result}")
+        result: object = None
+        for sync in (Synchronization.Phase, Synchronization.Time):
+            inp.synchronization = sync
+            for stretch in (1.0, 1.0 + 1e-12, 1.0 - 1e-12):
+                inp.target_position = ((goal - start) * stretch).tolist()
+                try:
+                    result = Ruckig(n).calculate(inp, trajectory)
+                except RuckigError as exc:
+                    result = exc
+                    continue
+                if result in (Result.Working, Result.Finished):
+                    break
+            if result in (Result.Working, Result.Finished):
+                break
+        else:
+            raise InputError(f"motion planning failed for target {goal.tolist()}: ruckig {str(result).strip()[:200]}")
         duration = trajectory.duration
         samples = max(int(np.ceil(duration / self.cycle_time)), 1) + 1
         times = np.minimum(np.arange(samples) * self.cycle_time, duration)
         profile = np.array([trajectory.at_time(float(t)) for t in times])   # (samples, 3, n)
-        self._load_tables(axes, profile[:, 0].T, profile[:, 1].T, profile[:, 2].T)
+        positions = start[:, None] + profile[:, 0].T
+        positions[:, -1] = goal
+        self._load_tables(axes, positions, profile[:, 1].T, profile[:, 2].T)
         return float(duration)
 
     def move_along(self, poses: ArrayLike) -> float:

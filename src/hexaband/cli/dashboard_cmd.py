@@ -1,0 +1,52 @@
+"""`hexaband dashboard`: the operator console in the browser (default: the twin, paced in real time)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from ..errors import HexabandError
+
+from .common import RobotOption, console, err_console, robot_from_option
+
+ControllerOption = Annotated[str, typer.Option("--controller", "-c",
+                                               help="Controller URL: 'sim' (the twin, real time) or "
+                                                    "'acs://host[:port]'.")]
+PortOption = Annotated[int, typer.Option("--port", help="TCP port of the console; 0 picks a free port.")]
+HostOption = Annotated[str, typer.Option("--host", help="Address to listen on. Anything but loopback is "
+                                                      "reachable from other machines and requires a token.")]
+TokenOption = Annotated[str | None, typer.Option("--token", envvar="HEXABAND_CONSOLE_TOKEN",
+                                                 help="Token required off loopback (≥ 16 characters); "
+                                                      "generated when not given.")]
+RateOption = Annotated[float, typer.Option("--rate", help="State frames per second to each page.")]
+RecordOption = Annotated[Path, typer.Option("--record-dir", help="Folder for scope recordings (HDF5).",
+                                            file_okay=False)]
+
+
+def register(app: typer.Typer) -> None:
+    app.command("dashboard")(dashboard)
+
+
+def dashboard(controller: ControllerOption = "sim", port: PortOption = 8765, host: HostOption = "127.0.0.1",
+              token: TokenOption = None, rate: RateOption = 30.0, record_dir: RecordOption = Path("out/console"),
+              robot_file: RobotOption = None) -> None:
+    """Serve the operator console: 3D view, status lamps, jog, move-to with a reachability preview,
+    E-stop, scope with HDF5 recording and the program runner. Open the printed URL; Ctrl-C stops it.
+    """
+    try:
+        from ..console import ConsoleServer
+        from ..console.security import is_loopback
+    except ImportError as exc:     # fastapi / uvicorn missing
+        raise HexabandError(f"the console needs fastapi and uvicorn ({exc}); install them with "
+                            "pip install 'fastapi>=0.110,<1' 'uvicorn[standard]>=0.29,<1'") from None
+
+    server = ConsoleServer(robot_from_option(robot_file), controller=controller, host=host, port=port,
+                           token=token, rate_hz=rate, record_dir=record_dir)
+    if not is_loopback(host):
+        err_console.print(f"[bold yellow]warning: the console listens on {host}, reachable from other machines; "
+                          "it requires the token in the URL below.[/]", highlight=False)
+    console.print(f"hexaband console for {controller} on {server.url} — Ctrl-C stops it.", highlight=False,
+                  soft_wrap=True)
+    server.serve_forever()
