@@ -1,4 +1,4 @@
-"""Suite-wide set-up: compile the numba kernels once, before any test measures time.
+"""Suite-wide fixtures: the packaged robot and its file as a dict; the numba kernels compiled once, first.
 
 On a fresh clone the kernels are compiled on first use (tens of seconds on a small machine) and
 cached; tests that run the twin against the wall clock (the link server, the watchdog) would
@@ -7,9 +7,30 @@ otherwise pay that inside their timeouts.
 
 from __future__ import annotations
 
+import copy
+import tomllib
+
 import pytest
 
 import hexaband
+from hexaband.robot import default_robot_path
+
+
+@pytest.fixture(scope="session")
+def robot() -> hexaband.Robot:
+    """The packaged default robot."""
+    return hexaband.load_robot()
+
+
+@pytest.fixture(scope="session")
+def _default_raw() -> dict:
+    return tomllib.loads(default_robot_path().read_text(encoding="utf-8"))
+
+
+@pytest.fixture
+def raw(_default_raw) -> dict:
+    """A fresh deep copy of the default robot file as a dict, free to edit."""
+    return copy.deepcopy(_default_raw)
 
 
 @pytest.fixture(scope="session", autouse=True)

@@ -1,33 +1,12 @@
-"""Shared fixtures for the robot-model tests: the default robot, its file as a dict, and a twist step."""
+"""Shared fixtures for the robot-model tests (the default robot and its file as a dict are suite-wide)."""
 
 from __future__ import annotations
-
-import copy
-import tomllib
 
 import numpy as np
 import pytest
 
-import hexaband
 from hexaband.robot import default_robot_path
 from hexaband.robot.rotation import angles_from_matrix, matrix_from_angles
-
-
-@pytest.fixture(scope="session")
-def robot() -> hexaband.Robot:
-    """The packaged default robot."""
-    return hexaband.load_robot()
-
-
-@pytest.fixture(scope="session")
-def _default_raw() -> dict:
-    return tomllib.loads(default_robot_path().read_text(encoding="utf-8"))
-
-
-@pytest.fixture
-def raw(_default_raw) -> dict:
-    """A fresh deep copy of the default robot file as a dict, free to edit."""
-    return copy.deepcopy(_default_raw)
 
 
 @pytest.fixture(scope="session")

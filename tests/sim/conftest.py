@@ -3,35 +3,17 @@
 from __future__ import annotations
 
 import copy
-import tomllib
 from dataclasses import dataclass
 
 import numpy as np
 import pytest
 
 import hexaband
-from hexaband.robot import default_robot_path, robot_from_dict
+from hexaband.robot import robot_from_dict
 from hexaband.sim import engine as E
 
 MOTOR_CHANNELS = ("FVEL", "RPOS", "FPOS", "PE", "MST", "FAULT")
 POSE_LETTERS = "xyzabc"
-
-
-@pytest.fixture(scope="session")
-def robot() -> hexaband.Robot:
-    """The packaged default robot."""
-    return hexaband.load_robot()
-
-
-@pytest.fixture(scope="session")
-def _default_raw() -> dict:
-    return tomllib.loads(default_robot_path().read_text(encoding="utf-8"))
-
-
-@pytest.fixture
-def raw(_default_raw) -> dict:
-    """A fresh deep copy of the default robot file as a dict, free to edit."""
-    return copy.deepcopy(_default_raw)
 
 
 @pytest.fixture(scope="session")
