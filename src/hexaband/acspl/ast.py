@@ -139,7 +139,7 @@ class CallLabel(Node):
 
 @dataclass(frozen=True)
 class Ret(Node):
-    pass
+    """RET: back from a CALL or the end of an ON routine."""
 
 
 @dataclass(frozen=True)
@@ -197,7 +197,7 @@ class DataCollection(Node):
 
 @dataclass(frozen=True)
 class StopDataCollection(Node):
-    pass
+    """STOPDC: end the running data collection."""
 
 
 Stmt = (Declare | Assign | While | Loop | If | Block | Till | Wait | Label | Goto | CallLabel | Ret | On | Start | Stop

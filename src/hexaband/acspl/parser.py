@@ -61,16 +61,19 @@ class _Parser:
                              code=codes.ARGUMENT_MISSING if self.tok.kind in ("NEWLINE", "EOF") else codes.SYNTAX)
         return self.next()
 
+    def skip_newlines(self) -> None:
+        """Step over empty lines (and the line ends of comments)."""
+        while self.at("NEWLINE"):
+            self.next()
+
     def end_of_statement(self) -> None:
         if not (self.at("NEWLINE") or self.at("EOF")):
             raise self.error(f"unexpected {self.tok.text!r} after the statement")
-        while self.accept("NEWLINE"):
-            pass
+        self.skip_newlines()
 
     # ----- program and statements -----------------------------------------------------------------
     def program(self) -> A.Program:
-        while self.accept("NEWLINE"):
-            pass
+        self.skip_newlines()
         body = self.statements(stop=set())
         if not self.at("EOF"):
             raise self.error(f"{self.tok.text} without a matching block", code=codes.UNBALANCED_BLOCK)
@@ -101,8 +104,7 @@ class _Parser:
         # label
         if self.tokens[self.pos + 1].kind == "OP" and self.tokens[self.pos + 1].text == ":":
             self.pos += 2
-            while self.accept("NEWLINE"):
-                pass
+            self.skip_newlines()
             return A.Label(tok.line, tok.column, tok.text)
         word = tok.text
         handler = getattr(self, f"stmt_{word.lower()}", None)

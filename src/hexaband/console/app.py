@@ -8,6 +8,7 @@ replies to its commands. Commands run in worker threads, so an E-stop does not w
 
 from __future__ import annotations
 
+import contextlib
 import asyncio
 import itertools
 import json
@@ -174,16 +175,16 @@ def create_app(console: Console, policy: AccessPolicy, rate_hz: float = DEFAULT_
         client.queue.put_nowait(model)
         sender = asyncio.create_task(client.send_loop())
         try:
-            while True:
-                text = await socket.receive_text()
-                try:
-                    message = json.loads(text)
-                except ValueError:
-                    message = {"cmd": None}
-                reply = await asyncio.to_thread(console.handle, message, client.ident)
-                client.queue.put_nowait(_json(reply))
-        except WebSocketDisconnect:
-            pass
+            # A disconnect ends this client only; the console and the controller go on.
+            with contextlib.suppress(WebSocketDisconnect):
+                while True:
+                    text = await socket.receive_text()
+                    try:
+                        message = json.loads(text)
+                    except ValueError:
+                        message = {"cmd": None}      # refused by console.handle with its reason
+                    reply = await asyncio.to_thread(console.handle, message, client.ident)
+                    client.queue.put_nowait(_json(reply))
         finally:
             clients.pop(client.ident, None)
             client.queue.put_nowait(None)

@@ -8,6 +8,7 @@ tests and benchmarks).
 
 from __future__ import annotations
 
+import contextlib
 import socket
 import threading
 import time
@@ -111,9 +112,8 @@ class ConsoleServer:
     def serve_forever(self) -> None:
         """Serve in the foreground until Ctrl-C."""
         try:
-            self._server.run(sockets=[self._socket])
-        except KeyboardInterrupt:
-            pass                      # uvicorn re-raises the Ctrl-C it handled: a normal end
+            with contextlib.suppress(KeyboardInterrupt):     # uvicorn re-raises the Ctrl-C it handled: a normal end
+                self._server.run(sockets=[self._socket])
         finally:
             self.close()
 
@@ -126,10 +126,8 @@ class ConsoleServer:
         if self._thread is not None:
             self._thread.join(timeout=5.0)
         self.console.close()
-        try:
+        with contextlib.suppress(OSError):                   # already closed by uvicorn
             self._socket.close()
-        except OSError:
-            pass
 
     def __enter__(self) -> "ConsoleServer":
         return self.start() if self._thread is None else self

@@ -86,13 +86,8 @@ def plot_pose_error(data: Data, path: str | Path) -> Path:
 
 def plot_motor_positions(data: Data, path: str | Path, motor_axes: Sequence[int] = DEFAULT_AXES) -> Path:
     """Motor positions (FPOS of the six motor axes: band motor lengths from the encoders), mm."""
-    time = np.asarray(data["time"])
-    fig = new_figure(11, 4.5)
-    ax = fig.subplots()
-    _band_lines(ax, time, [np.asarray(data[f"FPOS({a})"]) for a in motor_axes], motor_axes)
-    ax.set_ylabel("motor position FPOS (mm)")
-    fig.suptitle("Motor positions (band motor lengths from the encoders)")
-    return save_figure(fig, path)
+    return _motor_plot(data, path, motor_axes, "FPOS", 1.0, "motor position FPOS (mm)",
+                       "Motor positions (band motor lengths from the encoders)")
 
 
 def plot_band_forces(data: Data, path: str | Path, force_limits: ArrayLike | None = None) -> Path:
@@ -132,12 +127,19 @@ def plot_band_forces(data: Data, path: str | Path, force_limits: ArrayLike | Non
 
 def plot_following_errors(data: Data, path: str | Path, motor_axes: Sequence[int] = DEFAULT_AXES) -> Path:
     """Following errors (PE = RPOS − FPOS of the six motor axes), µm."""
+    return _motor_plot(data, path, motor_axes, "PE", 1e3, "following error PE (µm)",
+                       "Following errors of the motor axes")
+
+
+def _motor_plot(data: Data, path: str | Path, motor_axes: Sequence[int], variable: str, scale: float,
+                ylabel: str, title: str) -> Path:
+    """One axis variable of each motor axis (recorded in mm) against time, times ``scale``."""
     time = np.asarray(data["time"])
     fig = new_figure(11, 4.5)
     ax = fig.subplots()
-    _band_lines(ax, time, [np.asarray(data[f"PE({a})"]) * 1e3 for a in motor_axes], motor_axes)
-    ax.set_ylabel("following error PE (µm)")
-    fig.suptitle("Following errors of the motor axes")
+    _band_lines(ax, time, [np.asarray(data[f"{variable}({a})"]) * scale for a in motor_axes], motor_axes)
+    ax.set_ylabel(ylabel)
+    fig.suptitle(title)
     return save_figure(fig, path)
 
 

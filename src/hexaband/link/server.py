@@ -10,6 +10,7 @@ leaves the twin as the last complete command left it.
 
 from __future__ import annotations
 
+import contextlib
 import ipaddress
 import socket
 import sys
@@ -214,20 +215,17 @@ class TwinServer:
         if self._accepting is None:
             self.start()
         try:
-            while not self.twin.stopped:
-                time.sleep(0.2)
-        except KeyboardInterrupt:
-            pass
+            with contextlib.suppress(KeyboardInterrupt):     # Ctrl-C is the normal way to stop a server
+                while not self.twin.stopped:
+                    time.sleep(0.2)
         finally:
             self.close()
 
     def close(self) -> None:
         """Stop accepting, disconnect the clients, stop the twin."""
         self.twin.stop()
-        try:
+        with contextlib.suppress(OSError):                   # already closed
             self._listener.close()
-        except OSError:
-            pass
         with self._clients_lock:
             clients = list(self._clients)
         for sock in clients:
@@ -258,16 +256,16 @@ class TwinServer:
     def _serve(self, sock: socket.socket) -> None:
         session, splitter = Session(self.twin), LineSplitter()
         try:
-            while not self.twin.stopped:
-                data = sock.recv(65536)
-                if not data:
-                    break
-                for line in splitter.feed(data):
-                    reply = session.handle(line)
-                    if reply is not None:
-                        sock.sendall(reply)
-        except OSError:
-            pass                      # the client went away; the twin holds its last complete command
+            # OSError: the client went away; the twin holds its last complete command.
+            with contextlib.suppress(OSError):
+                while not self.twin.stopped:
+                    data = sock.recv(65536)
+                    if not data:
+                        break
+                    for line in splitter.feed(data):
+                        reply = session.handle(line)
+                        if reply is not None:
+                            sock.sendall(reply)
         finally:
             session.abandon()
             with self._clients_lock:
@@ -276,8 +274,7 @@ class TwinServer:
 
 
 def _shut(sock: socket.socket) -> None:
-    try:
+    """Shut a client socket down both ways and close it (it may already be disconnected)."""
+    with contextlib.suppress(OSError):
         sock.shutdown(socket.SHUT_RDWR)
-    except OSError:
-        pass
     sock.close()
