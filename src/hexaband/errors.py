@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-__all__ = ["HexabandError", "ConfigError", "UnreachablePoseError", "InputError"]
+__all__ = ["HexabandError", "ConfigError", "UnreachablePoseError", "InputError", "ControllerRefused"]
 
 
 class HexabandError(Exception):
@@ -39,3 +39,26 @@ class UnreachablePoseError(HexabandError):
     def __init__(self, message: str, reasons: list[str]):
         self.reasons = list(reasons)
         super().__init__(message + ("\n  " + "\n  ".join(self.reasons) if self.reasons else ""))
+
+
+class ControllerRefused(HexabandError):
+    """A controller (the twin or one over the link) refused a request, with its error code.
+
+    Parameters
+    ----------
+    code : int
+        The controller's error code, as a ``?NNNN`` reply carries it (texts in
+        :mod:`hexaband.control.codes`).
+    reason : str
+        Why, naming the item, the value and what is allowed.
+    """
+
+    def __init__(self, code: int, reason: str):
+        self.code = int(code)
+        self.reason = reason
+        super().__init__(f"?{self.code}: {reason}")
+
+    @property
+    def detail(self) -> str:
+        """The reason without the code (the name older callers used)."""
+        return self.reason

@@ -23,6 +23,7 @@ from hexaband.errors import ConfigError, InputError
 from hexaband.robot import default_robot_path, robot_from_dict, sample_poses
 from hexaband.sim import engine as E
 from hexaband.sim.bits import POSE_AXES
+from hexaband.units import user_from_pose
 
 LEVELS = ("full", "winding", "ideal")
 TOLERANCE_MM = 1e-9
@@ -62,7 +63,7 @@ def _running(robot: hexaband.Robot, level: str, enable_first: bool = False):
 
 
 def _set_pose(ctl, pose: np.ndarray) -> None:
-    for axis, value in zip(POSE_AXES, ctl.user_from_pose(pose)):
+    for axis, value in zip(POSE_AXES, user_from_pose(pose)):
         ctl.set_position("APOS", axis, float(value))
 
 

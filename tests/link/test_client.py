@@ -9,6 +9,8 @@ import time
 import numpy as np
 import pytest
 
+from hexaband.errors import ControllerRefused
+
 import hexaband
 from hexaband.errors import InputError, UnreachablePoseError
 from hexaband.link import LinkController, LinkError, TwinServer
@@ -241,9 +243,10 @@ def test_record_over_dc(link, tmp_path):
 
 
 def test_record_refuses_what_the_link_cannot_measure(link):
-    with pytest.raises(InputError, match="not measured over the link"):
+    with pytest.raises(ControllerRefused, match="not measured by the acs back end") as refused:
         link.record(["time", "band_force(1)"])
-    with pytest.raises(InputError, match="at most 9"):
+    assert refused.value.code == 3105
+    with pytest.raises(ControllerRefused, match="at most 9"):
         link.record([f"FPOS({a % 8})" for a in range(10)])
     with pytest.raises(InputError, match="not understood"):
         link.record(["KILL ALL"])

@@ -31,20 +31,3 @@ def enabled(robot: Robot):
     ctl = hexaband.connect("sim", robot=robot)
     ctl.enable()
     return ctl
-
-
-class LinkLike:
-    """A controller without streaming: move_to and state only (as a minimal SPiiPlus host link)."""
-
-    def __init__(self, ctl):
-        self._ctl = ctl
-        self.moved = []
-
-    def __getattr__(self, name):
-        if name in ("move_along", "move_axes_along"):
-            raise AttributeError(name)
-        return getattr(self._ctl, name)
-
-    def move_to(self, pose, limits=None):
-        self.moved.append((np.asarray(pose), dict(limits or {})))
-        return self._ctl.move_to(pose, limits)

@@ -7,7 +7,7 @@ import pytest
 
 from hexaband.motion import (ExecutionError, InfeasibleMotionError, PoseLimits, circle, execute, plan_curve,
                              plan_path, plan_ptp)
-from .conftest import LinkLike, enabled
+from .conftest import enabled
 
 OFFSET = np.array([0.03, 0.01, 0.02, 0.1, 0.05, 0.0])
 SAME_POSE_M = 1e-7       # m: controller- and host-side end poses agree to 0.1 µm ...
@@ -96,20 +96,6 @@ def test_a_plan_from_elsewhere_is_refused(robot):
     plan = plan_ptp(robot, ctl.state().pose_command + [0.001, 0, 0, 0, 0, 0], ctl.state().pose_command + OFFSET)
     with pytest.raises(ExecutionError, match="pose command"):
         execute(ctl, plan)
-
-
-def test_over_the_link_only_controller_side_ptp_runs(robot):
-    link = LinkLike(enabled(robot))
-    start = link.state().pose_command
-    plan = plan_ptp(robot, start, start + OFFSET)
-    done = execute(link, plan, "controller")
-    assert len(link.moved) == 1 and np.allclose(link.moved[0][0], plan.end)
-    assert link.moved[0][1]["translation_velocity"] == pytest.approx(100.0)      # mm/s: the plan's limits
-    assert np.isnan(done.max_tracking_error_m)
-    for mode, p in (("host", plan), ("controller", plan_path(robot, [plan.end, start]))):
-        with pytest.raises(ExecutionError, match="point-to-point"):
-            execute(link, p, mode)
-    assert len(link.moved) == 1
 
 
 def test_a_path_runs_over_a_real_link(robot):

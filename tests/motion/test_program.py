@@ -14,7 +14,7 @@ from hexaband import ConfigError
 from hexaband.cli import app
 from hexaband.motion.program import ProgramRefusedError, check_program, load_program, parse_program, run_program
 
-from .conftest import LinkLike, enabled
+from .conftest import enabled
 
 EXAMPLE = Path(str(resources.files("hexaband") / "programs" / "example.toml"))
 
@@ -92,16 +92,24 @@ def test_refuse_mode_names_the_limit_and_time(robot):
     assert all(0 < s.plans[0].scale < 1 for s in checked.steps)
 
 
-def test_the_dry_run_refuses_what_the_controller_cannot_run(robot):
-    link = LinkLike(enabled(robot))
-    prog = program(MOVE, {"type": "circle", "radius_mm": 10})
-    with pytest.raises(ProgramRefusedError, match="point-to-point") as info:
-        check_program(robot, prog, controller=link)
-    assert [label for label, _ in info.value.failures] == ["steps[1] (circle)"]
-    check_program(robot, program(MOVE), controller=link)
-    with pytest.raises(ProgramRefusedError, match="host"):
-        check_program(robot, program(MOVE, mode="host"), controller=link)
-    check_program(robot, program(MOVE, mode="host"), controller=enabled(robot))     # the twin streams
+def test_the_dry_run_refuses_what_the_controller_cannot_measure(robot):
+    """A program recording the true pose passes on the twin and is refused, before anything moves,
+    over the link (which does not measure it)."""
+    from hexaband import connect
+    from hexaband.link import TwinServer
+
+    prog = program({"type": "record", "action": "start", "channels": ["time", "pose(x)"]}, MOVE,
+                   {"type": "record", "action": "stop"})
+    check_program(robot, prog, controller=enabled(robot))
+    with TwinServer(robot, port=0, realtime=False) as server:
+        link = connect(server.url, robot=robot)
+        try:
+            with pytest.raises(ProgramRefusedError, match="not measured by the acs back end") as info:
+                check_program(robot, prog, controller=link)
+            assert [label for label, _ in info.value.failures] == ["steps[0] (record)"]
+            check_program(robot, program(MOVE, {"type": "circle", "radius_mm": 10}), controller=link)
+        finally:
+            link.close()
 
 
 def test_wait_for_a_variable_or_time_out(robot):

@@ -14,6 +14,7 @@ import hexaband
 from hexaband.sim import ControllerError
 from hexaband.sim import bits as B
 from hexaband.sim import engine as E
+from hexaband.units import user_from_pose
 
 X_STEP = 0.040          # m: every case runs home → home + 40 mm in x (0.55 s, 100 mm/s cruise)
 INJECT_AT = 0.25        # s into the move: at cruise speed
@@ -108,7 +109,7 @@ def faulted(request, robot, robot_variant, record_run):
         original = ctl.variable(name, axis)
         ctl.set_variable(name, axis, value(rb))
         restore = lambda: ctl.set_variable(name, axis, original)
-    start = ctl.user_from_pose(ctl.state().pose_command)
+    start = user_from_pose(ctl.state().pose_command)
     target = target_of(rb)
 
     def move(c):
@@ -123,7 +124,7 @@ def faulted(request, robot, robot_variant, record_run):
     enabled = (run.motors("MST").astype(np.int64) & B.MST_ENABLE) != 0
     off = ~np.any(enabled, axis=0)
     assert fault.any() and off.any(), f"{case}: no fault was raised or the motors stayed enabled"
-    outcome = Outcome(case, ctl, run, start, ctl.user_from_pose(target), int(np.argmax(fault)), int(np.argmax(off)),
+    outcome = Outcome(case, ctl, run, start, user_from_pose(target), int(np.argmax(fault)), int(np.argmax(off)),
                       list(ctl.faults), restore)
     yield outcome
     ctl.close()

@@ -10,6 +10,7 @@ from hexaband.errors import UnreachablePoseError
 from hexaband.robot.reachability import static_band_forces
 from hexaband.robot.rotation import rate_map
 from hexaband.sim import bits as B
+from hexaband.units import user_from_pose
 
 X_STEP = 0.040              # m, the move along x
 SETTLE_S = 0.5              # s of rest after a move before the settled pose is judged
@@ -138,8 +139,8 @@ def test_multi_axis_move_is_synchronised(homed_ctl, robot, record_run):
     """
     ctl = homed_ctl
     target = offset(robot, dx=0.03, dz=0.02, c=8.0)
-    start = ctl.user_from_pose(ctl.state().pose_command)
-    goal = ctl.user_from_pose(target)
+    start = user_from_pose(ctl.state().pose_command)
+    goal = user_from_pose(target)
     durations = []
     run = record_run(ctl, lambda c: durations.append(c.move_to(target)), 0.8)
     command = run.pose_command()
@@ -194,10 +195,10 @@ def test_halt_stops_on_the_line_and_keeps_motors_enabled(homed_ctl, robot, recor
     y and z and 52.5 µrad in angle of its start.
     """
     ctl = homed_ctl
-    start = ctl.user_from_pose(ctl.state().pose_command)
+    start = user_from_pose(ctl.state().pose_command)
     start_true = ctl.state().pose_true
     target = offset(robot, dx=X_STEP)
-    goal = ctl.user_from_pose(target)
+    goal = user_from_pose(target)
 
     def halt_midway(c):
         c.move_to(target)

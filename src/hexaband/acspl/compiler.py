@@ -17,7 +17,7 @@ from typing import Any, Callable, Iterator
 
 import numpy as np
 
-from ..sim import bits as B
+from ..control import codes as B
 from ..sim import engine as E
 from . import ast as A
 from . import errors as codes
@@ -26,9 +26,7 @@ from .errors import CompileError, RuntimeFault
 __all__ = ["Instr", "CompiledProgram", "compile_program", "Symbols", "compile_expression", "BITS"]
 
 # Bit numbers by variable for `.#NAME` access.
-_FAULT_BITS = {name: (bit.bit_length() - 1) for bit, name in B.FAULT_NAMES.items()}
-_MST_BITS = {"ENABLED": 0, "ENABLE": 0, "INPOS": 4, "MOVE": 5, "ACC": 6}
-BITS = {"MST": _MST_BITS, "AST": _MST_BITS, "FAULT": _FAULT_BITS, "FMASK": _FAULT_BITS, "MFLAGS": {"DEFCON": 17}}
+BITS = B.BITS
 _REAL_COLUMNS = {name: getattr(E, name) for name in
                  ("APOS", "RPOS", "FPOS", "FVEL", "PE", "VEL", "ACC", "DEC", "JERK", "KDEC", "SLLIMIT", "SRLIMIT",
                   "CERRV", "TARGRAD", "RVEL", "RACC")}

@@ -2,36 +2,14 @@
 
 from __future__ import annotations
 
+# Error codes: the one table of controller facts.
+from ..control.codes import (ARGUMENT_MISSING, BAD_ARGUMENT, COMMAND_REFUSED, DIVISION_BY_ZERO,  # noqa: F401
+                             DUPLICATE_NAME, ERROR_TEXT as CODES, INDEX_OUT_OF_RANGE, MATH_DOMAIN, MOTION_IN_PROGRESS,
+                             MOTOR_DISABLED, READ_ONLY, RETURN_WITHOUT_CALL, SYNTAX, UNBALANCED_BLOCK,
+                             UNDEFINED_VARIABLE, UNKNOWN_LABEL)
 from ..errors import HexabandError
 
 __all__ = ["AcsplError", "CompileError", "RuntimeFault", "CODES"]
-
-# Error codes. 1064, 2033, 3065 and 3254 are public; the others are hexaband's own numbering.
-SYNTAX = 1001
-UNDEFINED_VARIABLE = 1064
-ARGUMENT_MISSING = 2033
-BAD_ARGUMENT = 2034
-UNKNOWN_LABEL = 1020
-UNBALANCED_BLOCK = 1021
-DUPLICATE_NAME = 1022
-READ_ONLY = 1023
-INDEX_OUT_OF_RANGE = 3041
-DIVISION_BY_ZERO = 3042
-MATH_DOMAIN = 3043
-RETURN_WITHOUT_CALL = 3044
-MOTION_IN_PROGRESS = 3065
-MOTOR_DISABLED = 3254
-COMMAND_REFUSED = 3100
-
-CODES = {
-    SYNTAX: "syntax error", UNDEFINED_VARIABLE: "undefined variable", ARGUMENT_MISSING: "argument missing",
-    BAD_ARGUMENT: "bad argument", UNKNOWN_LABEL: "unknown label", UNBALANCED_BLOCK: "unbalanced block",
-    DUPLICATE_NAME: "name already declared", READ_ONLY: "variable is read-only",
-    INDEX_OUT_OF_RANGE: "index out of range", DIVISION_BY_ZERO: "division by zero",
-    MATH_DOMAIN: "argument outside the function's domain", RETURN_WITHOUT_CALL: "RET without CALL",
-    MOTION_IN_PROGRESS: "motion in progress", MOTOR_DISABLED: "motor must be enabled",
-    COMMAND_REFUSED: "command refused",
-}
 
 
 class AcsplError(HexabandError):

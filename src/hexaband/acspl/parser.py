@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+from ..control.codes import AXIS_LETTERS, AXIS_VARIABLES
 from . import ast as A
 from . import errors as codes
 from .errors import CompileError
@@ -11,9 +12,6 @@ from .lexer import Token, tokenize
 
 __all__ = ["parse", "AXIS_VARIABLES", "SYSTEM_VARIABLES", "AXIS_LETTERS", "FUNCTIONS"]
 
-AXIS_LETTERS = "XYZTABCD"
-AXIS_VARIABLES = {"APOS", "RPOS", "FPOS", "FVEL", "PE", "VEL", "ACC", "DEC", "JERK", "KDEC", "MST", "AST", "FAULT",
-                  "FMASK", "MFLAGS", "MERR", "SLLIMIT", "SRLIMIT", "CERRV", "TARGRAD", "EFAC", "RVEL", "RACC"}
 SYSTEM_VARIABLES = {"TIME"}
 FUNCTIONS = {"SIN": 1, "COS": 1, "TAN": 1, "ASIN": 1, "ACOS": 1, "ATAN": 1, "ATAN2": 2, "SQRT": 1, "ABS": 1,
              "POW": 2, "EXP": 1, "LOG": 1, "LOG10": 1, "FLOOR": 1, "CEIL": 1, "MIN": 2, "MAX": 2, "SIGN": 1,

@@ -16,12 +16,12 @@ from typing import Callable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..control import connect
+from ..backends import connect
 from ..errors import InputError
 from ..motion import apply_shaper, shaper
 from ..robot.model import Robot
 from ..robot.rotation import matrix_from_angles
-from ..sim.bits import POSE_AXES
+from ..control.codes import POSE_AXES
 from .accel_profile import scurve, scurve_samples
 from .accel_range import AXES, AccelProblem, AccelRangeResult, AccelSettings, AxisRange, problem_result
 

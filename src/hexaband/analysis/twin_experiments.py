@@ -29,6 +29,7 @@ from numpy.typing import NDArray
 from scipy import signal
 
 from ..errors import HexabandError, InputError
+from ..units import pose_from_user
 from .closed_loop import DampedModes, damped_modes, linear_model
 from .modal import FrequencyResponse, ModalEstimate, frf_h1, lscf, peak_pick
 
@@ -88,7 +89,7 @@ def run_twin_modal(robot=None, passes: int = 40, amplitude: float = 1e-6, band_h
     """
     from .. import connect
     from ..robot import load_robot
-    from ..sim.bits import POSE_AXES
+    from ..control.codes import POSE_AXES
 
     if passes < 2 or amplitude <= 0 or drift_speed <= 0 or span <= 0 or not 0 <= motor <= 5:
         raise InputError(f"twin modal: passes {passes} ≥ 2, amplitude {amplitude} m > 0, drift_speed "
@@ -109,7 +110,7 @@ def run_twin_modal(robot=None, passes: int = 40, amplitude: float = 1e-6, band_h
     state: dict = {"w": None, "k": 0}
 
     def formula(apos: NDArray[np.float64]) -> float:
-        pose = ctl.pose_from_user(apos[axes])
+        pose = pose_from_user(apos[axes])
         value = tx.motor_lengths(pose)[motor] * 1e3
         w = state["w"]
         if w is not None and state["k"] < len(w):

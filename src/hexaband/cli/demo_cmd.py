@@ -10,7 +10,7 @@ import typer
 from rich.table import Table
 
 from ..analysis import summarise_recording
-from ..control import connect
+from ..backends import connect
 from .common import JsonOption, RobotOption, console, print_json, robot_from_option
 from .demo_session import SessionResult, run_session
 

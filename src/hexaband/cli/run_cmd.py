@@ -10,7 +10,7 @@ import typer
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from ..control import connect
+from ..backends import connect
 from ..motion.program import (CheckedProgram, ProgramRefusedError, ProgramResult, check_program, load_program,
                               run_program)
 from .common import JsonOption, RobotOption, console, err_console, print_json, robot_from_option

@@ -2,8 +2,8 @@
 
 Everything here runs in worker threads and holds the host's lock while it touches the controller.
 
-E-stop is what an operator expects of the red button: a latched emergency stop. On the twin it
-raises the emergency-stop input (``inject_fault("estop")``): every axis latches its ES fault, the
+E-stop is what an operator expects of the red button: a latched emergency stop. Where the back end
+can raise its emergency-stop input (``capabilities.fault_injection``, the twin) it raises it (``inject_fault("estop")``): every axis latches its ES fault, the
 robot stops as one (all profiles decelerate together along the path) and the motors are disabled
 with their brakes on; nothing moves again until *clear faults* and *enable*. A controller on a link
 cannot have its E-stop input raised by software, so there the console sends ``KILL`` for all axes
@@ -22,10 +22,9 @@ from typing import Any
 import numpy as np
 
 from ..errors import HexabandError, UnreachablePoseError
-from ..link.server import TwinHost
 from ..robot import Robot
 from ..robot.reachability import require_reachable, require_reachable_line
-from ..sim import bits as B
+from ..control import codes as B
 from .commands import CommandRefusedError, Jog, ProgramText, Scope as ScopeCommand, Simple, Target, parse_command
 from .frames import frame_message, mm_deg, si_pose
 from .host import ControllerHost
@@ -57,7 +56,6 @@ class Console:
         self.host = host
         self.robot = robot
         self.url = url
-        self.twin = isinstance(host, TwinHost)
         self.scope = Scope(record_dir)
         self.runner = ProgramRunner(host, robot)
         self.estop_latched = False     # console-side latch (a controller on a link)
@@ -163,7 +161,7 @@ class Console:
         self._homing = False
         with self.host.locked():
             self.estop_at = time.perf_counter()
-            if self.twin:
+            if "estop" in self.ctl.capabilities.fault_injection:
                 self.ctl.inject_fault("estop")
             else:
                 self.ctl.kill()

@@ -14,7 +14,7 @@ from numpy.typing import NDArray
 
 from ..control.state import ControllerState
 from ..robot import Robot
-from ..sim import bits as B
+from ..control import codes as B
 
 __all__ = ["POSE_LABELS", "FAULT_BITS", "model_message", "frame_message", "mm_deg", "si_pose"]
 

@@ -71,7 +71,7 @@ def open_host(url: str, robot: Robot, realtime: bool = True) -> ControllerHost:
     realtime : bool
         For the twin: pace it to the wall clock (True, what an operator expects).
     """
-    from ..control import connect
+    from ..backends import connect
     from ..link.server import TwinHost
 
     if url == "sim":

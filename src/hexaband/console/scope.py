@@ -20,7 +20,7 @@ import numpy as np
 
 from ..control.state import ControllerState
 from ..errors import HexabandError
-from ..sim.bits import AXIS_LETTERS
+from ..control.codes import AXIS_LETTERS
 from .commands import CommandRefusedError
 
 __all__ = ["Scope", "DEFAULT_CHANNELS"]

@@ -1,6 +1,8 @@
-"""The Controller API that every back end (the in-process twin, later the link) implements."""
+"""The Controller API that every back end (the in-process twin, a controller over the link) implements:
+the contract, the state it reports, the one table of controller facts and recordings."""
 
+from .api import Capabilities, Controller
+from .recording import Recording
 from .state import ControllerState, Fault
-from .url import connect
 
-__all__ = ["ControllerState", "Fault", "connect"]
+__all__ = ["Controller", "Capabilities", "ControllerState", "Fault", "Recording"]

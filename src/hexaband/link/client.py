@@ -18,16 +18,18 @@ from typing import Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..control import codes as B
+from ..control.api import Capabilities
+from ..control.channels import AXIS_CHANNELS, parse_channel
+from ..control.recording import Recording
 from ..control.state import ControllerState, Fault
-from ..errors import InputError, UnreachablePoseError
+from ..errors import ControllerRefused, InputError, UnreachablePoseError
 from ..robot import Robot
 from ..robot.arrays import as_batch
 from ..robot.reachability import require_reachable, require_reachable_line
-from ..sim import bits as B
-from ..sim.controller import SimController
-from ..sim.recording import Recording, resolve_channels
+from ..units import counts_from_lengths, pose_from_user, user_from_pose
 from .connection import Connection
-from .protocol import DEFAULT_PORT, LinkError, format_number
+from .protocol import DEFAULT_PORT, LinkError, LinkRefused, format_number
 from .watchdog import WATCHDOG_BUFFER, Heartbeat, trip_variable, watchdog_program
 
 __all__ = ["LinkController", "parse_url"]
@@ -39,7 +41,10 @@ LIMIT_KEYS = {"translation_velocity": "VEL", "translation_acceleration": "ACC", 
 DC_MAX_VARIABLES = 10          # the controller's limit per DC
 DC_ARRAY = "HB_DC"             # prefix of the GLOBAL REAL arrays record() collects into
 STATUS_CYCLES = 3              # controller cycles after a motion command before MST shows it
-MEASURED_CHANNELS = ("APOS", "RPOS", "FPOS", "FVEL", "PE", "MST", "FAULT")
+DEFAULT_CAPACITY = 10_000     # samples of a recording when record() is given no capacity
+CAPABILITIES = Capabilities(backend="acs", channels=("time", *AXIS_CHANNELS), max_channels=DC_MAX_VARIABLES - 1,
+                            fault_injection=(), band_forces=False, true_pose=False, planned_duration=False,
+                            simulated_time=False)
 
 
 def parse_url(url: str) -> tuple[str, int]:
@@ -86,7 +91,16 @@ class LinkController:
         self.cycle_time = float(robot.config.controller.cycle_time)
         self._motion_sent = -math.inf
 
+    @property
+    def capabilities(self) -> Capabilities:
+        """Over the link: axis variables only (no band forces, no true pose, no fault injection)."""
+        return CAPABILITIES
+
     # ----- the wire -----------------------------------------------------------------------------
+    def terminal(self, line: str) -> str:
+        """Send one ACSPL+ line as a terminal would and return the reply text (``?NNNN`` on error)."""
+        return self.link.exchange([line])
+
     def command(self, line: str) -> str:
         """Send one ACSPL+ line and return the reply text; LinkError for an error reply."""
         return self.link.request(line)
@@ -215,9 +229,9 @@ class LinkController:
             raise InputError(f"pose: shape {target.shape}; give one pose of 6 values")
         require_reachable(self.robot, target, "move_to")
         overrides = self._limit_overrides(limits)
-        start = SimController.pose_from_user(self._pose_command_user())
+        start = pose_from_user(self._pose_command_user())
         require_reachable_line(self.robot, start, target, "move_to")
-        user = SimController.user_from_pose(target)
+        user = user_from_pose(target)
         line = f"PTP {self._axes(self.pose_axes)}, " + ", ".join(format_number(v) for v in user)
         self._with_settings(overrides, lambda: self._motion(line))
         return math.nan
@@ -270,7 +284,7 @@ class LinkController:
                 if a in B.POSE_AXES:
                     k = B.POSE_AXES.index(a)
                     user[k] = user[k] + v if relative else v
-            target = SimController.pose_from_user(user)
+            target = pose_from_user(user)
             require_reachable(self.robot, target, "move_axes")
         switches = ("r" if relative else "") + ("v" if velocity is not None else "")
         args = [format_number(v) for v in values] + ([format_number(velocity)] if velocity is not None else [])
@@ -303,7 +317,7 @@ class LinkController:
         if not np.all(verdict.ok):
             k = int(np.flatnonzero(~verdict.ok)[0])
             raise UnreachablePoseError(f"move_along refused: sample {k} is not reachable", verdict.reasons(k))
-        user = np.array([SimController.user_from_pose(p) for p in path])
+        user = np.array([user_from_pose(p) for p in path])
         return self.move_axes_along(self.pose_axes, user)
 
     def set_defcon(self, axis: int, value: float) -> None:
@@ -347,7 +361,7 @@ class LinkController:
             if bits:
                 code = int(self.query(f"MERR({a})"))
                 band = motor_of[a] + 1 if a in motor_of else None
-                out.append(Fault(a, band, B.fault_names(bits), code, B.MERR_TEXT.get(code, "")))
+                out.append(Fault(a, band, B.fault_names(bits), code, B.merr_text(code)))
         return out
 
     def clear_faults(self) -> None:
@@ -355,8 +369,9 @@ class LinkController:
         self.command("FCLEAR ALL")
 
     def inject_fault(self, kind: str, band: int | None = None) -> None:
-        """Not available over the link: faults come from the hardware."""
-        raise LinkError(f"inject_fault({kind!r}) is a twin feature; a controller on a link cannot inject faults")
+        """Not available over the link: faults come from the hardware (ControllerRefused 3105)."""
+        raise ControllerRefused(B.NOT_AVAILABLE, f"inject_fault({kind!r}) is a twin feature; a controller on a "
+                                "link cannot inject faults (capabilities.fault_injection is empty)")
 
     # ----- controller variables -----------------------------------------------------------------
     @staticmethod
@@ -397,7 +412,9 @@ class LinkController:
         reply = self.link.exchange([f"#{self._buffer(buffer)}W", *lines, "#"])
         if reply.startswith("?"):
             code = int(reply[1:]) if reply[1:].isdigit() else None
-            raise LinkError(self.link.request(f"??{code}") if code is not None else reply, code, f"#{buffer}W")
+            if code is None:
+                raise LinkError(reply, None, f"#{buffer}W")
+            raise LinkRefused(code, self.link.request(f"??{code}"), f"#{buffer}W")
 
     def program_listing(self, buffer: int) -> str:
         """The program text held in a buffer (``#nL``)."""
@@ -495,10 +512,9 @@ class LinkController:
         """
         axes = self.robot.axes
         now = self.time
-        command = SimController.pose_from_user(self._pose_command_user())
+        command = pose_from_user(self._pose_command_user())
         fpos = self._values("FPOS", axes) * 1e-3
-        counts = np.rint(self.robot.direction * (fpos - self.robot.zero_offset)
-                         / self._tx.metres_per_count).astype(np.int64)
+        counts = counts_from_lengths(fpos, self.robot.zero_offset, self.robot.direction, self._tx.metres_per_count)
         result = self._tx.pose_from_counts(counts, guess=self._last_feedback)
         if result.converged:
             self._last_feedback = result.pose
@@ -520,7 +536,7 @@ class LinkController:
         )
 
     def record(self, channels: Sequence[str], period: float | None = None, path: str | None = None,
-               capacity: int = 10_000) -> Recording:
+               capacity: int | None = None, flush_every: int = 1000) -> Recording:
         """Collect channels with the controller's DC into a GLOBAL REAL array; read back at ``stop()``.
 
         Parameters
@@ -533,22 +549,24 @@ class LinkController:
             s between samples; default 1 ms.
         path : str, optional
             HDF5 file written when the recording stops.
-        capacity : int
-            Samples the controller's array holds; collection ends when it is full.
+        capacity : int, optional
+            Samples the controller's array holds (default 10 000); collection ends when it is full.
+        flush_every : int
+            Samples between writes of the HDF5 file (it is written when the recording stops).
         """
         if self._recording is not None and self._recording.active:
-            raise LinkError("data collection already running; stop it first")
+            raise ControllerRefused(B.MOTION_IN_PROGRESS, "data collection already running; stop it first")
         names = list(channels)
-        resolve_channels(names)                      # InputError names a channel the twin does not know
+        if not names:
+            raise InputError("record: give at least one channel")
+        for name in names:
+            parse_channel(name)                      # InputError names a name that is no channel at all
+        problem = CAPABILITIES.recording_problem(names)
+        if problem is not None:
+            raise ControllerRefused(B.NOT_AVAILABLE, problem)
         measured = [name.strip() for name in names if name.strip() != "time"]
-        for name in measured:
-            if not re.match(rf"^(?:[XYZTABCD]_)?(?:{'|'.join(MEASURED_CHANNELS)})\b", name, re.IGNORECASE):
-                raise InputError(f"channel {name!r} is not measured over the link; record time or "
-                                 f"{', '.join(f'{v}(i)' for v in MEASURED_CHANNELS)}")
-        if len(measured) + 1 > DC_MAX_VARIABLES:
-            raise InputError(f"record: {len(measured)} channels; the controller's DC takes at most "
-                             f"{DC_MAX_VARIABLES - 1} besides time")
-        if not float(capacity).is_integer() or not 1 <= capacity <= 1_000_000:
+        capacity = DEFAULT_CAPACITY if capacity is None else capacity
+        if isinstance(capacity, bool) or not float(capacity).is_integer() or not 1 <= capacity <= 1_000_000:
             raise InputError(f"record: capacity {capacity}; give 1..1000000 samples")
         period_ms = 1.0 if period is None else period * 1000.0
         if not (np.isfinite(period_ms) and period_ms >= 1.0 - 1e-9):
@@ -558,7 +576,7 @@ class LinkController:
         started = self.query("TIME")
         self.command(f"DC {array}, {int(capacity)}, {format_number(period_ms)}, TIME, " + ", ".join(measured))
         recording = Recording(names, period_ms / 1000.0, path,
-                              lambda rec: self._collect(rec, array, started, names))
+                              lambda rec: self._collect(rec, array, started, names), flush_every)
         self._recording = recording
         return recording
 

@@ -12,7 +12,7 @@ import socket
 import threading
 import time
 
-from .protocol import CR, MAX_LINE, PROMPT, LinkError
+from .protocol import CR, MAX_LINE, PROMPT, LinkError, LinkRefused
 
 __all__ = ["Connection"]
 
@@ -66,7 +66,7 @@ class Connection:
                 text = self.exchange([f"??{code}"], timeout)
             except LinkError:
                 text = "(no text: the explanation could not be read)"
-            raise LinkError(text, code, line)
+            raise LinkRefused(code, text, line)
 
     def exchange(self, lines: list[str], timeout: float | None = None) -> str:
         """Send lines that together get one reply (a command, or a ``#nW`` … ``#`` write); return it raw."""

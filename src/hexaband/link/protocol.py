@@ -35,21 +35,18 @@ Try it with a terminal: ``hexaband sim-server --port 7010`` and ``nc -C 127.0.0.
 
 from __future__ import annotations
 
-import re
 
-from ..acspl.errors import CODES
-from ..errors import HexabandError
+from ..control.codes import LINE_TOO_LONG, NOT_TEXT, code_text, one_line, strip_code
+from ..errors import ControllerRefused, HexabandError
 
-__all__ = ["LinkError", "DEFAULT_PORT", "MAX_LINE", "PROMPT", "CR", "LINE_TOO_LONG", "NOT_TEXT", "LINK_CODES",
+__all__ = ["LinkError", "LinkRefused", "DEFAULT_PORT", "MAX_LINE", "PROMPT", "CR", "LINE_TOO_LONG", "NOT_TEXT", "LINK_CODES",
            "code_text", "one_line", "strip_code", "LineSplitter", "frame", "frame_error", "format_number"]
 
 DEFAULT_PORT = 701
 MAX_LINE = 4096          # characters of one line, without its end
 CR = "\r"
 PROMPT = ":"
-LINE_TOO_LONG = 1098     # hexaband
-NOT_TEXT = 1099          # hexaband
-LINK_CODES = {LINE_TOO_LONG: f"line longer than {MAX_LINE} characters", NOT_TEXT: "bytes that are not UTF-8 text"}
+LINK_CODES = (LINE_TOO_LONG, NOT_TEXT)     # codes of lines the server could not take
 
 
 class LinkError(HexabandError):
@@ -71,25 +68,18 @@ class LinkError(HexabandError):
         self.command = command
         head = f"?{code} " if code is not None else ""
         where = f" (sent {command!r})" if command is not None else ""
-        super().__init__(f"{head}{text}{where}")
+        HexabandError.__init__(self, f"{head}{text}{where}")   # not super(): LinkRefused mixes in ControllerRefused
 
 
-def code_text(code: int) -> str:
-    """The generic text of an error code; ``unknown error code NNNN`` for a code nobody defines."""
-    return LINK_CODES.get(code) or CODES.get(code) or f"unknown error code {code}"
+class LinkRefused(LinkError, ControllerRefused):
+    """The controller on the link replied ``?NNNN``: a refusal with its code, as the twin's are.
 
+    Attributes as for :class:`LinkError`; ``reason`` is the controller's message (from ``??NNNN``).
+    """
 
-def one_line(text: str) -> str:
-    """A message with its line breaks replaced by ``; `` so that it cannot break the reply framing."""
-    return "; ".join(part.strip() for part in re.split(r"[\r\n]+", text) if part.strip())
-
-
-_CODE_PREFIX = re.compile(r"^(?:\?\d+:?\s*)+")
-
-
-def strip_code(message: str) -> str:
-    """``?1064 line 1, column 1: ...`` → ``line 1, column 1: ...`` (the code is sent separately)."""
-    return _CODE_PREFIX.sub("", message, count=1)
+    def __init__(self, code: int, reason: str, command: str | None = None):
+        LinkError.__init__(self, reason, int(code), command)
+        self.reason = reason
 
 
 def frame(text: str) -> bytes:

@@ -10,9 +10,11 @@ from __future__ import annotations
 import re
 from typing import TYPE_CHECKING
 
-from ..acspl import errors as codes
+from ..control import codes
+from ..control.codes import code_text, error_of
+from ..control.vocabulary import answer
 from ..errors import HexabandError, InputError
-from .protocol import code_text, frame, frame_error, one_line, strip_code
+from .protocol import frame, frame_error
 
 if TYPE_CHECKING:
     from .server import TwinHost
@@ -22,30 +24,6 @@ __all__ = ["Session", "error_of"]
 _BUFFER_COMMAND = re.compile(r"^#\s*(\d+)\s*([WLS])$", re.IGNORECASE)
 _EXPLAIN = re.compile(r"^\?\?\s*(\d*)$")
 MAX_PROGRAM_LINES = 20_000
-
-
-def error_of(exc: BaseException) -> tuple[int, str]:
-    """(code, one-line message) for an exception raised by a command, a query or the twin.
-
-    Errors that carry a ``code`` (ACSPL+ errors, ControllerError) keep it; Python errors of an
-    expression map as a running program's would; anything else is ?3100 "internal error".
-    """
-    code = getattr(exc, "code", None)
-    if isinstance(exc, HexabandError) and isinstance(code, int):
-        return code, one_line(strip_code(str(exc)))
-    if isinstance(exc, ZeroDivisionError):
-        return codes.DIVISION_BY_ZERO, "division by zero"
-    if isinstance(exc, IndexError):
-        return codes.INDEX_OUT_OF_RANGE, one_line(str(exc))
-    if isinstance(exc, InputError):
-        return codes.BAD_ARGUMENT, one_line(str(exc))
-    if isinstance(exc, RecursionError):
-        return codes.SYNTAX, "expression nested too deeply"
-    if isinstance(exc, (ValueError, OverflowError)):
-        return codes.MATH_DOMAIN, one_line(str(exc))
-    if isinstance(exc, HexabandError):
-        return codes.COMMAND_REFUSED, one_line(str(exc))
-    return codes.COMMAND_REFUSED, one_line(f"internal error: {type(exc).__name__}: {exc}")
 
 
 class Session:
@@ -93,16 +71,13 @@ class Session:
         explain = _EXPLAIN.match(line)
         if explain:
             return self._explain(explain.group(1))
-        if line.startswith("?"):
-            with self.host.locked():
-                return self.host.controller.programs.query(line[1:])
-        if line.startswith("#"):
+        if line.startswith("#") and not line[1:].lstrip().upper().startswith("VGV"):
             return self._buffer_command(line)
         with self.host.locked():
-            result = self.host.controller.programs.immediate(line)
-        if result.wait_axes:
-            self.host.wait_motion(result.wait_axes)
-        return ""
+            reply = answer(self.host.controller, line)
+        if reply.wait_axes:
+            self.host.wait_motion(reply.wait_axes)
+        return reply.text
 
     def _explain(self, digits: str) -> str:
         if not digits:

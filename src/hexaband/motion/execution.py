@@ -6,9 +6,9 @@ the host (``robot.transmission("full").motor_lengths``) and streams motor length
 axes with MFLAGS.#DEFCON set (``move_axes_along``), restoring the default CONNECT (#DEFCON = 0, with
 the motors disabled for the switch) afterwards, also when something fails.
 
-Over the link (``LinkController``) only a controller-side point-to-point move is possible today: the
-controller plans it itself with the plan's (scaled) limits (``move_to``); a path, a shaped move or
-host-side streaming over the link is refused with ``ExecutionError``.
+Every back end of the Controller contract streams (``move_along``, ``move_axes_along``); where it
+has no true-pose sensor (``capabilities.true_pose`` False: a controller over the link) the tracking
+error is NaN.
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import HexabandError
+from ..units import user_from_pose
 from .plan import Plan
 
 __all__ = ["MODES", "Execution", "ExecutionError", "execute", "mode_problem", "START_TOLERANCE", "POLL_S"]
@@ -143,7 +144,7 @@ def _from_command(ctl: Any, plan: Plan) -> Plan:
 
 
 def _run_controller(ctl: Any, plan: Plan, progress: Progress, settle: float) -> tuple[float, float, float, int]:
-    user = np.column_stack([plan.poses[:, :3] * 1e3, np.degrees(plan.poses[:, 3:])])
+    user = user_from_pose(plan.poses)
     axes = [int(a) for a in ctl.pose_axes]
     with _velocity_at_least(ctl, axes, _peak_speed(user, plan.cycle_time)):
         ctl.move_along(plan.poses)
@@ -154,14 +155,6 @@ def mode_problem(ctl: Any, mode: str, kind: str = "ptp") -> str | None:
     """Why a plan of ``kind`` cannot run on ``ctl`` in ``mode`` (a sentence), or None if it can."""
     if mode not in MODES:
         return f"mode {mode!r} not known; allowed: {', '.join(MODES)}"
-    if not hasattr(ctl, "move_along"):
-        if mode != "controller" or kind != "ptp":
-            return (f"{type(ctl).__name__} runs only controller-side point-to-point moves today; a {kind} plan in "
-                    f"{mode} mode needs streaming (move_along / move_axes_along)")
-        return None
-    if mode == "host":
-        if not hasattr(ctl, "move_axes_along"):
-            return f"{type(ctl).__name__} has no move_axes_along: host-side streaming is not available"
     return None
 
 
@@ -192,26 +185,13 @@ def _run_host(ctl: Any, plan: Plan, progress: Progress, settle: float) -> tuple[
             ctl.enable()
 
 
-def _run_link_ptp(ctl: Any, plan: Plan, progress: Progress, settle: float) -> tuple[float, float, float, int]:
-    limits = plan.limits.scaled(plan.scale).user_units()
-    t0 = ctl.time
-    ctl.move_to(plan.end, limits=limits)
-    ctl.wait(timeout=max(10.0, 10 * plan.duration))
-    if ctl.faults:
-        raise ExecutionError("motion stopped by faults: " + "; ".join(str(f) for f in ctl.faults))
-    duration = ctl.time - t0
-    if settle > 0:
-        ctl.sleep(settle)
-    return duration, math.nan, math.nan, 0
-
-
 def execute(ctl: Any, plan: Plan, mode: str = "controller", progress: Callable[[float], None] | None = None,
             settle: float = 0.0) -> Execution:
     """Run a plan to its end on a controller and report the tracking error.
 
     Parameters
     ----------
-    ctl : SimController or LinkController
+    ctl : Controller
         Enabled, not moving, with its pose command at ``plan.start``.
     plan : Plan
         From ``plan_ptp``, ``plan_path``, ``plan_curve`` or ``shape_plan``; refused unless ``plan.ok``.
@@ -238,11 +218,10 @@ def execute(ctl: Any, plan: Plan, mode: str = "controller", progress: Callable[[
     if problem is not None:
         raise ExecutionError(problem)
     plan.require("execute")
-    streaming = hasattr(ctl, "move_along")
     if ctl.moving:
         raise ExecutionError("execute refused: motion in progress")
     plan = _from_command(ctl, plan)
-    run = _run_link_ptp if not streaming else _run_controller if mode == "controller" else _run_host
+    run = _run_controller if mode == "controller" else _run_host
     duration, pos_err, ang_err, samples = run(ctl, plan, progress, settle)
     state = ctl.state()
     final = state.pose_true if state.pose_true is not None and np.all(np.isfinite(state.pose_true)) \

@@ -38,6 +38,7 @@ import numpy as np
 from numpy.typing import NDArray
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from ..control.channels import parse_channel
 from ..errors import ConfigError, HexabandError
 from ..robot import Robot
 from .execution import execute, mode_problem
@@ -324,10 +325,10 @@ def check_program(robot: Robot, program: Program, start: NDArray[np.float64] | N
     start : ndarray (6,), optional
         Pose the program starts from (m, rad): the controller's pose command; default home.
     band_limits : BandLimits, optional
-    controller : SimController or LinkController, optional
-        The controller the program will run on: steps it cannot run in the program's mode are
-        refused too (over the link only controller-side point-to-point moves; host mode on the
-        twin needs a robot file without model feed-forward). None: not checked.
+    controller : Controller, optional
+        The controller the program will run on: what it cannot do is refused too, from its
+        ``capabilities`` (channels a record step asks for) and the program's mode. None: not
+        checked.
 
     Raises
     ------
@@ -357,11 +358,14 @@ def check_program(robot: Robot, program: Program, start: NDArray[np.float64] | N
                 item.limits = limits
             elif step.type == "record":
                 if step.action == "start":
-                    from ..sim.recording import resolve_channels
-
                     if recording:
                         item.problems.append("a recording is already running; stop it first")
-                    resolve_channels(step.channels)
+                    for channel in step.channels:
+                        parse_channel(channel)
+                    problem = None if controller is None else \
+                        controller.capabilities.recording_problem(step.channels)
+                    if problem is not None:
+                        item.problems.append(problem)
                     recording = True
                 else:
                     if not recording:
@@ -403,8 +407,7 @@ class ProgramResult:
 
 
 def _condition(ctl: Any, expression: str) -> bool:
-    reader = ctl.programs.read if hasattr(ctl, "programs") and not hasattr(ctl, "query") else ctl.query
-    return float(reader(expression)) != 0.0
+    return float(ctl.read(expression)) != 0.0
 
 
 def run_program(ctl: Any, checked: CheckedProgram,

@@ -13,8 +13,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from ruckig import InputParameter, Result, Ruckig, RuckigError, Synchronization, Trajectory
 
+from ..control.api import ALL_CHANNELS, FAULT_KINDS as FAULT_KIND_NAMES, Capabilities
+from ..control.codes import error_of, merr_text
+from ..control.recording import Recording
 from ..control.state import ControllerState, Fault
-from ..errors import HexabandError, InputError, UnreachablePoseError
+from ..errors import ControllerRefused, InputError, UnreachablePoseError
 from ..robot import Robot
 from ..robot.arrays import as_batch
 from ..robot.reachability import require_reachable, require_reachable_line, static_band_forces
@@ -22,7 +25,8 @@ from . import bits as B
 from . import engine as E
 from .params import drive_parameters
 from .plant import initial_body
-from .recording import Recording, resolve_channels
+from ..units import counts_from_lengths, pose_from_user, user_from_pose
+from .recording import resolve_channels
 
 if TYPE_CHECKING:
     from ..acspl.interpreter import ProgramManager
@@ -39,18 +43,21 @@ JOG_LIMIT_S = 60.0     # s: longest jog of axes without a workspace (a twin sett
 PATH_MAX_POINTS = 1_000_000   # points of one PATH … ENDS
 _REAL_VARIABLES = {name: getattr(E, name) for name in
                    ("APOS", "RPOS", "FPOS", "FVEL", "PE", "VEL", "ACC", "DEC", "JERK", "KDEC", "SLLIMIT", "SRLIMIT",
-                    "CERRV", "TARGRAD")}
-_INT_VARIABLES = {"MST": E.MST, "FAULT": E.FAULT, "FMASK": E.FMASK, "MERR": E.MERR}
-_WRITABLE = {"VEL", "ACC", "DEC", "JERK", "KDEC", "SLLIMIT", "SRLIMIT", "CERRV", "TARGRAD", "FMASK"}
+                    "CERRV", "TARGRAD", "RVEL", "RACC")}
+_INT_VARIABLES = {"MST": E.MST, "AST": E.MST, "FAULT": E.FAULT, "FMASK": E.FMASK, "MERR": E.MERR}
+_WRITABLE = B.WRITABLE_AXIS_VARIABLES
+# Settings the engine does not use, kept per axis: maximum velocity and acceleration (user units; not
+# enforced on VEL and ACC by the twin) and the default fault responses.
+_SETTINGS = {"XVEL": 1e4, "XACC": 1e6, "FDEF": -1.0}
 
 
-class ControllerError(HexabandError):
-    """A command the controller refuses, with the controller's error code (``?NNNN``)."""
+class ControllerError(ControllerRefused):
+    """A command the twin refuses, with the controller's error code (``?NNNN``)."""
 
-    def __init__(self, code: int, message: str):
-        self.code = code
-        self.detail = message
-        super().__init__(f"?{code}: {message}")
+
+CAPABILITIES = Capabilities(backend="sim", channels=ALL_CHANNELS, max_channels=None,
+                            fault_injection=FAULT_KIND_NAMES, band_forces=True, true_pose=True,
+                            planned_duration=True, simulated_time=True)
 
 
 class SimController:
@@ -86,6 +93,8 @@ class SimController:
         self._programs: ProgramManager | None = None
         self._recordings: list[Recording] = []
         self._homed = False
+        self._homing = False
+        self._settings: dict[tuple[str, int], float] = {}
         self._last_feedback = robot.home_pose.copy()
         self._build_arrays(int(round(ticks)))
 
@@ -104,7 +113,7 @@ class SimController:
         for a in (3, 7):
             for name, value in TRANSLATION_PROFILE.items():
                 self.axr[a, getattr(E, name)] = value
-        home_user = self.user_from_pose(robot.home_pose)
+        home_user = user_from_pose(robot.home_pose)
         self.axr[self.pose_axes, E.APOS] = home_user
         self.tables = np.zeros((8, 3, 2))
         self.mot = np.zeros((6, E.MOT_SIZE))
@@ -136,7 +145,7 @@ class SimController:
         self.brake = np.ones(6, dtype=np.bool_)
         self.body = initial_body(robot, robot.home_pose)
         fpos = (robot.motor_reference - robot.nominal_radius * self.theta)
-        counts = np.rint(robot.direction * (fpos - robot.zero_offset) / tx.metres_per_count)
+        counts = counts_from_lengths(fpos, robot.zero_offset, robot.direction, tx.metres_per_count)
         fpos_q = robot.zero_offset + robot.direction * counts * tx.metres_per_count
         m[:, E.FPOS_PREV] = fpos_q
         m[:, E.EST_POS] = fpos_q
@@ -160,16 +169,10 @@ class SimController:
                        np.array(robot.config.controller.accelerometer, dtype=np.float64))
         self._geometry = robot.kernel_geometry()
 
-    # ----- units --------------------------------------------------------------------------------
-    @staticmethod
-    def user_from_pose(pose: NDArray[np.float64]) -> NDArray[np.float64]:
-        """SI pose (m, rad) → pose-axis user units (mm, deg)."""
-        return np.concatenate([np.asarray(pose[:3]) * 1e3, np.degrees(pose[3:])])
-
-    @staticmethod
-    def pose_from_user(values: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Pose-axis user units (mm, deg) → SI pose (m, rad)."""
-        return np.concatenate([np.asarray(values[:3]) * 1e-3, np.radians(values[3:])])
+    @property
+    def capabilities(self) -> Capabilities:
+        """The twin measures every channel and band force, knows the true pose, injects faults."""
+        return CAPABILITIES
 
     # ----- time ---------------------------------------------------------------------------------
     @property
@@ -321,7 +324,7 @@ class SimController:
     def _sync_references(self) -> None:
         """Set APOS of the pose axes to the feedback pose so that enabling makes no jump."""
         fb = self._feedback_pose()
-        self.axr[self.pose_axes, E.APOS] = self.user_from_pose(fb)
+        self.axr[self.pose_axes, E.APOS] = user_from_pose(fb)
         self.axi[:, E.ACTIVE] = 0
         motor_lengths = self.robot.transmission("full").motor_lengths(fb)
         self.mot[:, E.REF_PREV] = motor_lengths
@@ -373,9 +376,9 @@ class SimController:
         if self.moving:
             raise ControllerError(B.ERR_MOTION_IN_PROGRESS, "move_to refused: motion in progress")
         require_reachable(self.robot, target, "move_to")
-        require_reachable_line(self.robot, self.pose_from_user(self.axr[self.pose_axes, E.APOS]), target, "move_to")
+        require_reachable_line(self.robot, pose_from_user(self.axr[self.pose_axes, E.APOS]), target, "move_to")
         vel, acc, jerk = self._profile(axes, limits)
-        return self._start_ptp(axes, self.user_from_pose(target), vel, acc, jerk)
+        return self._start_ptp(axes, user_from_pose(target), vel, acc, jerk)
 
     def move_axes(self, axes: Sequence[int], positions: Sequence[float], relative: bool = False,
                   velocity: float | None = None) -> float:
@@ -396,7 +399,7 @@ class SimController:
             for a, v in zip(axes, goal):
                 if a in B.POSE_AXES:
                     user[B.POSE_AXES.index(a)] = v
-            target = self.pose_from_user(user)
+            target = pose_from_user(user)
             require_reachable(self.robot, target, "move_axes")
         self._require_enabled(axes, "move_axes")
         if np.any(self.axi[axes, E.ACTIVE]) or self.glob[E.STOPPING]:
@@ -446,7 +449,7 @@ class SimController:
         for k, j in enumerate(index):
             if j >= 0:
                 poses[:, j] = start[k] + unit[k] * steps
-        ok = self.robot.check(np.array([self.pose_from_user(p) for p in poses])).ok
+        ok = self.robot.check(np.array([pose_from_user(p) for p in poses])).ok
         bad = np.flatnonzero(~ok)
         return float(reach if len(bad) == 0 else steps[max(bad[0] - 1, 0)])
 
@@ -500,7 +503,7 @@ class SimController:
             for j, a in enumerate(axes):
                 if a in B.POSE_AXES:
                     user[:, B.POSE_AXES.index(a)] = samples[:, j]
-            verdict = self.robot.check(np.array([self.pose_from_user(u) for u in user]))
+            verdict = self.robot.check(np.array([pose_from_user(u) for u in user]))
             if not np.all(verdict.ok):
                 k = int(np.flatnonzero(~verdict.ok)[0])
                 raise UnreachablePoseError(f"ENDS refused: the path leaves the workspace {k + 1} cycles in",
@@ -598,7 +601,7 @@ class SimController:
         self._require_enabled(axes, "move_along")
         if self.moving:
             raise ControllerError(B.ERR_MOTION_IN_PROGRESS, "move_along refused: motion in progress")
-        user = np.array([self.user_from_pose(p) for p in path])
+        user = np.array([user_from_pose(p) for p in path])
         current = self.axr[self.pose_axes, E.APOS]
         steps = np.abs(np.diff(np.vstack([current, user]), axis=0))
         limit = self.axr[self.pose_axes, E.VEL] * self.cycle_time * 1.000001
@@ -690,9 +693,18 @@ class SimController:
         self.wait()
         self._homed = True
 
+    def start_home(self) -> None:
+        """Start the move to the home pose without waiting (the terminal's ``HOME``); ``homed`` turns
+        True once it has ended."""
+        self.move_to(self.robot.home_pose)
+        self._homing = True
+
     @property
     def homed(self) -> bool:
-        """True after home() reached the home pose."""
+        """True after home() (or a HOME command) reached the home pose."""
+        if self._homing and not self.moving:
+            self._homing = False
+            self._homed = not self.faults
         return self._homed
 
     def halt(self) -> None:
@@ -739,25 +751,36 @@ class SimController:
             if bits:
                 code = int(self.axi[a, E.MERR])
                 band = int(self.axi[a, E.MOTOR]) + 1 if self.axi[a, E.MOTOR] >= 0 else None
-                out.append(Fault(a, band, B.fault_names(bits), code, B.MERR_TEXT.get(code, "")))
+                out.append(Fault(a, band, B.fault_names(bits), code, merr_text(code)))
         return out
 
     # ----- controller variables -----------------------------------------------------------------
-    def variable(self, name: str, axis: int) -> float:
+    def variable(self, name: str, axis: int | str) -> float:
         """Read a per-axis controller variable in user units (APOS, RPOS, FPOS, FVEL, PE, VEL, ACC, DEC,
         JERK, KDEC, SLLIMIT, SRLIMIT, CERRV, TARGRAD, EFAC) or bits (MST, FAULT, FMASK, MERR, MFLAGS)."""
         key, axis = self._variable_key(name, axis)
-        if key == "EFAC":
-            motor = self.axi[axis, E.MOTOR]
+        motor = int(self.axi[axis, E.MOTOR])
+        if key in ("EFAC", "E2FAC", "STEPF"):
+            # mm per encoder count of a motor axis; 1 on an axis without encoder. STEPF: the same
+            # (a client that scales by STEPF then counts encoder steps).
             return float(self.mot[motor, E.MPC] * 1e3) if motor >= 0 else 1.0
         if key == "MFLAGS":
-            # Bit 17 (#DEFCON) is 1 while RPOS simply follows APOS.
-            return float((1 << 17) if self.axi[axis, E.CONNECT_MODE] == E.CONNECT_NONE else 0)
+            # Bit 17 (#DEFCON) is 1 while RPOS simply follows APOS; bit 3 (#HOME) once homed.
+            defcon = (1 << 17) if self.axi[axis, E.CONNECT_MODE] == E.CONNECT_NONE else 0
+            return float(defcon | ((1 << 3) if self.homed else 0))
+        if key == "E_TYPE":
+            return 1.0 if motor >= 0 else 0.0       # hexaband: 1 = incremental encoder; 0 = none
+        if key in ("E2_TYPE", "MFLAGSX", "F2POS", "ROFFS", "EOFFS", "E2OFFS", "E_AOFFS"):
+            return 0.0                              # no second encoder, no offsets: FPOS = counts·EFAC
+        if key == "EPOS":
+            return float(self._counts()[motor]) if motor >= 0 else 0.0
+        if key in _SETTINGS:
+            return float(self._settings.get((key, axis), _SETTINGS[key]))
         if key in _INT_VARIABLES:
             return float(self.axi[axis, _INT_VARIABLES[key]])
         return float(self.axr[axis, _REAL_VARIABLES[key]])
 
-    def set_variable(self, name: str, axis: int, value: float) -> None:
+    def set_variable(self, name: str, axis: int | str, value: float) -> None:
         """Write a per-axis setting: VEL, ACC, DEC, JERK, KDEC (> 0), SLLIMIT < SRLIMIT, CERRV and TARGRAD (> 0),
         FMASK (bits). Positions and states change only through motion and the controller itself."""
         key, axis = self._variable_key(name, axis)
@@ -768,6 +791,11 @@ class SimController:
             raise InputError(f"{key}({axis}) = {value}: give a finite value")
         if key == "FMASK":
             self.axi[axis, E.FMASK] = int(value)
+            return
+        if key in _SETTINGS:
+            if key != "FDEF" and value <= 0:
+                raise InputError(f"{key}({axis}) = {value}: must be > 0")
+            self._settings[(key, axis)] = int(value) if key == "FDEF" else value
             return
         if key in ("VEL", "ACC", "DEC", "JERK", "KDEC", "CERRV", "TARGRAD") and value <= 0:
             raise InputError(f"{key}({axis}) = {value}: must be > 0")
@@ -780,7 +808,7 @@ class SimController:
     @staticmethod
     def _variable_key(name: str, axis: int) -> tuple[str, int]:
         key = name.upper()
-        known = set(_REAL_VARIABLES) | set(_INT_VARIABLES) | {"EFAC", "MFLAGS"}
+        known = B.AXIS_VARIABLES
         if key not in known:
             raise InputError(f"variable {name!r} not known; known: {', '.join(sorted(known))}")
         try:
@@ -868,6 +896,10 @@ class SimController:
             self._programs = ProgramManager(self)
         return self._programs
 
+    def program_listing(self, buffer: int) -> str:
+        """The program text a buffer holds."""
+        return self.programs.listing(buffer)
+
     def load_program(self, buffer: int, text: str) -> None:
         """Compile ACSPL+ ``text`` into a program buffer (0..9); a CompileError names buffer, line, column."""
         self.programs.load(buffer, text)
@@ -911,7 +943,7 @@ class SimController:
     def _counts(self) -> NDArray[np.int64]:
         r = self.robot
         fpos = self.axr[r.axes, E.FPOS] * 1e-3
-        return np.rint(r.direction * (fpos - r.zero_offset) / self.mot[:, E.MPC]).astype(np.int64)
+        return counts_from_lengths(fpos, r.zero_offset, r.direction, self.mot[:, E.MPC])
 
     def state(self) -> ControllerState:
         """A snapshot: commanded and feedback pose, motor lengths and counts, band forces, faults."""
@@ -919,7 +951,7 @@ class SimController:
         feedback = self._feedback_pose()
         return ControllerState(
             time=self.time,
-            pose_command=self.pose_from_user(self.axr[self.pose_axes, E.APOS]),
+            pose_command=pose_from_user(self.axr[self.pose_axes, E.APOS]),
             pose_feedback=feedback.copy(),
             motor_lengths_command=self.axr[axes, E.RPOS] * 1e-3,
             motor_lengths_feedback=self.axr[axes, E.FPOS] * 1e-3,
@@ -934,14 +966,15 @@ class SimController:
         )
 
     def record(self, channels: Sequence[str], period: float | None = None, path: str | None = None,
-               flush_every: int = 1000) -> Recording:
+               capacity: int | None = None, flush_every: int = 1000) -> Recording:
         """Start data collection of named channels every ``period`` s (default every cycle).
 
         Channels: ``time``, ``APOS(i)``, ``RPOS(i)``, ``FPOS(i)``, ``FVEL(i)``, ``PE(i)``, ``MST(i)``,
         ``FAULT(i)`` for axes i = 0..7 (or letters, ``X_FPOS``), ``band_force(k)`` for bands 1..6,
         ``accel(x|y|z)``, ``pose(x|y|z|a|b|c)``, ``velocity(vx|vy|vz|wx|wy|wz)``. Values are in the
         controller's user units (mm, deg) for axis variables and SI for sensors. With ``path`` the
-        samples also go to an HDF5 file, written and flushed every ``flush_every`` samples. Stop with
+        samples also go to an HDF5 file, written and flushed every ``flush_every`` samples. With
+        ``capacity`` the collection ends after that many samples (default: unbounded). Stop with
         ``recording.stop()``.
         """
         if self._recordings:
@@ -952,7 +985,7 @@ class SimController:
         if not np.isfinite(cycles) or cycles < 1 - 1e-9 or abs(cycles - round(cycles)) > 1e-6:
             raise InputError(f"record: period {period} s must be a whole number of cycles of {self.cycle_time} s")
         spec = resolve_channels(channels)
-        recording = Recording(list(channels), period, path, self._stop_recording, flush_every)
+        recording = Recording(list(channels), period, path, self._stop_recording, flush_every, capacity)
         self.dc_spec = spec
         # The engine fills dc_buf within one call of at most CHUNK_CYCLES cycles; _after_chunk drains it.
         self.dc_buf = np.zeros((len(spec), CHUNK_CYCLES))
@@ -975,11 +1008,28 @@ class SimController:
         self.glob[E.DC_PERIOD] = 0
         self._recordings.remove(recording)
 
-    def close(self) -> None:
-        """Stop recordings and motion (the twin holds no other resources)."""
+    def close(self, disable: bool = True) -> None:
+        """Stop recordings, and motion and motors unless ``disable`` is False (the twin holds no other
+        resources)."""
         for recording in list(self._recordings):
             recording.stop()
-        self.disable()
+        if disable:
+            self.disable()
+
+    # ----- terminal -----------------------------------------------------------------------------
+    def terminal(self, line: str) -> str:
+        """One ACSPL+ line as a terminal sends it: ``?expr`` gives the value's text, a command gives
+        "" once done (``PTP/e`` after its axes stop), an error gives ``?NNNN``."""
+        from ..control.vocabulary import answer
+
+        try:
+            reply = answer(self, line)
+        except Exception as exc:      # noqa: BLE001 - every failure of a terminal line is a ?NNNN reply
+            return f"?{error_of(exc)[0]}"
+        for axis in reply.wait_axes:
+            while self.axis_moving(axis):
+                self._run(1)
+        return reply.text
 
     def __enter__(self) -> "SimController":
         return self

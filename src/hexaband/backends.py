@@ -1,43 +1,47 @@
-"""connect(url): pick a controller back end by URL."""
+"""connect(url): pick a controller back end by URL (the one place that knows every back end)."""
 
 from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
-from ..errors import InputError
+from .errors import InputError
 
 if TYPE_CHECKING:
-    from ..link.client import LinkController
-    from ..robot import Robot
-    from ..sim.controller import SimController
+    from .control.api import Controller
+    from .robot import Robot
 
 __all__ = ["connect"]
 
 
-def connect(url: str = "sim", robot: "Robot | None" = None, **settings: Any) -> "SimController | LinkController":
+def connect(url: str = "sim", robot: "Robot | None" = None, **settings: Any) -> "Controller":
     """Open a controller.
 
     Parameters
     ----------
     url : str
         ``"sim"``: the in-process digital twin (the default); ``"acs://host[:port]"``: a controller
-        (or ``hexaband sim-server``) over the text protocol on TCP, port 701 by default.
+        (or ``hexaband sim-server``) over TCP, port 701 by default.
     robot : Robot, optional
         The robot; default the packaged robot.
     **settings
         Back-end settings; for ``sim``: ``realtime`` (bool, pace simulated time to the wall clock),
         ``servo_rate`` (Hz), ``cycle_time`` (s); for ``acs://``: ``timeout`` (s per reply), ``poll``
         (s between status polls).
+
+    Returns
+    -------
+    Controller
+        Either back end, behind the same contract.
     """
-    from ..robot import load_robot
+    from .robot import load_robot
 
     robot = robot if robot is not None else load_robot()
     if url == "sim":
-        from ..sim.controller import SimController
+        from .sim.controller import SimController
 
         return SimController(robot, **settings)
     if isinstance(url, str) and url.lower().startswith("acs://"):
-        from ..link.client import LinkController, parse_url
+        from .link.client import LinkController, parse_url
 
         host, port = parse_url(url)
         return LinkController(robot, host, port, **settings)

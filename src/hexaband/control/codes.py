@@ -1,0 +1,198 @@
+"""One table of controller facts: error codes and their texts, MERR codes, MST/FAULT/MFLAGS bits,
+axis letters and the per-axis variables, read by the twin, the ACSPL+ interpreter, the server and
+the client alike.
+
+Public facts are marked as such (the SPiiPlus C library header ACSC.h for the bit values, the EPICS
+motorAcsMotion driver for the codes and variables it uses); everything marked "hexaband" is this
+project's own choice where no public source settles it (docs/protocol.md lists them).
+"""
+
+from __future__ import annotations
+
+from ..errors import HexabandError, InputError
+
+__all__ = ["AXIS_LETTERS", "POSE_AXES", "ERROR_TEXT", "MERR_TEXT", "FAULT_NAMES", "MST_BITS", "FAULT_BITS",
+           "MFLAGS_BITS", "BITS", "AXIS_VARIABLES", "REAL_AXIS_VARIABLES", "INT_AXIS_VARIABLES",
+           "WRITABLE_AXIS_VARIABLES", "PROTECTED_VARIABLES", "FIRMWARE_VERSION", "code_text", "merr_text",
+           "fault_names", "error_of", "one_line", "strip_code"]
+
+AXIS_LETTERS = "XYZTABCD"          # axes 0..7 (public: the controller's axis names)
+POSE_AXES = (0, 1, 2, 4, 5, 6)     # hexaband: X Y Z A B C carry x, y, z (mm) and a, b, c (deg) in APOS
+FIRMWARE_VERSION = "hexaband twin 0.1 (SPiiPlus-compatible text and binary protocol)"   # ?VR, hexaband
+
+# ----- MST (motor state) bits: ACSC.h ACSC_MST_* ---------------------------------------------------
+MST_ENABLE = 0x1
+MST_INPOS = 0x10
+MST_MOVE = 0x20
+MST_ACC = 0x40
+MST_BITS = {"ENABLE": 0, "ENABLED": 0, "INPOS": 4, "MOVE": 5, "ACC": 6}
+
+# ----- FAULT (and FMASK) bits: ACSC.h ACSC_SAFETY_*; the band bits are hexaband's -------------------
+FAULT_RL = 0x1          # right hardware limit
+FAULT_LL = 0x2          # left hardware limit
+FAULT_HOT = 0x10
+FAULT_SRL = 0x20        # software right limit
+FAULT_SLL = 0x40        # software left limit
+FAULT_ENCNC = 0x80
+FAULT_DRIVE = 0x200
+FAULT_ENC = 0x400
+FAULT_PE = 0x1000
+FAULT_CPE = 0x2000      # critical position error
+FAULT_VL = 0x4000
+FAULT_AL = 0x8000
+FAULT_CL = 0x10000
+FAULT_ES = 0x10000000   # emergency stop
+FAULT_BAND_SLACK = 0x100000     # hexaband: band tension below f_min
+FAULT_BAND_OVERLOAD = 0x200000  # hexaband: band tension above f_max
+FAULT_CONNECT = 0x400000        # hexaband: the axis's CONNECT formula failed to evaluate
+
+FAULT_NAMES = {
+    FAULT_RL: "RL", FAULT_LL: "LL", FAULT_HOT: "HOT", FAULT_SRL: "SRL", FAULT_SLL: "SLL", FAULT_ENCNC: "ENCNC",
+    FAULT_DRIVE: "DRIVE", FAULT_ENC: "ENC", FAULT_PE: "PE", FAULT_CPE: "CPE", FAULT_VL: "VL", FAULT_AL: "AL",
+    FAULT_CL: "CL", FAULT_ES: "ES", FAULT_BAND_SLACK: "BAND_SLACK", FAULT_BAND_OVERLOAD: "BAND_OVERLOAD",
+    FAULT_CONNECT: "CONNECT",
+}
+FAULT_BITS = {name: bit.bit_length() - 1 for bit, name in FAULT_NAMES.items()}
+
+# ----- MFLAGS bits: #DEFCON is bit 17 (public, ACSPL+ reference); others are not modelled ----------
+MFLAGS_DEFCON = 1 << 17
+MFLAGS_BITS = {"DEFCON": 17}
+
+# Bit names per variable, for ``VAR(a).#NAME`` in ACSPL+.
+BITS = {"MST": MST_BITS, "AST": MST_BITS, "FAULT": FAULT_BITS, "FMASK": FAULT_BITS, "MFLAGS": MFLAGS_BITS}
+
+# ----- MERR codes: 5010/5011/5015/5016/5023 public; the others hexaband's ---------------------------
+MERR_KILLED = 5001              # hexaband: motion killed by command
+MERR_RIGHT_LIMIT = 5010
+MERR_LEFT_LIMIT = 5011
+MERR_SOFT_RIGHT_LIMIT = 5015
+MERR_SOFT_LEFT_LIMIT = 5016
+MERR_EMERGENCY_STOP = 5017      # hexaband
+MERR_ENCODER_FAULT = 5018       # hexaband
+MERR_DRIVE_FAULT = 5019         # hexaband
+MERR_CRITICAL_POSITION_ERROR = 5023
+MERR_BAND_SLACK = 5101          # hexaband
+MERR_BAND_OVERLOAD = 5102       # hexaband
+MERR_CONNECT_FORMULA = 5103     # hexaband: CONNECT formula error
+
+MERR_TEXT = {
+    MERR_KILLED: "killed", MERR_RIGHT_LIMIT: "right limit switch", MERR_LEFT_LIMIT: "left limit switch",
+    MERR_SOFT_RIGHT_LIMIT: "software right limit", MERR_SOFT_LEFT_LIMIT: "software left limit",
+    MERR_EMERGENCY_STOP: "emergency stop", MERR_ENCODER_FAULT: "encoder fault", MERR_DRIVE_FAULT: "drive fault",
+    MERR_CRITICAL_POSITION_ERROR: "critical position error", MERR_BAND_SLACK: "band slack",
+    MERR_BAND_OVERLOAD: "band overload", MERR_CONNECT_FORMULA: "CONNECT formula error",
+}
+
+# ----- error replies ?NNNN: 1064, 2033, 3065, 3254 public; the others hexaband's numbering ----------
+SYNTAX = 1001
+UNKNOWN_LABEL = 1020
+UNBALANCED_BLOCK = 1021
+DUPLICATE_NAME = 1022
+READ_ONLY = 1023
+UNDEFINED_VARIABLE = 1064
+MFLAGS_WHILE_ENABLED = 1078
+LINE_TOO_LONG = 1098            # hexaband: a line longer than the server takes
+NOT_TEXT = 1099                 # hexaband: bytes that are not UTF-8 text
+ARGUMENT_MISSING = 2033
+BAD_ARGUMENT = 2034
+INDEX_OUT_OF_RANGE = 3041
+DIVISION_BY_ZERO = 3042
+MATH_DOMAIN = 3043
+RETURN_WITHOUT_CALL = 3044
+MOTION_IN_PROGRESS = 3065
+COMMAND_REFUSED = 3100
+NOT_SUPPORTED = 3101            # hexaband: a command the twin does not model (PEG, ...)
+HOME_METHOD_REFUSED = 3102      # hexaband: a HOME method a band axis without limit switches cannot use
+PROTECTED = 3103                # hexaband: a write refused by the server's protect mode
+TOO_MANY_CONNECTIONS = 3104     # hexaband: the server's connection limit is reached
+NOT_AVAILABLE = 3105            # hexaband: the back end cannot do this (see Controller.capabilities)
+MOTOR_DISABLED = 3254
+CONNECT_DEFCON = 3320           # hexaband: CONNECT while #DEFCON is set
+
+ERROR_TEXT = {
+    SYNTAX: "syntax error", UNKNOWN_LABEL: "unknown label", UNBALANCED_BLOCK: "unbalanced block",
+    DUPLICATE_NAME: "name already declared", READ_ONLY: "variable is read-only",
+    UNDEFINED_VARIABLE: "undefined variable", MFLAGS_WHILE_ENABLED: "MFLAGS cannot change while the motor is enabled",
+    LINE_TOO_LONG: "line longer than 4096 characters", NOT_TEXT: "bytes that are not UTF-8 text",
+    ARGUMENT_MISSING: "argument missing", BAD_ARGUMENT: "bad argument", INDEX_OUT_OF_RANGE: "index out of range",
+    DIVISION_BY_ZERO: "division by zero", MATH_DOMAIN: "argument outside the function's domain",
+    RETURN_WITHOUT_CALL: "RET without CALL", MOTION_IN_PROGRESS: "motion in progress",
+    COMMAND_REFUSED: "command refused", NOT_SUPPORTED: "command not supported by the twin",
+    HOME_METHOD_REFUSED: "homing method needs limit switches or an index the band axis does not have",
+    PROTECTED: "write refused: the server protects safety masks and configuration",
+    TOO_MANY_CONNECTIONS: "too many connections", NOT_AVAILABLE: "not available on this back end",
+    MOTOR_DISABLED: "motor must be enabled", CONNECT_DEFCON: "CONNECT refused while MFLAGS.#DEFCON is 1",
+}
+
+# ----- per-axis variables ----------------------------------------------------------------------------
+# Reals in user units (mm, deg, mm/s, ...). EPOS/F2POS/ROFFS/EOFFS/E2OFFS/E_AOFFS/STEPF/EFAC/E2FAC/XVEL/XACC
+# are the ones EPICS motorAcsMotion polls (public names); what the twin gives for each is in docs/protocol.md.
+REAL_AXIS_VARIABLES = ("APOS", "RPOS", "FPOS", "FVEL", "PE", "VEL", "ACC", "DEC", "JERK", "KDEC", "SLLIMIT",
+                       "SRLIMIT", "CERRV", "TARGRAD", "EFAC", "E2FAC", "STEPF", "EPOS", "F2POS", "ROFFS", "EOFFS",
+                       "E2OFFS", "E_AOFFS", "XVEL", "XACC", "RVEL", "RACC")
+INT_AXIS_VARIABLES = ("MST", "AST", "FAULT", "FMASK", "FDEF", "MERR", "MFLAGS", "MFLAGSX", "E_TYPE", "E2_TYPE")
+AXIS_VARIABLES = frozenset(REAL_AXIS_VARIABLES + INT_AXIS_VARIABLES)
+WRITABLE_AXIS_VARIABLES = frozenset({"VEL", "ACC", "DEC", "JERK", "KDEC", "SLLIMIT", "SRLIMIT", "CERRV", "TARGRAD",
+                                     "FMASK", "FDEF", "XVEL", "XACC"})
+# What ``sim-server --protect`` refuses from the network: safety masks and configuration.
+PROTECTED_VARIABLES = frozenset({"FMASK", "FDEF", "SLLIMIT", "SRLIMIT", "CERRV", "XVEL", "XACC", "EFAC", "E2FAC",
+                                 "MFLAGS", "MFLAGSX"})
+
+
+def code_text(code: int) -> str:
+    """The text of an error code ``?NNNN``; ``unknown error code NNNN`` for a code nobody defines."""
+    return ERROR_TEXT.get(int(code)) or f"unknown error code {code}"
+
+
+def merr_text(code: int) -> str:
+    """What a MERR code means ("" for 0, ``MERR NNNN`` for one the twin never stores)."""
+    return MERR_TEXT.get(int(code), "" if not code else f"MERR {code}")
+
+
+def fault_names(bits: int) -> list[str]:
+    """Names of the FAULT bits set in ``bits``."""
+    return [name for bit, name in FAULT_NAMES.items() if bits & bit]
+
+
+def one_line(text: str) -> str:
+    """A message with its line breaks replaced by ``; `` so that it cannot break the reply framing."""
+    return "; ".join(part.strip() for part in str(text).replace("\r", "\n").split("\n") if part.strip())
+
+
+def strip_code(message: str) -> str:
+    """``?1064 line 1: ...`` or ``?1064: ...`` → ``line 1: ...`` (the code travels separately)."""
+    text = message
+    while text.startswith("?") and len(text) > 1 and text[1].isdigit():
+        k = 1
+        while k < len(text) and text[k].isdigit():
+            k += 1
+        text = text[k:].lstrip(":").lstrip()
+    return text
+
+
+def error_of(exc: BaseException) -> tuple[int, str]:
+    """(code, one-line message) for an exception raised by a command, a query or the twin.
+
+    Errors that carry a ``code`` (ACSPL+ errors, ControllerRefused) keep it; Python errors of an
+    expression map as a running program's would; anything else is ?3100 "command refused".
+    """
+    code = getattr(exc, "code", None)
+    if isinstance(exc, HexabandError) and isinstance(code, int):
+        return code, one_line(strip_code(str(exc)))
+    if isinstance(exc, ZeroDivisionError):
+        return DIVISION_BY_ZERO, "division by zero"
+    if isinstance(exc, IndexError):
+        return INDEX_OUT_OF_RANGE, one_line(str(exc))
+    if isinstance(exc, InputError):
+        return BAD_ARGUMENT, one_line(str(exc))
+    if isinstance(exc, RecursionError):
+        return SYNTAX, "expression nested too deeply"
+    if isinstance(exc, (ValueError, OverflowError)):
+        return MATH_DOMAIN, one_line(str(exc))
+    if isinstance(exc, HexabandError):
+        return COMMAND_REFUSED, one_line(str(exc))
+    return COMMAND_REFUSED, one_line(f"internal error: {type(exc).__name__}: {exc}")
+
+
+# Every constant above is part of the table (``from hexaband.control.codes import *`` brings them all).
+__all__ += sorted(name for name in dict(globals()) if name.isupper() and name not in __all__)

@@ -1,0 +1,156 @@
+"""A recording: samples of named channels, in memory and optionally in an HDF5 file, whichever back
+end collected them.
+
+An HDF5 recording has one resizable dataset per channel (float64, unit in its ``unit`` attribute)
+and the period in the file's ``period_s`` attribute; it is written and flushed every ``flush_every``
+samples (default 1000: one second at the 1 ms cycle), so a run that is interrupted keeps what was
+recorded up to the last flush.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..errors import InputError
+from .channels import SENSOR_CHANNELS, parse_channel
+
+__all__ = ["Recording", "read_recording", "channel_unit"]
+
+_SENSOR_UNITS = {"band_force": ("N", "N"), "accel": ("m/s^2", "m/s^2"), "pose": ("m", "rad"),
+                 "velocity": ("m/s", "rad/s")}
+
+
+def channel_unit(channel: str, rotation_axes: tuple[int, ...] = (4, 5, 6)) -> str:
+    """Unit of a channel's values as recorded: user units (mm, deg) for axis variables, SI for sensors."""
+    family, index = parse_channel(channel)
+    if family == "time":
+        return "s"
+    if family in ("MST", "FAULT"):
+        return "bits"
+    if family in SENSOR_CHANNELS:
+        translation, rotation = _SENSOR_UNITS[family]
+        return translation if family == "band_force" or index < 3 else rotation
+    rate = "/s" if family == "FVEL" else ""
+    return ("deg" if family == "APOS" and index in rotation_axes else "mm") + rate
+
+
+class Recording:
+    """Samples of named channels, in memory and optionally in an HDF5 file.
+
+    Attributes
+    ----------
+    channels : list of str
+    period : float
+        s between samples.
+    path : Path or None
+    flush_every : int
+        Samples between writes to the file.
+    capacity : int or None
+        Samples kept at most; later ones are dropped (None: no limit).
+    """
+
+    def __init__(self, channels: list[str], period: float, path: str | Path | None,
+                 on_stop: Callable[["Recording"], None], flush_every: int = 1000, capacity: int | None = None):
+        if isinstance(flush_every, bool) or not float(flush_every).is_integer() or flush_every < 1:
+            raise InputError(f"record: flush_every {flush_every} samples; give a whole number ≥ 1")
+        if capacity is not None and (isinstance(capacity, bool) or not float(capacity).is_integer()
+                                     or not 1 <= capacity <= 100_000_000):
+            raise InputError(f"record: capacity {capacity} samples; give a whole number 1..100000000 or None")
+        self.capacity = None if capacity is None else int(capacity)
+        self.channels = channels
+        self.period = period
+        self.path = Path(path) if path is not None else None
+        self.flush_every = int(flush_every)
+        self._blocks: list[NDArray[np.float64]] = []
+        self._unwritten = 0     # samples at the end of _blocks not yet in the file
+        self._on_stop = on_stop
+        self._file = None
+        self.active = True
+        if self.path is not None:
+            import h5py
+
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self._file = h5py.File(self.path, "w")
+            self._file.attrs["period_s"] = period
+            self._file.attrs["channels"] = list(channels)
+            self._datasets = []
+            for name in channels:
+                ds = self._file.create_dataset(name, shape=(0,), maxshape=(None,), dtype="f8", chunks=(4096,))
+                ds.attrs["unit"] = channel_unit(name)
+                self._datasets.append(ds)
+            self._file.flush()
+
+    def append(self, block: NDArray[np.float64]) -> None:
+        """Add samples (n_channels, n); write and flush them once ``flush_every`` are waiting."""
+        block = np.array(block, dtype=np.float64)
+        if self.capacity is not None:
+            block = block[:, :max(self.capacity - len(self), 0)]
+            if block.shape[1] == 0:
+                return
+        self._blocks.append(block)
+        self._unwritten += block.shape[1]
+        if self._unwritten >= self.flush_every:
+            self._write()
+
+    def _write(self) -> None:
+        """Write the unwritten samples to the file and flush it."""
+        if self._file is None or self._unwritten == 0:
+            self._unwritten = 0
+            return
+        waiting, count = [], 0
+        for block in reversed(self._blocks):
+            if count >= self._unwritten:
+                break
+            waiting.append(block)
+            count += block.shape[1]
+        pending = np.concatenate(waiting[::-1], axis=1)[:, -self._unwritten:]
+        n = self._datasets[0].shape[0]
+        for k, ds in enumerate(self._datasets):
+            ds.resize((n + pending.shape[1],))
+            ds.write_direct(np.ascontiguousarray(pending[k]), dest_sel=np.s_[n:])
+        self._file.flush()
+        self._unwritten = 0
+
+    def stop(self) -> None:
+        """End data collection and close the file."""
+        if not self.active:
+            return
+        self._on_stop(self)
+        self.active = False
+        self._write()
+        if self._file is not None:
+            self._file.close()
+            self._file = None
+
+    @property
+    def data(self) -> dict[str, NDArray[np.float64]]:
+        """Channel name → samples."""
+        if not self._blocks:
+            return {name: np.zeros(0) for name in self.channels}
+        joined = np.concatenate(self._blocks, axis=1)
+        return {name: joined[k] for k, name in enumerate(self.channels)}
+
+    def __len__(self) -> int:
+        return sum(b.shape[1] for b in self._blocks)
+
+    def __enter__(self) -> "Recording":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
+
+
+def read_recording(path: str | Path) -> tuple[dict[str, NDArray[np.float64]], dict[str, str], float]:
+    """Read an HDF5 recording: (channel → samples, channel → unit, period in s)."""
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        channels = [str(c) for c in f.attrs["channels"]]
+        n = min(f[c].shape[0] for c in channels)
+        data = {c: f[c][:n] for c in channels}
+        units = {c: str(f[c].attrs["unit"]) for c in channels}
+        return data, units, float(f.attrs["period_s"])
