@@ -275,6 +275,42 @@ def transmission_kernel(poses, g, level, values, J, aux):
 
 
 @njit(cache=True)
+def solve6_inplace(M):
+    """Solve the 6×6 system held augmented in M (6, 7) = [A | b] in place, by LU with partial pivoting.
+
+    The solution overwrites column 6; columns 0–5 are destroyed. No allocation. Returns
+    |smallest pivot| / |largest pivot| (0 where a pivot vanishes, column 6 then undefined).
+    """
+    pmax = 0.0
+    pmin = math.inf
+    for col in range(6):
+        piv = col
+        for r in range(col + 1, 6):
+            if abs(M[r, col]) > abs(M[piv, col]):
+                piv = r
+        if piv != col:
+            for c in range(col, 7):
+                M[col, c], M[piv, c] = M[piv, c], M[col, c]
+        pv = abs(M[col, col])
+        pmax = max(pmax, pv)
+        pmin = min(pmin, pv)
+        if pv == 0.0:
+            return 0.0
+        inv = 1.0 / M[col, col]
+        for r in range(col + 1, 6):
+            f = M[r, col] * inv
+            if f != 0.0:
+                for c in range(col + 1, 7):
+                    M[r, c] -= f * M[col, c]
+    for r in range(5, -1, -1):
+        s = M[r, 6]
+        for c in range(r + 1, 6):
+            s -= M[r, c] * M[c, 6]
+        M[r, 6] = s / M[r, r]
+    return pmin / pmax
+
+
+@njit(cache=True)
 def _solve6(A, b, x):
     """Solve A x = b (6×6) by LU with partial pivoting; returns |smallest pivot| / |largest pivot|."""
     M = A.copy()

@@ -1,0 +1,288 @@
+"""Band tensions from the platform's load: statics and inverse dynamics, the one solver.
+
+The bands hold and accelerate a rigid platform of mass m (with its payload), centre of mass c and
+inertia I_c about it (platform axes). Band i pulls its ball joint towards the drum with tension f_i
+along −u_i, u_i the unit vector from the departure point to the ball joint (base frame); r_i =
+joint_i − t is the joint's arm from the platform origin t. Newton and Euler about the origin give,
+with R the platform's rotation,
+
+    Σ f_i·[u_i; r_i × u_i] = [m(s·g − a_c); R·c × m(s·g − a_c) − I·α − ω × I·ω],
+
+    a_c = a + α × R·c + ω × (ω × R·c),    I = R·I_c·Rᵀ,
+
+a and α the acceleration of the platform origin (m/s²) and the angular acceleration (rad/s²), ω the
+angular velocity (rad/s), all in the base frame, and s the gravity scale (1: the weight is carried;
+0: the inertial part alone, which the twin's stop planner wants). The left side is Aᵀ·f with A the
+twist Jacobian of the free lengths (row i = [u_iᵀ, (r_i × u_i)ᵀ]), so the statics is the transpose
+of the kinematics. The system is linear in the load: tensions add, static + dynamic = total, and a
+path run k times faster has k² times its acceleration part (ω enters squared).
+
+Singular-pose rule (the only one): the moment rows of the system are divided by the robot's
+characteristic length L so that N and N·m compare, and the 6×6 system is solved by LU with partial
+pivoting. Where any entry is not finite (no band geometry) or the smallest pivot is below
+``SINGULAR_PIVOT_RATIO`` times the largest, the bands cannot balance the load: the tensions are NaN
+and the scalar kernel returns False. No least-squares fallback: a near-singular pose has no
+meaningful tensions, and callers (reachability, workspace, the twin) treat NaN as infeasible.
+
+Two interfaces, one arithmetic:
+
+``tensions_into(pose, directions, joints, platform, motion, gravity_scale, work, f)``
+    numba ``njit`` scalar kernel for other numba code (the twin's cycle): plain float64 arrays, no
+    allocation. ``platform`` is ``pack_platform(robot)`` (packed once per robot), ``motion`` the
+    (9,) vector [a (3), α (3), ω (3)], ``work`` a (6, 7) scratch array.
+``band_tensions(robot, poses, directions, joints, accelerations=None, velocities=None, ...)``
+    vectorised over (..., 6); ``tensions_at`` also solves the band geometry at the poses.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+from numpy.typing import ArrayLike, NDArray
+
+from ..errors import InputError
+from .arrays import as_batch
+from .kernels import solve6_inplace
+
+__all__ = ["SINGULAR_PIVOT_RATIO", "PLATFORM_SIZE", "MOTION_SIZE", "pack_platform", "tensions_into",
+           "tensions_kernel", "band_tensions", "tensions_at"]
+
+SINGULAR_PIVOT_RATIO = 1e-12   # smallest / largest LU pivot of the scaled system below which a pose is singular
+
+# Layout of the packed platform vector (``pack_platform``).
+PLATFORM_MASS = 0        # kg, platform with payload
+PLATFORM_COM = 1         # 1, 2, 3: centre of mass, m, platform frame
+PLATFORM_GRAVITY = 4     # 4, 5, 6: gravity, m/s², base frame
+PLATFORM_INERTIA = 7     # 7 … 15: inertia about the centre of mass, kg·m², platform axes, row-major
+PLATFORM_LENGTH = 16     # m, characteristic length that scales the moment rows
+PLATFORM_SIZE = 17
+
+# Layout of the motion vector: base frame, platform origin.
+MOTION_ACCELERATION = 0  # 0, 1, 2: a, m/s²
+MOTION_ALPHA = 3         # 3, 4, 5: α, rad/s²
+MOTION_OMEGA = 6         # 6, 7, 8: ω, rad/s
+MOTION_SIZE = 9
+
+
+def pack_platform(robot, payload_mass: float = 0.0, payload_centre: ArrayLike | None = None,
+                  payload_inertia: ArrayLike | None = None) -> NDArray[np.float64]:
+    """The platform's load as the (PLATFORM_SIZE,) vector the kernels take.
+
+    Parameters
+    ----------
+    robot : Robot
+        Its ``mass``, ``centre_of_mass``, ``inertia`` (the robot file's platform, payload included
+        there), ``gravity`` and ``characteristic_length``.
+    payload_mass : float, optional
+        kg, an extra load carried on top of the robot file's platform (default none).
+    payload_centre : array-like (3,), optional
+        m, its centre of mass, platform frame (default the platform origin).
+    payload_inertia : array-like (3, 3), optional
+        kg·m², its inertia about its own centre of mass, platform axes (default a point mass).
+
+    Returns
+    -------
+    ndarray (PLATFORM_SIZE,)
+        Combined mass, centre of mass and inertia about the combined centre (parallel-axis theorem),
+        gravity and the characteristic length.
+    """
+    m0, c0, I0 = robot.mass, np.asarray(robot.centre_of_mass, float), np.asarray(robot.inertia, float)
+    mp = float(payload_mass)
+    cp = np.zeros(3) if payload_centre is None else np.asarray(payload_centre, dtype=np.float64)
+    Ip = np.zeros((3, 3)) if payload_inertia is None else np.asarray(payload_inertia, dtype=np.float64)
+    if not (math.isfinite(mp) and mp >= 0.0):
+        raise InputError(f"payload_mass: {payload_mass!r} kg; give a finite mass ≥ 0")
+    if cp.shape != (3,) or not np.all(np.isfinite(cp)):
+        raise InputError(f"payload_centre: {np.shape(payload_centre)} {payload_centre!r}; give 3 finite values in m")
+    if Ip.shape != (3, 3) or not np.all(np.isfinite(Ip)) or not np.allclose(Ip, Ip.T):
+        raise InputError(f"payload_inertia: {payload_inertia!r}; give a finite symmetric 3×3 matrix in kg·m²")
+    m = m0 + mp
+    c = (m0 * c0 + mp * cp) / m
+
+    def shifted(inertia: NDArray[np.float64], mass: float, d: NDArray[np.float64]) -> NDArray[np.float64]:
+        return inertia + mass * (d @ d * np.eye(3) - np.outer(d, d))
+
+    inertia = shifted(I0, m0, c0 - c) + shifted(Ip, mp, cp - c)
+    out = np.empty(PLATFORM_SIZE)
+    out[PLATFORM_MASS] = m
+    out[PLATFORM_COM:PLATFORM_COM + 3] = c
+    out[PLATFORM_GRAVITY:PLATFORM_GRAVITY + 3] = robot.gravity
+    out[PLATFORM_INERTIA:PLATFORM_INERTIA + 9] = inertia.ravel()
+    out[PLATFORM_LENGTH] = robot.characteristic_length
+    return out
+
+
+@njit(cache=True)
+def _rotation(a, b, c):
+    """The nine entries of Rz(a)·Ry(b)·Rx(c), row-major."""
+    ca, sa = math.cos(a), math.sin(a)
+    cb, sb = math.cos(b), math.sin(b)
+    cc, sc = math.cos(c), math.sin(c)
+    return (ca * cb, ca * sb * sc - sa * cc, ca * sb * cc + sa * sc,
+            sa * cb, sa * sb * sc + ca * cc, sa * sb * cc - ca * sc,
+            -sb, cb * sc, cb * cc)
+
+
+@njit(cache=True)
+def tensions_into(pose, directions, joints, platform, motion, gravity_scale, work, f):
+    """Band tensions (N) that give the platform its motion at a pose, into f (6,).
+
+    Parameters
+    ----------
+    pose : float64 (6,)
+        [x, y, z, a, b, c], m and rad.
+    directions, joints : float64 (6, 3)
+        Unit band directions (departure point → ball joint) and ball-joint centres (m), base frame:
+        the ``AUX_DIRECTION`` and ``AUX_JOINT`` columns of the transmission kernels' band details.
+    platform : float64 (PLATFORM_SIZE,)
+        ``pack_platform(robot)``.
+    motion : float64 (MOTION_SIZE,)
+        [a (m/s²), α (rad/s²), ω (rad/s)] of the platform origin, base frame; zeros for statics.
+    gravity_scale : float
+        1.0 with the weight, 0.0 for the inertial part alone.
+    work : float64 (6, 7)
+        Scratch, overwritten.
+    f : float64 (6,)
+        Out: tensions, N; NaN at a singular pose.
+
+    Returns
+    -------
+    bool
+        False at a singular pose or without band geometry (see the module's singular-pose rule).
+    """
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = _rotation(pose[3], pose[4], pose[5])
+    c0, c1, c2 = platform[PLATFORM_COM], platform[PLATFORM_COM + 1], platform[PLATFORM_COM + 2]
+    rc0 = r00 * c0 + r01 * c1 + r02 * c2
+    rc1 = r10 * c0 + r11 * c1 + r12 * c2
+    rc2 = r20 * c0 + r21 * c1 + r22 * c2
+    a0, a1, a2 = motion[0], motion[1], motion[2]
+    al0, al1, al2 = motion[3], motion[4], motion[5]
+    w0, w1, w2 = motion[6], motion[7], motion[8]
+    # a_c = a + α × Rc + ω × (ω × Rc)
+    v0, v1, v2 = w1 * rc2 - w2 * rc1, w2 * rc0 - w0 * rc2, w0 * rc1 - w1 * rc0
+    ac0 = a0 + al1 * rc2 - al2 * rc1 + w1 * v2 - w2 * v1
+    ac1 = a1 + al2 * rc0 - al0 * rc2 + w2 * v0 - w0 * v2
+    ac2 = a2 + al0 * rc1 - al1 * rc0 + w0 * v1 - w1 * v0
+    m = platform[PLATFORM_MASS]
+    s = gravity_scale
+    l0 = m * (s * platform[PLATFORM_GRAVITY] - ac0)
+    l1 = m * (s * platform[PLATFORM_GRAVITY + 1] - ac1)
+    l2 = m * (s * platform[PLATFORM_GRAVITY + 2] - ac2)
+    # I·α + ω × I·ω with I = R·I_c·Rᵀ, evaluated in platform axes: R·(I_c·(Rᵀα)) and R·(I_c·(Rᵀω)).
+    I = platform[PLATFORM_INERTIA:PLATFORM_INERTIA + 9]
+    ab0 = r00 * al0 + r10 * al1 + r20 * al2
+    ab1 = r01 * al0 + r11 * al1 + r21 * al2
+    ab2 = r02 * al0 + r12 * al1 + r22 * al2
+    wb0 = r00 * w0 + r10 * w1 + r20 * w2
+    wb1 = r01 * w0 + r11 * w1 + r21 * w2
+    wb2 = r02 * w0 + r12 * w1 + r22 * w2
+    ha0 = I[0] * ab0 + I[1] * ab1 + I[2] * ab2
+    ha1 = I[3] * ab0 + I[4] * ab1 + I[5] * ab2
+    ha2 = I[6] * ab0 + I[7] * ab1 + I[8] * ab2
+    hw0 = I[0] * wb0 + I[1] * wb1 + I[2] * wb2
+    hw1 = I[3] * wb0 + I[4] * wb1 + I[5] * wb2
+    hw2 = I[6] * wb0 + I[7] * wb1 + I[8] * wb2
+    Ia0 = r00 * ha0 + r01 * ha1 + r02 * ha2
+    Ia1 = r10 * ha0 + r11 * ha1 + r12 * ha2
+    Ia2 = r20 * ha0 + r21 * ha1 + r22 * ha2
+    Iw0 = r00 * hw0 + r01 * hw1 + r02 * hw2
+    Iw1 = r10 * hw0 + r11 * hw1 + r12 * hw2
+    Iw2 = r20 * hw0 + r21 * hw1 + r22 * hw2
+    sp0 = Ia0 + w1 * Iw2 - w2 * Iw1
+    sp1 = Ia1 + w2 * Iw0 - w0 * Iw2
+    sp2 = Ia2 + w0 * Iw1 - w1 * Iw0
+    inv_len = 1.0 / platform[PLATFORM_LENGTH]
+    finite = True
+    for i in range(6):
+        u0, u1, u2 = directions[i, 0], directions[i, 1], directions[i, 2]
+        p0, p1, p2 = joints[i, 0] - pose[0], joints[i, 1] - pose[1], joints[i, 2] - pose[2]
+        work[0, i] = u0
+        work[1, i] = u1
+        work[2, i] = u2
+        work[3, i] = (p1 * u2 - p2 * u1) * inv_len
+        work[4, i] = (p2 * u0 - p0 * u2) * inv_len
+        work[5, i] = (p0 * u1 - p1 * u0) * inv_len
+        finite = finite and math.isfinite(u0 + u1 + u2 + p0 + p1 + p2)
+    work[0, 6] = l0
+    work[1, 6] = l1
+    work[2, 6] = l2
+    work[3, 6] = (rc1 * l2 - rc2 * l1 - sp0) * inv_len
+    work[4, 6] = (rc2 * l0 - rc0 * l2 - sp1) * inv_len
+    work[5, 6] = (rc0 * l1 - rc1 * l0 - sp2) * inv_len
+    if finite and solve6_inplace(work) >= SINGULAR_PIVOT_RATIO:
+        for i in range(6):
+            f[i] = work[i, 6]
+        return True
+    for i in range(6):
+        f[i] = math.nan
+    return False
+
+
+@njit(cache=True)
+def tensions_kernel(poses, directions, joints, platform, motions, gravity_scale, out):
+    """``tensions_into`` for each row: poses (n, 6), directions and joints (n, 6, 3), motions (n, 9)
+    (or (1, 9), shared), tensions into out (n, 6)."""
+    work = np.empty((6, 7))
+    shared = motions.shape[0] == 1
+    for k in range(poses.shape[0]):
+        tensions_into(poses[k], directions[k], joints[k], platform, motions[0 if shared else k],
+                      gravity_scale, work, out[k])
+
+
+def band_tensions(robot, poses: ArrayLike, directions: ArrayLike, joints: ArrayLike,
+                  accelerations: ArrayLike | None = None, velocities: ArrayLike | None = None,
+                  gravity_scale: float = 1.0, platform: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
+    """Band tensions (N, (..., 6)) at poses with known band geometry.
+
+    Parameters
+    ----------
+    robot : Robot
+    poses : array-like (..., 6)
+        m and rad.
+    directions, joints : array-like (..., 6, 3)
+        Band directions and ball joints (``Transmission.bands``: ``direction``, ``joint``), base frame.
+    accelerations : array-like (..., 6), optional
+        Twist acceleration [a (m/s², platform origin), α (rad/s²)], base frame; default at rest.
+    velocities : array-like (..., 6), optional
+        Twist [v (m/s), ω (rad/s)], base frame; only ω enters (centripetal, gyroscopic). Default 0.
+    gravity_scale : float
+        1.0 carries the weight; 0.0 gives the part the motion adds.
+    platform : ndarray (PLATFORM_SIZE,), optional
+        ``pack_platform(robot, ...)`` for a payload; default the robot file's platform.
+
+    Returns
+    -------
+    ndarray (..., 6)
+        N; NaN at singular poses (the module's rule).
+    """
+    poses = as_batch(poses, "poses", unit="m and rad")
+    shape = poses.shape[:-1]
+    u = np.broadcast_to(np.asarray(directions, dtype=np.float64), shape + (6, 3))
+    p = np.broadcast_to(np.asarray(joints, dtype=np.float64), shape + (6, 3))
+    motion = np.zeros(shape + (MOTION_SIZE,))
+    if accelerations is not None:
+        motion[..., :6] = as_batch(accelerations, "accelerations", unit="m/s² and rad/s²")
+    if velocities is not None:
+        motion[..., MOTION_OMEGA:] = as_batch(velocities, "velocities", unit="m/s and rad/s")[..., 3:]
+    flat = np.ascontiguousarray(poses.reshape(-1, 6))
+    out = np.empty_like(flat)
+    tensions_kernel(flat, np.ascontiguousarray(u.reshape(-1, 6, 3)), np.ascontiguousarray(p.reshape(-1, 6, 3)),
+                    pack_platform(robot) if platform is None else platform,
+                    np.ascontiguousarray(motion.reshape(-1, MOTION_SIZE)), float(gravity_scale), out)
+    return out.reshape(shape + (6,))
+
+
+def tensions_at(robot, poses: ArrayLike, accelerations: ArrayLike | None = None,
+                velocities: ArrayLike | None = None, gravity_scale: float = 1.0,
+                platform: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
+    """Band tensions (N, (..., 6)) at poses, band geometry from the full transmission model.
+
+    See ``band_tensions`` for the parameters; the statics of every level uses the full model's band
+    directions (the levels differ by micrometres in the motor coordinate, not in the directions).
+    """
+    poses = as_batch(poses, "poses", unit="m and rad")
+    state = robot.transmission("full").bands(poses)
+    return band_tensions(robot, poses, state.direction, state.joint, accelerations, velocities,
+                         gravity_scale, platform)
