@@ -5,9 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from hexaband.motion.dynamics import angular_motion, band_tensions, drive_of
-from hexaband.robot import kernels
 from hexaband.robot.rotation import matrix_from_angles
-from hexaband.sim import engine as E
 
 RNG = np.random.default_rng(5)
 
@@ -17,29 +15,6 @@ def random_states(robot, n=20):
     rates = RNG.uniform(-1, 1, (n, 6)) * [0.1, 0.1, 0.1, 0.5, 0.5, 0.5]
     accelerations = RNG.uniform(-1, 1, (n, 6)) * [1.0, 1.0, 1.0, 3.0, 3.0, 3.0]
     return poses, rates, accelerations
-
-
-def test_static_tensions_equal_the_reachability_check(robot):
-    poses, _, _ = random_states(robot)
-    state = robot.transmission("full").bands(poses)
-    static, dynamic = band_tensions(robot, poses, np.zeros_like(poses), np.zeros_like(poses), state)
-    assert np.allclose(static, robot.check(poses).values["band_force"], rtol=1e-12, atol=1e-9)
-    assert np.allclose(dynamic, 0.0, atol=1e-12)
-
-
-def test_tensions_equal_the_twins_kernel_without_velocity(robot):
-    """With ω = 0 (no centripetal or gyroscopic terms) the twin's numba inverse dynamics agrees."""
-    poses, _, accelerations = random_states(robot)
-    rates = np.zeros_like(poses)
-    state = robot.transmission("full").bands(poses)
-    static, dynamic = band_tensions(robot, poses, rates, accelerations, state)
-    _, _, aux = robot._evaluate(poses, kernels.LEVEL_FULL)
-    _, alpha = angular_motion(poses, rates, accelerations)
-    for k in range(len(poses)):
-        f = np.zeros(6)
-        assert E._band_tensions(poses[k], aux[k], accelerations[k, :3].copy(), alpha[k].copy(), 1.0, robot.mass,
-                                robot.inertia, robot.gravity, robot.centre_of_mass, f)
-        assert np.allclose(static[k] + dynamic[k], f, rtol=1e-9, atol=1e-9)
 
 
 def test_newton_euler_balance_with_velocity(robot):

@@ -6,13 +6,9 @@ accelerations [a; α] (m/s², rad/s²). Velocity terms (centripetal, gyroscopic)
 figures hold for a platform starting from rest, where a move's peak acceleration comes before much
 speed builds up (``hexaband.motion.dynamics.band_tensions`` keeps them, along a trajectory).
 
-Tensions: the bands pull the platform towards the drums, so with A = Jᵀ (column i is
-[u_i; a_i × u_i], u_i the unit band vector from departure point to ball joint, a_i the joint's arm)
-the tensions that give the acceleration [a; α] solve
-
-    A·f = w_g − M·[a; α],    w_g = [m·g; (R·c) × m·g],
-
-linear in the acceleration: f = f0 − s·g_d for an acceleration s along a unit direction d.
+Tensions: the one solver, ``hexaband.robot.statics``, at rest (ω = 0). It is linear in the
+acceleration: f = f0 − s·g_d for an acceleration s along a unit direction d, g_d the inertial part
+of a unit acceleration with the sign turned.
 
 Modes: the stiffness and mass of ``hexaband.analysis.stiffness`` with the drums held (``drive="brake"``:
 K = Jᵀ·diag(E·A/l_f)·J plus the tension stiffness, M the platform's inertia), which matches the
@@ -31,6 +27,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..errors import InputError
 from ..robot.arrays import as_batch
 from ..robot.model import Robot
+from ..robot.statics import band_tensions
 from .stiffness import elastic_stiffness, linearise_bands, modes_at, platform_mass_matrix
 
 __all__ = ["PlatformModes", "acceleration_gain", "platform_modes"]
@@ -60,12 +57,14 @@ def acceleration_gain(robot: Robot, poses: ArrayLike, directions: ArrayLike
     d = np.asarray(directions, dtype=np.float64)
     if d.ndim != 2 or d.shape[1] != 6 or not np.all(np.isfinite(d)):
         raise InputError(f"directions: shape {d.shape}; give finite (k, 6) acceleration directions")
-    bands = linearise_bands(robot, poses)
-    A = np.swapaxes(bands.jacobian, -1, -2)
-    M = platform_mass_matrix(robot, poses)
-    Md = np.einsum("...ij,kj->...ik", M, d)                    # (..., 6, k)
-    g = np.swapaxes(np.linalg.solve(A, Md), -1, -2)            # (..., k, 6)
-    return bands.tension, g
+    state = robot.transmission("full").bands(poses)
+    lead = poses.shape[:-1]
+    f0 = band_tensions(robot, poses, state.direction, state.joint)
+    # The drop per unit acceleration is the inertial part alone (gravity scale 0) with the sign turned.
+    g = -band_tensions(robot, np.broadcast_to(poses[..., None, :], lead + d.shape),
+                       state.direction[..., None, :, :], state.joint[..., None, :, :],
+                       np.broadcast_to(d, lead + d.shape), gravity_scale=0.0)
+    return f0, g
 
 
 @dataclass(frozen=True)

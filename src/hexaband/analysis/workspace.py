@@ -8,8 +8,7 @@ Two kinds of grid (cell-centred, so the volume of a fully reachable box is the b
 Each pose is evaluated by ``robot.check`` (geometry, band_exhausted, free_length, hinge_range,
 ball_cone, band_clearance, conditioning, band_force) and, given a set of platform accelerations
 [a (m/s², base frame), α (rad/s²)], by *dynamic feasibility*: the band tensions that hold the
-platform and give it each acceleration, f = f_static − J⁻ᵀ·M·[a; α] (M the platform's spatial
-inertia about its origin; velocity-dependent terms left out, i.e. the platform starts from rest),
+platform and give it each acceleration (``hexaband.robot.statics``, from rest: no velocity terms),
 must all lie in [f_min, f_max]. With accelerations the ``ok`` of a pose needs both.
 
 Everything is vectorised over the grid, evaluated in chunks (``CHUNK`` poses) so memory stays bounded
@@ -27,7 +26,8 @@ from numpy.typing import ArrayLike, NDArray
 from ..errors import InputError
 from ..robot.model import conditioning_of
 from ..robot.reachability import CONSTRAINTS
-from .stiffness import linearise_bands, platform_mass_matrix
+from ..robot.statics import band_tensions
+from .stiffness import linearise_bands
 
 if TYPE_CHECKING:
     from ..robot import Robot
@@ -157,18 +157,13 @@ def _accelerations(accelerations: ArrayLike) -> NDArray[np.float64]:
 
 
 def _forces(robot: "Robot", bands, acc: NDArray[np.float64]) -> NDArray[np.float64]:
-    M = platform_mass_matrix(robot, bands.poses)
-    inertial = np.einsum("...ij,kj->...ik", M, acc)                  # (..., 6, k)
-    Jt = np.swapaxes(bands.jacobian, -1, -2)
-    finite = np.all(np.isfinite(Jt), axis=(-2, -1)) & np.all(np.isfinite(bands.tension), axis=-1)
-    safe = np.where(finite[..., None, None], Jt, np.eye(6))
-    try:
-        extra = np.linalg.solve(safe, inertial)
-    except np.linalg.LinAlgError:
-        extra = np.linalg.pinv(safe) @ inertial
-    forces = bands.tension[..., None, :] - np.swapaxes(extra, -1, -2)   # (..., k, 6)
-    forces[~finite] = np.nan
-    return forces
+    """Tensions (..., k, 6) N for each acceleration row of acc (k, 6), from rest (``robot.statics``)."""
+    k = acc.shape[0]
+    lead = bands.poses.shape[:-1]
+    poses = np.broadcast_to(bands.poses[..., None, :], lead + (k, 6))
+    joints = bands.arm + bands.poses[..., None, :3]
+    return band_tensions(robot, poses, bands.direction[..., None, :, :], joints[..., None, :, :],
+                         np.broadcast_to(acc, lead + (k, 6)))
 
 
 def evaluate_poses(robot: "Robot", poses: ArrayLike, accelerations: ArrayLike | None = None):

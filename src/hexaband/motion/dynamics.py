@@ -1,15 +1,11 @@
 """Vectorised inverse dynamics of the platform and the drives along a sampled pose trajectory.
 
-The bands hold and accelerate a rigid platform (mass m, centre of mass c and inertia I_c in platform
-axes). With u_i the unit band directions (departure point → ball joint, base frame) and the arms
-r_i = joint_i − t, the band tensions f solve, at each sample,
-
-    Σ f_i·[u_i; r_i × u_i] = [m(g − a_c); R·c × m(g − a_c) − I·α − ω × I·ω],
-
-a_c = a + α × R·c + ω × (ω × R·c) the centre of mass's acceleration, I = R·I_c·Rᵀ. Unlike the twin's
-feed-forward, the centripetal and gyroscopic terms are kept. The tensions split into a static part
-(gravity) and a dynamic part that grows with the square of a time scaling, which lets the planner
-find the slowest-down factor that keeps every band in range without re-planning.
+Band tensions come from the one solver, ``hexaband.robot.statics`` (its notes give the Newton–Euler
+equations and the singular-pose rule); here the Euler-angle rates and accelerations of a sampled
+trajectory become the twist ω, α it takes, and the tensions split into a static part (gravity) and a
+dynamic part that grows with the square of a time scaling, which lets the planner find the
+slowest-down factor that keeps every band in range without re-planning. The centripetal and
+gyroscopic terms are kept.
 
 The drive torque per motor (N·m at the motor shaft), θ the drum angle wound and N the belt ratio:
 τ = (J_d·θ̈ + b_d·θ̇ + c_d·sign θ̇ + f·r) / N, θ̇ = −ṁ/r_nom, with J_d, b_d, c_d the drum-side inertia
@@ -23,8 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ..robot import Robot
-from ..robot.rotation import matrix_from_angles, rate_map
+from ..robot import Robot, statics
+from ..robot.rotation import rate_map
 from ..robot.transmission import BandState
 
 __all__ = ["angular_motion", "band_tensions", "Drive", "drive_of"]
@@ -67,26 +63,12 @@ def band_tensions(robot: Robot, poses: NDArray[np.float64], rates: NDArray[np.fl
         Tensions added by the motion; the total is ``static + dynamic``. Run the same path s times
         faster and the dynamic part becomes s²·dynamic. NaN where the bands cannot balance the load.
     """
-    R = matrix_from_angles(poses[:, 3:])
-    rc = np.einsum("nij,j->ni", R, robot.centre_of_mass)
     omega, alpha = angular_motion(poses, rates, accelerations)
-    a_c = accelerations[:, :3] + np.cross(alpha, rc) + np.cross(omega, np.cross(omega, rc))
-    inertia = R @ robot.inertia @ np.swapaxes(R, -1, -2)
-    spin = np.einsum("nij,nj->ni", inertia, alpha) + np.cross(omega, np.einsum("nij,nj->ni", inertia, omega))
-    m = robot.mass
-    weight = np.broadcast_to(m * robot.gravity, rc.shape)
-    rhs = np.stack([np.concatenate([weight, np.cross(rc, weight)], axis=-1),
-                    np.concatenate([-m * a_c, -np.cross(rc, m * a_c) - spin], axis=-1)], axis=-1)   # (n, 6, 2)
-    u, joints = bands.direction, bands.joint
-    arms = joints - poses[:, None, :3]
-    A_t = np.swapaxes(np.concatenate([u, np.cross(arms, u)], axis=-1), -1, -2)                      # (n, 6, 6)
-    finite = np.all(np.isfinite(A_t), axis=(-2, -1))
-    safe = np.where(finite[:, None, None], A_t, np.eye(6))
-    singular = np.abs(np.linalg.det(safe)) < 1e-12
-    safe[singular] = np.eye(6)
-    f = np.linalg.solve(safe, rhs)
-    f[~finite | singular] = np.nan
-    return f[..., 0], f[..., 1]
+    twist_acc = np.concatenate([accelerations[:, :3], alpha], axis=-1)
+    twist = np.concatenate([rates[:, :3], omega], axis=-1)
+    static = statics.band_tensions(robot, poses, bands.direction, bands.joint)
+    dynamic = statics.band_tensions(robot, poses, bands.direction, bands.joint, twist_acc, twist, gravity_scale=0.0)
+    return static, dynamic
 
 
 @dataclass(frozen=True)

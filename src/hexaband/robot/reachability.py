@@ -23,6 +23,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import kernels
 from .arrays import as_batch
+from .statics import band_tensions
 
 if TYPE_CHECKING:
     from .model import Robot
@@ -123,28 +124,9 @@ def segment_distances(p0: NDArray, p1: NDArray, q0: NDArray, q1: NDArray) -> NDA
 
 
 def static_band_forces(robot: "Robot", poses: NDArray, directions: NDArray, joints: NDArray) -> NDArray[np.float64]:
-    """Band tensions (N, (..., 6)) that hold the platform still under gravity.
-
-    Solves Σ f_i·[u_i; (R·p_i) × u_i] = [m·g; (R·c) × m·g] with u_i the band directions
-    (departure point → ball joint, base frame); NaN where the bands cannot balance gravity.
-    """
-    from .rotation import matrix_from_angles
-
-    R = matrix_from_angles(poses[..., 3:])
-    arms = joints - poses[..., None, :3]
-    A = np.concatenate([directions, np.cross(arms, directions)], axis=-1)   # (..., 6 bands, 6)
-    weight = robot.mass * robot.gravity
-    com = np.einsum("...ij,j->...i", R, robot.centre_of_mass)
-    wrench = np.concatenate([np.broadcast_to(weight, com.shape), np.cross(com, weight)], axis=-1)
-    At = np.swapaxes(A, -1, -2)
-    finite = np.all(np.isfinite(At), axis=(-2, -1))
-    safe = np.where(finite[..., None, None], At, np.eye(6))
-    try:
-        forces = np.linalg.solve(safe, wrench[..., None])[..., 0]
-    except np.linalg.LinAlgError:
-        forces = np.einsum("...ij,...j->...i", np.linalg.pinv(safe), wrench)
-    forces[~finite] = np.nan
-    return forces
+    """Band tensions (N, (..., 6)) that hold the platform still under gravity: ``statics.band_tensions``
+    at rest, for band directions and joints (..., 6, 3) already solved; NaN at singular poses."""
+    return band_tensions(robot, poses, directions, joints)
 
 
 def check(robot: "Robot", poses: ArrayLike) -> CheckResult:
