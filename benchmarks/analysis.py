@@ -39,7 +39,7 @@ from scipy import signal  # noqa: E402
 
 import hexaband  # noqa: E402
 from hexaband.analysis.modal import analyse_recording  # noqa: E402
-from hexaband.analysis.twin_experiments import OUTPUTS, run_twin_modal  # noqa: E402
+from hexaband.analysis.stiffness import OUTPUTS, run_twin_modal  # noqa: E402
 from hexaband.analysis.workspace import centred_axis, constant_orientation_workspace, position_grid  # noqa: E402
 from hexaband.sim.bits import POSE_AXES  # noqa: E402
 from hexaband.sim.recording import read_recording  # noqa: E402
@@ -145,7 +145,7 @@ def modal_cases() -> dict[str, Any]:
                       "lscf_hz": r.lscf.natural_hz.tolist(), "lscf_damping_ratio": r.lscf.damping_ratio.tolist(),
                       "peak_hz": r.peak.natural_hz.tolist(),
                       "note": "no drift: the drums' Coulomb friction sticks and the first mode reads high "
-                              "(see hexaband.analysis.twin_experiments)"},
+                              "(see hexaband.analysis.stiffness.twin)"},
         "twin_experiment": {"wall_s": exp_wall, "passes": exp.settings["passes"],
                             "records_s": exp.settings["passes"] * exp.settings["record_s_per_pass"],
                             "predicted_hz": exp.predicted.natural_hz[:1].tolist(),

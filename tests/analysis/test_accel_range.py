@@ -13,12 +13,12 @@ from ruckig import InputParameter, Result, Ruckig, Trajectory
 from typer.testing import CliRunner
 
 import hexaband as hb
-from hexaband.analysis.accel_dynamics import acceleration_gain, platform_modes
-from hexaband.analysis.accel_profile import scurve, scurve_samples
-from hexaband.analysis.accel_range import (AccelSettings, axis_directions, force_limited_acceleration, move_residual,
+from hexaband.analysis.accel.dynamics import acceleration_gain, platform_modes
+from hexaband.analysis.accel.profile import scurve, scurve_samples
+from hexaband.analysis.accel.range import (AccelSettings, axis_directions, force_limited_acceleration, move_residual,
                                            safe_acceleration_range)
-from hexaband.analysis.accel_twin import twin_residual, verified_acceleration_range
-from hexaband.analysis.accel_vibration import _excitation
+from hexaband.analysis.accel.twin import twin_residual, verified_acceleration_range
+from hexaband.analysis.accel.vibration import _excitation
 from hexaband.cli import app
 from hexaband.errors import InputError
 from hexaband.motion import residual_vibration, shaper

@@ -11,8 +11,8 @@ from typer.testing import CliRunner
 
 import hexaband as hb
 from hexaband.analysis.calibration import Measurements, calibrate, recovery, synthetic_case
-from hexaband.analysis.calibration_io import read_measurements, write_measurements, write_robot_file
-from hexaband.analysis.calibration_params import DEFAULT_GROUPS, ParameterSet, pinned_dict
+from hexaband.analysis.calibration.files import read_measurements, write_measurements, write_robot_file
+from hexaband.analysis.calibration.params import DEFAULT_GROUPS, ParameterSet, pinned_dict
 from hexaband.cli import app
 from hexaband.errors import InputError
 

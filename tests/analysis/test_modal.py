@@ -12,7 +12,7 @@ from scipy import signal
 from typer.testing import CliRunner
 
 from hexaband.analysis.modal import analyse_recording, frf_h1, lscf, peak_pick
-from hexaband.analysis.twin_experiments import run_twin_modal
+from hexaband.analysis.stiffness import run_twin_modal
 from hexaband.cli import app
 from hexaband.errors import InputError
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import hexaband as hb
-from hexaband.analysis.closed_loop import damped_modes, linear_model
+from hexaband.analysis.stiffness import damped_modes, linear_model
 from hexaband.analysis.stiffness import (band_stiffness, drum_masses, geometric_stiffness, linearise_bands, modes_at,
                                          natural_modes, servo_stiffness, series_stiffness)
 from hexaband.errors import InputError

@@ -17,7 +17,8 @@ import pytest
 from scipy.signal import butter, sosfiltfilt
 
 from hexaband.analysis.stiffness import modes_at
-from hexaband.motion import (PoseLimits, execute, fit_decay, plan_ptp, plan_ptp_lasting,
+from hexaband.analysis.modal import fit_decay
+from hexaband.motion import (PoseLimits, execute, plan_ptp, plan_ptp_lasting,
                              residual_vibration, shape_plan, shaper)
 
 from .conftest import enabled

@@ -27,7 +27,7 @@ from scipy import signal
 
 from ..errors import InputError
 
-__all__ = ["FrequencyResponse", "ModalEstimate", "RecordingModal", "psd", "frf_h1", "peak_pick", "lscf",
+__all__ = ["fit_decay", "FrequencyResponse", "ModalEstimate", "RecordingModal", "psd", "frf_h1", "peak_pick", "lscf",
            "require_channels", "require_duration", "analyse_recording", "MIN_PERIODS"]
 
 # A record must hold at least this many periods of the lowest frequency analysed, and two segments.
@@ -344,3 +344,41 @@ def analyse_recording(data: Mapping[str, NDArray], period_s: float, outputs: Seq
     H = frf_h1(x, y, rate, nperseg)
     return RecordingModal(rate, list(outputs), input_channel, fp, P, H, peak_pick(H.freq_hz, H.frf, f_range),
                           lscf(H.freq_hz, H.frf, f_range, order, max_damping))
+
+
+def fit_decay(times: ArrayLike, signal: ArrayLike, guess_hz: float) -> tuple[float, float]:
+    """Frequency (Hz) and damping ratio of a free decay, by a least-squares fit of
+    A·e^{−ζωt}·sin(ω√(1−ζ²)·t + φ) + c to ``signal`` sampled at ``times`` (s).
+
+    Parameters
+    ----------
+    times : array-like (n,)
+        s, from the start of the decay.
+    signal : array-like (n,)
+        Any unit (a recorded acceleration, a position).
+    guess_hz : float
+        Starting frequency, Hz (e.g. the first of ``stiffness.modes_at(robot, pose, drive="brake").frequencies_hz``).
+    """
+    from scipy.optimize import curve_fit
+
+    t = np.asarray(times, dtype=np.float64) - float(np.asarray(times)[0])
+    y = np.asarray(signal, dtype=np.float64)
+
+    def model(t, amplitude, zeta, freq, phase, offset):
+        w = 2 * np.pi * freq
+        return amplitude * np.exp(-zeta * w * t) * np.sin(w * np.sqrt(max(1 - zeta * zeta, 1e-9)) * t + phase) + offset
+
+    best = None
+    for phase in (0.0, np.pi / 2, np.pi, -np.pi / 2):
+        try:
+            popt, _ = curve_fit(model, t, y, p0=[2 * y.std(), 0.05, guess_hz, phase, y.mean()],
+                                bounds=([-np.inf, 0.0, 0.2 * guess_hz, -10.0, -np.inf],
+                                        [np.inf, 0.9, 5.0 * guess_hz, 10.0, np.inf]), maxfev=5000)
+        except RuntimeError:
+            continue
+        cost = float(np.sum((model(t, *popt) - y) ** 2))
+        if best is None or cost < best[0]:
+            best = (cost, popt)
+    if best is None:
+        raise InputError("fit_decay: no damped sinusoid fits the signal")
+    return float(best[1][2]), float(best[1][1])

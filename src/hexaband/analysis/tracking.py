@@ -9,13 +9,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import InputError
+from ..io.recording import COMMAND_CHANNELS, TRUE_POSE_CHANNELS, channel, pose_errors
 
 __all__ = ["TrackingSummary", "COMMAND_CHANNELS", "TRUE_POSE_CHANNELS", "pose_errors", "summarise_recording"]
-
-# The commanded pose: APOS of the pose axes X Y Z (mm) and A B C (deg).
-COMMAND_CHANNELS = ("X_APOS", "Y_APOS", "Z_APOS", "A_APOS", "B_APOS", "C_APOS")
-# The twin's true platform pose: m for x y z, rad for a b c.
-TRUE_POSE_CHANNELS = ("pose(x)", "pose(y)", "pose(z)", "pose(a)", "pose(b)", "pose(c)")
 
 
 @dataclass(frozen=True)
@@ -47,34 +43,6 @@ class TrackingSummary:
     band_force_max_n: float
 
 
-def _channel(data: Mapping[str, NDArray[np.float64]], name: str) -> NDArray[np.float64]:
-    if name not in data:
-        raise InputError(f"recording: channel {name!r} missing; recorded: {', '.join(data)}")
-    return np.asarray(data[name], dtype=np.float64)
-
-
-def pose_errors(data: Mapping[str, NDArray[np.float64]]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """True pose minus commanded pose at each sample.
-
-    Parameters
-    ----------
-    data : mapping
-        Channel → samples with ``X_APOS``..``C_APOS`` (mm, deg) and ``pose(x)``..``pose(c)`` (m, rad).
-
-    Returns
-    -------
-    position_error : ndarray (n, 3)
-        mm, true − command.
-    angle_error : ndarray (n, 3)
-        deg, true − command, wrapped into [−180, 180).
-    """
-    command = np.stack([_channel(data, c) for c in COMMAND_CHANNELS], axis=-1)
-    true = np.stack([_channel(data, c) for c in TRUE_POSE_CHANNELS], axis=-1)
-    position = true[:, :3] * 1e3 - command[:, :3]
-    angle = (np.degrees(true[:, 3:]) - command[:, 3:] + 180.0) % 360.0 - 180.0
-    return position, angle
-
-
 def summarise_recording(data: Mapping[str, NDArray[np.float64]],
                         motor_axes: Sequence[int] = (0, 1, 2, 4, 5, 6)) -> TrackingSummary:
     """The extremes of a recording with the demo's channels.
@@ -87,12 +55,12 @@ def summarise_recording(data: Mapping[str, NDArray[np.float64]],
     motor_axes : sequence of int
         Controller axes of the six motors (``robot.axes``).
     """
-    time = _channel(data, "time")
+    time = channel(data, "time")
     if time.size == 0:
         raise InputError("recording: no samples")
     position, angle = pose_errors(data)
-    pe = np.stack([_channel(data, f"PE({a})") for a in motor_axes])
-    force = np.stack([_channel(data, f"band_force({k})") for k in range(1, 7)])
+    pe = np.stack([channel(data, f"PE({a})") for a in motor_axes])
+    force = np.stack([channel(data, f"band_force({k})") for k in range(1, 7)])
     return TrackingSummary(
         samples=int(time.size),
         duration_s=float(time[-1] - time[0]),

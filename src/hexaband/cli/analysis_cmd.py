@@ -152,7 +152,7 @@ def modes(pose: Annotated[list[float] | None, typer.Argument(
           robot_file: RobotOption = None, json: JsonOption = False) -> None:
     """Natural frequencies and mode shapes at a pose: K = Jᵀ·diag(k)·J (band ⊕ servo stiffness, plus
     tension stiffness), M = platform + reflected drums; and the closed-loop modes of the twin's model."""
-    from ..analysis.closed_loop import damped_modes, linear_model
+    from ..analysis.stiffness import damped_modes, linear_model
     from ..analysis.stiffness import band_stiffness, linearise_bands, modes_at, servo_stiffness
     from ..sim.params import drive_parameters
 
@@ -244,7 +244,7 @@ def modal(recording: Annotated[Path | None, typer.Argument(help="HDF5 recording 
 
 
 def _modal_twin(passes: int, seed: int, order: int, out: Path, plots: bool, robot_file, json: bool) -> None:
-    from ..analysis.twin_experiments import OUTPUTS, run_twin_modal
+    from ..analysis.stiffness import OUTPUTS, run_twin_modal
 
     robot = robot_from_option(robot_file)
     with _progress("twin excitation passes", not json) as progress:

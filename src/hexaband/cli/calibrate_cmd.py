@@ -26,7 +26,7 @@ def register(app: typer.Typer) -> None:
 
 # ----- calibrate --------------------------------------------------------------------------------
 def _groups(text: str) -> tuple[str, ...]:
-    from ..analysis.calibration_params import GROUPS
+    from ..analysis.calibration.params import GROUPS
 
     groups = tuple(g.strip() for g in text.split(",") if g.strip())
     unknown = [g for g in groups if g not in GROUPS]
@@ -88,7 +88,7 @@ def calibrate(
     if any parameter misses its noise bound.
     """
     from ..analysis.calibration import Measurements, calibrate as run_calibration, recovery, synthetic_case
-    from ..analysis.calibration_io import read_measurements, write_measurements, write_robot_file
+    from ..analysis.calibration import read_measurements, write_measurements, write_robot_file
 
     if synthetic == (measurements is not None):
         raise InputError("calibrate: give either a MEASUREMENTS.csv file or --synthetic")
@@ -121,7 +121,7 @@ def calibrate(
         load_robot(out)   # the written file must load and validate
         summary["corrected_file"] = str(out)
     if plots is not None:
-        from ..analysis.calibration_plots import plot_calibration
+        from ..analysis.calibration.plots import plot_calibration
 
         summary["plots"] = [str(plot_calibration(result, plots / "calibration.png", truth, bound_sigmas))]
     if json:
@@ -157,7 +157,7 @@ def _print_calibration(s: dict[str, Any]) -> None:
 
 # ----- accel-range ------------------------------------------------------------------------------
 def _axes(text: str) -> tuple[str, ...]:
-    from ..analysis.accel_range import AXES
+    from ..analysis.accel import AXES
 
     axes = tuple(a.strip() for a in text.split(",") if a.strip())
     if not axes or any(a not in AXES for a in axes):
@@ -202,8 +202,8 @@ def accel_range(
     With --twin (default) every optimum runs on the digital twin; where the twin shows more vibration
     than the model, or a band leaves its force limits, the search repeats with tighter limits.
     """
-    from ..analysis.accel_range import AccelSettings, safe_acceleration_range
-    from ..analysis.accel_twin import verified_acceleration_range
+    from ..analysis.accel import AccelSettings, safe_acceleration_range
+    from ..analysis.accel import verified_acceleration_range
     from ..robot import sample_poses
 
     robot = robot_from_option(robot_file)
@@ -237,7 +237,7 @@ def accel_range(
     del data["poses"]
     data["twin_checked"] = twin
     if plots is not None:
-        from ..analysis.accel_plots import plot_accel_report
+        from ..analysis.accel.plots import plot_accel_report
 
         data["plots"] = [str(p) for p in plot_accel_report(robot, result, plots)]
     if json:

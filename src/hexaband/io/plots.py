@@ -14,7 +14,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from numpy.typing import ArrayLike, NDArray
 
-from ..analysis.tracking import COMMAND_CHANNELS, TRUE_POSE_CHANNELS, pose_errors
+from .recording import COMMAND_CHANNELS, TRUE_POSE_CHANNELS, pose_errors
 
 __all__ = ["plot_pose", "plot_pose_error", "plot_motor_positions", "plot_band_forces", "plot_following_errors",
            "plot_recording", "new_figure", "save_figure"]

@@ -12,7 +12,6 @@ from .circle import QUINTIC_PEAK_RATE, circle_duration, circle_poses, quintic
 from .execution import MODES, Execution, ExecutionError, execute
 from .feasibility import Feasibility, Violation, check_motion
 from .limits import BandLimits, PoseLimits
-from .modes import fit_decay
 from .pathplan import plan_curve, plan_path
 from .paths import Curve, arc, circle, line, pivot_rotation
 from .plan import InfeasibleMotionError, Plan, Samples, shape_plan
@@ -25,4 +24,4 @@ __all__ = ["QUINTIC_PEAK_RATE", "circle_duration", "circle_poses", "quintic",
            "Plan", "Samples", "InfeasibleMotionError", "plan_ptp", "plan_ptp_lasting", "plan_path", "plan_curve",
            "shape_plan",
            "Curve", "line", "arc", "circle", "pivot_rotation",
-           "MODES", "Execution", "ExecutionError", "execute", "fit_decay"]
+           "MODES", "Execution", "ExecutionError", "execute"]

@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from ..io.plots import new_figure, save_figure
-from .calibration import CalibrationResult
+from ...io.plots import new_figure, save_figure
+from .fit import CalibrationResult
 
 __all__ = ["plot_calibration"]
 

@@ -12,10 +12,10 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from ..robot.rotation import matrix_from_angles
+from ...robot.rotation import matrix_from_angles
 
 if TYPE_CHECKING:
-    from ..robot.model import Robot
+    from ...robot.model import Robot
 
 __all__ = ["LevelComparison", "compare_levels"]
 

@@ -2,7 +2,7 @@
 residual vibration at the accelerometer after it ends, and the band-force range during it.
 
 Unshaped moves run as ``move_to`` with the acceleration and jerk as the move's limits (ruckig plans the
-same double-S profile as ``accel_profile``); shaped moves run as ``move_along`` of the double-S profile
+same double-S profile as ``profile``); shaped moves run as ``move_along`` of the double-S profile
 sampled at the controller cycle and convolved with the shaper (``hexaband.motion.apply_shaper``).
 The residual is the largest |specific force − its value at rest| (m/s²) from the end of the command
 over ``window`` seconds; at rest the accelerometer reads −Rᵀ·g.
@@ -16,14 +16,14 @@ from typing import Callable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..control import connect
-from ..errors import InputError
-from ..motion import apply_shaper, shaper
-from ..robot.model import Robot
-from ..robot.rotation import matrix_from_angles
-from ..sim.bits import POSE_AXES
-from .accel_profile import scurve, scurve_samples
-from .accel_range import AXES, AccelProblem, AccelRangeResult, AccelSettings, AxisRange, problem_result
+from ...control import connect
+from ...errors import InputError
+from ...motion import apply_shaper, shaper
+from ...robot.model import Robot
+from ...robot.rotation import matrix_from_angles
+from ...sim.bits import POSE_AXES
+from .profile import scurve, scurve_samples
+from .range import AXES, AccelProblem, AccelRangeResult, AccelSettings, AxisRange, problem_result
 
 __all__ = ["TwinCheck", "twin_residual", "check_row", "verified_acceleration_range"]
 

@@ -35,14 +35,14 @@ from typing import TYPE_CHECKING, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..errors import InputError
-from ..robot.arrays import as_batch
-from ..robot.reachability import static_band_forces
-from ..robot.rotation import matrix_from_angles
+from ...errors import InputError
+from ...robot.arrays import as_batch
+from ...robot.reachability import static_band_forces
+from ...robot.rotation import matrix_from_angles
 
 if TYPE_CHECKING:
-    from ..robot import Robot
-    from ..sim.params import DriveParameters
+    from ...robot import Robot
+    from ...sim.params import DriveParameters
 
 __all__ = ["BandLinearisation", "Modes", "Drive", "linearise_bands", "band_stiffness", "servo_stiffness",
            "series_stiffness", "elastic_stiffness", "geometric_stiffness", "platform_mass_matrix",
@@ -253,7 +253,7 @@ def natural_modes(K: ArrayLike, M: ArrayLike) -> Modes:
 def modes_at(robot: "Robot", poses: ArrayLike, drive: Drive = "servo", geometric: bool = True,
              params: "DriveParameters | None" = None) -> Modes:
     """Natural modes of the 6-DOF model (``stiffness_matrix``, ``mass_matrix``) at poses (..., 6)."""
-    from ..sim.params import drive_parameters
+    from ...sim.params import drive_parameters
 
     params = drive_parameters(robot) if params is None else params
     bands = linearise_bands(robot, poses)

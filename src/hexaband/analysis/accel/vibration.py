@@ -20,12 +20,12 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..motion import residual_vibration
-from ..robot.model import Robot
-from ..robot.rotation import matrix_from_angles
-from .accel_dynamics import PlatformModes
-from .accel_profile import scurve
-from .stiffness import skew
+from ...motion import residual_vibration
+from ...robot.model import Robot
+from ...robot.rotation import matrix_from_angles
+from .dynamics import PlatformModes
+from .profile import scurve
+from ..stiffness.matrices import skew
 
 __all__ = ["mode_gains", "residual_amplitude"]
 

@@ -24,13 +24,13 @@ from typing import TYPE_CHECKING, Callable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..errors import InputError
-from ..robot.model import conditioning_of
-from ..robot.reachability import CONSTRAINTS
-from .stiffness import linearise_bands, platform_mass_matrix
+from ...errors import InputError
+from ...robot.model import conditioning_of
+from ...robot.reachability import CONSTRAINTS
+from ..stiffness.matrices import linearise_bands, platform_mass_matrix
 
 if TYPE_CHECKING:
-    from ..robot import Robot
+    from ...robot import Robot
 
 __all__ = ["WorkspaceMap", "position_grid", "orientation_grid", "evaluate_poses", "dynamic_band_forces",
            "constant_orientation_workspace", "orientation_workspace", "grid_volume", "centred_axis", "summary",

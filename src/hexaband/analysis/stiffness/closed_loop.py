@@ -28,15 +28,15 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..robot.rotation import matrix_from_angles
-from .stiffness import (Drive, require_drive, band_stiffness, drum_masses, geometric_stiffness, linearise_bands,
+from ...robot.rotation import matrix_from_angles
+from .matrices import (Drive, require_drive, band_stiffness, drum_masses, geometric_stiffness, linearise_bands,
                         platform_mass_matrix, skew)
 
 if TYPE_CHECKING:
-    from ..robot import Robot
-    from ..sim.params import DriveParameters
+    from ...robot import Robot
+    from ...sim.params import DriveParameters
 
-__all__ = ["LinearModel", "DampedModes", "linear_model", "damped_modes", "frequency_response"]
+__all__ = ["LinearModel", "DampedModes", "linear_model", "damped_modes"]
 
 
 @dataclass(frozen=True)
@@ -94,13 +94,13 @@ class DampedModes:
 def linear_model(robot: "Robot", pose: ArrayLike, drive: Drive = "servo",
                  params: "DriveParameters | None" = None) -> LinearModel:
     """Linearise the twin about a static pose (6,) (m, rad); see the module notes for the equations."""
-    from ..sim.params import drive_parameters
+    from ...sim.params import drive_parameters
 
     require_drive(drive)
     params = drive_parameters(robot) if params is None else params
     bands = linearise_bands(robot, pose)
     if bands.jacobian.ndim != 2:
-        from ..errors import InputError
+        from ...errors import InputError
 
         raise InputError(f"pose: shape {np.shape(pose)}; give one pose (6,)")
     J = bands.jacobian
@@ -224,14 +224,3 @@ def damped_modes(model: LinearModel, discrete: bool = True) -> DampedModes:
     wn = np.abs(lam)
     return DampedModes(wn / (2 * np.pi), -lam.real / wn, lam.imag / (2 * np.pi), shapes)
 
-
-def frequency_response(model: LinearModel, freq_hz: ArrayLike) -> NDArray[np.complex128]:
-    """H(jω) = C·(jωI − A)⁻¹·(B + jω·B1 + (jω)²·B2) at frequencies (n,) Hz: (n, 3 outputs, 6 inputs),
-    m/s² per m of motor reference (the platform acceleration part of C needs no D: the drums carry
-    the input, not the platform)."""
-    f = np.asarray(freq_hz, dtype=np.float64)
-    s = 2j * np.pi * f
-    n = model.A.shape[0]
-    Bs = model.B + s[:, None, None] * model.B1 + (s ** 2)[:, None, None] * model.B2
-    X = np.linalg.solve(s[:, None, None] * np.eye(n) - model.A, Bs)
-    return model.C @ X

@@ -4,12 +4,12 @@ safe (acceleration, jerk, shaper) for a reference move, found by differential ev
 Two limits, per pose axis (x, y, z translations; a, b, c rotations about the Euler axes):
 
 * **Band forces.** At rest under gravity and an acceleration s·d the tensions are f0 − s·g_d
-  (``accel_dynamics.acceleration_gain``); the largest s keeping every band inside
+  (``dynamics.acceleration_gain``); the largest s keeping every band inside
   [f_min + margin, f_max − margin] is min_i over the bands that approach a limit. A move along an axis
   accelerates one way and decelerates the other, so its acceleration limit is the smaller of ±d.
   Over a region (several poses) the smallest value counts.
 * **Residual vibration.** After a double-S move of the reference distance and velocity, the platform's
-  modes ring; ``accel_vibration.residual_amplitude`` gives the accelerometer amplitude (m/s²). It must
+  modes ring; ``vibration.residual_amplitude`` gives the accelerometer amplitude (m/s²). It must
   stay under ``threshold``. The model's frequencies are uncertain (the drive's compliance, the
   servo), so the residual is the worst over frequencies scaled by 1 ± ``frequency_uncertainty``.
 
@@ -22,7 +22,7 @@ designed at the frequency of the mode the move excites most at the accelerometer
 The model is band-only (the drums held): on the twin it predicts the first frequencies within about
 1 % and is conservative for unshaped moves, but the twin's servo tracking errors excite the first
 mode in a way the model leaves out, so shaped moves ring on the twin more than the model says.
-``accel_twin.verified_acceleration_range`` therefore runs each optimum on the twin and re-optimises
+``twin.verified_acceleration_range`` therefore runs each optimum on the twin and re-optimises
 with the model held to a tighter limit until the twin confirms it.
 """
 
@@ -35,14 +35,14 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import differential_evolution
 
-from ..errors import InputError
-from ..motion import shaper
-from ..robot.arrays import as_batch
-from ..robot.model import Robot
-from ..robot.rotation import rate_map
-from .accel_dynamics import PlatformModes, acceleration_gain, platform_modes
-from .accel_profile import scurve
-from .accel_vibration import mode_gains, residual_amplitude
+from ...errors import InputError
+from ...motion import shaper
+from ...robot.arrays import as_batch
+from ...robot.model import Robot
+from ...robot.rotation import rate_map
+from .dynamics import PlatformModes, acceleration_gain, platform_modes
+from .profile import scurve
+from .vibration import mode_gains, residual_amplitude
 
 __all__ = ["AXES", "SHAPER_CHOICES", "AccelSettings", "AxisRange", "AccelRangeResult", "AccelProblem",
            "axis_directions", "force_limited_acceleration", "move_residual", "safe_acceleration_range",
@@ -136,7 +136,7 @@ class AxisRange:
     model_threshold : float
         m/s², the residual limit the model was held to (below ``threshold`` after a twin correction).
     twin_residual, twin_force_min, twin_force_max : float
-        Measured on the twin by ``accel_twin.verified_acceleration_range`` (m/s², N); NaN if not run.
+        Measured on the twin by ``twin.verified_acceleration_range`` (m/s², N); NaN if not run.
     twin_rounds : int
         Optimisations run until the twin confirmed the result (0: not verified).
     """
@@ -357,7 +357,7 @@ def safe_acceleration_range(robot: Robot, poses: ArrayLike | None = None, axes: 
     Returns
     -------
     AccelRangeResult
-        See ``hexaband.analysis.accel_twin.verified_acceleration_range`` for the result checked and
+        See ``hexaband.analysis.accel.twin.verified_acceleration_range`` for the result checked and
         corrected on the digital twin.
     """
     if not axes or any(a not in AXES for a in axes):

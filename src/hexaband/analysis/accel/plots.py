@@ -9,10 +9,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..io.plots import new_figure, save_figure
-from ..robot.model import Robot
-from .accel_range import AXES, AccelRangeResult, axis_directions, move_residual
-from .accel_profile import scurve
+from ...io.plots import new_figure, save_figure
+from ...robot.model import Robot
+from .range import AXES, AccelRangeResult, axis_directions, move_residual
+from .profile import scurve
 
 __all__ = ["plot_force_limits", "plot_residual_map", "plot_accel_report"]
 

@@ -28,10 +28,10 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..errors import InputError
-from ..robot.arrays import as_batch
-from ..robot.model import Robot
-from .stiffness import elastic_stiffness, linearise_bands, modes_at, platform_mass_matrix
+from ...errors import InputError
+from ...robot.arrays import as_batch
+from ...robot.model import Robot
+from ..stiffness.matrices import elastic_stiffness, linearise_bands, modes_at, platform_mass_matrix
 
 __all__ = ["PlatformModes", "acceleration_gain", "platform_modes"]
 

@@ -42,11 +42,11 @@ from numpy.typing import NDArray
 from scipy.linalg import qr
 from scipy.optimize import least_squares
 
-from ..errors import ConfigError, InputError
-from ..robot.model import Robot
-from ..robot.rotation import rate_map
-from ..robot.sampling import sample_poses
-from .calibration_params import DEFAULT_GROUPS, ParameterSet, pinned_dict
+from ...errors import ConfigError, InputError
+from ...robot.model import Robot
+from ...robot.rotation import rate_map
+from ...robot.sampling import sample_poses
+from .params import DEFAULT_GROUPS, ParameterSet, pinned_dict
 
 __all__ = ["Measurements", "Identifiability", "CalibrationResult", "SyntheticCase", "calibrate",
            "measure", "perturb", "recovery", "synthetic_case"]
@@ -141,7 +141,7 @@ class CalibrationResult:
     residuals_before, residuals_after : ndarray (n, 6)
         m, motor-length residuals per pose and band.
     raw : dict
-        The calibrated robot file's contents (write with ``calibration_io.write_robot_file``).
+        The calibrated robot file's contents (write with ``files.write_robot_file``).
     robot : Robot
         The calibrated robot.
     converged : bool
@@ -247,7 +247,7 @@ def calibrate(robot: Robot, data: Measurements, groups: tuple[str, ...] = DEFAUL
         The nominal robot (its file's values are the starting point and the fixed datum).
     data : Measurements
     groups : tuple of str
-        Parameter groups to identify (see ``calibration_params.GROUPS``).
+        Parameter groups to identify (see ``params.GROUPS``).
     rank_tolerance : float
         Relative singular-value threshold for the identifiability report.
     max_evaluations : int
@@ -361,7 +361,7 @@ def perturb(robot: Robot, groups: tuple[str, ...] = DEFAULT_GROUPS, size: float 
     """A copy of the robot with its calibration parameters moved by Gaussian errors.
 
     Each parameter moves by ``size``·N(0, 1)·its group scale (1 mm for joints and zero offsets, 0.1 mm
-    for core radii, 0.01 mm for thickness: ``calibration_params.GROUP_SCALES``).
+    for core radii, 0.01 mm for thickness: ``params.GROUP_SCALES``).
 
     Returns
     -------

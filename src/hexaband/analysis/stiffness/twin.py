@@ -28,9 +28,9 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy import signal
 
-from ..errors import HexabandError, InputError
+from ...errors import HexabandError, InputError
 from .closed_loop import DampedModes, damped_modes, linear_model
-from .modal import FrequencyResponse, ModalEstimate, frf_h1, lscf, peak_pick
+from ..modal import FrequencyResponse, ModalEstimate, frf_h1, lscf, peak_pick
 
 __all__ = ["TwinModalResult", "run_twin_modal", "OUTPUTS"]
 
@@ -86,9 +86,9 @@ def run_twin_modal(robot=None, passes: int = 40, amplitude: float = 1e-6, band_h
     HexabandError
         If a fault latches during the experiment (a band went slack: lower the amplitude).
     """
-    from .. import connect
-    from ..robot import load_robot
-    from ..sim.bits import POSE_AXES
+    from ... import connect
+    from ...robot import load_robot
+    from ...sim.bits import POSE_AXES
 
     if passes < 2 or amplitude <= 0 or drift_speed <= 0 or span <= 0 or not 0 <= motor <= 5:
         raise InputError(f"twin modal: passes {passes} ≥ 2, amplitude {amplitude} m > 0, drift_speed "

@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..errors import InputError
+from ...errors import InputError
 
 __all__ = ["CSV_COLUMNS", "read_measurements", "write_measurements", "toml_text", "write_robot_file"]
 

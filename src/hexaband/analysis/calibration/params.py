@@ -28,9 +28,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..errors import InputError
-from ..robot.config import parse_config
-from ..robot.model import Robot
+from ...errors import InputError
+from ...robot.config import parse_config
+from ...robot.model import Robot
 
 __all__ = ["GROUPS", "DEFAULT_GROUPS", "GROUP_SCALES", "ParameterSet", "pinned_dict"]
 
