@@ -7,8 +7,8 @@ import sys
 import typer
 
 from ..errors import HexabandError
-from . import (acspl_cmd, analysis_cmd, calibrate_cmd, compensation_cmd, dashboard_cmd, demo_cmd, kinematics_cmd,
-               robot_cmd, run_cmd, server_cmd, tour_cmd)
+from . import (accuracy_cmd, acspl_cmd, analysis_cmd, calibrate_cmd, compensation_cmd, dashboard_cmd, demo_cmd,
+               kinematics_cmd, robot_cmd, run_cmd, server_cmd, tour_cmd)
 from .common import err_console
 
 app = typer.Typer(
@@ -22,6 +22,7 @@ app = typer.Typer(
 app.add_typer(robot_cmd.app, name="robot")
 kinematics_cmd.register(app)
 compensation_cmd.register(app)
+accuracy_cmd.register(app)
 tour_cmd.register(app)
 demo_cmd.register(app)
 server_cmd.register(app)

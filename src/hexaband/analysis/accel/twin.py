@@ -11,6 +11,7 @@ over ``window`` seconds; at rest the accelerometer reads −Rᵀ·g.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from functools import partial
 from typing import Callable
 
 import numpy as np
@@ -22,6 +23,7 @@ from ...motion import apply_shaper, shaper
 from ...robot.model import Robot
 from ...robot.rotation import matrix_from_angles
 from ...sim.bits import POSE_AXES
+from ..executor import Executor, SerialExecutor
 from .profile import scurve, scurve_samples
 from .range import AXES, AccelProblem, AccelRangeResult, AccelSettings, AxisRange, problem_result
 
@@ -139,7 +141,8 @@ def check_row(problem: AccelProblem, row: AxisRange) -> list[TwinCheck]:
 def verified_acceleration_range(robot: Robot, poses: ArrayLike | None = None, axes: tuple[str, ...] = AXES,
                                 settings: AccelSettings | None = None, seed: int = 0, maxiter: int = 40,
                                 popsize: int = 10, rounds: int = 5,
-                                progress: Callable[[str, int], None] | None = None) -> AccelRangeResult:
+                                progress: Callable[[str, int], None] | None = None,
+                                executor: Executor | None = None) -> AccelRangeResult:
     """``safe_acceleration_range`` with each axis's optimum run on the digital twin, and corrected.
 
     Per axis: optimise on the model; run the optimum on the twin from every pose; if the twin's
@@ -147,31 +150,40 @@ def verified_acceleration_range(robot: Robot, poses: ArrayLike | None = None, ax
     and if a band left its force limits (or a fault latched), cap the acceleration at 0.85 of the
     optimum; repeat up to ``rounds`` times. The rows carry the twin's figures and the rounds used;
     ``feasible`` is True only for a result the twin confirmed.
+
+    The axes are independent runs: ``executor`` (see ``hexaband.analysis.executor``) may spread them
+    over processes or a cluster, with the same result as in this process (``progress`` is only
+    called for an in-process executor).
     """
     settings = AccelSettings() if settings is None else settings
     if not axes or any(a not in AXES for a in axes):
         raise InputError(f"axes {list(axes)}: choose from {', '.join(AXES)}")
     problem = AccelProblem.build(robot, poses, settings, seed, maxiter, popsize, progress)
+    executor = executor or SerialExecutor()
+    task = partial(_verify_axis, problem if executor.in_process else replace(problem, progress=None), rounds)
+    return problem_result(problem, executor.map(task, list(axes)))
+
+
+def _verify_axis(problem: AccelProblem, rounds: int, axis: str) -> AxisRange:
+    """One axis of ``verified_acceleration_range``: optimise, check on the twin, tighten, repeat."""
+    settings, robot = problem.settings, problem.robot
     lo, hi = robot.force_limits[:, 0].max(), robot.force_limits[:, 1].min()
-    rows = []
-    for axis in axes:
-        threshold, cap = settings.threshold, np.inf
-        for attempt in range(1, rounds + 1):
-            row = problem.optimise(axis, threshold, cap)
-            if row.acceleration <= 0:
-                break
-            checks = check_row(problem, row)
-            residual = max(c.residual for c in checks)
-            f_min, f_max = min(c.force_min for c in checks), max(c.force_max for c in checks)
-            forces_ok = f_min >= lo and f_max <= hi and not any(c.faults for c in checks)
-            confirmed = residual <= settings.threshold and forces_ok
-            row = replace(row, twin_residual=residual, twin_force_min=f_min, twin_force_max=f_max,
-                          twin_rounds=attempt, feasible=confirmed and row.feasible)
-            if confirmed:
-                break
-            if residual > settings.threshold:
-                threshold = threshold * 0.9 * min(row.residual / residual, 1.0)
-            if not forces_ok:
-                cap = 0.85 * row.acceleration
-        rows.append(row)
-    return problem_result(problem, rows)
+    threshold, cap = settings.threshold, np.inf
+    for attempt in range(1, rounds + 1):
+        row = problem.optimise(axis, threshold, cap)
+        if row.acceleration <= 0:
+            break
+        checks = check_row(problem, row)
+        residual = max(c.residual for c in checks)
+        f_min, f_max = min(c.force_min for c in checks), max(c.force_max for c in checks)
+        forces_ok = f_min >= lo and f_max <= hi and not any(c.faults for c in checks)
+        confirmed = residual <= settings.threshold and forces_ok
+        row = replace(row, twin_residual=residual, twin_force_min=f_min, twin_force_max=f_max,
+                      twin_rounds=attempt, feasible=confirmed and row.feasible)
+        if confirmed:
+            break
+        if residual > settings.threshold:
+            threshold = threshold * 0.9 * min(row.residual / residual, 1.0)
+        if not forces_ok:
+            cap = 0.85 * row.acceleration
+    return row
