@@ -15,6 +15,7 @@ from rich.table import Table
 from ..errors import InputError
 from ..robot import load_robot
 from .common import NUMBERS, JsonOption, RobotOption, console, err_console, pose_from_user, print_json, robot_from_option
+from .sweep_options import SchedulerOption, WorkersOption, executor_from_options
 
 PlotsOption = Annotated[Path | None, typer.Option("--plots", help="Directory for PNG plots.", file_okay=False)]
 
@@ -56,8 +57,13 @@ def _calibration_data(result, data, groups) -> dict[str, Any]:
         "residual_max_after_um": result.residual_max_after * 1e6,
         "pose_error_before": pose_error(result.pose_error_before),
         "pose_error_after": pose_error(result.pose_error_after),
+        "elastic": result.elastic,
         "estimates": [{"name": n, "nominal_mm": a * 1e3, "estimate_mm": b * 1e3, "std_um": s * 1e6}
-                      for n, a, b, s in zip(result.names, result.nominal, result.estimate, result.std)],
+                      for n, a, b, s in zip(result.names, result.nominal, result.estimate, result.std)
+                      if not n.endswith("youngs_modulus")],
+        "stiffness": [{"name": n, "nominal_gpa": a / 1e9, "estimate_gpa": b / 1e9, "std_gpa": s / 1e9}
+                      for n, a, b, s in zip(result.names, result.nominal, result.estimate, result.std)
+                      if n.endswith("youngs_modulus")],
     }
 
 
@@ -67,6 +73,8 @@ def calibrate(
             dir_okay=False)] = None,
         synthetic: Annotated[bool, typer.Option("--synthetic", help="Perturb the robot (seeded), measure it with "
                                                 "noise and recover the perturbation.")] = False,
+        twin: Annotated[bool, typer.Option("--twin", help="Measure --poses sampled poses on the digital twin "
+                                           "(counts and its displacement sensors after settling).")] = False,
         out: Annotated[Path | None, typer.Option("--out", help="Write the corrected robot file (TOML) here.",
                                                  dir_okay=False)] = None,
         poses: Annotated[int, typer.Option(help="--synthetic: measured poses.")] = 40,
@@ -74,13 +82,16 @@ def calibrate(
         sigma_position: Annotated[float, typer.Option(help="Pose measurement noise per position coordinate, mm.")] = 0.01,
         sigma_angle: Annotated[float, typer.Option(help="Pose measurement noise per angle, deg.")] = 0.00115,
         groups: Annotated[str, typer.Option(help="Parameter groups, comma-separated: base_joint, platform_joint, "
-                                            "zero_offset, core_radius, thickness, total_length.")] =
+                                            "zero_offset, core_radius, thickness, total_length, youngs_modulus "
+                                            "(band stiffness, with the elastic model).")] =
         "base_joint,platform_joint,zero_offset,core_radius,thickness",
         bound_sigmas: Annotated[float, typer.Option(help="--synthetic: bound = this many standard deviations.")] = 4.0,
         save_measurements: Annotated[Path | None, typer.Option(
-            help="--synthetic: also write the measurements as a CSV.", dir_okay=False)] = None,
-        plots: PlotsOption = None, robot_file: RobotOption = None, json: JsonOption = False) -> None:
-    """Identify joint points, zero offsets, drum core radii and band thickness from (counts, pose) pairs.
+            help="--synthetic, --twin: also write the measurements as a CSV.", dir_okay=False)] = None,
+        plots: PlotsOption = None, workers: WorkersOption = None, scheduler: SchedulerOption = None,
+        robot_file: RobotOption = None, json: JsonOption = False) -> None:
+    """Identify joint points, zero offsets, drum core radii, band thickness and band stiffness from (counts,
+    pose) pairs.
 
     Weighted least squares on the motor-length residuals (the pose noise propagated through the band
     model, the counts' quantisation); reports rank, condition number and unidentifiable combinations
@@ -90,8 +101,8 @@ def calibrate(
     from ..analysis.calibration import Measurements, calibrate as run_calibration, recovery, synthetic_case
     from ..analysis.calibration import read_measurements, write_measurements, write_robot_file
 
-    if synthetic == (measurements is not None):
-        raise InputError("calibrate: give either a MEASUREMENTS.csv file or --synthetic")
+    if (measurements is not None) + synthetic + twin != 1:
+        raise InputError("calibrate: give one of a MEASUREMENTS.csv file, --synthetic or --twin")
     robot = robot_from_option(robot_file)
     chosen = _groups(groups)
     truth = None
@@ -99,11 +110,19 @@ def calibrate(
         case = synthetic_case(robot, n_poses=poses, seed=seed, sigma_position=sigma_position / 1e3,
                               sigma_angle=float(np.radians(sigma_angle)), groups=chosen)
         data, truth = case.measurements, case.truth
-        if save_measurements is not None:
-            write_measurements(save_measurements, data.counts, data.poses)
+    elif twin:
+        from ..analysis.calibration.twin import twin_measurements
+        from ..robot import sample_poses
+
+        chosen_poses = sample_poses(robot, poses, seed=seed, position_range=0.06, angle_range=float(np.radians(8.0)))
+        with executor_from_options(workers, scheduler) as executor:
+            data = twin_measurements(robot, chosen_poses, sigma_position / 1e3, float(np.radians(sigma_angle)),
+                                     executor=executor)
     else:
         counts, measured = read_measurements(measurements)
         data = Measurements(counts, measured, sigma_position / 1e3, float(np.radians(sigma_angle)))
+    if save_measurements is not None and measurements is None:
+        write_measurements(save_measurements, data.counts, data.poses)
     result = run_calibration(robot, data, chosen)
     summary = _calibration_data(result, data, chosen)
     failed = not result.converged
@@ -113,7 +132,7 @@ def calibrate(
         summary["units"] = {"parameter_error_max": "m", "noise_bound": "m"}
         failed = failed or not rec["within_bound"]
     if out is not None:
-        source = "synthetic data" if synthetic else str(measurements)
+        source = "synthetic data" if synthetic else "the digital twin" if twin else str(measurements)
         header = (f"{result.robot.config.name}: calibrated by hexaband from {len(data.counts)} measured poses "
                   f"({source}).\nResidual rms {result.residual_rms_after * 1e6:.3g} µm of motor length; "
                   f"datum: {summary['datum']}.")
@@ -146,6 +165,12 @@ def _print_calibration(s: dict[str, Any]) -> None:
         table.add_row(escape(e["name"]), f"{e['nominal_mm']:.4f}", f"{e['estimate_mm']:.4f}", f"{e['std_um']:.3g}")
     console.print("largest corrections:")
     console.print(table)
+    if s["stiffness"]:
+        stiff = Table("band stiffness", "nominal E GPa", "estimate E GPa", "std GPa")
+        for e in s["stiffness"]:
+            stiff.add_row(escape(e["name"]), f"{e['nominal_gpa']:.2f}", f"{e['estimate_gpa']:.2f}",
+                          f"{e['std_gpa']:.3g}")
+        console.print(stiff)
     if "parameter_error_max" in s:
         console.print(f"synthetic recovery: largest error {s['parameter_error_max'] * 1e6:.3g} µm, its bound "
                       f"{s['noise_bound'] * 1e6:.3g} µm; worst error/bound {s['error_ratio_max']:.3g} "

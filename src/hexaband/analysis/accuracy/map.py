@@ -32,7 +32,7 @@ from ...robot.model import Robot
 from ...robot.rotation import matrix_from_angles
 from ..executor import Executor, run_map
 
-__all__ = ["LevelAccuracy", "AccuracyMap", "twin_levels", "accuracy_poses", "measure_pose", "accuracy_map",
+__all__ = ["LevelAccuracy", "AccuracyMap", "TwinReading", "twin_levels", "accuracy_poses", "measure_pose", "accuracy_map",
            "pose_error"]
 
 SETTLE_S = 1.0           # s of rest after the move before the true pose is read
@@ -106,12 +106,25 @@ def accuracy_poses(robot: Robot, position_range: float = 0.06, angle_range: floa
 
 
 @dataclass(frozen=True)
-class _Run:
-    true: NDArray[np.float64]          # (6,) m, rad, NaN if the twin faulted
+class TwinReading:
+    """What one run of ``measure_pose`` read after settling.
+
+    Attributes
+    ----------
+    true : ndarray (6,)
+        True pose (displacement sensors), m and rad; NaN if the run faulted.
+    counts : ndarray of int (6,)
+        Encoder counts of the six motors.
+    faults : tuple of str
+        Faults latched or the refusal that stopped the run; empty when none.
+    """
+
+    true: NDArray[np.float64]
+    counts: NDArray[np.int64]
     faults: tuple[str, ...]
 
 
-def measure_pose(robot: Robot, settle: float, item: tuple[str, NDArray[np.float64], float]) -> _Run:
+def measure_pose(robot: Robot, settle: float, item: tuple[str, NDArray[np.float64], float]) -> TwinReading:
     """One run of the map, ``item`` = (level, pose, overshoot): a fresh twin at ``level`` moves home → pose
     (from beyond it by ``overshoot`` of its offset from home when > 0), settles ``settle`` s, and reports the
     true pose (m, rad)."""
@@ -126,11 +139,11 @@ def measure_pose(robot: Robot, settle: float, item: tuple[str, NDArray[np.float6
                 ctl.wait()
             ctl.sleep(settle)
         except HexabandError as exc:         # a refused move or latched faults: this pose has no figure
-            return _Run(np.full(6, np.nan), (str(exc),))
+            return TwinReading(np.full(6, np.nan), np.zeros(6, dtype=np.int64), (str(exc),))
         state = ctl.state()
         faults = tuple(str(f) for f in ctl.faults)
     true = np.asarray(state.pose_true, dtype=np.float64) if state.pose_true is not None else np.full(6, np.nan)
-    return _Run(np.full(6, np.nan) if faults else true, faults)
+    return TwinReading(np.full(6, np.nan) if faults else true, np.asarray(state.motor_counts, dtype=np.int64), faults)
 
 
 @dataclass(frozen=True)

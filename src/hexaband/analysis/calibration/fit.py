@@ -30,6 +30,17 @@ Datum and what cannot be identified
 * Data at one orientation cannot separate b_i from R·p_i (only their difference enters): use poses
   with rotations. The report finds any such combination: the right singular vectors of the
   column-scaled Jacobian whose singular values fall below ``rank_tolerance``·σ_max.
+
+Band stiffness
+--------------
+The full model treats the bands as inextensible; a real band stretches by G = f·l_f/(E·A) under its
+static tension, and the motor then reads r_nom·G/slope less (``stiffness.elastic_shortening``, tensions
+from the platform's static balance). With ``elastic`` (the default when the ``youngs_modulus`` group is
+identified) the predicted motor length carries that shortening, and each band's effective Young's
+modulus (its stiffness E·A/l_f) is a parameter. Only the *change* of f·l_f/E from pose to pose
+identifies it: a constant part trades exactly with the band's zero offset. Poses whose tensions barely
+vary (e.g. translations at one height) leave E unidentifiable, and the report names the combination
+{youngs_modulus, zero_offset}; tilt the platform and move it across the workspace to excite it.
 """
 
 from __future__ import annotations
@@ -46,10 +57,11 @@ from ...errors import ConfigError, InputError
 from ...robot.model import Robot
 from ...robot.rotation import rate_map
 from ...robot.sampling import sample_poses
-from .params import DEFAULT_GROUPS, ParameterSet, pinned_dict
+from ..stiffness.matrices import elastic_shortening
+from .params import DEFAULT_GROUPS, POSITIVE, ParameterSet, pinned_dict
 
 __all__ = ["Measurements", "Identifiability", "CalibrationResult", "SyntheticCase", "calibrate",
-           "measure", "perturb", "recovery", "synthetic_case"]
+           "measure", "perturb", "recovery", "synthetic_case", "model_motor_lengths"]
 
 FD_STEP = 1e-3          # central-difference step in units of each parameter's scale (GROUP_SCALES)
 RANK_TOLERANCE = 1e-6   # singular values below this fraction of the largest count as zero
@@ -120,7 +132,7 @@ class Identifiability:
 
 @dataclass(frozen=True)
 class CalibrationResult:
-    """Outcome of ``calibrate``; all parameter values in m.
+    """Outcome of ``calibrate``; parameter values in their SI unit (m; Pa for ``youngs_modulus``).
 
     Attributes
     ----------
@@ -146,6 +158,8 @@ class CalibrationResult:
         The calibrated robot.
     converged : bool
     evaluations : int
+    elastic : bool
+        Whether the model carried the bands' static stretch.
     """
 
     names: list[str]
@@ -165,17 +179,24 @@ class CalibrationResult:
     robot: Robot = field(repr=False)
     converged: bool = True
     evaluations: int = 0
+    elastic: bool = False
 
     def bound(self, sigmas: float = 4.0) -> NDArray[np.float64]:
         """Per-parameter bound set by the noise: ``sigmas``·std (m)."""
         return sigmas * self.std
 
 
-def _motor_residuals(robot: Robot, data: Measurements) -> NDArray[np.float64]:
+def model_motor_lengths(robot: Robot, poses: NDArray[np.float64], elastic: bool = False) -> NDArray[np.float64]:
+    """Motor lengths (m, (n, 6)) the model predicts at poses: the full model, less the stretch if ``elastic``."""
+    lengths = robot.transmission("full").motor_lengths(poses)
+    return lengths - elastic_shortening(robot, poses) if elastic else lengths
+
+
+def _motor_residuals(robot: Robot, data: Measurements, elastic: bool = False) -> NDArray[np.float64]:
     """direction·counts·metres_per_count − (m(pose) − zero_offset), m, shape (n, 6)."""
     tx = robot.transmission("full")
     measured = robot.direction * data.counts * tx.metres_per_count
-    return measured - (tx.motor_lengths(data.poses) - robot.zero_offset)
+    return measured - (model_motor_lengths(robot, data.poses, elastic) - robot.zero_offset)
 
 
 def _whitening(robot: Robot, data: Measurements) -> NDArray[np.float64]:
@@ -192,8 +213,12 @@ def _whitening(robot: Robot, data: Measurements) -> NDArray[np.float64]:
     return np.linalg.inv(L)
 
 
-def _pose_errors(robot: Robot, data: Measurements) -> dict[str, float]:
-    result = robot.transmission("full").pose_from_counts(data.counts, guess=data.poses)
+def _pose_errors(robot: Robot, data: Measurements, elastic: bool = False) -> dict[str, float]:
+    tx = robot.transmission("full")
+    lengths = tx.motor_lengths_from_counts(data.counts)
+    if elastic:     # the inextensible band the counts describe is longer by the stretch (at the measured pose)
+        lengths = lengths + elastic_shortening(robot, data.poses)
+    result = tx.forward(lengths, guess=data.poses)
     ok = np.asarray(result.converged)
     d = result.pose[ok] - data.poses[ok]
     position = np.linalg.norm(d[:, :3], axis=1)
@@ -238,7 +263,8 @@ def _identifiability(J: NDArray[np.float64], names: list[str], tolerance: float)
 
 
 def calibrate(robot: Robot, data: Measurements, groups: tuple[str, ...] = DEFAULT_GROUPS,
-              rank_tolerance: float = RANK_TOLERANCE, max_evaluations: int = 50) -> CalibrationResult:
+              rank_tolerance: float = RANK_TOLERANCE, max_evaluations: int = 50,
+              elastic: bool | None = None) -> CalibrationResult:
     """Identify band parameters from measured (counts, pose) pairs by weighted least squares.
 
     Parameters
@@ -252,6 +278,9 @@ def calibrate(robot: Robot, data: Measurements, groups: tuple[str, ...] = DEFAUL
         Relative singular-value threshold for the identifiability report.
     max_evaluations : int
         Residual evaluations allowed to the trust-region solver (each Jacobian costs 2p more).
+    elastic : bool, optional
+        Explain the counts with the bands' static stretch (see "Band stiffness" above); default: when
+        the ``youngs_modulus`` group is identified.
 
     Returns
     -------
@@ -263,6 +292,7 @@ def calibrate(robot: Robot, data: Measurements, groups: tuple[str, ...] = DEFAUL
         For fewer measured poses than needed (6n must be at least the number of parameters).
     """
     params = ParameterSet(tuple(groups))
+    elastic = "youngs_modulus" in params.groups if elastic is None else bool(elastic)
     if 6 * len(data.counts) < len(params):
         raise InputError(f"measurements: {len(data.counts)} poses give {6 * len(data.counts)} equations for "
                          f"{len(params)} parameters; measure at least {-(-len(params) // 6)} poses")
@@ -276,7 +306,7 @@ def calibrate(robot: Robot, data: Measurements, groups: tuple[str, ...] = DEFAUL
             candidate = params.robot(raw, x0 + z * scale)
         except ConfigError:
             return np.full(6 * len(data.counts), 1e6)
-        return np.einsum("nij,nj->ni", W, _motor_residuals(candidate, data)).ravel()
+        return np.einsum("nij,nj->ni", W, _motor_residuals(candidate, data, elastic)).ravel()
 
     def jacobian(z: NDArray[np.float64]) -> NDArray[np.float64]:
         cols = []
@@ -286,9 +316,9 @@ def calibrate(robot: Robot, data: Measurements, groups: tuple[str, ...] = DEFAUL
             cols.append((residual(z + step) - residual(z - step)) / (2 * FD_STEP))
         return np.stack(cols, axis=1)
 
-    # Radii and thicknesses stay positive; everything else is free.
+    # Radii, thicknesses, lengths and moduli stay positive; everything else is free.
     lower = np.full(len(params), -np.inf)
-    positive = np.array([g in ("core_radius", "thickness", "total_length") for g, _, _ in params.entries])
+    positive = np.array([g in POSITIVE for g, _, _ in params.entries])
     lower[positive] = (0.2 * x0[positive] - x0[positive]) / scale[positive]
     fit = least_squares(residual, np.zeros(len(params)), jac=jacobian, bounds=(lower, np.inf), method="trf",
                         x_scale=1.0, xtol=1e-12, ftol=1e-12, gtol=1e-10, max_nfev=max_evaluations)
@@ -297,8 +327,8 @@ def calibrate(robot: Robot, data: Measurements, groups: tuple[str, ...] = DEFAUL
     report, std = _identifiability(J, params.names, rank_tolerance)
     calibrated_raw = params.apply(raw, estimate)
     calibrated = params.robot(raw, estimate, robot.source)
-    before = _motor_residuals(robot, data)
-    after = _motor_residuals(calibrated, data)
+    before = _motor_residuals(robot, data, elastic)
+    after = _motor_residuals(calibrated, data, elastic)
     dof = max(6 * len(data.counts) - report.rank, 1)
     return CalibrationResult(
         names=params.names, nominal=x0, estimate=estimate, std=std, identifiability=report,
@@ -306,9 +336,9 @@ def calibrate(robot: Robot, data: Measurements, groups: tuple[str, ...] = DEFAUL
         residual_rms_after=float(np.sqrt(np.mean(after ** 2))),
         residual_max_after=float(np.abs(after).max()),
         chi2_per_dof=float(np.sum(fit.fun ** 2) / dof),
-        pose_error_before=_pose_errors(robot, data), pose_error_after=_pose_errors(calibrated, data),
+        pose_error_before=_pose_errors(robot, data, elastic), pose_error_after=_pose_errors(calibrated, data, elastic),
         residuals_before=before, residuals_after=after, raw=calibrated_raw, robot=calibrated,
-        converged=bool(fit.status > 0), evaluations=int(fit.nfev))
+        converged=bool(fit.status > 0), evaluations=int(fit.nfev), elastic=elastic)
 
 
 def recovery(result: CalibrationResult, truth: NDArray[np.float64], sigmas: float = 4.0) -> dict[str, Any]:
@@ -335,7 +365,7 @@ def recovery(result: CalibrationResult, truth: NDArray[np.float64], sigmas: floa
 
 
 def measure(robot: Robot, poses: NDArray[np.float64], sigma_position: float, sigma_angle: float,
-            seed: int = 0) -> Measurements:
+            seed: int = 0, elastic: bool = False) -> Measurements:
     """Simulated measurements of a robot: its counts at the true poses, and the poses with noise.
 
     Parameters
@@ -349,9 +379,11 @@ def measure(robot: Robot, poses: NDArray[np.float64], sigma_position: float, sig
     sigma_angle : float
         rad, Gaussian noise added to each measured angle.
     seed : int
+    elastic : bool
+        The robot's bands stretch under their static tension (the counts read that much less).
     """
     rng = np.random.default_rng(seed)
-    counts = robot.transmission("full").counts(poses)
+    counts = robot.transmission("full").counts_from_motor_lengths(model_motor_lengths(robot, poses, elastic))
     noise = rng.normal(size=poses.shape) * np.array([sigma_position] * 3 + [sigma_angle] * 3)
     return Measurements(counts, poses + noise, sigma_position, sigma_angle)
 
@@ -405,7 +437,7 @@ class SyntheticCase:
 def synthetic_case(robot: Robot, n_poses: int = 40, seed: int = 0, sigma_position: float = 1e-5,
                    sigma_angle: float = 2e-5, groups: tuple[str, ...] = DEFAULT_GROUPS, size: float = 1.0,
                    position_range: float = 0.12, angle_range: float = 0.3,
-                   fixed_orientation: bool = False) -> SyntheticCase:
+                   fixed_orientation: bool = False, elastic: bool | None = None) -> SyntheticCase:
     """Perturb a robot (seeded), pick reachable poses and measure them with noise.
 
     Parameters
@@ -425,12 +457,15 @@ def synthetic_case(robot: Robot, n_poses: int = 40, seed: int = 0, sigma_positio
         m and rad, half-widths of the pose box around home.
     fixed_orientation : bool
         Measure every pose at the home orientation (makes b_i and p_i inseparable; for the report).
+    elastic : bool, optional
+        The perturbed robot's bands stretch (see ``measure``); default: when ``youngs_modulus`` is a group.
     """
+    elastic = "youngs_modulus" in groups if elastic is None else bool(elastic)
     true_robot, _, truth = perturb(robot, groups, size, seed)
     poses = sample_poses(robot, 4 * n_poses, seed=seed + 1, position_range=position_range,
                          angle_range=0.0 if fixed_orientation else angle_range)
     poses = poses[np.asarray(true_robot.check(poses).ok)][:n_poses]
     if len(poses) < n_poses:
         raise InputError(f"synthetic_case: only {len(poses)} of {n_poses} poses reachable for the perturbed robot")
-    data = measure(true_robot, poses, sigma_position, sigma_angle, seed + 2)
+    data = measure(true_robot, poses, sigma_position, sigma_angle, seed + 2, elastic)
     return SyntheticCase(truth, true_robot, poses, data, tuple(groups))

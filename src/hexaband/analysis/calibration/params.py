@@ -1,6 +1,7 @@
-"""Calibration parameters: named per-band lengths that map a vector onto a robot file.
+"""Calibration parameters: named per-band quantities that map a vector onto a robot file.
 
-Every calibration parameter is a length in metres, one entry of a band's field in the robot file:
+Every calibration parameter is one entry of a band's field in the robot file, in its SI unit (a length
+in metres, the Young's modulus in Pa):
 
 ========================  ==========  =========================================================
 group                     per band    field
@@ -12,6 +13,8 @@ group                     per band    field
 ``thickness``             1           ``bands[i].thickness``
 ``total_length``          1           ``bands[i].total_length`` (not identifiable with the core radius: see
                                       ``hexaband.analysis.calibration``; offered to show it)
+``youngs_modulus``        1           ``bands[i].youngs_modulus``, Pa: the band's effective stiffness
+                                      E·width·thickness/l_f (fitted with the elastic model, see ``fit``)
 ========================  ==========  =========================================================
 
 A ``ParameterSet`` reads the vector from a robot file's contents (a dict as ``RobotConfig.model_dump``
@@ -32,7 +35,7 @@ from ...errors import InputError
 from ...robot.config import parse_config
 from ...robot.model import Robot
 
-__all__ = ["GROUPS", "DEFAULT_GROUPS", "GROUP_SCALES", "ParameterSet", "pinned_dict"]
+__all__ = ["GROUPS", "DEFAULT_GROUPS", "GROUP_SCALES", "POSITIVE", "ParameterSet", "pinned_dict"]
 
 # Components per band and a typical size (m) used to scale the fit and the perturbations.
 GROUPS: dict[str, tuple[str, ...]] = {
@@ -42,11 +45,14 @@ GROUPS: dict[str, tuple[str, ...]] = {
     "core_radius": ("",),
     "thickness": ("",),
     "total_length": ("",),
+    "youngs_modulus": ("",),
 }
 GROUP_SCALES: dict[str, float] = {
     "base_joint": 1e-3, "platform_joint": 1e-3, "zero_offset": 1e-3,
-    "core_radius": 1e-4, "thickness": 1e-5, "total_length": 1e-3,
+    "core_radius": 1e-4, "thickness": 1e-5, "total_length": 1e-3, "youngs_modulus": 1e10,
 }
+# Groups whose value must stay positive (the fit keeps them above a fifth of the nominal).
+POSITIVE = ("core_radius", "thickness", "total_length", "youngs_modulus")
 DEFAULT_GROUPS = ("base_joint", "platform_joint", "zero_offset", "core_radius", "thickness")
 
 
@@ -92,14 +98,14 @@ class ParameterSet:
 
     @property
     def scales(self) -> NDArray[np.float64]:
-        """Typical size of each parameter, m (the fit works in these units)."""
+        """Typical size of each parameter in its unit (the fit works in these units)."""
         return np.array([GROUP_SCALES[g] for g, _, _ in self.entries])
 
     def __len__(self) -> int:
         return len(self.entries)
 
     def vector(self, raw: dict[str, Any]) -> NDArray[np.float64]:
-        """Parameter values (m) read from a robot file's contents."""
+        """Parameter values (SI) read from a robot file's contents."""
         out = []
         for g, i, k in self.entries:
             value = raw["bands"][i][g]
@@ -107,10 +113,10 @@ class ParameterSet:
         return np.array(out)
 
     def apply(self, raw: dict[str, Any], values: NDArray[np.float64]) -> dict[str, Any]:
-        """A copy of the robot file's contents with the parameters set to ``values`` (m)."""
+        """A copy of the robot file's contents with the parameters set to ``values`` (SI)."""
         values = np.asarray(values, dtype=np.float64)
         if values.shape != (len(self),) or not np.all(np.isfinite(values)):
-            raise InputError(f"parameter values: shape {values.shape}; give {len(self)} finite lengths in m")
+            raise InputError(f"parameter values: shape {values.shape}; give {len(self)} finite values (m, Pa)")
         out = copy.deepcopy(raw)
         bands = out["bands"]
         for (g, i, k), v in zip(self.entries, values):
