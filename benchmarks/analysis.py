@@ -41,7 +41,7 @@ import hexaband  # noqa: E402
 from hexaband.analysis.modal import analyse_recording  # noqa: E402
 from hexaband.analysis.stiffness import OUTPUTS, run_twin_modal  # noqa: E402
 from hexaband.analysis.workspace import centred_axis, constant_orientation_workspace, position_grid  # noqa: E402
-from hexaband.sim.bits import POSE_AXES  # noqa: E402
+from hexaband.control.codes import POSE_AXES  # noqa: E402
 from hexaband.sim.recording import read_recording  # noqa: E402
 
 REPEATS = 3

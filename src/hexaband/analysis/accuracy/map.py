@@ -57,7 +57,7 @@ def twin_levels() -> tuple[str, ...]:
 
 
 def _connect(robot: Robot, level: str):
-    from ...control import connect
+    from ...backends import connect
 
     if twin_levels() == ("full",):
         if level != "full":
