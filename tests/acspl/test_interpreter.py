@@ -382,7 +382,9 @@ def test_paper_listing_runs_and_connects_band_lengths(acspl_ctl, acspl_paper_pro
 
 
 def test_connect_formulas_are_not_reparsed(acspl_ctl, acspl_paper_program, acspl_paper_joints, monkeypatch):
-    from hexaband.acspl import compiler, interpreter, parser
+    from hexaband.acspl import parser
+    from hexaband.sim.programs import buffers as interpreter
+    from hexaband.sim.programs import compiler
 
     platform_mm, base_mm = acspl_paper_joints
     run(acspl_ctl, acspl_paper_program(platform_mm, base_mm), 0.05)

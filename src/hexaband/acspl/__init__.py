@@ -1,8 +1,8 @@
-"""ACSPL+ for the robot: lexer, parser, compiler and the program buffers that run in the twin."""
+"""ACSPL+, the language: lexer, parser, syntax tree with its walker, errors, the program generator
+and the paper's listing. Running programs is the twin's job (``hexaband.sim.programs``)."""
 
 from .errors import AcsplError, CompileError, RuntimeFault
-from .interpreter import ProgramManager, format_value
+from .format import format_value
 from .parser import parse, parse_expression
 
-__all__ = ["AcsplError", "CompileError", "RuntimeFault", "ProgramManager", "format_value", "parse",
-           "parse_expression"]
+__all__ = ["AcsplError", "CompileError", "RuntimeFault", "format_value", "parse", "parse_expression"]

@@ -1,8 +1,10 @@
-"""ACSPL+ syntax tree: expression and statement dataclasses, each with its source line and column."""
+"""ACSPL+ syntax tree: expression and statement dataclasses, each with its source line and column,
+and the one walker over them (``bodies``, ``statements``, ``nodes``)."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Iterator
 
 
 @dataclass(frozen=True)
@@ -208,3 +210,33 @@ Stmt = (Declare | Assign | While | Loop | If | Block | Till | Wait | Label | Got
 class Program:
     statements: tuple[Stmt, ...]
     autoroutines: tuple[On, ...] = field(default=())
+
+
+# ----- the one walker -----------------------------------------------------------------------------
+def bodies(stmt: Node) -> list[tuple["Stmt", ...]]:
+    """The statement lists nested in a statement: a loop's or BLOCK's or ON's body, an IF's branches."""
+    if isinstance(stmt, (While, Loop, Block, On)):
+        return [stmt.body]
+    if isinstance(stmt, If):
+        return [b for _, b, _ in stmt.branches] + [stmt.otherwise]
+    return []
+
+
+def statements(stmts: "tuple[Stmt, ...] | list[Stmt]") -> "Iterator[Stmt]":
+    """Every statement of a list and of the bodies nested in it, depth first, in program order."""
+    for stmt in stmts:
+        yield stmt
+        for body in bodies(stmt):
+            yield from statements(body)
+
+
+def nodes(node: object) -> "Iterator[Node]":
+    """Every node under ``node`` (a node, or a tuple or list of them): statements and expressions."""
+    if isinstance(node, (tuple, list)):
+        for item in node:
+            yield from nodes(item)
+    elif isinstance(node, Node):
+        yield node
+        for name in node.__dataclass_fields__:
+            if name not in ("line", "column"):
+                yield from nodes(getattr(node, name))

@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING, Sequence
 from .. import __version__
 from ..errors import InputError
 from ..robot.transmission import LEVELS
-from ..sim.bits import AXIS_LETTERS, POSE_AXES
+from .axes import AXIS_LETTERS, POSE_AXES
 
 if TYPE_CHECKING:
     from ..robot import Robot

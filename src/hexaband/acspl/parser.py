@@ -6,12 +6,12 @@ import math
 
 from . import ast as A
 from . import errors as codes
+from .axes import AXIS_LETTERS
 from .errors import CompileError
 from .lexer import Token, tokenize
 
 __all__ = ["parse", "AXIS_VARIABLES", "SYSTEM_VARIABLES", "AXIS_LETTERS", "FUNCTIONS"]
 
-AXIS_LETTERS = "XYZTABCD"
 AXIS_VARIABLES = {"APOS", "RPOS", "FPOS", "FVEL", "PE", "VEL", "ACC", "DEC", "JERK", "KDEC", "MST", "AST", "FAULT",
                   "FMASK", "MFLAGS", "MERR", "SLLIMIT", "SRLIMIT", "CERRV", "TARGRAD", "EFAC", "RVEL", "RACC"}
 SYSTEM_VARIABLES = {"TIME"}
@@ -189,7 +189,7 @@ class _Parser:
             if not isinstance(stmt, BLOCK_STATEMENTS) or waits:
                 what = f"{stmt.command}/{stmt.switches.lower()}" if waits else type(stmt).__name__.upper()
                 raise self.error(f"{what} is not allowed inside BLOCK", A_token(stmt), code=codes.SYNTAX)
-            for child in _bodies(stmt):
+            for child in A.bodies(stmt):
                 self.check_block(child)
 
     def stmt_if(self, tok: Token) -> A.Stmt:
@@ -447,14 +447,6 @@ def _reserved(name: str) -> bool:
     return (name in AXIS_VARIABLES or name in SYSTEM_VARIABLES or name in FUNCTIONS or name in KEYWORDS
             or (len(name) == 1 and name in AXIS_LETTERS)
             or (len(name) > 2 and name[1] == "_" and name[0] in AXIS_LETTERS and name[2:] in AXIS_VARIABLES))
-
-
-def _bodies(stmt: A.Stmt) -> list[tuple[A.Stmt, ...]]:
-    if isinstance(stmt, (A.While, A.Loop)):
-        return [stmt.body]
-    if isinstance(stmt, A.If):
-        return [b for _, b, _ in stmt.branches] + [stmt.otherwise]
-    return []
 
 
 def A_token(stmt: A.Node) -> Token:

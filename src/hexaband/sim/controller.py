@@ -25,7 +25,7 @@ from .plant import initial_body
 from .recording import Recording, resolve_channels
 
 if TYPE_CHECKING:
-    from ..acspl.interpreter import ProgramManager
+    from .programs import ProgramManager
 
 __all__ = ["SimController", "ControllerError"]
 
@@ -863,7 +863,7 @@ class SimController:
     def programs(self) -> "ProgramManager":
         """The ACSPL+ program buffers and global variables (created on first use)."""
         if self._programs is None:
-            from ..acspl.interpreter import ProgramManager
+            from .programs import ProgramManager
 
             self._programs = ProgramManager(self)
         return self._programs

@@ -23,19 +23,20 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..errors import HexabandError, InputError, UnreachablePoseError
-from ..sim import engine as E
-from . import ast as A
-from . import errors as codes
+from ...acspl import ast as A
+from ...acspl import errors as codes
+from ...acspl.errors import AcsplError, RuntimeFault
+from ...acspl.format import format_value
+from ...acspl.parser import parse, parse_expression
+from ...errors import HexabandError, InputError, UnreachablePoseError
+from .. import engine as E
 from .compiler import CompiledProgram, Instr, Symbols, compile_expression, compile_program
 from .compiler import _time_ms as _now_ms
-from .errors import AcsplError, RuntimeFault
-from .parser import parse, parse_expression
 
 if TYPE_CHECKING:
-    from ..sim.controller import SimController
+    from ..controller import SimController
 
-__all__ = ["ProgramManager", "BufferState", "ImmediateResult", "format_value"]
+__all__ = ["ProgramManager", "BufferState", "ImmediateResult"]
 
 # Statements a terminal line may not hold: they wait, loop or jump, and a terminal line runs at once.
 _NOT_IMMEDIATE = {A.Wait: "WAIT", A.Till: "TILL", A.CallLabel: "CALL", A.Ret: "RET", A.While: "WHILE",
@@ -498,18 +499,6 @@ class ImmediateResult:
     """What an immediate command left running: axes whose motion end a ``/e`` asks to wait for."""
 
     wait_axes: list[int]
-
-
-def format_value(value: Any) -> str:
-    """A value as the terminal prints it: integers without a decimal point, reals with up to 15
-    significant digits, arrays a row per line with values separated by spaces."""
-    if isinstance(value, np.ndarray):
-        rows = value.reshape(1, -1) if value.ndim == 1 else value.reshape(value.shape[0], -1)
-        return "\r".join(" ".join(format_value(v) for v in row) for row in rows)
-    number = float(value)
-    if number.is_integer() and abs(number) < 1e15:
-        return str(int(number))
-    return f"{number:.15g}"
 
 
 def _first_refused(program: A.Program) -> tuple[str, A.Node] | None:

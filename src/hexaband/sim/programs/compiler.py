@@ -17,11 +17,11 @@ from typing import Any, Callable, Iterator
 
 import numpy as np
 
-from ..sim import bits as B
-from ..sim import engine as E
-from . import ast as A
-from . import errors as codes
-from .errors import CompileError, RuntimeFault
+from ...acspl import ast as A
+from ...acspl import errors as codes
+from ...acspl.errors import CompileError, RuntimeFault
+from .. import bits as B
+from .. import engine as E
 
 __all__ = ["Instr", "CompiledProgram", "compile_program", "Symbols", "compile_expression", "BITS"]
 
