@@ -244,66 +244,7 @@ def test_paper_listing_parses(acspl_paper_listing):
 
 
 # ----- compile errors: code, buffer, line, column -------------------------------------------------
-BAD_PROGRAMS = [
-    # (text, code, line, column)
-    ("GLOBAL REAL V\nV = W + 1", codes.UNDEFINED_VARIABLE, 2, 5),
-    ("GLOBAL REAL V\nV = sin()", codes.ARGUMENT_MISSING, 2, 5),
-    ("GLOBAL REAL V\nV = atan2(1)", codes.ARGUMENT_MISSING, 2, 5),
-    ("GLOBAL REAL V\nV =", codes.ARGUMENT_MISSING, 2, 4),
-    ("PTP X", codes.ARGUMENT_MISSING, 1, 1),
-    ("PTP/v (0,1), 1, 2", codes.ARGUMENT_MISSING, 1, 1),
-    ("WHILE 1\n  WAIT 1\n", codes.UNBALANCED_BLOCK, 1, 1),
-    ("BLOCK\n", codes.UNBALANCED_BLOCK, 1, 1),
-    ("WAIT 1\nEND", codes.UNBALANCED_BLOCK, 2, 1),
-    ("IF 1\nELSE\nELSE\nEND", codes.UNBALANCED_BLOCK, 3, 1),
-    ("ON 1\n WAIT 1\n", codes.UNBALANCED_BLOCK, 1, 1),
-    ("GOTO NOWHERE", codes.UNKNOWN_LABEL, 1, 1),
-    ("WAIT 1\nCALL MISSING", codes.UNKNOWN_LABEL, 2, 1),
-    ("L1: WAIT 1\nL1: WAIT 2", codes.DUPLICATE_NAME, 2, 1),
-    ("GLOBAL REAL V\nGLOBAL INT V", codes.DUPLICATE_NAME, 2, 1),
-    ("LOCAL REAL V\nLOCAL REAL V", codes.DUPLICATE_NAME, 2, 1),
-    ("GLOBAL REAL APOS", codes.DUPLICATE_NAME, 1, 13),
-    ("GLOBAL REAL V, WHILE", codes.DUPLICATE_NAME, 1, 16),
-    ("LOCAL INT X_APOS", codes.DUPLICATE_NAME, 1, 11),
-    ("GLOBAL REAL PI", codes.DUPLICATE_NAME, 1, 13),
-    ("GLOBAL REAL SIN", codes.DUPLICATE_NAME, 1, 13),
-    ("APOS(0) = 1", codes.READ_ONLY, 1, 1),
-    ("X_FPOS = 1", codes.READ_ONLY, 1, 1),
-    ("TIME = 5", codes.READ_ONLY, 1, 1),
-    ("MST(0).#MOVE = 1", codes.READ_ONLY, 1, 1),
-    ("GLOBAL REAL V\nV = MST(0).#NOSUCH", codes.BAD_ARGUMENT, 2, 11),
-    ("GLOBAL REAL V\nV = FAULT(0).#MOVE", codes.BAD_ARGUMENT, 2, 13),
-    ("GLOBAL REAL V\nV = V.#MOVE", codes.BAD_ARGUMENT, 2, 6),
-    ("GLOBAL REAL ARR(3)(4)\nARR(1) = 0", codes.BAD_ARGUMENT, 2, 1),
-    ("GLOBAL REAL ARR(3)\nARR(1)(2) = 0", codes.BAD_ARGUMENT, 2, 1),
-    ("GLOBAL REAL V\nV(0) = 1", codes.BAD_ARGUMENT, 2, 1),
-    ("GLOBAL REAL ARR(0)", codes.BAD_ARGUMENT, 1, 17),
-    ("GLOBAL REAL ARR(2)(2)(2)", codes.BAD_ARGUMENT, 1, 23),
-    ("GLOBAL REAL ARR(100000)(100000)", codes.BAD_ARGUMENT, 1, 25),
-    ("GLOBAL REAL V\nV = APOS", codes.ARGUMENT_MISSING, 2, 5),
-    ("GLOBAL REAL V\nV = APOS(9)", codes.BAD_ARGUMENT, 2, 10),
-    ("GLOBAL REAL V\nBLOCK\nWAIT 10\nEND", codes.SYNTAX, 3, 1),
-    ("GLOBAL REAL V\nBLOCK\nWHILE 1\nTILL V\nEND\nEND", codes.SYNTAX, 4, 1),
-    ("GLOBAL REAL V\nV = (1 + 2", codes.ARGUMENT_MISSING, 2, 11),
-    ("GLOBAL REAL V\nV = 1 2", codes.SYNTAX, 2, 7),
-    ("DC NOARRAY, 10, 1, TIME", codes.UNDEFINED_VARIABLE, 1, 1),
-    ("GLOBAL REAL V\nV = " + "(" * 300 + "1" + ")" * 300, codes.SYNTAX, 2, None),
-]
-
-
-@pytest.mark.parametrize("text, code, line, column", BAD_PROGRAMS,
-                         ids=[t.replace("\n", "⏎")[:40] for t, *_ in BAD_PROGRAMS])
-def test_compile_errors_carry_code_buffer_line_column(acspl_ctl, text, code, line, column):
-    with pytest.raises(CompileError) as err:
-        acspl_ctl.load_program(7, text)
-    e = err.value
-    assert (e.code, e.buffer, e.line) == (code, 7, line), str(e)
-    if column is not None:
-        assert e.column == column, str(e)
-    assert str(e).startswith(f"?{code} buffer 7, line {line}")
-    # a failed load leaves the buffer and the global names as they were
-    assert acspl_ctl.programs.listing(7) == ""
-    assert acspl_ctl.programs.global_symbols == {}
+# Programs that must not compile, with their code, line and column: programs/bad (test_programs.py).
 
 
 def test_failed_load_keeps_the_previous_program(acspl_ctl):

@@ -1,0 +1,1 @@
+GLOBAL REAL ARR(0)

@@ -1,0 +1,1 @@
+GLOBAL REAL ARR(2)(2)(2)

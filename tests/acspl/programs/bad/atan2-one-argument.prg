@@ -1,0 +1,2 @@
+GLOBAL REAL V
+V = atan2(1)

@@ -1,0 +1,1 @@
+DC NOARRAY, 10, 1, TIME

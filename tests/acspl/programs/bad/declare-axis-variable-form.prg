@@ -1,0 +1,1 @@
+LOCAL INT X_APOS

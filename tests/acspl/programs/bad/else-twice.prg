@@ -1,0 +1,4 @@
+IF 1
+ELSE
+ELSE
+END

@@ -1,0 +1,2 @@
+L1: WAIT 1
+L1: WAIT 2

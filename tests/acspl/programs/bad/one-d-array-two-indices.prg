@@ -1,0 +1,2 @@
+GLOBAL REAL ARR(3)
+ARR(1)(2) = 0

@@ -1,0 +1,2 @@
+GLOBAL REAL ARR(3)(4)
+ARR(1) = 0

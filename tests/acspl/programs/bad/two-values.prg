@@ -1,0 +1,2 @@
+GLOBAL REAL V
+V = 1 2

@@ -1,0 +1,2 @@
+WHILE 1
+  WAIT 1

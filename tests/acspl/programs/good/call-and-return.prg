@@ -1,0 +1,13 @@
+! CALL / RET with a counter; GOTO forward
+GLOBAL INT K, CALLS
+LOOP 3
+  CALL ADD
+END
+GOTO DONE
+K = 1000
+ADD:
+  CALLS = CALLS + 1
+  K = K + 10
+RET
+DONE:
+K = K + 1
