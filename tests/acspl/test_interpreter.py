@@ -491,7 +491,9 @@ def test_failing_dc_variable_stops_its_buffer(acspl_ctl):
 
 def test_runaway_while_inside_block_is_stopped(acspl_ctl):
     run(acspl_ctl, "GLOBAL INT I\nBLOCK\nWHILE 1; I = I + 1; END\nEND", 0.01)
-    assert acspl_ctl.program_status(0)["error_code"] == codes.COMMAND_REFUSED
+    status = acspl_ctl.program_status(0)
+    assert (status["error_code"], status["line"]) == (codes.CYCLE_BUDGET, 3)
+    assert "operations in one controller cycle" in status["error"]
     assert value(acspl_ctl, "I") == 0        # the block's writes are not stored: it failed as a whole
 
 
@@ -499,14 +501,44 @@ def test_runaway_loop_of_commands_inside_block_is_stopped(acspl_ctl):
     run(acspl_ctl, COUNTER, 0.005)
     run(acspl_ctl, "GLOBAL INT J\nBLOCK\nWHILE 1\n  STOP 5; J = J + 1\nEND\nEND", 0.01, buffer=1)
     status = acspl_ctl.program_status(1)
-    assert status["error_code"] == codes.COMMAND_REFUSED and 3 <= status["line"] <= 5
+    assert status["error_code"] == codes.CYCLE_BUDGET and 3 <= status["line"] <= 5
     assert acspl_ctl.program_status(0)["running"]
 
 
 def test_huge_loop_inside_block_is_refused(acspl_ctl):
     run(acspl_ctl, "GLOBAL INT I\nBLOCK\nLOOP 1e12; I = I + 1; END\nEND", 0.01)
     status = acspl_ctl.program_status(0)
-    assert (status["error_code"], status["line"]) == (codes.COMMAND_REFUSED, 3)
+    assert (status["error_code"], status["line"]) == (codes.CYCLE_BUDGET, 3)
+
+
+def test_nested_loops_inside_block_stop_within_one_cycle(acspl_ctl):
+    """LOOP 100000 inside LOOP 100000: the outer loop's turns alone are over the budget; the buffer
+    stops at the outer LOOP before a turn runs, the counter in buffer 0 goes on cycle by cycle, and the CPU time stays small."""
+    import time
+
+    run(acspl_ctl, COUNTER, 0.002)
+    t0 = time.process_time()
+    run(acspl_ctl, "GLOBAL INT N1\nBLOCK\nLOOP 100000\nLOOP 100000\nN1 = N1 + 1\nEND\nEND\nEND", 0.01, buffer=1)
+    assert time.process_time() - t0 < 2.0
+    status = acspl_ctl.program_status(1)
+    assert (status["running"], status["error_code"], status["line"]) == (False, codes.CYCLE_BUDGET, 3)
+    assert value(acspl_ctl, "N1") == 0
+    assert acspl_ctl.program_status(0)["running"] and value(acspl_ctl, "COUNT") == round(acspl_ctl.time * 1e3)
+
+
+def test_budget_is_per_buffer_and_per_cycle(acspl_ctl):
+    """A BLOCK just under the budget runs every cycle in two buffers at once; the budget comes back
+    each cycle."""
+    from hexaband.sim.programs.compiler import CYCLE_BUDGET
+
+    turns = CYCLE_BUDGET // 20     # LOOP of an assignment of 5 nodes and the turn itself: ≤ 10 per turn
+    for buffer in (1, 2):
+        run(acspl_ctl, f"GLOBAL INT K{buffer}\nWHILE 1; BLOCK; LOOP {turns}; K{buffer} = K{buffer} + 1; END; END; END",
+            0.0, buffer=buffer)
+    acspl_ctl.sleep(0.01)
+    for buffer in (1, 2):
+        assert acspl_ctl.program_status(buffer)["error"] is None
+        assert value(acspl_ctl, f"K{buffer}") == 10 * turns
 
 
 def test_load_refused_while_running(acspl_ctl):

@@ -22,6 +22,11 @@ RETURN_WITHOUT_CALL = 3044
 MOTION_IN_PROGRESS = 3065
 MOTOR_DISABLED = 3254
 COMMAND_REFUSED = 3100
+# hexaband's limits (docs/acspl.md, "Limits"): a program too large or too slow to compile, a
+# buffer that spends more than its instruction budget in one controller cycle.
+PROGRAM_TOO_LARGE = 1024
+COMPILE_TIME_LIMIT = 1025
+CYCLE_BUDGET = 3045
 
 CODES = {
     SYNTAX: "syntax error", UNDEFINED_VARIABLE: "undefined variable", ARGUMENT_MISSING: "argument missing",
@@ -30,7 +35,9 @@ CODES = {
     INDEX_OUT_OF_RANGE: "index out of range", DIVISION_BY_ZERO: "division by zero",
     MATH_DOMAIN: "argument outside the function's domain", RETURN_WITHOUT_CALL: "RET without CALL",
     MOTION_IN_PROGRESS: "motion in progress", MOTOR_DISABLED: "motor must be enabled",
-    COMMAND_REFUSED: "command refused",
+    COMMAND_REFUSED: "command refused", PROGRAM_TOO_LARGE: "program too large",
+    COMPILE_TIME_LIMIT: "program takes too long to compile",
+    CYCLE_BUDGET: "instruction budget of one controller cycle exceeded",
 }
 
 

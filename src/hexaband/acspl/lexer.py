@@ -5,9 +5,13 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from . import errors as codes
 from .errors import CompileError
+
+if TYPE_CHECKING:
+    from .limits import Deadline
 
 __all__ = ["Token", "tokenize", "SWITCH_COMMANDS"]
 
@@ -45,7 +49,7 @@ def _starts_statement(tokens: list[Token], k: int) -> bool:
                                                          and tokens[k - 2].kind == "NAME")
 
 
-def tokenize(text: str, buffer: int | None = None) -> list[Token]:
+def tokenize(text: str, buffer: int | None = None, deadline: "Deadline | None" = None) -> list[Token]:
     """Split ACSPL+ text into tokens; ``;`` becomes a statement separator like a newline does.
 
     A ``/`` that directly follows a command of SWITCH_COMMANDS at the start of a statement (no
@@ -62,6 +66,8 @@ def tokenize(text: str, buffer: int | None = None) -> list[Token]:
         lexeme = m.group()
         if kind == "newline":
             tokens.append(Token("NEWLINE", "\n", line, column))
+            if deadline is not None:
+                deadline.check(line)
             line += 1
             line_start = m.end()
         elif kind == "number":

@@ -9,6 +9,7 @@ from . import errors as codes
 from .axes import AXIS_LETTERS
 from .errors import CompileError
 from .lexer import Token, tokenize
+from .limits import Deadline, check_size
 
 __all__ = ["parse", "AXIS_VARIABLES", "SYSTEM_VARIABLES", "AXIS_LETTERS", "FUNCTIONS"]
 
@@ -29,10 +30,11 @@ PRECEDENCE = [("|", "~"), ("&",), ("=", "<>", "<", ">", "<=", ">="), ("+", "-"),
 
 
 class _Parser:
-    def __init__(self, tokens: list[Token], buffer: int | None):
+    def __init__(self, tokens: list[Token], buffer: int | None, deadline: Deadline | None = None):
         self.tokens = tokens
         self.pos = 0
         self.buffer = buffer
+        self.deadline = deadline
 
     # ----- token helpers --------------------------------------------------------------------------
     @property
@@ -87,6 +89,8 @@ class _Parser:
                 break
             if self.at("NAME") and self.tok.text in BLOCK_ENDS:
                 raise self.error(f"{self.tok.text} without a matching block", code=codes.UNBALANCED_BLOCK)
+            if self.deadline is not None:
+                self.deadline.check(self.tok.line, self.tok.column)
             out.append(self.statement())
         return tuple(out)
 
@@ -457,15 +461,24 @@ KEYWORDS = ({name[5:].upper() for name in dir(_Parser) if name.startswith("stmt_
             | {"PI", "ALL", "RET"})
 
 
-def parse(text: str, buffer: int | None = None) -> A.Program:
-    """Parse ACSPL+ program text.
+def parse(text: str, buffer: int | None = None, deadline: Deadline | None = None) -> A.Program:
+    """Parse ACSPL+ program text; a pure step, bounded by ``hexaband.acspl.limits``.
+
+    Parameters
+    ----------
+    deadline : Deadline, optional
+        CPU time left for the whole compilation (default: a fresh ``COMPILE_SECONDS``); pass the
+        same one on to the compiler.
 
     Raises
     ------
     CompileError
-        With the buffer, line, column and code of the first problem.
+        With the buffer, line, column and code of the first problem; ``?1024`` for a text over the
+        size limits, ``?1025`` when the time is spent.
     """
-    parser = _Parser(tokenize(text, buffer), buffer)
+    check_size(text, buffer)
+    deadline = deadline or Deadline(buffer=buffer)
+    parser = _Parser(tokenize(text, buffer, deadline), buffer, deadline)
     try:
         return parser.program()
     except RecursionError:

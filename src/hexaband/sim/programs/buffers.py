@@ -9,6 +9,15 @@ Autoroutines (ON cond … RET) of a compiled buffer are checked every cycle, als
 run, and fire on the condition's rising edge (the condition counts as false at load), one at a time
 per buffer; RET restores what they interrupted, waits included.
 
+Each buffer has an instruction budget per cycle (``compiler.CYCLE_BUDGET`` operations, its lines,
+BLOCK bodies, loop turns and autoroutine conditions together); a buffer that spends it stops with
+``?3045`` and the cycle goes on, so no program can hold the controller: STOP, KILL, queries and the
+other buffers are served in the same cycle.
+
+Loading is two steps so that the slow one may run outside the twin's lock: :meth:`ProgramManager.compile`
+(pure: text → :class:`LoadedProgram`, bounded in size and CPU time) and :meth:`ProgramManager.install`
+(quick: checks the globals still agree, then replaces the buffer). :meth:`ProgramManager.load` does both.
+
 A runtime error — in a line, a BLOCK (reported at the statement inside it), an autoroutine
 condition, a CONNECT formula or a DC variable — stops its buffer with a code and line; the
 controller and the other buffers go on. A failing CONNECT formula also latches the twin's CONNECT
@@ -25,25 +34,26 @@ import numpy as np
 
 from ...acspl import ast as A
 from ...acspl import errors as codes
-from ...acspl.errors import AcsplError, RuntimeFault
+from ...acspl.errors import AcsplError, CompileError, RuntimeFault
 from ...acspl.format import format_value
+from ...acspl.limits import Deadline
 from ...acspl.parser import parse, parse_expression
 from ...errors import HexabandError, InputError, UnreachablePoseError
 from .. import engine as E
-from .compiler import CompiledProgram, Instr, Symbols, compile_expression, compile_program
+from .compiler import CYCLE_BUDGET, CompiledProgram, Instr, Symbols, _over_budget, compile_expression, compile_program
 from .compiler import _time_ms as _now_ms
+from .memory import TwinMemory
 
 if TYPE_CHECKING:
     from ..controller import SimController
 
-__all__ = ["ProgramManager", "BufferState", "ImmediateResult"]
+__all__ = ["ProgramManager", "BufferState", "ImmediateResult", "LoadedProgram"]
 
 # Statements a terminal line may not hold: they wait, loop or jump, and a terminal line runs at once.
 _NOT_IMMEDIATE = {A.Wait: "WAIT", A.Till: "TILL", A.CallLabel: "CALL", A.Ret: "RET", A.While: "WHILE",
                   A.Loop: "LOOP", A.On: "ON"}
 
 BUFFERS = 10
-MAX_INSTRUCTIONS_PER_CYCLE = 100_000
 
 
 @dataclass
@@ -64,6 +74,16 @@ class BufferState:
     edges: list[bool] = field(default_factory=list)
     error: AcsplError | None = None
     line: int = 0
+    cycle_line: int = 0                   # the source line this cycle runs
+    block: int = 0                        # BLOCK depth of the present instruction
+
+
+@dataclass(frozen=True)
+class LoadedProgram:
+    """A compiled program ready to be installed in its buffer (see :meth:`ProgramManager.compile`)."""
+
+    buffer: int
+    program: CompiledProgram
 
 
 @dataclass
@@ -102,6 +122,7 @@ class ProgramManager:
 
     def __init__(self, controller: "SimController", buffers: int = BUFFERS):
         self.controller = controller
+        self.memory = TwinMemory(controller)
         self.buffers = [BufferState() for _ in range(buffers)]
         self.global_symbols: dict[str, tuple[str, tuple[int, ...]]] = {}
         self.globals: dict[str, Any] = {}
@@ -113,21 +134,63 @@ class ProgramManager:
             raise InputError(f"buffer {index!r} not known; buffers are 0..{len(self.buffers) - 1}")
         return self.buffers[int(index)]
 
-    def load(self, index: int, text: str) -> None:
-        """Replace a buffer's program and compile it (its globals are declared on success)."""
+    def compile(self, index: int, text: str) -> LoadedProgram:
+        """Compile a program for a buffer without touching the controller: a pure, bounded step.
+
+        It reads a copy of the declared globals and nothing else that changes, so a server calls it
+        outside the twin's lock (the twin and other clients go on meanwhile) and then
+        :meth:`install` under the lock::
+
+            loaded = programs.compile(buffer, text)      # slow: no lock held
+            with lock:
+                programs.install(loaded)                 # quick
+
+        Raises
+        ------
+        CompileError
+            With code, buffer, line and column; ``?1024`` for a text over the size limits and
+            ``?1025`` for one that takes more than ``COMPILE_SECONDS`` of CPU time
+            (``hexaband.acspl.limits``).
+        """
+        self._buffer(index)
+        deadline = Deadline(buffer=index)
+        tree = parse(text, index, deadline)
+        program = compile_program(tree, Symbols(dict(self.global_symbols)), self.memory, index, text, deadline)
+        return LoadedProgram(int(index), program)
+
+    def install(self, loaded: LoadedProgram) -> None:
+        """Put a compiled program into its buffer and declare its globals.
+
+        Refused (``?3100``) while the buffer runs; ``?1022`` if another program declared one of its
+        globals differently since it was compiled. Nothing changes on a refusal.
+        """
+        index, program = loaded.buffer, loaded.program
         buf = self._buffer(index)
         if buf.running:
             raise AcsplError(codes.COMMAND_REFUSED, "buffer is running; stop it first", index)
-        symbols = Symbols(dict(self.global_symbols))
-        env = {"M": self.controller, "AXR": self.controller.axr, "AXI": self.controller.axi}
-        program = compile_program(parse(text, index), symbols, env, index, text)
-        for name, (kind, dims) in program.new_globals.items():
-            if name not in self.globals:
-                self.globals[name] = _zero(kind, dims)
-        self.global_symbols.update(program.new_globals)
-        self.buffers[index] = BufferState(text=text, program=program,
+        for name, kind_dims in program.new_globals.items():
+            known = self.global_symbols.get(name)
+            if known is not None and known != kind_dims:
+                raise CompileError(codes.DUPLICATE_NAME, f"{name} was declared meanwhile as {known[0]}"
+                                   f"{''.join(f'({d})' for d in known[1])}; load the program again", index)
+        self._declare(program.new_globals)
+        self.buffers[index] = BufferState(text=program.text, program=program,
                                           locals_={n: _zero(k, d) for n, (k, d) in program.locals_.items()},
                                           edges=[False] * len(program.autoroutines))
+
+    def load(self, index: int, text: str) -> None:
+        """Replace a buffer's program and compile it (its globals are declared on success); the
+        same as :meth:`compile` then :meth:`install`."""
+        buf = self._buffer(index)
+        if buf.running:
+            raise AcsplError(codes.COMMAND_REFUSED, "buffer is running; stop it first", index)
+        self.install(self.compile(index, text))
+
+    def _declare(self, new_globals: dict[str, tuple[str, tuple[int, ...]]]) -> None:
+        for name, (kind, dims) in new_globals.items():
+            if name not in self.globals:
+                self.globals[name] = _zero(kind, dims)
+        self.global_symbols.update(new_globals)
 
     def listing(self, index: int) -> str:
         """The program text of a buffer."""
@@ -174,9 +237,6 @@ class ProgramManager:
                                           for b in self.buffers)
 
     # ----- terminal commands --------------------------------------------------------------------
-    def _env(self) -> dict[str, Any]:
-        return {"M": self.controller, "AXR": self.controller.axr, "AXI": self.controller.axi}
-
     def query(self, text: str) -> str:
         """The value of a terminal query ``?expr`` (text without the ``?``), formatted as the reply.
 
@@ -192,7 +252,7 @@ class ProgramManager:
             kind_dims = self.global_symbols.get(expr.name)
             if kind_dims is not None and kind_dims[1]:
                 return self.globals[expr.name].copy()
-        fn = compile_expression(expr, Symbols(dict(self.global_symbols)), self._env())
+        fn = compile_expression(expr, Symbols(dict(self.global_symbols)), self.memory)
         try:
             return float(fn(self.globals, {}))
         except _RUNTIME_ERRORS as exc:
@@ -221,8 +281,7 @@ class ProgramManager:
             what, node = refused
             raise AcsplError(codes.COMMAND_REFUSED, f"{what} cannot run as an immediate command; "
                              "load it into a program buffer", None, node.line, node.column)
-        symbols = Symbols(dict(self.global_symbols))
-        program = compile_program(tree, symbols, self._env(), None, text)
+        program = compile_program(tree, Symbols(dict(self.global_symbols)), self.memory, None, text)
         for k, ins in enumerate(program.instructions):
             if ins.kind == "JUMP" and ins.target <= k:
                 raise AcsplError(codes.COMMAND_REFUSED, "a backward GOTO cannot run as an immediate command; "
@@ -231,13 +290,11 @@ class ProgramManager:
             if waits and any(later.kind not in ("NOP", "STOP") for later in program.instructions[k + 1:]):
                 raise AcsplError(codes.COMMAND_REFUSED, "PTP/e waits for the motion end: it must end a terminal "
                                  "line", None, ins.line, ins.column)
-        for name, (kind, dims) in program.new_globals.items():
-            if name not in self.globals:
-                self.globals[name] = _zero(kind, dims)
-        self.global_symbols.update(program.new_globals)
+        self._declare(program.new_globals)
         buf = BufferState(text=text, program=program, running=True,
                           locals_={n: _zero(k, d) for n, (k, d) in program.locals_.items()})
         now_ms = _now_ms(self.controller)
+        self.memory.budget[0] = CYCLE_BUDGET
         try:
             # Only forward jumps: every line runs once, and the last instruction ends the program.
             while buf.running and buf.waiting_motion is None:
@@ -250,9 +307,11 @@ class ProgramManager:
     def cycle(self) -> None:
         """Run one line of every running buffer, fire autoroutines, sample program DC."""
         now_ms = _now_ms(self.controller)
+        budget = self.memory.budget
         for index, buf in enumerate(self.buffers):
             if buf.program is None:
                 continue
+            budget[0] = CYCLE_BUDGET        # each buffer its own budget, spent by all it runs this cycle
             try:
                 self._autoroutines(index, buf)
                 if buf.running:
@@ -299,6 +358,7 @@ class ProgramManager:
         buf.waiting_motion = back.waiting_motion
 
     def _line(self, index: int, buf: BufferState, now_ms: float) -> None:
+        """Run the buffer's present line (a BLOCK whole) or go on waiting, within its budget."""
         code = buf.program.instructions
         if buf.wake_ms > now_ms + _TIME_EPS_MS:
             return
@@ -306,110 +366,140 @@ class ProgramManager:
             if any(self.controller.axis_moving(a) for a in buf.waiting_motion):
                 return
             buf.waiting_motion = None
-        G, L = self.globals, buf.locals_
-        line = code[buf.pc].line
-        block = 0
-        for _ in range(MAX_INSTRUCTIONS_PER_CYCLE):
+        budget = self.memory.budget
+        buf.cycle_line, buf.block = code[buf.pc].line, 0
+        while True:
             ins = code[buf.pc]
-            if ins.line != line:
-                if block == 0:
+            if ins.line != buf.cycle_line:
+                if buf.block == 0:
                     return
-                line = ins.line
+                buf.cycle_line = ins.line
             buf.line = ins.line
-            kind = ins.kind
-            if kind == "EXEC":
-                ins.fn(G, L)
-                buf.pc += 1
-            elif kind == "JUMPF":
-                buf.pc = buf.pc + 1 if ins.fn(G, L) else ins.target
-            elif kind == "JUMP":
-                backward = ins.target <= buf.pc
-                buf.pc = ins.target
-                if backward and block == 0:
-                    return
-            elif kind == "NOP":
-                buf.pc += 1
-            elif kind == "BLOCK":
-                block += 1
-                buf.pc += 1
-            elif kind == "ENDBLOCK":
-                block -= 1
-                line = ins.line
-                buf.pc += 1
-            elif kind == "WAIT":
-                buf.wake_ms = now_ms + float(ins.fn(G, L))
-                buf.pc += 1
+            budget[0] -= ins.cost
+            if budget[0] < 0:
+                _over_budget()
+            if _STEP[ins.kind](self, index, buf, ins, now_ms):
                 return
-            elif kind == "TILL":
-                resumed = buf.tilling
-                done = bool(ins.fn(G, L))
-                if not done and ins.fn2 is not None:
-                    if buf.till_deadline_ms is None:
-                        buf.till_deadline_ms = now_ms + float(ins.fn2(G, L))
-                    done = now_ms >= buf.till_deadline_ms - _TIME_EPS_MS
-                if not done:
-                    buf.tilling = True
-                    return
-                buf.tilling, buf.till_deadline_ms = False, None
-                buf.pc += 1
-                if resumed:
-                    line = code[buf.pc].line     # the wait ended this cycle: the next line runs in it
-            elif kind == "CALL":
-                buf.stack.append(buf.pc + 1)
-                buf.pc = ins.target
-                return
-            elif kind == "RET":
-                if buf.in_routine and len(buf.stack) <= buf.in_routine[-1].depth:
-                    self._return_from_routine(buf)
-                    return
-                if not buf.stack:
-                    raise RuntimeFault(codes.RETURN_WITHOUT_CALL, "RET without CALL")
-                buf.pc = buf.stack.pop()
-                return
-            elif kind == "STOP":
-                buf.running = False
-                buf.in_routine = []
-                return
-            elif kind == "STOPBUFFER":
-                self.stop(int(ins.fn(G, L)))
-                buf.pc += 1
-                if not buf.running:
-                    return
-            elif kind == "START":
-                number = int(ins.fn(G, L))
-                self.start(number, ins.data)
-                if self._buffer(number) is buf:          # START of its own buffer: it begins again next cycle
-                    return
-                buf.pc += 1
-            elif kind == "CONNECT":
-                axis = int(ins.fn(G, L))
-                self.controller.connect_formula(axis, self._formula(index, buf, ins, axis))
-                buf.pc += 1
-            elif kind == "DEPENDS":
-                self.controller.set_depends(int(ins.fn(G, L)), [int(f(G, L)) for f in ins.data])
-                buf.pc += 1
-            elif kind == "MOTION":
-                wait = self._motion(ins, G, L)
-                buf.pc += 1
-                if wait:
-                    buf.waiting_motion = wait
-                    return
-            elif kind == "DC":
-                where, array, variables = ins.data
-                store = G if where == "G" else L
-                n, period = int(ins.fn(G, L)), float(ins.fn2(G, L))
-                if n < 1 or not period >= 1.0:
-                    raise RuntimeFault(codes.BAD_ARGUMENT, f"DC needs n ≥ 1 samples and a period ≥ 1 ms, "
-                                       f"got {n} and {period:g}")
-                self.dc = {"array": store[array], "n": n, "period_ms": period, "variables": variables, "count": 0,
-                           "next_ms": now_ms, "L": L, "buffer": (index, buf, ins.line)}
-                buf.pc += 1
-            elif kind == "STOPDC":
-                self.dc = None
-                buf.pc += 1
-            else:
-                raise RuntimeFault(codes.SYNTAX, f"unknown instruction {kind}")
-        raise RuntimeFault(codes.COMMAND_REFUSED, f"more than {MAX_INSTRUCTIONS_PER_CYCLE} instructions in one cycle")
+
+    # ----- one step per instruction kind (the table _STEP below); True ends the buffer's cycle ----------
+    def _exec(self, index: int, buf: BufferState, ins: Instr, now_ms: float) -> bool:
+        ins.fn(self.globals, buf.locals_)
+        buf.pc += 1
+        return False
+
+    def _jumpf(self, index: int, buf: BufferState, ins: Instr, now_ms: float) -> bool:
+        buf.pc = buf.pc + 1 if ins.fn(self.globals, buf.locals_) else ins.target
+        return False
+
+    def _jump(self, index: int, buf: BufferState, ins: Instr, now_ms: float) -> bool:
+        backward = ins.target <= buf.pc
+        buf.pc = ins.target
+        return backward and buf.block == 0       # a backward jump ends the cycle, except inside BLOCK
+
+    def _nop(self, index: int, buf: BufferState, ins: Instr, now_ms: float) -> bool:
+        buf.pc += 1
+        return False
+
+    def _block(self, index: int, buf: BufferState, ins: Instr, now_ms: float) -> bool:
+        buf.block += 1
+        buf.pc += 1
+        return False
+
+    def _endblock(self, index: int, buf: BufferState, ins: Instr, now_ms: float) -> bool:
+        buf.block -= 1
+        buf.cycle_line = ins.line
+        buf.pc += 1
+        return False
+
+    def _wait(self, index: int, buf: BufferState, ins: Instr, now_ms: float) -> bool:
+        buf.wake_ms = now_ms + float(ins.fn(self.globals, buf.locals_))
+        buf.pc += 1
+        return True
+
+    def _till(self, index: int, buf: BufferState, ins: Instr, now_ms: float) -> bool:
+        resumed = buf.tilling
+        done = bool(ins.fn(self.globals, buf.locals_))
+        if not done and ins.fn2 is not None:
+            if buf.till_deadline_ms is None:
+                buf.till_deadline_ms = now_ms + float(ins.fn2(self.globals, buf.locals_))
+            done = now_ms >= buf.till_deadline_ms - _TIME_EPS_MS
+        if not done:
+            buf.tilling = True
+            return True
+        buf.tilling, buf.till_deadline_ms = False, None
+        buf.pc += 1
+        if resumed:
+            buf.cycle_line = buf.program.instructions[buf.pc].line   # the wait ended: the next line runs now
+        return False
+
+    def _call(self, index: int, buf: BufferState, ins: Instr, now_ms: float) -> bool:
+        buf.stack.append(buf.pc + 1)
+        buf.pc = ins.target
+        return True
+
+    def _ret(self, index: int, buf: BufferState, ins: Instr, now_ms: float) -> bool:
+        if buf.in_routine and len(buf.stack) <= buf.in_routine[-1].depth:
+            self._return_from_routine(buf)
+            return True
+        if not buf.stack:
+            raise RuntimeFault(codes.RETURN_WITHOUT_CALL, "RET without CALL")
+        buf.pc = buf.stack.pop()
+        return True
+
+    def _end(self, index: int, buf: BufferState, ins: Instr, now_ms: float) -> bool:
+        buf.running = False
+        buf.in_routine = []
+        return True
+
+    def _stop_buffer(self, index: int, buf: BufferState, ins: Instr, now_ms: float) -> bool:
+        self.stop(int(ins.fn(self.globals, buf.locals_)))
+        buf.pc += 1
+        return not buf.running
+
+    def _start_buffer(self, index: int, buf: BufferState, ins: Instr, now_ms: float) -> bool:
+        number = int(ins.fn(self.globals, buf.locals_))
+        self.start(number, ins.data)
+        if self._buffer(number) is buf:          # START of its own buffer: it begins again next cycle
+            return True
+        buf.pc += 1
+        return False
+
+    def _connect(self, index: int, buf: BufferState, ins: Instr, now_ms: float) -> bool:
+        axis = int(ins.fn(self.globals, buf.locals_))
+        self.controller.connect_formula(axis, self._formula(index, buf, ins, axis))
+        buf.pc += 1
+        return False
+
+    def _depends(self, index: int, buf: BufferState, ins: Instr, now_ms: float) -> bool:
+        G, L = self.globals, buf.locals_
+        self.controller.set_depends(int(ins.fn(G, L)), [int(f(G, L)) for f in ins.data])
+        buf.pc += 1
+        return False
+
+    def _motion_step(self, index: int, buf: BufferState, ins: Instr, now_ms: float) -> bool:
+        wait = self._motion(ins, self.globals, buf.locals_)
+        buf.pc += 1
+        if wait:
+            buf.waiting_motion = wait
+            return True
+        return False
+
+    def _dc(self, index: int, buf: BufferState, ins: Instr, now_ms: float) -> bool:
+        G, L = self.globals, buf.locals_
+        where, array, variables = ins.data
+        store = G if where == "G" else L
+        n, period = int(ins.fn(G, L)), float(ins.fn2(G, L))
+        if n < 1 or not period >= 1.0:
+            raise RuntimeFault(codes.BAD_ARGUMENT, f"DC needs n ≥ 1 samples and a period ≥ 1 ms, got {n} and {period:g}")
+        self.dc = {"array": store[array], "n": n, "period_ms": period, "variables": variables, "count": 0,
+                   "next_ms": now_ms, "L": L, "buffer": (index, buf, ins.line)}
+        buf.pc += 1
+        return False
+
+    def _stop_dc(self, index: int, buf: BufferState, ins: Instr, now_ms: float) -> bool:
+        self.dc = None
+        buf.pc += 1
+        return False
 
     def _formula(self, index: int, buf: BufferState, ins: Instr, axis: int):
         """The controller's CONNECT callback: the compiled formula of the buffer's locals and the globals.
@@ -494,6 +584,16 @@ class ProgramManager:
             self.dc = None
 
 
+# Instruction kind → its step (adding an instruction kind is one entry here and its lowering in the compiler).
+_STEP = {"EXEC": ProgramManager._exec, "JUMPF": ProgramManager._jumpf, "JUMP": ProgramManager._jump,
+         "NOP": ProgramManager._nop, "BLOCK": ProgramManager._block, "ENDBLOCK": ProgramManager._endblock,
+         "WAIT": ProgramManager._wait, "TILL": ProgramManager._till, "CALL": ProgramManager._call,
+         "RET": ProgramManager._ret, "STOP": ProgramManager._end, "STOPBUFFER": ProgramManager._stop_buffer,
+         "START": ProgramManager._start_buffer, "CONNECT": ProgramManager._connect,
+         "DEPENDS": ProgramManager._depends, "MOTION": ProgramManager._motion_step, "DC": ProgramManager._dc,
+         "STOPDC": ProgramManager._stop_dc}
+
+
 @dataclass
 class ImmediateResult:
     """What an immediate command left running: axes whose motion end a ``/e`` asks to wait for."""
@@ -507,21 +607,13 @@ def _first_refused(program: A.Program) -> tuple[str, A.Node] | None:
         for stmt in statements:
             if type(stmt) in _NOT_IMMEDIATE:
                 return _NOT_IMMEDIATE[type(stmt)], stmt
-            for body in _bodies(stmt):
+            for body in A.bodies(stmt):
                 found = walk(body)
                 if found:
                     return found
         return None
 
     return walk(program.autoroutines) or walk(program.statements)
-
-
-def _bodies(stmt: A.Stmt) -> list[tuple[A.Stmt, ...]]:
-    if isinstance(stmt, (A.While, A.Loop, A.Block, A.On)):
-        return [stmt.body]
-    if isinstance(stmt, A.If):
-        return [b for _, b, _ in stmt.branches] + [stmt.otherwise]
-    return []
 
 
 def _where_in_block(buf: BufferState, exc: BaseException) -> tuple[int, int] | tuple[()]:

@@ -1,10 +1,19 @@
-"""ACSPL+ compiler: syntax tree → instructions whose expressions are compiled Python code.
+"""ACSPL+ compiled onto the twin's memory: syntax tree → instructions whose code is Python compiled once.
 
-Expressions and straight-line statements become Python source compiled once (a BLOCK of
-assignments, SET, IF, WHILE and LOOP becomes one function; a BLOCK with commands runs its
-instructions without a cycle break), so a running program never re-parses. Names resolve at compile
-time: user variables must be declared (``?1064`` otherwise), standard variables index the
-controller's arrays directly.
+A program becomes a list of instructions (one per statement, jumps for the control flow) that the
+program buffers step through, a line per cycle. Expressions and straight-line statements are Python
+source compiled once: a BLOCK of assignments, SET, IF, WHILE and LOOP is one function, a CONNECT
+formula another, so a running program never re-parses and its hot path has no per-statement
+dispatch. Names resolve at compile time: user variables must be declared (``?1064`` otherwise);
+standard variables come from :class:`~hexaband.sim.programs.memory.TwinMemory`.
+
+Compiling is a pure step: it reads the declared globals (a copy) and the memory's table, writes
+nothing the controller uses, and is bounded by the language's limits (``hexaband.acspl.limits``),
+so it may run outside the twin's lock.
+
+Every instruction and BLOCK function charges the buffer's **instruction budget** of the cycle
+(``CYCLE_BUDGET`` operations, one per node of the syntax tree executed; a loop charges its body's
+cost per turn, a LOOP all its turns at entry). A buffer that runs out stops with ``?3045``.
 """
 
 from __future__ import annotations
@@ -20,25 +29,13 @@ import numpy as np
 from ...acspl import ast as A
 from ...acspl import errors as codes
 from ...acspl.errors import CompileError, RuntimeFault
-from .. import bits as B
-from .. import engine as E
+from ...acspl.limits import Deadline
+from .memory import TwinMemory
 
-__all__ = ["Instr", "CompiledProgram", "compile_program", "Symbols", "compile_expression", "BITS"]
+__all__ = ["Instr", "CompiledProgram", "compile_program", "Symbols", "compile_expression", "CYCLE_BUDGET",
+           "positions"]
 
-# Bit numbers by variable for `.#NAME` access.
-_FAULT_BITS = {name: (bit.bit_length() - 1) for bit, name in B.FAULT_NAMES.items()}
-_MST_BITS = {"ENABLED": 0, "ENABLE": 0, "INPOS": 4, "MOVE": 5, "ACC": 6}
-BITS = {"MST": _MST_BITS, "AST": _MST_BITS, "FAULT": _FAULT_BITS, "FMASK": _FAULT_BITS, "MFLAGS": {"DEFCON": 17}}
-_REAL_COLUMNS = {name: getattr(E, name) for name in
-                 ("APOS", "RPOS", "FPOS", "FVEL", "PE", "VEL", "ACC", "DEC", "JERK", "KDEC", "SLLIMIT", "SRLIMIT",
-                  "CERRV", "TARGRAD", "RVEL", "RACC")}
-_INT_COLUMNS = {"MST": E.MST, "AST": E.MST, "FAULT": E.FAULT, "FMASK": E.FMASK, "MERR": E.MERR}
-WRITABLE = {"VEL", "ACC", "DEC", "JERK", "KDEC", "SLLIMIT", "SRLIMIT", "CERRV", "TARGRAD", "FMASK"}
-_FUNCTIONS = {"SIN": "math.sin", "COS": "math.cos", "TAN": "math.tan", "ASIN": "math.asin", "ACOS": "math.acos",
-              "ATAN": "math.atan", "ATAN2": "math.atan2", "SQRT": "math.sqrt", "ABS": "abs", "POW": "math.pow",
-              "EXP": "math.exp", "LOG": "math.log", "LOG10": "math.log10", "FLOOR": "math.floor",
-              "CEIL": "math.ceil", "MIN": "min", "MAX": "max", "SIGN": "_sign", "ROUND": "round",
-              "TRUNC": "math.trunc"}
+CYCLE_BUDGET = 100_000      # operations per buffer per controller cycle (≈ a few ms of the twin's CPU at most)
 
 
 @dataclass
@@ -51,7 +48,8 @@ class Symbols:
 
 @dataclass
 class Instr:
-    """One instruction: kind, source position, and compiled callables or a jump target."""
+    """One instruction: kind, source position, its cost in budget operations, and compiled callables
+    or a jump target."""
 
     kind: str
     line: int
@@ -60,6 +58,7 @@ class Instr:
     fn2: Callable[..., Any] | None = None
     target: int = -1
     data: Any = None
+    cost: int = 1
 
 
 @dataclass
@@ -72,6 +71,7 @@ class CompiledProgram:
     text: str
 
 
+# ----- run-time helpers the generated code calls ------------------------------------------------------
 def _sign(x: float) -> float:
     return float((x > 0) - (x < 0))
 
@@ -90,23 +90,74 @@ def _axis(a: float) -> int:
     return k
 
 
-_ARITHMETIC = {"+": 1, "-": 1, "*": 2, "/": 2}
-_UNARY, _ATOM = 3, 4
-
-
 def _time_ms(controller: Any) -> float:
     """TIME in ms, rounded to a µs so that sums of cycle times read as whole numbers of ms."""
     return round(controller.time * 1000.0, 3)
 
 
-class _Gen:
-    """Python source for expressions and statements of one program."""
+def _setbit(word: float, bit: int, value: float) -> int:
+    word = int(word)
+    return word | (1 << bit) if value else word & ~(1 << bit)
 
-    def __init__(self, symbols: Symbols, buffer: int | None):
+
+def _over_budget() -> None:
+    raise RuntimeFault(codes.CYCLE_BUDGET, f"more than {CYCLE_BUDGET} operations in one controller cycle; a BLOCK "
+                       "or a loop inside it runs too long")
+
+
+# ACSPL+ function → (Python callable name, result type). Types: "f" float, "i" int, "b" bool, "?" unknown.
+_FUNCTIONS = {"SIN": ("_sin", "f"), "COS": ("_cos", "f"), "TAN": ("_tan", "f"), "ASIN": ("_asin", "f"),
+              "ACOS": ("_acos", "f"), "ATAN": ("_atan", "f"), "ATAN2": ("_atan2", "f"), "SQRT": ("_sqrt", "f"),
+              "POW": ("_pow", "f"), "EXP": ("_exp", "f"), "LOG": ("_log", "f"), "LOG10": ("_log10", "f"),
+              "SIGN": ("_sign", "f"), "FLOOR": ("_floor", "?"), "CEIL": ("_ceil", "?"), "ROUND": ("round", "?"),
+              "TRUNC": ("_trunc", "?"), "ABS": ("abs", "="), "MIN": ("min", "="), "MAX": ("max", "=")}
+_RUNTIME = {"_sin": math.sin, "_cos": math.cos, "_tan": math.tan, "_asin": math.asin, "_acos": math.acos,
+            "_atan": math.atan, "_atan2": math.atan2, "_sqrt": math.sqrt, "_pow": math.pow, "_exp": math.exp,
+            "_log": math.log, "_log10": math.log10, "_floor": math.floor, "_ceil": math.ceil, "_trunc": math.trunc,
+            "_sign": _sign, "_index": _index, "_axis": _axis, "_setbit": _setbit, "_time_ms": _time_ms,
+            "_over_budget": _over_budget, "np": np}
+
+_ARITHMETIC = {"+": 1, "-": 1, "*": 2, "/": 2}
+_UNARY, _ATOM = 3, 4
+
+
+def _sum_type(a: str, b: str) -> str:
+    """Type of a + b, a - b, a * b."""
+    if "f" in (a, b):
+        return "f"
+    return "i" if a in "ib" and b in "ib" else "?"
+
+
+# ----- costs -----------------------------------------------------------------------------------
+def own_cost(stmt: A.Stmt) -> int:
+    """Operations of a statement itself: 1 plus the nodes of its expressions (not of nested bodies)."""
+    if isinstance(stmt, A.If):
+        return 1 + sum(len(list(A.nodes(cond))) for cond, _, _ in stmt.branches)
+    fields = [getattr(stmt, name) for name in stmt.__dataclass_fields__ if name not in ("line", "column", "body")]
+    return 1 + sum(len(list(A.nodes(value))) for value in fields)
+
+
+def body_cost(statements: tuple[A.Stmt, ...]) -> int:
+    """Operations of one pass over a body: every statement once, IF branches all counted, nested loops
+    at their own cost only (their turns charge themselves)."""
+    total = 0
+    for stmt in statements:
+        total += own_cost(stmt)
+        if isinstance(stmt, A.If):
+            total += sum(body_cost(body) for body in A.bodies(stmt))
+    return total
+
+
+class _Gen:
+    """Python source for expressions and straight-line statements of one program."""
+
+    def __init__(self, symbols: Symbols, memory: TwinMemory, buffer: int | None):
         self.symbols = symbols
+        self.memory = memory
         self.buffer = buffer
-        # Scalars held in Python locals while a BLOCK body runs: (scope, name) → identifier.
+        # Variables held in Python locals while a BLOCK body runs: (scope, name) → identifier.
         self.cached: dict[tuple[str, str], str] = {}
+        self.loops = 0
 
     def error(self, node: A.Node, message: str, code: int) -> CompileError:
         return CompileError(code, message, self.buffer, node.line, node.column)
@@ -120,17 +171,16 @@ class _Gen:
             return "G", kind, dims
         raise self.error(node, f"variable {node.name} is not declared", codes.UNDEFINED_VARIABLE)
 
-    def name_ref(self, node: A.Name) -> str:
+    def name_ref(self, node: A.Name) -> tuple[str, str]:
+        """Source of a variable or element reference and its type."""
         scope, kind, dims = self.variable(node)
         if len(node.indices) != len(dims):
             raise self.error(node, f"{node.name} has {len(dims)} dimension(s), indexed with {len(node.indices)}",
                              codes.BAD_ARGUMENT)
-        if not dims and (scope, node.name) in self.cached:
-            return self.cached[(scope, node.name)]
-        ref = f"{scope}[{node.name!r}]"
+        ref = self.cached.get((scope, node.name), f"{scope}[{node.name!r}]")
         for idx, size in zip(node.indices, dims):
             ref += f"[_index({self.expr(idx)}, {size})]"
-        return ref
+        return ref, ("f" if kind == "REAL" else "i")
 
     def axis(self, node: A.Expr) -> str:
         if isinstance(node, A.Number):
@@ -140,64 +190,73 @@ class _Gen:
             return str(k)
         return f"_axis({self.expr(node)})"
 
-    def axis_read(self, node: A.AxisVariable) -> str:
-        a = self.axis(node.axis)
-        if node.name in _REAL_COLUMNS:
-            return f"float(AXR[{a}, {_REAL_COLUMNS[node.name]}])"
-        if node.name in _INT_COLUMNS:
-            return f"float(AXI[{a}, {_INT_COLUMNS[node.name]}])"
-        return f"M.variable({node.name!r}, {a})"
-
     def expr(self, node: A.Expr) -> str:
-        return self._expr(node)[0]
+        return self.typed(node)[0]
 
-    def _expr(self, node: A.Expr) -> tuple[str, int]:
-        """Python source of an expression and its precedence (_ATOM for calls, names and numbers).
+    def typed(self, node: A.Expr) -> tuple[str, str]:
+        source, _, kind = self._expr(node)
+        return source, kind
+
+    def _expr(self, node: A.Expr) -> tuple[str, int, str]:
+        """Python source of an expression, its precedence (_ATOM for calls, names and numbers) and its
+        type ("f", "i", "b" or "?"), so that casts are written only where a value may not be a float.
 
         Arithmetic is written with the fewest parentheses (Python's + - * / and unary minus bind as
-        ACSPL+'s do), so a long sum does not hit Python's limit on nested parentheses.
+        ACSPL+'s do), so a long sum does not hit Python's limit on nested parentheses. Comparisons
+        give Python bools, and ``&``, ``|``, ``~`` of two bools stay bools: both sides are always
+        evaluated, as the controller does.
         """
         if isinstance(node, A.Number):
-            return repr(float(node.value)), _ATOM
+            return repr(float(node.value)), _ATOM, "f"
         if isinstance(node, A.Name):
-            return self.name_ref(node), _ATOM
+            ref, kind = self.name_ref(node)
+            return ref, _ATOM, kind
         if isinstance(node, A.AxisVariable):
-            return self.axis_read(node), _ATOM
+            source, kind = self.memory.read(node.name, self.axis(node.axis))
+            return source, _ATOM, kind
         if isinstance(node, A.SystemVariable):
-            return "_time_ms(M)", _ATOM
+            return self.memory.time(), _ATOM, "f"
         if isinstance(node, A.Bit):
-            bit = self.bit_number(node)
-            return f"float((int({self.expr(node.target)}) >> {bit}) & 1)", _ATOM
+            return f"((int({self.expr(node.target)}) >> {self.bit_number(node)}) & 1)", _ATOM, "i"
         if isinstance(node, A.Unary):
-            inner, prec = self._expr(node.operand)
+            inner, prec, kind = self._expr(node.operand)
             if node.op in ("-", "+"):
-                return f"{node.op}{inner if prec >= _UNARY else f'({inner})'}", _UNARY
-            return {"^": f"float(not {inner})", "~": f"float(~int({inner}))"}[node.op], _ATOM
+                return f"{node.op}{inner if prec >= _UNARY else f'({inner})'}", _UNARY, ("i" if kind == "b" else kind)
+            if node.op == "^":
+                return f"(not {inner})", _ATOM, "b"
+            return f"(~int({inner}))", _ATOM, "i"
         if isinstance(node, A.Binary):
-            if node.op in _ARITHMETIC:
-                prec = _ARITHMETIC[node.op]
-                left, lp = self._expr(node.left)
-                right, rp = self._expr(node.right)
-                left = left if lp >= prec else f"({left})"
-                right = right if rp > prec else f"({right})"
-                return f"{left} {node.op} {right}", prec
-            left, right = self.expr(node.left), self.expr(node.right)
-            if node.op in ("<", ">", "<=", ">="):
-                return f"float({left} {node.op} {right})", _ATOM
-            if node.op == "=":
-                return f"float({left} == {right})", _ATOM
-            if node.op == "<>":
-                return f"float({left} != {right})", _ATOM
-            py = {"&": "&", "|": "|", "~": "^"}[node.op]
-            return f"float(int({left}) {py} int({right}))", _ATOM
+            return self._binary(node)
         if isinstance(node, A.Call):
-            args = ", ".join(self.expr(a) for a in node.args)
-            return f"float({_FUNCTIONS[node.function]}({args}))", _ATOM
+            args = [self.typed(a) for a in node.args]
+            name, kind = _FUNCTIONS[node.function]
+            source = f"{name}({', '.join(s for s, _ in args)})"
+            if kind == "=":      # ABS, MIN, MAX: the type of their arguments
+                kind = "f" if all(k == "f" for _, k in args) else "?"
+            return (source if kind == "f" else f"float({source})"), _ATOM, "f"
         raise self.error(node, f"unsupported expression {type(node).__name__}", codes.SYNTAX)
+
+    def _binary(self, node: A.Binary) -> tuple[str, int, str]:
+        if node.op in _ARITHMETIC:
+            prec = _ARITHMETIC[node.op]
+            left, lp, lk = self._expr(node.left)
+            right, rp, rk = self._expr(node.right)
+            left = left if lp >= prec else f"({left})"
+            right = right if rp > prec else f"({right})"
+            return f"{left} {node.op} {right}", prec, ("f" if node.op == "/" else _sum_type(lk, rk))
+        (left, lk), (right, rk) = self.typed(node.left), self.typed(node.right)
+        if node.op in ("<", ">", "<=", ">="):
+            return f"({left} {node.op} {right})", _ATOM, "b"
+        if node.op in ("=", "<>"):
+            return f"({left} {'==' if node.op == '=' else '!='} {right})", _ATOM, "b"
+        py = {"&": "&", "|": "|", "~": "^"}[node.op]
+        if lk == rk == "b":
+            return f"({left} {py} {right})", _ATOM, "b"
+        return f"(int({left}) {py} int({right}))", _ATOM, "i"
 
     def bit_number(self, node: A.Bit) -> int:
         base = node.target.name if isinstance(node.target, A.AxisVariable) else None
-        table = BITS.get(base or "", None)
+        table = self.memory.bits(base) if base else None
         if table is None:
             if base is None:
                 # A user variable: only numbered bits make sense; none are named.
@@ -209,29 +268,29 @@ class _Gen:
         return table[node.bit]
 
     def assign(self, stmt: A.Assign) -> str:
-        target, value = stmt.target, self.expr(stmt.value)
+        target = stmt.target
+        value, kind = self.typed(stmt.value)
         if isinstance(target, A.Name):
-            scope, kind, _ = self.variable(target)
-            cast = "int" if kind == "INT" else "float"
-            return f"{self.name_ref(target)} = {cast}({value})"
+            ref, want = self.name_ref(target)
+            if kind != want:
+                value = f"{'int' if want == 'i' else 'float'}({value})"
+            return f"{ref} = {value}"
         if isinstance(target, A.AxisVariable):
-            if target.name not in WRITABLE:
+            if not self.memory.writable(target.name):
                 raise self.error(stmt, f"{target.name} cannot be assigned; use SET or motion commands",
                                  codes.READ_ONLY)
-            return f"M.set_variable({target.name!r}, {self.axis(target.axis)}, {value})"
+            return self.memory.write(target.name, self.axis(target.axis), value)
         if isinstance(target, A.Bit) and isinstance(target.target, A.AxisVariable):
             base = target.target.name
-            bit = self.bit_number(target)
-            a = self.axis(target.target.axis)
-            if base == "MFLAGS":
-                return f"M.set_defcon({a}, {value})"
-            if base == "FMASK":
-                return f"M.set_variable('FMASK', {a}, _setbit(AXI[{a}, {E.FMASK}], {bit}, {value}))"
-            raise self.error(stmt, f"{base} bits are read-only", codes.READ_ONLY)
+            source = self.memory.write_bit(base, self.axis(target.target.axis), self.bit_number(target), value)
+            if source is None:
+                raise self.error(stmt, f"{base} bits are read-only", codes.READ_ONLY)
+            return source
         raise self.error(stmt, "this cannot be assigned to", codes.READ_ONLY)
 
     def straight(self, statements: tuple[A.Stmt, ...], indent: str = "    ") -> list[str]:
-        """Python lines for the contents of a BLOCK: assignments, SET, IF, WHILE and LOOP. Each line
+        """Python lines for the contents of a BLOCK: assignments, SET, IF, WHILE and LOOP, with the
+        budget charged per loop turn (``_b``, the function's local count). Each line that may raise
         ends in a ``# @line:column`` comment naming its ACSPL+ statement (see ``positions``)."""
         out: list[str] = []
         for stmt in statements:
@@ -249,18 +308,20 @@ class _Gen:
                     out.append(f"{indent}else:")
                     out.extend(self.straight(stmt.otherwise, indent + "    ") or [indent + "    pass"])
             elif isinstance(stmt, A.SetVariable):
-                out.append(f"{indent}M.set_position({stmt.target.name!r}, {self.axis(stmt.target.axis)}, "
-                           f"{self.expr(stmt.value)}){at}")
+                out.append(indent + self.memory.set_position(stmt.target.name, self.axis(stmt.target.axis),
+                                                             self.expr(stmt.value)) + at)
             elif isinstance(stmt, A.While):
-                # A bounded loop: a WHILE that never ends inside a BLOCK would stall the controller cycle.
-                out.append(f"{indent}for _ in _BLOCK_LOOP_LIMIT:")
-                out.append(f"{indent}    if not ({self.expr(stmt.condition)}):{at}")
-                out.append(f"{indent}        break")
+                out.append(f"{indent}while {self.expr(stmt.condition)}:{at}")
+                out.append(f"{indent}    _b -= {body_cost(stmt.body) + own_cost(stmt)}")
+                out.append(f"{indent}    if _b < 0: _over_budget(){at}")
                 out.extend(self.straight(stmt.body, indent + "    "))
-                out.append(f"{indent}else:")
-                out.append(f"{indent}    _loop_too_long(){at}")
             elif isinstance(stmt, A.Loop):
-                out.append(f"{indent}for _ in range(_loop_count({self.expr(stmt.count)})):{at}")
+                self.loops += 1
+                n = f"_n{self.loops}"
+                out.append(f"{indent}{n} = max(int({self.expr(stmt.count)}), 0){at}")
+                out.append(f"{indent}_b -= {n} * {body_cost(stmt.body) + 1}")
+                out.append(f"{indent}if _b < 0: _over_budget(){at}")
+                out.append(f"{indent}for _ in range({n}):")
                 out.extend(self.straight(stmt.body, indent + "    ") or [indent + "    pass"])
             else:
                 raise self.error(stmt, f"{type(stmt).__name__.upper()} is not allowed inside BLOCK", codes.SYNTAX)
@@ -280,65 +341,17 @@ def positions(body_lines: list[str]) -> dict[int, tuple[int, int]]:
     return out
 
 
-def block_scalars(statements: tuple[A.Stmt, ...]) -> tuple[set[str], set[str]]:
-    """Names of the variables a BLOCK body reads or writes, and of those it assigns as whole values."""
-    used: set[str] = set()
-    assigned: set[str] = set()
-
-    def walk(node: Any) -> None:
-        if isinstance(node, A.Name):
-            used.add(node.name)
-        if isinstance(node, A.Assign) and isinstance(node.target, A.Name) and not node.target.indices:
-            assigned.add(node.target.name)
-        if isinstance(node, (tuple, list)):
-            for item in node:
-                walk(item)
-        elif isinstance(node, A.Node):
-            for name in node.__dataclass_fields__:
-                walk(getattr(node, name))
-
-    walk(statements)
-    return used, assigned
-
-
-# Most turns a WHILE or LOOP inside a BLOCK may take in one cycle (as many as a cycle's instructions).
-BLOCK_LOOP_LIMIT = 100_000
-
-
-def _loop_too_long() -> None:
-    raise RuntimeFault(codes.COMMAND_REFUSED, f"a WHILE inside BLOCK ran {BLOCK_LOOP_LIMIT} times in one cycle")
-
-
-def _loop_count(count: float) -> int:
-    n = int(count)
-    if n > BLOCK_LOOP_LIMIT:
-        raise RuntimeFault(codes.COMMAND_REFUSED, f"LOOP {n} inside BLOCK: more than {BLOCK_LOOP_LIMIT} turns in "
-                           "one cycle")
-    return n
-
-
-def _setbit(word: float, bit: int, value: float) -> int:
-    word = int(word)
-    return word | (1 << bit) if value else word & ~(1 << bit)
-
-
-_RUNTIME = {"math": math, "abs": abs, "min": min, "max": max, "round": round, "float": float, "int": int,
-            "_sign": _sign, "_index": _index, "_axis": _axis, "_setbit": _setbit, "np": np,
-            "_BLOCK_LOOP_LIMIT": range(BLOCK_LOOP_LIMIT), "_loop_too_long": _loop_too_long, "_time_ms": _time_ms,
-            "_loop_count": _loop_count}
-
-
 def _function(source: str, env: dict[str, Any], name: str = "f") -> Callable[..., Any]:
     namespace: dict[str, Any] = {}
     exec(compile(source, f"<acspl {name}>", "exec"), {**_RUNTIME, **env}, namespace)
     return namespace[name]
 
 
-def compile_expression(node: A.Expr, symbols: Symbols, env: dict[str, Any], buffer: int | None = None):
-    """A callable f(G, L) for one expression (used for CONNECT formulas and DC variables)."""
+def compile_expression(node: A.Expr, symbols: Symbols, memory: TwinMemory, buffer: int | None = None):
+    """A callable f(G, L) for one expression (used for CONNECT formulas, DC variables and queries)."""
     with _too_complex(buffer, node):
-        source = f"def f(G, L):\n    return {_Gen(symbols, buffer).expr(node)}\n"
-        return _function(source, env)
+        source = f"def f(G, L):\n    return {_Gen(symbols, memory, buffer).expr(node)}\n"
+        return _function(source, memory.env)
 
 
 @contextmanager
@@ -351,13 +364,21 @@ def _too_complex(buffer: int | None, node: A.Node) -> Iterator[None]:
                            buffer, node.line, node.column) from None
 
 
+def _straight_only(statements: tuple[A.Stmt, ...]) -> bool:
+    """True when a BLOCK holds only what ``_Gen.straight`` turns into one Python function."""
+    return all(isinstance(s, (A.Assign, A.Declare, A.If, A.SetVariable, A.While, A.Loop))
+               and all(_straight_only(body) for body in A.bodies(s)) for s in statements)
+
+
 class _Compiler:
-    def __init__(self, program: A.Program, symbols: Symbols, env: dict[str, Any], buffer: int | None, text: str):
+    def __init__(self, program: A.Program, symbols: Symbols, memory: TwinMemory, buffer: int | None, text: str,
+                 deadline: Deadline):
         self.program = program
         self.symbols = symbols
-        self.env = env
+        self.memory = memory
         self.buffer = buffer
-        self.gen = _Gen(symbols, buffer)
+        self.deadline = deadline
+        self.gen = _Gen(symbols, memory, buffer)
         self.code: list[Instr] = []
         self.labels: dict[str, int] = {}
         self.fixups: list[tuple[Instr, str, A.Node]] = []
@@ -373,29 +394,33 @@ class _Compiler:
 
     def fn(self, body_lines: list[str]) -> Callable[..., Any]:
         source = "def f(G, L):\n" + ("\n".join(body_lines) if body_lines else "    pass") + "\n"
-        return _function(source, self.env)
+        return _function(source, self.memory.env)
 
     def block_body(self, block: A.Block) -> list[str]:
-        """Python lines of a BLOCK: its scalar variables live in Python locals while it runs (a dict
-        lookup per use would cost several times more), loaded first and stored back at the end."""
+        """Python lines of a BLOCK as one function. Its variables live in Python locals while it runs
+        (a dict lookup per use would cost several times more): scalars are loaded first and those it
+        assigns stored back at the end, arrays are bound once. The budget is a local count too."""
         g = self.gen
-        used, assigned = block_scalars(block.body)
-        scalars = {}
+        used = {node.name for node in A.nodes(block.body) if isinstance(node, A.Name)}
+        assigned = {s.target.name for s in A.statements(block.body)
+                    if isinstance(s, A.Assign) and isinstance(s.target, A.Name) and not s.target.indices}
+        cached = {}
         for name in sorted(used):
             try:
                 scope, _, dims = g.variable(A.Name(block.line, block.column, name))
             except CompileError:
                 continue     # undeclared: reported with its position when the body is generated
-            if not dims:
-                scalars[(scope, name)] = f"_{scope}_{name}"
-        prologue = [f"    {ident} = {scope}[{name!r}]" for (scope, name), ident in scalars.items()]
-        epilogue = [f"    {scope}[{name!r}] = {ident}" for (scope, name), ident in scalars.items() if name in assigned]
-        g.cached = scalars
+            cached[(scope, name)] = f"_{scope}_{name}"
+        at = f"  # @{block.line}:{block.column}"
+        prologue = [f"    _b = _B[0] - {body_cost(block.body) + 1}", f"    if _b < 0: _over_budget(){at}"]
+        prologue += [f"    {ident} = {scope}[{name!r}]" for (scope, name), ident in cached.items()]
+        epilogue = [f"    {scope}[{name!r}] = {ident}" for (scope, name), ident in cached.items() if name in assigned]
+        g.cached = cached
         try:
             body = g.straight(block.body)
         finally:
             g.cached = {}
-        return prologue + body + epilogue
+        return prologue + body + epilogue + ["    _B[0] = _b"]
 
     def expr_fn(self, node: A.Expr) -> Callable[..., Any]:
         return self.fn([f"    return {self.gen.expr(node)}"])
@@ -406,24 +431,22 @@ class _Compiler:
         A name may be declared once per program. A GLOBAL that another buffer declared already must
         have the same type and dimensions; a LOCAL may hide a global of the same name.
         """
-        for stmt in statements:
-            if isinstance(stmt, A.Declare):
-                table = self.symbols.globals_ if stmt.scope == "GLOBAL" else self.symbols.locals_
-                for name, dims in stmt.names:
-                    if name in self.declared:
-                        raise CompileError(codes.DUPLICATE_NAME, f"{name} is declared twice in this program "
-                                           f"(first at line {self.declared[name]})", self.buffer, stmt.line,
-                                           stmt.column)
-                    self.declared[name] = stmt.line
-                    if stmt.scope == "GLOBAL" and name in table and table[name] != (stmt.kind, dims):
-                        raise CompileError(codes.DUPLICATE_NAME, f"{name} is already declared as "
-                                           f"{table[name][0]}{''.join(f'({d})' for d in table[name][1])}",
-                                           self.buffer, stmt.line, stmt.column)
-                    table[name] = (stmt.kind, dims)
-                    if stmt.scope == "GLOBAL":
-                        self.new_globals[name] = (stmt.kind, dims)
-            for child in _children(stmt):
-                self.declare_all(child)
+        for stmt in A.statements(statements):
+            if not isinstance(stmt, A.Declare):
+                continue
+            table = self.symbols.globals_ if stmt.scope == "GLOBAL" else self.symbols.locals_
+            for name, dims in stmt.names:
+                if name in self.declared:
+                    raise CompileError(codes.DUPLICATE_NAME, f"{name} is declared twice in this program "
+                                       f"(first at line {self.declared[name]})", self.buffer, stmt.line, stmt.column)
+                self.declared[name] = stmt.line
+                if stmt.scope == "GLOBAL" and name in table and table[name] != (stmt.kind, dims):
+                    raise CompileError(codes.DUPLICATE_NAME, f"{name} is already declared as "
+                                       f"{table[name][0]}{''.join(f'({d})' for d in table[name][1])}",
+                                       self.buffer, stmt.line, stmt.column)
+                table[name] = (stmt.kind, dims)
+                if stmt.scope == "GLOBAL":
+                    self.new_globals[name] = (stmt.kind, dims)
 
     def compile(self) -> CompiledProgram:
         self.declare_all(self.program.statements)
@@ -448,120 +471,141 @@ class _Compiler:
 
     def statements(self, statements: tuple[A.Stmt, ...]) -> None:
         for stmt in statements:
+            self.deadline.check(stmt.line, stmt.column)
             with _too_complex(self.buffer, stmt):
-                self.statement(stmt)
+                first = len(self.code)
+                _LOWER[type(stmt)](self, stmt)
+                if len(self.code) > first:
+                    self.code[first].cost = own_cost(stmt)
 
-    def statement(self, s: A.Stmt) -> None:
-        g = self.gen
-        if isinstance(s, A.Declare):
-            return
-        if isinstance(s, A.Assign):
-            self.emit("EXEC", s, fn=self.fn(["    " + g.assign(s)]))
-        elif isinstance(s, A.SetVariable):
-            self.emit("EXEC", s, fn=self.fn(g.straight((s,))))
-        elif isinstance(s, A.Block):
-            self.emit("BLOCK", s)
-            if _straight_only(s.body):
-                body = self.block_body(s)
-                self.emit("EXEC", s, fn=self.fn(body), data=positions(body))
-            else:
-                # Commands inside: their instructions, run without a cycle break until ENDBLOCK.
-                self.statements(s.body)
-            self.emit("ENDBLOCK", s, line=s.end_line)
-        elif isinstance(s, A.While):
-            top = len(self.code)
-            test = self.emit("JUMPF", s, fn=self.expr_fn(s.condition))
-            self.statements(s.body)
-            self.emit("JUMP", s, line=s.end_line, target=top)
-            test.target = len(self.code)
-        elif isinstance(s, A.Loop):
-            counter = f"__LOOP{self.loops}"
-            self.loops += 1
-            self.symbols.locals_[counter] = ("INT", ())
-            self.emit("EXEC", s, fn=self.fn([f"    L[{counter!r}] = int({g.expr(s.count)})"]))
-            top = len(self.code)
-            test = self.emit("JUMPF", s, fn=self.fn([f"    return L[{counter!r}] > 0"]))
-            self.statements(s.body)
-            self.emit("EXEC", s, line=s.end_line, fn=self.fn([f"    L[{counter!r}] -= 1"]))
-            self.emit("JUMP", s, line=s.end_line, target=top)
-            test.target = len(self.code)
-        elif isinstance(s, A.If):
-            exits = []
-            for cond, body, line in s.branches:
-                test = self.emit("JUMPF", s, line=line, fn=self.expr_fn(cond))
-                self.statements(body)
-                exits.append(self.emit("JUMP", s, line=s.end_line))
-                test.target = len(self.code)
-            self.statements(s.otherwise)
-            end = len(self.code)
-            self.emit("NOP", s, line=s.end_line)
-            for ins in exits:
-                ins.target = end
-        elif isinstance(s, A.Till):
-            self.emit("TILL", s, fn=self.expr_fn(s.condition),
-                      fn2=self.expr_fn(s.timeout) if s.timeout is not None else None)
-        elif isinstance(s, A.Wait):
-            self.emit("WAIT", s, fn=self.expr_fn(s.milliseconds))
-        elif isinstance(s, A.Label):
-            if s.name in self.labels:
-                raise CompileError(codes.DUPLICATE_NAME, f"label {s.name} is defined twice", self.buffer,
-                                   s.line, s.column)
-            self.labels[s.name] = len(self.code)
-            self.emit("NOP", s)
-        elif isinstance(s, A.Goto):
-            self.fixups.append((self.emit("JUMP", s), s.label, s))
-        elif isinstance(s, A.CallLabel):
-            self.fixups.append((self.emit("CALL", s), s.label, s))
-        elif isinstance(s, A.Ret):
-            self.emit("RET", s)
-        elif isinstance(s, A.Start):
-            self.emit("START", s, fn=self.expr_fn(s.buffer), data=s.label)
-        elif isinstance(s, A.Stop):
-            if s.buffer is None:
-                self.emit("STOP", s)
-            else:
-                self.emit("STOPBUFFER", s, fn=self.expr_fn(s.buffer))
-        elif isinstance(s, A.Connect):
-            formula = compile_expression(s.formula, self.symbols, self.env, self.buffer)
-            self.emit("CONNECT", s, fn=self.expr_fn(s.axis), fn2=formula)
-        elif isinstance(s, A.Depends):
-            self.emit("DEPENDS", s, fn=self.expr_fn(s.axis), data=[self.expr_fn(a) for a in s.axes])
-        elif isinstance(s, A.Motion):
-            self.emit("MOTION", s, data=(s.command, s.switches, [self.expr_fn(a) for a in s.axes],
-                                         [self.expr_fn(a) for a in s.args]))
-        elif isinstance(s, A.DataCollection):
-            if s.array not in self.symbols.globals_ and s.array not in self.symbols.locals_:
-                raise CompileError(codes.UNDEFINED_VARIABLE, f"array {s.array} is not declared", self.buffer,
-                                   s.line, s.column)
-            where = "G" if s.array in self.symbols.globals_ else "L"
-            kind, dims = (self.symbols.globals_ if where == "G" else self.symbols.locals_)[s.array]
-            if len(dims) != 2 or dims[0] < len(s.variables):
-                raise CompileError(codes.BAD_ARGUMENT, f"DC needs a 2-D array with a row per variable; {s.array} "
-                                   f"is {dims}", self.buffer, s.line, s.column)
-            self.emit("DC", s, fn=self.expr_fn(s.samples), fn2=self.expr_fn(s.period),
-                      data=(where, s.array, [compile_expression(v, self.symbols, self.env, self.buffer)
-                                             for v in s.variables]))
-        elif isinstance(s, A.StopDataCollection):
-            self.emit("STOPDC", s)
+    # ----- one lowering per statement kind (the table _LOWER below) --------------------------------
+    def declare(self, s: A.Declare) -> None:
+        """Declarations took effect in declare_all."""
+
+    def assign(self, s: A.Assign) -> None:
+        self.emit("EXEC", s, fn=self.fn(["    " + self.gen.assign(s)]))
+
+    def set_variable(self, s: A.SetVariable) -> None:
+        self.emit("EXEC", s, fn=self.fn(self.gen.straight((s,))))
+
+    def block(self, s: A.Block) -> None:
+        self.emit("BLOCK", s)
+        if _straight_only(s.body):
+            body = self.block_body(s)
+            self.emit("EXEC", s, fn=self.fn(body), data=positions(body), cost=0)
         else:
-            raise CompileError(codes.SYNTAX, f"unsupported statement {type(s).__name__}", self.buffer, s.line, s.column)
+            # Commands inside: their instructions, run without a cycle break until ENDBLOCK.
+            self.statements(s.body)
+        self.emit("ENDBLOCK", s, line=s.end_line)
+
+    def while_(self, s: A.While) -> None:
+        top = len(self.code)
+        test = self.emit("JUMPF", s, fn=self.expr_fn(s.condition))
+        self.statements(s.body)
+        self.emit("JUMP", s, line=s.end_line, target=top)
+        test.target = len(self.code)
+
+    def loop(self, s: A.Loop) -> None:
+        counter = f"__LOOP{self.loops}"
+        self.loops += 1
+        self.symbols.locals_[counter] = ("INT", ())
+        self.emit("EXEC", s, fn=self.fn([f"    L[{counter!r}] = int({self.gen.expr(s.count)})"]))
+        top = len(self.code)
+        test = self.emit("JUMPF", s, fn=self.fn([f"    return L[{counter!r}] > 0"]))
+        self.statements(s.body)
+        self.emit("EXEC", s, line=s.end_line, fn=self.fn([f"    L[{counter!r}] -= 1"]))
+        self.emit("JUMP", s, line=s.end_line, target=top)
+        test.target = len(self.code)
+
+    def if_(self, s: A.If) -> None:
+        exits = []
+        for cond, body, line in s.branches:
+            test = self.emit("JUMPF", s, line=line, fn=self.expr_fn(cond))
+            self.statements(body)
+            exits.append(self.emit("JUMP", s, line=s.end_line))
+            test.target = len(self.code)
+        self.statements(s.otherwise)
+        end = len(self.code)
+        self.emit("NOP", s, line=s.end_line)
+        for ins in exits:
+            ins.target = end
+
+    def till(self, s: A.Till) -> None:
+        self.emit("TILL", s, fn=self.expr_fn(s.condition),
+                  fn2=self.expr_fn(s.timeout) if s.timeout is not None else None)
+
+    def wait(self, s: A.Wait) -> None:
+        self.emit("WAIT", s, fn=self.expr_fn(s.milliseconds))
+
+    def label(self, s: A.Label) -> None:
+        if s.name in self.labels:
+            raise CompileError(codes.DUPLICATE_NAME, f"label {s.name} is defined twice", self.buffer, s.line, s.column)
+        self.labels[s.name] = len(self.code)
+        self.emit("NOP", s)
+
+    def goto(self, s: A.Goto) -> None:
+        self.fixups.append((self.emit("JUMP", s), s.label, s))
+
+    def call(self, s: A.CallLabel) -> None:
+        self.fixups.append((self.emit("CALL", s), s.label, s))
+
+    def ret(self, s: A.Ret) -> None:
+        self.emit("RET", s)
+
+    def start(self, s: A.Start) -> None:
+        self.emit("START", s, fn=self.expr_fn(s.buffer), data=s.label)
+
+    def stop(self, s: A.Stop) -> None:
+        if s.buffer is None:
+            self.emit("STOP", s)
+        else:
+            self.emit("STOPBUFFER", s, fn=self.expr_fn(s.buffer))
+
+    def connect(self, s: A.Connect) -> None:
+        formula = compile_expression(s.formula, self.symbols, self.memory, self.buffer)
+        self.emit("CONNECT", s, fn=self.expr_fn(s.axis), fn2=formula)
+
+    def depends(self, s: A.Depends) -> None:
+        self.emit("DEPENDS", s, fn=self.expr_fn(s.axis), data=[self.expr_fn(a) for a in s.axes])
+
+    def motion(self, s: A.Motion) -> None:
+        self.emit("MOTION", s, data=(s.command, s.switches, [self.expr_fn(a) for a in s.axes],
+                                     [self.expr_fn(a) for a in s.args]))
+
+    def data_collection(self, s: A.DataCollection) -> None:
+        if s.array not in self.symbols.globals_ and s.array not in self.symbols.locals_:
+            raise CompileError(codes.UNDEFINED_VARIABLE, f"array {s.array} is not declared", self.buffer,
+                               s.line, s.column)
+        where = "G" if s.array in self.symbols.globals_ else "L"
+        kind, dims = (self.symbols.globals_ if where == "G" else self.symbols.locals_)[s.array]
+        if len(dims) != 2 or dims[0] < len(s.variables):
+            raise CompileError(codes.BAD_ARGUMENT, f"DC needs a 2-D array with a row per variable; {s.array} "
+                               f"is {dims}", self.buffer, s.line, s.column)
+        self.emit("DC", s, fn=self.expr_fn(s.samples), fn2=self.expr_fn(s.period),
+                  data=(where, s.array, [compile_expression(v, self.symbols, self.memory, self.buffer)
+                                         for v in s.variables]))
+
+    def stop_data_collection(self, s: A.StopDataCollection) -> None:
+        self.emit("STOPDC", s)
 
 
-def _straight_only(statements: tuple[A.Stmt, ...]) -> bool:
-    """True when a BLOCK holds only what ``_Gen.straight`` turns into one Python function."""
-    return all(isinstance(s, (A.Assign, A.Declare, A.If, A.SetVariable, A.While, A.Loop))
-               and all(_straight_only(body) for body in _children(s)) for s in statements)
+# Statement kind → its lowering to instructions (ON bodies are lowered after the program).
+_LOWER: dict[type, Callable[[_Compiler, Any], None]] = {
+    A.Declare: _Compiler.declare, A.Assign: _Compiler.assign, A.SetVariable: _Compiler.set_variable,
+    A.Block: _Compiler.block, A.While: _Compiler.while_, A.Loop: _Compiler.loop, A.If: _Compiler.if_,
+    A.Till: _Compiler.till, A.Wait: _Compiler.wait, A.Label: _Compiler.label, A.Goto: _Compiler.goto,
+    A.CallLabel: _Compiler.call, A.Ret: _Compiler.ret, A.Start: _Compiler.start, A.Stop: _Compiler.stop,
+    A.Connect: _Compiler.connect, A.Depends: _Compiler.depends, A.Motion: _Compiler.motion,
+    A.DataCollection: _Compiler.data_collection, A.StopDataCollection: _Compiler.stop_data_collection,
+}
 
 
-def _children(stmt: A.Stmt) -> list[tuple[A.Stmt, ...]]:
-    if isinstance(stmt, (A.While, A.Loop, A.Block, A.On)):
-        return [stmt.body]
-    if isinstance(stmt, A.If):
-        return [b for _, b, _ in stmt.branches] + [stmt.otherwise]
-    return []
+def compile_program(program: A.Program, symbols: Symbols, memory: TwinMemory, buffer: int | None = None,
+                    text: str = "", deadline: Deadline | None = None) -> CompiledProgram:
+    """Compile a parsed program against the declared symbols onto the memory's variables.
 
-
-def compile_program(program: A.Program, symbols: Symbols, env: dict[str, Any], buffer: int | None = None,
-                    text: str = "") -> CompiledProgram:
-    """Compile a parsed program against the declared symbols; env gives M, AXR, AXI to the code."""
-    return _Compiler(program, symbols, env, buffer, text).compile()
+    Pure and bounded: ``symbols`` is the caller's copy (it receives the program's declarations),
+    nothing of the controller changes, and ``deadline`` (default a fresh ``COMPILE_SECONDS``) stops
+    a compilation that takes too long with ``?1025``.
+    """
+    return _Compiler(program, symbols, memory, buffer, text, deadline or Deadline(buffer=buffer)).compile()

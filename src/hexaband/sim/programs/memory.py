@@ -1,0 +1,91 @@
+"""The twin's memory as compiled ACSPL+ code sees it: where each standard variable lives.
+
+The compiler asks a :class:`TwinMemory` for the Python source that reads or writes a standard
+variable and for the objects that source names; nothing else of the twin reaches the compiler.
+Reals and integers are columns of the engine's per-axis arrays (``AXR``, ``AXI``), read directly;
+settings are written through the controller (``M``), which checks them; the rest (EFAC, MFLAGS)
+are read through the controller too.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+from .. import bits as B
+from .. import engine as E
+
+if TYPE_CHECKING:
+    from ..controller import SimController
+
+__all__ = ["TwinMemory", "BITS", "WRITABLE"]
+
+# Bit numbers by variable for `.#NAME` access.
+_FAULT_BITS = {name: (bit.bit_length() - 1) for bit, name in B.FAULT_NAMES.items()}
+_MST_BITS = {"ENABLED": 0, "ENABLE": 0, "INPOS": 4, "MOVE": 5, "ACC": 6}
+BITS = {"MST": _MST_BITS, "AST": _MST_BITS, "FAULT": _FAULT_BITS, "FMASK": _FAULT_BITS, "MFLAGS": {"DEFCON": 17}}
+_REAL_COLUMNS = {name: getattr(E, name) for name in
+                 ("APOS", "RPOS", "FPOS", "FVEL", "PE", "VEL", "ACC", "DEC", "JERK", "KDEC", "SLLIMIT", "SRLIMIT",
+                  "CERRV", "TARGRAD", "RVEL", "RACC")}
+_INT_COLUMNS = {"MST": E.MST, "AST": E.MST, "FAULT": E.FAULT, "FMASK": E.FMASK, "MERR": E.MERR}
+WRITABLE = {"VEL", "ACC", "DEC", "JERK", "KDEC", "SLLIMIT", "SRLIMIT", "CERRV", "TARGRAD", "FMASK"}
+
+
+class TwinMemory:
+    """Sources and objects through which compiled code reaches one twin.
+
+    Parameters
+    ----------
+    controller : SimController
+        Its ``axr``/``axi`` arrays are read in place; commands and checked writes go through it.
+    """
+
+    def __init__(self, controller: "SimController"):
+        self.controller = controller
+        # Operations left to the running buffer in this cycle: reset by the program buffers before each
+        # buffer's turn, spent by the compiled code (``_B[0]``).
+        self.budget = [0]
+        # The names the generated source uses (globals of every compiled function).
+        self.env: dict[str, Any] = {"M": controller, "AXR": controller.axr, "AXI": controller.axi, "_B": self.budget}
+
+    @staticmethod
+    def read(name: str, axis: str) -> tuple[str, str]:
+        """Source reading standard variable ``name`` of the axis whose source is ``axis``, and its
+        type: ``"f"`` (a Python float) or ``"?"``."""
+        if name in _REAL_COLUMNS:
+            return f"float(AXR[{axis}, {_REAL_COLUMNS[name]}])", "f"
+        if name in _INT_COLUMNS:
+            return f"float(AXI[{axis}, {_INT_COLUMNS[name]}])", "f"
+        return f"M.variable({name!r}, {axis})", "f"
+
+    @staticmethod
+    def bits(name: str) -> dict[str, int] | None:
+        """Bit numbers of a standard variable's named bits, or None if it has none."""
+        return BITS.get(name)
+
+    @staticmethod
+    def writable(name: str) -> bool:
+        return name in WRITABLE
+
+    @staticmethod
+    def write(name: str, axis: str, value: str) -> str:
+        """Source of the checked write ``name(axis) = value``."""
+        return f"M.set_variable({name!r}, {axis}, {value})"
+
+    @staticmethod
+    def write_bit(name: str, axis: str, bit: int, value: str) -> str | None:
+        """Source of a write of one bit (MFLAGS.#DEFCON, FMASK bits); None for read-only bits."""
+        if name == "MFLAGS":
+            return f"M.set_defcon({axis}, {value})"
+        if name == "FMASK":
+            return f"M.set_variable('FMASK', {axis}, _setbit(AXI[{axis}, {E.FMASK}], {bit}, {value}))"
+        return None
+
+    @staticmethod
+    def set_position(name: str, axis: str, value: str) -> str:
+        """Source of ``SET name(axis) = value``."""
+        return f"M.set_position({name!r}, {axis}, {value})"
+
+    @staticmethod
+    def time() -> str:
+        """Source of TIME in ms."""
+        return "_time_ms(M)"
