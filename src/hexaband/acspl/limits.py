@@ -37,16 +37,16 @@ class Deadline:
 
     Parameters
     ----------
-    seconds : float
-        CPU time allowed, s.
+    seconds : float, optional
+        CPU time allowed, s; default ``COMPILE_SECONDS``.
     buffer : int or None
         Named in the error.
     """
 
-    def __init__(self, seconds: float = COMPILE_SECONDS, buffer: int | None = None):
-        self.seconds = seconds
+    def __init__(self, seconds: float | None = None, buffer: int | None = None):
+        self.seconds = COMPILE_SECONDS if seconds is None else seconds
         self.buffer = buffer
-        self.end = time.thread_time() + seconds
+        self.end = time.thread_time() + self.seconds
 
     def check(self, line: int = 0, column: int = 0) -> None:
         """Raise ``?1025`` at (line, column) once the time is spent."""

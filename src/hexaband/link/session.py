@@ -156,7 +156,11 @@ class Session:
             return self._error_reply(*problem)
         try:
             with self.host.locked():
-                self.host.controller.programs.load(buffer, text)
+                programs = self.host.controller.programs
+            # Compiling is pure and may be slow: outside the lock, so the twin and the other clients go on.
+            loaded = programs.compile(buffer, text)
+            with self.host.locked():
+                programs.install(loaded)
         except Exception as exc:
             return self._error_reply(*error_of(exc))
         return frame("")

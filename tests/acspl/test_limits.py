@@ -1,0 +1,77 @@
+"""The bounds that keep the controller responsive: program size (?1024), compile time (?1025),
+compilation as a pure step apart from installing, and the cycle budget seen from the terminal."""
+
+from __future__ import annotations
+
+import pytest
+
+from hexaband.acspl import CompileError, parse
+from hexaband.acspl import errors as codes
+from hexaband.acspl import limits
+
+
+def test_program_over_the_size_limits_is_refused_at_once(acspl_ctl):
+    too_many_chars = "GLOBAL REAL W\n" + "W = 1\n" * (limits.MAX_PROGRAM_CHARS // 6 + 1)
+    too_many_lines = "\n" * limits.MAX_PROGRAM_LINES
+    for text in (too_many_chars, too_many_lines):
+        with pytest.raises(CompileError) as err:
+            acspl_ctl.load_program(3, text)
+        assert err.value.code == codes.PROGRAM_TOO_LARGE and err.value.buffer == 3
+        assert "at most" in str(err.value)
+    assert acspl_ctl.programs.listing(3) == ""
+
+
+def test_compilation_stops_when_its_time_is_spent(acspl_ctl, monkeypatch):
+    monkeypatch.setattr(limits, "COMPILE_SECONDS", 0.02)
+    text = "GLOBAL REAL W\n" + "".join(f"W = W * 1.0 + {'+'.join(['1.5'] * 50)}\n" for _ in range(2000))
+    with pytest.raises(CompileError) as err:
+        acspl_ctl.load_program(3, text)
+    e = err.value
+    assert e.code == codes.COMPILE_TIME_LIMIT and e.buffer == 3 and e.line > 1
+    assert "0.02 s of CPU time" in str(e)
+    assert acspl_ctl.programs.listing(3) == "" and acspl_ctl.programs.global_symbols == {}
+
+
+def test_parse_alone_is_bounded_too(monkeypatch):
+    monkeypatch.setattr(limits, "COMPILE_SECONDS", 0.0)
+    with pytest.raises(CompileError) as err:
+        parse("GLOBAL REAL W\nW = 1\nW = 2\n", 4)
+    assert err.value.code == codes.COMPILE_TIME_LIMIT
+
+
+def test_compile_is_pure_and_install_checks_the_globals(acspl_ctl):
+    programs = acspl_ctl.programs
+    loaded = programs.compile(2, "GLOBAL REAL SHARED\nSHARED = 5")
+    # nothing changed yet: the buffer is empty and the global undeclared
+    assert programs.listing(2) == "" and "SHARED" not in programs.global_symbols
+    programs.install(loaded)
+    acspl_ctl.start(2)
+    acspl_ctl.sleep(0.005)
+    assert acspl_ctl.read("SHARED") == 5.0
+    # compiled against the old globals, then another program declared the name differently
+    stale = programs.compile(4, "GLOBAL INT OTHER\nOTHER = 1")
+    acspl_ctl.load_program(5, "GLOBAL REAL OTHER(3)")
+    with pytest.raises(CompileError) as err:
+        programs.install(stale)
+    assert err.value.code == codes.DUPLICATE_NAME and "OTHER" in str(err.value)
+    assert programs.listing(4) == ""
+
+
+def test_install_refused_while_the_buffer_runs(acspl_ctl):
+    acspl_ctl.load_program(1, "WHILE 1; END")
+    acspl_ctl.start(1)
+    loaded = acspl_ctl.programs.compile(1, "WAIT 1")
+    with pytest.raises(Exception) as err:
+        acspl_ctl.programs.install(loaded)
+    assert err.value.code == codes.COMMAND_REFUSED
+    assert acspl_ctl.programs.listing(1) == "WHILE 1; END"
+
+
+def test_inner_loop_turns_are_charged_at_each_entry(acspl_ctl):
+    """LOOP 10 of LOOP 20000: the outer turns fit, the inner entries add up past the budget in the
+    sixth outer turn; the error names the inner LOOP."""
+    acspl_ctl.load_program(0, "GLOBAL INT N\nBLOCK\nLOOP 10\nLOOP 20000\nN = N + 1\nEND\nEND\nEND")
+    acspl_ctl.start(0)
+    acspl_ctl.sleep(0.003)
+    status = acspl_ctl.program_status(0)
+    assert (status["error_code"], status["line"]) == (codes.CYCLE_BUDGET, 4)
