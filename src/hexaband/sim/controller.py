@@ -6,6 +6,7 @@ faults and records data; simulated time runs as fast as it can unless ``realtime
 
 from __future__ import annotations
 
+import math
 import time as wallclock
 from typing import TYPE_CHECKING, Callable, Sequence
 
@@ -214,7 +215,7 @@ class SimController:
         for axis, formula in self._formulas.items():
             try:
                 value = float(formula(apos))
-                if not np.isfinite(value):
+                if not math.isfinite(value):      # math, not numpy: a scalar test each cycle per axis
                     raise ValueError(f"RPOS({axis}) = {value}")
             except Exception as exc:     # noqa: BLE001 - any failure of user code is a fault, not a crash
                 self.connect_errors[axis] = f"CONNECT RPOS({axis}): {type(exc).__name__}: {exc}"

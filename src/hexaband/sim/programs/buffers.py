@@ -508,12 +508,12 @@ class ProgramManager:
         CONNECT with the error and code, and raises on: the twin then holds the axis's RPOS and
         latches its CONNECT fault, which stops the robot.
         """
-        f, L, manager = ins.fn2, buf.locals_, self
+        f, G, L, manager = ins.fn2, self.globals, buf.locals_, self
 
         def formula(apos: Any) -> float:
             try:
-                value = float(f(manager.globals, L))
-                if not math.isfinite(value):
+                value = f(G, L)
+                if value - value != 0:       # inf or nan (quicker than math.isfinite on every call)
                     raise ValueError(f"CONNECT RPOS({axis}) formula gave {value}")
             except _RUNTIME_ERRORS as exc:
                 if buf.error is None:

@@ -118,6 +118,7 @@ _RUNTIME = {"_sin": math.sin, "_cos": math.cos, "_tan": math.tan, "_asin": math.
             "_over_budget": _over_budget, "np": np}
 
 _ARITHMETIC = {"+": 1, "-": 1, "*": 2, "/": 2}
+_SMALL_INT = 2 ** 31        # whole numbers up to this are written as Python ints
 _UNARY, _ATOM = 3, 4
 
 
@@ -157,6 +158,8 @@ class _Gen:
         self.buffer = buffer
         # Variables held in Python locals while a BLOCK body runs: (scope, name) → identifier.
         self.cached: dict[tuple[str, str], str] = {}
+        # Standard variables read once at the start of a BLOCK that writes none: source → identifier.
+        self.hoisted: dict[str, str] = {}
         self.loops = 0
 
     def error(self, node: A.Node, message: str, code: int) -> CompileError:
@@ -207,13 +210,15 @@ class _Gen:
         evaluated, as the controller does.
         """
         if isinstance(node, A.Number):
+            if node.value.is_integer() and abs(node.value) <= _SMALL_INT:
+                return repr(int(node.value)), _ATOM, "i"     # integer arithmetic stays exact and quick
             return repr(float(node.value)), _ATOM, "f"
         if isinstance(node, A.Name):
             ref, kind = self.name_ref(node)
             return ref, _ATOM, kind
         if isinstance(node, A.AxisVariable):
             source, kind = self.memory.read(node.name, self.axis(node.axis))
-            return source, _ATOM, kind
+            return self.hoisted.get(source, source), _ATOM, kind
         if isinstance(node, A.SystemVariable):
             return self.memory.time(), _ATOM, "f"
         if isinstance(node, A.Bit):
@@ -364,6 +369,28 @@ def _too_complex(buffer: int | None, node: A.Node) -> Iterator[None]:
                            buffer, node.line, node.column) from None
 
 
+def _assigned_before_use(statements: tuple[A.Stmt, ...]) -> set[str]:
+    """Scalars that a body's top level assigns before anything reads them (they need no load)."""
+    fresh: set[str] = set()
+    seen: set[str] = set()
+    for stmt in statements:
+        reads = {n.name for n in A.nodes(stmt.value if isinstance(stmt, A.Assign) else stmt) if isinstance(n, A.Name)}
+        seen |= reads
+        if isinstance(stmt, A.Assign) and isinstance(stmt.target, A.Name) and not stmt.target.indices:
+            if stmt.target.name not in seen:
+                fresh.add(stmt.target.name)
+            seen.add(stmt.target.name)
+        elif isinstance(stmt, A.Assign):
+            seen |= {n.name for n in A.nodes(stmt.target) if isinstance(n, A.Name)}
+    return fresh
+
+
+def _writes_memory(statements: tuple[A.Stmt, ...]) -> bool:
+    """True if a body writes a standard variable (an assignment to one, or SET)."""
+    return any(isinstance(s, A.SetVariable) or (isinstance(s, A.Assign) and not isinstance(s.target, A.Name))
+               for s in A.statements(statements))
+
+
 def _straight_only(statements: tuple[A.Stmt, ...]) -> bool:
     """True when a BLOCK holds only what ``_Gen.straight`` turns into one Python function."""
     return all(isinstance(s, (A.Assign, A.Declare, A.If, A.SetVariable, A.While, A.Loop))
@@ -397,12 +424,17 @@ class _Compiler:
         return _function(source, self.memory.env)
 
     def block_body(self, block: A.Block) -> list[str]:
-        """Python lines of a BLOCK as one function. Its variables live in Python locals while it runs
-        (a dict lookup per use would cost several times more): scalars are loaded first and those it
-        assigns stored back at the end, arrays are bound once. The budget is a local count too."""
+        """Python lines of a BLOCK as one function.
+
+        Its variables live in Python locals while it runs (a dict lookup per use would cost several
+        times more): a scalar is loaded first unless the body assigns it before any use, those it
+        assigns are stored back at the end, arrays are bound once. A BLOCK that writes no standard
+        variable reads each constant-axis one once, first. The budget is a local count too.
+        """
         g = self.gen
-        used = {node.name for node in A.nodes(block.body) if isinstance(node, A.Name)}
-        assigned = {s.target.name for s in A.statements(block.body)
+        body = block.body
+        used = {node.name for node in A.nodes(body) if isinstance(node, A.Name)}
+        assigned = {s.target.name for s in A.statements(body)
                     if isinstance(s, A.Assign) and isinstance(s.target, A.Name) and not s.target.indices}
         cached = {}
         for name in sorted(used):
@@ -412,15 +444,21 @@ class _Compiler:
                 continue     # undeclared: reported with its position when the body is generated
             cached[(scope, name)] = f"_{scope}_{name}"
         at = f"  # @{block.line}:{block.column}"
-        prologue = [f"    _b = _B[0] - {body_cost(block.body) + 1}", f"    if _b < 0: _over_budget(){at}"]
-        prologue += [f"    {ident} = {scope}[{name!r}]" for (scope, name), ident in cached.items()]
+        prologue = [f"    _b = _B[0] - {body_cost(body) + 1}", f"    if _b < 0: _over_budget(){at}"]
+        fresh = _assigned_before_use(body)
+        prologue += [f"    {ident} = {scope}[{name!r}]" for (scope, name), ident in cached.items() if name not in fresh]
         epilogue = [f"    {scope}[{name!r}] = {ident}" for (scope, name), ident in cached.items() if name in assigned]
+        if not _writes_memory(body):
+            reads = sorted({self.memory.read(n.name, g.axis(n.axis))[0] for n in A.nodes(body)
+                            if isinstance(n, A.AxisVariable) and isinstance(n.axis, A.Number)})
+            g.hoisted = {source: f"_r{k}" for k, source in enumerate(reads)}
+            prologue += [f"    {ident} = {source}{at}" for source, ident in g.hoisted.items()]
         g.cached = cached
         try:
-            body = g.straight(block.body)
+            lines = g.straight(body)
         finally:
-            g.cached = {}
-        return prologue + body + epilogue + ["    _B[0] = _b"]
+            g.cached, g.hoisted = {}, {}
+        return prologue + lines + epilogue + ["    _B[0] = _b"]
 
     def expr_fn(self, node: A.Expr) -> Callable[..., Any]:
         return self.fn([f"    return {self.gen.expr(node)}"])
