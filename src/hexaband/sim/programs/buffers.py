@@ -41,7 +41,6 @@ from ...acspl.parser import parse, parse_expression
 from ...errors import HexabandError, InputError, UnreachablePoseError
 from .. import engine as E
 from .compiler import CYCLE_BUDGET, CompiledProgram, Instr, Symbols, _over_budget, compile_expression, compile_program
-from .compiler import _time_ms as _now_ms
 from .memory import TwinMemory
 
 if TYPE_CHECKING:
@@ -293,7 +292,7 @@ class ProgramManager:
         self._declare(program.new_globals)
         buf = BufferState(text=text, program=program, running=True,
                           locals_={n: _zero(k, d) for n, (k, d) in program.locals_.items()})
-        now_ms = _now_ms(self.controller)
+        now_ms = self.memory.now_ms()
         self.memory.budget[0] = CYCLE_BUDGET
         try:
             # Only forward jumps: every line runs once, and the last instruction ends the program.
@@ -306,14 +305,15 @@ class ProgramManager:
     # ----- one controller cycle -----------------------------------------------------------------
     def cycle(self) -> None:
         """Run one line of every running buffer, fire autoroutines, sample program DC."""
-        now_ms = _now_ms(self.controller)
+        now_ms = self.memory.now_ms()
         budget = self.memory.budget
         for index, buf in enumerate(self.buffers):
             if buf.program is None:
                 continue
             budget[0] = CYCLE_BUDGET        # each buffer its own budget, spent by all it runs this cycle
             try:
-                self._autoroutines(index, buf)
+                if buf.program.autoroutines:
+                    self._autoroutines(index, buf)
                 if buf.running:
                     self._line(index, buf, now_ms)
             except _RUNTIME_ERRORS as exc:
@@ -358,7 +358,12 @@ class ProgramManager:
         buf.waiting_motion = back.waiting_motion
 
     def _line(self, index: int, buf: BufferState, now_ms: float) -> None:
-        """Run the buffer's present line (a BLOCK whole) or go on waiting, within its budget."""
+        """Run the buffer's present line (a BLOCK whole) or go on waiting, within its budget.
+
+        The core kinds — straight code, conditional and plain jumps, BLOCK bounds — run inline (this
+        is the hot path: a ``WHILE 1; BLOCK … END; END`` cycle is five of them); every other kind is
+        one entry of ``_STEP``.
+        """
         code = buf.program.instructions
         if buf.wake_ms > now_ms + _TIME_EPS_MS:
             return
@@ -366,48 +371,51 @@ class ProgramManager:
             if any(self.controller.axis_moving(a) for a in buf.waiting_motion):
                 return
             buf.waiting_motion = None
-        budget = self.memory.budget
-        buf.cycle_line, buf.block = code[buf.pc].line, 0
-        while True:
-            ins = code[buf.pc]
-            if ins.line != buf.cycle_line:
-                if buf.block == 0:
-                    return
-                buf.cycle_line = ins.line
-            buf.line = ins.line
-            budget[0] -= ins.cost
-            if budget[0] < 0:
-                _over_budget()
-            if _STEP[ins.kind](self, index, buf, ins, now_ms):
-                return
+        budget, G, L = self.memory.budget, self.globals, buf.locals_
+        pc = buf.pc
+        line, block, executed = code[pc].line, 0, buf.line
+        try:
+            while True:
+                ins = code[pc]
+                if ins.line != line:
+                    if block == 0:
+                        return
+                    line = ins.line
+                executed = ins.line
+                budget[0] -= ins.cost
+                if budget[0] < 0:
+                    _over_budget()
+                kind = ins.kind
+                if kind == "EXEC":
+                    ins.fn(G, L)
+                    pc += 1
+                elif kind == "JUMPF":
+                    pc = pc + 1 if ins.fn(G, L) else ins.target
+                elif kind == "JUMP":
+                    backward = ins.target <= pc
+                    pc = ins.target
+                    if backward and block == 0:       # a backward jump ends the cycle, except inside BLOCK
+                        return
+                elif kind == "BLOCK":
+                    block += 1
+                    pc += 1
+                elif kind == "ENDBLOCK":
+                    block -= 1
+                    line = ins.line
+                    pc += 1
+                else:
+                    buf.pc, buf.cycle_line, buf.block = pc, line, block
+                    done = _STEP[kind](self, index, buf, ins, now_ms)
+                    pc, line, block = buf.pc, buf.cycle_line, buf.block
+                    if done:
+                        return
+        finally:
+            buf.line = executed
+            if buf.program is not None and buf.program.instructions is code:
+                buf.pc = pc
 
     # ----- one step per instruction kind (the table _STEP below); True ends the buffer's cycle ----------
-    def _exec(self, index: int, buf: BufferState, ins: Instr, now_ms: float) -> bool:
-        ins.fn(self.globals, buf.locals_)
-        buf.pc += 1
-        return False
-
-    def _jumpf(self, index: int, buf: BufferState, ins: Instr, now_ms: float) -> bool:
-        buf.pc = buf.pc + 1 if ins.fn(self.globals, buf.locals_) else ins.target
-        return False
-
-    def _jump(self, index: int, buf: BufferState, ins: Instr, now_ms: float) -> bool:
-        backward = ins.target <= buf.pc
-        buf.pc = ins.target
-        return backward and buf.block == 0       # a backward jump ends the cycle, except inside BLOCK
-
     def _nop(self, index: int, buf: BufferState, ins: Instr, now_ms: float) -> bool:
-        buf.pc += 1
-        return False
-
-    def _block(self, index: int, buf: BufferState, ins: Instr, now_ms: float) -> bool:
-        buf.block += 1
-        buf.pc += 1
-        return False
-
-    def _endblock(self, index: int, buf: BufferState, ins: Instr, now_ms: float) -> bool:
-        buf.block -= 1
-        buf.cycle_line = ins.line
         buf.pc += 1
         return False
 
@@ -584,10 +592,9 @@ class ProgramManager:
             self.dc = None
 
 
-# Instruction kind → its step (adding an instruction kind is one entry here and its lowering in the compiler).
-_STEP = {"EXEC": ProgramManager._exec, "JUMPF": ProgramManager._jumpf, "JUMP": ProgramManager._jump,
-         "NOP": ProgramManager._nop, "BLOCK": ProgramManager._block, "ENDBLOCK": ProgramManager._endblock,
-         "WAIT": ProgramManager._wait, "TILL": ProgramManager._till, "CALL": ProgramManager._call,
+# Instruction kind → its step, beside the core kinds that ``_line`` runs inline (EXEC, JUMPF, JUMP,
+# BLOCK, ENDBLOCK). A new kind is one entry here and its lowering in the compiler's table.
+_STEP = {"NOP": ProgramManager._nop, "WAIT": ProgramManager._wait, "TILL": ProgramManager._till, "CALL": ProgramManager._call,
          "RET": ProgramManager._ret, "STOP": ProgramManager._end, "STOPBUFFER": ProgramManager._stop_buffer,
          "START": ProgramManager._start_buffer, "CONNECT": ProgramManager._connect,
          "DEPENDS": ProgramManager._depends, "MOTION": ProgramManager._motion_step, "DC": ProgramManager._dc,

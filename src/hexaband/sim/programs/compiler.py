@@ -90,11 +90,6 @@ def _axis(a: float) -> int:
     return k
 
 
-def _time_ms(controller: Any) -> float:
-    """TIME in ms, rounded to a µs so that sums of cycle times read as whole numbers of ms."""
-    return round(controller.time * 1000.0, 3)
-
-
 def _setbit(word: float, bit: int, value: float) -> int:
     word = int(word)
     return word | (1 << bit) if value else word & ~(1 << bit)
@@ -114,7 +109,7 @@ _FUNCTIONS = {"SIN": ("_sin", "f"), "COS": ("_cos", "f"), "TAN": ("_tan", "f"), 
 _RUNTIME = {"_sin": math.sin, "_cos": math.cos, "_tan": math.tan, "_asin": math.asin, "_acos": math.acos,
             "_atan": math.atan, "_atan2": math.atan2, "_sqrt": math.sqrt, "_pow": math.pow, "_exp": math.exp,
             "_log": math.log, "_log10": math.log10, "_floor": math.floor, "_ceil": math.ceil, "_trunc": math.trunc,
-            "_sign": _sign, "_index": _index, "_axis": _axis, "_setbit": _setbit, "_time_ms": _time_ms,
+            "_sign": _sign, "_index": _index, "_axis": _axis, "_setbit": _setbit,
             "_over_budget": _over_budget, "np": np}
 
 _ARITHMETIC = {"+": 1, "-": 1, "*": 2, "/": 2}

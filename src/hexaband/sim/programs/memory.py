@@ -45,7 +45,13 @@ class TwinMemory:
         # buffer's turn, spent by the compiled code (``_B[0]``).
         self.budget = [0]
         # The names the generated source uses (globals of every compiled function).
-        self.env: dict[str, Any] = {"M": controller, "AXR": controller.axr, "AXI": controller.axi, "_B": self.budget}
+        self._glob = controller.glob
+        self.env: dict[str, Any] = {"M": controller, "AXR": controller.axr, "AXI": controller.axi, "_B": self.budget,
+                                    "_now_ms": self.now_ms}
+
+    def now_ms(self) -> float:
+        """TIME in ms, rounded to a µs so that sums of cycle times read as whole numbers of ms."""
+        return round(self._glob.item(E.TIME) * 1000.0, 3)
 
     @staticmethod
     def read(name: str, axis: str) -> tuple[str, str]:
@@ -88,4 +94,4 @@ class TwinMemory:
     @staticmethod
     def time() -> str:
         """Source of TIME in ms."""
-        return "_time_ms(M)"
+        return "_now_ms()"
