@@ -7,6 +7,7 @@ import math
 from . import ast as A
 from . import errors as codes
 from .axes import AXIS_LETTERS
+from .commands import COMMANDS
 from .errors import CompileError
 from .lexer import Token, tokenize
 from .limits import Deadline, check_size
@@ -19,7 +20,6 @@ SYSTEM_VARIABLES = {"TIME"}
 FUNCTIONS = {"SIN": 1, "COS": 1, "TAN": 1, "ASIN": 1, "ACOS": 1, "ATAN": 1, "ATAN2": 2, "SQRT": 1, "ABS": 1,
              "POW": 2, "EXP": 1, "LOG": 1, "LOG10": 1, "FLOOR": 1, "CEIL": 1, "MIN": 2, "MAX": 2, "SIGN": 1,
              "ROUND": 1, "TRUNC": 1}
-MOTION_COMMANDS = {"ENABLE", "DISABLE", "PTP", "JOG", "HALT", "KILL", "FCLEAR", "PATH", "POINT", "ENDS"}
 BLOCK_ENDS = {"END", "ELSE", "ELSEIF"}
 MAX_ARRAY_ELEMENTS = 1_000_000      # per array (a twin setting; the controller's memory is smaller still)
 # Statements a BLOCK may hold (PTP/e excepted: it waits).
@@ -115,7 +115,7 @@ class _Parser:
         if handler is not None and word not in AXIS_VARIABLES:
             self.next()
             return handler(tok)
-        if word in MOTION_COMMANDS:
+        if word in COMMANDS:
             self.next()
             return self.motion(tok)
         target = self.postfix()
@@ -308,10 +308,11 @@ class _Parser:
         return A.StopDataCollection(tok.line, tok.column)
 
     def motion(self, tok: Token) -> A.Stmt:
+        """A command statement of ``commands.COMMANDS``: switches, axes, values, then its entry's check."""
+        command = COMMANDS[tok.text]
         switches_tok = self.accept("SWITCH")
         switches = switches_tok.text if switches_tok else ""
-        if tok.text == "FCLEAR" and self.tok.kind in ("NEWLINE", "EOF"):
-            # FCLEAR alone clears the faults of every axis.
+        if command.all_axes_when_bare and self.tok.kind in ("NEWLINE", "EOF"):
             axes = tuple(A.Number(tok.line, tok.column, float(a)) for a in range(8))
         else:
             axes = self.axes()
@@ -326,21 +327,9 @@ class _Parser:
                 continue
             args.append(self.expression())
         self.end_of_statement()
-        if tok.text == "PTP":
-            wanted = len(axes) + (1 if "V" in switches else 0)
-            if len(args) != wanted:
-                what = f"{len(axes)} position(s)" + (" and a velocity" if "V" in switches else "")
-                raise self.error(f"PTP{'/' + switches.lower() if switches else ''} needs {what}, got {len(args)} "
-                                 "value(s)", tok, codes.ARGUMENT_MISSING if len(args) < wanted else codes.BAD_ARGUMENT)
-        if tok.text == "JOG" and len(args) > 1:
-            raise self.error("JOG takes one velocity (with /v) or a direction", tok, codes.BAD_ARGUMENT)
-        if tok.text == "POINT" and len(args) != len(axes):
-            raise self.error(f"POINT needs {len(axes)} position(s), got {len(args)}", tok,
-                             codes.ARGUMENT_MISSING if len(args) < len(axes) else codes.BAD_ARGUMENT)
-        if tok.text == "PATH" and len(args) > 1:
-            raise self.error("PATH takes one point interval in ms (PATH/t axes, ms)", tok, codes.BAD_ARGUMENT)
-        if tok.text == "ENDS" and args:
-            raise self.error("ENDS takes the axes only", tok, codes.BAD_ARGUMENT)
+        problem = command.check(switches, len(axes), len(args))
+        if problem is not None:
+            raise self.error(problem[1], tok, problem[0])
         return A.Motion(tok.line, tok.column, tok.text, switches, axes, tuple(args))
 
     def axes(self) -> tuple[A.Expr, ...]:
@@ -457,7 +446,7 @@ def A_token(stmt: A.Node) -> Token:
     return Token("NAME", type(stmt).__name__, stmt.line, stmt.column)
 
 
-KEYWORDS = ({name[5:].upper() for name in dir(_Parser) if name.startswith("stmt_")} | MOTION_COMMANDS | BLOCK_ENDS
+KEYWORDS = ({name[5:].upper() for name in dir(_Parser) if name.startswith("stmt_")} | set(COMMANDS) | BLOCK_ENDS
             | {"PI", "ALL", "RET"})
 
 

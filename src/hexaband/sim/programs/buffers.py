@@ -34,12 +34,12 @@ import numpy as np
 
 from ...acspl import ast as A
 from ...acspl import errors as codes
+from ...acspl.commands import COMMANDS
 from ...acspl.errors import AcsplError, CompileError, RuntimeFault
 from ...acspl.format import format_value
 from ...acspl.limits import Deadline
 from ...acspl.parser import parse, parse_expression
 from ...errors import HexabandError, InputError, UnreachablePoseError
-from .. import engine as E
 from .compiler import CYCLE_BUDGET, CompiledProgram, Instr, Symbols, _over_budget, compile_expression, compile_program
 from .memory import TwinMemory
 
@@ -532,46 +532,11 @@ class ProgramManager:
         return formula
 
     def _motion(self, ins: Instr, G: dict, L: dict) -> list[int] | None:
+        """A command statement: its entry of ``acspl.commands.COMMANDS`` on this controller."""
         command, switches, axis_fns, arg_fns = ins.data
         axes = [int(f(G, L)) for f in axis_fns]
         args = [float(f(G, L)) for f in arg_fns]
-        ctl = self.controller
-        if command == "ENABLE":
-            ctl.enable(axes)
-        elif command == "DISABLE":
-            ctl.disable(axes)
-        elif command == "PTP":
-            velocity = None
-            if "V" in switches:
-                if len(args) != len(axes) + 1:
-                    raise AcsplError(codes.ARGUMENT_MISSING, f"PTP/{switches.lower()} needs {len(axes)} position(s) "
-                                     "and a velocity")
-                velocity = args.pop()
-            if len(args) != len(axes):
-                raise AcsplError(codes.ARGUMENT_MISSING, f"PTP needs {len(axes)} position(s), got {len(args)}")
-            ctl.move_axes(axes, args, relative="R" in switches, velocity=velocity)
-            return axes if "E" in switches else None
-        elif command == "JOG":
-            velocity = args[0] if args else None
-            if "D" in switches:      # JOG X, -  : the axis's VEL in that direction
-                velocity = args[0] * float(ctl.axr[axes[0], E.VEL])
-            ctl.jog(axes, velocity)
-        elif command == "PATH":
-            # PATH/t axes, interval_ms: points follow at that interval (default: one per cycle).
-            ctl.path_begin(axes, args[0] * 1e-3 if args else ctl.cycle_time)
-        elif command == "POINT":
-            ctl.path_point(axes, args)
-        elif command == "ENDS":
-            ctl.path_end(axes)
-        elif command == "HALT":
-            ctl.halt()
-        elif command == "KILL":
-            ctl.kill()
-        elif command == "FCLEAR":
-            # The twin's faults latch robot-wide (the robot stops as one), so FCLEAR of any axis
-            # clears them all; the motors stay disabled until ENABLE.
-            ctl.clear_faults()
-        return None
+        return COMMANDS[command].execute(self.controller, axes, args, switches)
 
     def _sample_dc(self, now_ms: float) -> None:
         dc = self.dc
