@@ -1,25 +1,27 @@
-"""ACSPL+ benchmark: cost per controller cycle of the paper's inverse-kinematics listing in the twin.
+"""ACSPL+ benchmark: cost per controller cycle of the paper's listing and of the generated program in the twin.
 
 Run ``python benchmarks/acspl.py``; it prints one JSON object to stdout (nothing else) and takes
-well under a minute. The twin is the packaged robot (6 motors, 20 kHz servo, 1 kHz cycle), motors
+about a minute. The twin is the packaged robot (6 motors, 20 kHz servo, 1 kHz cycle), motors
 disabled (the listing's planar formula is not the twin's band model, so its RPOS must not drive
-the motors); the listing runs in buffer 0 with the packaged robot's joints (x, y) as its constants.
+the motors); each program runs in buffer 0 with the packaged robot's numbers.
 
-Cases, each over ``REPEATS`` repeats on a fresh controller, in the same run:
+Cases, each over ``REPEATS`` repeats on a fresh controller, interleaved, CPU time of ``sleep(SLEEP_S)``:
 
-``baseline``        ``sleep(SLEEP_S)`` of the twin without a program (the engine runs 100 cycles per call).
-``stepped``         the same with a program that only keeps the twin stepping cycle by cycle (an armed
-                    autoroutine whose condition is never true): the price of the per-cycle Python path
-                    alone, without interpretation.
-``listing``         ``sleep(SLEEP_S)`` with the paper's listing running: per cycle, one turn of
-                    ``while 1; block … end; end`` (31 assignments) and six CONNECT formulas.
+``baseline``        the twin without a program (the engine runs 100 cycles per call).
+``stepped``         the twin alone per cycle: a program that only keeps it stepping cycle by cycle (an
+                    armed autoroutine whose condition is never true). This is the same-run baseline of
+                    the requirements: a running program makes the twin step cycle by cycle, and that
+                    price is the twin's, not the program's.
+``listing``         the paper's listing: per cycle one turn of ``while 1; block … end; end`` (31
+                    assignments) and six CONNECT formulas.
+``generated``       ``hexaband acspl``'s program for the packaged robot at the full level (per band the
+                    swivel plane, tangent point and a Newton iteration on the stretch).
 
-``generated``       the same with ``hexaband acspl``'s program for the packaged robot (full band model:
-                    per band the swivel plane, tangent point and a Newton iteration on the stretch).
-
-``listing_cost_us_per_cycle`` = (listing − baseline) wall time / cycles: what the requirement
-(≤ 100 µs per cycle) bounds; ``interpreter_us_per_cycle`` = (listing − stepped) / cycles. Single
-cycles (``sleep(0.001)`` each, ``N_SINGLE`` of them) give the spread: median, p99 and max.
+``*_cost_us_per_cycle`` = (case − stepped) CPU time / cycles: what the requirements bound (listing ≤ 10 µs,
+generated ≤ 20 µs); ``*_over_chunked_twin_us_per_cycle`` = (case − baseline) adds the per-cycle stepping.
+``in_cycle_us`` times the program's own work inside one cycle directly (the buffers' step and the CONNECT
+formulas, ``N_INSIDE`` cycles). Single cycles (``sleep(0.001)`` each, wall clock, ``N_SINGLE``) give the
+spread: median, p99 and max.
 """
 
 from __future__ import annotations
@@ -44,7 +46,8 @@ from common import json_ready, machine_info, pin_one_core, stats  # noqa: E402
 REPEATS = 7
 SLEEP_S = 2.0           # s simulated per repeat
 N_SINGLE = 2000         # single cycles timed one by one
-REQUIREMENT_US = 100.0
+N_INSIDE = 5000         # cycles of the programs' own work timed directly
+REQUIREMENT_US = {"listing": 10.0, "generated": 20.0}
 
 STEPPED = "GLOBAL INT NEVER\nSTOP\nON NEVER = 1\nRET\n"
 
@@ -64,11 +67,26 @@ def controller(robot, program: str | None):
     return ctl
 
 
-def wall(run: Callable[[], None]) -> float:
+def cpu(run: Callable[[], None]) -> float:
     gc.collect()
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     run()
-    return time.perf_counter() - t0
+    return time.process_time() - t0
+
+
+def in_cycle_us(robot, program: str) -> float:
+    """CPU µs per cycle of the program buffers' step and the CONNECT formulas, called directly."""
+    ctl = controller(robot, program)
+    programs = ctl.programs
+
+    def cycles() -> None:
+        for _ in range(N_INSIDE):
+            programs.cycle()
+            ctl._evaluate_formulas()
+    seconds = cpu(cycles)
+    assert ctl.program_status(0)["error"] is None
+    ctl.close()
+    return seconds / N_INSIDE * 1e6
 
 
 def single_cycles_us(ctl) -> np.ndarray:
@@ -90,42 +108,42 @@ def main() -> None:
         controller(robot, program).sleep(0.2)
 
     cycles = round(SLEEP_S / 1e-3)
-    walls: dict[str, list[float]] = {name: [] for name in programs}
+    cpus: dict[str, list[float]] = {name: [] for name in programs}
     for _ in range(REPEATS):                     # interleaved, so that load changes hit all cases alike
         for name, program in programs.items():
             ctl = controller(robot, program)
-            walls[name].append(wall(lambda: ctl.sleep(SLEEP_S)))
+            cpus[name].append(cpu(lambda: ctl.sleep(SLEEP_S)))
             if name in ("listing", "generated"):
                 assert ctl.program_status(0)["running"] and ctl.program_status(0)["error"] is None
             ctl.close()
-    per_cycle = {name: np.array(w) / cycles * 1e6 for name, w in walls.items()}
+    per_cycle = {name: np.array(w) / cycles * 1e6 for name, w in cpus.items()}
     singles = {name: single_cycles_us(controller(robot, program)) for name, program in programs.items()}
+    inside = {name: in_cycle_us(robot, programs[name]) for name in ("listing", "generated")}
 
     def spread(us: np.ndarray) -> dict[str, float]:
         return {"median": float(np.median(us)), "p99": float(np.percentile(us, 99)), "max": float(us.max())}
 
-    cost = per_cycle["listing"] - per_cycle["baseline"]       # paired by repeat
-    generated_cost = per_cycle["generated"] - per_cycle["baseline"]
-    interp = per_cycle["listing"] - per_cycle["stepped"]
     out: dict[str, Any] = {
         "benchmark": "hexaband ACSPL+: the paper's listing and the generated program in the twin",
         "robot": robot.config.name,
         "twin": {"motors": 6, "motors_enabled": False, "cycle_s": 1e-3, "simulated_s_per_repeat": SLEEP_S},
         "us_per_cycle": {name: stats(list(v), higher_is_better=False) for name, v in per_cycle.items()},
-        "listing_cost_us_per_cycle": stats(list(cost), higher_is_better=False),
-        "interpreter_us_per_cycle": stats(list(interp), higher_is_better=False),
-        "generated_full_model_cost_us_per_cycle": stats(list(generated_cost), higher_is_better=False),
         "requirement_us_per_cycle": REQUIREMENT_US,
-        "meets_requirement_median": bool(np.median(cost) <= REQUIREMENT_US),
-        "single_cycle_us": {name: spread(v) for name, v in singles.items()},
-        "single_cycle_listing_minus_baseline_us": {
-            "median": float(np.median(singles["listing"]) - np.median(singles["baseline"])),
-            "p99": float(np.percentile(singles["listing"], 99) - np.percentile(singles["baseline"], 99))},
-        "machine": machine_info(affinity),
-        "settings": {"repeats": REPEATS, "sleep_s": SLEEP_S, "single_cycles": N_SINGLE, "timer": "time.perf_counter",
-                     "summary": "best = lowest time; cost = listing − baseline per repeat (interleaved runs)",
-                     "threads": "NUMBA/OMP/OPENBLAS/MKL_NUM_THREADS=1 unless set"},
     }
+    for name in ("listing", "generated"):
+        cost = per_cycle[name] - per_cycle["stepped"]          # paired by repeat
+        out[f"{name}_cost_us_per_cycle"] = stats(list(cost), higher_is_better=False)
+        out[f"{name}_cost_ratio_to_twin_per_cycle"] = float(np.median(cost) / np.median(per_cycle["stepped"]))
+        out[f"{name}_over_chunked_twin_us_per_cycle"] = stats(list(per_cycle[name] - per_cycle["baseline"]),
+                                                               higher_is_better=False)
+        out[f"{name}_meets_requirement_median"] = bool(np.median(cost) <= REQUIREMENT_US[name])
+    out["in_cycle_us"] = inside
+    out["single_cycle_us"] = {name: spread(v) for name, v in singles.items()}
+    out["machine"] = machine_info(affinity)
+    out["settings"] = {"repeats": REPEATS, "sleep_s": SLEEP_S, "single_cycles": N_SINGLE, "inside_cycles": N_INSIDE,
+                       "timer": "time.process_time (single cycles: time.perf_counter)",
+                       "summary": "best = lowest time; cost = case − stepped per repeat (interleaved runs)",
+                       "threads": "NUMBA/OMP/OPENBLAS/MKL_NUM_THREADS=1 unless set"}
     out["settings"]["total_runtime_s"] = time.perf_counter() - t_start
     print(json.dumps(json_ready(out), indent=2, allow_nan=False))
 

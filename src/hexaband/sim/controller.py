@@ -209,7 +209,8 @@ class SimController:
 
         A formula that fails (a math domain error at this pose, an index out of range, ...) leaves
         its axis's RPOS where it was, latches the CONNECT fault (MERR 5103) and stops the robot as
-        any fault does; ``connect_errors`` keeps the message.
+        any fault does; ``connect_errors`` keeps the message, and a formula's ``failed(exc)``, if it
+        has one (an ACSPL+ program's), is told.
         """
         apos = self.axr[:, E.APOS]
         for axis, formula in self._formulas.items():
@@ -219,6 +220,9 @@ class SimController:
                     raise ValueError(f"RPOS({axis}) = {value}")
             except Exception as exc:     # noqa: BLE001 - any failure of user code is a fault, not a crash
                 self.connect_errors[axis] = f"CONNECT RPOS({axis}): {type(exc).__name__}: {exc}"
+                failed = getattr(formula, "failed", None)     # a program's formula: its buffer stops too
+                if failed is not None:
+                    failed(exc)
                 if not self.axi[axis, E.FAULT] & B.FAULT_CONNECT:
                     self.axi[axis, E.FAULT] |= B.FAULT_CONNECT
                     if self.axi[axis, E.MERR] == 0:

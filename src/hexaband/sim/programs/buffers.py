@@ -318,7 +318,8 @@ class ProgramManager:
                     self._line(index, buf, now_ms)
             except _RUNTIME_ERRORS as exc:
                 self._fail(index, buf, _runtime_error(exc), *_where_in_block(buf, exc))
-        self._sample_dc(now_ms)
+        if self.dc is not None:
+            self._sample_dc(now_ms)
 
     def _fail(self, index: int, buf: BufferState, exc: AcsplError, line: int | None = None,
               column: int | None = None) -> None:
@@ -372,7 +373,7 @@ class ProgramManager:
                 return
             buf.waiting_motion = None
         budget, G, L = self.memory.budget, self.globals, buf.locals_
-        pc = buf.pc
+        pc, left = buf.pc, budget[0]           # the budget as a local count, shared with BLOCK functions
         line, block, executed = code[pc].line, 0, buf.line
         try:
             while True:
@@ -382,12 +383,14 @@ class ProgramManager:
                         return
                     line = ins.line
                 executed = ins.line
-                budget[0] -= ins.cost
-                if budget[0] < 0:
+                left -= ins.cost
+                if left < 0:
                     _over_budget()
                 kind = ins.kind
                 if kind == "EXEC":
+                    budget[0] = left
                     ins.fn(G, L)
+                    left = budget[0]
                     pc += 1
                 elif kind == "JUMPF":
                     pc = pc + 1 if ins.fn(G, L) else ins.target
@@ -404,12 +407,13 @@ class ProgramManager:
                     line = ins.line
                     pc += 1
                 else:
-                    buf.pc, buf.cycle_line, buf.block = pc, line, block
+                    buf.pc, buf.cycle_line, buf.block, budget[0] = pc, line, block, left
                     done = _STEP[kind](self, index, buf, ins, now_ms)
-                    pc, line, block = buf.pc, buf.cycle_line, buf.block
+                    pc, line, block, left = buf.pc, buf.cycle_line, buf.block, budget[0]
                     if done:
                         return
         finally:
+            budget[0] = left
             buf.line = executed
             if buf.program is not None and buf.program.instructions is code:
                 buf.pc = pc
@@ -510,25 +514,19 @@ class ProgramManager:
         return False
 
     def _formula(self, index: int, buf: BufferState, ins: Instr, axis: int):
-        """The controller's CONNECT callback: the compiled formula of the buffer's locals and the globals.
+        """The controller's CONNECT callback: the compiled formula bound to the globals and the buffer's locals.
 
-        A formula that fails (or gives a value that is not finite) stops the buffer that issued the
-        CONNECT with the error and code, and raises on: the twin then holds the axis's RPOS and
-        latches its CONNECT fault, which stops the robot.
+        A formula that fails (or gives a value that is not finite) makes the controller hold the axis's
+        RPOS and latch its CONNECT fault, which stops the robot; it then calls ``formula.failed``, which
+        stops the buffer that issued the CONNECT with the error and code.
         """
-        f, G, L, manager = ins.fn2, self.globals, buf.locals_, self
+        formula = ins.fn2(self.globals, buf.locals_)
 
-        def formula(apos: Any) -> float:
-            try:
-                value = f(G, L)
-                if value - value != 0:       # inf or nan (quicker than math.isfinite on every call)
-                    raise ValueError(f"CONNECT RPOS({axis}) formula gave {value}")
-            except _RUNTIME_ERRORS as exc:
-                if buf.error is None:
-                    manager._fail(index, buf, _runtime_error(exc), ins.line)
-                raise
-            return value
+        def failed(exc: Exception) -> None:
+            if buf.error is None and isinstance(exc, _RUNTIME_ERRORS):
+                self._fail(index, buf, _runtime_error(exc), ins.line)
 
+        formula.failed = failed
         return formula
 
     def _motion(self, ins: Instr, G: dict, L: dict) -> list[int] | None:

@@ -32,8 +32,8 @@ from ...acspl.errors import CompileError, RuntimeFault
 from ...acspl.limits import Deadline
 from .memory import TwinMemory
 
-__all__ = ["Instr", "CompiledProgram", "compile_program", "Symbols", "compile_expression", "CYCLE_BUDGET",
-           "positions"]
+__all__ = ["Instr", "CompiledProgram", "compile_program", "Symbols", "compile_expression", "compile_formula",
+           "CYCLE_BUDGET", "positions"]
 
 CYCLE_BUDGET = 100_000      # operations per buffer per controller cycle (≈ a few ms of the twin's CPU at most)
 
@@ -354,6 +354,15 @@ def compile_expression(node: A.Expr, symbols: Symbols, memory: TwinMemory, buffe
         return _function(source, memory.env)
 
 
+def compile_formula(node: A.Expr, symbols: Symbols, memory: TwinMemory, buffer: int | None = None):
+    """A CONNECT formula: ``make(G, L)`` gives the callable ``formula(apos)`` that the controller calls
+    every cycle (the variables bound once, no wrapper between the controller and the expression)."""
+    with _too_complex(buffer, node):
+        source = (f"def make(G, L):\n    def formula(apos):\n        return {_Gen(symbols, memory, buffer).expr(node)}\n"
+                  "    return formula\n")
+        return _function(source, memory.env, "make")
+
+
 @contextmanager
 def _too_complex(buffer: int | None, node: A.Node) -> Iterator[None]:
     """Python's own limits (nesting depth of the generated code) as a compile error at the statement."""
@@ -595,7 +604,7 @@ class _Compiler:
             self.emit("STOPBUFFER", s, fn=self.expr_fn(s.buffer))
 
     def connect(self, s: A.Connect) -> None:
-        formula = compile_expression(s.formula, self.symbols, self.memory, self.buffer)
+        formula = compile_formula(s.formula, self.symbols, self.memory, self.buffer)
         self.emit("CONNECT", s, fn=self.expr_fn(s.axis), fn2=formula)
 
     def depends(self, s: A.Depends) -> None:

@@ -45,13 +45,13 @@ class TwinMemory:
         # buffer's turn, spent by the compiled code (``_B[0]``).
         self.budget = [0]
         # The names the generated source uses (globals of every compiled function).
-        self._glob = controller.glob
+        self._glob, self._time = controller.glob, E.TIME
         self.env: dict[str, Any] = {"M": controller, "AXR": controller.axr, "AXI": controller.axi, "_B": self.budget,
                                     "_now_ms": self.now_ms}
 
     def now_ms(self) -> float:
         """TIME in ms, rounded to a µs so that sums of cycle times read as whole numbers of ms."""
-        return round(self._glob.item(E.TIME) * 1000.0, 3)
+        return round(self._glob.item(self._time) * 1e6) / 1000.0     # round(x) is far quicker than round(x, 3)
 
     @staticmethod
     def read(name: str, axis: str) -> tuple[str, str]:
