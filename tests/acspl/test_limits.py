@@ -68,10 +68,28 @@ def test_install_refused_while_the_buffer_runs(acspl_ctl):
 
 
 def test_inner_loop_turns_are_charged_at_each_entry(acspl_ctl):
-    """LOOP 10 of LOOP 20000: the outer turns fit, the inner entries add up past the budget in the
-    sixth outer turn; the error names the inner LOOP."""
-    acspl_ctl.load_program(0, "GLOBAL INT N\nBLOCK\nLOOP 10\nLOOP 20000\nN = N + 1\nEND\nEND\nEND")
+    """LOOP 10 of LOOP 2000: the outer turns fit the budget, the inner loop's entries add up past it
+    part-way through them; the error names the inner LOOP."""
+    from hexaband.sim.programs.compiler import CYCLE_BUDGET
+
+    inner = CYCLE_BUDGET // 25       # a turn costs 6: ten entries cost 2.4 budgets, one entry a quarter
+    acspl_ctl.load_program(0, f"GLOBAL INT N\nBLOCK\nLOOP 10\nLOOP {inner}\nN = N + 1\nEND\nEND\nEND")
     acspl_ctl.start(0)
     acspl_ctl.sleep(0.003)
     status = acspl_ctl.program_status(0)
     assert (status["error_code"], status["line"]) == (codes.CYCLE_BUDGET, 4)
+
+
+@pytest.mark.parametrize("level", ["full", "winding", "ideal"])
+def test_generated_program_fits_the_budget_at_its_worst(acspl_robot, level):
+    """Every Newton loop at its cap of iterations: the generated BLOCK still costs less than half the
+    cycle budget, so no pose can make the inverse kinematics stop on the budget."""
+    from hexaband.acspl import ast as A
+    from hexaband.acspl.generator import NEWTON_MAX_ITERATIONS, generate_connect_program
+    from hexaband.sim.programs.compiler import CYCLE_BUDGET, body_cost, own_cost
+
+    tree = parse(generate_connect_program(acspl_robot, level))
+    block = next(s for s in A.statements(tree.statements) if isinstance(s, A.Block))
+    worst = body_cost(block.body) + 1 + sum(NEWTON_MAX_ITERATIONS * (body_cost(s.body) + own_cost(s))
+                                            for s in A.statements(block.body) if isinstance(s, A.While))
+    assert worst < CYCLE_BUDGET / 2, worst

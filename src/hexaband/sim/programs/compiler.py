@@ -35,7 +35,7 @@ from .memory import TwinMemory
 __all__ = ["Instr", "CompiledProgram", "compile_program", "Symbols", "compile_expression", "compile_formula",
            "CYCLE_BUDGET", "positions"]
 
-CYCLE_BUDGET = 100_000      # operations per buffer per controller cycle (≈ a few ms of the twin's CPU at most)
+CYCLE_BUDGET = 50_000       # operations per buffer per controller cycle: at most ≈ 0.5–3 ms of CPU
 
 
 @dataclass
