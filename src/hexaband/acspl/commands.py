@@ -23,7 +23,7 @@ from typing import Callable, Protocol, Sequence
 
 from . import errors as codes
 
-__all__ = ["Command", "COMMANDS", "Machine"]
+__all__ = ["Command", "COMMANDS", "Machine", "no_check"]
 
 
 class Machine(Protocol):
@@ -109,7 +109,8 @@ def _path_check(switches: str, n_axes: int, n_values: int) -> tuple[int, str] | 
     return (codes.BAD_ARGUMENT, "PATH takes one point interval in ms (PATH/t axes, ms)") if n_values > 1 else None
 
 
-def _any(switches: str, n_axes: int, n_values: int) -> None:
+def no_check(switches: str, n_axes: int, n_values: int) -> None:
+    """The check of a command that takes any values (or none)."""
     return None
 
 
@@ -137,16 +138,16 @@ def _point(m: Machine, axes: list[int], values: list[float], switches: str) -> N
 
 
 COMMANDS: dict[str, Command] = {
-    "ENABLE": Command(_any, _on_axes("enable")),
-    "DISABLE": Command(_any, _on_axes("disable")),
+    "ENABLE": Command(no_check, _on_axes("enable")),
+    "DISABLE": Command(no_check, _on_axes("disable")),
     "PTP": Command(_ptp_check, _ptp),
     "JOG": Command(_jog_check, _jog),
     "PATH": Command(_path_check, _path),
     "POINT": Command(_point_check, _point),
     "ENDS": Command(_no_values("ENDS"), _on_axes("path_end")),
-    "HALT": Command(_any, _on_machine("halt")),
-    "KILL": Command(_any, _on_machine("kill")),
+    "HALT": Command(no_check, _on_machine("halt")),
+    "KILL": Command(no_check, _on_machine("kill")),
     # The twin's faults latch robot-wide (the robot stops as one), so FCLEAR of any axis clears
     # them all; the motors stay disabled until ENABLE.
-    "FCLEAR": Command(_any, _on_machine("clear_faults"), all_axes_when_bare=True),
+    "FCLEAR": Command(no_check, _on_machine("clear_faults"), all_axes_when_bare=True),
 }

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from . import errors as codes
+from .commands import COMMANDS
 from .errors import CompileError
 
 if TYPE_CHECKING:
@@ -15,9 +16,10 @@ if TYPE_CHECKING:
 
 __all__ = ["Token", "tokenize", "SWITCH_COMMANDS"]
 
-# Commands that take switches (PTP/rv): a "/" right after one of these, at the start of a
-# statement, begins switches; everywhere else "/" divides.
-SWITCH_COMMANDS = {"PTP", "JOG", "DC", "HALT", "KILL", "ENABLE", "DISABLE", "MPTP", "PATH", "TRACK", "ENDS"}
+# Statements that take switches (PTP/rv): a "/" right after one of these, at the start of a
+# statement, begins switches; everywhere else "/" divides. Every command statement of the table
+# takes them, and these others.
+SWITCH_COMMANDS = {"DC", "MPTP", "TRACK"}
 
 
 @dataclass(frozen=True)
@@ -43,6 +45,10 @@ _TOKEN = re.compile(r"""
 _LETTERS = re.compile(r"[A-Za-z]+")
 
 
+def _takes_switches(name: str) -> bool:
+    return name in SWITCH_COMMANDS or name in COMMANDS
+
+
 def _starts_statement(tokens: list[Token], k: int) -> bool:
     """True if tokens[k] begins a statement: first of the text or of a line, or after a label."""
     return k == 0 or tokens[k - 1].kind == "NEWLINE" or (tokens[k - 1].text == ":" and k >= 2
@@ -52,7 +58,7 @@ def _starts_statement(tokens: list[Token], k: int) -> bool:
 def tokenize(text: str, buffer: int | None = None, deadline: "Deadline | None" = None) -> list[Token]:
     """Split ACSPL+ text into tokens; ``;`` becomes a statement separator like a newline does.
 
-    A ``/`` that directly follows a command of SWITCH_COMMANDS at the start of a statement (no
+    A ``/`` that directly follows a command (of COMMANDS or SWITCH_COMMANDS) at the start of a statement (no
     space) and is followed by letters is a command switch (``PTP/rv``); elsewhere ``/`` divides.
     """
     tokens: list[Token] = []
@@ -81,7 +87,7 @@ def tokenize(text: str, buffer: int | None = None, deadline: "Deadline | None" =
             tokens.append(Token("NAME", lexeme.upper(), line, column))
         elif kind == "op":
             letters = _LETTERS.match(text, pos + 1) if lexeme == "/" else None
-            if letters and tokens and tokens[-1].kind == "NAME" and tokens[-1].text in SWITCH_COMMANDS \
+            if letters and tokens and tokens[-1].kind == "NAME" and _takes_switches(tokens[-1].text) \
                     and text[pos - 1] not in " \t" and _starts_statement(tokens, len(tokens) - 1):
                 letters = letters.group()
                 tokens.append(Token("SWITCH", letters.upper(), line, column))
