@@ -212,7 +212,7 @@ class SimController:
         any fault does; ``connect_errors`` keeps the message, and a formula's ``failed(exc)``, if it
         has one (an ACSPL+ program's), is told.
         """
-        apos = self.axr[:, E.APOS]
+        apos, rpos = self.axr[:, E.APOS], self.axr[:, E.EXT_RPOS]
         for axis, formula in self._formulas.items():
             try:
                 value = float(formula(apos))
@@ -229,7 +229,7 @@ class SimController:
                         self.axi[axis, E.MERR] = B.MERR_CONNECT_FORMULA
                     self._stop(E.STOP_FAULT)
                 continue
-            self.axr[axis, E.EXT_RPOS] = value
+            rpos[axis] = value
 
     def sleep(self, seconds: float) -> None:
         """Let the twin run for ``seconds`` of simulated time."""
