@@ -6,7 +6,8 @@ from __future__ import annotations
 from ..control.codes import (ARGUMENT_MISSING, BAD_ARGUMENT, COMMAND_REFUSED, DIVISION_BY_ZERO,  # noqa: F401
                              DUPLICATE_NAME, ERROR_TEXT as CODES, INDEX_OUT_OF_RANGE, MATH_DOMAIN, MOTION_IN_PROGRESS,
                              MOTOR_DISABLED, READ_ONLY, RETURN_WITHOUT_CALL, SYNTAX, UNBALANCED_BLOCK,
-                             UNDEFINED_VARIABLE, UNKNOWN_LABEL)
+                             UNDEFINED_VARIABLE, UNKNOWN_LABEL, PROGRAM_TOO_LARGE, COMPILE_TIME_LIMIT,
+                             CYCLE_BUDGET)
 from ..errors import HexabandError
 
 __all__ = ["AcsplError", "CompileError", "RuntimeFault", "CODES"]

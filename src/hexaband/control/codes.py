@@ -107,6 +107,11 @@ PROTECTED = 3103                # hexaband: a write refused by the server's prot
 TOO_MANY_CONNECTIONS = 3104     # hexaband: the server's connection limit is reached
 NOT_AVAILABLE = 3105            # hexaband: the back end cannot do this (see Controller.capabilities)
 MOTOR_DISABLED = 3254
+# hexaband's limits (docs/acspl.md, "Limits"): a program too large or too slow to compile, a buffer
+# that spends more than its instruction budget in one controller cycle.
+PROGRAM_TOO_LARGE = 1024
+COMPILE_TIME_LIMIT = 1025
+CYCLE_BUDGET = 3045
 CONNECT_DEFCON = 3320           # hexaband: CONNECT while #DEFCON is set
 
 ERROR_TEXT = {
@@ -121,7 +126,9 @@ ERROR_TEXT = {
     HOME_METHOD_REFUSED: "homing method needs limit switches or an index the band axis does not have",
     PROTECTED: "write refused: the server protects safety masks and configuration",
     TOO_MANY_CONNECTIONS: "too many connections", NOT_AVAILABLE: "not available on this back end",
-    MOTOR_DISABLED: "motor must be enabled", CONNECT_DEFCON: "CONNECT refused while MFLAGS.#DEFCON is 1",
+    MOTOR_DISABLED: "motor must be enabled", PROGRAM_TOO_LARGE: "program too large",
+    COMPILE_TIME_LIMIT: "program takes too long to compile",
+    CYCLE_BUDGET: "instruction budget of one controller cycle exceeded", CONNECT_DEFCON: "CONNECT refused while MFLAGS.#DEFCON is 1",
 }
 
 # ----- per-axis variables ----------------------------------------------------------------------------

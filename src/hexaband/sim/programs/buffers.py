@@ -9,6 +9,15 @@ Autoroutines (ON cond … RET) of a compiled buffer are checked every cycle, als
 run, and fire on the condition's rising edge (the condition counts as false at load), one at a time
 per buffer; RET restores what they interrupted, waits included.
 
+Each buffer has an instruction budget per cycle (``compiler.CYCLE_BUDGET`` operations, its lines,
+BLOCK bodies, loop turns and autoroutine conditions together); a buffer that spends it stops with
+``?3045`` and the cycle goes on, so no program can hold the controller: STOP, KILL, queries and the
+other buffers are served in the same cycle.
+
+Loading is two steps so that the slow one may run outside the twin's lock: :meth:`ProgramManager.compile`
+(pure: text → :class:`LoadedProgram`, bounded in size and CPU time) and :meth:`ProgramManager.install`
+(quick: checks the globals still agree, then replaces the buffer). :meth:`ProgramManager.load` does both.
+
 A runtime error — in a line, a BLOCK (reported at the statement inside it), an autoroutine
 condition, a CONNECT formula or a DC variable — stops its buffer with a code and line; the
 controller and the other buffers go on. A failing CONNECT formula also latches the twin's CONNECT
@@ -23,26 +32,27 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..errors import HexabandError, InputError, UnreachablePoseError
-from ..sim import engine as E
-from . import ast as A
-from . import errors as codes
-from .compiler import CompiledProgram, Instr, Symbols, compile_expression, compile_program
-from .compiler import _time_ms as _now_ms
-from .errors import AcsplError, RuntimeFault
-from .parser import parse, parse_expression
+from ...acspl import ast as A
+from ...acspl import errors as codes
+from ...acspl.commands import COMMANDS
+from ...acspl.errors import AcsplError, CompileError, RuntimeFault
+from ...acspl.format import format_value
+from ...acspl.limits import Deadline
+from ...acspl.parser import parse, parse_expression
+from ...errors import HexabandError, InputError, UnreachablePoseError
+from .compiler import CYCLE_BUDGET, CompiledProgram, Instr, Symbols, _over_budget, compile_expression, compile_program
+from .memory import TwinMemory
 
 if TYPE_CHECKING:
-    from ..sim.controller import SimController
+    from ..controller import SimController
 
-__all__ = ["ProgramManager", "BufferState", "ImmediateResult", "format_value"]
+__all__ = ["ProgramManager", "BufferState", "ImmediateResult", "LoadedProgram"]
 
 # Statements a terminal line may not hold: they wait, loop or jump, and a terminal line runs at once.
 _NOT_IMMEDIATE = {A.Wait: "WAIT", A.Till: "TILL", A.CallLabel: "CALL", A.Ret: "RET", A.While: "WHILE",
                   A.Loop: "LOOP", A.On: "ON"}
 
 BUFFERS = 10
-MAX_INSTRUCTIONS_PER_CYCLE = 100_000
 
 
 @dataclass
@@ -63,6 +73,16 @@ class BufferState:
     edges: list[bool] = field(default_factory=list)
     error: AcsplError | None = None
     line: int = 0
+    cycle_line: int = 0                   # the source line this cycle runs
+    block: int = 0                        # BLOCK depth of the present instruction
+
+
+@dataclass(frozen=True)
+class LoadedProgram:
+    """A compiled program ready to be installed in its buffer (see :meth:`ProgramManager.compile`)."""
+
+    buffer: int
+    program: CompiledProgram
 
 
 @dataclass
@@ -101,6 +121,7 @@ class ProgramManager:
 
     def __init__(self, controller: "SimController", buffers: int = BUFFERS):
         self.controller = controller
+        self.memory = TwinMemory(controller)
         self.buffers = [BufferState() for _ in range(buffers)]
         self.global_symbols: dict[str, tuple[str, tuple[int, ...]]] = {}
         self.globals: dict[str, Any] = {}
@@ -112,21 +133,63 @@ class ProgramManager:
             raise InputError(f"buffer {index!r} not known; buffers are 0..{len(self.buffers) - 1}")
         return self.buffers[int(index)]
 
-    def load(self, index: int, text: str) -> None:
-        """Replace a buffer's program and compile it (its globals are declared on success)."""
+    def compile(self, index: int, text: str) -> LoadedProgram:
+        """Compile a program for a buffer without touching the controller: a pure, bounded step.
+
+        It reads a copy of the declared globals and nothing else that changes, so a server calls it
+        outside the twin's lock (the twin and other clients go on meanwhile) and then
+        :meth:`install` under the lock::
+
+            loaded = programs.compile(buffer, text)      # slow: no lock held
+            with lock:
+                programs.install(loaded)                 # quick
+
+        Raises
+        ------
+        CompileError
+            With code, buffer, line and column; ``?1024`` for a text over the size limits and
+            ``?1025`` for one that takes more than ``COMPILE_SECONDS`` of CPU time
+            (``hexaband.acspl.limits``).
+        """
+        self._buffer(index)
+        deadline = Deadline(buffer=index)
+        tree = parse(text, index, deadline)
+        program = compile_program(tree, Symbols(dict(self.global_symbols)), self.memory, index, text, deadline)
+        return LoadedProgram(int(index), program)
+
+    def install(self, loaded: LoadedProgram) -> None:
+        """Put a compiled program into its buffer and declare its globals.
+
+        Refused (``?3100``) while the buffer runs; ``?1022`` if another program declared one of its
+        globals differently since it was compiled. Nothing changes on a refusal.
+        """
+        index, program = loaded.buffer, loaded.program
         buf = self._buffer(index)
         if buf.running:
             raise AcsplError(codes.COMMAND_REFUSED, "buffer is running; stop it first", index)
-        symbols = Symbols(dict(self.global_symbols))
-        env = {"M": self.controller, "AXR": self.controller.axr, "AXI": self.controller.axi}
-        program = compile_program(parse(text, index), symbols, env, index, text)
-        for name, (kind, dims) in program.new_globals.items():
-            if name not in self.globals:
-                self.globals[name] = _zero(kind, dims)
-        self.global_symbols.update(program.new_globals)
-        self.buffers[index] = BufferState(text=text, program=program,
+        for name, kind_dims in program.new_globals.items():
+            known = self.global_symbols.get(name)
+            if known is not None and known != kind_dims:
+                raise CompileError(codes.DUPLICATE_NAME, f"{name} was declared meanwhile as {known[0]}"
+                                   f"{''.join(f'({d})' for d in known[1])}; load the program again", index)
+        self._declare(program.new_globals)
+        self.buffers[index] = BufferState(text=program.text, program=program,
                                           locals_={n: _zero(k, d) for n, (k, d) in program.locals_.items()},
                                           edges=[False] * len(program.autoroutines))
+
+    def load(self, index: int, text: str) -> None:
+        """Replace a buffer's program and compile it (its globals are declared on success); the
+        same as :meth:`compile` then :meth:`install`."""
+        buf = self._buffer(index)
+        if buf.running:
+            raise AcsplError(codes.COMMAND_REFUSED, "buffer is running; stop it first", index)
+        self.install(self.compile(index, text))
+
+    def _declare(self, new_globals: dict[str, tuple[str, tuple[int, ...]]]) -> None:
+        for name, (kind, dims) in new_globals.items():
+            if name not in self.globals:
+                self.globals[name] = _zero(kind, dims)
+        self.global_symbols.update(new_globals)
 
     def listing(self, index: int) -> str:
         """The program text of a buffer."""
@@ -173,9 +236,6 @@ class ProgramManager:
                                           for b in self.buffers)
 
     # ----- terminal commands --------------------------------------------------------------------
-    def _env(self) -> dict[str, Any]:
-        return {"M": self.controller, "AXR": self.controller.axr, "AXI": self.controller.axi}
-
     def query(self, text: str) -> str:
         """The value of a terminal query ``?expr`` (text without the ``?``), formatted as the reply.
 
@@ -191,7 +251,7 @@ class ProgramManager:
             kind_dims = self.global_symbols.get(expr.name)
             if kind_dims is not None and kind_dims[1]:
                 return self.globals[expr.name].copy()
-        fn = compile_expression(expr, Symbols(dict(self.global_symbols)), self._env())
+        fn = compile_expression(expr, Symbols(dict(self.global_symbols)), self.memory)
         try:
             return float(fn(self.globals, {}))
         except _RUNTIME_ERRORS as exc:
@@ -220,8 +280,7 @@ class ProgramManager:
             what, node = refused
             raise AcsplError(codes.COMMAND_REFUSED, f"{what} cannot run as an immediate command; "
                              "load it into a program buffer", None, node.line, node.column)
-        symbols = Symbols(dict(self.global_symbols))
-        program = compile_program(tree, symbols, self._env(), None, text)
+        program = compile_program(tree, Symbols(dict(self.global_symbols)), self.memory, None, text)
         for k, ins in enumerate(program.instructions):
             if ins.kind == "JUMP" and ins.target <= k:
                 raise AcsplError(codes.COMMAND_REFUSED, "a backward GOTO cannot run as an immediate command; "
@@ -230,13 +289,11 @@ class ProgramManager:
             if waits and any(later.kind not in ("NOP", "STOP") for later in program.instructions[k + 1:]):
                 raise AcsplError(codes.COMMAND_REFUSED, "PTP/e waits for the motion end: it must end a terminal "
                                  "line", None, ins.line, ins.column)
-        for name, (kind, dims) in program.new_globals.items():
-            if name not in self.globals:
-                self.globals[name] = _zero(kind, dims)
-        self.global_symbols.update(program.new_globals)
+        self._declare(program.new_globals)
         buf = BufferState(text=text, program=program, running=True,
                           locals_={n: _zero(k, d) for n, (k, d) in program.locals_.items()})
-        now_ms = _now_ms(self.controller)
+        now_ms = self.memory.now_ms()
+        self.memory.budget[0] = CYCLE_BUDGET
         try:
             # Only forward jumps: every line runs once, and the last instruction ends the program.
             while buf.running and buf.waiting_motion is None:
@@ -248,17 +305,21 @@ class ProgramManager:
     # ----- one controller cycle -----------------------------------------------------------------
     def cycle(self) -> None:
         """Run one line of every running buffer, fire autoroutines, sample program DC."""
-        now_ms = _now_ms(self.controller)
+        now_ms = self.memory.now_ms()
+        budget = self.memory.budget
         for index, buf in enumerate(self.buffers):
             if buf.program is None:
                 continue
+            budget[0] = CYCLE_BUDGET        # each buffer its own budget, spent by all it runs this cycle
             try:
-                self._autoroutines(index, buf)
+                if buf.program.autoroutines:
+                    self._autoroutines(index, buf)
                 if buf.running:
                     self._line(index, buf, now_ms)
             except _RUNTIME_ERRORS as exc:
                 self._fail(index, buf, _runtime_error(exc), *_where_in_block(buf, exc))
-        self._sample_dc(now_ms)
+        if self.dc is not None:
+            self._sample_dc(now_ms)
 
     def _fail(self, index: int, buf: BufferState, exc: AcsplError, line: int | None = None,
               column: int | None = None) -> None:
@@ -298,6 +359,12 @@ class ProgramManager:
         buf.waiting_motion = back.waiting_motion
 
     def _line(self, index: int, buf: BufferState, now_ms: float) -> None:
+        """Run the buffer's present line (a BLOCK whole) or go on waiting, within its budget.
+
+        The core kinds — straight code, conditional and plain jumps, BLOCK bounds — run inline (this
+        is the hot path: a ``WHILE 1; BLOCK … END; END`` cycle is five of them); every other kind is
+        one entry of ``_STEP``.
+        """
         code = buf.program.instructions
         if buf.wake_ms > now_ms + _TIME_EPS_MS:
             return
@@ -305,174 +372,169 @@ class ProgramManager:
             if any(self.controller.axis_moving(a) for a in buf.waiting_motion):
                 return
             buf.waiting_motion = None
+        budget, G, L = self.memory.budget, self.globals, buf.locals_
+        pc, left = buf.pc, budget[0]           # the budget as a local count, shared with BLOCK functions
+        line, block, executed = code[pc].line, 0, buf.line
+        try:
+            while True:
+                ins = code[pc]
+                if ins.line != line:
+                    if block == 0:
+                        return
+                    line = ins.line
+                executed = ins.line
+                left -= ins.cost
+                if left < 0:
+                    _over_budget()
+                kind = ins.kind
+                if kind == "EXEC":
+                    budget[0] = left
+                    ins.fn(G, L)
+                    left = budget[0]
+                    pc += 1
+                elif kind == "JUMPF":
+                    pc = pc + 1 if ins.fn(G, L) else ins.target
+                elif kind == "JUMP":
+                    backward = ins.target <= pc
+                    pc = ins.target
+                    if backward and block == 0:       # a backward jump ends the cycle, except inside BLOCK
+                        return
+                elif kind == "BLOCK":
+                    block += 1
+                    pc += 1
+                elif kind == "ENDBLOCK":
+                    block -= 1
+                    line = ins.line
+                    pc += 1
+                else:
+                    buf.pc, buf.cycle_line, buf.block, budget[0] = pc, line, block, left
+                    done = _STEP[kind](self, index, buf, ins, now_ms)
+                    pc, line, block, left = buf.pc, buf.cycle_line, buf.block, budget[0]
+                    if done:
+                        return
+        finally:
+            budget[0] = left
+            buf.line = executed
+            if buf.program is not None and buf.program.instructions is code:
+                buf.pc = pc
+
+    # ----- one step per instruction kind (the table _STEP below); True ends the buffer's cycle ----------
+    def _nop(self, index: int, buf: BufferState, ins: Instr, now_ms: float) -> bool:
+        buf.pc += 1
+        return False
+
+    def _wait(self, index: int, buf: BufferState, ins: Instr, now_ms: float) -> bool:
+        buf.wake_ms = now_ms + float(ins.fn(self.globals, buf.locals_))
+        buf.pc += 1
+        return True
+
+    def _till(self, index: int, buf: BufferState, ins: Instr, now_ms: float) -> bool:
+        resumed = buf.tilling
+        done = bool(ins.fn(self.globals, buf.locals_))
+        if not done and ins.fn2 is not None:
+            if buf.till_deadline_ms is None:
+                buf.till_deadline_ms = now_ms + float(ins.fn2(self.globals, buf.locals_))
+            done = now_ms >= buf.till_deadline_ms - _TIME_EPS_MS
+        if not done:
+            buf.tilling = True
+            return True
+        buf.tilling, buf.till_deadline_ms = False, None
+        buf.pc += 1
+        if resumed:
+            buf.cycle_line = buf.program.instructions[buf.pc].line   # the wait ended: the next line runs now
+        return False
+
+    def _call(self, index: int, buf: BufferState, ins: Instr, now_ms: float) -> bool:
+        buf.stack.append(buf.pc + 1)
+        buf.pc = ins.target
+        return True
+
+    def _ret(self, index: int, buf: BufferState, ins: Instr, now_ms: float) -> bool:
+        if buf.in_routine and len(buf.stack) <= buf.in_routine[-1].depth:
+            self._return_from_routine(buf)
+            return True
+        if not buf.stack:
+            raise RuntimeFault(codes.RETURN_WITHOUT_CALL, "RET without CALL")
+        buf.pc = buf.stack.pop()
+        return True
+
+    def _end(self, index: int, buf: BufferState, ins: Instr, now_ms: float) -> bool:
+        buf.running = False
+        buf.in_routine = []
+        return True
+
+    def _stop_buffer(self, index: int, buf: BufferState, ins: Instr, now_ms: float) -> bool:
+        self.stop(int(ins.fn(self.globals, buf.locals_)))
+        buf.pc += 1
+        return not buf.running
+
+    def _start_buffer(self, index: int, buf: BufferState, ins: Instr, now_ms: float) -> bool:
+        number = int(ins.fn(self.globals, buf.locals_))
+        self.start(number, ins.data)
+        if self._buffer(number) is buf:          # START of its own buffer: it begins again next cycle
+            return True
+        buf.pc += 1
+        return False
+
+    def _connect(self, index: int, buf: BufferState, ins: Instr, now_ms: float) -> bool:
+        axis = int(ins.fn(self.globals, buf.locals_))
+        self.controller.connect_formula(axis, self._formula(index, buf, ins, axis))
+        buf.pc += 1
+        return False
+
+    def _depends(self, index: int, buf: BufferState, ins: Instr, now_ms: float) -> bool:
         G, L = self.globals, buf.locals_
-        line = code[buf.pc].line
-        block = 0
-        for _ in range(MAX_INSTRUCTIONS_PER_CYCLE):
-            ins = code[buf.pc]
-            if ins.line != line:
-                if block == 0:
-                    return
-                line = ins.line
-            buf.line = ins.line
-            kind = ins.kind
-            if kind == "EXEC":
-                ins.fn(G, L)
-                buf.pc += 1
-            elif kind == "JUMPF":
-                buf.pc = buf.pc + 1 if ins.fn(G, L) else ins.target
-            elif kind == "JUMP":
-                backward = ins.target <= buf.pc
-                buf.pc = ins.target
-                if backward and block == 0:
-                    return
-            elif kind == "NOP":
-                buf.pc += 1
-            elif kind == "BLOCK":
-                block += 1
-                buf.pc += 1
-            elif kind == "ENDBLOCK":
-                block -= 1
-                line = ins.line
-                buf.pc += 1
-            elif kind == "WAIT":
-                buf.wake_ms = now_ms + float(ins.fn(G, L))
-                buf.pc += 1
-                return
-            elif kind == "TILL":
-                resumed = buf.tilling
-                done = bool(ins.fn(G, L))
-                if not done and ins.fn2 is not None:
-                    if buf.till_deadline_ms is None:
-                        buf.till_deadline_ms = now_ms + float(ins.fn2(G, L))
-                    done = now_ms >= buf.till_deadline_ms - _TIME_EPS_MS
-                if not done:
-                    buf.tilling = True
-                    return
-                buf.tilling, buf.till_deadline_ms = False, None
-                buf.pc += 1
-                if resumed:
-                    line = code[buf.pc].line     # the wait ended this cycle: the next line runs in it
-            elif kind == "CALL":
-                buf.stack.append(buf.pc + 1)
-                buf.pc = ins.target
-                return
-            elif kind == "RET":
-                if buf.in_routine and len(buf.stack) <= buf.in_routine[-1].depth:
-                    self._return_from_routine(buf)
-                    return
-                if not buf.stack:
-                    raise RuntimeFault(codes.RETURN_WITHOUT_CALL, "RET without CALL")
-                buf.pc = buf.stack.pop()
-                return
-            elif kind == "STOP":
-                buf.running = False
-                buf.in_routine = []
-                return
-            elif kind == "STOPBUFFER":
-                self.stop(int(ins.fn(G, L)))
-                buf.pc += 1
-                if not buf.running:
-                    return
-            elif kind == "START":
-                number = int(ins.fn(G, L))
-                self.start(number, ins.data)
-                if self._buffer(number) is buf:          # START of its own buffer: it begins again next cycle
-                    return
-                buf.pc += 1
-            elif kind == "CONNECT":
-                axis = int(ins.fn(G, L))
-                self.controller.connect_formula(axis, self._formula(index, buf, ins, axis))
-                buf.pc += 1
-            elif kind == "DEPENDS":
-                self.controller.set_depends(int(ins.fn(G, L)), [int(f(G, L)) for f in ins.data])
-                buf.pc += 1
-            elif kind == "MOTION":
-                wait = self._motion(ins, G, L)
-                buf.pc += 1
-                if wait:
-                    buf.waiting_motion = wait
-                    return
-            elif kind == "DC":
-                where, array, variables = ins.data
-                store = G if where == "G" else L
-                n, period = int(ins.fn(G, L)), float(ins.fn2(G, L))
-                if n < 1 or not period >= 1.0:
-                    raise RuntimeFault(codes.BAD_ARGUMENT, f"DC needs n ≥ 1 samples and a period ≥ 1 ms, "
-                                       f"got {n} and {period:g}")
-                self.dc = {"array": store[array], "n": n, "period_ms": period, "variables": variables, "count": 0,
-                           "next_ms": now_ms, "L": L, "buffer": (index, buf, ins.line)}
-                buf.pc += 1
-            elif kind == "STOPDC":
-                self.dc = None
-                buf.pc += 1
-            else:
-                raise RuntimeFault(codes.SYNTAX, f"unknown instruction {kind}")
-        raise RuntimeFault(codes.COMMAND_REFUSED, f"more than {MAX_INSTRUCTIONS_PER_CYCLE} instructions in one cycle")
+        self.controller.set_depends(int(ins.fn(G, L)), [int(f(G, L)) for f in ins.data])
+        buf.pc += 1
+        return False
+
+    def _motion_step(self, index: int, buf: BufferState, ins: Instr, now_ms: float) -> bool:
+        wait = self._motion(ins, self.globals, buf.locals_)
+        buf.pc += 1
+        if wait:
+            buf.waiting_motion = wait
+            return True
+        return False
+
+    def _dc(self, index: int, buf: BufferState, ins: Instr, now_ms: float) -> bool:
+        G, L = self.globals, buf.locals_
+        where, array, variables = ins.data
+        store = G if where == "G" else L
+        n, period = int(ins.fn(G, L)), float(ins.fn2(G, L))
+        if n < 1 or not period >= 1.0:
+            raise RuntimeFault(codes.BAD_ARGUMENT, f"DC needs n ≥ 1 samples and a period ≥ 1 ms, got {n} and {period:g}")
+        self.dc = {"array": store[array], "n": n, "period_ms": period, "variables": variables, "count": 0,
+                   "next_ms": now_ms, "L": L, "buffer": (index, buf, ins.line)}
+        buf.pc += 1
+        return False
+
+    def _stop_dc(self, index: int, buf: BufferState, ins: Instr, now_ms: float) -> bool:
+        self.dc = None
+        buf.pc += 1
+        return False
 
     def _formula(self, index: int, buf: BufferState, ins: Instr, axis: int):
-        """The controller's CONNECT callback: the compiled formula of the buffer's locals and the globals.
+        """The controller's CONNECT callback: the compiled formula bound to the globals and the buffer's locals.
 
-        A formula that fails (or gives a value that is not finite) stops the buffer that issued the
-        CONNECT with the error and code, and raises on: the twin then holds the axis's RPOS and
-        latches its CONNECT fault, which stops the robot.
+        A formula that fails (or gives a value that is not finite) makes the controller hold the axis's
+        RPOS and latch its CONNECT fault, which stops the robot; it then calls ``formula.failed``, which
+        stops the buffer that issued the CONNECT with the error and code.
         """
-        f, L, manager = ins.fn2, buf.locals_, self
+        formula = ins.fn2(self.globals, buf.locals_)
 
-        def formula(apos: Any) -> float:
-            try:
-                value = float(f(manager.globals, L))
-                if not math.isfinite(value):
-                    raise ValueError(f"CONNECT RPOS({axis}) formula gave {value}")
-            except _RUNTIME_ERRORS as exc:
-                if buf.error is None:
-                    manager._fail(index, buf, _runtime_error(exc), ins.line)
-                raise
-            return value
+        def failed(exc: Exception) -> None:
+            if buf.error is None and isinstance(exc, _RUNTIME_ERRORS):
+                self._fail(index, buf, _runtime_error(exc), ins.line)
 
+        formula.failed = failed
         return formula
 
     def _motion(self, ins: Instr, G: dict, L: dict) -> list[int] | None:
+        """A command statement: its entry of ``acspl.commands.COMMANDS`` on this controller."""
         command, switches, axis_fns, arg_fns = ins.data
         axes = [int(f(G, L)) for f in axis_fns]
         args = [float(f(G, L)) for f in arg_fns]
-        ctl = self.controller
-        if command == "ENABLE":
-            ctl.enable(axes)
-        elif command == "DISABLE":
-            ctl.disable(axes)
-        elif command == "PTP":
-            velocity = None
-            if "V" in switches:
-                if len(args) != len(axes) + 1:
-                    raise AcsplError(codes.ARGUMENT_MISSING, f"PTP/{switches.lower()} needs {len(axes)} position(s) "
-                                     "and a velocity")
-                velocity = args.pop()
-            if len(args) != len(axes):
-                raise AcsplError(codes.ARGUMENT_MISSING, f"PTP needs {len(axes)} position(s), got {len(args)}")
-            ctl.move_axes(axes, args, relative="R" in switches, velocity=velocity)
-            return axes if "E" in switches else None
-        elif command == "JOG":
-            velocity = args[0] if args else None
-            if "D" in switches:      # JOG X, -  : the axis's VEL in that direction
-                velocity = args[0] * float(ctl.axr[axes[0], E.VEL])
-            ctl.jog(axes, velocity)
-        elif command == "PATH":
-            # PATH/t axes, interval_ms: points follow at that interval (default: one per cycle).
-            ctl.path_begin(axes, args[0] * 1e-3 if args else ctl.cycle_time)
-        elif command == "POINT":
-            ctl.path_point(axes, args)
-        elif command == "ENDS":
-            ctl.path_end(axes)
-        elif command == "HALT":
-            ctl.halt()
-        elif command == "KILL":
-            ctl.kill()
-        elif command == "FCLEAR":
-            # The twin's faults latch robot-wide (the robot stops as one), so FCLEAR of any axis
-            # clears them all; the motors stay disabled until ENABLE.
-            ctl.clear_faults()
-        return None
+        return COMMANDS[command].execute(self.controller, axes, args, switches)
 
     def _sample_dc(self, now_ms: float) -> None:
         dc = self.dc
@@ -493,23 +555,20 @@ class ProgramManager:
             self.dc = None
 
 
+# Instruction kind → its step, beside the core kinds that ``_line`` runs inline (EXEC, JUMPF, JUMP,
+# BLOCK, ENDBLOCK). A new kind is one entry here and its lowering in the compiler's table.
+_STEP = {"NOP": ProgramManager._nop, "WAIT": ProgramManager._wait, "TILL": ProgramManager._till, "CALL": ProgramManager._call,
+         "RET": ProgramManager._ret, "STOP": ProgramManager._end, "STOPBUFFER": ProgramManager._stop_buffer,
+         "START": ProgramManager._start_buffer, "CONNECT": ProgramManager._connect,
+         "DEPENDS": ProgramManager._depends, "MOTION": ProgramManager._motion_step, "DC": ProgramManager._dc,
+         "STOPDC": ProgramManager._stop_dc}
+
+
 @dataclass
 class ImmediateResult:
     """What an immediate command left running: axes whose motion end a ``/e`` asks to wait for."""
 
     wait_axes: list[int]
-
-
-def format_value(value: Any) -> str:
-    """A value as the terminal prints it: integers without a decimal point, reals with up to 15
-    significant digits, arrays a row per line with values separated by spaces."""
-    if isinstance(value, np.ndarray):
-        rows = value.reshape(1, -1) if value.ndim == 1 else value.reshape(value.shape[0], -1)
-        return "\r".join(" ".join(format_value(v) for v in row) for row in rows)
-    number = float(value)
-    if number.is_integer() and abs(number) < 1e15:
-        return str(int(number))
-    return f"{number:.15g}"
 
 
 def _first_refused(program: A.Program) -> tuple[str, A.Node] | None:
@@ -518,21 +577,13 @@ def _first_refused(program: A.Program) -> tuple[str, A.Node] | None:
         for stmt in statements:
             if type(stmt) in _NOT_IMMEDIATE:
                 return _NOT_IMMEDIATE[type(stmt)], stmt
-            for body in _bodies(stmt):
+            for body in A.bodies(stmt):
                 found = walk(body)
                 if found:
                     return found
         return None
 
     return walk(program.autoroutines) or walk(program.statements)
-
-
-def _bodies(stmt: A.Stmt) -> list[tuple[A.Stmt, ...]]:
-    if isinstance(stmt, (A.While, A.Loop, A.Block, A.On)):
-        return [stmt.body]
-    if isinstance(stmt, A.If):
-        return [b for _, b, _ in stmt.branches] + [stmt.otherwise]
-    return []
 
 
 def _where_in_block(buf: BufferState, exc: BaseException) -> tuple[int, int] | tuple[()]:
