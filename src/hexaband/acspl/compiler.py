@@ -31,7 +31,7 @@ _REAL_COLUMNS = {name: getattr(E, name) for name in
                  ("APOS", "RPOS", "FPOS", "FVEL", "PE", "VEL", "ACC", "DEC", "JERK", "KDEC", "SLLIMIT", "SRLIMIT",
                   "CERRV", "TARGRAD", "RVEL", "RACC")}
 _INT_COLUMNS = {"MST": E.MST, "AST": E.MST, "FAULT": E.FAULT, "FMASK": E.FMASK, "MERR": E.MERR}
-WRITABLE = {"VEL", "ACC", "DEC", "JERK", "KDEC", "SLLIMIT", "SRLIMIT", "CERRV", "TARGRAD", "FMASK"}
+WRITABLE = B.WRITABLE_AXIS_VARIABLES
 _FUNCTIONS = {"SIN": "math.sin", "COS": "math.cos", "TAN": "math.tan", "ASIN": "math.asin", "ACOS": "math.acos",
               "ATAN": "math.atan", "ATAN2": "math.atan2", "SQRT": "math.sqrt", "ABS": "abs", "POW": "math.pow",
               "EXP": "math.exp", "LOG": "math.log", "LOG10": "math.log10", "FLOOR": "math.floor",

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Annotated
 
 import typer
@@ -17,12 +18,21 @@ RealtimeOption = Annotated[bool, typer.Option("--realtime/--no-realtime",
                                                    "possible (for tests).")]
 
 
+MaxConnectionsOption = Annotated[int, typer.Option("--max-connections", help="Clients served at once; one more is "
+                                                  "refused with ?3104 and disconnected.")]
+ProtectOption = Annotated[bool, typer.Option("--protect", help="Refuse network writes to safety masks and "
+                                            "configuration (FMASK, FDEF, limits) with ?3103.")]
+LogOption = Annotated[Path | None, typer.Option("--log", help="Append one line per connection and per command "
+                                               "(time, peer, line, reply code) to this file.")]
+
+
 def register(app: typer.Typer) -> None:
     app.command("sim-server")(sim_server)
 
 
 def sim_server(host: HostOption = "127.0.0.1", port: PortOption = 701, robot_file: RobotOption = None,
-               realtime: RealtimeOption = True) -> None:
+               realtime: RealtimeOption = True, max_connections: MaxConnectionsOption = 16,
+               protect: ProtectOption = False, log: LogOption = None) -> None:
     """Serve the digital twin over TCP: ACSPL+ lines ended by CR, replies ended by CR and ':'.
 
     Connect with hexaband.connect("acs://HOST:PORT") or any terminal (e.g. `nc HOST PORT`, then
@@ -31,7 +41,8 @@ def sim_server(host: HostOption = "127.0.0.1", port: PortOption = 701, robot_fil
     from ..link.server import TwinServer
 
     robot = robot_from_option(robot_file)
-    server = TwinServer(robot, host=host, port=port, realtime=realtime)
+    server = TwinServer(robot, host=host, port=port, realtime=realtime, max_connections=max_connections,
+                        protect=protect, log=str(log) if log is not None else None)
     if server.warning:
         err_console.print(f"[bold yellow]{server.warning}[/]", highlight=False)
     bound_host, bound_port = server.address

@@ -101,11 +101,14 @@ def format_number(value: float) -> str:
 
 
 class LineSplitter:
-    """Splits received bytes into lines ended by CR, LF or CRLF, guarding the line length.
+    """Splits received bytes into text lines (ended by CR, LF or CRLF) and binary frames.
 
-    Feed bytes with :meth:`feed`; it returns the complete lines so far, each a ``str`` or, for a line
-    that could not be taken, an ``int`` error code (``LINE_TOO_LONG``, ``NOT_TEXT``) in its place.
-    An overlong line is dropped as it arrives, so it never fills memory.
+    Feed bytes with :meth:`feed`; it returns the complete items so far, in order: a ``str`` for a
+    line, an ``int`` error code in place of a line that could not be taken (``LINE_TOO_LONG``,
+    ``NOT_TEXT``), or a :class:`~hexaband.link.binary.Frame` for a binary request (a ``D3`` byte where
+    a line would start, then the command byte, the 16-bit little-endian body length, the body and
+    ``D6``). A frame never joins the text line after it. An overlong line is dropped as it arrives,
+    so it never fills memory.
 
     Parameters
     ----------
@@ -115,30 +118,47 @@ class LineSplitter:
 
     def __init__(self, max_line: int = MAX_LINE):
         self.max_line = max_line
+        self._buffer = bytearray()
         self._pending = bytearray()
         self._overlong = False
         self._after_cr = False
 
-    def feed(self, data: bytes) -> list[str | int]:
-        out: list[str | int] = []
-        start = 0
-        for k, byte in enumerate(data):
-            if byte not in (0x0D, 0x0A):
+    def feed(self, data: bytes) -> list:
+        from .binary import FRAME_END, FRAME_START, Frame
+
+        buf = self._buffer
+        buf += data
+        out: list = []
+        pos = 0
+        while pos < len(buf):
+            if self._after_cr:
+                self._after_cr = False
+                if buf[pos] == 0x0A:                    # the LF of a CRLF
+                    pos += 1
+                    continue
+            if buf[pos] == FRAME_START and not self._pending and not self._overlong:
+                if len(buf) - pos < 4:
+                    break
+                n = buf[pos + 2] | (buf[pos + 3] & 0x7F) << 8
+                if len(buf) - pos < 5 + n:
+                    break
+                out.append(Frame(buf[pos + 1], bytes(buf[pos + 4:pos + 4 + n]), buf[pos + 4 + n] == FRAME_END))
+                pos += 5 + n
                 continue
-            if byte == 0x0A and self._after_cr and k == start and not self._pending:
-                self._after_cr = False          # the LF of a CRLF
-                start = k + 1
-                continue
-            self._take(data[start:k])
+            cr, lf = buf.find(b"\r", pos), buf.find(b"\n", pos)
+            end = min(k for k in (cr, lf) if k >= 0) if cr >= 0 or lf >= 0 else -1
+            if end < 0:
+                self._take(buf[pos:])
+                pos = len(buf)
+                break
+            self._take(buf[pos:end])
             out.append(self._finish())
-            self._after_cr = byte == 0x0D
-            start = k + 1
-        if start < len(data):
-            self._after_cr = False
-            self._take(data[start:])
+            self._after_cr = buf[end] == 0x0D
+            pos = end + 1
+        del buf[:pos]
         return out
 
-    def _take(self, chunk: bytes) -> None:
+    def _take(self, chunk) -> None:
         if self._overlong:
             return
         self._pending += chunk

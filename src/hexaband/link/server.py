@@ -11,7 +11,9 @@ leaves the twin as the last complete command left it.
 from __future__ import annotations
 
 import contextlib
+import datetime
 import ipaddress
+import re
 import socket
 import sys
 import threading
@@ -19,19 +21,25 @@ import time
 from contextlib import contextmanager
 from typing import Iterator
 
-from ..errors import InputError
+from ..control.codes import PROTECTED, PROTECTED_VARIABLES, TOO_MANY_CONNECTIONS
+from ..errors import ControllerRefused, InputError
 from ..robot import Robot
-from .protocol import DEFAULT_PORT, LineSplitter, LinkError
+from .binary import Frame
+from .protocol import DEFAULT_PORT, LineSplitter, LinkError, frame_error
 from .session import Session
 
 __all__ = ["TwinHost", "TwinServer", "bind_warning"]
 
-REALTIME_CHUNK_CYCLES = 5     # cycles per lock hold in real time (5 ms at the 1 ms cycle)
-FAST_CHUNK_CYCLES = 20        # cycles per lock hold in fast mode
+REALTIME_CHUNK_CYCLES = 1     # cycles per lock hold in real time: a command waits at most one cycle's work
+FAST_CHUNK_CYCLES = 1         # cycles per lock hold in fast mode
+MAX_CONNECTIONS = 16          # clients served at once by default; more are refused with ?3104
 MAX_LAG_S = 0.25              # s: a real-time twin further behind the wall clock drops the backlog
 GIL_HANDOFF_S = 0.0001        # s the stepper sleeps after each chunk so client threads get the GIL
 YIELD_S = 0.001               # s the stepper leaves the lock free at most when commands wait
 MOTION_POLL_S = 0.001         # s between checks while a PTP/e waits for its axes
+# ``NAME(…)… =`` or ``X_NAME… =`` (not ``==``-style comparisons inside IF: those have no bare = before them)
+_PROTECTED_ASSIGNMENT = re.compile(r"(?:^|[\s;])(?:SET\s+)?(?:[XYZTABCD]_)?(" + "|".join(sorted(PROTECTED_VARIABLES))
+                                   + r")\b[^=<>]*=(?!=)", re.IGNORECASE)
 _WARNING = ("warning: listening on {where}, reachable from other machines; anyone who can connect can move "
             "the (simulated) robot. Use 127.0.0.1 unless you need remote access.")
 
@@ -60,9 +68,10 @@ class TwinHost:
         Pace controller time to the wall clock (True) or run as fast as possible (False).
     """
 
-    def __init__(self, controller, realtime: bool = True):
+    def __init__(self, controller, realtime: bool = True, protect: bool = False):
         self.controller = controller
         self.realtime = realtime
+        self.protect = protect
         controller.programs        # create the program buffers now, not lazily from a client thread
         self._lock = threading.Lock()
         self._waiting = 0
@@ -70,6 +79,22 @@ class TwinHost:
         self._thread: threading.Thread | None = None
         self.overruns = 0          # times a real-time twin fell MAX_LAG_S behind and dropped the backlog
         self.error: str | None = None
+
+    def protect_write(self, name: str) -> None:
+        """Refuse (?3103) a network write to a safety mask or configuration variable in protect mode."""
+        if self.protect and name.upper() in PROTECTED_VARIABLES:
+            raise ControllerRefused(PROTECTED, f"{name.upper()} is protected: the server runs with --protect and "
+                                    "refuses network writes to safety masks and configuration "
+                                    f"({', '.join(sorted(PROTECTED_VARIABLES))})")
+
+    def protect_text(self, text: str) -> None:
+        """Refuse (?3103) a line or program text that assigns a protected variable, in protect mode."""
+        if not self.protect:
+            return
+        for line in text.splitlines():
+            m = _PROTECTED_ASSIGNMENT.search(line)
+            if m:
+                self.protect_write(m.group(1))
 
     @contextmanager
     def locked(self) -> Iterator[None]:
@@ -154,6 +179,13 @@ class TwinServer:
         Pace the twin to the wall clock (default) or run it as fast as possible.
     controller : SimController, optional
         A twin to serve instead of a new one (it must have ``realtime=False``).
+    max_connections : int
+        Clients served at once; one more gets ``?3104`` and is disconnected.
+    protect : bool
+        Refuse network writes to safety masks and configuration (``?3103``; see
+        :data:`~hexaband.control.codes.PROTECTED_VARIABLES`).
+    log : str, optional
+        File that gets one line per connection and per command (see :class:`CommandLog`).
 
     Examples
     --------
@@ -162,7 +194,8 @@ class TwinServer:
     """
 
     def __init__(self, robot: Robot | None = None, host: str = "127.0.0.1", port: int = DEFAULT_PORT,
-                 realtime: bool = True, controller=None):
+                 realtime: bool = True, controller=None, max_connections: int = MAX_CONNECTIONS,
+                 protect: bool = False, log: str | None = None):
         from ..sim.controller import SimController
 
         if controller is None:
@@ -173,7 +206,11 @@ class TwinServer:
             raise InputError("controller: give a twin with realtime=False; the server paces it")
         if not 0 <= int(port) <= 65535:
             raise InputError(f"port {port}: give 0..65535 (0 picks a free port)")
-        self.twin = TwinHost(controller, realtime)
+        if isinstance(max_connections, bool) or not 1 <= int(max_connections) <= 1024:
+            raise InputError(f"max_connections {max_connections}: give 1..1024")
+        self.max_connections = int(max_connections)
+        self.twin = TwinHost(controller, realtime, protect)
+        self.log = CommandLog(log) if log is not None else None
         self.warning = bind_warning(host)
         try:
             family = socket.AF_INET6 if ":" in host else socket.AF_INET
@@ -232,6 +269,8 @@ class TwinServer:
             _shut(sock)
         if self._accepting is not None:
             self._accepting.join(timeout=2.0)
+        if self.log is not None:
+            self.log.close()
 
     def __enter__(self) -> "TwinServer":
         return self.start() if self._accepting is None else self
@@ -249,11 +288,24 @@ class TwinServer:
                 return
             sock.settimeout(None)
             sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+            peer = _peer(sock)
             with self._clients_lock:
-                self._clients.add(sock)
-            threading.Thread(target=self._serve, args=(sock,), name="hexaband-client", daemon=True).start()
+                full = len(self._clients) >= self.max_connections
+                if not full:
+                    self._clients.add(sock)
+            if full:
+                # A clear refusal a terminal shows: the code, then the connection closes.
+                with contextlib.suppress(OSError):
+                    sock.sendall(frame_error(TOO_MANY_CONNECTIONS))
+                if self.log is not None:
+                    self.log.write(peer, "refused", TOO_MANY_CONNECTIONS, f"{self.max_connections} connections open")
+                _shut(sock)
+                continue
+            if self.log is not None:
+                self.log.write(peer, "connect", 0)
+            threading.Thread(target=self._serve, args=(sock, peer), name="hexaband-client", daemon=True).start()
 
-    def _serve(self, sock: socket.socket) -> None:
+    def _serve(self, sock: socket.socket, peer: str) -> None:
         session, splitter = Session(self.twin), LineSplitter()
         try:
             # OSError: the client went away; the twin holds its last complete command.
@@ -262,15 +314,63 @@ class TwinServer:
                     data = sock.recv(65536)
                     if not data:
                         break
-                    for line in splitter.feed(data):
-                        reply = session.handle(line)
+                    for item in splitter.feed(data):
+                        reply = session.handle_frame(item) if isinstance(item, Frame) else session.handle(item)
+                        if self.log is not None:
+                            self.log.command(peer, item, session.last_code)
                         if reply is not None:
                             sock.sendall(reply)
         finally:
+            if self.log is not None:
+                self.log.write(peer, "disconnect", 0)
             session.abandon()
             with self._clients_lock:
                 self._clients.discard(sock)
             _shut(sock)
+
+
+class CommandLog:
+    """``sim-server --log FILE``: one line per connection event and per command, tab-separated:
+    UTC time (ISO 8601, ms), peer ``host:port``, the line (binary requests as ``<frame 0xF0 VAR(…)…>``),
+    the reply code (0 when the reply was not an error). Lines are flushed as written.
+    """
+
+    def __init__(self, path: str):
+        try:
+            self._file = open(path, "a", encoding="utf-8")       # noqa: SIM115 - open for the server's life
+        except OSError as exc:
+            raise InputError(f"--log {path}: cannot open for writing: {exc.strerror}") from exc
+        self._lock = threading.Lock()
+
+    def write(self, peer: str, text: str, code: int, detail: str = "") -> None:
+        stamp = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="milliseconds")
+        line = "\t".join([stamp, peer, text.replace("\t", " ").replace("\r", " ").replace("\n", " "), str(code)]
+                         + ([detail] if detail else []))
+        with self._lock:
+            if not self._file.closed:
+                self._file.write(line + "\n")
+                self._file.flush()
+
+    def command(self, peer: str, item: object, code: int) -> None:
+        if isinstance(item, Frame):
+            text = f"<frame 0x{item.command:02X} {item.body[4:].decode('latin-1', 'replace')}>"
+        elif isinstance(item, int):
+            text = f"<line not taken: {item}>"
+        else:
+            text = str(item)
+        self.write(peer, text, code)
+
+    def close(self) -> None:
+        with self._lock:
+            self._file.close()
+
+
+def _peer(sock: socket.socket) -> str:
+    try:
+        host, port = sock.getpeername()[:2]
+    except OSError:
+        return "?"
+    return f"{host}:{port}"
 
 
 def _shut(sock: socket.socket) -> None:

@@ -14,6 +14,7 @@ from ..control import codes
 from ..control.codes import code_text, error_of
 from ..control.vocabulary import answer
 from ..errors import HexabandError, InputError
+from .binary import Frame, handle_frame
 from .protocol import frame, frame_error
 
 if TYPE_CHECKING:
@@ -38,6 +39,7 @@ class Session:
     def __init__(self, host: "TwinHost"):
         self.host = host
         self.last_error: tuple[int, str] | None = None
+        self.last_code = 0                       # code of the last reply (0: not an error), for the log
         self._writing: int | None = None         # buffer being written
         self._lines: list[str] = []
         self._write_problem: tuple[int, str] | None = None
@@ -47,12 +49,22 @@ class Session:
         """True between ``#nW`` and ``#``."""
         return self._writing is not None
 
+    def handle_frame(self, frame: "Frame") -> bytes:
+        """The reply to one binary request (a buffer write in progress is not disturbed by it)."""
+        with self.host.locked():
+            reply, code = handle_frame(self.host.controller, frame, self.host.protect_write)
+        self.last_code = code
+        if code:
+            self.last_error = (code, code_text(code))
+        return reply
+
     def handle(self, line: str | int) -> bytes | None:
         """The framed reply to one received line (None while a buffer is being written).
 
         ``line`` is the decoded text, or the error code (``LINE_TOO_LONG``, ``NOT_TEXT``) of a line that
         could not be taken.
         """
+        self.last_code = 0
         if self._writing is not None:
             return self._write_line(line)
         try:
@@ -65,6 +77,7 @@ class Session:
 
     def _error_reply(self, code: int, message: str) -> bytes:
         self.last_error = (code, message)
+        self.last_code = code
         return frame_error(code)
 
     def _dispatch(self, line: str) -> str:
@@ -73,6 +86,7 @@ class Session:
             return self._explain(explain.group(1))
         if line.startswith("#") and not line[1:].lstrip().upper().startswith("VGV"):
             return self._buffer_command(line)
+        self.host.protect_text(line)
         with self.host.locked():
             reply = answer(self.host.controller, line)
         if reply.wait_axes:
@@ -130,6 +144,7 @@ class Session:
         if problem is not None:
             return self._error_reply(*problem)
         try:
+            self.host.protect_text(text)
             with self.host.locked():
                 self.host.controller.programs.load(buffer, text)
         except Exception as exc:
