@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-__all__ = ["HexabandError", "ConfigError", "UnreachablePoseError", "InputError", "ControllerRefused"]
+__all__ = ["HexabandError", "ConfigError", "UnreachablePoseError", "InputError", "ControllerRefused", "ArgumentRefused"]
 
 
 class HexabandError(Exception):
@@ -56,9 +56,13 @@ class ControllerRefused(HexabandError):
     def __init__(self, code: int, reason: str):
         self.code = int(code)
         self.reason = reason
+        self.detail = reason       # the name the twin's refusals used for it
         super().__init__(f"?{self.code}: {reason}")
 
-    @property
-    def detail(self) -> str:
-        """The reason without the code (the name older callers used)."""
-        return self.reason
+
+class ArgumentRefused(ControllerRefused, InputError):
+    """A request the controller refuses for its argument (a value out of range, a read-only variable):
+    code 2034 unless another is given; also an :class:`InputError`."""
+
+    def __init__(self, reason: str, code: int = 2034):
+        ControllerRefused.__init__(self, code, reason)

@@ -7,12 +7,12 @@ from ..control.codes import (ARGUMENT_MISSING, BAD_ARGUMENT, COMMAND_REFUSED, DI
                              DUPLICATE_NAME, ERROR_TEXT as CODES, INDEX_OUT_OF_RANGE, MATH_DOMAIN, MOTION_IN_PROGRESS,
                              MOTOR_DISABLED, READ_ONLY, RETURN_WITHOUT_CALL, SYNTAX, UNBALANCED_BLOCK,
                              UNDEFINED_VARIABLE, UNKNOWN_LABEL)
-from ..errors import HexabandError
+from ..errors import ControllerRefused, HexabandError
 
 __all__ = ["AcsplError", "CompileError", "RuntimeFault", "CODES"]
 
 
-class AcsplError(HexabandError):
+class AcsplError(ControllerRefused):
     """An ACSPL+ error with its code and where it happened.
 
     Attributes
@@ -36,7 +36,8 @@ class AcsplError(HexabandError):
         if line:
             where.append(f"line {line}" + (f", column {column}" if column else ""))
         prefix = f"{', '.join(where)}: " if where else ""
-        super().__init__(f"?{code} {prefix}{message}")
+        self.reason = f"{prefix}{message}"
+        HexabandError.__init__(self, f"?{code} {prefix}{message}")   # the controller's own message form
 
     def located(self, buffer: int | None = None, line: int | None = None, column: int | None = None) -> "AcsplError":
         """The same error with its position filled in where it was missing."""

@@ -31,7 +31,7 @@ def register(app: typer.Typer) -> None:
 
 
 def sim_server(host: HostOption = "127.0.0.1", port: PortOption = 701, robot_file: RobotOption = None,
-               realtime: RealtimeOption = True, max_connections: MaxConnectionsOption = 16,
+               realtime: RealtimeOption = True, max_connections: MaxConnectionsOption = 32,
                protect: ProtectOption = False, log: LogOption = None) -> None:
     """Serve the digital twin over TCP: ACSPL+ lines ended by CR, replies ended by CR and ':'.
 

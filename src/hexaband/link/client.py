@@ -353,16 +353,9 @@ class LinkController:
     # ----- faults -------------------------------------------------------------------------------
     @property
     def faults(self) -> list[Fault]:
-        """Latched faults from FAULT(i) and MERR(i) of the eight axes."""
-        out = []
-        motor_of = {int(a): k for k, a in enumerate(self.robot.axes)}
-        for a in range(8):
-            bits = int(self.query(f"FAULT({a})"))
-            if bits:
-                code = int(self.query(f"MERR({a})"))
-                band = motor_of[a] + 1 if a in motor_of else None
-                out.append(Fault(a, band, B.fault_names(bits), code, B.merr_text(code)))
-        return out
+        """Latched faults from FAULT and MERR of the eight axes (two binary reads)."""
+        fault, merr = (self.link.read_array(v, 0, 7, real=False).astype(np.int64) for v in ("FAULT", "MERR"))
+        return self._faults_of(fault, merr)
 
     def clear_faults(self) -> None:
         """``FCLEAR ALL``: clear latched faults whose cause has gone (motors stay disabled)."""
@@ -503,17 +496,22 @@ class LinkController:
 
     # ----- state and recording ------------------------------------------------------------------
     def state(self) -> ControllerState:
-        """A snapshot from queries: APOS of the pose axes, RPOS/FPOS/PE/MST of the motor axes, faults.
+        """A snapshot from four binary array reads of all eight axes (APOS, RPOS, FPOS, PE as reals;
+        MST, FAULT, MERR as integers) after TIME.
 
         The feedback pose is the full band model's forward kinematics of the encoder counts derived
         from FPOS; ``band_force`` is NaN (not measured over the protocol); ``pose_true`` is None.
-        The values come from about 50 queries, so they span a few ms, not one controller cycle
-        (``time`` is read first).
+        The reads follow each other within about a millisecond, not within one controller cycle.
         """
         axes = self.robot.axes
         now = self.time
-        command = pose_from_user(self._pose_command_user())
-        fpos = self._values("FPOS", axes) * 1e-3
+        fresh = self._motion_sent + STATUS_CYCLES * self.cycle_time - wallclock.monotonic()
+        if fresh > 0:
+            wallclock.sleep(fresh)
+        apos, rpos, fpos_all, pe = (self.link.read_array(v, 0, 7) for v in ("APOS", "RPOS", "FPOS", "PE"))
+        mst, fault, merr = (self.link.read_array(v, 0, 7, real=False).astype(np.int64)
+                            for v in ("MST", "FAULT", "MERR"))
+        fpos = fpos_all[axes] * 1e-3
         counts = counts_from_lengths(fpos, self.robot.zero_offset, self.robot.direction, self._tx.metres_per_count)
         result = self._tx.pose_from_counts(counts, guess=self._last_feedback)
         if result.converged:
@@ -521,19 +519,25 @@ class LinkController:
         feedback = self._last_feedback.copy()
         return ControllerState(
             time=now,
-            pose_command=command,
+            pose_command=pose_from_user(apos[self.pose_axes]),
             pose_feedback=feedback,
-            motor_lengths_command=self._values("RPOS", axes) * 1e-3,
+            motor_lengths_command=rpos[axes] * 1e-3,
             motor_lengths_feedback=fpos,
-            following_error=self._values("PE", axes) * 1e-3,
+            following_error=pe[axes] * 1e-3,
             motor_counts=counts,
             band_lengths=self._tx.bands(feedback).free_length,
             band_force=np.full(6, np.nan),
-            enabled=self.enabled,
-            moving=self.moving,
-            faults=self.faults,
+            enabled=(mst[axes] & B.MST_ENABLE) != 0,
+            moving=bool(np.any(mst & B.MST_MOVE)),
+            faults=self._faults_of(fault, merr),
             pose_true=None,
         )
+
+    def _faults_of(self, fault: NDArray[np.int64], merr: NDArray[np.int64]) -> list[Fault]:
+        motor_of = {int(a): k for k, a in enumerate(self.robot.axes)}
+        return [Fault(a, motor_of[a] + 1 if a in motor_of else None, B.fault_names(int(fault[a])), int(merr[a]),
+                      B.merr_text(int(merr[a])))
+                for a in range(8) if fault[a]]
 
     def record(self, channels: Sequence[str], period: float | None = None, path: str | None = None,
                capacity: int | None = None, flush_every: int = 1000) -> Recording:

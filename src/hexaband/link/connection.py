@@ -12,6 +12,10 @@ import socket
 import threading
 import time
 
+import numpy as np
+
+from ..control.codes import code_text
+from .binary import SLICE_AVAILABLE, read_request
 from .protocol import CR, MAX_LINE, PROMPT, LinkError, LinkRefused
 
 __all__ = ["Connection"]
@@ -82,6 +86,56 @@ class Connection:
             except OSError as exc:
                 self.close()
                 raise LinkError(f"link to {self.host}:{self.port} failed: {exc}", command=lines[0]) from exc
+
+    def read_array(self, name: str, first: int, last: int, real: bool = True,
+                   timeout: float | None = None) -> "np.ndarray":
+        """``name(first..last)`` with the binary array protocol (slices joined); values as float.
+
+        Raises LinkRefused for an error frame (``?NNNN``), LinkError when the link fails.
+        """
+        chunks: list[bytes] = []
+        slice_no = 0
+        with self._lock:
+            sock = self._open()
+            try:
+                while True:
+                    sock.sendall(read_request(name, first, last, real=real, slice_no=slice_no or None))
+                    head, data = self._read_frame(sock, timeout if timeout is not None else self.timeout, name)
+                    if len(data) == 6 and data[:1] == b"?" and data.endswith(b"\r"):
+                        code = int(data[1:5])
+                        raise LinkRefused(code, code_text(code), f"<binary read {name}({first},{last})>")
+                    chunks.append(data)
+                    if not head[3] & SLICE_AVAILABLE:
+                        break
+                    slice_no += 1
+            except OSError as exc:
+                self.close()
+                raise LinkError(f"link to {self.host}:{self.port} failed: {exc}", command=name) from exc
+        return np.frombuffer(b"".join(chunks), dtype="<f8" if real else "<i4").astype(np.float64)
+
+    def _read_frame(self, sock: socket.socket, timeout: float, what: str) -> tuple[bytes, bytes]:
+        """(4-byte head, data) of the next binary reply."""
+        deadline = time.monotonic() + timeout
+        while True:
+            if len(self._buffer) >= 4:
+                n = self._buffer[2] | (self._buffer[3] & 0x7F) << 8
+                if len(self._buffer) >= n + 5:
+                    head, data = self._buffer[:4], self._buffer[4:4 + n]
+                    self._buffer = self._buffer[n + 5:]
+                    return head, data
+            left = deadline - time.monotonic()
+            if left <= 0:
+                self.close()
+                raise LinkError(f"no binary reply within {timeout:g} s; the link is closed", command=what)
+            sock.settimeout(left)
+            try:
+                data = sock.recv(1 << 16)
+            except TimeoutError:
+                continue
+            if not data:
+                self.close()
+                raise LinkError(f"the controller at {self.host}:{self.port} closed the link", command=what)
+            self._buffer += data
 
     def _open(self) -> socket.socket:
         if self._sock is None:

@@ -79,7 +79,7 @@ class LinkRefused(LinkError, ControllerRefused):
 
     def __init__(self, code: int, reason: str, command: str | None = None):
         LinkError.__init__(self, reason, int(code), command)
-        self.reason = reason
+        self.reason = self.detail = reason
 
 
 def frame(text: str) -> bytes:

@@ -32,7 +32,7 @@ __all__ = ["TwinHost", "TwinServer", "bind_warning"]
 
 REALTIME_CHUNK_CYCLES = 1     # cycles per lock hold in real time: a command waits at most one cycle's work
 FAST_CHUNK_CYCLES = 1         # cycles per lock hold in fast mode
-MAX_CONNECTIONS = 16          # clients served at once by default; more are refused with ?3104
+MAX_CONNECTIONS = 32          # clients served at once by default; more are refused with ?3104
 MAX_LAG_S = 0.25              # s: a real-time twin further behind the wall clock drops the backlog
 GIL_HANDOFF_S = 0.0001        # s the stepper sleeps after each chunk so client threads get the GIL
 YIELD_S = 0.001               # s the stepper leaves the lock free at most when commands wait

@@ -17,7 +17,7 @@ from ..control.api import ALL_CHANNELS, FAULT_KINDS as FAULT_KIND_NAMES, Capabil
 from ..control.codes import error_of, merr_text
 from ..control.recording import Recording
 from ..control.state import ControllerState, Fault
-from ..errors import ControllerRefused, InputError, UnreachablePoseError
+from ..errors import ArgumentRefused, ControllerRefused, InputError, UnreachablePoseError
 from ..robot import Robot
 from ..robot.arrays import as_batch
 from ..robot.reachability import require_reachable, require_reachable_line, static_band_forces
@@ -785,24 +785,25 @@ class SimController:
         FMASK (bits). Positions and states change only through motion and the controller itself."""
         key, axis = self._variable_key(name, axis)
         if key not in _WRITABLE:
-            raise InputError(f"{key}({axis}) is read-only here; writable: {', '.join(sorted(_WRITABLE))}")
+            raise ArgumentRefused(f"{key}({axis}) is read-only here; writable: {', '.join(sorted(_WRITABLE))}",
+                                  B.READ_ONLY)
         value = float(value)
         if not np.isfinite(value):
-            raise InputError(f"{key}({axis}) = {value}: give a finite value")
+            raise ArgumentRefused(f"{key}({axis}) = {value}: give a finite value")
         if key == "FMASK":
             self.axi[axis, E.FMASK] = int(value)
             return
         if key in _SETTINGS:
             if key != "FDEF" and value <= 0:
-                raise InputError(f"{key}({axis}) = {value}: must be > 0")
+                raise ArgumentRefused(f"{key}({axis}) = {value}: must be > 0")
             self._settings[(key, axis)] = int(value) if key == "FDEF" else value
             return
         if key in ("VEL", "ACC", "DEC", "JERK", "KDEC", "CERRV", "TARGRAD") and value <= 0:
-            raise InputError(f"{key}({axis}) = {value}: must be > 0")
+            raise ArgumentRefused(f"{key}({axis}) = {value}: must be > 0")
         if key == "SLLIMIT" and value >= self.axr[axis, E.SRLIMIT]:
-            raise InputError(f"SLLIMIT({axis}) = {value} must stay below SRLIMIT({axis}) = {self.axr[axis, E.SRLIMIT]}")
+            raise ArgumentRefused(f"SLLIMIT({axis}) = {value} must stay below SRLIMIT({axis}) = {self.axr[axis, E.SRLIMIT]}")
         if key == "SRLIMIT" and value <= self.axr[axis, E.SLLIMIT]:
-            raise InputError(f"SRLIMIT({axis}) = {value} must stay above SLLIMIT({axis}) = {self.axr[axis, E.SLLIMIT]}")
+            raise ArgumentRefused(f"SRLIMIT({axis}) = {value} must stay above SLLIMIT({axis}) = {self.axr[axis, E.SLLIMIT]}")
         self.axr[axis, _REAL_VARIABLES[key]] = value
 
     @staticmethod
