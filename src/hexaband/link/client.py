@@ -578,7 +578,7 @@ class LinkController:
         rows, array = len(measured) + 1, f"{DC_ARRAY}_{len(measured) + 1}_{int(capacity)}"
         self.command(f"GLOBAL REAL {array}({rows})({int(capacity)})")
         started = self.query("TIME")
-        self.command(f"DC {array}, {int(capacity)}, {format_number(period_ms)}, TIME, " + ", ".join(measured))
+        self.command(f"DC {array}, {int(capacity)}, {format_number(period_ms)}, " + ", ".join(["TIME", *measured]))
         recording = Recording(names, period_ms / 1000.0, path,
                               lambda rec: self._collect(rec, array, started, names), flush_every)
         self._recording = recording
