@@ -44,6 +44,8 @@ _NOT_IMMEDIATE = {A.Wait: "WAIT", A.Till: "TILL", A.CallLabel: "CALL", A.Ret: "R
 BUFFERS = 10
 MAX_INSTRUCTIONS_PER_CYCLE = 100_000
 
+QUERY_CACHE_SIZE = 1024      # compiled terminal queries kept by their text
+
 
 @dataclass
 class BufferState:
@@ -105,6 +107,7 @@ class ProgramManager:
         self.global_symbols: dict[str, tuple[str, tuple[int, ...]]] = {}
         self.globals: dict[str, Any] = {}
         self.dc: dict[str, Any] | None = None
+        self._compiled: dict[str, tuple[dict, Any]] = {}
 
     # ----- buffers ------------------------------------------------------------------------------
     def _buffer(self, index: int) -> BufferState:
@@ -114,17 +117,31 @@ class ProgramManager:
 
     def load(self, index: int, text: str) -> None:
         """Replace a buffer's program and compile it (its globals are declared on success)."""
+        self.install(self.prepare(index, text))
+
+    def prepare(self, index: int, text: str) -> "PreparedProgram":
+        """Parse and compile ``text`` for a buffer against the globals declared now, touching no state:
+        a server runs this outside the twin's lock and then :meth:`install`\ s the result."""
+        self._buffer(index)
+        snapshot = dict(self.global_symbols)
+        env = {"M": self.controller, "AXR": self.controller.axr, "AXI": self.controller.axi}
+        program = compile_program(parse(text, index), Symbols(dict(snapshot)), env, index, text)
+        return PreparedProgram(index, text, program, snapshot)
+
+    def install(self, prepared: "PreparedProgram") -> None:
+        """Put a prepared program into its buffer (recompiled if the globals changed since)."""
+        index = prepared.index
         buf = self._buffer(index)
         if buf.running:
             raise AcsplError(codes.COMMAND_REFUSED, "buffer is running; stop it first", index)
-        symbols = Symbols(dict(self.global_symbols))
-        env = {"M": self.controller, "AXR": self.controller.axr, "AXI": self.controller.axi}
-        program = compile_program(parse(text, index), symbols, env, index, text)
+        if prepared.symbols != self.global_symbols:
+            prepared = self.prepare(index, prepared.text)
+        program = prepared.program
         for name, (kind, dims) in program.new_globals.items():
             if name not in self.globals:
                 self.globals[name] = _zero(kind, dims)
         self.global_symbols.update(program.new_globals)
-        self.buffers[index] = BufferState(text=text, program=program,
+        self.buffers[index] = BufferState(text=prepared.text, program=program,
                                           locals_={n: _zero(k, d) for n, (k, d) in program.locals_.items()},
                                           edges=[False] * len(program.autoroutines))
 
@@ -186,12 +203,21 @@ class ProgramManager:
     def read(self, text: str) -> "float | np.ndarray":
         """The value of an ACSPL+ expression: a variable (``RPOS(0)``, ``X_APOS``, ``MST(0).#MOVE``,
         a global or one of its elements) in user units; a bare array name gives a copy of the array."""
-        expr = parse_expression(text)
-        if isinstance(expr, A.Name) and not expr.indices:
-            kind_dims = self.global_symbols.get(expr.name)
-            if kind_dims is not None and kind_dims[1]:
-                return self.globals[expr.name].copy()
-        fn = compile_expression(expr, Symbols(dict(self.global_symbols)), self._env())
+        cached = self._compiled.get(text)
+        if cached is not None and cached[0] == self.global_symbols:
+            fn = cached[1]
+        else:
+            expr = parse_expression(text)
+            if isinstance(expr, A.Name) and not expr.indices:
+                kind_dims = self.global_symbols.get(expr.name)
+                if kind_dims is not None and kind_dims[1]:
+                    return self.globals[expr.name].copy()
+            fn = compile_expression(expr, Symbols(dict(self.global_symbols)), self._env())
+            # Compiled queries are kept by their text (a poll repeats the same few), valid while the
+            # declared globals stay as they were.
+            if len(self._compiled) >= QUERY_CACHE_SIZE:
+                self._compiled.clear()
+            self._compiled[text] = (dict(self.global_symbols), fn)
         try:
             return float(fn(self.globals, {}))
         except _RUNTIME_ERRORS as exc:
@@ -491,6 +517,16 @@ class ProgramManager:
         dc["next_ms"] = dc["next_ms"] + dc["period_ms"]
         if dc["count"] >= min(dc["n"], dc["array"].shape[1]):
             self.dc = None
+
+
+@dataclass(frozen=True)
+class PreparedProgram:
+    """A buffer's program compiled outside the controller's lock, with the globals it was compiled against."""
+
+    index: int
+    text: str
+    program: Any
+    symbols: dict[str, tuple[str, tuple[int, ...]]]
 
 
 @dataclass

@@ -114,16 +114,17 @@ def _split(text: str) -> list[str]:
 def answer(ctl: Any, line: str) -> Reply:
     """The reply to one terminal line on the twin ``ctl``; a refusal raises (the caller sends ``?NNNN``)."""
     text = line.strip()
-    upper = text.upper()
-    if upper == "?VR":
+    word_match = _WORD.match(text)
+    word = word_match.group(1).upper() if word_match else ""
+    if word == "VR" and text[:1] == "?" and text[1:].strip().upper() == "VR":
         return Reply(codes.FIRMWARE_VERSION)
-    for pattern, handler in _HANDLERS:
-        m = pattern.match(text)
+    entry = _HANDLERS.get(word)
+    if entry is not None:
+        m = entry[0].match(text)
         if m:
-            reply = handler(ctl, m)
+            reply = entry[1](ctl, m)
             if reply is not None:
                 return reply
-    word = re.split(r"[\s/(]", upper, maxsplit=1)[0]
     if word in PEG_WORDS:
         raise ControllerRefused(codes.NOT_SUPPORTED, f"{word}: position event generation (PEG) is not modelled "
                                 "by the twin; the band robot has no PEG outputs")
@@ -347,6 +348,9 @@ def _fill(ctl: Any, m: re.Match) -> Reply:
     return Reply("")
 
 
-_HANDLERS = [(_DECIMAL, _decimal), (_JOG, _jog), (_HOME, _home), (_SET, _set), (_VGV, _vgv), (_GETVAR, _getvar),
-             (_SETVAR, _setvar), (_PTP, _ptp), (_PATH, _path), (_POINT, _point), (_ENDS, _ends), (_GO, _go),
-             (_GSFREE, _gsfree), (_DC, _dc), (_STOPDC, _stopdc), (_FILL, _fill)]
+# The leading word of a line (after ? or #) picks the one form that may match it.
+_WORD = re.compile(r"^[?#]?\s*([A-Za-z_]\w*)")
+_HANDLERS = {"D": (_DECIMAL, _decimal), "JOG": (_JOG, _jog), "HOME": (_HOME, _home), "SET": (_SET, _set),
+             "VGV": (_VGV, _vgv), "GETVAR": (_GETVAR, _getvar), "SETVAR": (_SETVAR, _setvar), "PTP": (_PTP, _ptp),
+             "PATH": (_PATH, _path), "POINT": (_POINT, _point), "ENDS": (_ENDS, _ends), "GO": (_GO, _go),
+             "GSFREE": (_GSFREE, _gsfree), "DC": (_DC, _dc), "STOPDC": (_STOPDC, _stopdc), "FILL": (_FILL, _fill)}

@@ -145,8 +145,12 @@ class Session:
             return self._error_reply(*problem)
         try:
             self.host.protect_text(text)
+            programs = self.host.controller.programs
+            # Compiling a long program takes a while: outside the lock, so other clients go on
+            # (the compiler only reads a copy of the declared globals).
+            prepared = programs.prepare(buffer, text)
             with self.host.locked():
-                self.host.controller.programs.load(buffer, text)
+                programs.install(prepared)
         except Exception as exc:
             return self._error_reply(*error_of(exc))
         return frame("")
