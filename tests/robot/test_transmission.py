@@ -16,7 +16,7 @@ from hexaband.robot import LEVELS, robot_from_dict, sample_poses
 from hexaband.robot import kernels
 from hexaband.robot.rotation import matrix_from_angles, rate_map
 
-LEVEL_NAMES = ("ideal", "winding", "full")
+LEVEL_NAMES = ("ideal", "winding", "full", "elastic")
 
 
 @pytest.fixture(scope="module")

@@ -1,11 +1,17 @@
 """Numba kernels for the kinematics hot loops: rotations, band transmission, Jacobians, Newton FK.
 
 Everything here works on flat float64 arrays, one pose per row, SI units (m, rad). The plain
-Python API around it (``rotation``, ``kinematics``, ``transmission``) handles shapes and checks.
+Python API around it (``rotation``, ``model``, ``transmission``) handles shapes and checks.
 
 The band geometry ``g`` is a tuple of arrays, one row per band:
 ``(base (6,3), platform (6,3), hinge (6,3), swivel_ref (6,3), drum_centre (6,2),
-core_radius (6,), thickness (6,), total_length (6,), nominal_radius (6,), motor_reference (6,))``.
+core_radius (6,), thickness (6,), total_length (6,), nominal_radius (6,), motor_reference (6,),
+stiffness_ea (6,), platform_load (PLATFORM_SIZE,))``: ``stiffness_ea`` is E·A of each band (N; its
+axial stiffness is EA over the free length, as in the twin's plant) and ``platform_load`` the packed
+platform of ``statics.pack_platform``; the elastic level needs both.
+
+The level kernels (one module each) live in ``hexaband.robot.transmission``; this module holds
+what they share: rotations, the winding spiral, the seat plane, the tangent departure, a 6×6 solve.
 
 The motor length of band i is ``m = motor_reference_i − nominal_radius_i·θ_i`` with θ_i the drum
 angle; ``motor_reference`` is chosen so that m equals the point-to-point length at the home pose
@@ -25,6 +31,7 @@ TWO_PI = 2.0 * math.pi
 LEVEL_IDEAL = 0    # straight line from the base joint, constant drum radius (the paper's listing)
 LEVEL_WINDING = 1  # straight line from the base joint, drum radius grows with the wound band
 LEVEL_FULL = 2     # band leaves the swivelling drum tangentially, spiral winding
+LEVEL_ELASTIC = 3  # full, with each band's stretch under the static tensions of the pose
 
 # Columns of the per-band detail array.
 AUX_HINGE_ANGLE = 0   # rad, swivel of the motor seat about its hinge axis
@@ -36,7 +43,10 @@ AUX_RADIUS = 5        # m, current outer winding radius
 AUX_DEPARTURE = 6     # 6, 7, 8: departure point T, m, base frame
 AUX_DIRECTION = 9     # 9, 10, 11: unit vector from T to the ball joint, base frame
 AUX_JOINT = 12        # 12, 13, 14: ball joint centre, m, base frame
-AUX_SIZE = 15
+AUX_TENSION = 15      # N, static band tension at the pose (elastic level; NaN below it)
+AUX_STRETCH = 16      # m, band stretch f·l_f/EA (elastic level; 0 below it)
+AUX_WORK = 17         # 17 … 23: scratch of the elastic level's statics solve (one row of a 6×7 system)
+AUX_SIZE = 24
 
 
 @njit(cache=True)
@@ -184,8 +194,9 @@ def drum_departure(p, g, i, theta, aux):
 
 
 @njit(cache=True)
-def _invalid(grad, aux):
-    for k in range(AUX_SIZE):
+def invalid_band(grad, aux):
+    """NaN details and gradient for a band without geometry; returns NaN (the motor length)."""
+    for k in range(aux.shape[0]):
         aux[k] = math.nan
     for k in range(6):
         grad[k] = math.nan
@@ -193,55 +204,26 @@ def _invalid(grad, aux):
 
 
 @njit(cache=True)
-def band_eval(pose, R, g, i, level, grad, aux):
-    """Motor length of band i (m) at a pose, its gradient d/d[v, ω] into grad (6,), details into aux.
+def straight_departure(pose, R, g, i, aux, details):
+    """Band i running straight from its base joint to the ball joint (the ideal and winding levels).
 
-    Returns NaN (and NaN details) where the geometry is degenerate: the joint on the hinge axis,
-    inside the drum, or a band so short that the winding has no real solution.
+    Fills the joint, direction, departure point (the base joint), zero wrap and the free and paid-out
+    lengths into aux and returns the distance (m). With ``details`` the seat's hinge angle is solved
+    too (a Newton step of forward kinematics does not need it).
     """
-    base, plat, r0, t, L, r_nom, M = g[0], g[1], g[5][i], g[6][i], g[7][i], g[8][i], g[9][i]
+    base, plat = g[0], g[1]
     p = aux[AUX_JOINT:AUX_JOINT + 3]
     _joint_in_base(pose, R, plat, i, p)
     d0, d1, d2 = p[0] - base[i, 0], p[1] - base[i, 1], p[2] - base[i, 2]
     dist = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
-    if level != LEVEL_FULL:
+    if details:
         _seat_plane(p, g, i, aux)
-        u = aux[AUX_DIRECTION:AUX_DIRECTION + 3]
-        u[0], u[1], u[2] = d0 / dist, d1 / dist, d2 / dist
-        aux[AUX_DEPARTURE], aux[AUX_DEPARTURE + 1], aux[AUX_DEPARTURE + 2] = base[i, 0], base[i, 1], base[i, 2]
-        aux[AUX_WRAP_ANGLE] = 0.0
-        aux[AUX_FREE_LENGTH] = dist
-        aux[AUX_PAID_OUT] = dist
-        if level == LEVEL_IDEAL:
-            theta = (M - dist) / r_nom
-            radius = r_nom
-        else:
-            wound = L - dist
-            if r0 * r0 + t * wound / math.pi < 0.0:
-                return _invalid(grad, aux)
-            theta = wound_angle(wound, r0, t)
-            radius = r0 + t * theta / TWO_PI
-        aux[AUX_DRUM_ANGLE] = theta
-        aux[AUX_RADIUS] = radius
-        _twist_row(R, plat, i, u, r_nom / radius, grad)
-        return M - r_nom * theta
-    # Full model: Newton on the stretch G(θ) = 0 from the winding model's drum angle.
-    theta = wound_angle(max(L - dist, 0.0), r0, t)
-    for _ in range(30):
-        stretch = drum_departure(p, g, i, theta, aux)
-        if not math.isfinite(stretch):
-            return _invalid(grad, aux)
-        slope = aux[AUX_RADIUS] + t * aux[AUX_WRAP_ANGLE] / TWO_PI
-        step = stretch / slope
-        theta -= step
-        if abs(step) * aux[AUX_RADIUS] < 1e-15:
-            break
-    if not math.isfinite(drum_departure(p, g, i, theta, aux)):
-        return _invalid(grad, aux)
-    # dθ/dp = −u/G'(θ), and the r-derivatives of r·φ_T and l_f cancel: see the README's derivation.
-    slope = aux[AUX_RADIUS] + t * aux[AUX_WRAP_ANGLE] / TWO_PI
-    _twist_row(R, plat, i, aux[AUX_DIRECTION:AUX_DIRECTION + 3], r_nom / slope, grad)
-    return M - r_nom * theta
+    aux[AUX_DIRECTION], aux[AUX_DIRECTION + 1], aux[AUX_DIRECTION + 2] = d0 / dist, d1 / dist, d2 / dist
+    aux[AUX_DEPARTURE], aux[AUX_DEPARTURE + 1], aux[AUX_DEPARTURE + 2] = base[i, 0], base[i, 1], base[i, 2]
+    aux[AUX_WRAP_ANGLE] = 0.0
+    aux[AUX_FREE_LENGTH] = dist
+    aux[AUX_PAID_OUT] = dist
+    return dist
 
 
 @njit(cache=True)
@@ -256,22 +238,6 @@ def lengths_kernel(poses, base, plat, out):
                 v = poses[k, r] + R[r, 0] * plat[i, 0] + R[r, 1] * plat[i, 1] + R[r, 2] * plat[i, 2] - base[i, r]
                 s += v * v
             out[k, i] = math.sqrt(s)
-
-
-@njit(cache=True)
-def _evaluate(pose, R, g, level, values, J, aux):
-    """All six bands at one pose: values (6,), J (6,6), aux (6, AUX_SIZE)."""
-    rotation_into(pose[3], pose[4], pose[5], R)
-    for i in range(6):
-        values[i] = band_eval(pose, R, g, i, level, J[i], aux[i])
-
-
-@njit(cache=True)
-def transmission_kernel(poses, g, level, values, J, aux):
-    """Motor lengths (N,6), their Jacobians (N,6,6) and band details (N,6,AUX_SIZE) for each pose."""
-    R = np.empty((3, 3))
-    for k in range(poses.shape[0]):
-        _evaluate(poses[k], R, g, level, values[k], J[k], aux[k])
 
 
 @njit(cache=True)
@@ -345,109 +311,55 @@ def _solve6(A, b, x):
 
 
 @njit(cache=True)
-def _apply_step(pose, step, alpha, out, R, dR, Rn):
-    """out = pose moved by alpha·step, step = [δt (m), δφ (rad, base-frame rotation vector)]."""
+def move_pose_into(pose, step, alpha, out):
+    """out = pose moved by alpha·step, step = [δt (m), δφ (rad, base-frame rotation vector)]:
+    t + α·δt and R ← exp([α·δφ]×)·R, angles kept within π of the old ones. No allocation."""
     for r in range(3):
         out[r] = pose[r] + alpha * step[r]
     wx, wy, wz = alpha * step[3], alpha * step[4], alpha * step[5]
-    th = math.sqrt(wx * wx + wy * wy + wz * wz)
-    if th < 1e-8:
-        s, c = 1.0 - th * th / 6.0, 0.5 - th * th / 24.0
+    th2 = wx * wx + wy * wy + wz * wz
+    if th2 < 1e-16:
+        s, c = 1.0 - th2 / 6.0, 0.5 - th2 / 24.0
     else:
-        s, c = math.sin(th) / th, (1.0 - math.cos(th)) / (th * th)
-    K = np.array(((0.0, -wz, wy), (wz, 0.0, -wx), (-wy, wx, 0.0)))
-    KK = K @ K
-    for r in range(3):
-        for q in range(3):
-            dR[r, q] = (1.0 if r == q else 0.0) + s * K[r, q] + c * KK[r, q]
-    rotation_into(pose[3], pose[4], pose[5], R)
-    for r in range(3):
-        for q in range(3):
-            Rn[r, q] = dR[r, 0] * R[0, q] + dR[r, 1] * R[1, q] + dR[r, 2] * R[2, q]
-    angles = np.empty(3)
-    angles_into(Rn, pose[3], pose[5], angles)
-    out[3], out[4], out[5] = angles[0], angles[1], angles[2]
+        th = math.sqrt(th2)
+        s, c = math.sin(th) / th, (1.0 - math.cos(th)) / th2
+    # exp([w]×) = I + s·[w]× + c·[w]×², written out
+    d00, d01, d02 = 1.0 - c * (wy * wy + wz * wz), -s * wz + c * wx * wy, s * wy + c * wx * wz
+    d10, d11, d12 = s * wz + c * wx * wy, 1.0 - c * (wx * wx + wz * wz), -s * wx + c * wy * wz
+    d20, d21, d22 = -s * wy + c * wx * wz, s * wx + c * wy * wz, 1.0 - c * (wx * wx + wy * wy)
+    ca, sa = math.cos(pose[3]), math.sin(pose[3])
+    cb, sb = math.cos(pose[4]), math.sin(pose[4])
+    cc, sc = math.cos(pose[5]), math.sin(pose[5])
+    r00, r01, r02 = ca * cb, ca * sb * sc - sa * cc, ca * sb * cc + sa * sc
+    r10, r11, r12 = sa * cb, sa * sb * sc + ca * cc, sa * sb * cc - ca * sc
+    r20, r21, r22 = -sb, cb * sc, cb * cc
+    # Only the entries angles_into reads: column 0, row 2 and the (0, 1), (1, 1) pair.
+    n00 = d00 * r00 + d01 * r10 + d02 * r20
+    n10 = d10 * r00 + d11 * r10 + d12 * r20
+    n20 = d20 * r00 + d21 * r10 + d22 * r20
+    n21 = d20 * r01 + d21 * r11 + d22 * r21
+    n22 = d20 * r02 + d21 * r12 + d22 * r22
+    n01 = d00 * r01 + d01 * r11 + d02 * r21
+    n11 = d10 * r01 + d11 * r11 + d12 * r21
+    sb_new = min(1.0, max(-1.0, -n20))
+    cb_new = math.hypot(n00, n10)
+    b_new = math.atan2(sb_new, cb_new)
+    near_a, near_c = pose[3], pose[5]
+    if cb_new < 1e-12:
+        c_new = near_c
+        if sb_new > 0.0:
+            a_new = c_new - math.atan2(n01, n11)
+        else:
+            a_new = math.atan2(-n01, n11) - c_new
+    else:
+        a_new = math.atan2(n10, n00)
+        c_new = math.atan2(n21, n22)
+    out[3] = _nearest_turn(a_new, near_a)
+    out[4] = b_new
+    out[5] = _nearest_turn(c_new, near_c)
 
 
-@njit(cache=True)
-def forward_kernel(targets, guesses, g, level, length_scale, tol, max_iter, pivot_min,
-                   poses_out, converged, iterations, residuals):
-    """Newton–Raphson forward kinematics for each row of targets (motor lengths, m).
-
-    The step solves J·[δt; δφ] = −e with the angular columns scaled by ``length_scale`` (m), applies
-    δφ as a rotation R ← exp([δφ]×)·R, and halves it until the residual norm falls (at most 10 times).
-    A pivot ratio below ``pivot_min`` is a singular configuration: the item stops unconverged.
-    Once max |e| ≤ tol one polishing step follows. Unconverged items get NaN poses; iterations and
-    the final max |e| (m) are reported for all.
-    """
-    R = np.empty((3, 3))
-    dR = np.empty((3, 3))
-    Rn = np.empty((3, 3))
-    values = np.empty(6)
-    J = np.empty((6, 6))
-    aux = np.empty((6, AUX_SIZE))
-    e = np.empty(6)
-    neg = np.empty(6)
-    step = np.empty(6)
-    pose = np.empty(6)
-    trial = np.empty(6)
-    for k in range(targets.shape[0]):
-        pose[:] = guesses[k]
-        _evaluate(pose, R, g, level, values, J, aux)
-        norm = 0.0
-        worst = 0.0
-        for i in range(6):
-            e[i] = values[i] - targets[k, i]
-            norm += e[i] * e[i]
-            worst = max(worst, abs(e[i]))
-        ok = False
-        polished = False
-        it = 0
-        while True:
-            if not math.isfinite(norm):
-                break
-            if worst <= tol:
-                ok = True
-                # One more Newton step once converged: quadratic convergence takes the pose error from
-                # ~cond·tol down to rounding, at the cost of one iteration.
-                if polished or worst < 1e-14:
-                    break
-                polished = True
-            if it >= max_iter:
-                break
-            for i in range(6):
-                neg[i] = -e[i]
-                for c in range(3, 6):
-                    J[i, c] /= length_scale
-            if _solve6(J, neg, step) < pivot_min:
-                break
-            for c in range(3, 6):
-                step[c] /= length_scale
-            it += 1
-            alpha = 1.0
-            accepted = False
-            for _ in range(11):
-                _apply_step(pose, step, alpha, trial, R, dR, Rn)
-                _evaluate(trial, R, g, level, values, J, aux)
-                tnorm = 0.0
-                for i in range(6):
-                    d = values[i] - targets[k, i]
-                    tnorm += d * d
-                if tnorm < norm:
-                    accepted = True
-                    break
-                alpha *= 0.5
-            if not accepted:
-                break  # converged items keep ok; others stop unconverged
-            pose[:] = trial
-            norm = 0.0
-            worst = 0.0
-            for i in range(6):
-                e[i] = values[i] - targets[k, i]
-                norm += e[i] * e[i]
-                worst = max(worst, abs(e[i]))
-        iterations[k] = it
-        residuals[k] = worst if math.isfinite(worst) else math.inf
-        converged[k] = ok
-        for c in range(6):
-            poses_out[k, c] = pose[c] if ok else math.nan
+# The level kernels live in ``hexaband.robot.transmission`` (one module each); numba code that
+# evaluates a level by id (the twin's engine) reaches them through this name. Imported last: the
+# level modules build on everything above.
+from .transmission.kernel import evaluate_into as _evaluate  # noqa: E402

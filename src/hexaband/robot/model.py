@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -14,7 +15,11 @@ from ..errors import ConfigError, InputError
 from . import kernels
 from .arrays import as_batch
 from .config import RobotConfig, load_config, parse_config
+from .forward import WORK_SIZE, forward_into, forward_kernel
 from .rotation import matrix_from_angles, rate_map
+from .statics import pack_platform
+from .transmission import transmission_of
+from .transmission.kernel import evaluate
 
 if TYPE_CHECKING:
     from .reachability import CheckResult
@@ -97,6 +102,8 @@ class Robot:
     drum_centres : ndarray, shape (6, 2)
         m, seat frame [along hinge, across].
     core_radius, thickness, width, youngs_modulus, total_length, zero_offset, nominal_radius : ndarray, shape (6,)
+    stiffness_ea : ndarray, shape (6,)
+        N, E·A of each band: its axial stiffness is stiffness_ea / free length.
     motor_reference : ndarray, shape (6,)
         m; motor length = motor_reference − nominal_radius·drum angle, so that it equals the
         point-to-point length at the home pose.
@@ -180,25 +187,35 @@ class Robot:
         self.ball_axes = np.array(ball)
         self.drum_centres = np.array(
             [b.drum_centre if b.drum_centre is not None else (-b.core_radius, 0.0) for b in bands], dtype=np.float64)
-        # The drum angle and radius do not depend on the motor coordinate, so placeholders do here.
-        self.nominal_radius = self.core_radius.copy()
-        self.motor_reference = self.total_length.copy()
-        at_home = self.transmission("full").bands(self.home_pose)
-        home_radius = at_home.radius
-        self.nominal_radius = np.array(
-            [b.nominal_radius if b.nominal_radius is not None else home_radius[i] for i, b in enumerate(bands)])
-        # Motor length = point-to-point length at home: one map from drum angle to motor length for all levels.
-        self.motor_reference = self.inverse(self.home_pose) + self.nominal_radius * at_home.drum_angle
+        self.stiffness_ea = self.youngs_modulus * self.width * self.thickness
+        # The drum angle and radius at home do not depend on the motor coordinate: the full model on a
+        # geometry with placeholder nominal radius and motor reference gives them, and with them the two.
+        placeholder = self._pack_geometry(self.core_radius, self.total_length)
+        _, _, aux = evaluate(placeholder, kernels.LEVEL_FULL, self.home_pose)
+        home_radius, home_drum = aux[:, kernels.AUX_RADIUS], aux[:, kernels.AUX_DRUM_ANGLE]
         if not np.all(np.isfinite(home_radius)):
             raise ConfigError([("home_pose", f"{self.home_pose.tolist()}: a platform joint lies on its hinge axis or "
                                 "inside its drum; the band geometry has no solution there")], source)
+        self.nominal_radius = np.array(
+            [b.nominal_radius if b.nominal_radius is not None else home_radius[i] for i, b in enumerate(bands)])
+        # Motor length = point-to-point length at home: one map from drum angle to motor length for all levels.
+        home_lengths = np.empty((1, 6))
+        kernels.lengths_kernel(self.home_pose[None], self.base_joints, self.platform_joints, home_lengths)
+        self.motor_reference = home_lengths[0] + self.nominal_radius * home_drum
+        self._geometry = self._pack_geometry(self.nominal_radius, self.motor_reference)
+        self._forward_work = np.empty(WORK_SIZE)
+        self._forward_settings = np.array([self.characteristic_length, FORWARD_TOLERANCE,
+                                           FORWARD_MAX_ITERATIONS, FORWARD_PIVOT_MIN])
+
+    def _pack_geometry(self, nominal_radius: NDArray[np.float64], motor_reference: NDArray[np.float64]) -> tuple:
+        return (self.base_joints, self.platform_joints, self.hinge_axes, self.swivel_references,
+                self.drum_centres, self.core_radius, self.thickness, self.total_length, nominal_radius,
+                motor_reference, self.stiffness_ea, pack_platform(self))
 
     # ----- geometry tuple for the kernels -------------------------------------------------------
     def kernel_geometry(self) -> tuple[NDArray[np.float64], ...]:
-        """Band geometry as the tuple the numba kernels take (see ``kernels``)."""
-        return (self.base_joints, self.platform_joints, self.hinge_axes, self.swivel_references,
-                self.drum_centres, self.core_radius, self.thickness, self.total_length, self.nominal_radius,
-                self.motor_reference)
+        """Band geometry as the tuple the numba kernels take (see ``kernels``), packed once per robot."""
+        return self._geometry
 
     # ----- kinematics ---------------------------------------------------------------------------
     def inverse(self, poses: ArrayLike) -> NDArray[np.float64]:
@@ -239,7 +256,19 @@ class Robot:
         return self.solve_forward(lengths, guess, kernels.LEVEL_IDEAL, "lengths")
 
     def solve_forward(self, targets: ArrayLike, guess: ArrayLike | None, level: int, name: str) -> ForwardResult:
-        """Newton forward kinematics on point-to-point lengths (level ideal) or a transmission model."""
+        """Newton forward kinematics on point-to-point lengths (level ideal) or a transmission model.
+
+        One set of targets (6,) with a guess (6,) or none, both float64 arrays, takes the single-pose
+        path: no broadcasting, the robot's preallocated work array, one numba call.
+        """
+        if (type(targets) is np.ndarray and targets.shape == (6,) and targets.dtype == np.float64
+                and (guess is None or (type(guess) is np.ndarray and guess.shape == (6,) and guess.dtype == np.float64))):
+            start = self.home_pose if guess is None else guess
+            if math.isfinite(targets.sum() + start.sum()):
+                pose = np.empty(6)
+                ok, it, worst = forward_into(targets, start, self._geometry, level, self._forward_settings,
+                                             self._forward_work, pose)
+                return ForwardResult(pose, ok, it, worst)
         targets = as_batch(targets, name, unit="m")
         shape = targets.shape[:-1]
         flat = np.ascontiguousarray(targets.reshape(-1, 6))
@@ -254,9 +283,8 @@ class Robot:
         converged = np.empty(n, dtype=np.bool_)
         iterations = np.empty(n, dtype=np.int64)
         residuals = np.empty(n)
-        kernels.forward_kernel(flat, start, self.kernel_geometry(), level, self.characteristic_length,
-                               FORWARD_TOLERANCE, FORWARD_MAX_ITERATIONS, FORWARD_PIVOT_MIN,
-                               poses, converged, iterations, residuals)
+        forward_kernel(flat, start, self._geometry, level, self._forward_settings,
+                       poses, converged, iterations, residuals)
         if shape == ():
             return ForwardResult(poses[0], bool(converged[0]), int(iterations[0]), float(residuals[0]))
         return ForwardResult(poses.reshape(shape + (6,)), converged.reshape(shape),
@@ -275,9 +303,7 @@ class Robot:
             Row i is [u_iᵀ, ((R·p_i) × u_i)ᵀ], u_i the unit vector from b_i to the platform joint;
             v in m/s and ω in rad/s, both in the base frame. Statics: the platform wrench is Jᵀ·f.
         """
-        poses = as_batch(poses, "poses", unit="m and rad")
-        values, J, _ = self._evaluate(poses, kernels.LEVEL_IDEAL)
-        return J
+        return self.transmission("ideal").jacobian(poses)
 
     def jacobian_euler(self, poses: ArrayLike) -> NDArray[np.float64]:
         """Jacobian in pose-rate form: L̇ = J_e·[ẋ, ẏ, ż, ȧ, ḃ, ċ] (m/s and rad/s).
@@ -303,10 +329,8 @@ class Robot:
         return conditioning_of(J, self.characteristic_length)
 
     def transmission(self, level: str = "full") -> "Transmission":
-        """The band transmission at one model level: "ideal", "winding" or "full"."""
-        from .transmission import Transmission
-
-        return Transmission(self, level)
+        """The band transmission at one model level by name: "ideal", "winding", "full" or "elastic"."""
+        return transmission_of(self, level)
 
     def check(self, poses: ArrayLike) -> "CheckResult":
         """Reachability of each pose with every constraint it breaks, by name.
@@ -316,16 +340,6 @@ class Robot:
         from .reachability import check
 
         return check(self, poses)
-
-    def _evaluate(self, poses: NDArray[np.float64], level: int):
-        flat = np.ascontiguousarray(poses.reshape(-1, 6))
-        n = flat.shape[0]
-        values = np.empty((n, 6))
-        J = np.empty((n, 6, 6))
-        aux = np.empty((n, 6, kernels.AUX_SIZE))
-        kernels.transmission_kernel(flat, self.kernel_geometry(), level, values, J, aux)
-        shape = poses.shape[:-1]
-        return values.reshape(shape + (6,)), J.reshape(shape + (6, 6)), aux.reshape(shape + (6, kernels.AUX_SIZE))
 
     def __repr__(self) -> str:
         return f"Robot({self.config.name!r}, source={self.source!r})"

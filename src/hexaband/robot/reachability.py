@@ -147,7 +147,7 @@ def check(robot: "Robot", poses: ArrayLike) -> CheckResult:
     from .rotation import matrix_from_angles
 
     poses = as_batch(poses, "poses", unit="m and rad")
-    _, _, aux = robot._evaluate(poses, kernels.LEVEL_FULL)
+    _, _, aux = robot.transmission("full").evaluate(poses)
     K = kernels
     geometry = ~np.isfinite(aux[..., K.AUX_FREE_LENGTH])
     free = aux[..., K.AUX_FREE_LENGTH]

@@ -28,8 +28,10 @@ Two interfaces, one arithmetic:
 
 ``tensions_into(pose, directions, joints, platform, motion, gravity_scale, work, f)``
     numba ``njit`` scalar kernel for other numba code (the twin's cycle): plain float64 arrays, no
-    allocation. ``platform`` is ``pack_platform(robot)`` (packed once per robot), ``motion`` the
-    (9,) vector [a (3), α (3), ω (3)], ``work`` a (6, 7) scratch array.
+    allocation. ``platform`` is ``pack_platform(robot)`` (packed once per robot; also the last item of
+    ``robot.kernel_geometry()``), ``motion`` the (9,) vector [a (3), α (3), ω (3)], ``work`` a (6, 7)
+    scratch array. ``static_tensions_into(pose, directions, joints, platform, work, f)`` is the same at
+    rest with the weight.
 ``band_tensions(robot, poses, directions, joints, accelerations=None, velocities=None, ...)``
     vectorised over (..., 6); ``tensions_at`` also solves the band geometry at the poses.
 """
@@ -47,7 +49,7 @@ from .arrays import as_batch
 from .kernels import solve6_inplace
 
 __all__ = ["SINGULAR_PIVOT_RATIO", "PLATFORM_SIZE", "MOTION_SIZE", "pack_platform", "tensions_into",
-           "tensions_kernel", "band_tensions", "tensions_at"]
+           "static_tensions_into", "tensions_kernel", "band_tensions", "tensions_at"]
 
 SINGULAR_PIVOT_RATIO = 1e-12   # smallest / largest LU pivot of the scaled system below which a pose is singular
 
@@ -152,21 +154,30 @@ def tensions_into(pose, directions, joints, platform, motion, gravity_scale, wor
     bool
         False at a singular pose or without band geometry (see the module's singular-pose rule).
     """
+    return _solve(pose, directions, joints, platform, motion[0], motion[1], motion[2], motion[3], motion[4],
+                  motion[5], motion[6], motion[7], motion[8], gravity_scale, work, f)
+
+
+@njit(cache=True)
+def static_tensions_into(pose, directions, joints, platform, work, f):
+    """``tensions_into`` at rest with the weight: the tensions that hold the platform still (N, into f)."""
+    return _solve(pose, directions, joints, platform, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, work, f)
+
+
+@njit(cache=True)
+def _solve(pose, directions, joints, platform, a0, a1, a2, al0, al1, al2, w0, w1, w2, s, work, f):
+    """``tensions_into`` with the motion as scalars: a (a0–a2), α (al0–al2), ω (w0–w2), gravity scale s."""
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = _rotation(pose[3], pose[4], pose[5])
     c0, c1, c2 = platform[PLATFORM_COM], platform[PLATFORM_COM + 1], platform[PLATFORM_COM + 2]
     rc0 = r00 * c0 + r01 * c1 + r02 * c2
     rc1 = r10 * c0 + r11 * c1 + r12 * c2
     rc2 = r20 * c0 + r21 * c1 + r22 * c2
-    a0, a1, a2 = motion[0], motion[1], motion[2]
-    al0, al1, al2 = motion[3], motion[4], motion[5]
-    w0, w1, w2 = motion[6], motion[7], motion[8]
     # a_c = a + α × Rc + ω × (ω × Rc)
     v0, v1, v2 = w1 * rc2 - w2 * rc1, w2 * rc0 - w0 * rc2, w0 * rc1 - w1 * rc0
     ac0 = a0 + al1 * rc2 - al2 * rc1 + w1 * v2 - w2 * v1
     ac1 = a1 + al2 * rc0 - al0 * rc2 + w2 * v0 - w0 * v2
     ac2 = a2 + al0 * rc1 - al1 * rc0 + w0 * v1 - w1 * v0
     m = platform[PLATFORM_MASS]
-    s = gravity_scale
     l0 = m * (s * platform[PLATFORM_GRAVITY] - ac0)
     l1 = m * (s * platform[PLATFORM_GRAVITY + 1] - ac1)
     l2 = m * (s * platform[PLATFORM_GRAVITY + 2] - ac2)

@@ -1,44 +1,35 @@
-"""Band transmission: pose → hinge, wrap and free length → drum angle → motor angle → encoder counts.
+"""The contract every transmission level implements: pose → motor lengths → encoder counts and back.
 
-Three model levels share one contract (the ``Transmission`` methods):
-
-``ideal``
-    The paper's listing: the band runs straight from the base joint b_i and the drum radius is
-    constant (the nominal radius), so the motor length equals the point-to-point length.
-``winding``
-    Straight from b_i, but the band winds on a spiral: r(θ) = r0 + t·θ/2π, ℓ(θ) = r0·θ + t·θ²/4π.
-``full``
-    The motor seat swivels about its hinge axis until the drum's plane holds the ball joint; the
-    band leaves the drum tangentially, so the band on the drum changes with the band's direction
-    (r·Δφ), and the radius follows the spiral.
+A level is a small subclass of ``Transmission`` with a name, a numba kernel id (its kernel function
+lives in its own module and is reached through ``kernel.evaluate_into``) and its ACSPL+ text for the
+generated CONNECT program. Everything else (counts, band details, forward kinematics, the pose
+from counts) is shared here.
 
 Every level ends in the same linear motor coordinate, the *motor length* m (m):
 ``m = motor_reference − nominal_radius·θ``, θ the drum angle wound up to the reference point, with
 ``motor_reference`` set so that m equals the point-to-point length at the home pose under the full
 model (and so under the ideal one; the winding model, which lacks the departure geometry, is about
-1 µm off there on the packaged robot). It is the band
-length the motor axis shows in user units (the paper's RPOS), and counts follow from it:
+1 µm off there on the packaged robot). It is the band length the motor axis shows in user units (the
+paper's RPOS), and counts follow from it:
 ``counts = direction·(m − zero_offset)·belt_ratio·counts_per_rev / (2π·nominal_radius)``.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..errors import InputError
-from . import kernels
-from .arrays import as_batch
+from ...errors import InputError
+from .. import kernels
+from ..arrays import as_batch
 
 if TYPE_CHECKING:
-    from .model import ForwardResult, Robot
+    from ..model import ForwardResult, Robot
 
-__all__ = ["Transmission", "BandState", "LEVELS"]
-
-LEVELS = {"ideal": kernels.LEVEL_IDEAL, "winding": kernels.LEVEL_WINDING, "full": kernels.LEVEL_FULL}
+__all__ = ["Transmission", "BandState"]
 
 
 @dataclass(frozen=True)
@@ -59,6 +50,8 @@ class BandState:
     departure_point : (..., 6, 3) m, base frame, where the band leaves the drum.
     direction : (..., 6, 3) unit vectors from departure point to ball joint, base frame.
     joint : (..., 6, 3) m, ball-joint centres in the base frame.
+    tension : N, static band tension the level compensates (elastic; NaN for the rigid levels).
+    stretch : m, band stretch f·l_f/EA the level compensates (elastic; 0 for the rigid levels).
     """
 
     hinge_angle: NDArray[np.float64]
@@ -73,23 +66,45 @@ class BandState:
     departure_point: NDArray[np.float64]
     direction: NDArray[np.float64]
     joint: NDArray[np.float64]
+    tension: NDArray[np.float64]
+    stretch: NDArray[np.float64]
 
 
 class Transmission:
-    """The band transmission of a robot at one model level.
+    """The band transmission of a robot at one model level (subclasses: one per level).
 
     Parameters
     ----------
     robot : Robot
-    level : {"ideal", "winding", "full"}
+
+    Attributes
+    ----------
+    name : str
+        The level's name, as ``robot.transmission(name)`` takes it.
+    level_id : int
+        Its kernel id (``kernels.LEVEL_*``), for numba code that evaluates it.
+    acspl_note : str
+        One line for the generated program's header.
     """
 
-    def __init__(self, robot: "Robot", level: str = "full"):
-        if level not in LEVELS:
-            raise InputError(f"transmission level {level!r} not known; allowed: {', '.join(LEVELS)}")
+    name: ClassVar[str]
+    level_id: ClassVar[int]
+    acspl_note: ClassVar[str]
+
+    def __init__(self, robot: "Robot"):
         self.robot = robot
-        self.level = level
-        self._level = LEVELS[level]
+
+    @property
+    def level(self) -> str:
+        """The level's name."""
+        return self.name
+
+    def evaluate(self, poses: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """Motor lengths (..., 6) m, their twist Jacobians (..., 6, 6) and the per-band details
+        (..., 6, ``kernels.AUX_SIZE``) of this level's kernel at poses (m, rad)."""
+        from .kernel import evaluate   # the kernel module imports every level, which import this one
+
+        return evaluate(self.robot.kernel_geometry(), self.level_id, as_batch(poses, "poses", unit="m and rad"))
 
     @property
     def metres_per_count(self) -> NDArray[np.float64]:
@@ -99,13 +114,11 @@ class Transmission:
 
     def motor_lengths(self, poses: ArrayLike) -> NDArray[np.float64]:
         """Motor lengths (m) that put the platform at the poses, shape (..., 6)."""
-        values, _, _ = self.robot._evaluate(as_batch(poses, "poses", unit="m and rad"), self._level)
-        return values
+        return self.evaluate(poses)[0]
 
     def jacobian(self, poses: ArrayLike) -> NDArray[np.float64]:
         """d(motor length)/d[v, ω] (..., 6, 6): ṁ = J·[v; ω], v in m/s and ω in rad/s, base frame."""
-        _, J, _ = self.robot._evaluate(as_batch(poses, "poses", unit="m and rad"), self._level)
-        return J
+        return self.evaluate(poses)[1]
 
     def counts(self, poses: ArrayLike) -> NDArray[np.int64]:
         """Encoder counts (..., 6) that put the platform at the poses."""
@@ -113,7 +126,7 @@ class Transmission:
 
     def bands(self, poses: ArrayLike) -> BandState:
         """Every intermediate of the chain pose → counts, per band."""
-        values, _, aux = self.robot._evaluate(as_batch(poses, "poses", unit="m and rad"), self._level)
+        values, _, aux = self.evaluate(poses)
         motor_angle = self.motor_angles_from_motor_lengths(values)
         K = kernels
         finite = np.isfinite(values)
@@ -125,7 +138,8 @@ class Transmission:
             motor_length=values, motor_angle=motor_angle, counts=counts,
             departure_point=aux[..., K.AUX_DEPARTURE:K.AUX_DEPARTURE + 3],
             direction=aux[..., K.AUX_DIRECTION:K.AUX_DIRECTION + 3],
-            joint=aux[..., K.AUX_JOINT:K.AUX_JOINT + 3])
+            joint=aux[..., K.AUX_JOINT:K.AUX_JOINT + 3],
+            tension=aux[..., K.AUX_TENSION], stretch=aux[..., K.AUX_STRETCH])
 
     def motor_angles_from_motor_lengths(self, motor_lengths: ArrayLike) -> NDArray[np.float64]:
         """Motor shaft angle from encoder zero, rad: direction·belt_ratio·(m − zero_offset)/nominal_radius."""
@@ -152,11 +166,33 @@ class Transmission:
         guess : array-like, shape (..., 6) or (6,), optional
             Starting pose, m and rad; default the home pose.
         """
-        return self.robot.solve_forward(motor_lengths, guess, self._level, "motor_lengths")
+        return self.robot.solve_forward(motor_lengths, guess, self.level_id, "motor_lengths")
 
     def pose_from_counts(self, counts: ArrayLike, guess: ArrayLike | None = None) -> "ForwardResult":
         """Platform pose from encoder counts: counts → motor lengths → forward kinematics."""
         return self.forward(self.motor_lengths_from_counts(counts), guess)
 
+    # ----- ACSPL+ text of the generated CONNECT program (``hexaband.acspl.generator``) --------------
+    def acspl_names(self, axis: int) -> list[str]:
+        """Global REAL names this level adds per band (suffix: the band's motor axis)."""
+        return []
+
+    def acspl_declarations(self) -> list[str]:
+        """Comment lines describing the level's variables, and its extra GLOBAL declarations."""
+        return []
+
+    def acspl_globals(self) -> list[str]:
+        """GLOBAL declarations the level adds besides its per-band REAL names."""
+        return []
+
+    def acspl_temporaries(self) -> list[str]:
+        """Local REAL names the level's per-band text uses besides the common ones."""
+        return []
+
+    def acspl_band(self, i: int) -> list[str]:
+        """Program lines that turn band i's D_X D_Y D_Z and DL_ into its motor length ML_ (m)."""
+        raise InputError(f"transmission level {self.name!r} has no ACSPL+ text; "
+                                "generate the program at the ideal, winding or full level")
+
     def __repr__(self) -> str:
-        return f"Transmission({self.level!r})"
+        return f"Transmission({self.name!r})"

@@ -1,0 +1,51 @@
+"""The ``ideal`` level, the paper's listing: the band runs straight from the base joint b_i and the
+drum radius is constant (the nominal radius), so the motor length is the point-to-point length."""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from .. import kernels as K
+from .contract import Transmission
+from .text import num
+
+__all__ = ["Ideal", "band_into", "evaluate_into"]
+
+
+@njit(cache=True)
+def band_into(pose, R, g, i, grad, aux, details):
+    """Motor length of band i (m) = |t + R·p_i − b_i|; its twist gradient into grad (6,), details into
+    aux (the hinge angle only with ``details``)."""
+    r_nom, M = g[8][i], g[9][i]
+    dist = K.straight_departure(pose, R, g, i, aux, details)
+    theta = (M - dist) / r_nom
+    aux[K.AUX_DRUM_ANGLE] = theta
+    aux[K.AUX_RADIUS] = r_nom
+    aux[K.AUX_TENSION] = math.nan
+    aux[K.AUX_STRETCH] = 0.0
+    K._twist_row(R, g[1], i, aux[K.AUX_DIRECTION:K.AUX_DIRECTION + 3], 1.0, grad)
+    return M - r_nom * theta
+
+
+@njit(cache=True)
+def evaluate_into(pose, R, g, values, J, aux, details):
+    """All six bands at a pose whose rotation R (3, 3) is filled: values (6,), J (6, 6), aux (6, AUX_SIZE)."""
+    for i in range(6):
+        values[i] = band_into(pose, R, g, i, J[i], aux[i], details)
+
+
+class Ideal(Transmission):
+    """Straight band from the base joint, constant drum radius: motor length = |t + R·p_i − b_i|."""
+
+    name = "ideal"
+    level_id = K.LEVEL_IDEAL
+    acspl_note = "ideal: straight band from the base joint, constant drum radius (the paper's listing)"
+
+    def acspl_band(self, i: int) -> list[str]:
+        robot = self.robot
+        a = int(robot.axes[i])
+        m, rn = num(robot.motor_reference[i]), num(robot.nominal_radius[i])
+        return ["  ! Ideal: drum angle at the constant nominal radius RD (m); motor length ML (m)",
+                f"  RD{a} = {rn}; TH{a} = ({m} - DL{a}) / {rn}; ML{a} = {m} - {rn} * TH{a}"]

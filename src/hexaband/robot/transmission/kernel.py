@@ -1,0 +1,62 @@
+"""One entry to the level kernels for numba code, and the batch loops over poses.
+
+``evaluate_into(pose, R, g, level, values, J, aux)`` evaluates the level with kernel id ``level``
+(``kernels.LEVEL_*``) at one pose: it fills R (3, 3) from the pose's angles, then the level's own
+kernel (one module per level) fills the motor lengths values (6,), their twist Jacobian J (6, 6) and
+the per-band details aux (6, ``kernels.AUX_SIZE``). numba has no table of functions that it can
+cache, so the id picks the kernel here, in one place; a new level is one more branch.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+from .. import kernels as K
+from . import elastic, full, ideal, winding
+
+__all__ = ["evaluate_into", "level_into", "transmission_kernel", "evaluate"]
+
+
+@njit(cache=True)
+def level_into(pose, R, g, level, values, J, aux, details):
+    """The level's kernel at a pose whose rotation R is filled; without ``details`` the straight-band
+    levels skip the seat's hinge angle (a Newton step of forward kinematics needs only values and J)."""
+    if level == K.LEVEL_IDEAL:
+        ideal.evaluate_into(pose, R, g, values, J, aux, details)
+    elif level == K.LEVEL_WINDING:
+        winding.evaluate_into(pose, R, g, values, J, aux, details)
+    elif level == K.LEVEL_FULL:
+        full.evaluate_into(pose, R, g, values, J, aux, details)
+    else:
+        elastic.evaluate_into(pose, R, g, values, J, aux, details)
+
+
+@njit(cache=True)
+def evaluate_into(pose, R, g, level, values, J, aux):
+    """All six bands at one pose under a level, every detail: R (3, 3) out, values (6,), J (6, 6), aux."""
+    K.rotation_into(pose[3], pose[4], pose[5], R)
+    level_into(pose, R, g, level, values, J, aux, True)
+
+
+@njit(cache=True)
+def transmission_kernel(poses, g, level, values, J, aux):
+    """Motor lengths (N,6), their Jacobians (N,6,6) and band details (N,6,AUX_SIZE) for each pose."""
+    R = np.empty((3, 3))
+    for k in range(poses.shape[0]):
+        evaluate_into(poses[k], R, g, level, values[k], J[k], aux[k])
+
+
+def evaluate(g: tuple, level: int, poses: NDArray[np.float64]
+             ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Motor lengths (..., 6), Jacobians (..., 6, 6) and details (..., 6, AUX_SIZE) at poses (..., 6)
+    for a kernel geometry ``g`` (``Robot.kernel_geometry()``) and a level id."""
+    flat = np.ascontiguousarray(poses.reshape(-1, 6), dtype=np.float64)
+    n = flat.shape[0]
+    values = np.empty((n, 6))
+    J = np.empty((n, 6, 6))
+    aux = np.empty((n, 6, K.AUX_SIZE))
+    transmission_kernel(flat, g, level, values, J, aux)
+    shape = poses.shape[:-1]
+    return values.reshape(shape + (6,)), J.reshape(shape + (6, 6)), aux.reshape(shape + (6, K.AUX_SIZE))

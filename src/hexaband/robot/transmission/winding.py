@@ -1,0 +1,57 @@
+"""The ``winding`` level: the band runs straight from the base joint b_i but winds on a spiral,
+r(θ) = r0 + t·θ/2π, ℓ(θ) = r0·θ + t·θ²/4π, so the drum angle follows the band wound, L − |t + R·p_i − b_i|."""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from .. import kernels as K
+from .contract import Transmission
+from .text import PI2, num
+
+__all__ = ["Winding", "band_into", "evaluate_into"]
+
+
+@njit(cache=True)
+def band_into(pose, R, g, i, grad, aux, details):
+    """Motor length of band i (m) on the spiral; gradient into grad (6,), details into aux. NaN where
+    the band is so short that the winding has no real solution."""
+    r0, t, L, r_nom, M = g[5][i], g[6][i], g[7][i], g[8][i], g[9][i]
+    dist = K.straight_departure(pose, R, g, i, aux, details)
+    wound = L - dist
+    if r0 * r0 + t * wound / math.pi < 0.0:
+        return K.invalid_band(grad, aux)
+    theta = K.wound_angle(wound, r0, t)
+    radius = r0 + t * theta / K.TWO_PI
+    aux[K.AUX_DRUM_ANGLE] = theta
+    aux[K.AUX_RADIUS] = radius
+    aux[K.AUX_TENSION] = math.nan
+    aux[K.AUX_STRETCH] = 0.0
+    K._twist_row(R, g[1], i, aux[K.AUX_DIRECTION:K.AUX_DIRECTION + 3], r_nom / radius, grad)
+    return M - r_nom * theta
+
+
+@njit(cache=True)
+def evaluate_into(pose, R, g, values, J, aux, details):
+    """All six bands at a pose whose rotation R (3, 3) is filled: values (6,), J (6, 6), aux (6, AUX_SIZE)."""
+    for i in range(6):
+        values[i] = band_into(pose, R, g, i, J[i], aux[i], details)
+
+
+class Winding(Transmission):
+    """Straight band from the base joint, spiral winding on the drum."""
+
+    name = "winding"
+    level_id = K.LEVEL_WINDING
+    acspl_note = "winding: straight band from the base joint, spiral winding r = r0 + t*theta/(2*pi)"
+
+    def acspl_band(self, i: int) -> list[str]:
+        robot = self.robot
+        a = int(robot.axes[i])
+        r0, t, L = num(robot.core_radius[i]), num(robot.thickness[i]), num(robot.total_length[i])
+        m, rn = num(robot.motor_reference[i]), num(robot.nominal_radius[i])
+        return ["  ! Winding: band wound WL = L - DL (m); drum angle theta(WL) = 2*WL / (sqrt(r0^2 + t*WL/pi) + r0)",
+                f"  WL = {L} - DL{a}; TH{a} = 2 * WL / (SQRT({r0} * {r0} + {t} * WL / PI) + {r0})",
+                f"  RD{a} = {r0} + {t} * TH{a} / {num(PI2)}; ML{a} = {m} - {rn} * TH{a}"]
