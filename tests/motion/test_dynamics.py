@@ -56,3 +56,20 @@ def test_holding_torque_is_tension_times_radius_over_belt(robot):
     f = robot.check(robot.home_pose[None]).values["band_force"]
     torque = drive.torques(np.zeros((1, 6)), np.zeros((1, 6)), f, state.radius)
     assert np.allclose(torque, f * state.radius / robot.belt_ratio)
+
+
+def test_motion_check_at_the_elastic_level(robot):
+    """The planner's feasibility check can run on the elastic level's motor lengths."""
+    from hexaband.motion.feasibility import check_motion
+
+    times = np.linspace(0.0, 1.0, 101)
+    poses = robot.home_pose + np.outer(np.sin(np.pi * times) ** 2, [0.01, -0.005, 0.01, 0.02, 0.0, 0.03])
+    rates = np.gradient(poses, times, axis=0)
+    accelerations = np.gradient(rates, times, axis=0)
+    rigid = check_motion(robot, times, poses, rates, accelerations)
+    elastic = check_motion(robot, times, poses, rates, accelerations, level="elastic")
+    np.testing.assert_allclose(elastic.motor_lengths, robot.transmission("elastic").motor_lengths(poses), rtol=0,
+                               atol=1e-15)
+    stretch = rigid.motor_lengths - elastic.motor_lengths
+    assert np.all((stretch > 1e-6) & (stretch < 1e-4))       # the bands' stretch, micrometres
+    assert elastic.ok == rigid.ok

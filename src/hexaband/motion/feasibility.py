@@ -5,7 +5,8 @@ Every sample of a trajectory is checked, vectorised over samples and bands:
 ``reachability``       ``robot.check`` at each pose (workspace, static band forces); cannot be fixed by
                        slowing down
 ``pose_velocity``, ``pose_acceleration``, ``pose_jerk``   per pose coordinate against ``PoseLimits``
-``band_speed``, ``band_acceleration``    motor-length rate and acceleration after the full band model
+``band_speed``, ``band_acceleration``    motor-length rate and acceleration after the band model
+                       (``level``: full by default)
 ``motor_speed``        at the motor shaft
 ``motor_torque``       drive inverse dynamics (inertia, friction, tension·radius through the belt)
 ``band_force``         tensions under the trajectory's accelerations (platform inverse dynamics)
@@ -135,7 +136,7 @@ def _exceed(what: str, unit: str, items: list[str], values: NDArray, limits: NDA
 
 def check_motion(robot: Robot, times: NDArray[np.float64], poses: NDArray[np.float64], rates: NDArray[np.float64],
                  accelerations: NDArray[np.float64], pose_limits: PoseLimits | None = None,
-                 band_limits: BandLimits | None = None) -> Feasibility:
+                 band_limits: BandLimits | None = None, level: str = "full") -> Feasibility:
     """Check a sampled pose trajectory against the pose limits, band-space limits and the workspace.
 
     Parameters
@@ -149,6 +150,9 @@ def check_motion(robot: Robot, times: NDArray[np.float64], poses: NDArray[np.flo
         None: pose limits are not checked.
     band_limits : BandLimits, optional
         Default ``BandLimits.from_robot(robot)``.
+    level : str
+        Transmission level of the motor lengths, speeds and torques (``robot.transmission(level)``);
+        "elastic" checks the motor motion that compensates the band stretch.
 
     Returns
     -------
@@ -170,7 +174,7 @@ def check_motion(robot: Robot, times: NDArray[np.float64], poses: NDArray[np.flo
             violations.append(Violation(f"reachability:{name}", "pose", float(times[k]), float(k), math.nan, "",
                                         "; ".join(reasons)))
 
-    state = robot.transmission("full").bands(poses)
+    state = robot.transmission(level).bands(poses)
     m = state.motor_length
     m_dot = _derivative(m, times)
     m_ddot = _derivative(m_dot, times)
