@@ -17,6 +17,7 @@ from rich.table import Table
 
 from ..errors import InputError
 from .common import NUMBERS, JsonOption, RobotOption, console, err_console, pose_from_user, print_json, robot_from_option
+from .sweep_options import SchedulerOption, WorkersOption, executor_from_options
 
 OutOption = Annotated[Path, typer.Option("--out", help="Directory for the PNG plots.", file_okay=False)]
 PlotsOption = Annotated[bool, typer.Option("--plots/--no-plots", help="Write PNG plots.")]
@@ -73,6 +74,19 @@ def _accelerations(specs: list[str] | None, each_axis: float | None) -> np.ndarr
 
 
 # ----- workspace ---------------------------------------------------------------------------------
+def _twin_check(robot, ws, acc, count: int, workers: int | None, scheduler: str | None) -> dict:
+    """--twin-check: the model's dynamic verdict at the most critical feasible poses, confirmed on the twin."""
+    from ..analysis.workspace.twin import confirm_on_twin, critical_poses
+
+    if acc is None:
+        raise InputError("--twin-check needs --accel or --accel-each")
+    poses = critical_poses(ws, count)
+    if len(poses) == 0:
+        return {"runs": 0, "note": "no dynamically feasible pose to confirm"}
+    with executor_from_options(workers, scheduler) as executor:
+        return confirm_on_twin(robot, poses, acc, executor=executor).as_dict()
+
+
 def workspace(kind: Annotated[str, typer.Option("--kind", help="position: x, y, z at a fixed orientation; "
                                                 "orientation: a, b, c at a fixed position.")] = "position",
               points: Annotated[int, typer.Option("--points", help="Grid points per axis.")] = 25,
@@ -84,7 +98,11 @@ def workspace(kind: Annotated[str, typer.Option("--kind", help="position: x, y, 
                   "forces must allow from rest (repeat for several).")] = None,
               accel_each: Annotated[float | None, typer.Option(
                   "--accel-each", help="Require ±this acceleration (m/s²) along x, y and z.")] = None,
+              twin_check: Annotated[int, typer.Option(
+                  "--twin-check", help="Confirm the accelerations on the twin at this many feasible poses with "
+                  "the smallest force margin.")] = 0,
               out: OutOption = Path("out/workspace"), plots: PlotsOption = True,
+              workers: WorkersOption = None, scheduler: SchedulerOption = None,
               robot_file: RobotOption = None, json: JsonOption = False) -> None:
     """Workspace on a grid with every constraint of `check` (and dynamic force feasibility): volume,
     violations per constraint, conditioning; slices through the centre as plots."""
@@ -120,6 +138,8 @@ def workspace(kind: Annotated[str, typer.Option("--kind", help="position: x, y, 
         data["volume_litres"] = data["volume_m3"] * 1e3
     else:
         data["volume_deg3"] = data["volume_rad3"] * np.degrees(1.0) ** 3
+    if twin_check > 0:
+        data["twin_check"] = _twin_check(robot, ws, acc, twin_check, workers, scheduler)
     if json:
         print_json(data)
         return
@@ -134,6 +154,10 @@ def workspace(kind: Annotated[str, typer.Option("--kind", help="position: x, y, 
     if data["condition_number_reachable_max"] is not None:
         console.print(f"condition number where reachable: median {data['condition_number_reachable_median']:.3g}, "
                       f"max {data['condition_number_reachable_max']:.3g}")
+    if data.get("twin_check", {}).get("runs"):
+        t = data["twin_check"]
+        console.print(f"twin check: {t['runs']} runs at {len(t['poses_mm_deg'])} critical poses; the model passes and "
+                      f"the twin fails {t['model_ok_twin_not']}, the reverse {t['twin_ok_model_not']}")
     for path in written:
         console.print(f"wrote {path}")
 

@@ -75,6 +75,10 @@ def calibrate(
                                                 "noise and recover the perturbation.")] = False,
         twin: Annotated[bool, typer.Option("--twin", help="Measure --poses sampled poses on the digital twin "
                                            "(counts and its displacement sensors after settling).")] = False,
+        runs: Annotated[int, typer.Option(help="--synthetic: Monte-Carlo of this many seeded perturbed robots "
+                                          "(seeds SEED, SEED+10, ...), each measured and recovered.")] = 1,
+        on_twin: Annotated[bool, typer.Option("--on-twin", help="--synthetic: measure each perturbed robot on "
+                                              "its twin instead of the model.")] = False,
         out: Annotated[Path | None, typer.Option("--out", help="Write the corrected robot file (TOML) here.",
                                                  dir_okay=False)] = None,
         poses: Annotated[int, typer.Option(help="--synthetic: measured poses.")] = 40,
@@ -105,6 +109,10 @@ def calibrate(
         raise InputError("calibrate: give one of a MEASUREMENTS.csv file, --synthetic or --twin")
     robot = robot_from_option(robot_file)
     chosen = _groups(groups)
+    if synthetic and (runs > 1 or on_twin):
+        _monte_carlo(robot, runs, seed, poses, sigma_position, sigma_angle, chosen, bound_sigmas, on_twin, workers,
+                     scheduler, json)
+        return
     truth = None
     if synthetic:
         case = synthetic_case(robot, n_poses=poses, seed=seed, sigma_position=sigma_position / 1e3,
@@ -148,6 +156,28 @@ def calibrate(
     else:
         _print_calibration(summary)
     if failed:
+        raise typer.Exit(1)
+
+
+def _monte_carlo(robot, runs: int, seed: int, poses: int, sigma_position: float, sigma_angle: float,
+                 groups: tuple[str, ...], bound_sigmas: float, on_twin: bool, workers: int | None,
+                 scheduler: str | None, json: bool) -> None:
+    """calibrate --synthetic --runs N [--on-twin]: statistics of N seeded recoveries; exit 1 if one misses."""
+    from ..analysis.calibration.montecarlo import MonteCarloSettings, monte_carlo
+
+    settings = MonteCarloSettings(n_poses=poses, sigma_position=sigma_position / 1e3,
+                                  sigma_angle=float(np.radians(sigma_angle)), groups=groups,
+                                  bound_sigmas=bound_sigmas, on_twin=on_twin)
+    with executor_from_options(workers, scheduler) as executor:
+        data = monte_carlo(robot, runs, seed, settings, executor).as_dict()
+    if json:
+        print_json(data)
+    else:
+        console.print(f"{data['runs']} runs ({'measured on the twin' if on_twin else 'model measurements'}): "
+                      f"{data['fraction_within_bound']:.0%} recover every parameter within {bound_sigmas:g}σ; "
+                      f"worst error/bound {data['error_ratio_max']:.3g} (median {data['error_ratio_median']:.3g}); "
+                      f"mean χ²/dof {data['chi2_per_dof_mean']:.3g}")
+    if data["fraction_within_bound"] < 1.0:
         raise typer.Exit(1)
 
 
@@ -220,7 +250,8 @@ def accel_range(
                                            "the digital twin.")] = True,
         seed: Annotated[int, typer.Option(help="Seed of differential evolution and the region.")] = 0,
         maxiter: Annotated[int, typer.Option(help="Generations of differential evolution.")] = 40,
-        plots: PlotsOption = None, robot_file: RobotOption = None, json: JsonOption = False) -> None:
+        plots: PlotsOption = None, workers: WorkersOption = None, scheduler: SchedulerOption = None,
+        robot_file: RobotOption = None, json: JsonOption = False) -> None:
     """Largest acceleration per axis within the band-force limits, and the fastest (acceleration, jerk,
     shaper) whose residual vibration stays under the threshold, by differential evolution (seeded).
 
@@ -254,8 +285,13 @@ def accel_range(
         def progress(axis: str, generation: int) -> None:
             bar.update(task, description=f"axis {axis}: generation {generation}")
 
-        run = verified_acceleration_range if twin else safe_acceleration_range
-        result = run(robot, poses, chosen, settings, seed=seed, maxiter=maxiter, progress=progress)
+        if twin:
+            with executor_from_options(workers, scheduler) as executor:
+                result = verified_acceleration_range(robot, poses, chosen, settings, seed=seed, maxiter=maxiter,
+                                                     progress=progress, executor=executor)
+        else:
+            result = safe_acceleration_range(robot, poses, chosen, settings, seed=seed, maxiter=maxiter,
+                                             progress=progress)
     data = result.as_dict()
     data["axes"] = [_axis_row(r) for r in result.axes]
     data["poses_mm_deg"] = [np.concatenate([p[:3] * 1e3, np.degrees(p[3:])]).tolist() for p in result.poses]
