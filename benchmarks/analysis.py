@@ -17,6 +17,12 @@ What is measured (``REPEATS`` repeats each, best / median / worst):
                      written to HDF5 once; timed: ``read_recording`` + ``analyse_recording`` (PSD,
                      H1 FRF, half-power peaks, LSCF order 24 with the stabilisation check).
 ``twin_experiment``  ``run_twin_modal`` end to end (40 passes ≈ 74 s of records): wall time, for scale.
+``sweep_workers``    the accuracy map (35 grid poses and their second approach, 70 independent twin
+                     runs) serially and on a local pool of 2 processes (``ProcessExecutor``), wall time
+                     (parallel work has no single CPU clock): ``speedup`` = serial / pool, the pool
+                     warm (workers started and hexaband imported by a first small map) and cold; the
+                     results must be identical. Run before the script pins itself to one core, and
+                     with the load average beside it: other work on the machine takes cores away.
 """
 
 from __future__ import annotations
@@ -30,6 +36,7 @@ from common import json_ready, machine_info, pin_one_core, stats  # noqa: E402  
 
 import gc  # noqa: E402
 import json  # noqa: E402
+import os  # noqa: E402
 import tempfile  # noqa: E402
 import time  # noqa: E402
 from typing import Any, Callable  # noqa: E402
@@ -38,6 +45,8 @@ import numpy as np  # noqa: E402
 from scipy import signal  # noqa: E402
 
 import hexaband  # noqa: E402
+from hexaband.analysis.accuracy import accuracy_map  # noqa: E402
+from hexaband.analysis.executor import ProcessExecutor, default_workers  # noqa: E402
 from hexaband.analysis.modal import analyse_recording  # noqa: E402
 from hexaband.analysis.stiffness import OUTPUTS, run_twin_modal  # noqa: E402
 from hexaband.analysis.workspace import centred_axis, constant_orientation_workspace, position_grid  # noqa: E402
@@ -154,11 +163,44 @@ def modal_cases() -> dict[str, Any]:
     }
 
 
+def sweep_cases(robot) -> dict[str, Any]:
+    """The accuracy map serially and on 2 worker processes (wall time; see the module docstring)."""
+    load_before = os.getloadavg()
+    serial_wall, serial_cpu, pool_warm, pool_cold = [], [], [], []
+    reference = None
+    identical = True
+    for _ in range(2):
+        t0, c0 = time.perf_counter(), time.process_time()
+        reference = accuracy_map(robot, settle=1.0)
+        serial_wall.append(time.perf_counter() - t0)
+        serial_cpu.append(time.process_time() - c0)
+        with ProcessExecutor(2) as pool:
+            t0 = time.perf_counter()
+            pool.map(abs, [-1, -2])                           # start the workers, import in them
+            started = time.perf_counter() - t0
+            t0 = time.perf_counter()
+            result = accuracy_map(robot, settle=1.0, executor=pool)
+            pool_warm.append(time.perf_counter() - t0)
+            pool_cold.append(pool_warm[-1] + started)
+        identical &= bool(np.array_equal(result.levels["full"].true_poses, reference.levels["full"].true_poses)
+                          and np.array_equal(result.hysteresis.true_poses, reference.hysteresis.true_poses))
+    runs = 2 * len(reference.poses)
+    return {"sweep_workers": {
+        "runs": runs, "workers": 2, "cores_available": default_workers(),
+        "serial_wall_s": min(serial_wall), "serial_cpu_s": min(serial_cpu),
+        "pool_warm_wall_s": min(pool_warm), "pool_cold_wall_s": min(pool_cold),
+        "speedup": min(serial_wall) / min(pool_warm), "speedup_cold": min(serial_wall) / min(pool_cold),
+        "identical_results": identical, "load_average_1_5_15_before": list(load_before),
+        "load_average_1_5_15_after": list(os.getloadavg()), "goal_speedup": 1.7}}
+
+
 def main() -> None:
     t_start = time.perf_counter()
-    affinity = pin_one_core()
     robot = hexaband.load_robot()
+    sweeps = sweep_cases(robot)            # needs every core: before pinning to one
+    affinity = pin_one_core()
     out = {"benchmark": "hexaband analysis", "robot": robot.config.name, **workspace_cases(robot), **modal_cases(),
+           **sweeps,
            "machine": machine_info(affinity),
            "settings": {"repeats": REPEATS, "timer": "time.perf_counter", "summary": "best / median / worst",
                         "threads": "NUMBA/OMP/OPENBLAS/MKL_NUM_THREADS=1 unless set"}}
