@@ -93,3 +93,23 @@ def test_generated_program_fits_the_budget_at_its_worst(acspl_robot, level):
     worst = body_cost(block.body) + 1 + sum(NEWTON_MAX_ITERATIONS * (body_cost(s.body) + own_cost(s))
                                             for s in A.statements(block.body) if isinstance(s, A.While))
     assert worst < CYCLE_BUDGET / 2, worst
+
+
+def test_a_buffer_at_its_budget_leaves_the_others_their_cycle(acspl_ctl):
+    """Buffer 1 spends almost its whole budget every cycle; buffer 9 (where the watchdog runs) still
+    counts every cycle, a query answers and STOP 1 stops it at once."""
+    from hexaband.sim.programs.compiler import CYCLE_BUDGET
+
+    turns = CYCLE_BUDGET // 7      # a turn of LOOP with an assignment of 5 nodes costs 6
+    acspl_ctl.load_program(1, f"GLOBAL INT HOG\nWHILE 1; BLOCK; LOOP {turns}; HOG = HOG + 1; END; END; END")
+    acspl_ctl.load_program(9, "GLOBAL INT BEAT\nWHILE 1; BLOCK; BEAT = BEAT + 1; END; END")
+    acspl_ctl.start(1)
+    acspl_ctl.start(9)
+    acspl_ctl.sleep(0.02)
+    assert acspl_ctl.program_status(1)["error"] is None and acspl_ctl.read("HOG") == 20 * turns
+    assert acspl_ctl.read("BEAT") == 20
+    acspl_ctl.programs.immediate("STOP 1")
+    hog = acspl_ctl.read("HOG")
+    acspl_ctl.sleep(0.005)
+    assert not acspl_ctl.programs.running(1) and acspl_ctl.read("HOG") == hog
+    assert acspl_ctl.read("BEAT") == 25

@@ -231,9 +231,14 @@ class ProgramManager:
 
     @property
     def active(self) -> bool:
-        """True while any buffer runs, has armed autoroutines, or a DC from a program runs."""
-        return self.dc is not None or any(b.running or (b.program is not None and b.program.autoroutines)
-                                          for b in self.buffers)
+        """True while any buffer runs, has armed autoroutines, or a DC from a program runs (asked every
+        cycle: a plain loop, quicker than a generator)."""
+        if self.dc is not None:
+            return True
+        for b in self.buffers:
+            if b.running or (b.program is not None and b.program.autoroutines):
+                return True
+        return False
 
     # ----- terminal commands --------------------------------------------------------------------
     def query(self, text: str) -> str:
