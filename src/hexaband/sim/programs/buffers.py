@@ -123,6 +123,7 @@ class ProgramManager:
         self.controller = controller
         self.memory = TwinMemory(controller)
         self.buffers = [BufferState() for _ in range(buffers)]
+        self._loaded: list[tuple[int, BufferState]] = []     # (index, buffer) of those holding a program
         self.global_symbols: dict[str, tuple[str, tuple[int, ...]]] = {}
         self.globals: dict[str, Any] = {}
         self.dc: dict[str, Any] | None = None
@@ -176,6 +177,7 @@ class ProgramManager:
         self.buffers[index] = BufferState(text=program.text, program=program,
                                           locals_={n: _zero(k, d) for n, (k, d) in program.locals_.items()},
                                           edges=[False] * len(program.autoroutines))
+        self._loaded = [(k, b) for k, b in enumerate(self.buffers) if b.program is not None]
 
     def load(self, index: int, text: str) -> None:
         """Replace a buffer's program and compile it (its globals are declared on success); the
@@ -312,9 +314,7 @@ class ProgramManager:
         """Run one line of every running buffer, fire autoroutines, sample program DC."""
         now_ms = self.memory.now_ms()
         budget = self.memory.budget
-        for index, buf in enumerate(self.buffers):
-            if buf.program is None:
-                continue
+        for index, buf in self._loaded:
             budget[0] = CYCLE_BUDGET        # each buffer its own budget, spent by all it runs this cycle
             try:
                 if buf.program.autoroutines:
