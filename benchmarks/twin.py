@@ -8,8 +8,8 @@ real-time factor, worst = lowest):
 
 ``idle``              ``sleep(IDLE_S)`` after enable: servo loops, plant and feedback, no motion.
 ``ptp``               ``move_to`` x +40 mm, a +10° and back (ruckig planning included), to rest.
-``circle``            ``move_along`` of a 35 mm circle in the xy plane around home (quintic speed
-                      ramp, 80 mm/s peak axis speed) to rest; the path is built and the circle's
+``circle``            ``move_along`` of the demo's 35 mm circle in the xy plane around home
+                      (``plan_curve``, 80 mm/s, jerk-limited from and to rest); the path is built and the circle's
                       start reached outside the timing.
 ``ptp_recording``     the ``ptp`` case with the demo's 28 channels recorded every cycle in memory.
 ``ptp_recording_hdf5``  the same into an HDF5 file (flushed every 100 cycles).
@@ -36,14 +36,11 @@ from typing import Any, Callable  # noqa: E402
 import numpy as np  # noqa: E402
 
 import hexaband  # noqa: E402
-from hexaband.cli.demo_session import demo_channels  # noqa: E402
-from hexaband.motion import circle_poses  # noqa: E402
+from hexaband.cli.demo_session import CIRCLE_RADIUS, CIRCLE_SPEED, circle_path, demo_channels  # noqa: E402
 
 REPEATS = 5
 IDLE_S = 2.0                 # s simulated per idle repeat
 PTP_OFFSET = np.array([0.04, 0.0, 0.0, np.radians(10.0), 0.0, 0.0])   # m, rad from home
-CIRCLE_RADIUS = 0.035        # m
-CIRCLE_SPEED = 0.08          # m/s peak axis speed (80 % of VEL)
 N_BASELINE = 3000            # single IK calls timed
 
 
@@ -80,7 +77,7 @@ def case_ptp(ctl) -> tuple[float, float]:
 
 
 def case_circle(ctl) -> tuple[float, float]:
-    path = circle_poses(ctl.robot.home_pose, CIRCLE_RADIUS, ctl.cycle_time, CIRCLE_SPEED)
+    path = circle_path(ctl.robot, ctl.cycle_time)
     ctl.move_to(path[0])
     ctl.wait()
 
@@ -118,7 +115,7 @@ CASES: dict[str, Callable] = {
 
 def baseline(robot) -> dict[str, Any]:
     """Single-pose full-model IK calls along the circle, µs per call."""
-    path = circle_poses(robot.home_pose, CIRCLE_RADIUS, 1e-3, CIRCLE_SPEED)
+    path = circle_path(robot, 1e-3)
     poses = [path[k % len(path)].copy() for k in range(N_BASELINE)]
     tx = robot.transmission("full")
     for pose in poses[:50]:

@@ -43,7 +43,7 @@ class Case:
     merr: int
     inject: bool = False             # inject_fault(kind, band) INJECT_AT s into the move
     setting: tuple | None = None     # (variable, band, value(robot)) written before the move
-    variant: dict | None = None      # fields of ``band`` replaced in the robot file
+    monitor: tuple | None = None     # (engine column FORCE_MIN or FORCE_MAX, N): the twin's detector threshold
     provoked: bool = False           # the fault is a band tension outside its limits
 
     def __str__(self) -> str:
@@ -54,7 +54,9 @@ class Case:
 # software limit halfway is crossed about 0.27 s in; |PE| ≤ 2.8 µm, so CERRV = 1.5 µm is crossed in
 # the first acceleration phase; band 3's tension falls to 4.1 N (static along the line ≥ 5.69 N), so
 # f_min = 5 N is crossed only dynamically, and band 1's rises to 13.1 N (static ≤ 11.38 N), so
-# f_max = 12.3 N is too: both targets and lines pass move_to's static check.
+# f_max = 12.3 N is too. A move accepted for a robot never slackens or overloads its bands (the
+# band-space check of every move, tests/sim/test_safety.py), so these two faults are provoked with
+# the twin's detector set stricter than the robot file the move is planned for.
 CASES = [
     Case("drive", 2, B.FAULT_DRIVE, B.MERR_DRIVE_FAULT, inject=True),
     Case("encoder", 2, B.FAULT_ENC, B.MERR_ENCODER_FAULT, inject=True),
@@ -67,8 +69,8 @@ CASES = [
          setting=("SLLIMIT", 1, midway_motor_length(1))),
     Case("critical_position_error", 2, B.FAULT_CPE, B.MERR_CRITICAL_POSITION_ERROR,
          setting=("CERRV", 2, lambda robot: 0.0015)),
-    Case("band_slack", 3, B.FAULT_BAND_SLACK, B.MERR_BAND_SLACK, variant={"force": [5.0, 300.0]}, provoked=True),
-    Case("band_overload", 1, B.FAULT_BAND_OVERLOAD, B.MERR_BAND_OVERLOAD, variant={"force": [1.0, 12.3]},
+    Case("band_slack", 3, B.FAULT_BAND_SLACK, B.MERR_BAND_SLACK, monitor=(E.FORCE_MIN, 5.0), provoked=True),
+    Case("band_overload", 1, B.FAULT_BAND_OVERLOAD, B.MERR_BAND_OVERLOAD, monitor=(E.FORCE_MAX, 12.3),
          provoked=True),
 ]
 
@@ -93,10 +95,10 @@ class Outcome:
 
 
 @pytest.fixture(scope="module", params=CASES, ids=str)
-def faulted(request, robot, robot_variant, record_run):
+def faulted(request, robot, record_run):
     """The x move interrupted by one fault class, HOLD_S recorded after the stop (one run per case)."""
     case: Case = request.param
-    rb = robot_variant(case.band, **case.variant) if case.variant else robot
+    rb = robot
     ctl = hexaband.connect("sim", robot=rb)
     ctl.enable()
     ctl.home()
@@ -108,6 +110,13 @@ def faulted(request, robot, robot_variant, record_run):
         original = ctl.variable(name, axis)
         ctl.set_variable(name, axis, value(rb))
         restore = lambda: ctl.set_variable(name, axis, original)
+    if case.monitor:
+        column, value = case.monitor
+        original_threshold = float(ctl.mot[case.band - 1, column])
+        ctl.mot[case.band - 1, column] = value
+
+        def restore() -> None:
+            ctl.mot[case.band - 1, column] = original_threshold
     start = ctl.user_from_pose(ctl.state().pose_command)
     target = target_of(rb)
 
@@ -201,7 +210,7 @@ def test_band_tensions_stay_in_limits_during_the_stop(faulted):
     (limits 1–300 N).
     """
     run, k_fault, k_off = faulted.run, faulted.fault_at, faulted.off_at
-    limits = faulted.ctl.robot.force_limits
+    limits = faulted.ctl.mot[:, [E.FORCE_MIN, E.FORCE_MAX]]     # the detector's thresholds
     forces = run.forces()[:, k_fault:k_off + 1]
     others = np.ones(6, dtype=bool)
     if faulted.case.provoked:

@@ -440,7 +440,7 @@ class ProgramManager:
         if command == "ENABLE":
             ctl.enable(axes)
         elif command == "DISABLE":
-            ctl.disable(axes)
+            ctl.disable(axes, force=True)    # the controller's DISABLE: at once, in motion or not
         elif command == "PTP":
             velocity = None
             if "V" in switches:

@@ -11,10 +11,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import UnreachablePoseError
-from ..motion import circle_poses
+from ..robot import Robot
+from ..motion import PoseLimits, circle, plan_curve
 from ..sim.controller import TRANSLATION_PROFILE, SimController
 
-__all__ = ["CIRCLE_RADIUS", "SessionResult", "demo_channels", "demo_moves", "run_session"]
+__all__ = ["CIRCLE_RADIUS", "SessionResult", "circle_path", "demo_channels", "demo_moves", "run_session"]
 
 CIRCLE_RADIUS = 0.035                                     # m
 CIRCLE_SPEED = 0.8 * TRANSLATION_PROFILE["VEL"] * 1e-3    # m/s: 80 % of the pose axes' VEL (mm/s)
@@ -25,6 +26,20 @@ def demo_channels(motor_axes: Sequence[int]) -> list[str]:
     return (["time"] + [f"{a}_APOS" for a in "XYZABC"] + [f"pose({c})" for c in "xyzabc"]
             + [f"PE({a})" for a in motor_axes] + [f"FPOS({a})" for a in motor_axes]
             + [f"band_force({k})" for k in range(1, 7)] + [f"accel({c})" for c in "xyz"])
+
+
+def circle_path(robot: Robot, cycle_time: float) -> NDArray[np.float64]:
+    """The demo's circle: CIRCLE_RADIUS around home in the base xy plane at CIRCLE_SPEED, from and to rest,
+    planned and checked in band space by ``plan_curve``; poses (n, 6), m and rad, one per cycle.
+
+    Raises
+    ------
+    InfeasibleMotionError
+        If the robot cannot follow it even slowed down.
+    """
+    plan = plan_curve(robot, circle(robot.home_pose, CIRCLE_RADIUS), PoseLimits(translation_velocity=CIRCLE_SPEED),
+                      cycle_time=cycle_time)
+    return plan.require("demo circle").poses
 
 
 def demo_moves(home: NDArray[np.float64]) -> list[tuple[str, NDArray[np.float64]]]:
@@ -90,12 +105,11 @@ def _move(ctl: SimController, name: str, pose: NDArray[np.float64], result: Sess
 def _circle(ctl: SimController, result: SessionResult) -> None:
     """Move to the circle's start, follow the circle around home with move_along, return home."""
     home = ctl.robot.home_pose
-    path = circle_poses(home, CIRCLE_RADIUS, ctl.cycle_time, CIRCLE_SPEED)
     name = f"circle r = {CIRCLE_RADIUS * 1e3:g} mm"
-    verdict = ctl.robot.check(path)
-    if not np.all(verdict.ok):
-        k = int(np.flatnonzero(~verdict.ok)[0])
-        result.skipped.append(f"{name}: sample {k} " + "; ".join(verdict.reasons(k)))
+    try:
+        path = circle_path(ctl.robot, ctl.cycle_time)
+    except UnreachablePoseError as exc:
+        result.skipped.append(f"{name}: {exc}")
         return
     if not _move(ctl, "circle start", path[0], result) or ctl.faults:
         return

@@ -20,6 +20,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..control.state import ControllerState, Fault
 from ..errors import InputError, UnreachablePoseError
+from ..motion.plan import require_feasible_poses
+from ..motion.ptp import plan_pose_ptp
 from ..robot import Robot
 from ..robot.arrays import as_batch
 from ..robot.reachability import require_reachable, require_reachable_line
@@ -39,6 +41,9 @@ LIMIT_KEYS = {"translation_velocity": "VEL", "translation_acceleration": "ACC", 
 DC_MAX_VARIABLES = 10          # the controller's limit per DC
 DC_ARRAY = "HB_DC"             # prefix of the GLOBAL REAL arrays record() collects into
 STATUS_CYCLES = 3              # controller cycles after a motion command before MST shows it
+STANDSTILL_MM_S = 0.2          # mm/s: a motor this slow stands still (the twin's engine.STANDSTILL_VEL)
+SETTLE_S = 0.2                 # s: longest hold for standstill before disable (the twin's engine.SETTLE_MAX)
+_SI_PER_USER = np.array([1e-3] * 3 + [np.pi / 180.0] * 3)   # pose-axis user units (mm, deg) → m, rad
 MEASURED_CHANNELS = ("APOS", "RPOS", "FPOS", "FVEL", "PE", "MST", "FAULT")
 
 
@@ -177,9 +182,22 @@ class LinkController:
         """``ENABLE`` the motors of ``axes`` (default the robot's six motor axes)."""
         self.command(f"ENABLE {self._axes(axes)}")
 
-    def disable(self, axes: Sequence[int] | None = None) -> None:
-        """``DISABLE`` the motors of ``axes`` (default the robot's six motor axes); brakes hold the drums."""
-        self.command(f"DISABLE {self._axes(axes)}")
+    def disable(self, axes: Sequence[int] | None = None, force: bool = False) -> None:
+        """``DISABLE`` the motors of ``axes`` (default the robot's six motor axes); brakes hold the drums.
+
+        As the twin's ``disable``: during motion the robot is first stopped as one (``KILL ALL``: the
+        controller's stop along the path), the drives hold until every motor stands still
+        (|FVEL| ≤ ``STANDSTILL_MM_S`` or ``SETTLE_S``), then ``DISABLE`` is sent. ``force=True``
+        sends ``DISABLE`` at once, which on a moving band robot lets the bands go slack.
+        """
+        group = self._axes(axes)
+        if not force and self.moving:
+            self._motion("KILL ALL")
+            self.wait()
+            end = wallclock.monotonic() + SETTLE_S
+            while wallclock.monotonic() < end and np.any(np.abs(self._values("FVEL", self.robot.axes)) > STANDSTILL_MM_S):
+                wallclock.sleep(self.poll)
+        self.command(f"DISABLE {group}")
 
     @property
     def enabled(self) -> NDArray[np.bool_]:
@@ -194,7 +212,9 @@ class LinkController:
         """Start a synchronised PTP of the pose axes X Y Z A B C to ``pose`` (m, rad).
 
         The target is checked with ``robot.check`` before anything is sent, then the straight line
-        from the present command. ``limits`` (user units, keys as for the twin:
+        from the present command, then the PTP the controller will run (its VEL, ACC, JERK) in band
+        space as the planner checks it: if it must slow down, the pose axes' VEL, ACC, DEC and JERK
+        are scaled for this move (and restored after it); if no slowing down helps it is refused. ``limits`` (user units, keys as for the twin:
         ``translation_velocity`` mm/s, ``rotation_acceleration`` deg/s², ...) set the pose axes' VEL,
         ACC (and DEC), JERK for this move and are restored right after the PTP.
 
@@ -217,10 +237,35 @@ class LinkController:
         overrides = self._limit_overrides(limits)
         start = SimController.pose_from_user(self._pose_command_user())
         require_reachable_line(self.robot, start, target, "move_to")
+        overrides = self._feasible_overrides(start, target, overrides)
         user = SimController.user_from_pose(target)
         line = f"PTP {self._axes(self.pose_axes)}, " + ", ".join(format_number(v) for v in user)
         self._with_settings(overrides, lambda: self._motion(line))
         return math.nan
+
+    def _feasible_overrides(self, start: NDArray[np.float64], target: NDArray[np.float64],
+                            overrides: dict[tuple[str, int], float]) -> dict[tuple[str, int], float]:
+        """The planner's band-space check of the PTP the controller will run (its VEL, ACC, JERK per pose
+        axis with ``overrides``); the overrides that slow it down until it passes.
+
+        Raises
+        ------
+        InfeasibleMotionError
+            No slowing down helps; nothing was sent.
+        """
+        profile = {name: np.array([overrides.get((name, int(a)), self.variable(name, int(a))) for a in self.pose_axes])
+                   for name in ("VEL", "ACC", "JERK")}
+        plan = plan_pose_ptp(self.robot, start, target, profile["VEL"] * _SI_PER_USER, profile["ACC"] * _SI_PER_USER,
+                             profile["JERK"] * _SI_PER_USER, cycle_time=self.cycle_time).require("move_to")
+        if plan.scale >= 1.0:
+            return overrides
+        s = plan.scale
+        scaled = dict(overrides)
+        for k, a in enumerate(int(x) for x in self.pose_axes):
+            scaled[("VEL", a)] = float(profile["VEL"][k] * s)
+            scaled[("ACC", a)] = scaled[("DEC", a)] = float(profile["ACC"][k] * s**2)
+            scaled[("JERK", a)] = float(profile["JERK"][k] * s**3)
+        return scaled
 
     def _limit_overrides(self, limits: dict[str, float] | None) -> dict[tuple[str, int], float]:
         """{(variable, axis): value} for move_to's ``limits``."""
@@ -295,7 +340,8 @@ class LinkController:
 
     def move_along(self, poses: ArrayLike) -> float:
         """Stream a pose trajectory sampled at the controller cycle (m, rad) to the pose axes; every
-        sample is checked with ``robot.check`` before anything is sent."""
+        sample is checked with ``robot.check`` and the whole stream in band space
+        (``motion.plan.require_feasible_poses``) before anything is sent."""
         path = as_batch(poses, "poses", unit="m and rad")
         if path.ndim != 2 or len(path) < 2:
             raise InputError(f"poses: shape {path.shape}; give (n, 6) samples with n ≥ 2")
@@ -303,6 +349,8 @@ class LinkController:
         if not np.all(verdict.ok):
             k = int(np.flatnonzero(~verdict.ok)[0])
             raise UnreachablePoseError(f"move_along refused: sample {k} is not reachable", verdict.reasons(k))
+        current = SimController.pose_from_user(self._pose_command_user())
+        require_feasible_poses(self.robot, np.vstack([current, path]), self.cycle_time, "move_along")
         user = np.array([SimController.user_from_pose(p) for p in path])
         return self.move_axes_along(self.pose_axes, user)
 

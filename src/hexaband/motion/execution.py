@@ -124,7 +124,7 @@ def _from_command(ctl: Any, plan: Plan) -> Plan:
     host-side move, whose end re-reads the command from the encoders) a quintic bridge of BRIDGE_S
     is put in front; farther is refused.
     """
-    from .circle import quintic
+    from .profile import quintic
 
     command = np.asarray(ctl.state().pose_command, dtype=np.float64)
     gap = plan.start - command

@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from ruckig import DurationDiscretization, InputParameter, Result, Ruckig, Trajectory
 
 from ..errors import InputError
 from ..robot import Robot
@@ -27,6 +26,7 @@ from ..robot.arrays import as_batch
 from .limits import BandLimits, PoseLimits
 from .paths import Curve
 from .plan import Plan, Samples, resolve
+from .profile import jerk_limited
 from .ptp import ruckig_segment
 
 __all__ = ["plan_path", "plan_curve", "CURVE_SAMPLES"]
@@ -157,18 +157,12 @@ def plan_curve(robot: Robot, curve: Curve, limits: PoseLimits | None = None, ban
     v, a, j = _curve_limits(curve, limits)
 
     def generate(scale: float) -> Samples:
-        inp = InputParameter(1)
-        inp.current_position, inp.target_position = [0.0], [1.0]
-        inp.max_velocity, inp.max_acceleration, inp.max_jerk = [v * scale], [a * scale**2], [j * scale**3]
-        inp.duration_discretization = DurationDiscretization.Discrete
-        trajectory = Trajectory(1)
-        result = Ruckig(1, dt).calculate(inp, trajectory)
-        if result not in (Result.Working, Result.Finished):
-            raise InputError(f"{curve.name}: ruckig found no timing ({result})")
-        cycles = max(int(round(trajectory.duration / dt)), 2)
-        times = np.arange(cycles + 1) * dt
-        profile = np.array([trajectory.at_time(float(min(t, trajectory.duration))) for t in times])[:, :, 0]
-        s = np.clip(profile[:, 0], 0.0, 1.0)
+        profile = jerk_limited(np.zeros(1), np.ones(1), np.array([v * scale]), np.array([a * scale**2]),
+                               np.array([j * scale**3]), dt)
+        times, u = profile.times, profile.poses[:, 0]
+        if len(times) < 3:       # one cycle: hold the end for a second so that both ends are at rest
+            times, u = np.arange(3) * dt, np.append(u, 1.0)
+        s = np.clip(u, 0.0, 1.0)
         s[0], s[-1] = 0.0, 1.0
         samples = Samples.from_poses(curve.at(s), dt)
         rates, accelerations = samples.rates.copy(), samples.accelerations.copy()

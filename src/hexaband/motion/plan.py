@@ -19,7 +19,8 @@ from ..robot import Robot
 from .feasibility import Feasibility, Violation, check_motion
 from .limits import BandLimits, PoseLimits
 
-__all__ = ["Samples", "Plan", "InfeasibleMotionError", "resolve", "shape_plan", "OnViolation", "ON_VIOLATION"]
+__all__ = ["Samples", "Plan", "InfeasibleMotionError", "resolve", "require_feasible_poses", "shape_plan", "OnViolation",
+           "ON_VIOLATION"]
 
 OnViolation = Literal["scale", "refuse"]
 ON_VIOLATION = ("scale", "refuse")
@@ -37,7 +38,8 @@ class InfeasibleMotionError(UnreachablePoseError):
 @dataclass(frozen=True)
 class Samples:
     """A pose trajectory sampled every controller cycle: times (n,) s; poses (n, 6) m, rad; rates (n, 6)
-    m/s, rad/s; accelerations (n, 6) m/s², rad/s²."""
+    m/s, rad/s; accelerations (n, 6) m/s², rad/s². ``motion.profile.jerk_limited`` also returns any k
+    coordinates (n, k) in their own units in the same record."""
 
     times: NDArray[np.float64]
     poses: NDArray[np.float64]
@@ -82,8 +84,9 @@ class Plan:
         Time scaling applied to the asked limits (1: as asked; 0.5: twice as slow).
     cycle_time : float
         s between samples.
-    limits : PoseLimits
-        The pose limits asked for (before scaling).
+    limits : PoseLimits or None
+        The pose limits asked for (before scaling); None for ``plan_pose_ptp`` (per-coordinate limits
+        that hold by construction).
     feasibility : Feasibility
         The check of the returned samples (band speeds, torques, forces per sample).
     """
@@ -97,7 +100,7 @@ class Plan:
     violations: tuple[Violation, ...]
     scale: float
     cycle_time: float
-    limits: PoseLimits
+    limits: PoseLimits | None
     feasibility: Feasibility = field(repr=False)
 
     @property
@@ -125,8 +128,8 @@ def check_on_violation(on_violation: str) -> None:
         raise InputError(f"on_violation: {on_violation!r}; allowed: {', '.join(ON_VIOLATION)}")
 
 
-def resolve(kind: str, robot: Robot, generate: Callable[[float], Samples], cycle_time: float, limits: PoseLimits,
-            band_limits: BandLimits | None, on_violation: str) -> Plan:
+def resolve(kind: str, robot: Robot, generate: Callable[[float], Samples], cycle_time: float,
+            limits: PoseLimits | None, band_limits: BandLimits | None, on_violation: str) -> Plan:
     """Sample, check and (if asked) time-scale a motion; see the module docstring."""
     check_on_violation(on_violation)
     band_limits = band_limits or BandLimits.from_robot(robot)
@@ -152,6 +155,40 @@ def resolve(kind: str, robot: Robot, generate: Callable[[float], Samples], cycle
         # Sampling at another rate moves the peaks a little: step down by what the new check says.
         scale *= min(0.98, checked.max_scale if checked.max_scale > 0 else 0.98)
     return plan(*first, 1.0)
+
+
+def require_feasible_poses(robot: Robot, poses: NDArray[np.float64], cycle_time: float, what: str,
+                           band_limits: BandLimits | None = None) -> Feasibility:
+    """Check a pose trajectory streamed one sample per cycle, as the servo will see it; refuse it if it fails.
+
+    Rates and accelerations are the central differences of the samples (what the controller's
+    feed-forward takes from them), so a stream that jumps or turns sharply shows its real peaks.
+    A stream cannot be slowed down without changing what was asked, so a violation is a refusal.
+
+    Parameters
+    ----------
+    robot : Robot
+    poses : ndarray (n, 6)
+        m and rad, the first sample the present command.
+    cycle_time : float
+        s between samples.
+    what : str
+        The command, for the message (``move_along``).
+    band_limits : BandLimits, optional
+        Default ``BandLimits.from_robot(robot)``.
+
+    Raises
+    ------
+    InfeasibleMotionError
+        Naming each broken limit with its value, limit and the first time it breaks.
+    """
+    samples = Samples.from_poses(poses, cycle_time)
+    feasibility = check_motion(robot, samples.times, samples.poses, samples.rates, samples.accelerations, None,
+                               band_limits or BandLimits.from_robot(robot))
+    if not feasibility.ok:
+        raise InfeasibleMotionError(f"{what} refused: {len(feasibility.violations)} limit(s) broken",
+                                    feasibility.violations)
+    return feasibility
 
 
 def shape_plan(robot: Robot, plan: Plan, amplitudes: NDArray[np.float64], times_s: NDArray[np.float64],

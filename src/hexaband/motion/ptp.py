@@ -4,8 +4,9 @@
 runs the same normalised profile, so the pose moves along the straight line from start to target in
 pose space; ``DurationDiscretization.Discrete``: the move ends on a controller cycle), samples it
 every cycle, and checks every sample after inverse kinematics (``check_motion``). ``ruckig_segment``
-is the state-to-state building block the path planner chains; ruckig's own intermediate waypoints
-are never used (in the free version they call a web service).
+is the state-to-state building block the path planner chains. ``plan_pose_ptp`` is the same move under
+per-coordinate limits (a controller's per-axis VEL, ACC, JERK): the check every motion entry point of
+the twin and the link runs before anything moves. The profiles come from ``hexaband.motion.profile``.
 """
 
 from __future__ import annotations
@@ -14,21 +15,17 @@ from dataclasses import replace
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from ruckig import DurationDiscretization, InputParameter, Result, Ruckig, RuckigError, Synchronization, Trajectory
 
 from ..errors import InputError
 from ..robot import Robot
 from ..robot.arrays import as_batch
 from .limits import BandLimits, PoseLimits
 from .plan import Plan, Samples, resolve
+from .profile import jerk_limited
 
-__all__ = ["plan_ptp", "plan_ptp_lasting", "ruckig_segment", "DEFAULT_CYCLE"]
+__all__ = ["plan_ptp", "plan_pose_ptp", "plan_ptp_lasting", "ruckig_segment", "DEFAULT_CYCLE"]
 
 DEFAULT_CYCLE = None   # None: the robot file's [controller] cycle_time
-_ATTEMPTS = [(Synchronization.Phase, DurationDiscretization.Discrete),
-             (Synchronization.Phase, DurationDiscretization.Continuous),
-             (Synchronization.Time, DurationDiscretization.Discrete),
-             (Synchronization.Time, DurationDiscretization.Continuous)]
 
 
 def _pose(value: ArrayLike, name: str) -> NDArray[np.float64]:
@@ -41,100 +38,10 @@ def _pose(value: ArrayLike, name: str) -> NDArray[np.float64]:
 def ruckig_segment(start: NDArray[np.float64], target: NDArray[np.float64], limits: PoseLimits, cycle_time: float,
                    start_velocity: NDArray[np.float64] | None = None,
                    target_velocity: NDArray[np.float64] | None = None) -> Samples:
-    """One state-to-state ruckig profile of the six pose coordinates, sampled every cycle.
-
-    Phase synchronisation is asked first (straight in pose space when the boundary velocities lie
-    along the move); where ruckig cannot synchronise the phases (boundary velocities across the
-    move) it falls back to time synchronisation. Boundary accelerations are zero.
-
-    Parameters
-    ----------
-    start, target : ndarray (6,)
-        m, rad.
-    limits : PoseLimits
-    cycle_time : float
-        s; the duration is a whole number of cycles (where ruckig gives only a continuous duration,
-        the last sample, at the next whole cycle, holds the target).
-    start_velocity, target_velocity : ndarray (6,), optional
-        m/s, rad/s; default at rest.
-
-    Returns
-    -------
-    Samples
-        n = duration / cycle_time + 1 samples, the first at ``start``, the last at ``target``.
-    """
+    """One state-to-state ruckig profile of the six pose coordinates (m, rad) under ``limits``, sampled
+    every cycle: ``jerk_limited`` with the pose limits per coordinate (see ``hexaband.motion.profile``)."""
     vel, acc, jerk = limits.arrays()
-    inp = InputParameter(6)
-    # Relative to the start: ruckig 0.19 throws ("error in step 1") on some short moves far from 0,
-    # e.g. z from −0.6 to −0.595 m, that it solves from 0 to 0.005 m.
-    inp.current_position = [0.0] * 6
-    inp.current_velocity = (np.zeros(6) if start_velocity is None else start_velocity).tolist()
-    inp.current_acceleration = [0.0] * 6
-    inp.target_velocity = (np.zeros(6) if target_velocity is None else target_velocity).tolist()
-    inp.target_acceleration = [0.0] * 6
-    inp.max_velocity, inp.max_acceleration, inp.max_jerk = vel.tolist(), acc.tolist(), jerk.tolist()
-    trajectory = Trajectory(6)
-    result: object = None
-    # Phase synchronisation and a whole number of cycles first; should ruckig find none (or throw),
-    # continuous durations and then time synchronisation follow. ruckig 0.19 also throws ("error in
-    # step 1") on a few exact inputs (z from 0 to 0.0050000000000000044 m beside x 0.01 m); the same
-    # move stretched by 1e-12 (along itself: still the same line) is solved, and the end sample is
-    # put back on the target.
-    displacement = target - start
-    for sync, discretization in _ATTEMPTS:
-        inp.synchronization, inp.duration_discretization = sync, discretization
-        for stretch in (1.0, 1.0 + 1e-12, 1.0 - 1e-12):
-            inp.target_position = (displacement * stretch).tolist()
-            try:
-                result = Ruckig(6, cycle_time).calculate(inp, trajectory)
-            except RuckigError as exc:
-                result = exc
-                continue
-            break
-        if result in (Result.Working, Result.Finished) and _reaches(trajectory, inp):
-            break
-    else:
-        raise InputError(f"ruckig found no profile from {start.tolist()} to {target.tolist()} "
-                         f"(velocities {inp.current_velocity} → {inp.target_velocity}): {str(result).strip()[:200]}")
-    cycles = max(int(np.ceil(trajectory.duration / cycle_time - 1e-9)), 1)
-    moving_end = target_velocity is not None and np.any(target_velocity != 0.0)
-    if moving_end and abs(trajectory.duration / cycle_time - cycles) > 1e-6:
-        # A segment that ends moving must end on a cycle: held at its target for the rest of a cycle
-        # it would stand still while the next segment, starting a fraction of a cycle late, moves on
-        # — a one-cycle step in the sampled path that the servo turns into an acceleration spike.
-        trajectory = _whole_cycles(inp, cycles * cycle_time, cycle_time, trajectory)
-        cycles = max(int(np.ceil(trajectory.duration / cycle_time - 1e-9)), 1)
-    times = np.arange(cycles + 1) * cycle_time
-    profile = np.array([trajectory.at_time(float(min(t, trajectory.duration))) for t in times])  # (n, 3, 6)
-    poses = start + profile[:, 0]
-    poses[0], poses[-1] = start, target
-    return Samples(times, poses, profile[:, 1], profile[:, 2])
-
-
-def _whole_cycles(inp: InputParameter, duration: float, cycle_time: float, fallback: Trajectory) -> Trajectory:
-    """The same state-to-state profile stretched to ``duration`` (a whole number of cycles) with
-    ruckig's minimum duration; ``fallback`` if no synchronisation gives exactly that."""
-    inp.minimum_duration = duration
-    inp.duration_discretization = DurationDiscretization.Continuous
-    for sync in (Synchronization.Phase, Synchronization.Time):
-        inp.synchronization = sync
-        trajectory = Trajectory(6)
-        try:
-            result = Ruckig(6, cycle_time).calculate(inp, trajectory)
-        except RuckigError:
-            continue
-        if (result in (Result.Working, Result.Finished) and abs(trajectory.duration - duration) < 1e-9
-                and _reaches(trajectory, inp)):
-            return trajectory
-    return fallback
-
-
-def _reaches(trajectory: Trajectory, inp: InputParameter) -> bool:
-    """True if the profile ends on its target state. ruckig 0.19 returns, for some moves that end
-    moving with a discrete duration, a profile that ends past its target position."""
-    position, velocity, _ = trajectory.at_time(trajectory.duration)
-    return (np.allclose(position, inp.target_position, rtol=0.0, atol=1e-9)
-            and np.allclose(velocity, inp.target_velocity, rtol=0.0, atol=1e-9))
+    return jerk_limited(start, target, vel, acc, jerk, cycle_time, start_velocity, target_velocity)
 
 
 def plan_ptp(robot: Robot, start: ArrayLike, target: ArrayLike, limits: PoseLimits | None = None,
@@ -167,6 +74,41 @@ def plan_ptp(robot: Robot, start: ArrayLike, target: ArrayLike, limits: PoseLimi
     dt = float(cycle_time or robot.config.controller.cycle_time)
     return resolve("ptp", robot, lambda s: ruckig_segment(start, target, limits.scaled(s), dt), dt, limits,
                    band_limits, on_violation)
+
+
+def plan_pose_ptp(robot: Robot, start: ArrayLike, target: ArrayLike, velocity: ArrayLike, acceleration: ArrayLike,
+                  jerk: ArrayLike, band_limits: BandLimits | None = None, on_violation: str = "scale",
+                  cycle_time: float | None = DEFAULT_CYCLE) -> Plan:
+    """The straight PTP of ``plan_ptp`` under per-coordinate limits, checked in band space and time-scaled.
+
+    Parameters
+    ----------
+    robot : Robot
+    start, target : array-like (6,)
+        Poses, m and rad.
+    velocity, acceleration, jerk : array-like (6,)
+        Limits per pose coordinate: m/s, m/s², m/s³ for x y z; rad/s, rad/s², rad/s³ for a b c.
+    band_limits, on_violation, cycle_time
+        As for ``plan_ptp``.
+
+    Returns
+    -------
+    Plan
+        ``kind = "ptp"``, ``limits = None`` (the per-coordinate limits hold by construction).
+    """
+    start, target = _pose(start, "start"), _pose(target, "target")
+    vel, acc, jrk = (_positive_six(v, name) for v, name in
+                     ((velocity, "velocity"), (acceleration, "acceleration"), (jerk, "jerk")))
+    dt = float(cycle_time or robot.config.controller.cycle_time)
+    return resolve("ptp", robot, lambda s: jerk_limited(start, target, vel * s, acc * s**2, jrk * s**3, dt), dt,
+                   None, band_limits, on_violation)
+
+
+def _positive_six(value: ArrayLike, name: str) -> NDArray[np.float64]:
+    limit = np.asarray(value, dtype=np.float64)
+    if limit.shape != (6,) or not np.all(np.isfinite(limit) & (limit > 0)):
+        raise InputError(f"{name}: {np.asarray(value).tolist()}; give 6 finite limits > 0 (SI, per pose coordinate)")
+    return limit
 
 
 def plan_ptp_lasting(robot: Robot, start: ArrayLike, target: ArrayLike, duration: float,

@@ -11,10 +11,13 @@ from typing import TYPE_CHECKING, Callable, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from ruckig import InputParameter, Result, Ruckig, RuckigError, Synchronization, Trajectory
 
 from ..control.state import ControllerState, Fault
 from ..errors import HexabandError, InputError, UnreachablePoseError
+from ..motion.dynamics import band_tensions
+from ..motion.limits import BandLimits
+from ..motion.plan import Samples, require_feasible_poses, resolve
+from ..motion.profile import jerk_limited
 from ..robot import Robot
 from ..robot.arrays import as_batch
 from ..robot.reachability import require_reachable, require_reachable_line, static_band_forces
@@ -37,6 +40,7 @@ ROTATION_PROFILE = {"VEL": 20.0, "ACC": 200.0, "DEC": 200.0, "JERK": 4000.0, "KD
 CHUNK_CYCLES = 100
 JOG_LIMIT_S = 60.0     # s: longest jog of axes without a workspace (a twin setting)
 PATH_MAX_POINTS = 1_000_000   # points of one PATH … ENDS
+_SI_PER_USER = np.array([1e-3] * 3 + [np.pi / 180.0] * 3)   # pose-axis user units (mm, deg) → m, rad
 _REAL_VARIABLES = {name: getattr(E, name) for name in
                    ("APOS", "RPOS", "FPOS", "FVEL", "PE", "VEL", "ACC", "DEC", "JERK", "KDEC", "SLLIMIT", "SRLIMIT",
                     "CERRV", "TARGRAD")}
@@ -279,19 +283,41 @@ class SimController:
         m[fresh, E.EST_POS] = m[fresh, E.FPOS_PREV]
         self.axi[self.robot.axes[fresh], E.MST] |= B.MST_ENABLE
 
-    def disable(self, axes: Sequence[int] | None = None) -> None:
-        """Disable motors (default all six); their brakes hold the drums. Motion in progress ends at once.
+    def disable(self, axes: Sequence[int] | None = None, force: bool = False) -> None:
+        """Disable motors (default all six); their brakes hold the drums.
+
+        A band robot cannot simply let go in motion: with the drives off and the drums braked at once
+        the moving platform swings on its bands, which go slack and snap taut again. So during motion
+        the robot first stops as one along its path, the stop planned inside the band force limits
+        (as a fault stops it: KDEC and the tension bound of ``engine._start_stop``), the drives hold
+        until every motor stands still (|FVEL| ≤ ``engine.STANDSTILL_VEL`` or ``engine.SETTLE_MAX``),
+        and only then are the motors disabled. At rest the motors are disabled at once.
 
         Parameters
         ----------
         axes : sequence of int, optional
-            Controller axes whose motors to disable (ACSPL+ ``DISABLE``).
+            Controller axes whose motors to disable.
+        force : bool
+            True: disable at once, motion or not, as the controller's ``DISABLE`` does (ACSPL+
+            programs and the text protocol); a band that goes slack latches BAND_SLACK.
         """
         motors = self._motors_of(axes)
+        if not force and self.moving and np.any(self.enabled):
+            self._stop(E.STOP_KILL)
+            self.wait()
+            self._settle()
         self.axi[:, E.ACTIVE] = 0
         self.glob[E.STOPPING] = 0.0
         self.axi[:, E.MST] &= ~(B.MST_MOVE | B.MST_ACC)
         self.axi[self.robot.axes[motors], E.MST] &= ~B.MST_ENABLE
+
+    def _settle(self) -> None:
+        """Hold position until every enabled motor stands still, at most ``engine.SETTLE_MAX`` s."""
+        end = self.time + E.SETTLE_MAX
+        while self.time < end - 1e-12 and np.any(self.enabled):
+            if np.all(np.abs(self.axr[self.robot.axes, E.FVEL]) <= E.STANDSTILL_VEL):
+                return
+            self._run(1)
 
     def _motors_of(self, axes: Sequence[int] | None) -> NDArray[np.int64]:
         """Band indices (0..5) of the motors on the given controller axes (all six for None)."""
@@ -375,7 +401,7 @@ class SimController:
         require_reachable(self.robot, target, "move_to")
         require_reachable_line(self.robot, self.pose_from_user(self.axr[self.pose_axes, E.APOS]), target, "move_to")
         vel, acc, jerk = self._profile(axes, limits)
-        return self._start_ptp(axes, self.user_from_pose(target), vel, acc, jerk)
+        return self._start_ptp(axes, self.user_from_pose(target), vel, acc, jerk, "move_to")
 
     def move_axes(self, axes: Sequence[int], positions: Sequence[float], relative: bool = False,
                   velocity: float | None = None) -> float:
@@ -406,15 +432,16 @@ class SimController:
             if not np.isfinite(velocity) or velocity <= 0:
                 raise InputError(f"move_axes: velocity {velocity}; give a finite velocity > 0")
             vel[:] = velocity
-        return self._start_ptp(axes, goal, vel, acc, jerk)
+        return self._start_ptp(axes, goal, vel, acc, jerk, "move_axes")
 
     def jog(self, axes: Sequence[int], velocity: float | None = None) -> float:
         """Move axes at constant velocity until HALT or KILL (ACSPL+ ``JOG``); returns the time (s) it may run.
 
         ``velocity`` is in user units/s, its sign the direction (default +VEL). A jog of pose axes runs
         along a straight line in pose space and ends, decelerating, at the last reachable pose on it
-        (checked in advance), so a forgotten jog cannot drive the platform out of its workspace; other
-        axes jog for at most JOG_LIMIT_S.
+        (checked in advance, static tensions inside the planner's force margin), so a forgotten jog
+        cannot drive the platform out of its workspace; other axes jog for at most JOG_LIMIT_S. The
+        jog is checked in band space as ``move_to`` is, and slowed down or refused.
         """
         axes = [self._axis_number(a, "jog axis") for a in axes]
         if not axes:
@@ -446,7 +473,13 @@ class SimController:
         for k, j in enumerate(index):
             if j >= 0:
                 poses[:, j] = start[k] + unit[k] * steps
-        ok = self.robot.check(np.array([self.pose_from_user(p) for p in poses])).ok
+        si = poses * _SI_PER_USER
+        ok = np.atleast_1d(self.robot.check(si).ok)
+        # The planner keeps the static tensions inside its force margin: a jog ends where they leave it.
+        limits = BandLimits.from_robot(self.robot)
+        still = np.zeros_like(si)
+        static, _ = band_tensions(self.robot, si, still, still, self.robot.transmission("full").bands(si))
+        ok &= np.all((static >= limits.force_min) & (static <= limits.force_max), axis=1)
         bad = np.flatnonzero(~ok)
         return float(reach if len(bad) == 0 else steps[max(bad[0] - 1, 0)])
 
@@ -537,42 +570,50 @@ class SimController:
                 {"velocity": vel, "acceleration": acc, "jerk": jerk}[what][cols] = value
         return vel, acc, jerk
 
-    def _start_ptp(self, axes: list[int], goal: NDArray[np.float64], vel, acc, jerk) -> float:
-        n = len(axes)
-        start = self.axr[axes, E.APOS].copy()
-        inp = InputParameter(n)
-        # Planned relative to the start: ruckig 0.19 throws ("error in step 1") on some short moves
-        # far from 0 (5.000000000000002 mm → 0) that it solves as the same displacement from 0; a
-        # displacement stretched by 1e-12 (the same line) is the last resort.
-        inp.current_position = [0.0] * n
-        inp.current_velocity = [0.0] * n
-        inp.current_acceleration = [0.0] * n
-        inp.max_velocity, inp.max_acceleration, inp.max_jerk = vel.tolist(), acc.tolist(), jerk.tolist()
-        trajectory = Trajectory(n)
-        result: object = None
-        for sync in (Synchronization.Phase, Synchronization.Time):
-            inp.synchronization = sync
-            for stretch in (1.0, 1.0 + 1e-12, 1.0 - 1e-12):
-                inp.target_position = ((goal - start) * stretch).tolist()
-                try:
-                    result = Ruckig(n).calculate(inp, trajectory)
-                except RuckigError as exc:
-                    result = exc
-                    continue
-                if result in (Result.Working, Result.Finished):
-                    break
-            if result in (Result.Working, Result.Finished):
-                break
-        else:
-            raise InputError(f"motion planning failed for target {goal.tolist()}: ruckig {str(result).strip()[:200]}")
-        duration = trajectory.duration
-        samples = max(int(np.ceil(duration / self.cycle_time)), 1) + 1
-        times = np.minimum(np.arange(samples) * self.cycle_time, duration)
-        profile = np.array([trajectory.at_time(float(t)) for t in times])   # (samples, 3, n)
-        positions = start[:, None] + profile[:, 0].T
-        positions[:, -1] = goal
-        self._load_tables(axes, positions, profile[:, 1].T, profile[:, 2].T)
-        return float(duration)
+    def _start_ptp(self, axes: list[int], goal: NDArray[np.float64], vel, acc, jerk, what: str) -> float:
+        """Plan, check and start a synchronised PTP of ``axes`` to ``goal`` (user units); its duration, s."""
+        profile = self._feasible_ptp(axes, self.axr[axes, E.APOS].copy(), goal, vel, acc, jerk, what)
+        self._load_tables(axes, profile.poses.T, profile.rates.T, profile.accelerations.T)
+        return float(profile.times[-1])
+
+    def _pose_drives_motors(self) -> bool:
+        """True if a motor follows the pose axes (not every motor axis has #DEFCON set)."""
+        return bool(np.any(self.axi[self.robot.axes, E.CONNECT_MODE] != E.CONNECT_NONE))
+
+    def _feasible_ptp(self, axes: list[int], start: NDArray[np.float64], goal: NDArray[np.float64], vel, acc,
+                      jerk, what: str) -> Samples:
+        """The jerk-limited profile (user units) of ``axes`` from ``start`` to ``goal``, checked in band space.
+
+        Where pose axes move the platform, the pose trajectory the profile commands is checked at every
+        cycle as the planner checks its plans (``motion.plan.resolve``: band forces with acceleration and
+        velocity terms, band speed and acceleration, motor speed and torque, reachability) and the whole
+        profile is slowed down (VEL·s, ACC·s², JERK·s³) until it passes, or refused.
+
+        Raises
+        ------
+        InfeasibleMotionError
+            No slowing down helps; the violations name limit, value and time. Nothing moves.
+        """
+        dt = self.cycle_time
+
+        def profile(scale: float) -> Samples:
+            return jerk_limited(start, goal, vel * scale, acc * scale**2, jerk * scale**3, dt)
+
+        columns = [(k, B.POSE_AXES.index(a)) for k, a in enumerate(axes) if a in B.POSE_AXES]
+        if not columns or not self._pose_drives_motors():
+            return profile(1.0)
+        base = self.axr[self.pose_axes, E.APOS].copy()
+
+        def pose_samples(scale: float) -> Samples:
+            p = profile(scale)
+            user = np.tile(base, (len(p.times), 1))
+            rates, accelerations = np.zeros_like(user), np.zeros_like(user)
+            for k, j in columns:
+                user[:, j], rates[:, j], accelerations[:, j] = p.poses[:, k], p.rates[:, k], p.accelerations[:, k]
+            return Samples(p.times, user * _SI_PER_USER, rates * _SI_PER_USER, accelerations * _SI_PER_USER)
+
+        plan = resolve("ptp", self.robot, pose_samples, dt, None, None, "scale").require(what)
+        return profile(plan.scale)
 
     def move_along(self, poses: ArrayLike) -> float:
         """Follow a pose trajectory sampled at the controller cycle; returns its duration (s).
@@ -611,6 +652,8 @@ class SimController:
             k = int(np.flatnonzero(~verdict.ok)[0])
             raise UnreachablePoseError(f"move_along refused: sample {k} is not reachable", verdict.reasons(k))
         samples = np.vstack([current, user])
+        if self._pose_drives_motors():
+            require_feasible_poses(self.robot, samples * _SI_PER_USER, self.cycle_time, "move_along")
         vel = np.gradient(samples, self.cycle_time, axis=0)
         acc = np.gradient(vel, self.cycle_time, axis=0)
         self._load_tables(axes, samples.T, vel.T, acc.T)
@@ -665,6 +708,12 @@ class SimController:
             k, j = np.argwhere(outside)[0]
             raise InputError(f"positions[{k}]: axis {B.AXIS_LETTERS[axes[j]]} at {path[k, j]:.4f} is outside its "
                              f"software limits [{low[j]:.4f}, {high[j]:.4f}]")
+        columns = [(k, B.POSE_AXES.index(a)) for k, a in enumerate(axes) if a in B.POSE_AXES]
+        if columns and self._pose_drives_motors():
+            user = np.tile(self.axr[self.pose_axes, E.APOS], (len(samples), 1))
+            for k, j in columns:
+                user[:, j] = samples[:, k]
+            require_feasible_poses(self.robot, user * _SI_PER_USER, self.cycle_time, "move_axes_along")
         vel = np.gradient(samples, self.cycle_time, axis=0)
         acc = np.gradient(vel, self.cycle_time, axis=0)
         self._load_tables(axes, samples.T, vel.T, acc.T)
@@ -721,7 +770,22 @@ class SimController:
         self.axi[self.robot.axes[int(band) - 1], E.INJECT] |= FAULT_KINDS[kind]
 
     def clear_faults(self) -> None:
-        """Remove injected causes and clear latched FAULT bits and MERR codes (motors stay disabled)."""
+        """Remove injected causes and clear latched FAULT bits and MERR codes (motors stay disabled).
+
+        Refused, changing nothing, while the cause of a latched fault is still present: a band's
+        tension outside its limits (BAND_SLACK, BAND_OVERLOAD), a motor beyond its limit switch or
+        software limit, a CONNECT formula that still fails. Cleared, such a fault would latch again
+        a cycle later (or at the next ENABLE).
+
+        Raises
+        ------
+        ControllerError
+            ?3100 naming each fault whose cause persists, with the value and the limit.
+        """
+        causes = self._persisting_causes()
+        if causes:
+            raise ControllerError(B.ERR_COMMAND_REFUSED, "FCLEAR refused: the cause is still present: "
+                                  + "; ".join(causes))
         self.glob[E.ESTOP] = 0.0
         self.axi[:, E.INJECT] = 0
         self.axi[:, E.FAULT] = 0
@@ -729,6 +793,38 @@ class SimController:
         self.connect_errors.clear()
         # A repaired encoder reads the motor again at once.
         self.axr[self.robot.axes, E.FPOS] = self.mot[:, E.FPOS_PREV] * 1e3
+
+    def _persisting_causes(self) -> list[str]:
+        """Latched faults whose cause is present once the injected ones are removed, one sentence each."""
+        out = []
+        force = self.sensors[E.SENSOR_FORCE:E.SENSOR_FORCE + 6]
+        for i, a in enumerate(int(x) for x in self.robot.axes):
+            bits = int(self.axi[a, E.FAULT])
+            fpos = self.mot[i, E.FPOS_PREV] * 1e3      # mm: the motor's true encoder reading
+            lo, hi = self.mot[i, E.FORCE_MIN], self.mot[i, E.FORCE_MAX]
+            checks = [
+                (B.FAULT_BAND_SLACK, force[i] < lo, f"band {i + 1} tension {force[i]:.3g} N below f_min {lo:g} N"),
+                (B.FAULT_BAND_OVERLOAD, force[i] > hi, f"band {i + 1} tension {force[i]:.3g} N above f_max {hi:g} N"),
+                (B.FAULT_RL, fpos > self.axr[a, E.RIGHT_SWITCH],
+                 f"axis {a} FPOS {fpos:.3f} mm beyond its right limit switch at {self.axr[a, E.RIGHT_SWITCH]:.3f} mm"),
+                (B.FAULT_LL, fpos < self.axr[a, E.LEFT_SWITCH],
+                 f"axis {a} FPOS {fpos:.3f} mm beyond its left limit switch at {self.axr[a, E.LEFT_SWITCH]:.3f} mm"),
+                (B.FAULT_SRL, fpos > self.axr[a, E.SRLIMIT],
+                 f"axis {a} at {fpos:.3f} mm beyond SRLIMIT {self.axr[a, E.SRLIMIT]:.3f} mm"),
+                (B.FAULT_SLL, fpos < self.axr[a, E.SLLIMIT],
+                 f"axis {a} at {fpos:.3f} mm below SLLIMIT {self.axr[a, E.SLLIMIT]:.3f} mm"),
+            ]
+            out += [text for bit, present, text in checks if bits & bit and present]
+        apos = self.axr[:, E.APOS]
+        for axis, formula in self._formulas.items():
+            if self.axi[axis, E.FAULT] & B.FAULT_CONNECT:
+                try:
+                    value = float(formula(apos))
+                    if not np.isfinite(value):
+                        raise ValueError(f"RPOS({axis}) = {value}")
+                except Exception as exc:     # noqa: BLE001 - the formula is user code; its failure is the cause
+                    out.append(f"CONNECT RPOS({axis}) still fails: {type(exc).__name__}: {exc}")
+        return out
 
     @property
     def faults(self) -> list[Fault]:

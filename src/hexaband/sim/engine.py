@@ -442,7 +442,8 @@ def run_cycles(n_cycles, until_idle, profiles_done, axr, axi, tables, mot, glob,
                 _fault(axi, glob, a, B.FAULT_DRIVE, B.MERR_DRIVE_FAULT)
             if axi[a, INJECT] & INJECT_ENCODER:
                 _fault(axi, glob, a, B.FAULT_ENC, B.MERR_ENCODER_FAULT)
-            if enabled and forces[i] < mot[i, FORCE_MIN]:
+            # Slack is never silent: a band below f_min latches, drives enabled or not.
+            if forces[i] < mot[i, FORCE_MIN]:
                 _fault(axi, glob, a, B.FAULT_BAND_SLACK, B.MERR_BAND_SLACK)
             if forces[i] > mot[i, FORCE_MAX]:
                 _fault(axi, glob, a, B.FAULT_BAND_OVERLOAD, B.MERR_BAND_OVERLOAD)

@@ -1,0 +1,151 @@
+"""Time profiles: the one ruckig wrapper (jerk-limited, state to state, sampled every cycle) and the quintic.
+
+``jerk_limited`` plans any number of coordinates from a state to a state with ruckig and samples
+the profile every controller cycle. The planner (``plan_ptp``, ``plan_path``, ``plan_curve``) and the
+twin's PTP (``SimController.move_to`` / ``move_axes`` / ``jog``) both call it, so a move planned on
+the host and the same move started on the twin follow one profile. It carries two workarounds of
+ruckig 0.19:
+
+- planning relative to the start: ruckig throws ("error in step 1") on some short moves far from 0,
+  e.g. z from −0.6 to −0.595 m, that it solves from 0 to 0.005 m; on a few exact inputs it throws
+  even then, and the same displacement stretched by 1e-12 (along itself: the same line) is solved,
+  the end sample being put back on the target;
+- profiles that end past their target: for some moves ending in motion with a discrete duration it
+  returns a profile whose end state is not the target; such a profile is rejected and the next
+  synchronisation / discretisation is tried.
+
+ruckig's own intermediate waypoints are never used (in the free version they call a web service).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+from ruckig import DurationDiscretization, InputParameter, Result, Ruckig, RuckigError, Synchronization, Trajectory
+
+from ..errors import InputError
+from .plan import Samples
+
+__all__ = ["jerk_limited", "quintic", "QUINTIC_PEAK_RATE"]
+
+# Phase synchronisation (straight in coordinate space) and a whole number of cycles first.
+_ATTEMPTS = [(Synchronization.Phase, DurationDiscretization.Discrete),
+             (Synchronization.Phase, DurationDiscretization.Continuous),
+             (Synchronization.Time, DurationDiscretization.Discrete),
+             (Synchronization.Time, DurationDiscretization.Continuous)]
+_STRETCHES = (1.0, 1.0 + 1e-12, 1.0 - 1e-12)
+# max over τ in [0, 1] of ds/dτ for s(τ) = 10τ³ − 15τ⁴ + 6τ⁵ (reached at τ = ½).
+QUINTIC_PEAK_RATE = 15.0 / 8.0
+
+
+def quintic(tau: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Quintic time scaling s(τ) = 10τ³ − 15τ⁴ + 6τ⁵ of a normalised time τ in [0, 1] (clipped).
+
+    s, ds/dτ and d²s/dτ² are 0 / 1, 0, 0 at both ends: a path scaled by it starts and ends at rest
+    with zero acceleration.
+    """
+    t = np.clip(np.asarray(tau, dtype=np.float64), 0.0, 1.0)
+    return t**3 * (10.0 + t * (-15.0 + 6.0 * t))
+
+
+def jerk_limited(start: NDArray[np.float64], target: NDArray[np.float64], velocity: NDArray[np.float64],
+                 acceleration: NDArray[np.float64], jerk: NDArray[np.float64], cycle_time: float,
+                 start_velocity: NDArray[np.float64] | None = None,
+                 target_velocity: NDArray[np.float64] | None = None) -> Samples:
+    """A state-to-state jerk-limited profile of k coordinates, sampled every cycle.
+
+    Phase synchronisation is asked first (straight in coordinate space when the boundary velocities
+    lie along the move); where ruckig cannot synchronise the phases (boundary velocities across the
+    move) it falls back to time synchronisation. Boundary accelerations are zero.
+
+    Parameters
+    ----------
+    start, target : ndarray (k,)
+        Positions in any consistent units (m and rad for a pose; mm and deg for controller axes).
+    velocity, acceleration, jerk : ndarray (k,)
+        Limits per coordinate in the same units per s, s², s³ (each > 0).
+    cycle_time : float
+        s; the duration is a whole number of cycles (where ruckig gives only a continuous duration,
+        the last sample, at the next whole cycle, holds the target).
+    start_velocity, target_velocity : ndarray (k,), optional
+        Default at rest.
+
+    Returns
+    -------
+    Samples
+        n = duration / cycle_time + 1 samples (times (n,), positions, rates, accelerations (n, k)),
+        the first at ``start``, the last at ``target``.
+
+    Raises
+    ------
+    InputError
+        If ruckig finds no profile (the message names start, target and ruckig's reason).
+    """
+    start, target = np.asarray(start, dtype=np.float64), np.asarray(target, dtype=np.float64)
+    k = len(start)
+    inp = InputParameter(k)
+    inp.current_position = [0.0] * k
+    inp.current_velocity = (np.zeros(k) if start_velocity is None else start_velocity).tolist()
+    inp.current_acceleration = [0.0] * k
+    inp.target_velocity = (np.zeros(k) if target_velocity is None else target_velocity).tolist()
+    inp.target_acceleration = [0.0] * k
+    inp.max_velocity = np.asarray(velocity, dtype=np.float64).tolist()
+    inp.max_acceleration = np.asarray(acceleration, dtype=np.float64).tolist()
+    inp.max_jerk = np.asarray(jerk, dtype=np.float64).tolist()
+    trajectory = Trajectory(k)
+    result: object = None
+    displacement = target - start
+    for sync, discretization in _ATTEMPTS:
+        inp.synchronization, inp.duration_discretization = sync, discretization
+        for stretch in _STRETCHES:
+            inp.target_position = (displacement * stretch).tolist()
+            try:
+                result = Ruckig(k, cycle_time).calculate(inp, trajectory)
+            except RuckigError as exc:
+                result = exc
+                continue
+            break
+        if result in (Result.Working, Result.Finished) and _reaches(trajectory, inp):
+            break
+    else:
+        raise InputError(f"ruckig found no profile from {start.tolist()} to {target.tolist()} "
+                         f"(velocities {inp.current_velocity} → {inp.target_velocity}): {str(result).strip()[:200]}")
+    cycles = max(int(np.ceil(trajectory.duration / cycle_time - 1e-9)), 1)
+    moving_end = target_velocity is not None and np.any(np.asarray(target_velocity) != 0.0)
+    if moving_end and abs(trajectory.duration / cycle_time - cycles) > 1e-6:
+        # A segment that ends moving must end on a cycle: held at its target for the rest of a cycle
+        # it would stand still while the next segment, starting a fraction of a cycle late, moves on
+        # — a one-cycle step in the sampled path that the servo turns into an acceleration spike.
+        trajectory = _whole_cycles(inp, cycles * cycle_time, cycle_time, trajectory)
+        cycles = max(int(np.ceil(trajectory.duration / cycle_time - 1e-9)), 1)
+    times = np.arange(cycles + 1) * cycle_time
+    profile = np.array([trajectory.at_time(float(min(t, trajectory.duration))) for t in times])  # (n, 3, k)
+    positions = start + profile[:, 0]
+    positions[0], positions[-1] = start, target
+    return Samples(times, positions, profile[:, 1], profile[:, 2])
+
+
+def _whole_cycles(inp: InputParameter, duration: float, cycle_time: float, fallback: Trajectory) -> Trajectory:
+    """The same state-to-state profile stretched to ``duration`` (a whole number of cycles) with
+    ruckig's minimum duration; ``fallback`` if no synchronisation gives exactly that."""
+    inp.minimum_duration = duration
+    inp.duration_discretization = DurationDiscretization.Continuous
+    for sync in (Synchronization.Phase, Synchronization.Time):
+        inp.synchronization = sync
+        trajectory = Trajectory(inp.degrees_of_freedom)
+        try:
+            result = Ruckig(inp.degrees_of_freedom, cycle_time).calculate(inp, trajectory)
+        except RuckigError:
+            continue
+        if (result in (Result.Working, Result.Finished) and abs(trajectory.duration - duration) < 1e-9
+                and _reaches(trajectory, inp)):
+            return trajectory
+    return fallback
+
+
+def _reaches(trajectory: Trajectory, inp: InputParameter) -> bool:
+    """True if the profile ends on its target state (see the module docstring: ruckig 0.19)."""
+    position, velocity, _ = trajectory.at_time(trajectory.duration)
+    scale = max(1.0, float(np.max(np.abs(inp.target_position))))
+    return (np.allclose(position, inp.target_position, rtol=0.0, atol=1e-9 * scale)
+            and np.allclose(velocity, inp.target_velocity, rtol=0.0, atol=1e-9 * scale))
