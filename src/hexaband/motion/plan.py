@@ -20,11 +20,12 @@ from .feasibility import Feasibility, Violation, check_motion
 from .limits import BandLimits, PoseLimits
 
 __all__ = ["Samples", "Plan", "InfeasibleMotionError", "resolve", "require_feasible_poses", "shape_plan", "OnViolation",
-           "ON_VIOLATION"]
+           "ON_VIOLATION", "STREAM_FORCE_MARGIN"]
 
 OnViolation = Literal["scale", "refuse"]
 ON_VIOLATION = ("scale", "refuse")
 _RETRIES = 8
+STREAM_FORCE_MARGIN = 0.0   # N kept inside [f_min, f_max] by a stream's check (see require_feasible_poses)
 
 
 class InfeasibleMotionError(UnreachablePoseError):
@@ -164,6 +165,10 @@ def require_feasible_poses(robot: Robot, poses: NDArray[np.float64], cycle_time:
     Rates and accelerations are the central differences of the samples (what the controller's
     feed-forward takes from them), so a stream that jumps or turns sharply shows its real peaks.
     A stream cannot be slowed down without changing what was asked, so a violation is a refusal.
+    A stream is its sender's plan: its tensions are held to the robot file's [f_min, f_max] itself
+    (``STREAM_FORCE_MARGIN``), not to the planner's ``FORCE_MARGIN``, which is kept for the plans the
+    planner and the twin make themselves. The twin follows a checked stream's tensions within about
+    0.02 N (measured); a stream planned closer than that to a limit may still latch a tension fault.
 
     Parameters
     ----------
@@ -175,7 +180,7 @@ def require_feasible_poses(robot: Robot, poses: NDArray[np.float64], cycle_time:
     what : str
         The command, for the message (``move_along``).
     band_limits : BandLimits, optional
-        Default ``BandLimits.from_robot(robot)``.
+        Default ``BandLimits.from_robot(robot, force_margin=STREAM_FORCE_MARGIN)``.
 
     Raises
     ------
@@ -184,7 +189,7 @@ def require_feasible_poses(robot: Robot, poses: NDArray[np.float64], cycle_time:
     """
     samples = Samples.from_poses(poses, cycle_time)
     feasibility = check_motion(robot, samples.times, samples.poses, samples.rates, samples.accelerations, None,
-                               band_limits or BandLimits.from_robot(robot))
+                               band_limits or BandLimits.from_robot(robot, force_margin=STREAM_FORCE_MARGIN))
     if not feasibility.ok:
         raise InfeasibleMotionError(f"{what} refused: {len(feasibility.violations)} limit(s) broken",
                                     feasibility.violations)
