@@ -5,6 +5,7 @@ disable() in motion is a stop, slack is never silent, and FCLEAR keeps a fault w
 from __future__ import annotations
 
 import copy
+import time
 
 import numpy as np
 import pytest
@@ -111,6 +112,28 @@ def test_move_to_over_the_link_slows_down_too(asymmetric):
             link.wait()
             assert link.faults == []
             assert link.variable("VEL", 0) == vel
+        finally:
+            link.close()
+
+
+def test_disable_over_the_link_is_the_same_stop(robot):
+    """LinkController.disable() mid-move: KILL ALL, standstill, then DISABLE — no fault on the twin
+    behind the server; the parameter is the twin's (``force``, keyword, default False)."""
+    import inspect
+
+    from hexaband.link import LinkController
+    from hexaband.sim import SimController
+
+    assert inspect.signature(LinkController.disable) == inspect.signature(SimController.disable)
+    with TwinServer(robot, port=0, realtime=True) as server:
+        link = hexaband.connect(server.url, robot=robot)
+        try:
+            link.enable()
+            link.move_to(robot.home_pose + [0.04, 0, 0, 0, 0, 0])
+            time.sleep(0.2)
+            assert link.moving
+            link.disable()
+            assert not link.enabled.any() and link.faults == []
         finally:
             link.close()
 

@@ -135,7 +135,7 @@ def _exceed(what: str, unit: str, items: list[str], values: NDArray, limits: NDA
 
 def check_motion(robot: Robot, times: NDArray[np.float64], poses: NDArray[np.float64], rates: NDArray[np.float64],
                  accelerations: NDArray[np.float64], pose_limits: PoseLimits | None = None,
-                 band_limits: BandLimits | None = None) -> Feasibility:
+                 band_limits: BandLimits | None = None, reachability: bool = True) -> Feasibility:
     """Check a sampled pose trajectory against the pose limits, band-space limits and the workspace.
 
     Parameters
@@ -149,6 +149,10 @@ def check_motion(robot: Robot, times: NDArray[np.float64], poses: NDArray[np.flo
         None: pose limits are not checked.
     band_limits : BandLimits, optional
         Default ``BandLimits.from_robot(robot)``.
+    reachability : bool
+        False: skip ``robot.check`` at every sample, for a caller that has checked the path's
+        geometry otherwise (a straight line in pose space: ``require_reachable_line``); band forces,
+        speeds and torques are checked all the same.
 
     Returns
     -------
@@ -160,9 +164,11 @@ def check_motion(robot: Robot, times: NDArray[np.float64], poses: NDArray[np.flo
     bands_txt = [f"band {i + 1}" for i in range(6)]
     violations: list[Violation] = []
 
-    verdict = robot.check(poses)
-    ok_poses = np.atleast_1d(verdict.ok)
-    fixable = bool(np.all(ok_poses))
+    fixable = True
+    if reachability:
+        verdict = robot.check(poses)
+        ok_poses = np.atleast_1d(verdict.ok)
+        fixable = bool(np.all(ok_poses))
     if not fixable:
         k = int(np.flatnonzero(~ok_poses)[0])
         for name in verdict.violated(k):

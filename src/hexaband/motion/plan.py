@@ -130,15 +130,17 @@ def check_on_violation(on_violation: str) -> None:
 
 
 def resolve(kind: str, robot: Robot, generate: Callable[[float], Samples], cycle_time: float,
-            limits: PoseLimits | None, band_limits: BandLimits | None, on_violation: str) -> Plan:
-    """Sample, check and (if asked) time-scale a motion; see the module docstring."""
+            limits: PoseLimits | None, band_limits: BandLimits | None, on_violation: str,
+            reachability: bool = True) -> Plan:
+    """Sample, check and (if asked) time-scale a motion; see the module docstring. ``reachability``
+    as for ``check_motion``."""
     check_on_violation(on_violation)
     band_limits = band_limits or BandLimits.from_robot(robot)
 
     def attempt(scale: float) -> tuple[Samples, Feasibility]:
         samples = generate(scale)
         return samples, check_motion(robot, samples.times, samples.poses, samples.rates, samples.accelerations,
-                                     limits, band_limits)
+                                     limits, band_limits, reachability)
 
     def plan(samples: Samples, feasibility: Feasibility, scale: float) -> Plan:
         return Plan(kind, samples.times, samples.poses, samples.rates, samples.accelerations, feasibility.ok,

@@ -119,7 +119,8 @@ def jerk_limited(start: NDArray[np.float64], target: NDArray[np.float64], veloci
         trajectory = _whole_cycles(inp, cycles * cycle_time, cycle_time, trajectory)
         cycles = max(int(np.ceil(trajectory.duration / cycle_time - 1e-9)), 1)
     times = np.arange(cycles + 1) * cycle_time
-    profile = np.array([trajectory.at_time(float(min(t, trajectory.duration))) for t in times])  # (n, 3, k)
+    clipped = np.minimum(times, trajectory.duration).tolist()
+    profile = np.array([trajectory.at_time(t) for t in clipped])  # (n, 3, k)
     positions = start + profile[:, 0]
     positions[0], positions[-1] = start, target
     return Samples(times, positions, profile[:, 1], profile[:, 2])

@@ -586,8 +586,9 @@ class SimController:
 
         Where pose axes move the platform, the pose trajectory the profile commands is checked at every
         cycle as the planner checks its plans (``motion.plan.resolve``: band forces with acceleration and
-        velocity terms, band speed and acceleration, motor speed and torque, reachability) and the whole
-        profile is slowed down (VEL·s, ACC·s², JERK·s³) until it passes, or refused.
+        velocity terms, band speed and acceleration, motor speed and torque; the workspace geometry
+        along the straight line, ``require_reachable_line``) and the whole profile is slowed down
+        (VEL·s, ACC·s², JERK·s³) until it passes, or refused.
 
         Raises
         ------
@@ -595,9 +596,12 @@ class SimController:
             No slowing down helps; the violations name limit, value and time. Nothing moves.
         """
         dt = self.cycle_time
+        profiles: dict[float, Samples] = {}
 
         def profile(scale: float) -> Samples:
-            return jerk_limited(start, goal, vel * scale, acc * scale**2, jerk * scale**3, dt)
+            if scale not in profiles:
+                profiles[scale] = jerk_limited(start, goal, vel * scale, acc * scale**2, jerk * scale**3, dt)
+            return profiles[scale]
 
         columns = [(k, B.POSE_AXES.index(a)) for k, a in enumerate(axes) if a in B.POSE_AXES]
         if not columns or not self._pose_drives_motors():
@@ -612,7 +616,10 @@ class SimController:
                 user[:, j], rates[:, j], accelerations[:, j] = p.poses[:, k], p.rates[:, k], p.accelerations[:, k]
             return Samples(p.times, user * _SI_PER_USER, rates * _SI_PER_USER, accelerations * _SI_PER_USER)
 
-        plan = resolve("ptp", self.robot, pose_samples, dt, None, None, "scale").require(what)
+        # The profile is phase-synchronised: a straight line in pose space, whose geometry is checked
+        # once along the line rather than at every cycle (a long jog has tens of thousands of samples).
+        require_reachable_line(self.robot, base * _SI_PER_USER, pose_samples(1.0).poses[-1], what)
+        plan = resolve("ptp", self.robot, pose_samples, dt, None, None, "scale", reachability=False).require(what)
         return profile(plan.scale)
 
     def move_along(self, poses: ArrayLike) -> float:
