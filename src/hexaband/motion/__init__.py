@@ -12,7 +12,6 @@ wrapper the planner and the twin share; ``quintic`` the rest-to-rest time scalin
 from .execution import MODES, Execution, ExecutionError, execute
 from .feasibility import Feasibility, Violation, check_motion
 from .limits import BandLimits, PoseLimits
-from .modes import fit_decay
 from .pathplan import plan_curve, plan_path
 from .paths import Curve, arc, circle, line, pivot_rotation
 from .plan import InfeasibleMotionError, Plan, Samples, require_feasible_poses, shape_plan
@@ -27,4 +26,4 @@ __all__ = ["QUINTIC_PEAK_RATE", "quintic", "jerk_limited",
            "plan_ptp_lasting", "plan_path", "plan_curve",
            "shape_plan",
            "Curve", "line", "arc", "circle", "pivot_rotation",
-           "MODES", "Execution", "ExecutionError", "execute", "fit_decay"]
+           "MODES", "Execution", "ExecutionError", "execute"]
