@@ -12,7 +12,7 @@ from hexaband.analysis.stiffness import (band_stiffness, drum_masses, geometric_
                                          natural_modes, servo_stiffness, series_stiffness)
 from hexaband.errors import InputError
 from hexaband.robot.rotation import matrix_from_angles
-from hexaband.sim.params import drive_parameters
+from hexaband.robot.drive import drive_parameters
 
 
 @pytest.fixture(scope="module")

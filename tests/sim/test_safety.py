@@ -17,6 +17,7 @@ from hexaband.robot import robot_from_dict
 from hexaband.sim import ControllerError
 from hexaband.sim import bits as B
 from hexaband.sim import engine as E
+from hexaband.units import user_from_pose
 
 FIRST = np.array([0, 0, 0, 0, 0.17, 0])              # m, rad from home
 SECOND = np.array([0.03, -0.02, 0, 0.12, 0, 0])      # m, rad from home
@@ -91,7 +92,7 @@ def test_jog_and_ptp_of_pose_axes_are_checked(asymmetric):
     ctl.halt()
     ctl.wait()
     assert not {n for f in ctl.faults for n in f.names} & TENSION_FAULTS, ctl.faults
-    target = ctl.user_from_pose(asymmetric.home_pose + SECOND)
+    target = user_from_pose(asymmetric.home_pose + SECOND)
     ctl.move_axes(list(B.POSE_AXES), list(target))
     ctl.wait()
     assert ctl.faults == []

@@ -154,7 +154,7 @@ def modes(pose: Annotated[list[float] | None, typer.Argument(
     tension stiffness), M = platform + reflected drums; and the closed-loop modes of the twin's model."""
     from ..analysis.stiffness import damped_modes, linear_model
     from ..analysis.stiffness import band_stiffness, linearise_bands, modes_at, servo_stiffness
-    from ..sim.params import drive_parameters
+    from ..robot.drive import drive_parameters
 
     robot = robot_from_option(robot_file)
     p = pose_from_user(pose, robot, relative) if pose else robot.home_pose.copy()

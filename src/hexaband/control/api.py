@@ -143,8 +143,10 @@ class Controller(Protocol):
         """
         ...
 
-    def disable(self, axes: Sequence[int] | None = None) -> None:
-        """Disable motors (default all six); their brakes hold the drums."""
+    def disable(self, axes: Sequence[int] | None = None, force: bool = False) -> None:
+        """Disable motors (default all six); their brakes hold the drums. In motion the robot is first
+        stopped as one inside the band force limits and held until it stands still; ``force=True``
+        disables at once (the controller's ``DISABLE``: a moving band robot's bands go slack)."""
         ...
 
     def home(self) -> None:

@@ -9,7 +9,7 @@ gyroscopic terms are kept.
 
 The drive torque per motor (N·m at the motor shaft), θ the drum angle wound and N the belt ratio:
 τ = (J_d·θ̈ + b_d·θ̇ + c_d·sign θ̇ + f·r) / N, θ̇ = −ṁ/r_nom, with J_d, b_d, c_d the drum-side inertia
-(drum plus reflected rotor), viscous and Coulomb friction of ``hexaband.sim.params.drive_parameters``.
+(drum plus reflected rotor), viscous and Coulomb friction of ``hexaband.robot.drive.drive_parameters``.
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..robot import Robot, statics
+from ..robot.drive import drive_parameters
 from ..robot.rotation import rate_map
 from ..robot.transmission import BandState
 
@@ -95,7 +96,5 @@ class Drive:
 
 def drive_of(robot: Robot) -> Drive:
     """The drive numbers the twin uses (``drive_parameters``), for the torque check."""
-    from ..sim.params import drive_parameters
-
     d = drive_parameters(robot)
     return Drive(d.inertia_drum, d.viscous_drum, d.coulomb_drum, d.belt, robot.nominal_radius)

@@ -26,7 +26,7 @@ from ..robot.arrays import as_batch
 from ..robot.reachability import require_reachable, require_reachable_line, static_band_forces
 from . import bits as B
 from . import engine as E
-from .params import drive_parameters
+from ..robot.drive import drive_parameters
 from .plant import initial_body
 from ..units import counts_from_lengths, pose_from_user, user_from_pose
 from .recording import resolve_channels

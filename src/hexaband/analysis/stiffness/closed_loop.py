@@ -34,7 +34,7 @@ from .matrices import (Drive, require_drive, band_stiffness, drum_masses, geomet
 
 if TYPE_CHECKING:
     from ...robot import Robot
-    from ...sim.params import DriveParameters
+    from ...robot.drive import DriveParameters
 
 __all__ = ["LinearModel", "DampedModes", "linear_model", "damped_modes"]
 
@@ -94,7 +94,7 @@ class DampedModes:
 def linear_model(robot: "Robot", pose: ArrayLike, drive: Drive = "servo",
                  params: "DriveParameters | None" = None) -> LinearModel:
     """Linearise the twin about a static pose (6,) (m, rad); see the module notes for the equations."""
-    from ...sim.params import drive_parameters
+    from ...robot.drive import drive_parameters
 
     require_drive(drive)
     params = drive_parameters(robot) if params is None else params

@@ -42,7 +42,7 @@ from ...robot.rotation import matrix_from_angles
 
 if TYPE_CHECKING:
     from ...robot import Robot
-    from ...sim.params import DriveParameters
+    from ...robot.drive import DriveParameters
 
 __all__ = ["BandLinearisation", "Modes", "Drive", "linearise_bands", "band_stiffness", "elastic_shortening",
            "servo_stiffness", "series_stiffness", "elastic_stiffness", "geometric_stiffness",
@@ -266,7 +266,7 @@ def natural_modes(K: ArrayLike, M: ArrayLike) -> Modes:
 def modes_at(robot: "Robot", poses: ArrayLike, drive: Drive = "servo", geometric: bool = True,
              params: "DriveParameters | None" = None) -> Modes:
     """Natural modes of the 6-DOF model (``stiffness_matrix``, ``mass_matrix``) at poses (..., 6)."""
-    from ...sim.params import drive_parameters
+    from ...robot.drive import drive_parameters
 
     params = drive_parameters(robot) if params is None else params
     bands = linearise_bands(robot, poses)

@@ -1,4 +1,7 @@
-"""Numbers the twin needs, derived from the robot file: reflected inertias, servo gains, axis defaults."""
+"""Drive numbers derived from the robot file: reflected inertias, friction, servo gains, band stiffness.
+
+The twin builds its drives from them and the planner checks motor torques with the same numbers.
+"""
 
 from __future__ import annotations
 
@@ -7,7 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ..robot import Robot
+from .model import Robot
 
 __all__ = ["DriveParameters", "drive_parameters", "motor_space_mass", "VELOCITY_BANDWIDTH_HZ"]
 
