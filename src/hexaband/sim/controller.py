@@ -377,6 +377,10 @@ class SimController:
     def move_to(self, pose: ArrayLike, limits: dict[str, float] | None = None) -> float:
         """Start a synchronised jerk-limited PTP of the pose axes to ``pose`` and return its duration (s).
 
+        The move is checked in band space at every cycle before it starts and, where it would break a
+        limit, slowed down as a whole by the planner's scale (``_feasible_ptp``): the duration returned
+        is that of the move that runs.
+
         Parameters
         ----------
         pose : array-like (6,)
@@ -389,7 +393,8 @@ class SimController:
         Raises
         ------
         UnreachablePoseError
-            If the target or any point of the planned straight line breaks a constraint; nothing moves.
+            If the target or any point of the planned straight line breaks a constraint, or
+            (InfeasibleMotionError) no slowing down keeps it inside the band-space limits; nothing moves.
         ControllerError
             If motors are disabled, faults are latched or a motion is in progress.
         """
@@ -632,13 +637,16 @@ class SimController:
         ----------
         poses : array-like, shape (n, 6)
             Commanded pose (m, rad) at each of the next n cycles. It must start within one cycle's
-            travel of the present command, keep every pose axis within its VEL, and pass ``check``
-            at every sample; the pose axes then follow it through CONNECT, as a PATH would.
+            travel of the present command, keep every pose axis within its VEL, pass ``check`` at
+            every sample and the band-space check of the whole stream (``require_feasible_poses``:
+            band forces under its accelerations, band and motor speeds, torques); the pose axes
+            then follow it through CONNECT, as a PATH would.
 
         Raises
         ------
         UnreachablePoseError
-            Naming the first sample that breaks a constraint; nothing moves.
+            Naming the first sample that breaks a constraint (InfeasibleMotionError, a subclass: the
+            band-space limits broken, with value and time); nothing moves.
         InputError
             For a jump or a speed above the axes' VEL.
         """
