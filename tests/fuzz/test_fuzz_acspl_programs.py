@@ -108,8 +108,6 @@ def test_a_program_gets_a_clear_error_or_runs_with_the_server_answering(server_a
         ctl.close()
 
 
-@pytest.mark.xfail(strict=True, reason="needs the per-cycle instruction budget of BLOCK bodies and nested loops "
-                   "(issue 12 point 3, another branch); remove this mark when merged")
 def test_nested_loops_in_a_block_do_not_freeze_the_server(server_address, robot):
     """The issue's reproduction: LOOP 100000 inside LOOP 100000 inside BLOCK froze the whole server."""
     host, port = server_address
