@@ -25,7 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy import signal
 
-from ..errors import InputError
+from ...errors import InputError
 
 __all__ = ["FrequencyResponse", "ModalEstimate", "RecordingModal", "psd", "frf_h1", "peak_pick", "lscf",
            "require_channels", "require_duration", "analyse_recording", "MIN_PERIODS"]

@@ -1,0 +1,8 @@
+"""Modal analysis: spectra, FRFs and mode identification (``estimation``), and the files a test lab
+exports — universal files (UFF datasets 58 and 55, ``uff``) and DAQ CSV time series (``daq_csv``)."""
+
+from .estimation import (MIN_PERIODS, FrequencyResponse, ModalEstimate, RecordingModal, analyse_recording, frf_h1,
+                         lscf, peak_pick, psd, require_channels, require_duration)
+
+__all__ = ["FrequencyResponse", "ModalEstimate", "RecordingModal", "psd", "frf_h1", "peak_pick", "lscf",
+           "require_channels", "require_duration", "analyse_recording", "MIN_PERIODS"]
