@@ -51,6 +51,27 @@ def _ordered(v: tuple[float, float]) -> tuple[float, float]:
 Range = Annotated[tuple[FiniteFloat, FiniteFloat], AfterValidator(_ordered)]
 
 
+def _within(lo: float, hi: float, unit: str, what: str = "physical range"):
+    """A validator keeping a value (or each of a range's ends) in [lo, hi]: what a real machine can have."""
+    def check(v: Any) -> Any:
+        values = v if isinstance(v, tuple) else (v,)
+        if any(not lo <= x <= hi for x in values):
+            shown = f"[{v[0]:g}, {v[1]:g}]" if isinstance(v, tuple) else f"{v:g}"
+            raise ValueError(f"{shown} {unit} is outside the {what} {lo:g} … {hi:g} {unit}".replace("  ", " ").strip())
+        return v
+    return AfterValidator(check)
+
+
+def _positive_range(v: tuple[float, float]) -> tuple[float, float]:
+    if v[0] <= 0:
+        raise ValueError(f"[{v[0]:g}, {v[1]:g}]: the minimum must be > 0 (a band carries tension only, and at "
+                         "zero tension it goes slack)")
+    return v
+
+
+PI = math.pi
+
+
 class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
@@ -72,20 +93,28 @@ class BandConfig(_Strict):
     drum_centre: tuple[FiniteFloat, FiniteFloat] | None = Field(
         None, description="m, seat frame [along the hinge axis, across it towards the band]: drum centre; "
         "the band leaves the drum on its +hinge side; default [-core_radius, 0]")
-    core_radius: PositiveFloat = Field(description="m: effective drum radius with no band wound (r0)")
-    thickness: PositiveFloat = Field(description="m: band thickness t; each drum turn adds t to the radius")
-    width: PositiveFloat = Field(description="m: band width")
-    youngs_modulus: PositiveFloat = Field(description="Pa: band Young's modulus E")
-    total_length: PositiveFloat = Field(description="m: band length from its anchor on the drum core to the ball joint")
+    core_radius: Annotated[PositiveFloat, _within(1e-3, 1.0, "m")] = Field(
+        description="m: effective drum radius with no band wound (r0), 1 mm … 1 m")
+    thickness: Annotated[PositiveFloat, _within(1e-6, 0.01, "m")] = Field(
+        description="m: band thickness t, 1 µm … 10 mm and below the core radius; each drum turn adds t to the radius")
+    width: Annotated[PositiveFloat, _within(1e-4, 0.5, "m")] = Field(description="m: band width, 0.1 mm … 0.5 m")
+    youngs_modulus: Annotated[PositiveFloat, _within(1e8, 1.2e12, "Pa")] = Field(
+        description="Pa: band Young's modulus E, 0.1 GPa (polymers) … 1200 GPa (diamond)")
+    total_length: Annotated[PositiveFloat, _within(1e-3, 1000.0, "m")] = Field(
+        description="m: band length from its anchor on the drum core to the ball joint, 1 mm … 1 km")
     zero_offset: FiniteFloat = Field(0.0, description="m: motor length (band at nominal radius) at encoder count 0")
     nominal_radius: PositiveFloat | None = Field(
         None, description="m: drum radius that converts motor angle to motor length; default: the wound radius "
         "at the home pose")
-    free_length: Range = Field(description="m [min, max]: allowed free band length from drum to ball joint")
-    force: Range = Field(description="N [f_min, f_max]: allowed band tension")
+    free_length: Annotated[Range, AfterValidator(_positive_range)] = Field(
+        description="m [min, max]: allowed free band length from drum to ball joint, min > 0")
+    force: Annotated[Range, AfterValidator(_positive_range), _within(1e-3, 1e6, "N")] = Field(
+        description="N [f_min, f_max]: allowed band tension, 0 < f_min < f_max ≤ 1 MN")
     axis: Annotated[int, Field(ge=0, le=7)] = Field(description="controller axis 0..7 (X Y Z T A B C D) of this motor")
-    belt_ratio: PositiveFloat = Field(description="motor revolutions per drum revolution")
-    counts_per_rev: PositiveInt = Field(description="encoder counts per motor revolution")
+    belt_ratio: Annotated[PositiveFloat, _within(0.01, 1000.0, "", "range a servo drive can work with")] = Field(
+        description="motor revolutions per drum revolution, 0.01 … 1000")
+    counts_per_rev: Annotated[PositiveInt, _within(16, 2 ** 32, "counts/rev", "range of real encoders")] = Field(
+        description="encoder counts per motor revolution, 16 … 2³²")
     direction: Literal[1, -1] = Field(1, description="+1: counts increase as the band pays out; -1: the reverse")
     # Drive and band dynamics (digital twin).
     rotor_inertia: PositiveFloat = Field(3.0e-5, description="kg·m² at the motor shaft: rotor and motor pulley")
@@ -93,7 +122,8 @@ class BandConfig(_Strict):
     viscous_friction: Annotated[float, Field(ge=0.0)] = Field(
         2.0e-5, description="N·m·s/rad at the motor shaft")
     coulomb_friction: Annotated[float, Field(ge=0.0)] = Field(0.005, description="N·m at the motor shaft")
-    torque_limit: PositiveFloat = Field(1.3, description="N·m: peak motor torque")
+    torque_limit: Annotated[PositiveFloat, _within(1e-4, 1e4, "N·m")] = Field(
+        1.3, description="N·m: peak motor torque, 0.1 mN·m … 10 kN·m")
     band_damping: Annotated[float, Field(ge=0.0)] = Field(30.0, description="N·s/m: axial damping of the free band")
     # Servo loop gains in motor-length units (m of band at the nominal radius); None: derived, see sim.servo.
     position_gain: PositiveFloat | None = Field(None, description="1/s: velocity command per position error")
@@ -111,13 +141,34 @@ class BandConfig(_Strict):
             raise ValueError(
                 f"total_length {self.total_length} m must exceed the largest free length "
                 f"{self.free_length[1]} m, or the drum runs empty inside the allowed range")
+        if self.thickness >= self.core_radius:
+            raise ValueError(f"thickness {self.thickness:g} m must be below core_radius {self.core_radius:g} m: "
+                             "a band as thick as its drum's core cannot be wound on it")
+        if abs(self.zero_offset) > self.total_length:
+            raise ValueError(f"zero_offset {self.zero_offset:g} m must lie within the band, |zero_offset| ≤ "
+                             f"total_length {self.total_length:g} m")
+        if self.nominal_radius is not None and not self.core_radius <= self.nominal_radius \
+                <= self.core_radius + self.thickness * self.total_length / (2 * PI * self.core_radius):
+            raise ValueError(f"nominal_radius {self.nominal_radius:g} m must lie between the core radius "
+                             f"{self.core_radius:g} m and the radius with the whole band wound")
+        # Band stress at the largest force: beyond ~3 GPa even spring steel breaks.
+        stress = self.force[1] / (self.width * self.thickness)
+        if stress > 3e9:
+            raise ValueError(f"force max {self.force[1]:g} N on a {self.width:g} m × {self.thickness:g} m band is "
+                             f"{stress / 1e9:.3g} GPa of stress; at most 3 GPa (spring steel breaks beyond)")
+        # Motor length per count: finer than 1 nm or coarser than 0.1 mm is no servo's working range.
+        per_count = 2 * PI * (self.nominal_radius or self.core_radius) / (self.belt_ratio * self.counts_per_rev)
+        if not 1e-9 <= per_count <= 1e-4:
+            raise ValueError(f"belt_ratio {self.belt_ratio:g} and counts_per_rev {self.counts_per_rev} give "
+                             f"{per_count:.3g} m of band per encoder count; a servo works with 1e-09 … 0.0001 m")
         return self
 
 
 class PlatformConfig(_Strict):
     """The moving platform as a rigid body."""
 
-    mass: PositiveFloat = Field(description="kg: platform mass with its payload")
+    mass: Annotated[PositiveFloat, _within(1e-3, 1e5, "kg")] = Field(
+        description="kg: platform mass with its payload, 1 g … 100 t")
     centre_of_mass: Vector3 = Field((0.0, 0.0, 0.0), description="m, platform frame")
     inertia: tuple[Vector3, Vector3, Vector3] = Field(
         description="kg·m², platform axes, about the centre of mass: symmetric positive-definite 3×3")
@@ -127,15 +178,23 @@ class PlatformConfig(_Strict):
         inertia = np.array(self.inertia)
         if not np.allclose(inertia, inertia.T, rtol=1e-9, atol=1e-12):
             raise ValueError(f"inertia {inertia.tolist()} kg·m² must be symmetric")
-        if np.linalg.eigvalsh(inertia).min() <= 0.0:
-            raise ValueError(f"inertia {inertia.tolist()} kg·m² must be positive-definite")
+        principal = np.linalg.eigvalsh(inertia)
+        if principal.min() <= 0.0:
+            raise ValueError(f"inertia {inertia.tolist()} kg·m² must be positive-definite "
+                             f"(principal moments {principal.tolist()})")
+        # A rigid body's principal moments obey I1 ≤ I2 + I3 (and its permutations).
+        if principal[2] > (principal[0] + principal[1]) * (1 + 1e-9):
+            raise ValueError(f"inertia principal moments {[float(f'{m:.6g}') for m in principal]} kg·m² break the "
+                             f"triangle inequality: {principal[2]:.6g} > {principal[0]:.6g} + {principal[1]:.6g}; "
+                             "no rigid body has them")
         return self
 
 
 class LimitsConfig(_Strict):
     """Joint and workspace limits used by reachability checks."""
 
-    hinge_range: Range = Field(description="rad [min, max]: swivel angle of each motor seat about its hinge axis")
+    hinge_range: Annotated[Range, _within(-PI, PI, "rad", "range of a swivel angle")] = Field(
+        description="rad [min, max]: swivel angle of each motor seat about its hinge axis, within ±π")
     ball_cone_half_angle: Annotated[float, Field(gt=0.0, le=math.pi)] = Field(
         description="rad: largest angle between a band and its ball joint's axis")
     band_clearance: Annotated[float, Field(ge=0.0)] = Field(
@@ -261,7 +320,7 @@ def parse_config(raw: dict[str, Any], source: str | None = None) -> RobotConfig:
             message = err["msg"].removeprefix("Value error, ")
             if err["type"] == "extra_forbidden":
                 message = f"unknown key; allowed: {', '.join(_allowed_keys(loc[:-1]))}"
-            elif "input" in err and not isinstance(err["input"], dict):
+            elif "input" in err and not isinstance(err["input"], dict) and err["type"] != "value_error":
                 message += f" (got {err['input']!r})"
             if len(loc) >= 3 and loc[0] == "bands" and isinstance(bands, list) and isinstance(loc[1], int):
                 entry = bands[loc[1]] if loc[1] < len(bands) else {}

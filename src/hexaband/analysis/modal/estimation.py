@@ -28,7 +28,7 @@ from scipy import signal
 from ...errors import InputError
 
 __all__ = ["FrequencyResponse", "ModalEstimate", "RecordingModal", "psd", "frf_h1", "peak_pick", "lscf",
-           "require_channels", "require_duration", "analyse_recording", "MIN_PERIODS"]
+           "require_channels", "require_duration", "analyse_recording", "quadrature_shapes", "MIN_PERIODS"]
 
 # A record must hold at least this many periods of the lowest frequency analysed, and two segments.
 MIN_PERIODS = 10
@@ -344,3 +344,18 @@ def analyse_recording(data: Mapping[str, NDArray], period_s: float, outputs: Seq
     H = frf_h1(x, y, rate, nperseg)
     return RecordingModal(rate, list(outputs), input_channel, fp, P, H, peak_pick(H.freq_hz, H.frf, f_range),
                           lscf(H.freq_hz, H.frf, f_range, order, max_damping))
+
+
+def quadrature_shapes(freq_hz: ArrayLike, frf: ArrayLike, natural_hz: ArrayLike) -> NDArray[np.float64]:
+    """Real mode shapes by quadrature picking: Im H of each output at the line nearest each f_n.
+
+    For light damping the imaginary part of a receptance or accelerance FRF at resonance is
+    proportional to the mode shape at the response DOF (times the shape at the reference).
+    Returns (k, outputs), each row scaled to a largest entry of magnitude 1.
+    """
+    f = np.asarray(freq_hz, dtype=np.float64)
+    H = np.atleast_2d(np.asarray(frf, dtype=np.complex128))
+    lines = [int(np.argmin(np.abs(f - fn))) for fn in np.atleast_1d(natural_hz)]
+    shapes = np.array([H[:, i].imag for i in lines]).reshape(len(lines), H.shape[0])
+    peak = np.max(np.abs(shapes), axis=1, keepdims=True)
+    return shapes / np.where(peak > 0, peak, 1.0)
