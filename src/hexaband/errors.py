@@ -19,12 +19,14 @@ class ConfigError(HexabandError):
         with the value found and what is allowed.
     source : str, optional
         Where the configuration came from (a file name), for the message.
+    kind : str
+        What the configuration is, for the message ("robot file", "motion program").
     """
 
-    def __init__(self, problems: list[tuple[str, str]], source: str | None = None):
+    def __init__(self, problems: list[tuple[str, str]], source: str | None = None, kind: str = "robot file"):
         self.problems = list(problems)
         self.source = source
-        head = f"invalid robot file {source}" if source else "invalid robot configuration"
+        head = f"invalid {kind} {source}" if source else f"invalid {kind}"
         lines = [f"  {path}: {message}" if path else f"  {message}" for path, message in self.problems]
         super().__init__(head + ":\n" + "\n".join(lines))
 

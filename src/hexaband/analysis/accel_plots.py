@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..io.plots import new_figure, save_figure
+from ..io.plots import legend_outside, new_figure, save_figure
 from ..robot.model import Robot
 from .accel_range import AXES, AccelRangeResult, axis_directions, move_residual
 from .accel_profile import scurve
@@ -30,10 +30,12 @@ def plot_force_limits(result: AccelRangeResult, path: str | Path) -> Path:
         ax.plot(x, [r.acceleration for r in rows], "k_", markersize=28, mew=2, label="chosen")
         ax.set_xticks(x, [r.axis for r in rows])
         ax.set_yscale("log")
-        ax.set_ylabel(f"acceleration, {unit}")
+        ax.set_xlabel("axis")
+        ax.set_ylabel(f"acceleration ({unit})")
+        ax.set_title("translations" if panel == 0 else "rotations", fontsize=9)
         ax.grid(True, alpha=0.3, which="both")
-        if panel == 0:
-            ax.legend(fontsize=8)
+        if panel == 1:
+            legend_outside(ax)
     fig.suptitle("Largest acceleration with band forces inside their limits")
     return save_figure(fig, path)
 
@@ -68,10 +70,10 @@ def plot_residual_map(robot: Robot, result: AccelRangeResult, axis: str, path: s
             ax.plot(row.acceleration, row.jerk, "r*", markersize=12)
         ax.set_xscale("log")
         ax.set_yscale("log")
-        ax.set_xlabel(f"acceleration, {unit}/s²")
-        ax.set_ylabel(f"jerk, {unit}/s³")
+        ax.set_xlabel(f"acceleration ({unit}/s²)")
+        ax.set_ylabel(f"jerk ({unit}/s³)")
         ax.set_title(f"{axis}: {kind}", fontsize=9)
-        fig.colorbar(mesh, ax=ax, label="log10 residual, m/s²")
+        fig.colorbar(mesh, ax=ax, label="log10 of residual vibration (m/s²)")
     time = float(scurve(distance, velocity, row.acceleration, row.jerk).duration)
     fig.suptitle(f"Residual vibration after a {distance:g} {unit} move along {axis} (model limit "
                  f"{row.model_threshold:.3g} m/s²; optimum {row.move_time_s:.3f} s, profile {time:.3f} s)",

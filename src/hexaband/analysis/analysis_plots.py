@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from ..io.plots import new_figure, save_figure
+from ..io.plots import legend_outside, new_figure, save_figure
 from .modal import FrequencyResponse, ModalEstimate
 from .workspace import WorkspaceMap
 
@@ -36,7 +36,8 @@ def plot_workspace_slice(ws: WorkspaceMap, across: str, value: float, path: str 
     fig = new_figure(11, 4.6)
     left, right = fig.subplots(1, 2)
     left.pcolormesh(uu, vv, ok.T, cmap="Greens", vmin=0, vmax=1, shading="nearest")
-    left.set_title(f"reachable ({ok.sum()} of {ok.size}), {at_label.split(' ')[0]} = {at[0]:.4g}")
+    at_unit = "mm" if across in ("x", "y", "z") else "deg"
+    left.set_title(f"reachable: {ok.sum()} of {ok.size} grid poses at {across} = {at[0]:.4g} {at_unit}")
     from matplotlib.colors import LogNorm
 
     shown = np.where(np.isfinite(cond), cond, np.nan).T
@@ -47,6 +48,7 @@ def plot_workspace_slice(ws: WorkspaceMap, across: str, value: float, path: str 
     if ok.any() and not ok.all() and min(ok.shape) > 1:
         right.contour(uu, vv, ok.T.astype(float), levels=[0.5], colors="w", linewidths=1.0)
     right.set_title("conditioning / singularity map (white: reachable edge)")
+    fig.suptitle(f"Workspace slice across {across} (green: reachable)")
     for ax in (left, right):
         ax.set_xlabel(ulabel)
         ax.set_ylabel(vlabel)
@@ -62,7 +64,7 @@ def plot_frequency_map(u_axis: str, u: NDArray, v_axis: str, v: NDArray, frequen
     fig = new_figure(6.5, 5)
     ax = fig.subplots()
     mesh = ax.pcolormesh(uu, vv, np.where(reachable, frequencies_hz, np.nan).T, cmap="plasma", shading="nearest")
-    fig.colorbar(mesh, ax=ax, label="Hz")
+    fig.colorbar(mesh, ax=ax, label="natural frequency (Hz)")
     ax.set_xlabel(ulabel)
     ax.set_ylabel(vlabel)
     ax.set_title(title)
@@ -82,13 +84,23 @@ def plot_mode_shapes(frequencies_hz: NDArray, shapes: NDArray, length_scale: flo
         ax.axhline(0, color="0.5", lw=0.8)
         ax.set_title(f"mode {j + 1}: {frequencies_hz[j]:.2f} Hz")
         ax.grid(alpha=0.3)
+    for ax in axes[::3]:
+        ax.set_ylabel("normalised amplitude (1)")
+    for ax in axes[3:]:
+        ax.set_xlabel("component (rotations × L)")
+    fig.suptitle(f"Mode shapes: platform motion per mode, rotations scaled by L = {length_scale * 1e3:.0f} mm")
     return save_figure(fig, path)
 
 
 def plot_frf(frf: FrequencyResponse, outputs: list[str], path: str | Path,
              estimates: list[ModalEstimate] = (), predicted_hz: NDArray | None = None,
-             f_range: tuple[float, float] | None = None) -> Path:
-    """|H| (log), phase and coherence of each output, with identified and predicted frequencies marked."""
+             f_range: tuple[float, float] | None = None, unit: str = "(output unit)/(input unit)",
+             title: str = "Frequency response function (H1)") -> Path:
+    """|H| (log), phase and coherence of each output, with identified and predicted frequencies marked.
+
+    ``unit`` is the unit of H (output per input, e.g. "(m/s²)/N"); coherence is left blank where
+    the FRF came without it (NaN, e.g. FRFs read from a universal file).
+    """
     f = frf.freq_hz
     sel = (f > 0) if f_range is None else (f >= f_range[0]) & (f <= f_range[1])
     fig = new_figure(10, 8)
@@ -107,20 +119,22 @@ def plot_frf(frf: FrequencyResponse, outputs: list[str], path: str | Path,
             if f[sel][0] <= fn <= f[sel][-1]:
                 mag.axvline(fn, color="C3", ls="--", lw=0.8)
         mag.plot([], [], color="C3", ls="--", label="predicted")
-    mag.set_ylabel("|H|")
-    phase.set_ylabel("phase (deg)")
-    coh.set_ylabel("coherence")
+    mag.set_ylabel(f"|H| {unit}")
+    phase.set_ylabel("phase of H (deg)")
+    coh.set_ylabel("coherence (1)")
     coh.set_xlabel("frequency (Hz)")
     coh.set_ylim(0, 1.05)
-    mag.legend(fontsize="small")
+    legend_outside(mag)
     for ax in (mag, phase, coh):
         ax.grid(alpha=0.3)
+    fig.suptitle(title)
     return save_figure(fig, path)
 
 
 def plot_psd(freq_hz: NDArray, psd: NDArray, outputs: list[str], path: str | Path,
-             estimate: ModalEstimate | None = None) -> Path:
-    """Welch PSD of each output (log), identified peaks marked."""
+             estimate: ModalEstimate | None = None, unit: str = "(channel unit)²/Hz",
+             title: str = "Power spectral density (Welch)") -> Path:
+    """Welch PSD of each output (log), identified peaks marked; ``unit`` is the PSD's, e.g. "(m/s²)²/Hz"."""
     fig = new_figure(10, 4.5)
     ax = fig.subplots()
     for k, name in enumerate(outputs):
@@ -128,8 +142,11 @@ def plot_psd(freq_hz: NDArray, psd: NDArray, outputs: list[str], path: str | Pat
     if estimate is not None:
         for fn in estimate.natural_hz:
             ax.axvline(fn, color="k", ls=":", lw=0.8)
+        if len(estimate.natural_hz):
+            ax.plot([], [], color="k", ls=":", label=f"identified ({estimate.method})")
     ax.set_xlabel("frequency (Hz)")
-    ax.set_ylabel("PSD (unit²/Hz)")
+    ax.set_ylabel(f"PSD {unit}")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize="small")
+    legend_outside(ax)
+    ax.set_title(title)
     return save_figure(fig, path)

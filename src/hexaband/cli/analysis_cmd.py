@@ -1,4 +1,4 @@
-"""`hexaband workspace`, `modes` and `modal`: workspace maps, natural modes and modal identification.
+"""`hexaband workspace` and `modes`: workspace maps and natural modes (`modal` is in modal_cmd).
 
 Lengths in mm and angles in degrees on the command line; plots go to --out; --json prints numbers
 with their units in the key names.
@@ -6,60 +6,42 @@ with their units in the key names.
 
 from __future__ import annotations
 
-from contextlib import contextmanager
 from pathlib import Path
-from typing import Annotated, Callable, Iterator
+from typing import TYPE_CHECKING, Annotated
 
-import numpy as np
 import typer
-from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 from ..errors import InputError
-from .common import NUMBERS, JsonOption, RobotOption, console, err_console, pose_from_user, print_json, robot_from_option
+from .common import (COMMAND, POSE_HELP, JsonOption, RobotOption, console, err_console, number, numbers, output_dir,
+                     pose_from_user, pose_option, print_json, progress_bar, robot_from_option)
 
-OutOption = Annotated[Path, typer.Option("--out", help="Directory for the PNG plots.", file_okay=False)]
+if TYPE_CHECKING:
+    import numpy as np
+
+OutOption = Annotated[Path, typer.Option("--out", help="Directory for the PNG plots.")]
 PlotsOption = Annotated[bool, typer.Option("--plots/--no-plots", help="Write PNG plots.")]
 CentreOption = Annotated[str | None, typer.Option(
-    "--centre", help="Grid centre 'X,Y,Z,A,B,C' as an offset from home, mm and degrees; default: home.")]
+    "--centre", help=f"Grid centre {POSE_HELP}, as an offset from home (default: home).", show_default=False)]
 DriveOption = Annotated[str, typer.Option("--drive", help="servo: drums held by the servo loops (in series "
                                           "with the bands); brake: drums locked.")]
 
 
 def register(app: typer.Typer) -> None:
-    app.command()(workspace)
-    app.command(context_settings=NUMBERS)(modes)
-    app.command()(modal)
+    app.command(**COMMAND)(workspace)
+    app.command(**COMMAND)(modes)
 
 
-@contextmanager
-def _progress(label: str, enabled: bool) -> Iterator[Callable[[int, int], None] | None]:
-    """A rich progress bar on stderr, fed by callback(done, total); None when disabled."""
-    if not enabled:
-        yield None
-        return
-    with Progress(TextColumn(label), BarColumn(), TextColumn("{task.completed}/{task.total}"), TimeElapsedColumn(),
-                  console=err_console, transient=True) as bar:
-        task = bar.add_task(label, total=None)
-        yield lambda done, total: bar.update(task, completed=done, total=total)
-
-
-def _numbers(text: str, count: int, name: str) -> list[float]:
-    try:
-        values = [float(v) for v in text.replace(" ", "").split(",")]
-    except ValueError:
-        raise InputError(f"{name}: {text!r} is not {count} comma-separated numbers") from None
-    if len(values) != count:
-        raise InputError(f"{name}: {text!r} has {len(values)} numbers; give {count}")
-    return values
-
-
-def _accelerations(specs: list[str] | None, each_axis: float | None) -> np.ndarray | None:
+def _accelerations(specs: list[str] | None, each_axis: float | None) -> "np.ndarray | None":
     """--accel rows (m/s², deg/s²) and --accel-each G (±G m/s² along x, y, z) as SI (k, 6)."""
-    rows = [_numbers(s, 6, "--accel") for s in specs or []]
+    import numpy as np
+
+    rows = [numbers("--accel", s, 6) for s in specs or []]
+    for row in rows:
+        for k, v in enumerate(row):
+            number(f"--accel {'AX AY AZ ALX ALY ALZ'.split()[k]}", v, "m/s²" if k < 3 else "deg/s²", -1e4, 1e4)
     if each_axis is not None:
-        if not np.isfinite(each_axis) or each_axis <= 0:
-            raise InputError(f"--accel-each {each_axis}: give an acceleration > 0 in m/s²")
+        number("--accel-each", each_axis, "m/s²", 0.0, 1e4, low_open=True)
         for k in range(3):
             for sign in (1.0, -1.0):
                 row = [0.0] * 6
@@ -86,18 +68,26 @@ def workspace(kind: Annotated[str, typer.Option("--kind", help="position: x, y, 
                   "--accel-each", help="Require ±this acceleration (m/s²) along x, y and z.")] = None,
               out: OutOption = Path("out/workspace"), plots: PlotsOption = True,
               robot_file: RobotOption = None, json: JsonOption = False) -> None:
-    """Workspace on a grid with every constraint of `check` (and dynamic force feasibility): volume,
-    violations per constraint, conditioning; slices through the centre as plots."""
+    """Workspace on a grid with every constraint of `check` (and dynamic force feasibility).
+
+    Reports the volume, the violations per constraint and the conditioning, and plots slices
+    through the centre.
+    """
+    import numpy as np
+
     from ..analysis.workspace import centred_axis, constant_orientation_workspace, orientation_workspace, summary
 
     if kind not in ("position", "orientation"):
-        raise InputError(f"--kind {kind!r} not known; allowed: position, orientation")
-    if points < 1 or points > 201:
-        raise InputError(f"--points {points}: give 1..201")
+        raise InputError(f"--kind {kind!r} is not known; allowed: position, orientation")
+    number("--points", points, "", 1, 201)
+    number("--position-range", position_range, "mm", 0.0, 5000.0)
+    number("--angle-range", angle_range, "deg", 0.0, 180.0)
+    if plots:
+        output_dir("--out", out)
     robot = robot_from_option(robot_file)
-    c = pose_from_user(_numbers(centre, 6, "--centre"), robot, True) if centre else robot.home_pose.copy()
+    c = pose_option("--centre", centre, robot, True) if centre else robot.home_pose.copy()
     acc = _accelerations(accel, accel_each)
-    with _progress(f"{kind} workspace", not json) as progress:
+    with progress_bar(f"{kind} workspace", not json) as progress:
         if kind == "position":
             axes = [centred_axis(c[k], position_range / 1e3, points) for k in range(3)]
             ws = constant_orientation_workspace(robot, *axes, orientation=c[3:], accelerations=acc, progress=progress)
@@ -139,8 +129,9 @@ def workspace(kind: Annotated[str, typer.Option("--kind", help="position: x, y, 
 
 
 # ----- modes -------------------------------------------------------------------------------------
-def modes(pose: Annotated[list[float] | None, typer.Argument(
-              help="X Y Z in mm and A B C in degrees (default: the home pose).")] = None,
+def modes(pose: Annotated[list[str] | None, typer.Argument(
+              help="X Y Z in mm and A B C in degrees (default: the home pose).", metavar="[X Y Z A B C]",
+              show_default=False)] = None,
           relative: Annotated[bool, typer.Option("--relative", help="The pose is an offset from home.")] = False,
           drive: DriveOption = "servo",
           geometric: Annotated[bool, typer.Option("--geometric/--no-geometric",
@@ -150,12 +141,23 @@ def modes(pose: Annotated[list[float] | None, typer.Argument(
           position_range: Annotated[float, typer.Option(help="Half-width of the map, mm.")] = 200.0,
           out: OutOption = Path("out/modes"), plots: PlotsOption = True,
           robot_file: RobotOption = None, json: JsonOption = False) -> None:
-    """Natural frequencies and mode shapes at a pose: K = Jᵀ·diag(k)·J (band ⊕ servo stiffness, plus
-    tension stiffness), M = platform + reflected drums; and the closed-loop modes of the twin's model."""
+    """Natural frequencies and mode shapes at a pose, and the closed-loop modes of the twin's model.
+
+    Stiffness K = Jᵀ·diag(k)·J (band in series with servo stiffness, plus the tension stiffness);
+    mass M = platform plus reflected drums.
+    """
+    import numpy as np
+
     from ..analysis.closed_loop import damped_modes, linear_model
     from ..analysis.stiffness import band_stiffness, linearise_bands, modes_at, servo_stiffness
     from ..sim.params import drive_parameters
 
+    if drive not in ("servo", "brake"):
+        raise InputError(f"--drive {drive!r} is not known; allowed: servo, brake")
+    number("--map-points", map_points, "", 0, 101)
+    number("--position-range", position_range, "mm", 0.0, 5000.0, low_open=True)
+    if plots:
+        output_dir("--out", out)
     robot = robot_from_option(robot_file)
     p = pose_from_user(pose, robot, relative) if pose else robot.home_pose.copy()
     verdict = robot.check(p)
@@ -184,7 +186,7 @@ def modes(pose: Annotated[list[float] | None, typer.Argument(
             x = centred_axis(p[0], position_range / 1e3, map_points)
             z = centred_axis(p[2], position_range / 1e3, map_points)
             grid = position_grid(x, [p[1]], z, p[3:])[:, 0]
-            with _progress("mode map", not json):
+            with progress_bar("mode map", not json):
                 first = modes_at(robot, grid, drive, geometric, params).frequencies_hz[..., 0]
                 ok = robot.check(grid).ok
             written.append(str(plot_frequency_map("x", x, "z", z, first, ok, out / "first_frequency_map.png",
@@ -210,113 +212,10 @@ def modes(pose: Annotated[list[float] | None, typer.Argument(
         console.print(f"wrote {path}")
 
 
-def _normalised_shapes(shapes: np.ndarray, length: float) -> list[list[float]]:
+def _normalised_shapes(shapes: "np.ndarray", length: float) -> list[list[float]]:
     """Mode shapes as [x, y, z, a·L, b·L, c·L] (rotations times the characteristic length), largest entry 1."""
+    import numpy as np
+
     scaled = shapes * np.r_[1.0, 1.0, 1.0, length, length, length][:, None]
     scaled = scaled / scaled[np.argmax(np.abs(scaled), axis=0), np.arange(scaled.shape[1])]
     return scaled.T.tolist()
-
-
-# ----- modal -------------------------------------------------------------------------------------
-def modal(recording: Annotated[Path | None, typer.Argument(help="HDF5 recording (hexaband.sim.read_recording).",
-                                                           dir_okay=False)] = None,
-          twin: Annotated[bool, typer.Option("--twin", help="Run the twin excitation experiment instead.")] = False,
-          input_channel: Annotated[str | None, typer.Option("--input", help="Excitation channel of the recording, "
-                                                            "e.g. RPOS(0); without it only output spectra.")] = None,
-          outputs: Annotated[str, typer.Option("--outputs", help="Response channels, comma-separated.")]
-          = "accel(x),accel(y),accel(z)",
-          f_min: Annotated[float, typer.Option(help="Lowest frequency analysed, Hz.")] = 4.0,
-          f_max: Annotated[float, typer.Option(help="Highest frequency analysed, Hz.")] = 200.0,
-          order: Annotated[int, typer.Option(help="LSCF polynomial order.")] = 24,
-          nperseg: Annotated[int, typer.Option(help="Welch segment, samples (resolution = rate / nperseg).")] = 1024,
-          passes: Annotated[int, typer.Option(help="Twin experiment: excitation passes.")] = 40,
-          seed: Annotated[int, typer.Option(help="Twin experiment: random seed.")] = 0,
-          out: OutOption = Path("out/modal"), plots: PlotsOption = True,
-          robot_file: RobotOption = None, json: JsonOption = False) -> None:
-    """Natural frequencies and damping from a recording (PSD, H1 FRF, half-power peaks, LSCF), or with
-    --twin from the twin's excitation experiment, compared with the closed-loop model."""
-    if twin == (recording is not None):
-        raise InputError("modal: give a RECORDING or --twin (one of them)")
-    if twin:
-        _modal_twin(passes, seed, order, out, plots, robot_file, json)
-    else:
-        _modal_recording(recording, input_channel, outputs, (f_min, f_max), order, nperseg, out, plots, json)
-
-
-def _modal_twin(passes: int, seed: int, order: int, out: Path, plots: bool, robot_file, json: bool) -> None:
-    from ..analysis.twin_experiments import OUTPUTS, run_twin_modal
-
-    robot = robot_from_option(robot_file)
-    with _progress("twin excitation passes", not json) as progress:
-        r = run_twin_modal(robot, passes=passes, seed=seed, order=order, progress=progress)
-    written: list[str] = []
-    if plots:
-        from ..analysis.analysis_plots import plot_frf
-
-        written.append(str(plot_frf(r.frf, list(OUTPUTS), out / "twin_frf.png", [r.identified, r.peak],
-                                    r.predicted.natural_hz, tuple(r.settings["f_range_hz"]))))
-    data = {"predicted_hz": r.predicted.natural_hz.tolist(), "predicted_damping_ratio": r.predicted.damping_ratio.tolist(),
-            "identified_hz": r.identified.natural_hz.tolist(), "identified_damping_ratio": r.identified.damping_ratio.tolist(),
-            "peak_hz": r.peak.natural_hz.tolist(), "peak_damping_ratio": r.peak.damping_ratio.tolist(),
-            "first_mode_error_percent": 100 * r.first_mode_error(), "band_force_range_n": list(r.force_range_n),
-            "settings": r.settings, "plots": written}
-    if json:
-        print_json(data)
-        return
-    console.print("twin modal experiment (servo running, one motor's reference perturbed, slow z drift)")
-    console.print(f"predicted (closed-loop model): {_modes_text(r.predicted.natural_hz, r.predicted.damping_ratio)}")
-    console.print(f"identified (LSCF):            {_modes_text(r.identified.natural_hz, r.identified.damping_ratio)}")
-    console.print(f"identified (peak, half power): {_modes_text(r.peak.natural_hz, r.peak.damping_ratio)}")
-    console.print(f"first mode: {data['first_mode_error_percent']:+.2f} % (identified vs predicted); band forces "
-                  f"{r.force_range_n[0]:.2f}..{r.force_range_n[1]:.2f} N")
-    for path in written:
-        console.print(f"wrote {path}")
-
-
-def _modes_text(fn: np.ndarray, zeta: np.ndarray) -> str:
-    return ", ".join(f"{f:.2f} Hz (ζ {z:.3f})" for f, z in zip(fn, zeta)) or "none"
-
-
-UNIT_TO_SI = {"mm": 1e-3, "m": 1.0, "deg": np.pi / 180.0, "rad": 1.0, "N": 1.0, "m/s^2": 1.0}
-
-
-def _modal_recording(path: Path, input_channel: str | None, outputs: str, f_range: tuple[float, float], order: int,
-                     nperseg: int, out: Path, plots: bool, json: bool) -> None:
-    from ..analysis.modal import analyse_recording
-    from ..sim.recording import read_recording
-
-    if not path.exists():
-        raise InputError(f"recording {path}: no such file")
-    try:
-        data, units, period = read_recording(path)
-    except (OSError, KeyError) as exc:
-        raise InputError(f"recording {path}: cannot read it as a hexaband HDF5 recording ({exc})") from None
-    names = [c.strip() for c in outputs.split(",") if c.strip()]
-    scale = UNIT_TO_SI.get(units.get(input_channel, ""), 1.0) if input_channel else 1.0
-    result = analyse_recording(data, period, names, input_channel, f_range, nperseg=nperseg, order=order,
-                               input_scale=scale)
-    written: list[str] = []
-    if plots:
-        from ..analysis.analysis_plots import plot_frf, plot_psd
-
-        written.append(str(plot_psd(result.psd_freq_hz, result.psd, names, out / "psd.png", result.peak)))
-        if result.frf is not None:
-            written.append(str(plot_frf(result.frf, names, out / "frf.png",
-                                        [e for e in (result.lscf, result.peak) if e is not None], None, f_range)))
-    n = min(len(data[c]) for c in names)
-    payload = {"recording": str(path), "samples": n, "duration_s": n * period, "rate_hz": result.rate_hz,
-               "outputs": names, "input": input_channel, "f_range_hz": list(f_range),
-               "peak_hz": result.peak.natural_hz.tolist(), "peak_damping_ratio": result.peak.damping_ratio.tolist(),
-               "lscf_hz": None if result.lscf is None else result.lscf.natural_hz.tolist(),
-               "lscf_damping_ratio": None if result.lscf is None else result.lscf.damping_ratio.tolist(),
-               "plots": written}
-    if json:
-        print_json(payload)
-        return
-    console.print(f"{path}: {n} samples at {result.rate_hz:g} Hz ({n * period:.3g} s), outputs {', '.join(names)}"
-                  + (f", input {input_channel}" if input_channel else " (no input: output spectra only)"))
-    console.print(f"peaks (half power): {_modes_text(result.peak.natural_hz, result.peak.damping_ratio)}")
-    if result.lscf is not None:
-        console.print(f"LSCF:               {_modes_text(result.lscf.natural_hz, result.lscf.damping_ratio)}")
-    for p in written:
-        console.print(f"wrote {p}")

@@ -1,23 +1,24 @@
-"""The typer application: registers every command group and turns hexaband errors into messages."""
+"""The typer application: registers every command group; failures become one error line (see errors.py)."""
 
 from __future__ import annotations
 
-import sys
-
 import typer
 
-from ..errors import HexabandError
 from . import (acspl_cmd, analysis_cmd, calibrate_cmd, compensation_cmd, dashboard_cmd, demo_cmd, kinematics_cmd,
-               robot_cmd, run_cmd, server_cmd, tour_cmd)
-from .common import err_console
+               modal_cmd, robot_cmd, run_cmd, server_cmd, tour_cmd)
+from .errors import HexabandGroup
 
 app = typer.Typer(
     name="hexaband",
-    help="Motion control, digital twin and analysis for six-band parallel robots. "
-         "Lengths in mm, angles in degrees; --json for machine-readable output.",
+    cls=HexabandGroup,
+    help="Motion control, digital twin and analysis for six-band parallel robots. Lengths are in mm and "
+         "angles in degrees; --json prints machine-readable output. Exit codes: 0 done, 1 valid but refused "
+         "or unreachable, 2 bad input, 3 internal error.",
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
+    rich_markup_mode=None,
+    context_settings={"max_content_width": 100},
 )
 app.add_typer(robot_cmd.app, name="robot")
 kinematics_cmd.register(app)
@@ -27,15 +28,12 @@ demo_cmd.register(app)
 server_cmd.register(app)
 acspl_cmd.register(app)
 analysis_cmd.register(app)
+modal_cmd.register(app)
 run_cmd.register(app)
 calibrate_cmd.register(app)
 dashboard_cmd.register(app)
 
 
 def main() -> None:
-    """Console entry point: run the app, print hexaband errors without a traceback (exit code 2)."""
-    try:
-        app()
-    except HexabandError as exc:
-        err_console.print(f"[bold red]error:[/] {exc}", highlight=False, markup=True)
-        sys.exit(2)
+    """Console entry point."""
+    app()

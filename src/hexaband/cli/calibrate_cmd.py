@@ -3,25 +3,31 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import Annotated, Any
 
-import numpy as np
 import typer
 from rich.markup import escape
 from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 from ..errors import InputError
-from ..robot import load_robot
-from .common import NUMBERS, JsonOption, RobotOption, console, err_console, pose_from_user, print_json, robot_from_option
+from .common import (COMMAND, POSE_HELP, JsonOption, RobotOption, console, err_console, number, output_dir,
+                     output_file, pose_option, print_json, readable_file, robot_from_option)
 
-PlotsOption = Annotated[Path | None, typer.Option("--plots", help="Directory for PNG plots.", file_okay=False)]
+PlotsOption = Annotated[Path | None, typer.Option("--plots", help="Directory for PNG plots.", show_default=False)]
 
 
 def register(app: typer.Typer) -> None:
-    app.command()(calibrate)
-    app.command("accel-range", context_settings=NUMBERS)(accel_range)
+    app.command(**COMMAND)(calibrate)
+    app.command("accel-range", **COMMAND)(accel_range)
+
+
+def band_name(name: str) -> str:
+    """A parameter's field path with the band numbered from 1, as everywhere at the command line:
+    ``bands[2].base_joint[x]`` → ``band 3 base_joint[x]``."""
+    return re.sub(r"bands\[(\d+)\]\.", lambda m: f"band {int(m[1]) + 1} ", name)
 
 
 # ----- calibrate --------------------------------------------------------------------------------
@@ -36,6 +42,8 @@ def _groups(text: str) -> tuple[str, ...]:
 
 
 def _calibration_data(result, data, groups) -> dict[str, Any]:
+    import numpy as np
+
     idf = result.identifiability
 
     def pose_error(d: dict[str, float]) -> dict[str, float]:
@@ -49,14 +57,15 @@ def _calibration_data(result, data, groups) -> dict[str, Any]:
                  "swivel references, drum centres and nominal radii (count scale) kept from the robot file",
         "rank": idf.rank, "condition_number": idf.condition_number,
         "singular_value_min": float(idf.singular_values[-1]), "rank_tolerance": idf.tolerance,
-        "unidentifiable": idf.unidentifiable,
+        "unidentifiable": [{**combo, "combination": {band_name(n): w for n, w in combo["combination"].items()}}
+                           for combo in idf.unidentifiable],
         "converged": result.converged, "evaluations": result.evaluations, "chi2_per_dof": result.chi2_per_dof,
         "residual_rms_before_um": result.residual_rms_before * 1e6,
         "residual_rms_after_um": result.residual_rms_after * 1e6,
         "residual_max_after_um": result.residual_max_after * 1e6,
         "pose_error_before": pose_error(result.pose_error_before),
         "pose_error_after": pose_error(result.pose_error_after),
-        "estimates": [{"name": n, "nominal_mm": a * 1e3, "estimate_mm": b * 1e3, "std_um": s * 1e6}
+        "estimates": [{"name": band_name(n), "nominal_mm": a * 1e3, "estimate_mm": b * 1e3, "std_um": s * 1e6}
                       for n, a, b, s in zip(result.names, result.nominal, result.estimate, result.std)],
     }
 
@@ -87,11 +96,25 @@ def calibrate(
     of the scaled Jacobian, residuals and pose errors before and after. With --synthetic, exit code 1
     if any parameter misses its noise bound.
     """
+    import numpy as np
+
     from ..analysis.calibration import Measurements, calibrate as run_calibration, recovery, synthetic_case
     from ..analysis.calibration_io import read_measurements, write_measurements, write_robot_file
+    from ..robot import load_robot
 
     if synthetic == (measurements is not None):
         raise InputError("calibrate: give either a MEASUREMENTS.csv file or --synthetic")
+    if measurements is not None:
+        readable_file("MEASUREMENTS", measurements)
+    number("--poses", poses, "", 1, 100_000)
+    number("--sigma-position", sigma_position, "mm", 0.0, 100.0, low_open=True)
+    number("--sigma-angle", sigma_angle, "deg", 0.0, 10.0, low_open=True)
+    number("--bound-sigmas", bound_sigmas, "", 0.0, 100.0, low_open=True)
+    for name, path in (("--out", out), ("--save-measurements", save_measurements)):
+        if path is not None:
+            output_file(name, path)
+    if plots is not None:
+        output_dir("--plots", plots)
     robot = robot_from_option(robot_file)
     chosen = _groups(groups)
     truth = None
@@ -109,6 +132,7 @@ def calibrate(
     failed = not result.converged
     if truth is not None:
         rec = recovery(result, truth, bound_sigmas)
+        rec["worst_parameter"] = band_name(rec["worst_parameter"])
         summary.update(rec)
         summary["units"] = {"parameter_error_max": "m", "noise_bound": "m"}
         failed = failed or not rec["within_bound"]
@@ -166,6 +190,7 @@ def _axes(text: str) -> tuple[str, ...]:
 
 
 def _axis_row(row) -> dict[str, Any]:
+    """One axis of the result with its units."""
     from dataclasses import asdict
 
     d = asdict(row)
@@ -175,8 +200,8 @@ def _axis_row(row) -> dict[str, Any]:
 
 
 def accel_range(
-        pose: Annotated[tuple[float, float, float, float, float, float] | None, typer.Option(
-            "--pose", help="X Y Z in mm and A B C in deg (default: home).")] = None,
+        pose: Annotated[str | None, typer.Option(
+            "--pose", help=f"Pose {POSE_HELP} (default: home).", show_default=False)] = None,
         relative: Annotated[bool, typer.Option("--relative", help="--pose is an offset from home.")] = False,
         region: Annotated[int, typer.Option(help="Also sample this many reachable poses around the pose "
                                             "(seeded): the range holds over all of them.")] = 0,
@@ -204,10 +229,24 @@ def accel_range(
     """
     from ..analysis.accel_range import AccelSettings, safe_acceleration_range
     from ..analysis.accel_twin import verified_acceleration_range
+    import numpy as np
+
     from ..robot import sample_poses
 
+    number("--region", region, "", 0, 10_000)
+    number("--region-size", region_size, "mm", 0.0, 1000.0)
+    number("--region-angle", region_angle, "deg", 0.0, 90.0)
+    number("--threshold", threshold, "m/s²", 0.0, 1e3, low_open=True)
+    number("--distance", distance, "mm", 0.0, 1e4, low_open=True)
+    number("--velocity", velocity, "mm/s", 0.0, 1e5, low_open=True)
+    number("--rotation-distance", rotation_distance, "deg", 0.0, 360.0, low_open=True)
+    number("--rotation-velocity", rotation_velocity, "deg/s", 0.0, 1e5, low_open=True)
+    number("--force-margin", force_margin, "N", 0.0, 1e5)
+    number("--maxiter", maxiter, "", 1, 10_000)
+    if plots is not None:
+        output_dir("--plots", plots)
     robot = robot_from_option(robot_file)
-    centre = robot.home_pose.copy() if pose is None else pose_from_user(list(pose), robot, relative)
+    centre = robot.home_pose.copy() if pose is None else pose_option("--pose", pose, robot, relative)
     chosen = _axes(axes)
     settings = AccelSettings(distance=distance / 1e3, velocity=velocity / 1e3,
                              rotation_distance=float(np.radians(rotation_distance)),

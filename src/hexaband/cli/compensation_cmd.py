@@ -7,13 +7,11 @@ from typing import Annotated
 import typer
 from rich.table import Table
 
-from ..analysis import compare_levels
-from ..robot import sample_poses
-from .common import JsonOption, RobotOption, console, print_json, robot_from_option
+from .common import COMMAND, JsonOption, RobotOption, console, number, print_json, robot_from_option
 
 
 def register(app: typer.Typer) -> None:
-    app.command()(compensation)
+    app.command(**COMMAND)(compensation)
 
 
 def compensation(samples: Annotated[int, typer.Option(help="Random reachable poses to compare at.")] = 2000,
@@ -28,6 +26,12 @@ def compensation(samples: Annotated[int, typer.Option(help="Random reachable pos
     """
     import numpy as np
 
+    from ..analysis import compare_levels
+    from ..robot import sample_poses
+
+    number("--samples", samples, "", 1, 1_000_000)
+    number("--position-range", position_range, "mm", 0.0, 5000.0, low_open=True)
+    number("--angle-range", angle_range, "deg", 0.0, 180.0, low_open=True)
     robot = robot_from_option(robot_file)
     poses = sample_poses(robot, samples, seed=seed, position_range=position_range / 1e3,
                          angle_range=float(np.radians(angle_range)))

@@ -9,7 +9,7 @@ import typer
 
 from ..errors import HexabandError
 
-from .common import RobotOption, console, err_console, robot_from_option
+from .common import COMMAND, RobotOption, console, err_console, number, output_dir, robot_from_option
 
 ControllerOption = Annotated[str, typer.Option("--controller", "-c",
                                                help="Controller URL: 'sim' (the twin, real time) or "
@@ -26,7 +26,7 @@ RecordOption = Annotated[Path, typer.Option("--record-dir", help="Folder for sco
 
 
 def register(app: typer.Typer) -> None:
-    app.command("dashboard")(dashboard)
+    app.command("dashboard", **COMMAND)(dashboard)
 
 
 def dashboard(controller: ControllerOption = "sim", port: PortOption = 8765, host: HostOption = "127.0.0.1",
@@ -35,6 +35,9 @@ def dashboard(controller: ControllerOption = "sim", port: PortOption = 8765, hos
     """Serve the operator console: 3D view, status lamps, jog, move-to with a reachability preview,
     E-stop, scope with HDF5 recording and the program runner. Open the printed URL; Ctrl-C stops it.
     """
+    output_dir("--record-dir", record_dir)
+    number("--port", port, "", 0, 65535)
+    number("--rate", rate, "frames/s", 0.0, 240.0, low_open=True)
     try:
         from ..console import ConsoleServer
         from ..console.security import is_loopback

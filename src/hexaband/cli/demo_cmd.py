@@ -2,17 +2,21 @@
 
 from __future__ import annotations
 
+import os
 import time
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 from rich.table import Table
 
-from ..analysis import summarise_recording
-from ..control import connect
-from .common import JsonOption, RobotOption, console, print_json, robot_from_option
-from .demo_session import SessionResult, run_session
+from .common import COMMAND, JsonOption, RobotOption, console, err_console, output_dir, print_json, robot_from_option
+
+if TYPE_CHECKING:
+    from .demo_session import SessionResult
+
+# Modules whose numba kernels the twin compiles on first use (cache=True keeps them for later runs).
+KERNEL_MODULES = ("hexaband.robot.kernels", "hexaband.sim.engine", "hexaband.sim.plant")
 
 OutOption = Annotated[Path, typer.Option("--out", help="Directory for recording.h5 and the plots.",
                                          file_okay=False)]
@@ -20,12 +24,28 @@ PlotsOption = Annotated[bool, typer.Option("--plots/--no-plots", help="Write PNG
 
 
 def register(app: typer.Typer) -> None:
-    app.command()(demo)
+    app.command(**COMMAND)(demo)
 
 
-def session_summary(result: SessionResult, robot_name: str, motor_axes, force_limits,
+def kernel_cache_cold() -> bool:
+    """True when some twin kernel has no numba cache yet (this run compiles it, slower than real time)."""
+    from importlib.util import find_spec
+
+    for name in KERNEL_MODULES:
+        origin = Path(find_spec(name).origin)
+        root = os.environ.get("NUMBA_CACHE_DIR")
+        index = (Path(root).rglob(f"{origin.stem}.*.nbi") if root
+                 else (origin.parent / "__pycache__").glob(f"{origin.stem}.*.nbi"))
+        if next(iter(index), None) is None:
+            return True
+    return False
+
+
+def session_summary(result: "SessionResult", robot_name: str, motor_axes, force_limits,
                     plots: list[Path]) -> dict[str, Any]:
     """The demo's summary as a JSON-ready dict (units in the key names)."""
+    from ..analysis import summarise_recording
+
     stats = summarise_recording(result.data, motor_axes)
     return {
         "robot": robot_name,
@@ -55,7 +75,14 @@ def demo(out: OutOption = Path("out/demo"), robot_file: RobotOption = None, plot
     Enable, home, ±40 mm in x and y, z +60 mm, ±20° about each axis, a 35 mm circle with
     move_along, back home; every 1 ms cycle recorded into OUT/recording.h5, plotted into OUT/*.png.
     """
+    from ..control import connect
+    from .demo_session import run_session
+
+    output_dir("--out", out)
     robot = robot_from_option(robot_file)
+    if kernel_cache_cold():
+        err_console.print("first run: compiling the twin's numba kernels (a minute or so; cached for the next "
+                          "runs, which start at once and run faster than real time)", highlight=False)
     ctl = connect("sim", robot=robot)
     try:
         result = run_session(ctl, out / "recording.h5")

@@ -12,7 +12,6 @@ from __future__ import annotations
 import os
 import re
 
-import click
 import typer
 from typer.core import TyperCommand, TyperGroup
 
@@ -37,6 +36,8 @@ def _lines(message: str) -> str:
     parts = [p.strip() for p in message.splitlines() if p.strip()]
     if len(parts) <= 1:
         return parts[0] if parts else message
+    if len(parts) == 2:
+        return f"{parts[0].rstrip(':')}: {parts[1]}"
     return parts[0].rstrip(":") + ":\n" + "\n".join(f"  • {p.lstrip('•- ')}" for p in parts[1:])
 
 
@@ -44,31 +45,34 @@ def report(exc: BaseException) -> int:
     """Print ``exc`` as an error line on stderr; return the exit code it means."""
     if isinstance(exc, HexabandError):
         refused = isinstance(exc, _refusal_types())
-        label = "refused" if refused else "error"
-        click.echo(f"{label}: {_lines(str(exc))}", err=True)
+        label = ("unreachable" if isinstance(exc, UnreachablePoseError) else "refused") if refused else "error"
+        typer.echo(f"{label}: {_lines(str(exc))}", err=True)
         return EXIT_REFUSED if refused else EXIT_BAD_INPUT
     if isinstance(exc, OSError):
         where = f"{exc.filename}: " if exc.filename else ""
-        click.echo(f"error: {where}{exc.strerror or exc}", err=True)
+        typer.echo(f"error: {where}{exc.strerror or exc}", err=True)
         return EXIT_BAD_INPUT
     if isinstance(exc, (UnicodeDecodeError, ValueError)):
-        click.echo(f"error: {exc}", err=True)
+        typer.echo(f"error: {exc}", err=True)
         return EXIT_BAD_INPUT
-    click.echo(f"internal error: {type(exc).__name__}: {exc} (a bug in hexaband; please report it with the "
+    typer.echo(f"internal error: {type(exc).__name__}: {exc} (a bug in hexaband; please report it with the "
                "command line; HEXABAND_DEBUG=1 shows the traceback)", err=True)
     return EXIT_INTERNAL
+
+
+def _handled_by_typer(exc: BaseException) -> bool:
+    """Usage errors, Exit and Abort: typer prints (or quietly ends with) these itself."""
+    return type(exc).__module__.split(".")[0] in ("typer", "click")
 
 
 class HexabandGroup(TyperGroup):
     """The top-level group: runs a command and turns any exception into an error line and exit code."""
 
-    def invoke(self, ctx: click.Context):
+    def invoke(self, ctx):
         try:
             return super().invoke(ctx)
-        except (click.exceptions.Exit, click.ClickException, click.exceptions.Abort, KeyboardInterrupt):
-            raise
         except Exception as exc:           # the one place every failure becomes a message
-            if os.environ.get("HEXABAND_DEBUG"):
+            if _handled_by_typer(exc) or os.environ.get("HEXABAND_DEBUG"):
                 raise
             raise typer.Exit(report(exc)) from None
 
@@ -82,10 +86,10 @@ class HexabandCommand(TyperCommand):
     ``--levl`` is reported as "No such option" with the closest names.
     """
 
-    def parse_args(self, ctx: click.Context, args: list[str]) -> list[str]:
+    def parse_args(self, ctx, args: list[str]) -> list[str]:
         takes_value = {}
         for param in self.params:
-            if isinstance(param, click.Option):
+            if param.param_type_name == "option":
                 for name in param.opts + param.secondary_opts:
                     takes_value[name] = 0 if param.is_flag or param.count else param.nargs
         options: list[str] = []

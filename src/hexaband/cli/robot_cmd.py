@@ -5,18 +5,23 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Annotated
 
-import numpy as np
+from typing import TYPE_CHECKING
+
 import typer
 from rich.table import Table
 
-from ..robot import Robot
-from .common import JsonOption, RobotOption, console, pose_to_user, print_json, robot_from_option
+from .common import COMMAND, JsonOption, RobotOption, console, pose_to_user, print_json, robot_from_option
+
+if TYPE_CHECKING:
+    from ..robot import Robot
 
 app = typer.Typer(help="Show or validate a robot file.", no_args_is_help=True)
 
 
-def summary(robot: Robot) -> dict:
+def summary(robot: "Robot") -> dict:
     """The robot as a JSON-ready dict in mm, degrees, kg and N."""
+    import numpy as np
+
     home = robot.check(robot.home_pose)
     tx = robot.transmission("full")
     bands = []
@@ -60,7 +65,7 @@ def summary(robot: Robot) -> dict:
     }
 
 
-@app.command()
+@app.command(**COMMAND)
 def show(robot_file: RobotOption = None, json: JsonOption = False) -> None:
     """Show a robot: joints, drums, transmission, limits and the home state."""
     robot = robot_from_option(robot_file)
@@ -88,8 +93,8 @@ def show(robot_file: RobotOption = None, json: JsonOption = False) -> None:
                   f"clearance {lim['band_clearance_mm']:.1f} mm, condition ≤ {lim['condition_max']:g}")
 
 
-@app.command()
-def validate(robot_file: Annotated[Path, typer.Argument(help="Robot file (TOML) to check.")],
+@app.command(**COMMAND)
+def validate(robot_file: Annotated[Path, typer.Argument(help="Robot file (TOML) to check.", show_default=False)],
              json: JsonOption = False) -> None:
     """Validate a robot file: schema, geometry and a reachable home pose. Exit code 2 if invalid."""
     robot = robot_from_option(robot_file)

@@ -10,10 +10,12 @@ import typer
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from ..control import connect
-from ..motion.program import (CheckedProgram, ProgramRefusedError, ProgramResult, check_program, load_program,
-                              run_program)
-from .common import JsonOption, RobotOption, console, err_console, print_json, robot_from_option
+from typing import TYPE_CHECKING
+
+from .common import COMMAND, JsonOption, RobotOption, console, err_console, print_json, readable_file, robot_from_option
+
+if TYPE_CHECKING:
+    from ..motion.program import CheckedProgram, ProgramResult
 
 FileArgument = Annotated[Path, typer.Argument(help="Motion program (TOML).", dir_okay=False)]
 ControllerOption = Annotated[str, typer.Option("--controller", "-c",
@@ -22,10 +24,10 @@ DryRunOption = Annotated[bool, typer.Option("--dry-run", help="Check every step;
 
 
 def register(app: typer.Typer) -> None:
-    app.command("run")(run)
+    app.command("run", **COMMAND)(run)
 
 
-def _planned(checked: CheckedProgram) -> list[dict[str, Any]]:
+def _planned(checked: "CheckedProgram") -> list[dict[str, Any]]:
     out = []
     for s in checked.steps:
         out.append({"index": s.index, "type": s.step.type, "label": s.label, "ok": s.ok,
@@ -34,7 +36,7 @@ def _planned(checked: CheckedProgram) -> list[dict[str, Any]]:
     return out
 
 
-def _summary(url: str, checked: CheckedProgram, result: ProgramResult | None) -> dict[str, Any]:
+def _summary(url: str, checked: "CheckedProgram", result: "ProgramResult | None") -> dict[str, Any]:
     base = {"program": checked.program.name, "mode": checked.program.mode, "controller": url,
             "dry_run": result is None}
     if result is None:
@@ -50,8 +52,11 @@ def run(file: FileArgument, controller: ControllerOption = "sim", dry_run: DryRu
     """Run a motion program. Every step is planned and checked first (reachability, pose and band
     limits, band forces); if any fails, nothing moves and the failing steps are named (exit code 1).
     """
+    from ..control import connect
+    from ..motion.program import ProgramRefusedError, check_program, load_program
+
     robot = robot_from_option(robot_file)
-    program = load_program(file)
+    program = load_program(readable_file("FILE", file))
     ctl = connect(controller, robot=robot)
     try:
         try:
@@ -82,7 +87,9 @@ def run(file: FileArgument, controller: ControllerOption = "sim", dry_run: DryRu
         ctl.close()
 
 
-def _run_with_progress(ctl: Any, checked: CheckedProgram, quiet: bool) -> ProgramResult:
+def _run_with_progress(ctl: Any, checked: "CheckedProgram", quiet: bool) -> "ProgramResult":
+    from ..motion.program import run_program
+
     columns = (TextColumn("{task.description}"), BarColumn(), TextColumn("{task.percentage:>3.0f}%"),
                TimeElapsedColumn())
     with Progress(*columns, console=err_console, disable=quiet, transient=False) as progress:

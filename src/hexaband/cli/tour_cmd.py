@@ -4,19 +4,25 @@ from __future__ import annotations
 
 import time
 
-import numpy as np
+from typing import TYPE_CHECKING
+
 import typer
 from rich.table import Table
 
-from .common import JsonOption, RobotOption, console, print_json, robot_from_option
+from .common import COMMAND, JsonOption, RobotOption, console, print_json, robot_from_option
+
+if TYPE_CHECKING:
+    import numpy as np
 
 
 def register(app: typer.Typer) -> None:
-    app.command()(tour)
+    app.command(**COMMAND)(tour)
 
 
-def tour_poses(home: np.ndarray) -> tuple[list[str], np.ndarray]:
+def tour_poses(home: "np.ndarray") -> tuple[list[str], "np.ndarray"]:
     """A tour around home: offsets, large rotations and a 50 mm circle (m, rad)."""
+    import numpy as np
+
     names = ["home", "x +80 mm", "y -80 mm", "z +150 mm", "a +20 deg", "b -25 deg", "c +25 deg",
              "combined"]
     offsets = [
@@ -32,6 +38,8 @@ def tour_poses(home: np.ndarray) -> tuple[list[str], np.ndarray]:
 
 def tour(robot_file: RobotOption = None, json: JsonOption = False) -> None:
     """Kinematics tour on the robot model: each pose to counts (full band model) and back by FK."""
+    import numpy as np
+
     robot = robot_from_option(robot_file)
     names, poses = tour_poses(robot.home_pose)
     verdict = robot.check(poses)

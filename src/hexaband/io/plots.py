@@ -17,7 +17,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..analysis.tracking import COMMAND_CHANNELS, TRUE_POSE_CHANNELS, pose_errors
 
 __all__ = ["plot_pose", "plot_pose_error", "plot_motor_positions", "plot_band_forces", "plot_following_errors",
-           "plot_recording", "new_figure", "save_figure"]
+           "plot_recording", "new_figure", "save_figure", "legend_outside"]
 
 Data = Mapping[str, NDArray[np.float64]]
 DEFAULT_AXES = (0, 1, 2, 4, 5, 6)
@@ -28,6 +28,11 @@ def new_figure(width: float, height: float) -> Figure:
     fig = Figure(figsize=(width, height), layout="constrained")
     FigureCanvasAgg(fig)
     return fig
+
+
+def legend_outside(ax, **kwargs) -> None:
+    """The axes' legend to the right of its plot area, never over the data (constrained layout makes room)."""
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0, fontsize="small", **kwargs)
 
 
 def save_figure(fig: Figure, path: str | Path) -> Path:
@@ -42,7 +47,7 @@ def _band_lines(ax, time: NDArray[np.float64], series: list[NDArray[np.float64]]
         ax.plot(time, values, lw=0.9, label=f"band {k + 1} (axis {axis})")
     ax.grid(alpha=0.3)
     ax.set_xlabel("time (s)")
-    ax.legend(fontsize="small", ncols=3)
+    legend_outside(ax)
 
 
 def plot_pose(data: Data, path: str | Path) -> Path:
@@ -54,13 +59,17 @@ def plot_pose(data: Data, path: str | Path) -> Path:
         ax = axes[k % 3, k // 3]
         scale = 1e3 if k < 3 else 180.0 / np.pi
         unit = "mm" if k < 3 else "deg"
-        ax.plot(time, data[cmd], lw=1.6, color="0.6", label="command (APOS)")
-        ax.plot(time, np.asarray(data[true]) * scale, lw=0.9, ls="--", color="C0", label="true pose")
+        # Command: a wide pale solid band; true pose: a thin dark dashed line on top, so both stay
+        # visible where they coincide and tell apart in grey-scale print.
+        ax.plot(time, data[cmd], lw=3.0, color="0.75", ls="-", label="command (APOS)")
+        ax.plot(time, np.asarray(data[true]) * scale, lw=0.9, ls=(0, (4, 2)), color="C0", label="true pose (sensors)")
         ax.set_ylabel(f"{'xyzabc'[k]} ({unit})")
+        ax.set_title(f"{'position' if k < 3 else 'angle'} {'xyzabc'[k]}", fontsize="small")
         ax.grid(alpha=0.3)
     for ax in axes[-1]:
         ax.set_xlabel("time (s)")
-    axes[0, 0].legend(fontsize="small")
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside upper right", ncols=2, fontsize="small")
     fig.suptitle("Platform pose: command vs true (twin displacement sensors)")
     return save_figure(fig, path)
 
@@ -79,7 +88,7 @@ def plot_pose_error(data: Data, path: str | Path) -> Path:
     bottom.set_xlabel("time (s)")
     for ax in (top, bottom):
         ax.grid(alpha=0.3)
-        ax.legend(fontsize="small", ncols=3)
+        legend_outside(ax)
     fig.suptitle("Pose tracking error: true − command")
     return save_figure(fig, path)
 
@@ -120,7 +129,7 @@ def plot_band_forces(data: Data, path: str | Path, force_limits: ArrayLike | Non
     ax.set_ylabel("band tension (N)")
     ax.set_xlabel("time (s)")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize="small", ncols=4)
+    legend_outside(ax)
     fig.suptitle("Band forces")
     return save_figure(fig, path)
 

@@ -51,24 +51,29 @@ from .shaping import shaper
 __all__ = ["Program", "load_program", "parse_program", "check_program", "run_program", "CheckedProgram",
            "CheckedStep", "StepResult", "ProgramResult", "ProgramRefusedError"]
 
+# Load-time ranges (no real program needs more; non-finite numbers are refused everywhere).
+MM = Annotated[float, Field(ge=-1e5, le=1e5)]               # ±100 m
+DEG = Annotated[float, Field(ge=-3600.0, le=3600.0)]        # ±10 turns
+SECONDS = Annotated[float, Field(ge=0, le=86400.0)]          # up to a day
 Vec3 = tuple[float, float, float]
-Pose6 = tuple[float, float, float, float, float, float]
+Point3 = tuple[MM, MM, MM]
+Pose6 = tuple[MM, MM, MM, DEG, DEG, DEG]
 Frame = Literal["home", "absolute", "relative"]
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 class LimitsSpec(_Strict):
     """Pose limits in user units; unset keys keep their value."""
 
-    translation_velocity_mm_s: Annotated[float, Field(gt=0)] | None = None
-    translation_acceleration_mm_s2: Annotated[float, Field(gt=0)] | None = None
-    translation_jerk_mm_s3: Annotated[float, Field(gt=0)] | None = None
-    rotation_velocity_deg_s: Annotated[float, Field(gt=0)] | None = None
-    rotation_acceleration_deg_s2: Annotated[float, Field(gt=0)] | None = None
-    rotation_jerk_deg_s3: Annotated[float, Field(gt=0)] | None = None
+    translation_velocity_mm_s: Annotated[float, Field(gt=0, le=1e5)] | None = None
+    translation_acceleration_mm_s2: Annotated[float, Field(gt=0, le=1e7)] | None = None
+    translation_jerk_mm_s3: Annotated[float, Field(gt=0, le=1e10)] | None = None
+    rotation_velocity_deg_s: Annotated[float, Field(gt=0, le=1e5)] | None = None
+    rotation_acceleration_deg_s2: Annotated[float, Field(gt=0, le=1e7)] | None = None
+    rotation_jerk_deg_s3: Annotated[float, Field(gt=0, le=1e10)] | None = None
 
     def apply(self, limits: PoseLimits) -> PoseLimits:
         changes = {}
@@ -83,7 +88,7 @@ class LimitsSpec(_Strict):
 
 class ShaperSpec(_Strict):
     kind: Literal["zv", "zvd", "ei"]
-    freq_hz: Annotated[float, Field(gt=0)]
+    freq_hz: Annotated[float, Field(gt=0, le=1e4)]
     damping: Annotated[float, Field(ge=0, lt=1)] = 0.0
 
 
@@ -100,7 +105,7 @@ class PathStep(_Strict):
     name: str | None = None
     poses_mm_deg: Annotated[list[Pose6], Field(min_length=1)]
     frame: Frame = "home"
-    blend_mm: Annotated[float, Field(ge=0)] = 0.0
+    blend_mm: Annotated[float, Field(ge=0, le=1e4)] = 0.0
     pass_fraction: Annotated[float, Field(ge=0, le=1)] | None = None
 
 
@@ -109,10 +114,10 @@ class CircleStep(_Strict):
     name: str | None = None
     centre_mm_deg: Pose6 = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     frame: Frame = "home"
-    radius_mm: Annotated[float, Field(gt=0)]
+    radius_mm: Annotated[float, Field(gt=0, le=1e4)]
     normal: Vec3 = (0.0, 0.0, 1.0)
-    turns: float = 1.0
-    start_angle_deg: float = 0.0
+    turns: Annotated[float, Field(ge=-1000, le=1000)] = 1.0
+    start_angle_deg: DEG = 0.0
 
     @model_validator(mode="after")
     def _turns(self) -> "CircleStep":
@@ -126,9 +131,9 @@ class CircleStep(_Strict):
 class PivotStep(_Strict):
     type: Literal["pivot"]
     name: str | None = None
-    pivot_mm: Vec3
+    pivot_mm: Point3
     axis: Vec3
-    angle_deg: float
+    angle_deg: DEG
 
     @model_validator(mode="after")
     def _axis(self) -> "PivotStep":
@@ -140,14 +145,14 @@ class PivotStep(_Strict):
 class DwellStep(_Strict):
     type: Literal["dwell"]
     name: str | None = None
-    seconds: Annotated[float, Field(ge=0)]
+    seconds: SECONDS
 
 
 class WaitStep(_Strict):
     type: Literal["wait"]
     name: str | None = None
     condition: str | None = None
-    timeout_s: Annotated[float, Field(gt=0)]
+    timeout_s: Annotated[float, Field(gt=0, le=86400.0)]
     on_timeout: Literal["fail", "continue"] = "fail"
 
 
@@ -162,7 +167,7 @@ class RecordStep(_Strict):
     action: Literal["start", "stop"]
     channels: list[str] | None = None
     path: str | None = None
-    period_s: Annotated[float, Field(gt=0)] | None = None
+    period_s: Annotated[float, Field(gt=0, le=60.0)] | None = None
 
     @model_validator(mode="after")
     def _channels(self) -> "RecordStep":
@@ -212,7 +217,7 @@ def parse_program(raw: dict, source: str | None = None) -> Program:
         return Program.model_validate(raw)
     except ValidationError as exc:
         problems = [(_where(tuple(e["loc"]), raw), f"{e['msg']} (got {e.get('input')!r})") for e in exc.errors()]
-        raise ConfigError(problems, source) from None
+        raise ConfigError(problems, source, "motion program") from None
 
 
 def load_program(path: str | Path) -> Program:
@@ -221,9 +226,12 @@ def load_program(path: str | Path) -> Program:
     try:
         raw = tomllib.loads(path.read_text(encoding="utf-8"))
     except OSError as exc:
-        raise ConfigError([("", f"cannot read {path}: {exc.strerror}")], str(path)) from None
+        raise ConfigError([("", f"cannot read {path}: {exc.strerror}")], str(path), "motion program") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError([("", f"not UTF-8 text (byte {exc.object[exc.start]:#04x} at offset {exc.start}); "
+                                "a program is TOML text")], str(path), "motion program") from None
     except tomllib.TOMLDecodeError as exc:
-        raise ConfigError([("", f"not valid TOML: {exc}")], str(path)) from None
+        raise ConfigError([("", f"not valid TOML: {exc}")], str(path), "motion program") from None
     return parse_program(raw, str(path))
 
 
@@ -402,6 +410,12 @@ class ProgramResult:
     max_tracking_error_mm: float
 
 
+def _recorded(recording: Any) -> str:
+    """What a stopped recording kept: the file it wrote and how many samples."""
+    samples = len(next(iter(recording.data.values()), []))
+    return f"wrote {recording.path} ({samples} samples)" if recording.path else f"kept {samples} samples in memory"
+
+
 def _condition(ctl: Any, expression: str) -> bool:
     reader = ctl.programs.read if hasattr(ctl, "programs") and not hasattr(ctl, "query") else ctl.query
     return float(reader(expression)) != 0.0
@@ -453,8 +467,11 @@ def run_program(ctl: Any, checked: CheckedProgram,
                 elif step.type == "record":
                     if step.action == "start":
                         recording = ctl.record(step.channels, period=step.period_s, path=step.path)
+                        where = f"to {recording.path}" if recording.path else "in memory (no path: not kept)"
+                        message = f"recording {len(step.channels)} channel(s) {where}"
                     elif recording is not None:
                         recording.stop()
+                        message = _recorded(recording)
                         recording = None
             except HexabandError as exc:
                 ok, message = False, str(exc)
