@@ -19,7 +19,7 @@ from hexaband.acspl import errors as codes
 from hexaband.acspl import parse
 from hexaband.acspl.generator import NEWTON_MAX_ITERATIONS, generate_connect_program
 from hexaband.cli import app, main
-from hexaband.errors import ConfigError, InputError
+from hexaband.errors import InputError
 from hexaband.robot import default_robot_path, robot_from_dict, sample_poses
 from hexaband.sim import engine as E
 from hexaband.sim.bits import POSE_AXES
@@ -224,14 +224,14 @@ def test_cli_prints_to_stdout_and_reads_the_robot_file(gen_cli, tmp_path):
     assert "CONNECT RPOS(7) = 1000 * ML7" in result.stdout and f"robot file: {path}" in result.stdout
 
 
-@pytest.mark.parametrize("args, error, message", [
-    (("--level", "exact"), InputError, "--level 'exact' not known; allowed: ideal, winding, full"),
-    (("--out", "/nonexistent-dir/ik.prg"), InputError, "directory /nonexistent-dir does not exist"),
-    (("--robot", "/nonexistent.toml"), ConfigError, "cannot read the file"),
+@pytest.mark.parametrize("args, message", [
+    (("--level", "exact"), "--level 'exact' is not a transmission model; allowed: ideal, winding, full"),
+    (("--out", "/nonexistent-dir/ik.prg"), "directory /nonexistent-dir does not exist"),
+    (("--robot", "/nonexistent.toml"), "--robot /nonexistent.toml: no such file"),
 ])
-def test_cli_errors_are_clear(gen_cli, args, error, message):
+def test_cli_errors_are_clear(gen_cli, args, message):
     result = gen_cli("acspl", *args)
-    assert isinstance(result.exception, error) and message in str(result.exception)
+    assert result.exit_code == 2 and message in result.output and "Traceback" not in result.output
 
 
 def test_cli_error_through_main_has_no_traceback(monkeypatch, capsys, tmp_path):
@@ -245,4 +245,4 @@ def test_cli_error_through_main_has_no_traceback(monkeypatch, capsys, tmp_path):
 
 def test_cli_refuses_a_directory_as_out(gen_cli, tmp_path):
     result = gen_cli("acspl", "--out", tmp_path)
-    assert result.exit_code == 2 and "Invalid value for '--out'" in result.output
+    assert result.exit_code == 2 and "Invalid value for '--out'" in result.output and "is a directory" in result.output

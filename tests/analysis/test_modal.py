@@ -111,13 +111,13 @@ def test_modal_command_on_a_recording_and_its_errors(modal_signals, tmp_path):
     np.testing.assert_allclose(out["lscf_hz"], [20.0, 55.0], rtol=0.01)
     assert all((tmp_path / "plots" / name).exists() for name in ("psd.png", "frf.png"))
     missing = runner.invoke(app, ["modal", str(path), "--outputs", "accel(z)", "--no-plots"])
-    assert isinstance(missing.exception, InputError) and "accel(z)" in str(missing.exception)
+    assert missing.exit_code == 2 and "accel(z)" in missing.output
     short = tmp_path / "short.h5"
     _write_recording(short, {"accel(x)": accel[:500]}, 1 / RATE)
     too_short = runner.invoke(app, ["modal", str(short), "--outputs", "accel(x)", "--no-plots"])
-    assert isinstance(too_short.exception, InputError) and "needs at least" in str(too_short.exception)
+    assert too_short.exit_code == 2 and "needs at least" in too_short.output
     neither = runner.invoke(app, ["modal", "--no-plots"])
-    assert isinstance(neither.exception, InputError)
+    assert neither.exit_code == 2 and "error:" in neither.output
 
 
 def test_twin_first_mode_matches_the_closed_loop_model_within_3_percent():

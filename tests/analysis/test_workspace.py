@@ -99,7 +99,7 @@ def test_workspace_and_modes_commands(tmp_path):
     orient = runner.invoke(app, ["workspace", "--kind", "orientation", "--points", "5", "--no-plots", "--json"])
     assert json.loads(orient.stdout)["volume_deg3"] > 0
     bad = runner.invoke(app, ["workspace", "--kind", "sideways"])
-    assert isinstance(bad.exception, InputError)
+    assert bad.exit_code == 2 and "--kind 'sideways'" in bad.output
 
     modes = runner.invoke(app, ["modes", "--out", str(tmp_path), "--map-points", "5", "--json"])
     assert modes.exit_code == 0, modes.output

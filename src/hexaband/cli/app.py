@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import os
+import sys
+
 import typer
 
 from . import (acspl_cmd, analysis_cmd, calibrate_cmd, compensation_cmd, dashboard_cmd, demo_cmd, kinematics_cmd,
@@ -34,6 +37,14 @@ calibrate_cmd.register(app)
 dashboard_cmd.register(app)
 
 
+# Commands that evaluate the model at a pose or two: microseconds of kernel work, against about a
+# second of numba start-up (typing context, loading the cached machine code) on the first jitted call.
+# For them the kernels run interpreted (NUMBA_DISABLE_JIT), with the same code and results.
+SINGLE_POSE_COMMANDS = ("ik", "fk", "check", "robot", "acspl")
+
+
 def main() -> None:
     """Console entry point."""
+    if len(sys.argv) > 1 and sys.argv[1] in SINGLE_POSE_COMMANDS and "numba" not in sys.modules:
+        os.environ.setdefault("NUMBA_DISABLE_JIT", "1")
     app()
