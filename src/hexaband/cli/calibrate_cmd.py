@@ -125,7 +125,11 @@ def calibrate(
         if save_measurements is not None:
             write_measurements(save_measurements, data.counts, data.poses)
     else:
-        counts, measured = read_measurements(measurements)
+        try:
+            counts, measured = read_measurements(measurements)
+        except UnicodeDecodeError as exc:
+            raise InputError(f"MEASUREMENTS {measurements}: not UTF-8 text (byte {exc.object[exc.start]:#04x} at "
+                             f"offset {exc.start}); give the measurement CSV") from None
         data = Measurements(counts, measured, sigma_position / 1e3, float(np.radians(sigma_angle)))
     result = run_calibration(robot, data, chosen)
     summary = _calibration_data(result, data, chosen)

@@ -52,7 +52,7 @@ def report(exc: BaseException) -> int:
         where = f"{exc.filename}: " if exc.filename else ""
         typer.echo(f"error: {where}{exc.strerror or exc}", err=True)
         return EXIT_BAD_INPUT
-    if isinstance(exc, (UnicodeDecodeError, ValueError)):
+    if isinstance(exc, (UnicodeDecodeError, ValueError, OverflowError)):
         typer.echo(f"error: {exc}", err=True)
         return EXIT_BAD_INPUT
     typer.echo(f"internal error: {type(exc).__name__}: {exc} (a bug in hexaband; please report it with the "

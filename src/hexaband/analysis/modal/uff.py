@@ -166,9 +166,10 @@ def write_modes_uff(path: str | Path, natural_hz: NDArray[np.float64], damping_r
         raise InputError(f"--out {path}: directory {path.parent} does not exist")
     codes = {v: k for k, v in _DIRECTIONS.items()}
     dofs = []
-    for label in labels:
+    for k, label in enumerate(labels):
         node, _, direction = label.partition(":")
-        dofs.append((int(node), codes.get(direction, 0)))
+        # "NODE:DIR" labels keep their DOF; other channel names (a CSV's) become scalar nodes 1, 2, ...
+        dofs.append((int(node), codes.get(direction, 0)) if node.isdigit() and direction in codes else (k + 1, 0))
     nodes = sorted({n for n, _ in dofs})
     sets = []
     for k, (fn, zeta) in enumerate(zip(natural_hz, damping_ratio)):
