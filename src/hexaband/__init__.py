@@ -7,14 +7,15 @@ The public names below load on first use (PEP 562), so importing a light part of
 from importlib import import_module
 from typing import Any
 
-from .errors import ConfigError, HexabandError, InputError, UnreachablePoseError
+from .errors import ConfigError, ControllerRefused, HexabandError, InputError, UnreachablePoseError
 
-__all__ = ["load_robot", "connect", "ControllerState", "Fault", "Robot", "ForwardResult", "CheckResult", "Transmission",
-           "HexabandError", "ConfigError", "InputError", "UnreachablePoseError"]
+__all__ = ["load_robot", "connect", "Controller", "ControllerState", "Fault", "Robot", "ForwardResult", "CheckResult", "Transmission",
+           "HexabandError", "ControllerRefused", "ConfigError", "InputError", "UnreachablePoseError"]
 __version__ = "0.1.0"
 
-_LAZY = {"connect": ".control", "ControllerState": ".control", "Fault": ".control", "load_robot": ".robot",
-         "Robot": ".robot", "ForwardResult": ".robot", "CheckResult": ".robot", "Transmission": ".robot"}
+_LAZY = {"connect": ".backends", "Controller": ".control", "ControllerState": ".control", "Fault": ".control",
+         "load_robot": ".robot", "Robot": ".robot", "ForwardResult": ".robot", "CheckResult": ".robot",
+         "Transmission": ".robot"}
 
 
 def __getattr__(name: str) -> Any:

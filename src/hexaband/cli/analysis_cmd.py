@@ -148,7 +148,7 @@ def modes(pose: Annotated[list[str] | None, typer.Argument(
     """
     import numpy as np
 
-    from ..analysis.closed_loop import damped_modes, linear_model
+    from ..analysis.stiffness import damped_modes, linear_model
     from ..analysis.stiffness import band_stiffness, linearise_bands, modes_at, servo_stiffness
     from ..sim.params import drive_parameters
 

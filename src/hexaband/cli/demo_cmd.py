@@ -75,7 +75,7 @@ def demo(out: OutOption = Path("out/demo"), robot_file: RobotOption = None, plot
     Enable, home, ±40 mm in x and y, z +60 mm, ±20° about each axis, a 35 mm circle with
     move_along, back home; every 1 ms cycle recorded into OUT/recording.h5, plotted into OUT/*.png.
     """
-    from ..control import connect
+    from ..backends import connect
     from .demo_session import run_session
 
     output_dir("--out", out)

@@ -102,7 +102,7 @@ def modal(recording: Annotated[Path | None, typer.Argument(
 
 
 def _modal_twin(passes: int, seed: int, order: int, out: Path, plots: bool, robot_file, json: bool) -> None:
-    from ..analysis.twin_experiments import OUTPUTS, run_twin_modal
+    from ..analysis.stiffness import OUTPUTS, run_twin_modal
 
     robot = robot_from_option(robot_file)
     with progress_bar("twin excitation passes", not json) as progress:

@@ -52,7 +52,7 @@ def run(file: FileArgument, controller: ControllerOption = "sim", dry_run: DryRu
     """Run a motion program. Every step is planned and checked first (reachability, pose and band
     limits, band forces); if any fails, nothing moves and the failing steps are named (exit code 1).
     """
-    from ..control import connect
+    from ..backends import connect
     from ..motion.program import ProgramRefusedError, check_program, load_program
 
     robot = robot_from_option(robot_file)
