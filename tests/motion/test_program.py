@@ -174,3 +174,32 @@ def test_limits_and_record_steps(robot, tmp_path):
     data, _, _ = read_recording(path)
     assert len(data["time"]) >= round((out.duration + back.duration) / ctl.cycle_time)
     assert max(data["pose(x)"]) == pytest.approx(robot.home_pose[0] + 0.01, abs=1e-4)
+    # The record steps say where the data went.
+    assert result.steps[0].message == f"recording 2 channel(s) to {path}"
+    assert result.steps[-1].message == f"wrote {path} ({len(data['time'])} samples)"
+
+
+@pytest.mark.parametrize("step, where, words", [
+    ({"type": "dwell", "seconds": math.inf}, "steps[0] (dwell).seconds", "finite"),
+    ({"type": "dwell", "seconds": math.nan}, "steps[0] (dwell).seconds", "finite"),
+    ({"type": "dwell", "seconds": 1e9}, "steps[0] (dwell).seconds", "86400"),
+    ({"type": "move", "pose_mm_deg": [1e30, 0, 0, 0, 0, 0]}, "steps[0] (move).pose_mm_deg[0]", "100000"),
+    ({"type": "move", "pose_mm_deg": [0, 0, 0, 0, math.inf, 0]}, "steps[0] (move).pose_mm_deg[4]", "finite"),
+    ({"type": "circle", "radius_mm": 10.0, "turns": 1e12}, "steps[0] (circle).turns", "1000"),
+    ({"type": "wait", "timeout_s": math.inf}, "steps[0] (wait).timeout_s", "finite"),
+    ({"type": "pivot", "pivot_mm": [0, 0, 0], "axis": [0, 0, math.nan], "angle_deg": 5}, "steps[0] (pivot).axis[2]",
+     "finite"),
+])
+def test_non_finite_and_out_of_range_values_are_refused_at_load(step, where, words):
+    with pytest.raises(ConfigError) as info:
+        program(step)
+    found = dict(info.value.problems)
+    assert where in found and words in found[where], found
+    assert "invalid motion program" in str(info.value)
+
+
+def test_a_program_with_an_infinite_dwell_is_refused_before_the_dry_run(tmp_path):
+    bad = tmp_path / "inf.toml"
+    bad.write_text('name = "inf"\n[[steps]]\ntype = "dwell"\nseconds = inf\n', encoding="utf-8")
+    out = CliRunner().invoke(app, ["run", str(bad), "--dry-run"])
+    assert out.exit_code == 2 and "seconds" in out.output and "finite" in out.output
