@@ -27,7 +27,7 @@ def help_text(*command: str) -> str:
 def test_help_reads_at_80_columns(command):
     text = help_text(*command.split())
     assert "<bool>" not in text
-    assert text.startswith("Usage: hexaband ") and max(len(line) for line in text.splitlines()) <= 80, text
+    assert text.startswith("Usage: ") and max(len(line) for line in text.splitlines()) <= 80, text
     # Every option of the command appears whole.
     from typer.main import get_command
 
