@@ -94,12 +94,12 @@ def plot_mode_shapes(frequencies_hz: NDArray, shapes: NDArray, length_scale: flo
 
 def plot_frf(frf: FrequencyResponse, outputs: list[str], path: str | Path,
              estimates: list[ModalEstimate] = (), predicted_hz: NDArray | None = None,
-             f_range: tuple[float, float] | None = None, unit: str = "(output unit)/(input unit)",
+             f_range: tuple[float, float] | None = None, unit: str = "((output unit)/(input unit))",
              title: str = "Frequency response function (H1)") -> Path:
     """|H| (log), phase and coherence of each output, with identified and predicted frequencies marked.
 
-    ``unit`` is the unit of H (output per input, e.g. "(m/s²)/N"); coherence is left blank where
-    the FRF came without it (NaN, e.g. FRFs read from a universal file).
+    ``unit`` is the unit of H in parentheses (output per input, e.g. "((m/s²)/N)"); coherence is left
+    blank where the FRF came without it (NaN, e.g. FRFs read from a universal file).
     """
     f = frf.freq_hz
     sel = (f > 0) if f_range is None else (f >= f_range[0]) & (f <= f_range[1])
@@ -132,9 +132,12 @@ def plot_frf(frf: FrequencyResponse, outputs: list[str], path: str | Path,
 
 
 def plot_psd(freq_hz: NDArray, psd: NDArray, outputs: list[str], path: str | Path,
-             estimate: ModalEstimate | None = None, unit: str = "(channel unit)²/Hz",
+             estimate: ModalEstimate | None = None, unit: str = "((channel unit)²/Hz)",
              title: str = "Power spectral density (Welch)") -> Path:
-    """Welch PSD of each output (log), identified peaks marked; ``unit`` is the PSD's, e.g. "(m/s²)²/Hz"."""
+    """Welch PSD of each output (log), identified peaks marked.
+
+    ``unit`` is the PSD's unit in parentheses, e.g. "((m/s²)²/Hz)".
+    """
     fig = new_figure(10, 4.5)
     ax = fig.subplots()
     for k, name in enumerate(outputs):

@@ -113,10 +113,12 @@ def _modal_twin(passes: int, seed: int, order: int, out: Path, plots: bool, robo
 
         written.append(str(plot_frf(r.frf, list(OUTPUTS), out / "twin_frf.png", [r.identified, r.peak],
                                     r.predicted.natural_hz, tuple(r.settings["f_range_hz"]),
-                                    unit="(m/s²)/m", title="Twin: platform acceleration per motor "
+                                    unit="((m/s²)/m)", title="Twin: platform acceleration per motor "
                                                           "reference excursion")))
-    data = {"predicted_hz": r.predicted.natural_hz.tolist(), "predicted_damping_ratio": r.predicted.damping_ratio.tolist(),
-            "identified_hz": r.identified.natural_hz.tolist(), "identified_damping_ratio": r.identified.damping_ratio.tolist(),
+    data = {"predicted_hz": r.predicted.natural_hz.tolist(),
+            "predicted_damping_ratio": r.predicted.damping_ratio.tolist(),
+            "identified_hz": r.identified.natural_hz.tolist(),
+            "identified_damping_ratio": r.identified.damping_ratio.tolist(),
             "peak_hz": r.peak.natural_hz.tolist(), "peak_damping_ratio": r.peak.damping_ratio.tolist(),
             "first_mode_error_percent": 100 * r.first_mode_error(), "band_force_range_n": list(r.force_range_n),
             "settings": r.settings, "plots": written}
@@ -175,8 +177,8 @@ def _modal_recording(path: Path, input_channel: str | None, names: list[str], f_
     result = analyse_recording(data, period, names, input_channel, f_range, nperseg=nperseg, order=order,
                                input_scale=scale)
     written = _plots(out, result.psd_freq_hz, result.psd, result.frf, names, result.peak, result.lscf, f_range,
-                     f"({units.get(names[0], 'unit')})/{units.get(input_channel, 'unit') if input_channel else ''}",
-                     f"({units.get(names[0], 'unit')})²/Hz", f"{path.name}") if plots else []
+                     f"(({units.get(names[0], 'unit')})/({units.get(input_channel, 'unit')}))",
+                     f"(({units.get(names[0], 'unit')})²/Hz)", path.name) if plots else []
     n = min(len(data[c]) for c in names)
     return {"file": str(path), "source": "hdf5", "samples": n, "duration_s": n * period, "rate_hz": result.rate_hz,
             "outputs": names, "input": input_channel, "f_range_hz": list(f_range),
@@ -191,7 +193,7 @@ def _modal_measured(path: Path, input_channel: str | None, names: list[str] | No
 
     r = analyse_measured(path, input_channel, names, f_range, nperseg, order)
     written = _plots(out, r.psd_freq_hz, r.psd, r.frf, r.outputs, r.peak, r.lscf, r.f_range_hz,
-                     "response per excitation (file units)", "(file unit)²/Hz", path.name) if plots else []
+                     "((response unit)/(excitation unit))", "((response unit)²/Hz)", path.name) if plots else []
     payload = {"file": str(path), "source": r.source, "rate_hz": r.rate_hz, "outputs": r.outputs, "input": r.input,
                "f_range_hz": list(r.f_range_hz), **_estimates(r.peak, r.lscf), "plots": written}
     shapes = r.shapes

@@ -57,7 +57,8 @@ def _within(lo: float, hi: float, unit: str, what: str = "physical range"):
         values = v if isinstance(v, tuple) else (v,)
         if any(not lo <= x <= hi for x in values):
             shown = f"[{v[0]:g}, {v[1]:g}]" if isinstance(v, tuple) else f"{v:g}"
-            raise ValueError(f"{shown} {unit} is outside the {what} {lo:g} … {hi:g} {unit}".replace("  ", " ").strip())
+            message = f"{shown} {unit} is outside the {what} {lo:g} … {hi:g} {unit}"
+            raise ValueError(message.replace("  ", " ").strip())
         return v
     return AfterValidator(check)
 
@@ -96,7 +97,8 @@ class BandConfig(_Strict):
     core_radius: Annotated[PositiveFloat, _within(1e-3, 1.0, "m")] = Field(
         description="m: effective drum radius with no band wound (r0), 1 mm … 1 m")
     thickness: Annotated[PositiveFloat, _within(1e-6, 0.01, "m")] = Field(
-        description="m: band thickness t, 1 µm … 10 mm and below the core radius; each drum turn adds t to the radius")
+        description="m: band thickness t, 1 µm … 10 mm and below the core radius; each drum turn adds t to the "
+        "radius")
     width: Annotated[PositiveFloat, _within(1e-4, 0.5, "m")] = Field(description="m: band width, 0.1 mm … 0.5 m")
     youngs_modulus: Annotated[PositiveFloat, _within(1e8, 1.2e12, "Pa")] = Field(
         description="Pa: band Young's modulus E, 0.1 GPa (polymers) … 1200 GPa (diamond)")

@@ -16,7 +16,8 @@ from numpy.typing import NDArray
 
 from ...errors import InputError
 from .daq_csv import read_daq_csv
-from .estimation import MIN_PERIODS, FrequencyResponse, ModalEstimate, analyse_recording, lscf, peak_pick, quadrature_shapes
+from .estimation import (MIN_PERIODS, FrequencyResponse, ModalEstimate, analyse_recording, lscf, peak_pick,
+                         quadrature_shapes)
 from .uff import FRF_TYPE, read_uff, frf_set, time_set
 
 __all__ = ["UFF_SUFFIXES", "MeasuredModal", "analyse_measured", "is_measured_file"]
