@@ -69,7 +69,7 @@ def plot_pose(data: Data, path: str | Path) -> Path:
     for ax in axes[-1]:
         ax.set_xlabel("time (s)")
     handles, labels = axes[0, 0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="outside upper right", ncols=2, fontsize="small")
+    fig.legend(handles, labels, loc="outside lower center", ncols=2, fontsize="small")
     fig.suptitle("Platform pose: command vs true (twin displacement sensors)")
     return save_figure(fig, path)
 
