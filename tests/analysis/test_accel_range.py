@@ -161,7 +161,7 @@ def test_unreachable_pose_and_bad_axis(acc_robot):
 
 
 def test_cli_accel_range_json(tmp_path):
-    result = CliRunner().invoke(app, ["accel-range", "--pose", "0", "0", "-590", "0", "0", "0", "--axes", "x",
+    result = CliRunner().invoke(app, ["accel-range", "--pose", "0,0,-590,0,0,0", "--axes", "x",
                                       "--model-only", "--maxiter", "8", "--plots", str(tmp_path), "--json"])
     assert result.exit_code == 0, result.output
     data = json.loads(result.stdout)

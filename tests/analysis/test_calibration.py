@@ -20,7 +20,7 @@ from hexaband.errors import InputError
 def cal_cli(*args):
     """Run ``hexaband ARGS --json`` in-process: (exit code, parsed stdout, result)."""
     result = CliRunner().invoke(app, [str(a) for a in args] + ["--json"])
-    parsed = json.loads(result.stdout) if result.exception is None or isinstance(result.exception, SystemExit) else None
+    parsed = json.loads(result.stdout) if result.exit_code in (0, 1) and result.stdout.strip() else None
     return result.exit_code, parsed, result
 
 
@@ -130,5 +130,5 @@ def test_cli_synthetic_json_and_real_data(tmp_path):
 
 
 def test_cli_needs_one_source():
-    _, _, result = cal_cli("calibrate")
-    assert isinstance(result.exception, InputError)
+    code, _, result = cal_cli("calibrate")
+    assert code == 2 and "give one of a MEASUREMENTS.csv file, --synthetic or --twin" in result.output
