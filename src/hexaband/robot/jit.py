@@ -10,7 +10,7 @@ from __future__ import annotations
 import os
 from typing import Any, Callable
 
-__all__ = ["jit_disabled", "njit"]
+__all__ = ["jit_disabled", "njit", "prange"]
 
 
 def jit_disabled() -> bool:
@@ -27,3 +27,14 @@ def njit(*args: Any, **kwargs: Any) -> Any:
     from numba import njit as numba_njit
 
     return numba_njit(*args, **kwargs)
+
+
+def __getattr__(name: str) -> Any:
+    # ``prange``: numba's parallel range, or the built-in range when JIT is disabled (numba not imported).
+    if name == "prange":
+        if jit_disabled():
+            return range
+        from numba import prange
+
+        return prange
+    raise AttributeError(name)

@@ -10,7 +10,7 @@ cache, so the id picks the kernel here, in one place; a new level is one more br
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from ..jit import njit
 from numpy.typing import NDArray
 
 from .. import kernels as K
