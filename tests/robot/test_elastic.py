@@ -9,7 +9,7 @@ from numpy.testing import assert_allclose
 from hexaband.robot import kernels as K
 from hexaband.robot import robot_from_dict, sample_poses
 from hexaband.robot.statics import tensions_at
-from hexaband.sim.params import drive_parameters
+from hexaband.robot.drive import drive_parameters
 from hexaband.sim.plant import BODY_SIZE, band_forces, initial_body
 
 
@@ -71,8 +71,13 @@ def test_twin_plant_holds_the_platform_still_at_the_elastic_drum_angles(robot, p
     assert np.abs(forces).max() < 1e-6
 
 
-def test_stiff_bands_reduce_to_the_full_level(raw, poses):
-    raw["band_defaults"]["youngs_modulus"] = 2.0e11 * 1e6
-    stiff = robot_from_dict(raw, "stiff bands")
-    gap = stiff.transmission("elastic").motor_lengths(poses) - stiff.transmission("full").motor_lengths(poses)
-    assert np.abs(gap).max() < 1e-10
+def test_stretch_falls_as_the_band_stiffens(raw, poses):
+    # The compensation is the stretch f·l/(E·A): five times stiffer bands (the stiffest plausible
+    # material) take a fifth of it, so infinitely stiff ones reduce the level to "full".
+    gaps = []
+    for modulus in (2.0e11, 1.0e12):
+        raw["band_defaults"]["youngs_modulus"] = modulus
+        robot = robot_from_dict(raw, f"bands of E = {modulus:g} Pa")
+        gaps.append(robot.transmission("elastic").motor_lengths(poses) - robot.transmission("full").motor_lengths(poses))
+    assert np.abs(gaps[0]).max() > 1e-6
+    assert np.allclose(gaps[1], gaps[0] / 5.0, rtol=1e-3, atol=1e-12)
