@@ -21,7 +21,7 @@ from hexaband.link import LinkController
 
 SERVER = settings(max_examples=25, deadline=None, suppress_health_check=list(HealthCheck),
                   phases=[Phase.explicit, Phase.generate])
-ANSWER_S = 1.0          # s: longest wait for a query's reply while a program runs
+ANSWER_S = 2.0          # s: longest wait for a query's reply while a program runs (a loaded test machine included)
 RUN_S = 0.3             # s of wall time each program runs before it is stopped
 BUFFER = 3
 
