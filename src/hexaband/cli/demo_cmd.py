@@ -17,6 +17,8 @@ from .demo_session import SessionResult, run_session
 OutOption = Annotated[Path, typer.Option("--out", help="Directory for recording.h5 and the plots.",
                                          file_okay=False)]
 PlotsOption = Annotated[bool, typer.Option("--plots/--no-plots", help="Write PNG plots of the recording.")]
+CompensationOption = Annotated[str, typer.Option("--compensation", help="The twin's built-in CONNECT level: "
+                                                 "ideal, winding, full or elastic.")]
 
 
 def register(app: typer.Typer) -> None:
@@ -49,14 +51,14 @@ def session_summary(result: SessionResult, robot_name: str, motor_axes, force_li
 
 
 def demo(out: OutOption = Path("out/demo"), robot_file: RobotOption = None, plots: PlotsOption = True,
-         json: JsonOption = False) -> None:
+         json: JsonOption = False, compensation: CompensationOption = "full") -> None:
     """A recorded session on the digital twin, summarised. Exit code 1 if a fault latched.
 
     Enable, home, ±40 mm in x and y, z +60 mm, ±20° about each axis, a 35 mm circle with
     move_along, back home; every 1 ms cycle recorded into OUT/recording.h5, plotted into OUT/*.png.
     """
     robot = robot_from_option(robot_file)
-    ctl = connect("sim", robot=robot)
+    ctl = connect("sim", robot=robot, compensation=compensation)
     try:
         result = run_session(ctl, out / "recording.h5")
     finally:

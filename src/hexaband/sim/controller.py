@@ -13,15 +13,17 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from ruckig import InputParameter, Result, Ruckig, RuckigError, Synchronization, Trajectory
 
+from ..control import faults as F
 from ..control.state import ControllerState, Fault
 from ..errors import HexabandError, InputError, UnreachablePoseError
 from ..robot import Robot
 from ..robot.arrays import as_batch
+from ..robot.kernels import AUX_SIZE
 from ..robot.reachability import require_reachable, require_reachable_line, static_band_forces
 from . import bits as B
 from . import engine as E
 from .params import drive_parameters
-from .plant import initial_body
+from .plant import initial_body, pack_geometry, plant_of
 from .recording import Recording, resolve_channels
 
 if TYPE_CHECKING:
@@ -29,8 +31,6 @@ if TYPE_CHECKING:
 
 __all__ = ["SimController", "ControllerError"]
 
-FAULT_KINDS = {"drive": E.INJECT_DRIVE, "encoder": E.INJECT_ENCODER, "left_limit": E.INJECT_LEFT_SWITCH,
-               "right_limit": E.INJECT_RIGHT_SWITCH}
 # Default profiles of the pose axes, user units: mm for X Y Z, degrees for A B C.
 TRANSLATION_PROFILE = {"VEL": 100.0, "ACC": 1000.0, "DEC": 1000.0, "JERK": 20000.0, "KDEC": 3000.0}
 ROTATION_PROFILE = {"VEL": 20.0, "ACC": 200.0, "DEC": 200.0, "JERK": 4000.0, "KDEC": 600.0}
@@ -42,6 +42,29 @@ _REAL_VARIABLES = {name: getattr(E, name) for name in
                     "CERRV", "TARGRAD")}
 _INT_VARIABLES = {"MST": E.MST, "FAULT": E.FAULT, "FMASK": E.FMASK, "MERR": E.MERR}
 _WRITABLE = {"VEL", "ACC", "DEC", "JERK", "KDEC", "SLLIMIT", "SRLIMIT", "CERRV", "TARGRAD", "FMASK"}
+
+
+def _sample_trajectory(trajectory: Trajectory, times: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Position, velocity and acceleration (3, dofs, len(times)) of a ruckig trajectory at ``times`` (s).
+
+    Each degree of freedom's profile is seven phases of constant jerk; evaluating their polynomials
+    for all times at once costs a few µs where a call of ``at_time`` per sample costs ms per move.
+    A profile with a braking or accelerating pre-phase (a start outside the limits) is sampled by
+    ``at_time``.
+    """
+    profiles = trajectory.profiles
+    if len(profiles) != 1 or any(p.brake.duration > 0.0 or p.accel.duration > 0.0 for p in profiles[0]):
+        return np.array([trajectory.at_time(float(t)) for t in times]).transpose(1, 2, 0)
+    out = np.empty((3, len(profiles[0]), len(times)))
+    for d, p in enumerate(profiles[0]):
+        starts = np.concatenate([[0.0], np.cumsum(p.t)])
+        k = np.clip(np.searchsorted(starts, times, side="right") - 1, 0, 6)
+        dt = np.where(times >= starts[7], starts[7] - starts[k], times - starts[k])
+        jerk, a0, v0, p0 = np.asarray(p.j)[k], np.asarray(p.a)[k], np.asarray(p.v)[k], np.asarray(p.p)[k]
+        out[0, d] = p0 + dt * (v0 + dt * (a0 / 2.0 + dt * jerk / 6.0))
+        out[1, d] = v0 + dt * (a0 + dt * jerk / 2.0)
+        out[2, d] = a0 + dt * jerk
+    return out
 
 
 class ControllerError(HexabandError):
@@ -65,10 +88,17 @@ class SimController:
         Hz; default the robot file's ``[controller] servo_rate``.
     cycle_time : float, optional
         s; default the robot file's ``[controller] cycle_time``.
+    compensation : str
+        Transmission level of the built-in CONNECT (and of the feedback pose): ``ideal``,
+        ``winding``, ``full`` (the default) or ``elastic`` (full, with each band's stretch under
+        the static tensions of the pose wound in).
     """
 
     def __init__(self, robot: Robot, realtime: bool = False, servo_rate: float | None = None,
-                 cycle_time: float | None = None):
+                 cycle_time: float | None = None, compensation: str = E.DEFAULT_COMPENSATION):
+        if compensation not in E.COMPENSATION:
+            raise InputError(f"compensation {compensation!r} not known; allowed: {', '.join(E.COMPENSATION)}")
+        self.compensation = compensation
         self.robot = robot
         self.realtime = realtime
         cfg = robot.config.controller
@@ -154,11 +184,13 @@ class SimController:
         self.sensors[E.SENSOR_POSE:E.SENSOR_POSE + 6] = robot.home_pose
         self.dc_spec = np.zeros((1, 3), dtype=np.int64)
         self.dc_buf = np.zeros((1, 1))
-        self._plant = (robot.platform_joints - robot.centre_of_mass, drive.band_stiffness_ea, drive.band_damping,
-                       drive.belt, drive.inertia_drum, drive.viscous_drum, drive.coulomb_drum, robot.mass,
-                       robot.inertia, np.linalg.inv(robot.inertia), robot.gravity, robot.centre_of_mass,
-                       np.array(robot.config.controller.accelerometer, dtype=np.float64))
-        self._geometry = robot.kernel_geometry()
+        self._plant = plant_of(robot, drive)
+        self._geo = pack_geometry(robot.kernel_geometry())
+        self._work = E.new_work()
+        self.glob[E.LEVEL] = E.COMPENSATION[self.compensation]
+        references = self.motor_references(robot.home_pose)
+        self.axr[motor_axes, E.RPOS] = references * 1e3
+        m[:, E.REF_PREV] = references
 
     # ----- units --------------------------------------------------------------------------------
     @staticmethod
@@ -192,8 +224,8 @@ class SimController:
                 self._evaluate_formulas()
             started = wallclock.perf_counter()
             done = E.run_cycles(chunk, until_idle, per_cycle, self.axr, self.axi, self.tables, self.mot,
-                                self.glob, self.theta, self.theta_dot, self.brake, self.body, self._geometry,
-                                self.pose_axes, self._plant, self.sensors, self.dc_spec, self.dc_buf)
+                                self.glob, self.theta, self.theta_dot, self.brake, self.body, self._geo,
+                                self.pose_axes, self._plant, self._work, self.sensors, self.dc_spec, self.dc_buf)
             remaining -= done
             self._after_chunk()
             if self.realtime:
@@ -323,7 +355,7 @@ class SimController:
         fb = self._feedback_pose()
         self.axr[self.pose_axes, E.APOS] = self.user_from_pose(fb)
         self.axi[:, E.ACTIVE] = 0
-        motor_lengths = self.robot.transmission("full").motor_lengths(fb)
+        motor_lengths = self.motor_references(fb)
         self.mot[:, E.REF_PREV] = motor_lengths
         self.mot[:, E.VFF_PREV] = 0.0
         self.axr[self._motor_axes(), E.RPOS] = motor_lengths * 1e3
@@ -568,10 +600,10 @@ class SimController:
         duration = trajectory.duration
         samples = max(int(np.ceil(duration / self.cycle_time)), 1) + 1
         times = np.minimum(np.arange(samples) * self.cycle_time, duration)
-        profile = np.array([trajectory.at_time(float(t)) for t in times])   # (samples, 3, n)
-        positions = start[:, None] + profile[:, 0].T
+        profile = _sample_trajectory(trajectory, times)   # (3, n, samples)
+        positions = start[:, None] + profile[0]
         positions[:, -1] = goal
-        self._load_tables(axes, positions, profile[:, 1].T, profile[:, 2].T)
+        self._load_tables(axes, positions, profile[1], profile[2])
         return float(duration)
 
     def move_along(self, poses: ArrayLike) -> float:
@@ -704,9 +736,8 @@ class SimController:
         self._stop(E.STOP_KILL)
 
     def _stop(self, kind: int) -> None:
-        plant = self._plant
-        E._start_stop(self.axr, self.axi, self.tables, self.glob, kind, self._geometry, self.pose_axes, self.mot,
-                      plant[7], plant[8], plant[10], plant[11])
+        E.start_stop(self.axr, self.axi, self.tables, self.glob, kind, self._geo, self.pose_axes, self.mot,
+                     self._plant)
 
     # ----- faults -------------------------------------------------------------------------------
     def inject_fault(self, kind: str, band: int | None = None) -> None:
@@ -714,11 +745,11 @@ class SimController:
         if kind == "estop":
             self.glob[E.ESTOP] = 1.0
             return
-        if kind not in FAULT_KINDS:
-            raise InputError(f"inject_fault: kind {kind!r} not known; allowed: estop, {', '.join(FAULT_KINDS)}")
+        if kind not in E.INJECT_BITS:
+            raise InputError(f"inject_fault: kind {kind!r} not known; allowed: estop, {', '.join(E.INJECT_BITS)}")
         if band is None or not isinstance(band, (int, np.integer)) or not 1 <= int(band) <= 6:
             raise InputError(f"inject_fault: band {band!r}; give a band 1..6 for a {kind} fault")
-        self.axi[self.robot.axes[int(band) - 1], E.INJECT] |= FAULT_KINDS[kind]
+        self.axi[self.robot.axes[int(band) - 1], E.INJECT] |= E.INJECT_BITS[kind]
 
     def clear_faults(self) -> None:
         """Remove injected causes and clear latched FAULT bits and MERR codes (motors stay disabled)."""
@@ -739,7 +770,7 @@ class SimController:
             if bits:
                 code = int(self.axi[a, E.MERR])
                 band = int(self.axi[a, E.MOTOR]) + 1 if self.axi[a, E.MOTOR] >= 0 else None
-                out.append(Fault(a, band, B.fault_names(bits), code, B.MERR_TEXT.get(code, "")))
+                out.append(Fault(a, band, F.fault_names(bits), code, F.MERR_TEXT.get(code, "")))
         return out
 
     # ----- controller variables -----------------------------------------------------------------
@@ -901,9 +932,37 @@ class SimController:
             self._run(1)
 
     # ----- state and recording ------------------------------------------------------------------
+    def motor_references(self, pose: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Motor lengths (m) the built-in CONNECT commands at a pose (m, rad), at the compensation level.
+
+        The engine's own band model (``engine.band_lengths``), so what the cycle commands and what
+        the Python side expects agree to the last bit.
+        """
+        values = np.empty(6)
+        aux = np.full((6, AUX_SIZE), np.nan)
+        if not E.band_lengths(np.asarray(pose, dtype=np.float64), self._geo, int(self.glob[E.LEVEL]), self._plant,
+                              np.empty((3, 3)), values, aux):
+            raise UnreachablePoseError(f"pose {np.asarray(pose).tolist()}: the band model has no solution",
+                                       ["geometry"])
+        return values
+
     def _feedback_pose(self) -> NDArray[np.float64]:
+        """Forward kinematics of the encoders at the compensation level.
+
+        Elastic: the full model's forward kinematics of the counts with each band's stretch added
+        back, iterated to a fixed point (the stretch changes by nanometres per micrometre of pose).
+        """
         counts = self._counts()
-        result = self.robot.transmission("full").pose_from_counts(counts, guess=self._last_feedback)
+        tx = self.robot.transmission(self.compensation if self.compensation != "elastic" else "full")
+        result = tx.pose_from_counts(counts, guess=self._last_feedback)
+        if result.converged and self.compensation == "elastic":
+            measured = tx.motor_lengths_from_counts(counts)
+            for _ in range(3):
+                stretch = tx.motor_lengths(result.pose) - self.motor_references(result.pose)
+                step = tx.forward(measured + stretch, guess=result.pose)
+                if not step.converged:
+                    break
+                result = step
         if result.converged:
             self._last_feedback = result.pose
         return self._last_feedback

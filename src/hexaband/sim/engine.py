@@ -1,27 +1,43 @@
 """The twin's cycle engine: controller cycles, servo ticks and the plant in one numba kernel.
 
 One call of ``run_cycles`` advances the twin by up to n controller cycles, each a fixed sequence
-of phases: motion profiles → APOS → CONNECT → software limits → servo ticks with the plant →
-feedback, faults and sensors → data collection. It returns early at a cycle where the Python side
-must act (a fault was raised, motion ended, or a cycle-by-cycle caller asked for one cycle).
+of named phases (each an inlined numba function):
+
+1. ``_profiles``          motion profiles → APOS
+2. ``_connect``           CONNECT → RPOS (the band model at the compensation level), model feed-forward
+3. ``_detect`` reference  software limits on the new RPOS
+4. ``_servo_tick`` and ``plant.plant_step``, ``ticks`` times: encoders, velocity observer, PI, plant
+5. ``_feedback`` and ``_detect`` feedback: FPOS, PE, in-position, the fault table's detectors
+6. ``_sensors``           band forces, accelerometer, true pose and velocity
+7. ``_collect``           data collection into the preallocated block
+8. ``_fault_reaction``    a coordinated stop (``start_stop``), then disable once still
+
+It returns early at a cycle where the Python side must act (a fault was raised, motion ended, or
+a cycle-by-cycle caller asked for one cycle). Nothing is allocated inside the cycle loop: the
+scratch arrays live in a ``Work`` record made once per controller (``new_work``).
 
 Arrays (all float64 unless noted; user units: mm for X Y Z and motor axes, degrees for A B C):
 ``axr`` (8, AXR_SIZE) per-axis reals; ``axi`` (8, AXI_SIZE) int64 per-axis integers;
 ``tables`` (8, 3, K) motion profile samples per cycle [position, velocity, acceleration];
 ``mot`` (6, MOT_SIZE) per-motor servo gains and state; ``glob`` (GLOB_SIZE,) engine state;
-plant state ``theta, theta_dot, brake, body`` (see plant.py).
+plant state ``theta, theta_dot, brake, body``, constants ``plant`` (a ``plant.Plant``) and the
+packed band geometry ``geo`` (``plant.pack_geometry``).
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
+from numpy.typing import NDArray
 
+from ..control import faults as F
 from ..robot import kernels as K
 from . import bits as B
-from .plant import BODY_OMEGA, BODY_ROT, BODY_VEL, body_pose, plant_step
+from .plant import (BODY_OMEGA, BODY_POS, BODY_ROT, BODY_VEL, GEO_BASE, GEO_CORE, GEO_MREF, GEO_PLAT, GEO_RNOM,
+                    GEO_THICK, GEO_TOTAL, LIN_SIZE, departure, plant_step)
 
 # axr columns
 APOS, RPOS, FPOS, FVEL, PE, VEL, ACC, DEC, JERK, KDEC = range(10)
@@ -37,19 +53,21 @@ CONNECT_NONE, CONNECT_TRANSMISSION, CONNECT_EXTERNAL = 0, 1, 2
 MOT_SIZE = 20
 # glob entries
 (TIME, CYCLE, TICKS, STOPPING, STOP_KIND, STOP_ELAPSED, STOP_DURATION, ESTOP, VEL_ALPHA, NEW_FAULT,
- MOTION_ENDED, CYCLES_DONE, SLACK_BITS, DC_PERIOD, DC_COUNT, DC_PHASE, MODEL_FF, SETTLE_ELAPSED) = range(18)
-GLOB_SIZE = 18
+ MOTION_ENDED, CYCLES_DONE, SLACK_BITS, DC_PERIOD, DC_COUNT, DC_PHASE, MODEL_FF, SETTLE_ELAPSED,
+ LEVEL) = range(19)
+GLOB_SIZE = 19
 # After a fault stop's profile ends the drives hold until every motor is still (|FVEL| below
 # STANDSTILL_VEL, mm/s) or SETTLE_MAX s pass, and only then disable and brake: braking a drum
 # that still swings makes the platform sway.
 STANDSTILL_VEL = 0.2
 SETTLE_MAX = 0.2
 STOP_HALT, STOP_KILL, STOP_FAULT = 0, 1, 2
-# The plant solves the full band geometry every GEOMETRY_EVERY servo ticks (and at each cycle's first)
-# and uses its linearisation in between (see plant.band_forces).
-GEOMETRY_EVERY = 5
-# injected faults (axi[INJECT] bits)
-INJECT_DRIVE, INJECT_ENCODER, INJECT_LEFT_SWITCH, INJECT_RIGHT_SWITCH = 1, 2, 4, 8
+# Compensation levels of the built-in CONNECT (glob[LEVEL]): the robot's transmission levels, and
+# elastic = full with each band's free length shortened by its stretch f/k under the static
+# tensions of the pose (k = E·A/l_f, the plant's stiffness).
+COMPENSATION = {"ideal": K.LEVEL_IDEAL, "winding": K.LEVEL_WINDING, "full": K.LEVEL_FULL, "elastic": 3}
+LEVEL_ELASTIC = COMPENSATION["elastic"]
+DEFAULT_COMPENSATION = "full"
 # sensors
 SENSOR_FORCE = 0        # 6 band tensions, N
 SENSOR_ACCEL = 6        # 3 accelerometer specific force, m/s², platform frame
@@ -59,8 +77,111 @@ SENSOR_SIZE = 21
 # data-collection sources
 DC_TIME, DC_AXR, DC_AXI, DC_SENSOR = 0, 1, 2, 3
 
+# ----- the fault table, compiled into the detector rows the cycle evaluates ------------------------
+# axi[INJECT] bit of each fault kind injected on one band (control/faults.py, ``inject``).
+INJECT_BITS = {f.inject: 1 << k for k, f in enumerate(fc for fc in F.FAULTS if fc.inject and fc.detect != "estop")}
+INJECT_DRIVE, INJECT_ENCODER = INJECT_BITS["drive"], INJECT_BITS["encoder"]
+INJECT_LEFT_SWITCH, INJECT_RIGHT_SWITCH = INJECT_BITS["left_limit"], INJECT_BITS["right_limit"]
+# Detector rows: bit, MERR code, phase, enabled only, rule, value, |value|, limit, injection bit.
+(D_BIT, D_CODE, D_PHASE, D_ENABLED, D_RULE, D_VALUE, D_ABS, D_LIMIT, D_INJECT) = range(9)
+DETECTOR_SIZE = 9
+PHASE_REFERENCE, PHASE_FEEDBACK = 0, 1
+RULE_GREATER, RULE_LESS, RULE_INJECTED, RULE_ESTOP = 0, 1, 2, 3
+VALUE_BAND_FORCE = -1             # D_VALUE: the band's tension instead of an axr column
+LIMIT_MOT = 100                   # D_LIMIT ≥ LIMIT_MOT: mot column D_LIMIT − LIMIT_MOT instead of axr
+_AXR_NAMES = {"RPOS": RPOS, "FPOS": FPOS, "PE": PE, "FVEL": FVEL, "SRLIMIT": SRLIMIT, "SLLIMIT": SLLIMIT,
+              "CERRV": CERRV, "RIGHT_SWITCH": RIGHT_SWITCH, "LEFT_SWITCH": LEFT_SWITCH}
+_MOT_NAMES = {"FORCE_MIN": FORCE_MIN, "FORCE_MAX": FORCE_MAX}
 
-@njit(cache=True)
+
+def detector_rows(table=F.FAULTS) -> NDArray[np.int64]:
+    """The fault table's detection rules as the int64 rows (n, DETECTOR_SIZE) the cycle evaluates.
+
+    Raises ValueError naming the fault class whose rule does not parse (see control/faults.py).
+    """
+    rows = []
+    for f in table:
+        if f.detect is None:
+            continue
+        inject = INJECT_BITS.get(f.inject, 0)
+        phase = {"reference": PHASE_REFERENCE, "feedback": PHASE_FEEDBACK}.get(f.phase)
+        if phase is None:
+            raise ValueError(f"fault {f.name}: phase {f.phase!r}; allowed: reference, feedback")
+        row = [f.bit, f.merr, phase, int(f.enabled_only), 0, 0, 0, 0, inject]
+        rule = f.detect.split()
+        if rule == ["injected"]:
+            row[D_RULE] = RULE_INJECTED
+        elif rule == ["estop"]:
+            row[D_RULE] = RULE_ESTOP
+        elif len(rule) == 3 and rule[1] in (">", "<"):
+            value, op, limit = rule
+            row[D_RULE] = RULE_GREATER if op == ">" else RULE_LESS
+            row[D_ABS] = int(value.startswith("|") and value.endswith("|"))
+            value = value.strip("|")
+            if value == "band_force":
+                row[D_VALUE] = VALUE_BAND_FORCE
+            elif value in _AXR_NAMES:
+                row[D_VALUE] = _AXR_NAMES[value]
+            else:
+                raise ValueError(f"fault {f.name}: value {value!r} in {f.detect!r}; allowed: band_force, "
+                                 f"{', '.join(_AXR_NAMES)}")
+            if limit in _AXR_NAMES:
+                row[D_LIMIT] = _AXR_NAMES[limit]
+            elif limit in _MOT_NAMES:
+                row[D_LIMIT] = LIMIT_MOT + _MOT_NAMES[limit]
+            else:
+                raise ValueError(f"fault {f.name}: limit {limit!r} in {f.detect!r}; allowed: "
+                                 f"{', '.join([*_AXR_NAMES, *_MOT_NAMES])}")
+        else:
+            raise ValueError(f"fault {f.name}: rule {f.detect!r}; write '<value> > <limit>', "
+                             "'<value> < <limit>', 'injected' or 'estop'")
+        rows.append(row)
+    return np.array(rows, dtype=np.int64).reshape(-1, DETECTOR_SIZE)
+
+
+class Work(NamedTuple):
+    """Scratch and cached state of the cycle engine, made once per controller (``new_work``).
+
+    ``pose``, ``values``, ``aux``, ``R``: the last CONNECT evaluation (pose m and rad, motor lengths m,
+    band details, rotation); ``conn_pose`` the pose it was made at (NaN: none, evaluate afresh);
+    ``band_aux`` and ``lin``: the plant's band details and linearisation; ``tension``, ``At``,
+    ``wrench``: the statics solve; ``detect``: ``detector_rows()``.
+    """
+
+    motor_axis: NDArray[np.int64]
+    enabled: NDArray[np.bool_]
+    pose: NDArray[np.float64]
+    values: NDArray[np.float64]
+    aux: NDArray[np.float64]
+    R: NDArray[np.float64]
+    conn_pose: NDArray[np.float64]
+    band_aux: NDArray[np.float64]
+    lin: NDArray[np.float64]
+    torque: NDArray[np.float64]
+    forces: NDArray[np.float64]
+    accel: NDArray[np.float64]
+    ref_end: NDArray[np.float64]
+    vff: NDArray[np.float64]
+    aff: NDArray[np.float64]
+    tension: NDArray[np.float64]
+    At: NDArray[np.float64]
+    wrench: NDArray[np.float64]
+    acc: NDArray[np.float64]
+    detect: NDArray[np.int64]
+
+
+def new_work() -> Work:
+    """Fresh scratch arrays; every cached evaluation marked stale (NaN)."""
+    return Work(motor_axis=np.full(6, -1, dtype=np.int64), enabled=np.zeros(6, dtype=np.bool_),
+                pose=np.zeros(6), values=np.zeros(6), aux=np.full((6, K.AUX_SIZE), np.nan), R=np.eye(3),
+                conn_pose=np.full(6, np.nan), band_aux=np.full((6, K.AUX_SIZE), np.nan),
+                lin=np.full((6, LIN_SIZE), np.nan), torque=np.zeros(6), forces=np.zeros(6), accel=np.zeros(6),
+                ref_end=np.zeros(6), vff=np.zeros(6), aff=np.zeros(6), tension=np.zeros(6), At=np.zeros((6, 6)),
+                wrench=np.zeros(6), acc=np.zeros(6), detect=detector_rows())
+
+
+# ----- faults and the stop planner ------------------------------------------------------------
+@njit(cache=True, error_model="numpy")
 def _fault(axi, glob, axis, bit, code):
     if axi[axis, FMASK] & bit == 0:
         return
@@ -71,24 +192,53 @@ def _fault(axi, glob, axis, bit, code):
         glob[NEW_FAULT] = 1.0
 
 
-@njit(cache=True)
-def _start_stop(axr, axi, tables, glob, kind, g, pose_axes, mot, mass, inertia_body, gravity, com):
-    """Begin a stop along the current path: every profile slows by the same factor ρ(τ).
+@njit(cache=True, error_model="numpy", inline="always")
+def _detect(phase, axr, axi, mot, glob, work):
+    """The fault table's detectors of one phase, for every motor axis (rows of ``work.detect``).
+
+    The band-slack detector is the row whose value is VALUE_BAND_FORCE and limit FORCE_MIN.
+    """
+    rows = work.detect
+    for i in range(6):
+        a = work.motor_axis[i]
+        for r in range(rows.shape[0]):
+            if rows[r, D_PHASE] != phase or (rows[r, D_ENABLED] != 0 and not work.enabled[i]):
+                continue
+            rule = rows[r, D_RULE]
+            fire = rows[r, D_INJECT] != 0 and axi[a, INJECT] & rows[r, D_INJECT] != 0
+            if rule == RULE_ESTOP:
+                fire = glob[ESTOP] != 0.0
+            elif rule != RULE_INJECTED:
+                col = rows[r, D_VALUE]
+                value = work.forces[i] if col == VALUE_BAND_FORCE else axr[a, col]
+                if rows[r, D_ABS] != 0:
+                    value = abs(value)
+                lim = rows[r, D_LIMIT]
+                limit = mot[i, lim - LIMIT_MOT] if lim >= LIMIT_MOT else axr[a, lim]
+                fire = fire or (value > limit if rule == RULE_GREATER else value < limit)
+            if fire:
+                _fault(axi, glob, a, rows[r, D_BIT], rows[r, D_CODE])
+
+
+@njit(cache=True, error_model="numpy")
+def start_stop(axr, axi, tables, glob, kind, geo, pose_axes, mot, plant):
+    """Begin a stop (STOP_HALT, STOP_KILL or STOP_FAULT) along the current path: every profile slows
+    by the same factor ρ(τ).
 
     ρ = ½(1 + cos(πτ/T)) peaks at a deceleration (π/2)·v/T. T is the longer of what each axis's
     DEC (halt) or KDEC (kill, fault) allows and what keeps every band's tension inside
     [f_min, f_max] with a 10 % margin: the stop's deceleration, −(π/2T)·v along the path, adds
     tensions linear in 1/T to the static ones, so the bound on T is explicit. A stop that begins
     while the profile still accelerates meets faster path velocities v(σ) ahead of the cursor, so
-    T is planned for the fastest velocity the stop can reach on its path (fixed-point on T).
+    T is planned for the fastest velocity the stop can reach on its path (fixed-point on T). A stop
+    of a kind no stronger than the one running changes nothing.
     """
     if glob[STOPPING] != 0.0 and glob[STOP_KIND] >= kind:
         return
     plan = np.zeros((8, 1))
     for a in range(8):
         plan[a, 0] = axr[a, RVEL]
-    duration = _stop_duration(axr, axi, plan, kind, glob[CYCLE], g, pose_axes, mot, mass, inertia_body, gravity,
-                              com)
+    duration = _stop_duration(axr, axi, plan, kind, glob[CYCLE], geo, pose_axes, mot, plant)
     for _ in range(3):
         # The stop covers ∫ρ dτ = T/2 of path time: the window of table samples it can reach.
         window = int(0.5 * duration / glob[CYCLE]) + 2
@@ -106,8 +256,7 @@ def _start_stop(axr, axi, tables, glob, kind, g, pose_axes, mot, mass, inertia_b
             if axi[a, ACTIVE] != 0:
                 k = min(int(axr[a, CURSOR]) + best_j, axi[a, TABLE_LEN] - 1)
                 plan[a, 0] = tables[a, 1, k]
-        longer = _stop_duration(axr, axi, plan, kind, glob[CYCLE], g, pose_axes, mot, mass, inertia_body, gravity,
-                                com)
+        longer = _stop_duration(axr, axi, plan, kind, glob[CYCLE], geo, pose_axes, mot, plant)
         if longer <= duration * (1.0 + 1e-9):
             break
         duration = longer
@@ -118,8 +267,8 @@ def _start_stop(axr, axi, tables, glob, kind, g, pose_axes, mot, mass, inertia_b
     glob[STOP_DURATION] = duration
 
 
-@njit(cache=True)
-def _stop_duration(axr, axi, plan, kind, cycle, g, pose_axes, mot, mass, inertia_body, gravity, com):
+@njit(cache=True, error_model="numpy")
+def _stop_duration(axr, axi, plan, kind, cycle, geo, pose_axes, mot, plant):
     """Stop duration T (s) for path velocities ``plan`` (8, 1) in user units/s at the present pose."""
     ratio = 0.0
     for a in range(8):
@@ -137,18 +286,19 @@ def _stop_duration(axr, axi, plan, kind, cycle, g, pose_axes, mot, mass, inertia
             v = axr[pose_axes[k], APOS]
             pose[k] = v * 1e-3 if k < 3 else v * math.pi / 180.0
         values = np.empty(6)
-        J = np.empty((6, 6))
-        aux = np.empty((6, K.AUX_SIZE))
+        aux = np.full((6, K.AUX_SIZE), np.nan)
         R = np.empty((3, 3))
-        K._evaluate(pose, R, g, K.LEVEL_FULL, values, J, aux)
+        band_lengths(pose, geo, K.LEVEL_FULL, plant, R, values, aux)
         acc_t = np.empty(3)
         alpha = np.empty(3)
         _pose_accelerations(plan, pose_axes, 0, pose, acc_t, alpha)   # the velocity as an "acceleration"
         static = np.zeros(6)
         per_rate = np.zeros(6)
         zero = np.zeros(3)
-        if (_band_tensions(pose, aux, zero, zero, 1.0, mass, inertia_body, gravity, com, static)
-                and _band_tensions(pose, aux, acc_t, alpha, 0.0, mass, inertia_body, gravity, com, per_rate)):
+        if (_band_tensions(pose, aux, zero, zero, 1.0, plant.mass, plant.inertia_body, plant.gravity, plant.com,
+                           static)
+                and _band_tensions(pose, aux, acc_t, alpha, 0.0, plant.mass, plant.inertia_body, plant.gravity,
+                                   plant.com, per_rate)):
             # Tension at peak deceleration κ = π/(2T): static − κ·per_rate.
             kappa = math.inf
             for i in range(6):
@@ -164,7 +314,8 @@ def _stop_duration(axr, axi, plan, kind, cycle, g, pose_axes, mot, mass, inertia
     return duration
 
 
-@njit(cache=True)
+# ----- phase 1: motion profiles -----------------------------------------------------------------
+@njit(cache=True, error_model="numpy", inline="always")
 def _profiles(axr, axi, tables, glob):
     rho = 1.0
     rho_rate = 0.0   # dρ/dt, 1/s
@@ -208,37 +359,147 @@ def _profiles(axr, axi, tables, glob):
         axi[a, MST] = (axi[a, MST] | B.MST_ACC) if accelerating else (axi[a, MST] & ~B.MST_ACC)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def advance_profiles(axr, axi, tables, glob):
     """The motion phase of one cycle alone: APOS of every moving axis."""
     _profiles(axr, axi, tables, glob)
 
 
-@njit(cache=True)
-def _connect(axr, axi, g, pose_axes, pose, values, J, aux, need_model):
-    # The band model runs when an axis uses the default connect, or when the model feed-forward
-    # needs the pose, tensions and Jacobian it leaves in pose/aux (also with program formulas).
+# ----- phase 2: CONNECT, the band model at the compensation level ------------------------------
+@njit(cache=True, error_model="numpy", inline="always")
+def _band_length(pose, R, geo, i, level, warm, aux):
+    """Motor length (m) of band i at a pose with rotation R, band details into aux (AUX_SIZE,).
+
+    Ideal and winding: the straight line from the base joint. Full (and elastic): Newton on the
+    stretch G(θ) = 0, started from the previous solve moved by its first-order change
+    −u·Δp/(dG/dθ) when ``warm`` (aux then holds that solve), else from the winding model's angle;
+    a step below 1e-9 m of band ends it (the next would be below 1e-16 m). NaN where degenerate.
+    """
+    q0, q1, q2 = geo[i, GEO_PLAT], geo[i, GEO_PLAT + 1], geo[i, GEO_PLAT + 2]
+    p0 = pose[0] + R[0, 0] * q0 + R[0, 1] * q1 + R[0, 2] * q2
+    p1 = pose[1] + R[1, 0] * q0 + R[1, 1] * q1 + R[1, 2] * q2
+    p2 = pose[2] + R[2, 0] * q0 + R[2, 1] * q1 + R[2, 2] * q2
+    r0, t, L, r_nom, M = geo[i, GEO_CORE], geo[i, GEO_THICK], geo[i, GEO_TOTAL], geo[i, GEO_RNOM], geo[i, GEO_MREF]
+    d0, d1, d2 = p0 - geo[i, GEO_BASE], p1 - geo[i, GEO_BASE + 1], p2 - geo[i, GEO_BASE + 2]
+    dist = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+    if level != K.LEVEL_FULL and level != LEVEL_ELASTIC:
+        aux[K.AUX_JOINT], aux[K.AUX_JOINT + 1], aux[K.AUX_JOINT + 2] = p0, p1, p2
+        aux[K.AUX_DIRECTION], aux[K.AUX_DIRECTION + 1], aux[K.AUX_DIRECTION + 2] = d0 / dist, d1 / dist, d2 / dist
+        aux[K.AUX_DEPARTURE] = geo[i, GEO_BASE]
+        aux[K.AUX_DEPARTURE + 1], aux[K.AUX_DEPARTURE + 2] = geo[i, GEO_BASE + 1], geo[i, GEO_BASE + 2]
+        aux[K.AUX_WRAP_ANGLE] = 0.0
+        aux[K.AUX_FREE_LENGTH] = dist
+        aux[K.AUX_PAID_OUT] = dist
+        if level == K.LEVEL_IDEAL:
+            theta = (M - dist) / r_nom
+            radius = r_nom
+        else:
+            if r0 * r0 + t * (L - dist) / math.pi < 0.0:
+                return math.nan
+            theta = K.wound_angle(L - dist, r0, t)
+            radius = r0 + t * theta / K.TWO_PI
+        aux[K.AUX_DRUM_ANGLE] = theta
+        aux[K.AUX_RADIUS] = radius
+        return M - r_nom * theta
+    if warm:
+        slope = aux[K.AUX_RADIUS] + t * aux[K.AUX_WRAP_ANGLE] / K.TWO_PI
+        theta = aux[K.AUX_DRUM_ANGLE] - (aux[K.AUX_DIRECTION] * (p0 - aux[K.AUX_JOINT])
+                                         + aux[K.AUX_DIRECTION + 1] * (p1 - aux[K.AUX_JOINT + 1])
+                                         + aux[K.AUX_DIRECTION + 2] * (p2 - aux[K.AUX_JOINT + 2])) / slope
+    else:
+        theta = K.wound_angle(max(L - dist, 0.0), r0, t)
+    for _ in range(30):
+        stretch = departure(geo, i, p0, p1, p2, theta, aux)
+        if not math.isfinite(stretch):
+            return math.nan
+        step = stretch / (aux[K.AUX_RADIUS] + t * aux[K.AUX_WRAP_ANGLE] / K.TWO_PI)
+        theta -= step
+        if abs(step) * aux[K.AUX_RADIUS] < 1e-9:
+            break
+    aux[K.AUX_DRUM_ANGLE] = theta
+    return M - r_nom * theta
+
+
+@njit(cache=True, error_model="numpy")
+def band_lengths(pose, geo, level, plant, R, values, aux):
+    """Motor lengths (m) of the built-in CONNECT at a pose (m, rad) into values (6,), band details into aux.
+
+    ``level``: a value of COMPENSATION. Elastic subtracts from the full model's length each band's
+    stretch under the static tensions of the pose, δ_i = f_i·l_f,i/(E·A)_i, as motor length:
+    δ_i·r_nom/(dG/dθ) (the drum winds in δ_i more band). aux rows whose drum angle is finite are
+    taken as the previous solve to start from. Returns False where a band is degenerate or the
+    bands cannot hold the platform (values then hold NaN, or the full lengths).
+    """
+    K.rotation_into(pose[3], pose[4], pose[5], R)
+    ok = True
+    for i in range(6):
+        warm = math.isfinite(aux[i, K.AUX_DRUM_ANGLE])
+        values[i] = _band_length(pose, R, geo, i, level, warm, aux[i])
+        if not math.isfinite(values[i]):
+            aux[i, K.AUX_DRUM_ANGLE] = math.nan
+            ok = False
+    if level == LEVEL_ELASTIC and ok:
+        tension = np.empty(6)
+        if _band_tensions(pose, aux, np.zeros(3), np.zeros(3), 1.0, plant.mass, plant.inertia_body, plant.gravity,
+                          plant.com, tension):
+            _stretch_out(values, aux, tension, geo, plant)
+        else:
+            ok = False
+    return ok
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _stretch_out(values, aux, tension, geo, plant):
+    """values −= each band's stretch f·l_f/(E·A) under ``tension`` (N), as motor length (m)."""
+    for i in range(6):
+        slope = aux[i, K.AUX_RADIUS] + geo[i, GEO_THICK] * aux[i, K.AUX_WRAP_ANGLE] / K.TWO_PI
+        values[i] -= geo[i, GEO_RNOM] * tension[i] * aux[i, K.AUX_FREE_LENGTH] / plant.ea[i] / slope
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _connect(axr, axi, geo, pose_axes, level, plant, work, need_model):
+    """RPOS of every axis: its APOS (no connect), the band model of the pose axes or a formula's value.
+
+    The band model runs when an axis uses the default connect, or when the model feed-forward needs
+    the pose, tensions and Jacobian it leaves in work.aux; it is solved again only when the pose
+    axes' APOS changed since the last solve (work.conn_pose).
+    """
     need = need_model
     for a in range(8):
         if axi[a, CONNECT_MODE] == CONNECT_TRANSMISSION:
             need = True
     if need:
+        pose = work.pose
+        same = True
         for k in range(6):
             v = axr[pose_axes[k], APOS]
             pose[k] = v * 1e-3 if k < 3 else v * math.pi / 180.0
-        R = np.empty((3, 3))
-        K._evaluate(pose, R, g, K.LEVEL_FULL, values, J, aux)
+            if pose[k] != work.conn_pose[k]:
+                same = False
+        if not same:
+            for k in range(6):
+                work.conn_pose[k] = pose[k]
+            K.rotation_into(pose[3], pose[4], pose[5], work.R)
+            for i in range(6):
+                warm = math.isfinite(work.aux[i, K.AUX_DRUM_ANGLE])
+                work.values[i] = _band_length(pose, work.R, geo, i, level, warm, work.aux[i])
+                if not math.isfinite(work.values[i]):
+                    work.aux[i, K.AUX_DRUM_ANGLE] = math.nan
+            if level == LEVEL_ELASTIC:
+                work.acc[:] = 0.0
+                if _tensions_into(pose, work.R, work.aux, work.acc, 1.0, plant, work.At, work.wrench, work.tension):
+                    _stretch_out(work.values, work.aux, work.tension, geo, plant)
     for a in range(8):
         mode = axi[a, CONNECT_MODE]
         if mode == CONNECT_NONE:
             axr[a, RPOS] = axr[a, APOS]
         elif mode == CONNECT_TRANSMISSION:
-            axr[a, RPOS] = values[axi[a, MOTOR]] * 1e3
+            axr[a, RPOS] = work.values[axi[a, MOTOR]] * 1e3
         else:
             axr[a, RPOS] = axr[a, EXT_RPOS]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _pose_accelerations(axr, pose_axes, column, pose, acc_t, alpha):
     """Translational (m/s²) and angular (rad/s², base frame) acceleration from the pose axes' column.
 
@@ -257,102 +518,302 @@ def _pose_accelerations(axr, pose_axes, column, pose, acc_t, alpha):
     alpha[2] = e0 - math.sin(b) * e2
 
 
-@njit(cache=True)
-def _band_tensions(pose, aux, acc_t, alpha, gravity_scale, mass, inertia_body, gravity, com, f):
-    """Tensions f (N) that give the platform accelerations acc_t (m/s²) and α (rad/s²) at a pose.
+@njit(cache=True, error_model="numpy", inline="always")
+def _tensions_into(pose, R, aux, acc, gravity_scale, plant, At, wrench, f):
+    """Band tensions f (N) that give the platform the accelerations acc = [a (m/s²), α (rad/s²)].
 
     Σ f_i·[u_i; (R·p_i) × u_i] = [m(s·g − a_c); (R·c) × m(s·g − a_c) − I·α] with s = gravity_scale
     (1: with the weight, 0: the inertial part alone); centripetal and gyroscopic terms are left out.
-    Returns False where the bands cannot balance it (singular).
+    R is the pose's rotation; At and wrench are scratch. False (f untouched) where the bands cannot
+    balance it (singular or not finite).
     """
-    R = np.empty((3, 3))
-    K.rotation_into(pose[3], pose[4], pose[5], R)
-    rc = R @ com
-    ac = acc_t + np.array([alpha[1] * rc[2] - alpha[2] * rc[1], alpha[2] * rc[0] - alpha[0] * rc[2],
-                           alpha[0] * rc[1] - alpha[1] * rc[0]])
-    load = mass * (gravity_scale * gravity - ac)
-    spin = R @ inertia_body @ R.T @ alpha
-    wrench = np.empty(6)
-    wrench[0], wrench[1], wrench[2] = load[0], load[1], load[2]
-    wrench[3] = rc[1] * load[2] - rc[2] * load[1] - spin[0]
-    wrench[4] = rc[2] * load[0] - rc[0] * load[2] - spin[1]
-    wrench[5] = rc[0] * load[1] - rc[1] * load[0] - spin[2]
-    At = np.empty((6, 6))
+    c = plant.com
+    rc0 = R[0, 0] * c[0] + R[0, 1] * c[1] + R[0, 2] * c[2]
+    rc1 = R[1, 0] * c[0] + R[1, 1] * c[1] + R[1, 2] * c[2]
+    rc2 = R[2, 0] * c[0] + R[2, 1] * c[1] + R[2, 2] * c[2]
+    al0, al1, al2 = acc[3], acc[4], acc[5]
+    m, g = plant.mass, plant.gravity
+    l0 = m * (gravity_scale * g[0] - acc[0] - (al1 * rc2 - al2 * rc1))
+    l1 = m * (gravity_scale * g[1] - acc[1] - (al2 * rc0 - al0 * rc2))
+    l2 = m * (gravity_scale * g[2] - acc[2] - (al0 * rc1 - al1 * rc0))
+    # I·α in the base frame: R·I_body·Rᵀ·α.
+    I = plant.inertia_body
+    b0 = R[0, 0] * al0 + R[1, 0] * al1 + R[2, 0] * al2
+    b1 = R[0, 1] * al0 + R[1, 1] * al1 + R[2, 1] * al2
+    b2 = R[0, 2] * al0 + R[1, 2] * al1 + R[2, 2] * al2
+    h0 = I[0, 0] * b0 + I[0, 1] * b1 + I[0, 2] * b2
+    h1 = I[1, 0] * b0 + I[1, 1] * b1 + I[1, 2] * b2
+    h2 = I[2, 0] * b0 + I[2, 1] * b1 + I[2, 2] * b2
+    wrench[0], wrench[1], wrench[2] = l0, l1, l2
+    wrench[3] = rc1 * l2 - rc2 * l1 - (R[0, 0] * h0 + R[0, 1] * h1 + R[0, 2] * h2)
+    wrench[4] = rc2 * l0 - rc0 * l2 - (R[1, 0] * h0 + R[1, 1] * h1 + R[1, 2] * h2)
+    wrench[5] = rc0 * l1 - rc1 * l0 - (R[2, 0] * h0 + R[2, 1] * h1 + R[2, 2] * h2)
     for i in range(6):
-        u = aux[i, K.AUX_DIRECTION:K.AUX_DIRECTION + 3]
+        u0, u1, u2 = aux[i, K.AUX_DIRECTION], aux[i, K.AUX_DIRECTION + 1], aux[i, K.AUX_DIRECTION + 2]
         px = aux[i, K.AUX_JOINT] - pose[0]
         py = aux[i, K.AUX_JOINT + 1] - pose[1]
         pz = aux[i, K.AUX_JOINT + 2] - pose[2]
-        At[0, i], At[1, i], At[2, i] = u[0], u[1], u[2]
-        At[3, i] = py * u[2] - pz * u[1]
-        At[4, i] = pz * u[0] - px * u[2]
-        At[5, i] = px * u[1] - py * u[0]
-    return _solve_small(At, wrench, f)
+        At[0, i], At[1, i], At[2, i] = u0, u1, u2
+        At[3, i] = py * u2 - pz * u1
+        At[4, i] = pz * u0 - px * u2
+        At[5, i] = px * u1 - py * u0
+    return _solve6_into(At, wrench, f) > 1e-12
 
 
-@njit(cache=True)
-def _model_feedforward(axr, pose_axes, pose, aux, mass, inertia_body, gravity, com, belt, mot):
-    """Motor torques (N·m) that hold and accelerate the platform along the commanded pose profile.
+@njit(cache=True, error_model="numpy", inline="always")
+def _solve6_into(A, b, x):
+    """Solve A x = b (6×6) in place (A and b are overwritten) by LU with partial pivoting.
 
-    Inverse dynamics through the bands (``_band_tensions`` with the commanded acceleration and the
-    weight) gives each motor −f_i·r_i/N_i.
+    Returns |smallest pivot| / |largest pivot|, 0 (x untouched) where A is singular or not finite.
     """
-    acc_t = np.empty(3)
-    alpha = np.empty(3)
-    _pose_accelerations(axr, pose_axes, RACC, pose, acc_t, alpha)
-    f = np.zeros(6)
-    if _band_tensions(pose, aux, acc_t, alpha, 1.0, mass, inertia_body, gravity, com, f):
-        for i in range(6):
-            mot[i, TORQUE_FF] = -f[i] * aux[i, K.AUX_RADIUS] / belt[i]
-
-
-@njit(cache=True)
-def _solve_small(A, b, x):
-    """Solve A x = b (6×6); False (x untouched) where A is singular or not finite."""
+    pmax = 0.0
+    pmin = math.inf
+    for col in range(6):
+        piv = col
+        for r in range(col + 1, 6):
+            if abs(A[r, col]) > abs(A[piv, col]):
+                piv = r
+        if piv != col:
+            for c in range(6):
+                A[col, c], A[piv, c] = A[piv, c], A[col, c]
+            b[col], b[piv] = b[piv], b[col]
+        pv = abs(A[col, col])
+        if not (pv > 0.0 and math.isfinite(pv)):
+            return 0.0
+        pmax = max(pmax, pv)
+        pmin = min(pmin, pv)
+        for r in range(col + 1, 6):
+            f = A[r, col] / A[col, col]
+            for c in range(col, 6):
+                A[r, c] -= f * A[col, c]
+            b[r] -= f * b[col]
     for r in range(6):
         for c in range(6):
             if not math.isfinite(A[r, c]):
-                return False
-    return K._solve6(A, b, x) > 1e-12
+                return 0.0
+    for r in range(5, -1, -1):
+        s = b[r]
+        for c in range(r + 1, 6):
+            s -= A[r, c] * x[c]
+        x[r] = s / A[r, r]
+    return pmin / pmax
 
 
-@njit(cache=True)
-def _encoder_mm(theta, mot, i):
-    m = mot[i, MREF] - mot[i, RNOM] * theta
-    counts = np.rint(mot[i, DIRECTION] * (m - mot[i, ZERO]) / mot[i, MPC])
-    return (mot[i, ZERO] + mot[i, DIRECTION] * counts * mot[i, MPC]) * 1e3
+@njit(cache=True, error_model="numpy")
+def _band_tensions(pose, aux, acc_t, alpha, gravity_scale, mass, inertia_body, gravity, com, f):
+    """Tensions f (N) that give the platform accelerations acc_t (m/s²) and α (rad/s²) at a pose.
+
+    The plain-argument form of ``_tensions_into`` (allocates its scratch): see there.
+    """
+    R = np.empty((3, 3))
+    K.rotation_into(pose[3], pose[4], pose[5], R)
+    acc = np.empty(6)
+    acc[:3], acc[3:] = acc_t, alpha
+    plant_like = _Statics(mass, inertia_body, gravity, com)
+    return _tensions_into(pose, R, aux, acc, gravity_scale, plant_like, np.empty((6, 6)), np.empty(6), f)
 
 
-@njit(cache=True)
-def run_cycles(n_cycles, until_idle, profiles_done, axr, axi, tables, mot, glob, theta, theta_dot, brake, body, g, pose_axes,
-               plant, sensors, dc_spec, dc_buf):
+class _Statics(NamedTuple):
+    """The plant fields the statics solve reads (``_band_tensions`` builds one from plain arguments)."""
+
+    mass: float
+    inertia_body: NDArray[np.float64]
+    gravity: NDArray[np.float64]
+    com: NDArray[np.float64]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _model_feedforward(axr, pose_axes, plant, work, mot):
+    """Motor torques (N·m) that hold and accelerate the platform along the commanded pose profile.
+
+    Inverse dynamics through the bands (``_tensions_into`` with the commanded acceleration and the
+    weight) gives each motor −f_i·r_i/N_i.
+    """
+    acc = work.acc
+    deg = math.pi / 180.0
+    for k in range(3):
+        acc[k] = axr[pose_axes[k], RACC] * 1e-3
+    e0 = axr[pose_axes[3], RACC] * deg
+    e1 = axr[pose_axes[4], RACC] * deg
+    e2 = axr[pose_axes[5], RACC] * deg
+    a, b = work.pose[3], work.pose[4]
+    ca, sa, cb, sb = math.cos(a), math.sin(a), math.cos(b), math.sin(b)
+    acc[3] = -sa * e1 + ca * cb * e2
+    acc[4] = ca * e1 + sa * cb * e2
+    acc[5] = e0 - sb * e2
+    if _tensions_into(work.pose, work.R, work.aux, acc, 1.0, plant, work.At, work.wrench, work.tension):
+        for i in range(6):
+            mot[i, TORQUE_FF] = -work.tension[i] * work.aux[i, K.AUX_RADIUS] / plant.belt[i]
+
+
+# ----- phase 4: servo ticks -------------------------------------------------------------------
+@njit(cache=True, error_model="numpy", inline="always")
+def _servo_tick(mot, theta, work, frac, dt, alpha):
+    """One servo tick of every drive: encoder, velocity observer, position and velocity loops → torque.
+
+    The reference is interpolated linearly within the cycle (REF_PREV → ref_end) with velocity and
+    acceleration feed-forward; the velocity comes from a second-order tracking observer on the
+    quantised position (type 2: no lag at constant velocity; a plain difference would turn each
+    count into a spike).
+    """
+    for i in range(6):
+        m = mot[i, MREF] - mot[i, RNOM] * theta[i]
+        counts = np.rint(mot[i, DIRECTION] * (m - mot[i, ZERO]) / mot[i, MPC])
+        fpos = mot[i, ZERO] + mot[i, DIRECTION] * counts * mot[i, MPC]
+        err = fpos - mot[i, EST_POS]
+        mot[i, EST_POS] += (mot[i, VFILT] + 2.0 * alpha * err) * dt
+        mot[i, VFILT] += (alpha * alpha * err + work.aff[i]) * dt
+        mot[i, FPOS_PREV] = fpos
+        if not work.enabled[i]:
+            work.torque[i] = 0.0
+            continue
+        ref = mot[i, REF_PREV] + (work.ref_end[i] - mot[i, REF_PREV]) * frac
+        v_err = mot[i, KP] * (ref - fpos) + work.vff[i] - mot[i, VFILT]
+        integ = mot[i, INTEG] + mot[i, KI] * v_err * dt
+        tq = mot[i, KV] * (v_err + integ) + mot[i, KA] * work.aff[i] + mot[i, TORQUE_FF]
+        lim = mot[i, TORQUE_LIMIT]
+        if tq > lim:
+            tq = lim
+        elif tq < -lim:
+            tq = -lim
+        else:
+            mot[i, INTEG] = integ   # integrate only while unsaturated (anti-windup)
+        work.torque[i] = tq
+
+
+# ----- phases 5 and 6: feedback and sensors -----------------------------------------------------
+@njit(cache=True, error_model="numpy", inline="always")
+def _feedback(axr, axi, mot, work):
+    """FPOS, FVEL and PE of every axis; the in-position bit of the motor axes."""
+    for i in range(6):
+        a = work.motor_axis[i]
+        if axi[a, INJECT] & INJECT_ENCODER == 0:
+            axr[a, FPOS] = mot[i, FPOS_PREV] * 1e3
+            axr[a, FVEL] = mot[i, VFILT] * 1e3
+        axr[a, PE] = axr[a, RPOS] - axr[a, FPOS]
+    for a in range(8):
+        if axi[a, MOTOR] < 0:
+            axr[a, FPOS] = axr[a, RPOS]
+            axr[a, FVEL] = axr[a, RVEL]
+            axr[a, PE] = 0.0
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _in_position(axr, axi, work):
+    for i in range(6):
+        a = work.motor_axis[i]
+        inpos = (not axi[a, ACTIVE]) and abs(axr[a, PE]) <= axr[a, TARGRAD] and work.enabled[i]
+        axi[a, MST] = (axi[a, MST] | B.MST_INPOS) if inpos else (axi[a, MST] & ~B.MST_INPOS)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _sensors(body, plant, work, sensors):
+    """Band forces, accelerometer (specific force a − g at its point, platform axes), true pose, velocity."""
+    for i in range(6):
+        sensors[SENSOR_FORCE + i] = work.forces[i]
+    R = body[BODY_ROT:BODY_ROT + 9]
+    w0, w1, w2 = body[BODY_OMEGA], body[BODY_OMEGA + 1], body[BODY_OMEGA + 2]
+    c, q = plant.com, plant.accelerometer
+    d0, d1, d2 = q[0] - c[0], q[1] - c[1], q[2] - c[2]
+    r0 = R[0] * d0 + R[1] * d1 + R[2] * d2
+    r1 = R[3] * d0 + R[4] * d1 + R[5] * d2
+    r2 = R[6] * d0 + R[7] * d1 + R[8] * d2
+    al0, al1, al2 = work.accel[3], work.accel[4], work.accel[5]
+    wa0, wa1, wa2 = w1 * r2 - w2 * r1, w2 * r0 - w0 * r2, w0 * r1 - w1 * r0
+    g = plant.gravity
+    s0 = work.accel[0] + (al1 * r2 - al2 * r1) + (w1 * wa2 - w2 * wa1) - g[0]
+    s1 = work.accel[1] + (al2 * r0 - al0 * r2) + (w2 * wa0 - w0 * wa2) - g[1]
+    s2 = work.accel[2] + (al0 * r1 - al1 * r0) + (w0 * wa1 - w1 * wa0) - g[2]
+    sensors[SENSOR_ACCEL] = R[0] * s0 + R[3] * s1 + R[6] * s2
+    sensors[SENSOR_ACCEL + 1] = R[1] * s0 + R[4] * s1 + R[7] * s2
+    sensors[SENSOR_ACCEL + 2] = R[2] * s0 + R[5] * s1 + R[8] * s2
+    for r in range(3):
+        sensors[SENSOR_VEL + r] = body[BODY_VEL + r]
+        sensors[SENSOR_POSE + r] = body[BODY_POS + r] - (R[3 * r] * c[0] + R[3 * r + 1] * c[1] + R[3 * r + 2] * c[2])
+    sensors[SENSOR_VEL + 3], sensors[SENSOR_VEL + 4], sensors[SENSOR_VEL + 5] = w0, w1, w2
+    # Angles of R = Rz(a)·Ry(b)·Rx(c), as kernels.angles_into with a and c near 0.
+    sb = min(1.0, max(-1.0, -R[6]))
+    cb = math.hypot(R[0], R[3])
+    sensors[SENSOR_POSE + 4] = math.atan2(sb, cb)
+    if cb < 1e-12:
+        sensors[SENSOR_POSE + 5] = 0.0
+        sensors[SENSOR_POSE + 3] = -math.atan2(R[1], R[4]) if sb > 0.0 else math.atan2(-R[1], R[4])
+    else:
+        sensors[SENSOR_POSE + 3] = math.atan2(R[3], R[0])
+        sensors[SENSOR_POSE + 5] = math.atan2(R[7], R[8])
+
+
+# ----- phases 7 and 8: data collection, fault reaction --------------------------------------------
+@njit(cache=True, error_model="numpy", inline="always")
+def _collect(axr, axi, glob, sensors, dc_spec, dc_buf):
+    """One sample of every recorded channel into the next column of dc_buf, every DC_PERIOD cycles."""
+    if glob[DC_PERIOD] <= 0.0:
+        return
+    if glob[DC_PHASE] <= 0.0:
+        n = int(glob[DC_COUNT])
+        if n < dc_buf.shape[1]:
+            for v in range(dc_spec.shape[0]):
+                src, idx, col = dc_spec[v, 0], dc_spec[v, 1], dc_spec[v, 2]
+                if src == DC_TIME:
+                    dc_buf[v, n] = glob[TIME]
+                elif src == DC_AXR:
+                    dc_buf[v, n] = axr[idx, col]
+                elif src == DC_AXI:
+                    dc_buf[v, n] = axi[idx, col]
+                else:
+                    dc_buf[v, n] = sensors[idx]
+            glob[DC_COUNT] = n + 1
+        glob[DC_PHASE] = glob[DC_PERIOD]
+    glob[DC_PHASE] -= 1.0
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _fault_reaction(axr, axi, tables, glob, geo, pose_axes, mot, plant, work):
+    """A new fault starts a coordinated stop along the path; once it has ended and the motors are
+    still (or SETTLE_MAX has passed), every motor is disabled."""
+    if glob[NEW_FAULT] != 0.0:
+        start_stop(axr, axi, tables, glob, STOP_FAULT, geo, pose_axes, mot, plant)
+    if glob[STOPPING] == 0.0:
+        return
+    for a in range(8):
+        if axi[a, ACTIVE] != 0:
+            return
+    if glob[STOP_KIND] != STOP_FAULT:
+        glob[STOPPING] = 0.0
+        return
+    still = True
+    for i in range(6):
+        a = work.motor_axis[i]
+        # A failed encoder's frozen FVEL says nothing: its drive stops on its own feedback.
+        if axi[a, INJECT] & INJECT_ENCODER == 0 and abs(axr[a, FVEL]) > STANDSTILL_VEL:
+            still = False
+    glob[SETTLE_ELAPSED] += glob[CYCLE]
+    if still or glob[SETTLE_ELAPSED] >= SETTLE_MAX - 1e-12:
+        for a in range(8):
+            axi[a, MST] &= ~B.MST_ENABLE
+        glob[STOPPING] = 0.0
+        glob[SETTLE_ELAPSED] = 0.0
+
+
+# ----- the cycle --------------------------------------------------------------------------------
+@njit(cache=True, error_model="numpy")
+def run_cycles(n_cycles, until_idle, profiles_done, axr, axi, tables, mot, glob, theta, theta_dot, brake, body, geo,
+               pose_axes, plant, work, sensors, dc_spec, dc_buf):
     """Advance the twin by at most n_cycles controller cycles; returns the number run.
 
     Stops early after a cycle in which a fault was raised or a motion ended; with until_idle, also
     once nothing moves. With profiles_done the first cycle's motion phase has already run (a caller
-    evaluating CONNECT formulas in Python runs ``advance_profiles`` first). ``plant`` = (plat_rel, ea, damping, belt, inertia_drum, viscous_drum,
-    coulomb_drum, mass, inertia_body, gravity, com, accelerometer).
+    evaluating CONNECT formulas in Python runs ``advance_profiles`` first). ``plant``: plant.Plant;
+    ``geo``: plant.pack_geometry; ``work``: new_work().
     """
-    plat_rel, ea, damping, belt, Jd, vis, cou, mass, inertia_body, inertia_inv, gravity, com, acc_point = plant
     ticks = int(glob[TICKS])
     cycle = glob[CYCLE]
     dt = cycle / ticks
-    motor_axis = np.full(6, -1)
+    alpha = glob[VEL_ALPHA]
+    level = int(glob[LEVEL])
     for a in range(8):
         if axi[a, MOTOR] >= 0:
-            motor_axis[axi[a, MOTOR]] = a
-    pose = np.empty(6)
-    values = np.empty(6)
-    J = np.empty((6, 6))
-    aux = np.empty((6, K.AUX_SIZE))
-    band_aux = np.empty((6, K.AUX_SIZE))
-    lin = np.empty((6, 6))
-    torque = np.zeros(6)
-    forces = np.zeros(6)
-    accel = np.zeros(6)
-    ref_end = np.empty(6)
-    vff = np.empty(6)
-    aff = np.empty(6)
+            work.motor_axis[axi[a, MOTOR]] = a
     done = 0
     glob[NEW_FAULT] = 0.0
     glob[MOTION_ENDED] = 0.0
@@ -363,156 +824,47 @@ def run_cycles(n_cycles, until_idle, profiles_done, axr, axi, tables, mot, glob,
     if model_ff:
         pose_connected = False
         for i in range(6):
-            if axi[motor_axis[i], CONNECT_MODE] != CONNECT_NONE:
+            if axi[work.motor_axis[i], CONNECT_MODE] != CONNECT_NONE:
                 pose_connected = True
         model_ff = pose_connected
+    slack = int(glob[SLACK_BITS])
     for c in range(n_cycles):
+        for i in range(6):
+            work.enabled[i] = axi[work.motor_axis[i], MST] & B.MST_ENABLE != 0
+            brake[i] = not work.enabled[i]
         # 1. motion profiles → APOS; 2. CONNECT → RPOS
         if c > 0 or not profiles_done:
             _profiles(axr, axi, tables, glob)
-        _connect(axr, axi, g, pose_axes, pose, values, J, aux, model_ff)
+        _connect(axr, axi, geo, pose_axes, level, plant, work, model_ff)
         if model_ff:
-            _model_feedforward(axr, pose_axes, pose, aux, mass, inertia_body, gravity, com, belt, mot)
+            _model_feedforward(axr, pose_axes, plant, work, mot)
         # 3. software limits on the motor references
+        _detect(PHASE_REFERENCE, axr, axi, mot, glob, work)
+        # 4. servo ticks with the plant
         for i in range(6):
-            a = motor_axis[i]
-            if axi[a, MST] & B.MST_ENABLE == 0:
-                continue
-            if axr[a, RPOS] > axr[a, SRLIMIT]:
-                _fault(axi, glob, a, B.FAULT_SRL, B.MERR_SOFT_RIGHT_LIMIT)
-            if axr[a, RPOS] < axr[a, SLLIMIT]:
-                _fault(axi, glob, a, B.FAULT_SLL, B.MERR_SOFT_LEFT_LIMIT)
-        # 4. servo ticks: reference interpolated linearly within the cycle, velocity and acceleration feed-forward
-        for i in range(6):
-            a = motor_axis[i]
-            ref_end[i] = axr[a, RPOS] * 1e-3
-            vff[i] = (ref_end[i] - mot[i, REF_PREV]) / cycle
-            aff[i] = (vff[i] - mot[i, VFF_PREV]) / cycle
+            ref_end = axr[work.motor_axis[i], RPOS] * 1e-3
+            work.ref_end[i] = ref_end
+            work.vff[i] = (ref_end - mot[i, REF_PREV]) / cycle
+            work.aff[i] = (work.vff[i] - mot[i, VFF_PREV]) / cycle
         for s in range(ticks):
-            frac = (s + 1.0) / ticks
-            for i in range(6):
-                a = motor_axis[i]
-                enabled = axi[a, MST] & B.MST_ENABLE != 0
-                brake[i] = not enabled
-                fpos = _encoder_mm(theta[i], mot, i) * 1e-3
-                # Velocity from a second-order tracking observer on the quantised position (type 2: no
-                # lag at constant velocity); a plain difference would turn each count into a spike.
-                err = fpos - mot[i, EST_POS]
-                mot[i, EST_POS] += (mot[i, VFILT] + 2.0 * glob[VEL_ALPHA] * err) * dt
-                mot[i, VFILT] += (glob[VEL_ALPHA] * glob[VEL_ALPHA] * err + aff[i]) * dt
-                mot[i, FPOS_PREV] = fpos
-                if not enabled:
-                    torque[i] = 0.0
-                    continue
-                ref = mot[i, REF_PREV] + (ref_end[i] - mot[i, REF_PREV]) * frac
-                v_err = mot[i, KP] * (ref - fpos) + vff[i] - mot[i, VFILT]
-                integ = mot[i, INTEG] + mot[i, KI] * v_err * dt
-                tq = mot[i, KV] * (v_err + integ) + mot[i, KA] * aff[i] + mot[i, TORQUE_FF]
-                lim = mot[i, TORQUE_LIMIT]
-                if tq > lim:
-                    tq = lim
-                elif tq < -lim:
-                    tq = -lim
-                else:
-                    mot[i, INTEG] = integ   # integrate only while unsaturated (anti-windup)
-                torque[i] = tq
-            slack = plant_step(theta, theta_dot, brake, body, torque, dt, g, plat_rel, ea, damping, belt, Jd, vis,
-                               cou, mass, inertia_inv, inertia_body, gravity, forces, band_aux, accel, lin,
-                               s % GEOMETRY_EVERY == 0)
+            _servo_tick(mot, theta, work, (s + 1.0) / ticks, dt, alpha)
+            slack = plant_step(theta, theta_dot, brake, body, work.torque, dt, geo, plant, work.forces,
+                               work.band_aux, work.accel, work.lin)
         for i in range(6):
-            mot[i, REF_PREV] = ref_end[i]
-            mot[i, VFF_PREV] = vff[i]
-            mot[i, TORQUE] = torque[i]
+            mot[i, REF_PREV] = work.ref_end[i]
+            mot[i, VFF_PREV] = work.vff[i]
+            mot[i, TORQUE] = work.torque[i]
         glob[SLACK_BITS] = slack
-        # 5. feedback, faults, sensors
-        for i in range(6):
-            a = motor_axis[i]
-            if axi[a, INJECT] & INJECT_ENCODER == 0:
-                axr[a, FPOS] = mot[i, FPOS_PREV] * 1e3
-                axr[a, FVEL] = mot[i, VFILT] * 1e3
-            axr[a, PE] = axr[a, RPOS] - axr[a, FPOS]
-            enabled = axi[a, MST] & B.MST_ENABLE != 0
-            if enabled and abs(axr[a, PE]) > axr[a, CERRV]:
-                _fault(axi, glob, a, B.FAULT_CPE, B.MERR_CRITICAL_POSITION_ERROR)
-            if axr[a, FPOS] > axr[a, RIGHT_SWITCH] or axi[a, INJECT] & INJECT_RIGHT_SWITCH:
-                _fault(axi, glob, a, B.FAULT_RL, B.MERR_RIGHT_LIMIT)
-            if axr[a, FPOS] < axr[a, LEFT_SWITCH] or axi[a, INJECT] & INJECT_LEFT_SWITCH:
-                _fault(axi, glob, a, B.FAULT_LL, B.MERR_LEFT_LIMIT)
-            if axi[a, INJECT] & INJECT_DRIVE:
-                _fault(axi, glob, a, B.FAULT_DRIVE, B.MERR_DRIVE_FAULT)
-            if axi[a, INJECT] & INJECT_ENCODER:
-                _fault(axi, glob, a, B.FAULT_ENC, B.MERR_ENCODER_FAULT)
-            if enabled and forces[i] < mot[i, FORCE_MIN]:
-                _fault(axi, glob, a, B.FAULT_BAND_SLACK, B.MERR_BAND_SLACK)
-            if forces[i] > mot[i, FORCE_MAX]:
-                _fault(axi, glob, a, B.FAULT_BAND_OVERLOAD, B.MERR_BAND_OVERLOAD)
-            if glob[ESTOP] != 0.0:
-                _fault(axi, glob, a, B.FAULT_ES, B.MERR_EMERGENCY_STOP)
-            sensors[SENSOR_FORCE + i] = forces[i]
-            inpos = (not axi[a, ACTIVE]) and abs(axr[a, PE]) <= axr[a, TARGRAD] and enabled
-            axi[a, MST] = (axi[a, MST] | B.MST_INPOS) if inpos else (axi[a, MST] & ~B.MST_INPOS)
-        for a in range(8):
-            if axi[a, MOTOR] < 0:
-                axr[a, FPOS] = axr[a, RPOS]
-                axr[a, FVEL] = axr[a, RVEL]
-                axr[a, PE] = 0.0
-        R = body[BODY_ROT:BODY_ROT + 9].reshape(3, 3)
-        w = body[BODY_OMEGA:BODY_OMEGA + 3]
-        arm = R @ acc_point - R @ com
-        alpha = accel[3:]
-        # Accelerometer: specific force a − g at its point, in platform axes.
-        wa = np.array([w[1] * arm[2] - w[2] * arm[1], w[2] * arm[0] - w[0] * arm[2], w[0] * arm[1] - w[1] * arm[0]])
-        a_point = accel[:3] + np.array([alpha[1] * arm[2] - alpha[2] * arm[1], alpha[2] * arm[0] - alpha[0] * arm[2],
-                                        alpha[0] * arm[1] - alpha[1] * arm[0]]) + np.array(
-            [w[1] * wa[2] - w[2] * wa[1], w[2] * wa[0] - w[0] * wa[2], w[0] * wa[1] - w[1] * wa[0]])
-        specific = R.T @ (a_point - gravity)
-        for r in range(3):
-            sensors[SENSOR_ACCEL + r] = specific[r]
-            sensors[SENSOR_VEL + r] = body[BODY_VEL + r]
-            sensors[SENSOR_VEL + 3 + r] = w[r]
-        body_pose(body, com, sensors[SENSOR_POSE:SENSOR_POSE + 6])
-        # 6. data collection
+        # 5. feedback, faults; 6. sensors
+        _feedback(axr, axi, mot, work)
+        _detect(PHASE_FEEDBACK, axr, axi, mot, glob, work)
+        _in_position(axr, axi, work)
+        _sensors(body, plant, work, sensors)
+        # 7. data collection
         glob[TIME] += cycle
-        if glob[DC_PERIOD] > 0.0:
-            if glob[DC_PHASE] <= 0.0:
-                n = int(glob[DC_COUNT])
-                if n < dc_buf.shape[1]:
-                    for v in range(dc_spec.shape[0]):
-                        src, idx, col = dc_spec[v, 0], dc_spec[v, 1], dc_spec[v, 2]
-                        if src == DC_TIME:
-                            dc_buf[v, n] = glob[TIME]
-                        elif src == DC_AXR:
-                            dc_buf[v, n] = axr[idx, col]
-                        elif src == DC_AXI:
-                            dc_buf[v, n] = axi[idx, col]
-                        else:
-                            dc_buf[v, n] = sensors[idx]
-                    glob[DC_COUNT] = n + 1
-                glob[DC_PHASE] = glob[DC_PERIOD]
-            glob[DC_PHASE] -= 1.0
-        # 7. fault reaction: a coordinated stop along the path, then the motors are disabled
-        if glob[NEW_FAULT] != 0.0:
-            _start_stop(axr, axi, tables, glob, STOP_FAULT, g, pose_axes, mot, mass, inertia_body, gravity, com)
-        if glob[STOPPING] != 0.0:
-            idle = True
-            for a in range(8):
-                if axi[a, ACTIVE] != 0:
-                    idle = False
-            if idle and glob[STOP_KIND] == STOP_FAULT:
-                still = True
-                for i in range(6):
-                    a = motor_axis[i]
-                    # A failed encoder's frozen FVEL says nothing: its drive stops on its own feedback.
-                    if axi[a, INJECT] & INJECT_ENCODER == 0 and abs(axr[a, FVEL]) > STANDSTILL_VEL:
-                        still = False
-                glob[SETTLE_ELAPSED] += cycle
-                if still or glob[SETTLE_ELAPSED] >= SETTLE_MAX - 1e-12:
-                    for a in range(8):
-                        axi[a, MST] &= ~B.MST_ENABLE
-                    glob[STOPPING] = 0.0
-                    glob[SETTLE_ELAPSED] = 0.0
-            elif idle:
-                glob[STOPPING] = 0.0
+        _collect(axr, axi, glob, sensors, dc_spec, dc_buf)
+        # 8. fault reaction
+        _fault_reaction(axr, axi, tables, glob, geo, pose_axes, mot, plant, work)
         done += 1
         if glob[NEW_FAULT] != 0.0 or glob[MOTION_ENDED] != 0.0:
             break

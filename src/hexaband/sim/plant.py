@@ -7,14 +7,18 @@ angular velocity ω (3) rad/s.
 
 A band pulls with f = k·G + c·Ġ while its stretch G > 0 (k = E·A/l_f on the free length) and goes
 slack (f = 0) otherwise: a steel band does not push. Motor torque is positive when it pays band out.
+The constants travel as one named record, ``Plant``, and the band geometry as one packed array
+(``pack_geometry``).
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
+from numpy.typing import NDArray
 
 from ..robot import kernels as K
 
@@ -23,6 +27,81 @@ BODY_VEL = 3
 BODY_ROT = 6
 BODY_OMEGA = 15
 BODY_SIZE = 18
+
+# Packed band geometry, one row per band (see pack_geometry), SI.
+GEO_BASE, GEO_PLAT, GEO_HINGE, GEO_SREF, GEO_DRUM = 0, 3, 6, 9, 12
+GEO_CORE, GEO_THICK, GEO_TOTAL, GEO_RNOM, GEO_MREF = 14, 15, 16, 17, 18
+GEO_SIZE = 19
+# Each band's stretch between full solves (rows of lin): stretch, dG/dθ, θ, joint (3) and free length
+# at the last solve.
+LIN_STRETCH, LIN_SLOPE, LIN_THETA, LIN_JOINT, LIN_FREE = 0, 1, 2, 3, 6
+LIN_SIZE = 7
+# A band's geometry is solved afresh once its joint or its paid-out band has moved REFRESH_DISTANCE
+# since the last solve. In between the departure point T stays where that solve put it: the free
+# length is |p − T| and the direction (p − T)/|p − T| exactly, the wound length changes by
+# (dG/dθ)·Δθ + t·Δθ²/4π. What that leaves out is second order in the motion of T, which moves
+# along the band as it rolls on the drum (r·ψ² ≈ 0.2 nm for 0.1 mm of joint travel, ψ the band's
+# turn) and across it as the seat swivels (below 0.1 nm).
+REFRESH_DISTANCE = 100e-6    # m
+
+
+class Plant(NamedTuple):
+    """The plant's constants, SI; per band (6,) unless noted.
+
+    Attributes
+    ----------
+    plat_rel : (6, 3) platform joints relative to the centre of mass, platform frame, m.
+    ea : N, E·A of each band; its stiffness is E·A/l_f on the free length l_f.
+    damping : N·s/m.
+    belt : motor turns per drum turn.
+    inertia_drum, viscous_drum, coulomb_drum : kg·m², N·m·s/rad, N·m, reflected to the drum shaft.
+    mass : kg.
+    inertia_body, inertia_inv : (3, 3) platform inertia about the centre of mass in body axes
+        (kg·m²) and its inverse.
+    gravity : (3,) m/s², base frame.
+    com : (3,) centre of mass, platform frame, m.
+    accelerometer : (3,) accelerometer point, platform frame, m.
+    """
+
+    plat_rel: NDArray[np.float64]
+    ea: NDArray[np.float64]
+    damping: NDArray[np.float64]
+    belt: NDArray[np.float64]
+    inertia_drum: NDArray[np.float64]
+    viscous_drum: NDArray[np.float64]
+    coulomb_drum: NDArray[np.float64]
+    mass: float
+    inertia_body: NDArray[np.float64]
+    inertia_inv: NDArray[np.float64]
+    gravity: NDArray[np.float64]
+    com: NDArray[np.float64]
+    accelerometer: NDArray[np.float64]
+
+
+def plant_of(robot, drive) -> Plant:
+    """The plant record of a robot and its drive parameters (``params.drive_parameters``)."""
+    f64 = np.float64
+    return Plant(
+        plat_rel=np.ascontiguousarray(robot.platform_joints - robot.centre_of_mass, dtype=f64),
+        ea=np.array(drive.band_stiffness_ea, dtype=f64), damping=np.array(drive.band_damping, dtype=f64),
+        belt=np.array(drive.belt, dtype=f64), inertia_drum=np.array(drive.inertia_drum, dtype=f64),
+        viscous_drum=np.array(drive.viscous_drum, dtype=f64), coulomb_drum=np.array(drive.coulomb_drum, dtype=f64),
+        mass=float(robot.mass), inertia_body=np.array(robot.inertia, dtype=f64),
+        inertia_inv=np.linalg.inv(np.asarray(robot.inertia, dtype=f64)), gravity=np.array(robot.gravity, dtype=f64),
+        com=np.array(robot.centre_of_mass, dtype=f64),
+        accelerometer=np.array(robot.config.controller.accelerometer, dtype=f64))
+
+
+def pack_geometry(g: tuple) -> NDArray[np.float64]:
+    """The kernels' band geometry tuple (``robot.kernel_geometry()``) as one (6, GEO_SIZE) array."""
+    base, plat, hinge, sref, drum, r0, t, L, r_nom, M = g
+    geo = np.empty((6, GEO_SIZE))
+    geo[:, GEO_BASE:GEO_BASE + 3], geo[:, GEO_PLAT:GEO_PLAT + 3] = base, plat
+    geo[:, GEO_HINGE:GEO_HINGE + 3], geo[:, GEO_SREF:GEO_SREF + 3] = hinge, sref
+    geo[:, GEO_DRUM:GEO_DRUM + 2] = drum
+    geo[:, GEO_CORE], geo[:, GEO_THICK], geo[:, GEO_TOTAL] = r0, t, L
+    geo[:, GEO_RNOM], geo[:, GEO_MREF] = r_nom, M
+    return geo
 
 
 def initial_body(robot, pose: np.ndarray) -> np.ndarray:
@@ -36,49 +115,97 @@ def initial_body(robot, pose: np.ndarray) -> np.ndarray:
     return body
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def body_pose(body, com, out):
     """Platform pose [x, y, z, a, b, c] (m, rad) of a body state into out (6,)."""
     R = body[BODY_ROT:BODY_ROT + 9].reshape(3, 3)
     for r in range(3):
         out[r] = body[BODY_POS + r] - (R[r, 0] * com[0] + R[r, 1] * com[1] + R[r, 2] * com[2])
-    ang = np.empty(3)
-    K.angles_into(R, 0.0, 0.0, ang)
-    out[3], out[4], out[5] = ang[0], ang[1], ang[2]
+    K.angles_into(R, 0.0, 0.0, out[3:6])
 
 
-@njit(cache=True)
-def band_forces(theta, theta_dot, body, g, plat_rel, ea, damping, forces, aux, lin, refresh):
+@njit(cache=True, error_model="numpy", inline="always")
+def departure(geo, i, p0, p1, p2, theta, aux):
+    """``kernels.drum_departure`` on packed geometry: band i wound to drum angle θ (rad), joint at p (m).
+
+    The same formulas in the same order, without the hinge angle (the twin does not use it): fills
+    the band details of aux (AUX_SIZE,), the joint included, and returns the stretch G (m), NaN where
+    the joint lies on the hinge axis or inside the drum. dG/dθ = r + t·φ_T/2π.
+    """
+    d0, d1, d2 = p0 - geo[i, GEO_BASE], p1 - geo[i, GEO_BASE + 1], p2 - geo[i, GEO_BASE + 2]
+    h0, h1, h2 = geo[i, GEO_HINGE], geo[i, GEO_HINGE + 1], geo[i, GEO_HINGE + 2]
+    along = d0 * h0 + d1 * h1 + d2 * h2
+    w0, w1, w2 = d0 - along * h0, d1 - along * h1, d2 - along * h2
+    rho = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
+    r0, t = geo[i, GEO_CORE], geo[i, GEO_THICK]
+    radius = r0 + t * theta / K.TWO_PI
+    qu = along - geo[i, GEO_DRUM]
+    qv = rho - geo[i, GEO_DRUM + 1]
+    D = math.hypot(qu, qv)
+    aux[K.AUX_JOINT], aux[K.AUX_JOINT + 1], aux[K.AUX_JOINT + 2] = p0, p1, p2
+    if not (radius < D and radius > 0.0 and rho >= 1e-12):
+        return math.nan
+    ex, ey, ez = w0 / rho, w1 / rho, w2 / rho
+    phi = math.atan2(qv, qu) - math.acos(radius / D)
+    free = math.sqrt(D * D - radius * radius)
+    cu = geo[i, GEO_DRUM] + radius * math.cos(phi)
+    cv = geo[i, GEO_DRUM + 1] + radius * math.sin(phi)
+    T0 = geo[i, GEO_BASE] + cu * h0 + cv * ex
+    T1 = geo[i, GEO_BASE + 1] + cu * h1 + cv * ey
+    T2 = geo[i, GEO_BASE + 2] + cu * h2 + cv * ez
+    aux[K.AUX_DEPARTURE], aux[K.AUX_DEPARTURE + 1], aux[K.AUX_DEPARTURE + 2] = T0, T1, T2
+    aux[K.AUX_DIRECTION] = (p0 - T0) / free
+    aux[K.AUX_DIRECTION + 1] = (p1 - T1) / free
+    aux[K.AUX_DIRECTION + 2] = (p2 - T2) / free
+    aux[K.AUX_WRAP_ANGLE] = phi
+    aux[K.AUX_FREE_LENGTH] = free
+    aux[K.AUX_PAID_OUT] = free + radius * phi
+    aux[K.AUX_DRUM_ANGLE] = theta
+    aux[K.AUX_RADIUS] = radius
+    return r0 * theta + t * theta * theta / (4.0 * math.pi) + radius * phi + free - geo[i, GEO_TOTAL]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def band_forces(theta, theta_dot, body, geo, plant, forces, aux, lin):
     """Band tensions (N) into forces (6,) and band details into aux (6, AUX_SIZE); returns slack mask bits.
 
-    plat_rel (6, 3): platform joints relative to the centre of mass, platform frame, m.
-    With ``refresh`` the full band geometry is solved and its linearisation stored in lin (6, 6):
-    [stretch, dG/dθ, θ, joint (3)]. Otherwise the stretch is G + u·Δp + (dG/dθ)·Δθ from that
-    linearisation: within the few servo ticks between refreshes the joint moves well under a
-    millimetre, and the neglected term (|Δp_⊥|²/2l_f) is below a nanometre.
+    Between full solves each band's stretch follows its last solve in lin (6, LIN_SIZE) with the
+    departure point held (see REFRESH_DISTANCE); the geometry is solved afresh (and lin renewed)
+    once Δp or the paid-out change (dG/dθ)·Δθ exceeds REFRESH_DISTANCE, or while lin holds no
+    solve yet (NaN).
     """
     R = body[BODY_ROT:BODY_ROT + 9]
     w0, w1, w2 = body[BODY_OMEGA], body[BODY_OMEGA + 1], body[BODY_OMEGA + 2]
     slack = 0
+    limit2 = REFRESH_DISTANCE * REFRESH_DISTANCE
     for i in range(6):
-        p = aux[i, K.AUX_JOINT:K.AUX_JOINT + 3]
-        q0, q1, q2 = plat_rel[i, 0], plat_rel[i, 1], plat_rel[i, 2]
+        q0, q1, q2 = plant.plat_rel[i, 0], plant.plat_rel[i, 1], plant.plat_rel[i, 2]
         a0 = R[0] * q0 + R[1] * q1 + R[2] * q2
         a1 = R[3] * q0 + R[4] * q1 + R[5] * q2
         a2 = R[6] * q0 + R[7] * q1 + R[8] * q2
-        p[0] = body[BODY_POS] + a0
-        p[1] = body[BODY_POS + 1] + a1
-        p[2] = body[BODY_POS + 2] + a2
-        u = aux[i, K.AUX_DIRECTION:K.AUX_DIRECTION + 3]
-        if refresh:
-            stretch = K.drum_departure(p, g, i, theta[i], aux[i])
-            lin[i, 0] = stretch
-            lin[i, 1] = aux[i, K.AUX_RADIUS] + g[6][i] * aux[i, K.AUX_WRAP_ANGLE] / K.TWO_PI
-            lin[i, 2] = theta[i]
-            lin[i, 3], lin[i, 4], lin[i, 5] = p[0], p[1], p[2]
+        p0 = body[BODY_POS] + a0
+        p1 = body[BODY_POS + 1] + a1
+        p2 = body[BODY_POS + 2] + a2
+        e0, e1, e2 = p0 - lin[i, LIN_JOINT], p1 - lin[i, LIN_JOINT + 1], p2 - lin[i, LIN_JOINT + 2]
+        paid = lin[i, LIN_SLOPE] * (theta[i] - lin[i, LIN_THETA])
+        if e0 * e0 + e1 * e1 + e2 * e2 <= limit2 and abs(paid) <= REFRESH_DISTANCE:
+            dtheta = theta[i] - lin[i, LIN_THETA]
+            v0 = p0 - aux[i, K.AUX_DEPARTURE]
+            v1 = p1 - aux[i, K.AUX_DEPARTURE + 1]
+            v2 = p2 - aux[i, K.AUX_DEPARTURE + 2]
+            free = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
+            aux[i, K.AUX_JOINT], aux[i, K.AUX_JOINT + 1], aux[i, K.AUX_JOINT + 2] = p0, p1, p2
+            aux[i, K.AUX_DIRECTION], aux[i, K.AUX_DIRECTION + 1], aux[i, K.AUX_DIRECTION + 2] = v0 / free, v1 / free, v2 / free
+            aux[i, K.AUX_FREE_LENGTH] = free
+            stretch = (lin[i, LIN_STRETCH] + (free - lin[i, LIN_FREE]) + paid
+                       + geo[i, GEO_THICK] * dtheta * dtheta / (4.0 * math.pi))
         else:
-            stretch = (lin[i, 0] + u[0] * (p[0] - lin[i, 3]) + u[1] * (p[1] - lin[i, 4])
-                       + u[2] * (p[2] - lin[i, 5]) + lin[i, 1] * (theta[i] - lin[i, 2]))
+            stretch = departure(geo, i, p0, p1, p2, theta[i], aux[i])
+            lin[i, LIN_STRETCH] = stretch
+            lin[i, LIN_SLOPE] = aux[i, K.AUX_RADIUS] + geo[i, GEO_THICK] * aux[i, K.AUX_WRAP_ANGLE] / K.TWO_PI
+            lin[i, LIN_THETA] = theta[i]
+            lin[i, LIN_JOINT], lin[i, LIN_JOINT + 1], lin[i, LIN_JOINT + 2] = p0, p1, p2
+            lin[i, LIN_FREE] = aux[i, K.AUX_FREE_LENGTH]
         if not math.isfinite(stretch) or stretch <= 0.0:
             forces[i] = 0.0
             slack |= 1 << i
@@ -86,34 +213,30 @@ def band_forces(theta, theta_dot, body, g, plat_rel, ea, damping, forces, aux, l
         vx = body[BODY_VEL + 0] + w1 * a2 - w2 * a1
         vy = body[BODY_VEL + 1] + w2 * a0 - w0 * a2
         vz = body[BODY_VEL + 2] + w0 * a1 - w1 * a0
-        rate = u[0] * vx + u[1] * vy + u[2] * vz + lin[i, 1] * theta_dot[i]
-        f = ea[i] / aux[i, K.AUX_FREE_LENGTH] * stretch + damping[i] * rate
+        rate = (aux[i, K.AUX_DIRECTION] * vx + aux[i, K.AUX_DIRECTION + 1] * vy + aux[i, K.AUX_DIRECTION + 2] * vz
+                + lin[i, LIN_SLOPE] * theta_dot[i])
+        f = plant.ea[i] / aux[i, K.AUX_FREE_LENGTH] * stretch + plant.damping[i] * rate
         forces[i] = f if f > 0.0 else 0.0
     return slack
 
 
-@njit(cache=True)
-def plant_step(theta, theta_dot, brake, body, torque, dt, g, plat_rel, ea, damping, belt, inertia_drum,
-               viscous_drum, coulomb_drum, mass, inertia_inv, inertia_body, gravity, forces, aux, accel, lin, refresh):
-    """Advance the plant by dt (s) with motor torques (N·m, + pays out) by semi-implicit Euler.
-
-    inertia_drum, viscous_drum, coulomb_drum: per drum, reflected to the drum shaft; inertia_body and
-    its inverse inertia_inv: platform, body axes, about the centre of mass.
-    Fills forces (6,) N, aux (6, AUX_SIZE) and accel (6,) = [a_com (3) m/s², α (3) rad/s²] at the
-    start of the step; returns the slack bits. ``lin`` and ``refresh``: see band_forces.
-    """
-    slack = band_forces(theta, theta_dot, body, g, plat_rel, ea, damping, forces, aux, lin, refresh)
+@njit(cache=True, error_model="numpy", inline="always")
+def _rigid_body(body, forces, aux, plant, dt, accel):
+    """The platform under gravity and band tensions: accel (6,) = [a_com, α], then one semi-implicit Euler step."""
     R = body[BODY_ROT:BODY_ROT + 9]
-    F0, F1, F2 = mass * gravity[0], mass * gravity[1], mass * gravity[2]
+    mass = plant.mass
+    F0, F1, F2 = mass * plant.gravity[0], mass * plant.gravity[1], mass * plant.gravity[2]
     T0 = T1 = T2 = 0.0
     for i in range(6):
         f = forces[i]
         if f == 0.0:
             continue
-        u = aux[i, K.AUX_DIRECTION:K.AUX_DIRECTION + 3]
-        p = aux[i, K.AUX_JOINT:K.AUX_JOINT + 3]
-        ax, ay, az = p[0] - body[BODY_POS], p[1] - body[BODY_POS + 1], p[2] - body[BODY_POS + 2]
-        fx, fy, fz = -f * u[0], -f * u[1], -f * u[2]
+        ax = aux[i, K.AUX_JOINT] - body[BODY_POS]
+        ay = aux[i, K.AUX_JOINT + 1] - body[BODY_POS + 1]
+        az = aux[i, K.AUX_JOINT + 2] - body[BODY_POS + 2]
+        fx = -f * aux[i, K.AUX_DIRECTION]
+        fy = -f * aux[i, K.AUX_DIRECTION + 1]
+        fz = -f * aux[i, K.AUX_DIRECTION + 2]
         F0 += fx
         F1 += fy
         F2 += fz
@@ -128,14 +251,14 @@ def plant_step(theta, theta_dot, brake, body, torque, dt, g, plat_rel, ea, dampi
     tb0 = R[0] * T0 + R[3] * T1 + R[6] * T2
     tb1 = R[1] * T0 + R[4] * T1 + R[7] * T2
     tb2 = R[2] * T0 + R[5] * T1 + R[8] * T2
-    I = inertia_body
+    I = plant.inertia_body
     h0 = I[0, 0] * wb0 + I[0, 1] * wb1 + I[0, 2] * wb2
     h1 = I[1, 0] * wb0 + I[1, 1] * wb1 + I[1, 2] * wb2
     h2 = I[2, 0] * wb0 + I[2, 1] * wb1 + I[2, 2] * wb2
     r0 = tb0 - (wb1 * h2 - wb2 * h1)
     r1 = tb1 - (wb2 * h0 - wb0 * h2)
     r2 = tb2 - (wb0 * h1 - wb1 * h0)
-    Ii = inertia_inv
+    Ii = plant.inertia_inv
     ab0 = Ii[0, 0] * r0 + Ii[0, 1] * r1 + Ii[0, 2] * r2
     ab1 = Ii[1, 0] * r0 + Ii[1, 1] * r1 + Ii[1, 2] * r2
     ab2 = Ii[2, 0] * r0 + Ii[2, 1] * r1 + Ii[2, 2] * r2
@@ -147,12 +270,17 @@ def plant_step(theta, theta_dot, brake, body, torque, dt, g, plat_rel, ea, dampi
         body[BODY_VEL + r] += accel[r] * dt
         body[BODY_POS + r] += body[BODY_VEL + r] * dt
         body[BODY_OMEGA + r] += accel[3 + r] * dt
-    # R ← exp([ω dt]×)·R (Rodrigues) keeps R a rotation to rounding.
+    # R ← exp([ω dt]×)·R (Rodrigues) keeps R a rotation to rounding. Below 1e-3 rad per step the
+    # series to θ⁴ is exact to rounding (the next terms are θ⁶/5040 and θ⁶/40320).
     wx, wy, wz = body[BODY_OMEGA] * dt, body[BODY_OMEGA + 1] * dt, body[BODY_OMEGA + 2] * dt
     th2 = wx * wx + wy * wy + wz * wz
     if th2 > 0.0:
-        th = math.sqrt(th2)
-        s, c = (math.sin(th) / th, (1.0 - math.cos(th)) / th2) if th > 1e-6 else (1.0 - th2 / 6.0, 0.5 - th2 / 24.0)
+        if th2 < 1e-6:
+            s = 1.0 - th2 / 6.0 + th2 * th2 / 120.0
+            c = 0.5 - th2 / 24.0 + th2 * th2 / 720.0
+        else:
+            th = math.sqrt(th2)
+            s, c = math.sin(th) / th, (1.0 - math.cos(th)) / th2
         d00, d01, d02 = 1.0 - c * (wy * wy + wz * wz), -s * wz + c * wx * wy, s * wy + c * wx * wz
         d10, d11, d12 = s * wz + c * wx * wy, 1.0 - c * (wx * wx + wz * wz), -s * wx + c * wy * wz
         d20, d21, d22 = -s * wy + c * wx * wz, s * wx + c * wy * wz, 1.0 - c * (wx * wx + wy * wy)
@@ -161,21 +289,43 @@ def plant_step(theta, theta_dot, brake, body, torque, dt, g, plat_rel, ea, dampi
             R[q] = d00 * x0 + d01 * x1 + d02 * x2
             R[3 + q] = d10 * x0 + d11 * x1 + d12 * x2
             R[6 + q] = d20 * x0 + d21 * x1 + d22 * x2
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _drums(theta, theta_dot, brake, torque, forces, aux, geo, plant, dt):
+    """Each drum under its motor torque, band tension and friction: one semi-implicit Euler step."""
     for i in range(6):
         if brake[i]:
             theta_dot[i] = 0.0
             continue
-        radius = aux[i, K.AUX_RADIUS] if math.isfinite(aux[i, K.AUX_RADIUS]) else g[5][i]
-        applied = -belt[i] * torque[i] - forces[i] * radius - viscous_drum[i] * theta_dot[i]
+        # The winding radius at the present angle (the band's lever arm); the core where degenerate.
+        radius = geo[i, GEO_CORE] + geo[i, GEO_THICK] * theta[i] / K.TWO_PI
+        if not math.isfinite(aux[i, K.AUX_RADIUS]):
+            radius = geo[i, GEO_CORE]
+        applied = -plant.belt[i] * torque[i] - forces[i] * radius - plant.viscous_drum[i] * theta_dot[i]
         # Coulomb friction with sticking: a drum at rest stays put while the applied torque is below
         # the friction torque, and a drum whose speed would change sign in a step stops there.
-        if theta_dot[i] == 0.0 and abs(applied) <= coulomb_drum[i]:
+        coulomb = plant.coulomb_drum[i]
+        if theta_dot[i] == 0.0 and abs(applied) <= coulomb:
             continue
         direction = theta_dot[i] if theta_dot[i] != 0.0 else applied
-        friction = coulomb_drum[i] if direction > 0.0 else -coulomb_drum[i]
-        new_rate = theta_dot[i] + (applied - friction) / inertia_drum[i] * dt
+        friction = coulomb if direction > 0.0 else -coulomb
+        new_rate = theta_dot[i] + (applied - friction) / plant.inertia_drum[i] * dt
         if theta_dot[i] != 0.0 and new_rate * theta_dot[i] < 0.0:
             new_rate = 0.0
         theta_dot[i] = new_rate
         theta[i] += new_rate * dt
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def plant_step(theta, theta_dot, brake, body, torque, dt, geo, plant, forces, aux, accel, lin):
+    """Advance the plant by dt (s) with motor torques (N·m, + pays out) by semi-implicit Euler.
+
+    Fills forces (6,) N, aux (6, AUX_SIZE) and accel (6,) = [a_com (3) m/s², α (3) rad/s²] at the
+    start of the step; returns the slack bits. ``geo``: pack_geometry; ``plant``: Plant; ``lin``:
+    see band_forces.
+    """
+    slack = band_forces(theta, theta_dot, body, geo, plant, forces, aux, lin)
+    _rigid_body(body, forces, aux, plant, dt, accel)
+    _drums(theta, theta_dot, brake, torque, forces, aux, geo, plant, dt)
     return slack
