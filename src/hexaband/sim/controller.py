@@ -274,7 +274,7 @@ class SimController:
     @property
     def moving(self) -> bool:
         """True while any axis runs a motion profile or a stop."""
-        return bool(np.any(self.axi[:, E.ACTIVE] != 0) or self.glob[E.STOPPING] != 0.0)
+        return bool(self.glob[E.STOPPING] != 0.0 or self.axi[:, E.ACTIVE].any())
 
     # ----- enable / disable ---------------------------------------------------------------------
     def _motor_axes(self) -> NDArray[np.int64]:
@@ -307,6 +307,7 @@ class SimController:
         m = self.mot
         m[fresh, E.INTEG] = 0.0 if self.glob[E.MODEL_FF] else holding[fresh] / self.drive.velocity_gain
         m[fresh, E.TORQUE_FF] = holding[fresh] if self.glob[E.MODEL_FF] else 0.0
+        self._work.ff_acc[:] = np.nan     # the next cycle solves the feed-forward afresh
         m[fresh, E.VFILT] = 0.0
         m[fresh, E.EST_POS] = m[fresh, E.FPOS_PREV]
         self.axi[self.robot.axes[fresh], E.MST] |= B.MST_ENABLE
@@ -404,8 +405,14 @@ class SimController:
         self._require_enabled(axes, "move_to")
         if self.moving:
             raise ControllerError(B.ERR_MOTION_IN_PROGRESS, "move_to refused: motion in progress")
-        require_reachable(self.robot, target, "move_to")
-        require_reachable_line(self.robot, self.pose_from_user(self.axr[self.pose_axes, E.APOS]), target, "move_to")
+        # The line ends at the target, so one check covers both; a refused line whose target is the
+        # problem is reported as an unreachable target.
+        try:
+            require_reachable_line(self.robot, self.pose_from_user(self.axr[self.pose_axes, E.APOS]), target,
+                                   "move_to")
+        except UnreachablePoseError:
+            require_reachable(self.robot, target, "move_to")
+            raise
         vel, acc, jerk = self._profile(axes, limits)
         return self._start_ptp(axes, self.user_from_pose(target), vel, acc, jerk)
 

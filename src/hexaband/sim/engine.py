@@ -34,6 +34,7 @@ from numba import njit
 from numpy.typing import NDArray
 
 from ..control import faults as F
+from ..errors import InputError
 from ..robot import kernels as K
 from . import bits as B
 from .plant import (BODY_OMEGA, BODY_POS, BODY_ROT, BODY_VEL, GEO_BASE, GEO_CORE, GEO_MREF, GEO_PLAT, GEO_RNOM,
@@ -89,15 +90,15 @@ PHASE_REFERENCE, PHASE_FEEDBACK = 0, 1
 RULE_GREATER, RULE_LESS, RULE_INJECTED, RULE_ESTOP = 0, 1, 2, 3
 VALUE_BAND_FORCE = -1             # D_VALUE: the band's tension instead of an axr column
 LIMIT_MOT = 100                   # D_LIMIT ≥ LIMIT_MOT: mot column D_LIMIT − LIMIT_MOT instead of axr
-_AXR_NAMES = {"RPOS": RPOS, "FPOS": FPOS, "PE": PE, "FVEL": FVEL, "SRLIMIT": SRLIMIT, "SLLIMIT": SLLIMIT,
-              "CERRV": CERRV, "RIGHT_SWITCH": RIGHT_SWITCH, "LEFT_SWITCH": LEFT_SWITCH}
+_AXR_NAMES = {"RPOS": RPOS, "FPOS": FPOS, "PE": PE, "FVEL": FVEL, "VEL": VEL, "SRLIMIT": SRLIMIT, "SLLIMIT": SLLIMIT,
+              "CERRV": CERRV, "TARGRAD": TARGRAD, "RIGHT_SWITCH": RIGHT_SWITCH, "LEFT_SWITCH": LEFT_SWITCH}
 _MOT_NAMES = {"FORCE_MIN": FORCE_MIN, "FORCE_MAX": FORCE_MAX}
 
 
 def detector_rows(table=F.FAULTS) -> NDArray[np.int64]:
     """The fault table's detection rules as the int64 rows (n, DETECTOR_SIZE) the cycle evaluates.
 
-    Raises ValueError naming the fault class whose rule does not parse (see control/faults.py).
+    Raises InputError naming the fault class whose rule does not parse (see control/faults.py).
     """
     rows = []
     for f in table:
@@ -106,7 +107,7 @@ def detector_rows(table=F.FAULTS) -> NDArray[np.int64]:
         inject = INJECT_BITS.get(f.inject, 0)
         phase = {"reference": PHASE_REFERENCE, "feedback": PHASE_FEEDBACK}.get(f.phase)
         if phase is None:
-            raise ValueError(f"fault {f.name}: phase {f.phase!r}; allowed: reference, feedback")
+            raise InputError(f"fault {f.name}: phase {f.phase!r}; allowed: reference, feedback")
         row = [f.bit, f.merr, phase, int(f.enabled_only), 0, 0, 0, 0, inject]
         rule = f.detect.split()
         if rule == ["injected"]:
@@ -123,17 +124,17 @@ def detector_rows(table=F.FAULTS) -> NDArray[np.int64]:
             elif value in _AXR_NAMES:
                 row[D_VALUE] = _AXR_NAMES[value]
             else:
-                raise ValueError(f"fault {f.name}: value {value!r} in {f.detect!r}; allowed: band_force, "
+                raise InputError(f"fault {f.name}: value {value!r} in {f.detect!r}; allowed: band_force, "
                                  f"{', '.join(_AXR_NAMES)}")
             if limit in _AXR_NAMES:
                 row[D_LIMIT] = _AXR_NAMES[limit]
             elif limit in _MOT_NAMES:
                 row[D_LIMIT] = LIMIT_MOT + _MOT_NAMES[limit]
             else:
-                raise ValueError(f"fault {f.name}: limit {limit!r} in {f.detect!r}; allowed: "
+                raise InputError(f"fault {f.name}: limit {limit!r} in {f.detect!r}; allowed: "
                                  f"{', '.join([*_AXR_NAMES, *_MOT_NAMES])}")
         else:
-            raise ValueError(f"fault {f.name}: rule {f.detect!r}; write '<value> > <limit>', "
+            raise InputError(f"fault {f.name}: rule {f.detect!r}; write '<value> > <limit>', "
                              "'<value> < <limit>', 'injected' or 'estop'")
         rows.append(row)
     return np.array(rows, dtype=np.int64).reshape(-1, DETECTOR_SIZE)
@@ -144,12 +145,15 @@ class Work(NamedTuple):
 
     ``pose``, ``values``, ``aux``, ``R``: the last CONNECT evaluation (pose m and rad, motor lengths m,
     band details, rotation); ``conn_pose`` the pose it was made at (NaN: none, evaluate afresh);
-    ``band_aux`` and ``lin``: the plant's band details and linearisation; ``tension``, ``At``,
-    ``wrench``: the statics solve; ``detect``: ``detector_rows()``.
+    ``inv_mpc``: encoder counts per metre; ``band_aux`` and ``lin``: the plant's band details and
+    linearisation; ``tension``, ``At``,
+    ``wrench``: the statics solve; ``ff_acc``: the acceleration of the last model feed-forward
+    (NaN: solve again); ``detect``: ``detector_rows()``.
     """
 
     motor_axis: NDArray[np.int64]
     enabled: NDArray[np.bool_]
+    inv_mpc: NDArray[np.float64]
     pose: NDArray[np.float64]
     values: NDArray[np.float64]
     aux: NDArray[np.float64]
@@ -167,17 +171,18 @@ class Work(NamedTuple):
     At: NDArray[np.float64]
     wrench: NDArray[np.float64]
     acc: NDArray[np.float64]
+    ff_acc: NDArray[np.float64]
     detect: NDArray[np.int64]
 
 
 def new_work() -> Work:
     """Fresh scratch arrays; every cached evaluation marked stale (NaN)."""
-    return Work(motor_axis=np.full(6, -1, dtype=np.int64), enabled=np.zeros(6, dtype=np.bool_),
+    return Work(motor_axis=np.full(6, -1, dtype=np.int64), enabled=np.zeros(6, dtype=np.bool_), inv_mpc=np.ones(6),
                 pose=np.zeros(6), values=np.zeros(6), aux=np.full((6, K.AUX_SIZE), np.nan), R=np.eye(3),
                 conn_pose=np.full(6, np.nan), band_aux=np.full((6, K.AUX_SIZE), np.nan),
                 lin=np.full((6, LIN_SIZE), np.nan), torque=np.zeros(6), forces=np.zeros(6), accel=np.zeros(6),
                 ref_end=np.zeros(6), vff=np.zeros(6), aff=np.zeros(6), tension=np.zeros(6), At=np.zeros((6, 6)),
-                wrench=np.zeros(6), acc=np.zeros(6), detect=detector_rows())
+                wrench=np.zeros(6), acc=np.zeros(6), ff_acc=np.full(6, np.nan), detect=detector_rows())
 
 
 # ----- faults and the stop planner ------------------------------------------------------------
@@ -462,9 +467,10 @@ def _connect(axr, axi, geo, pose_axes, level, plant, work, need_model):
 
     The band model runs when an axis uses the default connect, or when the model feed-forward needs
     the pose, tensions and Jacobian it leaves in work.aux; it is solved again only when the pose
-    axes' APOS changed since the last solve (work.conn_pose).
+    axes' APOS changed since the last solve (work.conn_pose). Returns True when it solved afresh.
     """
     need = need_model
+    fresh = False
     for a in range(8):
         if axi[a, CONNECT_MODE] == CONNECT_TRANSMISSION:
             need = True
@@ -477,6 +483,7 @@ def _connect(axr, axi, geo, pose_axes, level, plant, work, need_model):
             if pose[k] != work.conn_pose[k]:
                 same = False
         if not same:
+            fresh = True
             for k in range(6):
                 work.conn_pose[k] = pose[k]
             K.rotation_into(pose[3], pose[4], pose[5], work.R)
@@ -497,6 +504,7 @@ def _connect(axr, axi, geo, pose_axes, level, plant, work, need_model):
             axr[a, RPOS] = work.values[axi[a, MOTOR]] * 1e3
         else:
             axr[a, RPOS] = axr[a, EXT_RPOS]
+    return fresh
 
 
 @njit(cache=True, error_model="numpy")
@@ -623,11 +631,12 @@ class _Statics(NamedTuple):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _model_feedforward(axr, pose_axes, plant, work, mot):
+def _model_feedforward(axr, pose_axes, plant, work, mot, fresh):
     """Motor torques (N·m) that hold and accelerate the platform along the commanded pose profile.
 
     Inverse dynamics through the bands (``_tensions_into`` with the commanded acceleration and the
-    weight) gives each motor −f_i·r_i/N_i.
+    weight) gives each motor −f_i·r_i/N_i. Solved again only when CONNECT solved afresh (``fresh``)
+    or the commanded acceleration changed (work.ff_acc; NaN: solve).
     """
     acc = work.acc
     deg = math.pi / 180.0
@@ -641,6 +650,15 @@ def _model_feedforward(axr, pose_axes, plant, work, mot):
     acc[3] = -sa * e1 + ca * cb * e2
     acc[4] = ca * e1 + sa * cb * e2
     acc[5] = e0 - sb * e2
+    if not fresh:
+        same = True
+        for k in range(6):
+            if acc[k] != work.ff_acc[k]:
+                same = False
+        if same:
+            return
+    for k in range(6):
+        work.ff_acc[k] = acc[k]
     if _tensions_into(work.pose, work.R, work.aux, acc, 1.0, plant, work.At, work.wrench, work.tension):
         for i in range(6):
             mot[i, TORQUE_FF] = -work.tension[i] * work.aux[i, K.AUX_RADIUS] / plant.belt[i]
@@ -658,7 +676,7 @@ def _servo_tick(mot, theta, work, frac, dt, alpha):
     """
     for i in range(6):
         m = mot[i, MREF] - mot[i, RNOM] * theta[i]
-        counts = np.rint(mot[i, DIRECTION] * (m - mot[i, ZERO]) / mot[i, MPC])
+        counts = np.rint(mot[i, DIRECTION] * (m - mot[i, ZERO]) * work.inv_mpc[i])
         fpos = mot[i, ZERO] + mot[i, DIRECTION] * counts * mot[i, MPC]
         err = fpos - mot[i, EST_POS]
         mot[i, EST_POS] += (mot[i, VFILT] + 2.0 * alpha * err) * dt
@@ -814,6 +832,8 @@ def run_cycles(n_cycles, until_idle, profiles_done, axr, axi, tables, mot, glob,
     for a in range(8):
         if axi[a, MOTOR] >= 0:
             work.motor_axis[axi[a, MOTOR]] = a
+    for i in range(6):
+        work.inv_mpc[i] = 1.0 / mot[i, MPC]    # encoder counts per metre of motor length
     done = 0
     glob[NEW_FAULT] = 0.0
     glob[MOTION_ENDED] = 0.0
@@ -835,9 +855,9 @@ def run_cycles(n_cycles, until_idle, profiles_done, axr, axi, tables, mot, glob,
         # 1. motion profiles → APOS; 2. CONNECT → RPOS
         if c > 0 or not profiles_done:
             _profiles(axr, axi, tables, glob)
-        _connect(axr, axi, geo, pose_axes, level, plant, work, model_ff)
+        fresh = _connect(axr, axi, geo, pose_axes, level, plant, work, model_ff)
         if model_ff:
-            _model_feedforward(axr, pose_axes, plant, work, mot)
+            _model_feedforward(axr, pose_axes, plant, work, mot, fresh)
         # 3. software limits on the motor references
         _detect(PHASE_REFERENCE, axr, axi, mot, glob, work)
         # 4. servo ticks with the plant

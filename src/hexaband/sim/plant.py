@@ -54,7 +54,8 @@ class Plant(NamedTuple):
     ea : N, E·A of each band; its stiffness is E·A/l_f on the free length l_f.
     damping : N·s/m.
     belt : motor turns per drum turn.
-    inertia_drum, viscous_drum, coulomb_drum : kg·m², N·m·s/rad, N·m, reflected to the drum shaft.
+    inertia_drum, viscous_drum, coulomb_drum : kg·m², N·m·s/rad, N·m, reflected to the drum shaft;
+        inv_inertia_drum the reciprocal of inertia_drum.
     mass : kg.
     inertia_body, inertia_inv : (3, 3) platform inertia about the centre of mass in body axes
         (kg·m²) and its inverse.
@@ -68,6 +69,7 @@ class Plant(NamedTuple):
     damping: NDArray[np.float64]
     belt: NDArray[np.float64]
     inertia_drum: NDArray[np.float64]
+    inv_inertia_drum: NDArray[np.float64]
     viscous_drum: NDArray[np.float64]
     coulomb_drum: NDArray[np.float64]
     mass: float
@@ -85,6 +87,7 @@ def plant_of(robot, drive) -> Plant:
         plat_rel=np.ascontiguousarray(robot.platform_joints - robot.centre_of_mass, dtype=f64),
         ea=np.array(drive.band_stiffness_ea, dtype=f64), damping=np.array(drive.band_damping, dtype=f64),
         belt=np.array(drive.belt, dtype=f64), inertia_drum=np.array(drive.inertia_drum, dtype=f64),
+        inv_inertia_drum=1.0 / np.array(drive.inertia_drum, dtype=f64),
         viscous_drum=np.array(drive.viscous_drum, dtype=f64), coulomb_drum=np.array(drive.coulomb_drum, dtype=f64),
         mass=float(robot.mass), inertia_body=np.array(robot.inertia, dtype=f64),
         inertia_inv=np.linalg.inv(np.asarray(robot.inertia, dtype=f64)), gravity=np.array(robot.gravity, dtype=f64),
@@ -194,8 +197,9 @@ def band_forces(theta, theta_dot, body, geo, plant, forces, aux, lin):
             v1 = p1 - aux[i, K.AUX_DEPARTURE + 1]
             v2 = p2 - aux[i, K.AUX_DEPARTURE + 2]
             free = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
+            inv = 1.0 / free
             aux[i, K.AUX_JOINT], aux[i, K.AUX_JOINT + 1], aux[i, K.AUX_JOINT + 2] = p0, p1, p2
-            aux[i, K.AUX_DIRECTION], aux[i, K.AUX_DIRECTION + 1], aux[i, K.AUX_DIRECTION + 2] = v0 / free, v1 / free, v2 / free
+            aux[i, K.AUX_DIRECTION], aux[i, K.AUX_DIRECTION + 1], aux[i, K.AUX_DIRECTION + 2] = v0 * inv, v1 * inv, v2 * inv
             aux[i, K.AUX_FREE_LENGTH] = free
             stretch = (lin[i, LIN_STRETCH] + (free - lin[i, LIN_FREE]) + paid
                        + geo[i, GEO_THICK] * dtheta * dtheta / (4.0 * math.pi))
@@ -262,7 +266,8 @@ def _rigid_body(body, forces, aux, plant, dt, accel):
     ab0 = Ii[0, 0] * r0 + Ii[0, 1] * r1 + Ii[0, 2] * r2
     ab1 = Ii[1, 0] * r0 + Ii[1, 1] * r1 + Ii[1, 2] * r2
     ab2 = Ii[2, 0] * r0 + Ii[2, 1] * r1 + Ii[2, 2] * r2
-    accel[0], accel[1], accel[2] = F0 / mass, F1 / mass, F2 / mass
+    inv_mass = 1.0 / mass
+    accel[0], accel[1], accel[2] = F0 * inv_mass, F1 * inv_mass, F2 * inv_mass
     accel[3] = R[0] * ab0 + R[1] * ab1 + R[2] * ab2
     accel[4] = R[3] * ab0 + R[4] * ab1 + R[5] * ab2
     accel[5] = R[6] * ab0 + R[7] * ab1 + R[8] * ab2
@@ -310,7 +315,7 @@ def _drums(theta, theta_dot, brake, torque, forces, aux, geo, plant, dt):
             continue
         direction = theta_dot[i] if theta_dot[i] != 0.0 else applied
         friction = coulomb if direction > 0.0 else -coulomb
-        new_rate = theta_dot[i] + (applied - friction) / plant.inertia_drum[i] * dt
+        new_rate = theta_dot[i] + (applied - friction) * plant.inv_inertia_drum[i] * dt
         if theta_dot[i] != 0.0 and new_rate * theta_dot[i] < 0.0:
             new_rate = 0.0
         theta_dot[i] = new_rate
