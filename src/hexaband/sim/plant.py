@@ -199,7 +199,9 @@ def band_forces(theta, theta_dot, body, geo, plant, forces, aux, lin):
             free = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
             inv = 1.0 / free
             aux[i, K.AUX_JOINT], aux[i, K.AUX_JOINT + 1], aux[i, K.AUX_JOINT + 2] = p0, p1, p2
-            aux[i, K.AUX_DIRECTION], aux[i, K.AUX_DIRECTION + 1], aux[i, K.AUX_DIRECTION + 2] = v0 * inv, v1 * inv, v2 * inv
+            aux[i, K.AUX_DIRECTION] = v0 * inv
+            aux[i, K.AUX_DIRECTION + 1] = v1 * inv
+            aux[i, K.AUX_DIRECTION + 2] = v2 * inv
             aux[i, K.AUX_FREE_LENGTH] = free
             stretch = (lin[i, LIN_STRETCH] + (free - lin[i, LIN_FREE]) + paid
                        + geo[i, GEO_THICK] * dtheta * dtheta / (4.0 * math.pi))
