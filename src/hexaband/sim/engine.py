@@ -36,6 +36,7 @@ from numpy.typing import NDArray
 from ..control import faults as F
 from ..errors import InputError
 from ..robot import kernels as K
+from ..robot import statics as S
 from . import bits as B
 from .plant import (BODY_OMEGA, BODY_POS, BODY_ROT, BODY_VEL, GEO_BASE, GEO_CORE, GEO_MREF, GEO_PLAT, GEO_RNOM,
                     GEO_THICK, GEO_TOTAL, LIN_SIZE, departure, plant_step)
@@ -146,9 +147,9 @@ class Work(NamedTuple):
     ``pose``, ``values``, ``aux``, ``R``: the last CONNECT evaluation (pose m and rad, motor lengths m,
     band details, rotation); ``conn_pose`` the pose it was made at (NaN: none, evaluate afresh);
     ``inv_mpc``: encoder counts per metre; ``band_aux`` and ``lin``: the plant's band details and
-    linearisation; ``tension``, ``At``,
-    ``wrench``: the statics solve; ``ff_acc``: the acceleration of the last model feed-forward
-    (NaN: solve again); ``detect``: ``detector_rows()``.
+    linearisation; ``tension``, ``swork``, ``motion``, ``rest`` (zeros: at rest): the statics solve
+    (robot.statics); ``ff_acc``: the acceleration of the last model feed-forward (NaN: solve
+    again); ``detect``: ``detector_rows()``.
     """
 
     motor_axis: NDArray[np.int64]
@@ -168,9 +169,9 @@ class Work(NamedTuple):
     vff: NDArray[np.float64]
     aff: NDArray[np.float64]
     tension: NDArray[np.float64]
-    At: NDArray[np.float64]
-    wrench: NDArray[np.float64]
-    acc: NDArray[np.float64]
+    swork: NDArray[np.float64]
+    motion: NDArray[np.float64]
+    rest: NDArray[np.float64]
     ff_acc: NDArray[np.float64]
     detect: NDArray[np.int64]
 
@@ -181,8 +182,9 @@ def new_work() -> Work:
                 pose=np.zeros(6), values=np.zeros(6), aux=np.full((6, K.AUX_SIZE), np.nan), R=np.eye(3),
                 conn_pose=np.full(6, np.nan), band_aux=np.full((6, K.AUX_SIZE), np.nan),
                 lin=np.full((6, LIN_SIZE), np.nan), torque=np.zeros(6), forces=np.zeros(6), accel=np.zeros(6),
-                ref_end=np.zeros(6), vff=np.zeros(6), aff=np.zeros(6), tension=np.zeros(6), At=np.zeros((6, 6)),
-                wrench=np.zeros(6), acc=np.zeros(6), ff_acc=np.full(6, np.nan), detect=detector_rows())
+                ref_end=np.zeros(6), vff=np.zeros(6), aff=np.zeros(6), tension=np.zeros(6),
+                swork=np.zeros((6, 7)), motion=np.zeros(S.MOTION_SIZE), rest=np.zeros(S.MOTION_SIZE),
+                ff_acc=np.full(6, np.nan), detect=detector_rows())
 
 
 # ----- faults and the stop planner ------------------------------------------------------------
@@ -294,16 +296,16 @@ def _stop_duration(axr, axi, plan, kind, cycle, geo, pose_axes, mot, plant):
         aux = np.full((6, K.AUX_SIZE), np.nan)
         R = np.empty((3, 3))
         band_lengths(pose, geo, K.LEVEL_FULL, plant, R, values, aux)
-        acc_t = np.empty(3)
-        alpha = np.empty(3)
+        motion = np.zeros(S.MOTION_SIZE)
+        acc_t = motion[S.MOTION_ACCELERATION:S.MOTION_ACCELERATION + 3]
+        alpha = motion[S.MOTION_ALPHA:S.MOTION_ALPHA + 3]
         _pose_accelerations(plan, pose_axes, 0, pose, acc_t, alpha)   # the velocity as an "acceleration"
         static = np.zeros(6)
         per_rate = np.zeros(6)
-        zero = np.zeros(3)
-        if (_band_tensions(pose, aux, zero, zero, 1.0, plant.mass, plant.inertia_body, plant.gravity, plant.com,
-                           static)
-                and _band_tensions(pose, aux, acc_t, alpha, 0.0, plant.mass, plant.inertia_body, plant.gravity,
-                                   plant.com, per_rate)):
+        dirs, joints = aux[:, K.AUX_DIRECTION:K.AUX_DIRECTION + 3], aux[:, K.AUX_JOINT:K.AUX_JOINT + 3]
+        scratch = np.empty((6, 7))
+        if (S.tensions_into(pose, dirs, joints, plant.platform, np.zeros(S.MOTION_SIZE), 1.0, scratch, static)
+                and S.tensions_into(pose, dirs, joints, plant.platform, motion, 0.0, scratch, per_rate)):
             # Tension at peak deceleration κ = π/(2T): static − κ·per_rate.
             kappa = math.inf
             for i in range(6):
@@ -445,8 +447,8 @@ def band_lengths(pose, geo, level, plant, R, values, aux):
             ok = False
     if level == LEVEL_ELASTIC and ok:
         tension = np.empty(6)
-        if _band_tensions(pose, aux, np.zeros(3), np.zeros(3), 1.0, plant.mass, plant.inertia_body, plant.gravity,
-                          plant.com, tension):
+        dirs, joints = aux[:, K.AUX_DIRECTION:K.AUX_DIRECTION + 3], aux[:, K.AUX_JOINT:K.AUX_JOINT + 3]
+        if S.tensions_into(pose, dirs, joints, plant.platform, np.zeros(S.MOTION_SIZE), 1.0, np.empty((6, 7)), tension):
             _stretch_out(values, aux, tension, geo, plant)
         else:
             ok = False
@@ -492,10 +494,10 @@ def _connect(axr, axi, geo, pose_axes, level, plant, work, need_model):
                 work.values[i] = _band_length(pose, work.R, geo, i, level, warm, work.aux[i])
                 if not math.isfinite(work.values[i]):
                     work.aux[i, K.AUX_DRUM_ANGLE] = math.nan
-            if level == LEVEL_ELASTIC:
-                work.acc[:] = 0.0
-                if _tensions_into(pose, work.R, work.aux, work.acc, 1.0, plant, work.At, work.wrench, work.tension):
-                    _stretch_out(work.values, work.aux, work.tension, geo, plant)
+            if level == LEVEL_ELASTIC and S.tensions_into(
+                    pose, work.aux[:, K.AUX_DIRECTION:K.AUX_DIRECTION + 3], work.aux[:, K.AUX_JOINT:K.AUX_JOINT + 3],
+                    plant.platform, work.rest, 1.0, work.swork, work.tension):
+                _stretch_out(work.values, work.aux, work.tension, geo, plant)
     for a in range(8):
         mode = axi[a, CONNECT_MODE]
         if mode == CONNECT_NONE:
@@ -527,129 +529,26 @@ def _pose_accelerations(axr, pose_axes, column, pose, acc_t, alpha):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _tensions_into(pose, R, aux, acc, gravity_scale, plant, At, wrench, f):
-    """Band tensions f (N) that give the platform the accelerations acc = [a (m/s²), α (rad/s²)].
-
-    Σ f_i·[u_i; (R·p_i) × u_i] = [m(s·g − a_c); (R·c) × m(s·g − a_c) − I·α] with s = gravity_scale
-    (1: with the weight, 0: the inertial part alone); centripetal and gyroscopic terms are left out.
-    R is the pose's rotation; At and wrench are scratch. False (f untouched) where the bands cannot
-    balance it (singular or not finite).
-    """
-    c = plant.com
-    rc0 = R[0, 0] * c[0] + R[0, 1] * c[1] + R[0, 2] * c[2]
-    rc1 = R[1, 0] * c[0] + R[1, 1] * c[1] + R[1, 2] * c[2]
-    rc2 = R[2, 0] * c[0] + R[2, 1] * c[1] + R[2, 2] * c[2]
-    al0, al1, al2 = acc[3], acc[4], acc[5]
-    m, g = plant.mass, plant.gravity
-    l0 = m * (gravity_scale * g[0] - acc[0] - (al1 * rc2 - al2 * rc1))
-    l1 = m * (gravity_scale * g[1] - acc[1] - (al2 * rc0 - al0 * rc2))
-    l2 = m * (gravity_scale * g[2] - acc[2] - (al0 * rc1 - al1 * rc0))
-    # I·α in the base frame: R·I_body·Rᵀ·α.
-    I = plant.inertia_body
-    b0 = R[0, 0] * al0 + R[1, 0] * al1 + R[2, 0] * al2
-    b1 = R[0, 1] * al0 + R[1, 1] * al1 + R[2, 1] * al2
-    b2 = R[0, 2] * al0 + R[1, 2] * al1 + R[2, 2] * al2
-    h0 = I[0, 0] * b0 + I[0, 1] * b1 + I[0, 2] * b2
-    h1 = I[1, 0] * b0 + I[1, 1] * b1 + I[1, 2] * b2
-    h2 = I[2, 0] * b0 + I[2, 1] * b1 + I[2, 2] * b2
-    wrench[0], wrench[1], wrench[2] = l0, l1, l2
-    wrench[3] = rc1 * l2 - rc2 * l1 - (R[0, 0] * h0 + R[0, 1] * h1 + R[0, 2] * h2)
-    wrench[4] = rc2 * l0 - rc0 * l2 - (R[1, 0] * h0 + R[1, 1] * h1 + R[1, 2] * h2)
-    wrench[5] = rc0 * l1 - rc1 * l0 - (R[2, 0] * h0 + R[2, 1] * h1 + R[2, 2] * h2)
-    for i in range(6):
-        u0, u1, u2 = aux[i, K.AUX_DIRECTION], aux[i, K.AUX_DIRECTION + 1], aux[i, K.AUX_DIRECTION + 2]
-        px = aux[i, K.AUX_JOINT] - pose[0]
-        py = aux[i, K.AUX_JOINT + 1] - pose[1]
-        pz = aux[i, K.AUX_JOINT + 2] - pose[2]
-        At[0, i], At[1, i], At[2, i] = u0, u1, u2
-        At[3, i] = py * u2 - pz * u1
-        At[4, i] = pz * u0 - px * u2
-        At[5, i] = px * u1 - py * u0
-    return _solve6_into(At, wrench, f) > 1e-12
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def _solve6_into(A, b, x):
-    """Solve A x = b (6×6) in place (A and b are overwritten) by LU with partial pivoting.
-
-    Returns |smallest pivot| / |largest pivot|, 0 (x untouched) where A is singular or not finite.
-    """
-    pmax = 0.0
-    pmin = math.inf
-    for col in range(6):
-        piv = col
-        for r in range(col + 1, 6):
-            if abs(A[r, col]) > abs(A[piv, col]):
-                piv = r
-        if piv != col:
-            for c in range(6):
-                A[col, c], A[piv, c] = A[piv, c], A[col, c]
-            b[col], b[piv] = b[piv], b[col]
-        pv = abs(A[col, col])
-        if not (pv > 0.0 and math.isfinite(pv)):
-            return 0.0
-        pmax = max(pmax, pv)
-        pmin = min(pmin, pv)
-        for r in range(col + 1, 6):
-            f = A[r, col] / A[col, col]
-            for c in range(col, 6):
-                A[r, c] -= f * A[col, c]
-            b[r] -= f * b[col]
-    for r in range(6):
-        for c in range(6):
-            if not math.isfinite(A[r, c]):
-                return 0.0
-    for r in range(5, -1, -1):
-        s = b[r]
-        for c in range(r + 1, 6):
-            s -= A[r, c] * x[c]
-        x[r] = s / A[r, r]
-    return pmin / pmax
-
-
-@njit(cache=True, error_model="numpy")
-def _band_tensions(pose, aux, acc_t, alpha, gravity_scale, mass, inertia_body, gravity, com, f):
-    """Tensions f (N) that give the platform accelerations acc_t (m/s²) and α (rad/s²) at a pose.
-
-    The plain-argument form of ``_tensions_into`` (allocates its scratch): see there.
-    """
-    R = np.empty((3, 3))
-    K.rotation_into(pose[3], pose[4], pose[5], R)
-    acc = np.empty(6)
-    acc[:3], acc[3:] = acc_t, alpha
-    plant_like = _Statics(mass, inertia_body, gravity, com)
-    return _tensions_into(pose, R, aux, acc, gravity_scale, plant_like, np.empty((6, 6)), np.empty(6), f)
-
-
-class _Statics(NamedTuple):
-    """The plant fields the statics solve reads (``_band_tensions`` builds one from plain arguments)."""
-
-    mass: float
-    inertia_body: NDArray[np.float64]
-    gravity: NDArray[np.float64]
-    com: NDArray[np.float64]
-
-
-@njit(cache=True, error_model="numpy", inline="always")
 def _model_feedforward(axr, pose_axes, plant, work, mot, fresh):
     """Motor torques (N·m) that hold and accelerate the platform along the commanded pose profile.
 
-    Inverse dynamics through the bands (``_tensions_into`` with the commanded acceleration and the
-    weight) gives each motor −f_i·r_i/N_i. Solved again only when CONNECT solved afresh (``fresh``)
+    Inverse dynamics through the bands (``robot.statics.tensions_into`` with the commanded
+    acceleration and the weight; centripetal and gyroscopic terms left out) gives each motor
+    −f_i·r_i/N_i. Solved again only when CONNECT solved afresh (``fresh``)
     or the commanded acceleration changed (work.ff_acc; NaN: solve).
     """
-    acc = work.acc
+    acc = work.motion     # [a, α, ω = 0]: the commanded acceleration, base frame
     deg = math.pi / 180.0
     for k in range(3):
-        acc[k] = axr[pose_axes[k], RACC] * 1e-3
+        acc[S.MOTION_ACCELERATION + k] = axr[pose_axes[k], RACC] * 1e-3
     e0 = axr[pose_axes[3], RACC] * deg
     e1 = axr[pose_axes[4], RACC] * deg
     e2 = axr[pose_axes[5], RACC] * deg
     a, b = work.pose[3], work.pose[4]
     ca, sa, cb, sb = math.cos(a), math.sin(a), math.cos(b), math.sin(b)
-    acc[3] = -sa * e1 + ca * cb * e2
-    acc[4] = ca * e1 + sa * cb * e2
-    acc[5] = e0 - sb * e2
+    acc[S.MOTION_ALPHA] = -sa * e1 + ca * cb * e2
+    acc[S.MOTION_ALPHA + 1] = ca * e1 + sa * cb * e2
+    acc[S.MOTION_ALPHA + 2] = e0 - sb * e2
     if not fresh:
         same = True
         for k in range(6):
@@ -659,7 +558,8 @@ def _model_feedforward(axr, pose_axes, plant, work, mot, fresh):
             return
     for k in range(6):
         work.ff_acc[k] = acc[k]
-    if _tensions_into(work.pose, work.R, work.aux, acc, 1.0, plant, work.At, work.wrench, work.tension):
+    if S.tensions_into(work.pose, work.aux[:, K.AUX_DIRECTION:K.AUX_DIRECTION + 3],
+                       work.aux[:, K.AUX_JOINT:K.AUX_JOINT + 3], plant.platform, acc, 1.0, work.swork, work.tension):
         for i in range(6):
             mot[i, TORQUE_FF] = -work.tension[i] * work.aux[i, K.AUX_RADIUS] / plant.belt[i]
 

@@ -21,6 +21,7 @@ from numba import njit
 from numpy.typing import NDArray
 
 from ..robot import kernels as K
+from ..robot.statics import pack_platform
 
 BODY_POS = 0
 BODY_VEL = 3
@@ -62,6 +63,7 @@ class Plant(NamedTuple):
     gravity : (3,) m/s², base frame.
     com : (3,) centre of mass, platform frame, m.
     accelerometer : (3,) accelerometer point, platform frame, m.
+    platform : the platform's load packed for the statics solver (``robot.statics.pack_platform``).
     """
 
     plat_rel: NDArray[np.float64]
@@ -78,6 +80,7 @@ class Plant(NamedTuple):
     gravity: NDArray[np.float64]
     com: NDArray[np.float64]
     accelerometer: NDArray[np.float64]
+    platform: NDArray[np.float64]
 
 
 def plant_of(robot, drive) -> Plant:
@@ -92,12 +95,12 @@ def plant_of(robot, drive) -> Plant:
         mass=float(robot.mass), inertia_body=np.array(robot.inertia, dtype=f64),
         inertia_inv=np.linalg.inv(np.asarray(robot.inertia, dtype=f64)), gravity=np.array(robot.gravity, dtype=f64),
         com=np.array(robot.centre_of_mass, dtype=f64),
-        accelerometer=np.array(robot.config.controller.accelerometer, dtype=f64))
+        accelerometer=np.array(robot.config.controller.accelerometer, dtype=f64), platform=pack_platform(robot))
 
 
 def pack_geometry(g: tuple) -> NDArray[np.float64]:
     """The kernels' band geometry tuple (``robot.kernel_geometry()``) as one (6, GEO_SIZE) array."""
-    base, plat, hinge, sref, drum, r0, t, L, r_nom, M = g
+    base, plat, hinge, sref, drum, r0, t, L, r_nom, M = g[:10]
     geo = np.empty((6, GEO_SIZE))
     geo[:, GEO_BASE:GEO_BASE + 3], geo[:, GEO_PLAT:GEO_PLAT + 3] = base, plat
     geo[:, GEO_HINGE:GEO_HINGE + 3], geo[:, GEO_SREF:GEO_SREF + 3] = hinge, sref
