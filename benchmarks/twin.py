@@ -14,12 +14,18 @@ real-time factor, worst = lowest):
 ``ptp_recording``     the ``ptp`` case with the demo's 28 channels recorded every cycle in memory.
 ``ptp_recording_hdf5``  the same into an HDF5 file (flushed every 100 cycles).
 
-real-time factor = simulated seconds / wall seconds of the timed call(s).
+real-time factor = simulated seconds / CPU seconds (``time.process_time``) of the timed call(s).
+
+``kernel``: the cycle engine alone (``engine.run_cycles`` in chunks of 100 cycles, CPU time, best of
+``REPEATS``) on an enabled twin at rest at 20 kHz and 40 kHz servo, and during the PTP moves at
+20 kHz: per servo tick = (cost at 40 kHz − cost at 20 kHz) / 20 ticks, fixed per controller cycle =
+cost at 20 kHz − 20 ticks; against the goals (0.4 µs per tick, 2 µs fixed) and the same-run
+baseline below.
 
 ``baseline``: the cost of one plain-Python call of ``robot.transmission("full").motor_lengths(pose)``
 (one pose (6,), the transmission object built in the call, as written) per 1 ms cycle — what a naive
 host-side loop would pay each cycle for inverse kinematics alone — and how many such calls fit into
-the twin's wall time per simulated cycle. Also the same call on a pre-built transmission.
+the twin's CPU time per simulated cycle. Also the same call on a pre-built transmission.
 """
 
 from __future__ import annotations
@@ -56,11 +62,11 @@ def fresh_controller():
 
 
 def timed(ctl, run: Callable[[], None]) -> tuple[float, float]:
-    """(simulated s, wall s) of ``run()`` on ``ctl``."""
+    """(simulated s, CPU s) of ``run()`` on ``ctl``."""
     gc.collect()
-    sim0, wall0 = ctl.time, time.perf_counter()
+    sim0, cpu0 = ctl.time, time.process_time()
     run()
-    return ctl.time - sim0, time.perf_counter() - wall0
+    return ctl.time - sim0, time.process_time() - cpu0
 
 
 def ptp(ctl) -> None:
@@ -143,6 +149,47 @@ def baseline(robot) -> dict[str, Any]:
             "as_written": summary(as_written), "prebuilt_transmission": summary(prebuilt)}
 
 
+KERNEL_CYCLES = 2000         # cycles per kernel timing
+TICK_GOAL_US, CYCLE_GOAL_US = 0.4, 2.0
+
+
+def kernel_us_per_cycle(ctl, cycles: int, moving: bool) -> float:
+    """CPU µs per controller cycle of ``engine.run_cycles`` alone, at rest or through PTP moves."""
+    from hexaband.sim import engine as E
+
+    home = ctl.robot.home_pose
+    done, spent, k = 0, 0.0, 0
+    while done < cycles:
+        if moving and not ctl.moving:
+            ctl.move_to(home + PTP_OFFSET if k % 2 == 0 else home)
+            k += 1
+        t0 = time.process_time()
+        done += E.run_cycles(100, False, False, ctl.axr, ctl.axi, ctl.tables, ctl.mot, ctl.glob, ctl.theta,
+                             ctl.theta_dot, ctl.brake, ctl.body, ctl._geo, ctl.pose_axes, ctl._plant, ctl._work,
+                             ctl.sensors, ctl.dc_spec, ctl.dc_buf)
+        spent += time.process_time() - t0
+    return spent / done * 1e6
+
+
+def kernel_costs() -> dict[str, Any]:
+    """Per-tick and fixed per-cycle cost of the cycle engine (best of REPEATS), µs."""
+    best: dict[str, float] = {}
+    for rate, moving, key in ((20000.0, False, "rest_20k"), (40000.0, False, "rest_40k"), (20000.0, True, "ptp_20k")):
+        ctl = hexaband.connect("sim", servo_rate=rate)
+        ctl.enable()
+        ctl.home()
+        kernel_us_per_cycle(ctl, 200, moving)
+        best[key] = min(kernel_us_per_cycle(ctl, KERNEL_CYCLES, moving) for _ in range(REPEATS))
+        ctl.close()
+    tick = (best["rest_40k"] - best["rest_20k"]) / 20.0
+    fixed = best["rest_20k"] - 20.0 * tick
+    return {"unit": "us CPU", "cycle_us_at_rest_20khz": best["rest_20k"], "cycle_us_at_rest_40khz": best["rest_40k"],
+            "cycle_us_moving_20khz": best["ptp_20k"], "per_servo_tick_us": tick, "fixed_per_cycle_us": fixed,
+            "moving_extra_per_cycle_us": best["ptp_20k"] - best["rest_20k"],
+            "per_servo_tick_over_goal": tick / TICK_GOAL_US, "fixed_per_cycle_over_goal": fixed / CYCLE_GOAL_US,
+            "goals_us": {"per_servo_tick": TICK_GOAL_US, "fixed_per_cycle": CYCLE_GOAL_US}}
+
+
 def main() -> None:
     t_start = time.perf_counter()
     affinity = pin_one_core()
@@ -160,20 +207,23 @@ def main() -> None:
             runs[name].append(case(ctl))
             ctl.close()
     robot = ctl.robot
+    kernel = kernel_costs()
     base = baseline(robot)
+    kernel["per_servo_tick_over_ik_call"] = kernel["per_servo_tick_us"] / base["prebuilt_transmission"]["median"]
+    kernel["fixed_per_cycle_over_ik_call"] = kernel["fixed_per_cycle_us"] / base["prebuilt_transmission"]["median"]
     ik_us = base["as_written"]["median"]
     ik_pre_us = base["prebuilt_transmission"]["median"]
     cycle_s = ctl.cycle_time
 
     results: dict[str, Any] = {}
     for name, samples in runs.items():
-        rtf = [sim / wall for sim, wall in samples]
-        per_cycle_us = [wall / (sim / cycle_s) * 1e6 for sim, wall in samples]
+        rtf = [sim / cpu for sim, cpu in samples]
+        per_cycle_us = [cpu / (sim / cycle_s) * 1e6 for sim, cpu in samples]
         med_cycle = float(np.median(per_cycle_us))
         results[name] = {
             "realtime_factor": stats(rtf),
-            "wall_us_per_cycle": stats(per_cycle_us, higher_is_better=False),
-            "wall_us_per_servo_tick_median": med_cycle / (ctl.servo_rate * cycle_s),
+            "cpu_us_per_cycle": stats(per_cycle_us, higher_is_better=False),
+            "cpu_us_per_servo_tick_median": med_cycle / (ctl.servo_rate * cycle_s),
             "simulated_s_per_repeat": float(np.median([s for s, _ in samples])),
             "ik_calls_per_twin_cycle_median": med_cycle / ik_us,
             "ik_calls_prebuilt_per_twin_cycle_median": med_cycle / ik_pre_us,
@@ -184,6 +234,7 @@ def main() -> None:
         "twin": {"motors": 6, "servo_rate_hz": ctl.servo_rate, "cycle_s": cycle_s,
                  "servo_ticks_per_cycle": int(round(ctl.servo_rate * cycle_s))},
         "cases": results,
+        "kernel": kernel,
         "baseline": {
             **base,
             "what": ("one plain-Python call per 1 ms cycle of the full band-model IK, what a naive host-side "
@@ -195,7 +246,7 @@ def main() -> None:
         "machine": machine_info(affinity),
         "settings": {"repeats": REPEATS, "idle_s": IDLE_S, "ptp_offset_mm_deg": [40.0, 0, 0, 10.0, 0, 0],
                      "circle_radius_mm": CIRCLE_RADIUS * 1e3, "circle_peak_axis_speed_mm_s": CIRCLE_SPEED * 1e3,
-                     "timer": "time.perf_counter", "summary": "best = highest real-time factor / lowest time",
+                     "timer": "time.process_time (cases and kernel), time.perf_counter (baseline calls)", "summary": "best = highest real-time factor / lowest time",
                      "warmup_s": warmup_s, "threads": "NUMBA/OMP/OPENBLAS/MKL_NUM_THREADS=1 unless set"},
     }
     out["settings"]["total_runtime_s"] = time.perf_counter() - t_start

@@ -492,7 +492,7 @@ class SimController:
         for k, j in enumerate(index):
             if j >= 0:
                 poses[:, j] = start[k] + unit[k] * steps
-        ok = self.robot.check(np.array([pose_from_user(p) for p in poses])).ok
+        ok = self.robot.check(pose_from_user(poses)).ok
         bad = np.flatnonzero(~ok)
         return float(reach if len(bad) == 0 else steps[max(bad[0] - 1, 0)])
 
@@ -546,7 +546,7 @@ class SimController:
             for j, a in enumerate(axes):
                 if a in B.POSE_AXES:
                     user[:, B.POSE_AXES.index(a)] = samples[:, j]
-            verdict = self.robot.check(np.array([pose_from_user(u) for u in user]))
+            verdict = self.robot.check(pose_from_user(user))
             if not np.all(verdict.ok):
                 k = int(np.flatnonzero(~verdict.ok)[0])
                 raise UnreachablePoseError(f"ENDS refused: the path leaves the workspace {k + 1} cycles in",
@@ -644,7 +644,7 @@ class SimController:
         self._require_enabled(axes, "move_along")
         if self.moving:
             raise ControllerError(B.ERR_MOTION_IN_PROGRESS, "move_along refused: motion in progress")
-        user = np.array([user_from_pose(p) for p in path])
+        user = user_from_pose(path)
         current = self.axr[self.pose_axes, E.APOS]
         steps = np.abs(np.diff(np.vstack([current, user]), axis=0))
         limit = self.axr[self.pose_axes, E.VEL] * self.cycle_time * 1.000001
