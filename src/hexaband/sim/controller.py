@@ -38,7 +38,8 @@ __all__ = ["SimController", "ControllerError"]
 # Default profiles of the pose axes, user units: mm for X Y Z, degrees for A B C.
 TRANSLATION_PROFILE = {"VEL": 100.0, "ACC": 1000.0, "DEC": 1000.0, "JERK": 20000.0, "KDEC": 3000.0}
 ROTATION_PROFILE = {"VEL": 20.0, "ACC": 200.0, "DEC": 200.0, "JERK": 4000.0, "KDEC": 600.0}
-CHUNK_CYCLES = 100
+CHUNK_CYCLES = 100          # cycles per engine call in real time (the pacing step)
+FAST_CHUNK_CYCLES = 1000    # cycles per engine call otherwise: the call's own cost (≈ 20 µs) is spread thin
 JOG_LIMIT_S = 60.0     # s: longest jog of axes without a workspace (a twin setting)
 PATH_MAX_POINTS = 1_000_000   # points of one PATH … ENDS
 _REAL_VARIABLES = {name: getattr(E, name) for name in
@@ -217,7 +218,7 @@ class SimController:
         remaining = cycles
         while remaining > 0:
             per_cycle = bool(self._formulas) or (self._programs is not None and self._programs.active)
-            chunk = 1 if per_cycle else min(remaining, CHUNK_CYCLES)
+            chunk = 1 if per_cycle else min(remaining, CHUNK_CYCLES if self.realtime else FAST_CHUNK_CYCLES)
             if per_cycle:
                 # Each cycle: motion profiles → program buffers (one line each) → CONNECT formulas →
                 # servo. The formulas thus see this cycle's APOS and what a BLOCK computed from it.
@@ -1057,8 +1058,8 @@ class SimController:
         spec = resolve_channels(channels)
         recording = Recording(list(channels), period, path, self._stop_recording, flush_every, capacity)
         self.dc_spec = spec
-        # The engine fills dc_buf within one call of at most CHUNK_CYCLES cycles; _after_chunk drains it.
-        self.dc_buf = np.zeros((len(spec), CHUNK_CYCLES))
+        # The engine fills dc_buf within one call of at most FAST_CHUNK_CYCLES cycles; _after_chunk drains it.
+        self.dc_buf = np.zeros((len(spec), max(CHUNK_CYCLES, FAST_CHUNK_CYCLES)))
         self.glob[E.DC_PERIOD] = round(cycles)
         self.glob[E.DC_COUNT] = 0
         self.glob[E.DC_PHASE] = 0
