@@ -10,7 +10,7 @@ from hexaband.robot import kernels as K
 from hexaband.robot import robot_from_dict, sample_poses
 from hexaband.robot.statics import tensions_at
 from hexaband.sim.params import drive_parameters
-from hexaband.sim.plant import BODY_SIZE, band_forces, initial_body
+from hexaband.sim.plant import BODY_SIZE, LIN_SIZE, band_forces, initial_body, pack_geometry, plant_of
 
 
 @pytest.fixture(scope="module")
@@ -38,17 +38,15 @@ def test_twin_plant_holds_the_platform_still_at_the_elastic_drum_angles(robot, p
     """At the elastic level's drum angles the plant's band forces are the statics tensions, so the
     platform is in equilibrium at the commanded pose: the model and the twin's plant agree exactly."""
     drive = drive_parameters(robot)
-    g = robot.kernel_geometry()
-    plat_rel = robot.platform_joints - robot.centre_of_mass
+    geo, plant = pack_geometry(robot.kernel_geometry()), plant_of(robot, drive)
     for pose in poses[:10]:
         state = robot.transmission("elastic").bands(pose)
         body = initial_body(robot, pose)
         assert body.shape == (BODY_SIZE,)
         forces = np.empty(6)
         aux = np.empty((6, K.AUX_SIZE))
-        lin = np.empty((6, 6))
-        slack = band_forces(state.drum_angle, np.zeros(6), body, g, plat_rel, drive.band_stiffness_ea,
-                            drive.band_damping, forces, aux, lin, True)
+        lin = np.full((6, LIN_SIZE), np.nan)        # no earlier solve: the band geometry is solved in full
+        slack = band_forces(state.drum_angle, np.zeros(6), body, geo, plant, forces, aux, lin)
         assert slack == 0
         assert_allclose(forces, state.tension, rtol=1e-7)
         u, joint = aux[:, K.AUX_DIRECTION:K.AUX_DIRECTION + 3], aux[:, K.AUX_JOINT:K.AUX_JOINT + 3]
@@ -66,8 +64,8 @@ def test_twin_plant_holds_the_platform_still_at_the_elastic_drum_angles(robot, p
     # With the full level's drum angles the bands are not stretched: no tension holds the platform.
     rigid = robot.transmission("full").bands(poses[0])
     forces = np.empty(6)
-    band_forces(rigid.drum_angle, np.zeros(6), initial_body(robot, poses[0]), g, plat_rel,
-                drive.band_stiffness_ea, drive.band_damping, forces, np.empty((6, K.AUX_SIZE)), np.empty((6, 6)), True)
+    band_forces(rigid.drum_angle, np.zeros(6), initial_body(robot, poses[0]), geo, plant, forces,
+                np.empty((6, K.AUX_SIZE)), np.full((6, LIN_SIZE), np.nan))
     assert np.abs(forces).max() < 1e-6
 
 

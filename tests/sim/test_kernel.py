@@ -61,6 +61,17 @@ def test_connect_lengths_are_the_transmissions(robot, twin_parts, level):
         assert np.allclose(values, robot.transmission(level).motor_lengths(near), rtol=0, atol=1e-12)
 
 
+def test_elastic_connect_is_the_robots_elastic_level(robot, twin_parts):
+    """The twin's elastic CONNECT and robot.transmission("elastic") command the same motor lengths
+    within 1e-10 m (one statics solver, one stiffness E·A/l_f); they differ from full by 12–18 µm."""
+    geo, plant = twin_parts
+    for pose in robot.home_pose + POSES:
+        values, aux = np.empty(6), np.full((6, K.AUX_SIZE), np.nan)
+        assert E.band_lengths(pose, geo, E.LEVEL_ELASTIC, plant, np.empty((3, 3)), values, aux)
+        assert np.allclose(values, robot.transmission("elastic").motor_lengths(pose), rtol=0, atol=1e-10)
+        assert np.abs(values - robot.transmission("full").motor_lengths(pose)).min() > 5e-6
+
+
 def test_plant_stretch_between_solves_stays_within_a_nanometre(robot, twin_parts):
     """Moving the platform up to REFRESH_DISTANCE from the last full solve (and turning the drums by
     up to that much band), the plant's held-departure stretch matches a full solve within 1 nm: the

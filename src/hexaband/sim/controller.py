@@ -948,22 +948,9 @@ class SimController(ProgramAPI):
         return values
 
     def _feedback_pose(self) -> NDArray[np.float64]:
-        """Forward kinematics of the encoders at the compensation level.
-
-        Elastic: the full model's forward kinematics of the counts with each band's stretch added
-        back, iterated to a fixed point (the stretch changes by nanometres per micrometre of pose).
-        """
+        """Forward kinematics of the encoders at the compensation level."""
         counts = self._counts()
-        tx = self.robot.transmission(self.compensation if self.compensation != "elastic" else "full")
-        result = tx.pose_from_counts(counts, guess=self._last_feedback)
-        if result.converged and self.compensation == "elastic":
-            measured = tx.motor_lengths_from_counts(counts)
-            for _ in range(3):
-                stretch = tx.motor_lengths(result.pose) - self.motor_references(result.pose)
-                step = tx.forward(measured + stretch, guess=result.pose)
-                if not step.converged:
-                    break
-                result = step
+        result = self.robot.transmission(self.compensation).pose_from_counts(counts, guess=self._last_feedback)
         if result.converged:
             self._last_feedback = result.pose
         return self._last_feedback
