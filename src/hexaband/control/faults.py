@@ -78,8 +78,8 @@ FAULTS: tuple[FaultClass, ...] = (
     FaultClass("AL", 0x8000, 0, "acceleration limit"),
     FaultClass("CL", 0x10000, 0, "current limit"),
     FaultClass("ES", 0x10000000, 5017, "emergency stop", inject="estop", detect="estop"),        # hexaband code
-    FaultClass("BAND_SLACK", 0x100000, 5101, "band slack", detect="band_force < FORCE_MIN",       # hexaband
-               enabled_only=True),
+    # Slack is never silent: a band below f_min latches, drives enabled or not.
+    FaultClass("BAND_SLACK", 0x100000, 5101, "band slack", detect="band_force < FORCE_MIN"),      # hexaband
     FaultClass("BAND_OVERLOAD", 0x200000, 5102, "band overload", detect="band_force > FORCE_MAX"),  # hexaband
     # Raised by the twin's Python side when a CONNECT formula fails to evaluate.
     FaultClass("CONNECT", 0x400000, 5103, "CONNECT formula error"),                              # hexaband
