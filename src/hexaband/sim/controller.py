@@ -24,11 +24,12 @@ from ..motion.plan import Samples, require_feasible_poses, resolve
 from ..motion.profile import jerk_limited
 from ..robot import Robot
 from ..robot.arrays import as_batch
+from ..robot.kernels import AUX_SIZE
 from ..robot.reachability import require_reachable, require_reachable_line, static_band_forces
 from . import bits as B
 from . import engine as E
 from ..robot.drive import drive_parameters
-from .plant import initial_body
+from .plant import initial_body, pack_geometry, plant_of
 from ..units import counts_from_lengths, pose_from_user, user_from_pose
 from .programs.api import ProgramAPI
 from .recording import resolve_channels
@@ -38,12 +39,11 @@ if TYPE_CHECKING:
 
 __all__ = ["SimController", "ControllerError"]
 
-FAULT_KINDS = {"drive": E.INJECT_DRIVE, "encoder": E.INJECT_ENCODER, "left_limit": E.INJECT_LEFT_SWITCH,
-               "right_limit": E.INJECT_RIGHT_SWITCH}
 # Default profiles of the pose axes, user units: mm for X Y Z, degrees for A B C.
 TRANSLATION_PROFILE = {"VEL": 100.0, "ACC": 1000.0, "DEC": 1000.0, "JERK": 20000.0, "KDEC": 3000.0}
 ROTATION_PROFILE = {"VEL": 20.0, "ACC": 200.0, "DEC": 200.0, "JERK": 4000.0, "KDEC": 600.0}
-CHUNK_CYCLES = 100
+CHUNK_CYCLES = 100          # cycles per engine call in real time (the pacing step)
+FAST_CHUNK_CYCLES = 1000    # cycles per engine call otherwise: the call's own cost (≈ 20 µs) is spread thin
 JOG_LIMIT_S = 60.0     # s: longest jog of axes without a workspace (a twin setting)
 PATH_MAX_POINTS = 1_000_000   # points of one PATH … ENDS
 _REAL_VARIABLES = {name: getattr(E, name) for name in
@@ -77,10 +77,17 @@ class SimController(ProgramAPI):
         Hz; default the robot file's ``[controller] servo_rate``.
     cycle_time : float, optional
         s; default the robot file's ``[controller] cycle_time``.
+    compensation : str
+        Transmission level of the built-in CONNECT (and of the feedback pose): ``ideal``,
+        ``winding``, ``full`` (the default) or ``elastic`` (full, with each band's stretch under
+        the static tensions of the pose wound in).
     """
 
     def __init__(self, robot: Robot, realtime: bool = False, servo_rate: float | None = None,
-                 cycle_time: float | None = None):
+                 cycle_time: float | None = None, compensation: str = E.DEFAULT_COMPENSATION):
+        if compensation not in E.COMPENSATION:
+            raise InputError(f"compensation {compensation!r} not known; allowed: {', '.join(E.COMPENSATION)}")
+        self.compensation = compensation
         self.robot = robot
         self.realtime = realtime
         cfg = robot.config.controller
@@ -168,11 +175,13 @@ class SimController(ProgramAPI):
         self.sensors[E.SENSOR_POSE:E.SENSOR_POSE + 6] = robot.home_pose
         self.dc_spec = np.zeros((1, 3), dtype=np.int64)
         self.dc_buf = np.zeros((1, 1))
-        self._plant = (robot.platform_joints - robot.centre_of_mass, drive.band_stiffness_ea, drive.band_damping,
-                       drive.belt, drive.inertia_drum, drive.viscous_drum, drive.coulomb_drum, robot.mass,
-                       robot.inertia, np.linalg.inv(robot.inertia), robot.gravity, robot.centre_of_mass,
-                       np.array(robot.config.controller.accelerometer, dtype=np.float64))
-        self._geometry = robot.kernel_geometry()
+        self._plant = plant_of(robot, drive)
+        self._geo = pack_geometry(robot.kernel_geometry())
+        self._work = E.new_work()
+        self.glob[E.LEVEL] = E.COMPENSATION[self.compensation]
+        references = self.motor_references(robot.home_pose)
+        self.axr[motor_axes, E.RPOS] = references * 1e3
+        m[:, E.REF_PREV] = references
 
     @property
     def capabilities(self) -> Capabilities:
@@ -190,7 +199,7 @@ class SimController(ProgramAPI):
         remaining = cycles
         while remaining > 0:
             per_cycle = bool(self._formulas) or (self._programs is not None and self._programs.active)
-            chunk = 1 if per_cycle else min(remaining, CHUNK_CYCLES)
+            chunk = 1 if per_cycle else min(remaining, CHUNK_CYCLES if self.realtime else FAST_CHUNK_CYCLES)
             if per_cycle:
                 # Each cycle: motion profiles → program buffers (one line each) → CONNECT formulas →
                 # servo. The formulas thus see this cycle's APOS and what a BLOCK computed from it.
@@ -200,8 +209,8 @@ class SimController(ProgramAPI):
                 self._evaluate_formulas()
             started = wallclock.perf_counter()
             done = E.run_cycles(chunk, until_idle, per_cycle, self.axr, self.axi, self.tables, self.mot,
-                                self.glob, self.theta, self.theta_dot, self.brake, self.body, self._geometry,
-                                self.pose_axes, self._plant, self.sensors, self.dc_spec, self.dc_buf)
+                                self.glob, self.theta, self.theta_dot, self.brake, self.body, self._geo,
+                                self.pose_axes, self._plant, self._work, self.sensors, self.dc_spec, self.dc_buf)
             remaining -= done
             self._after_chunk()
             if self.realtime:
@@ -254,7 +263,7 @@ class SimController(ProgramAPI):
     @property
     def moving(self) -> bool:
         """True while any axis runs a motion profile or a stop."""
-        return bool(np.any(self.axi[:, E.ACTIVE] != 0) or self.glob[E.STOPPING] != 0.0)
+        return bool(self.glob[E.STOPPING] != 0.0 or self.axi[:, E.ACTIVE].any())
 
     # ----- enable / disable ---------------------------------------------------------------------
     def _motor_axes(self) -> NDArray[np.int64]:
@@ -287,6 +296,7 @@ class SimController(ProgramAPI):
         m = self.mot
         m[fresh, E.INTEG] = 0.0 if self.glob[E.MODEL_FF] else holding[fresh] / self.drive.velocity_gain
         m[fresh, E.TORQUE_FF] = holding[fresh] if self.glob[E.MODEL_FF] else 0.0
+        self._work.ff_acc[:] = np.nan     # the next cycle solves the feed-forward afresh
         m[fresh, E.VFILT] = 0.0
         m[fresh, E.EST_POS] = m[fresh, E.FPOS_PREV]
         self.axi[self.robot.axes[fresh], E.MST] |= B.MST_ENABLE
@@ -357,7 +367,7 @@ class SimController(ProgramAPI):
         fb = self._feedback_pose()
         self.axr[self.pose_axes, E.APOS] = user_from_pose(fb)
         self.axi[:, E.ACTIVE] = 0
-        motor_lengths = self.robot.transmission("full").motor_lengths(fb)
+        motor_lengths = self.motor_references(fb)
         self.mot[:, E.REF_PREV] = motor_lengths
         self.mot[:, E.VFF_PREV] = 0.0
         self.axr[self._motor_axes(), E.RPOS] = motor_lengths * 1e3
@@ -411,8 +421,8 @@ class SimController(ProgramAPI):
         self._require_enabled(axes, "move_to")
         if self.moving:
             raise ControllerError(B.ERR_MOTION_IN_PROGRESS, "move_to refused: motion in progress")
+        # The target here (its own message); the straight line to it with the profile (_feasible_ptp).
         require_reachable(self.robot, target, "move_to")
-        require_reachable_line(self.robot, pose_from_user(self.axr[self.pose_axes, E.APOS]), target, "move_to")
         vel, acc, jerk = self._profile(axes, limits)
         return self._start_ptp(axes, user_from_pose(target), vel, acc, jerk, "move_to")
 
@@ -546,7 +556,7 @@ class SimController(ProgramAPI):
             for j, a in enumerate(axes):
                 if a in B.POSE_AXES:
                     user[:, B.POSE_AXES.index(a)] = samples[:, j]
-            verdict = self.robot.check(np.array([pose_from_user(u) for u in user]))
+            verdict = self.robot.check(pose_from_user(user))
             if not np.all(verdict.ok):
                 k = int(np.flatnonzero(~verdict.ok)[0])
                 raise UnreachablePoseError(f"ENDS refused: the path leaves the workspace {k + 1} cycles in",
@@ -663,7 +673,7 @@ class SimController(ProgramAPI):
         self._require_enabled(axes, "move_along")
         if self.moving:
             raise ControllerError(B.ERR_MOTION_IN_PROGRESS, "move_along refused: motion in progress")
-        user = np.array([user_from_pose(p) for p in path])
+        user = user_from_pose(path)
         current = self.axr[self.pose_axes, E.APOS]
         steps = np.abs(np.diff(np.vstack([current, user]), axis=0))
         limit = self.axr[self.pose_axes, E.VEL] * self.cycle_time * 1.000001
@@ -786,9 +796,8 @@ class SimController(ProgramAPI):
         self._stop(E.STOP_KILL)
 
     def _stop(self, kind: int) -> None:
-        plant = self._plant
-        E._start_stop(self.axr, self.axi, self.tables, self.glob, kind, self._geometry, self.pose_axes, self.mot,
-                      plant[7], plant[8], plant[10], plant[11])
+        E.start_stop(self.axr, self.axi, self.tables, self.glob, kind, self._geo, self.pose_axes, self.mot,
+                     self._plant)
 
     # ----- faults -------------------------------------------------------------------------------
     def inject_fault(self, kind: str, band: int | None = None) -> None:
@@ -796,11 +805,11 @@ class SimController(ProgramAPI):
         if kind == "estop":
             self.glob[E.ESTOP] = 1.0
             return
-        if kind not in FAULT_KINDS:
-            raise InputError(f"inject_fault: kind {kind!r} not known; allowed: estop, {', '.join(FAULT_KINDS)}")
+        if kind not in E.INJECT_BITS:
+            raise InputError(f"inject_fault: kind {kind!r} not known; allowed: estop, {', '.join(E.INJECT_BITS)}")
         if band is None or not isinstance(band, (int, np.integer)) or not 1 <= int(band) <= 6:
             raise InputError(f"inject_fault: band {band!r}; give a band 1..6 for a {kind} fault")
-        self.axi[self.robot.axes[int(band) - 1], E.INJECT] |= FAULT_KINDS[kind]
+        self.axi[self.robot.axes[int(band) - 1], E.INJECT] |= E.INJECT_BITS[kind]
 
     def clear_faults(self) -> None:
         """Remove injected causes and clear latched FAULT bits and MERR codes (motors stay disabled).
@@ -1006,9 +1015,24 @@ class SimController(ProgramAPI):
         self.axr[axis, E.APOS] = float(value)
 
     # ----- state and recording ------------------------------------------------------------------
+    def motor_references(self, pose: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Motor lengths (m) the built-in CONNECT commands at a pose (m, rad), at the compensation level.
+
+        The engine's own band model (``engine.band_lengths``), so what the cycle commands and what
+        the Python side expects agree to the last bit.
+        """
+        values = np.empty(6)
+        aux = np.full((6, AUX_SIZE), np.nan)
+        if not E.band_lengths(np.asarray(pose, dtype=np.float64), self._geo, int(self.glob[E.LEVEL]), self._plant,
+                              np.empty((3, 3)), values, aux):
+            raise UnreachablePoseError(f"pose {np.asarray(pose).tolist()}: the band model has no solution",
+                                       ["geometry"])
+        return values
+
     def _feedback_pose(self) -> NDArray[np.float64]:
+        """Forward kinematics of the encoders at the compensation level."""
         counts = self._counts()
-        result = self.robot.transmission("full").pose_from_counts(counts, guess=self._last_feedback)
+        result = self.robot.transmission(self.compensation).pose_from_counts(counts, guess=self._last_feedback)
         if result.converged:
             self._last_feedback = result.pose
         return self._last_feedback
@@ -1060,8 +1084,8 @@ class SimController(ProgramAPI):
         spec = resolve_channels(channels)
         recording = Recording(list(channels), period, path, self._stop_recording, flush_every, capacity)
         self.dc_spec = spec
-        # The engine fills dc_buf within one call of at most CHUNK_CYCLES cycles; _after_chunk drains it.
-        self.dc_buf = np.zeros((len(spec), CHUNK_CYCLES))
+        # The engine fills dc_buf within one call of at most FAST_CHUNK_CYCLES cycles; _after_chunk drains it.
+        self.dc_buf = np.zeros((len(spec), max(CHUNK_CYCLES, FAST_CHUNK_CYCLES)))
         self.glob[E.DC_PERIOD] = round(cycles)
         self.glob[E.DC_COUNT] = 0
         self.glob[E.DC_PHASE] = 0
