@@ -149,10 +149,18 @@ class LinkController:
         return self.query("TIME") / 1000.0
 
     def sleep(self, seconds: float) -> None:
-        """Wait ``seconds`` of wall time (the controller runs on meanwhile)."""
+        """Let ``seconds`` of controller time pass: wait that long on the wall clock, then on until the
+        controller's TIME shows it (a twin server on a busy machine can fall behind the wall clock)."""
         if not np.isfinite(seconds) or seconds < 0:
             raise InputError(f"sleep: {seconds} s; give a finite time ≥ 0")
+        end = self.time + seconds
         wallclock.sleep(seconds)
+        give_up = wallclock.monotonic() + seconds + self.link.timeout
+        while (behind := end - self.time) > 0:
+            if wallclock.monotonic() > give_up:
+                raise LinkError(f"sleep: the controller's TIME is still {behind:.3f} s short of {seconds} s "
+                                f"after {seconds + self.link.timeout:.1f} s of wall time")
+            wallclock.sleep(min(behind, 0.01))
 
     @property
     def moving(self) -> bool:
