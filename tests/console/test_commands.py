@@ -30,6 +30,7 @@ def _still(client, seconds: float = 0.3) -> tuple[list[float], list[float]]:
 ])
 def test_out_of_range_command_is_refused_with_its_reason_and_nothing_moves(client, cmd, args, words):
     assert client.command("enable")["ok"]
+    client.next_frame()                      # may have been built before the enable took effect
     before = client.next_frame()["pose_command_mm_deg"]
     reply = client.command(cmd, **args)
     assert not reply["ok"]
@@ -46,7 +47,7 @@ def test_non_finite_value_is_refused(client):
         message = json.loads(client.ws.recv(timeout=5))
         if message["type"] == "reply":
             break
-    assert not message["ok"] and "not finite" in message["reason"]
+    assert not message["ok"] and "NaN is not JSON: give a finite number" in message["reason"]
 
 
 def test_motion_before_enable_is_refused_by_the_controller(client):
@@ -78,6 +79,6 @@ def test_estop_latches_and_only_clear_faults_and_enable_restore_motion(client):
     assert client.command("estop")["ok"]
     frame = client.wait_for(lambda f: f["estop"] and not f["moving"])
     assert all(a["faults"]["ES"] and not a["enabled"] for a in frame["axes"])
-    assert "faults latched" in client.command("enable")["reason"]
+    assert "emergency stop latched" in client.command("enable")["reason"]
     assert client.command("clear_faults")["ok"] and client.command("enable")["ok"]
     assert client.command("jog", axis="y", step=1.0, speed=10.0)["ok"]

@@ -17,7 +17,7 @@ def test_client_disconnects_and_reconnects_mid_move(server, open_client):
     assert 0.5 < moving["pose_feedback_mm_deg"][0] < 12.0
     done = second.wait_for(lambda f: not f["moving"], timeout=5)
     assert abs(done["pose_feedback_mm_deg"][0] - 12.0) < 0.01
-    assert second.command("jog", axis="x", step=-2.0, speed=20.0)["ok"]
+    assert second.command("jog", axis="x", step=2.0, direction=-1, speed=20.0)["ok"]
     assert second.wait_for(lambda f: not f["moving"] and abs(f["pose_command_mm_deg"][0] - 10.0) < 1e-3)
 
 

@@ -7,12 +7,20 @@ pose elsewhere) — plus any ACSPL+ variable or global the controller can read (
 Live samples are taken once per frame (the console's frame rate); a recording is the controller's
 own data collection, every controller cycle, into a file in the console's record folder (the
 browser cannot choose a path).
+
+Each channel has a unit (:func:`unit_of`: N, mm, deg, mm/s, m/s², m, rad or none) so the page draws
+one y-axis per unit. The trigger watches one of the chosen channels in the live samples: armed, it
+fires when the channel crosses ``level`` on the chosen edge (between two samples), keeps ``pre_s``
+of history before the crossing and ``post_s`` after it, and then holds the captured window (time
+and every channel) until it is armed again; the window is exported as CSV or HDF5.
 """
 
 from __future__ import annotations
 
+import io
 import re
 import time
+from collections import deque
 from pathlib import Path
 from typing import Any, Callable
 
@@ -23,7 +31,9 @@ from ..errors import HexabandError
 from ..sim.bits import AXIS_LETTERS
 from .commands import CommandRefusedError
 
-__all__ = ["Scope", "DEFAULT_CHANNELS"]
+__all__ = ["Scope", "DEFAULT_CHANNELS", "Trigger", "unit_of", "HISTORY_S"]
+
+HISTORY_S = 60.0       # s of live samples kept for the trigger's pre-trigger window
 
 DEFAULT_CHANNELS = ("PE(0)", "PE(1)", "band_force(1)", "band_force(2)")
 _AXIS_VARIABLES = ("APOS", "RPOS", "FPOS", "FVEL", "PE")
@@ -76,6 +86,49 @@ def _sampler(channel: str) -> Sampler:
     return lambda ctl, state: float(np.asarray(ctl.read(channel)).ravel()[0])
 
 
+def unit_of(channel: str) -> str:
+    """The unit of a channel, for its y-axis: ``N``, ``mm``, ``deg``, ``mm/s``, ``m/s²``, ``m``, ``rad``
+    or ``""`` (a plain variable). APOS of A, B, C is the pose angle in deg; RPOS, FPOS, PE and FVEL
+    are of the band (mm, mm/s of band at the nominal drum radius) on every axis."""
+    m = _PREFIXED.match(channel)
+    name, arg = (m.group(2), m.group(1)) if m else (None, None)
+    if m is None and (m := _CALL.match(channel)):
+        name, arg = m.group(1), m.group(2)
+    if name is None or arg is None:
+        return ""
+    key = name.lower()
+    if key == "band_force":
+        return "N"
+    if key == "accel":
+        return "m/s²"
+    if key == "pose":
+        return "m" if arg.lower() in ("x", "y", "z") else "rad"
+    axis = _axis(arg)
+    if key.upper() == "APOS":
+        return "deg" if axis in (4, 5, 6) else "mm"      # A, B, C carry the pose angles
+    return {"RPOS": "mm", "FPOS": "mm", "PE": "mm", "FVEL": "mm/s"}.get(key.upper(), "")
+
+
+class Trigger:
+    """An armed or fired trigger on one channel (controller time in s)."""
+
+    def __init__(self, channel: str, level: float, edge: str, pre_s: float, post_s: float):
+        self.channel, self.level, self.edge, self.pre_s, self.post_s = channel, level, edge, pre_s, post_s
+        self.fired_at: float | None = None
+        self.state = "armed"              # armed → fired (collecting post_s) → captured
+
+    def crossed(self, before: float | None, after: float | None) -> bool:
+        if before is None or after is None:
+            return False
+        rising = before < self.level <= after
+        falling = before > self.level >= after
+        return {"rising": rising, "falling": falling, "either": rising or falling}[self.edge]
+
+    def describe(self) -> dict[str, Any]:
+        return {"channel": self.channel, "level": self.level, "edge": self.edge, "pre_s": self.pre_s,
+                "post_s": self.post_s, "state": self.state, "fired_at_s": self.fired_at}
+
+
 class Scope:
     """The chosen channels, their samplers and the running recording.
 
@@ -91,6 +144,10 @@ class Scope:
         self._samplers: list[Sampler] = []
         self.recording: Any = None
         self.recording_path: Path | None = None
+        self.history: deque[tuple[float, list[float | None]]] = deque()
+        self.trigger: Trigger | None = None
+        self.capture: dict[str, Any] | None = None      # time_s, channels, units, values (columns)
+        self.capture_id = 0
 
     def choose(self, ctl: Any, state: ControllerState, channels: list[str]) -> None:
         """Take new channels, each checked by sampling it once; refused (naming the channel) otherwise."""
@@ -107,6 +164,72 @@ class Scope:
                 raise CommandRefusedError(f"scope channel {channel!r} cannot be read: {exc}") from None
             samplers.append(sampler)
         self.channels, self._samplers = list(dict.fromkeys(c.strip() for c in channels)), samplers
+        self.history.clear()
+        if self.trigger is not None and self.trigger.channel not in self.channels:
+            self.trigger = None
+
+    # ----- trigger and capture ----------------------------------------------------------------
+    def arm(self, channel: str, level: float, edge: str, pre_s: float, post_s: float) -> dict[str, Any]:
+        """Arm the trigger on one of the chosen channels."""
+        channel = channel.strip()
+        if channel not in self.channels:
+            raise CommandRefusedError(f"trigger channel {channel!r} is not on the scope; choose from "
+                                      f"{', '.join(self.channels)}")
+        self.trigger = Trigger(channel, level, edge, pre_s, post_s)
+        return self.trigger.describe()
+
+    def disarm(self) -> None:
+        self.trigger = None
+
+    def _watch(self, t: float, values: list[float | None]) -> None:
+        trig = self.trigger
+        if trig is None or trig.state == "captured":
+            return
+        k = self.channels.index(trig.channel)
+        if trig.state == "armed" and len(self.history) >= 2 and trig.crossed(self.history[-2][1][k], values[k]):
+            before_t, before_v = self.history[-2][0], self.history[-2][1][k]
+            # The crossing between the two samples, interpolated linearly.
+            span = values[k] - before_v if values[k] is not None and before_v is not None else 0.0
+            fraction = (trig.level - before_v) / span if span else 1.0
+            trig.fired_at, trig.state = before_t + fraction * (t - before_t), "fired"
+        if trig.state == "fired" and t >= trig.fired_at + trig.post_s:
+            window = [(ts, v) for ts, v in self.history if trig.fired_at - trig.pre_s <= ts <= t]
+            self.capture = {"time_s": [ts for ts, _ in window], "channels": list(self.channels),
+                            "units": [unit_of(c) for c in self.channels],
+                            "values": [[v[j] for _, v in window] for j in range(len(self.channels))],
+                            "trigger": trig.describe() | {"state": "captured"}}
+            self.capture_id += 1
+            trig.state = "captured"
+
+    def capture_csv(self) -> str:
+        """The captured window as CSV: ``time_s`` then one column per channel, its unit in the header."""
+        cap = self.require_capture()
+        out = io.StringIO()
+        out.write(",".join(["time_s", *(f"{c} [{u}]" if u else c for c, u in zip(cap["channels"], cap["units"]))])
+                  + "\n")
+        for row in zip(cap["time_s"], *cap["values"]):
+            out.write(",".join("" if v is None else repr(float(v)) for v in row) + "\n")
+        return out.getvalue()
+
+    def capture_hdf5(self) -> bytes:
+        """The captured window as an HDF5 file (datasets ``time`` and one per channel, units as attributes)."""
+        import h5py
+
+        cap = self.require_capture()
+        buffer = io.BytesIO()
+        with h5py.File(buffer, "w") as f:
+            f.create_dataset("time", data=np.asarray(cap["time_s"], dtype=np.float64)).attrs["unit"] = "s"
+            for name, unit, column in zip(cap["channels"], cap["units"], cap["values"]):
+                data = np.array([np.nan if v is None else v for v in column], dtype=np.float64)
+                f.create_dataset(name.replace("/", "_"), data=data).attrs["unit"] = unit
+            for key, value in cap["trigger"].items():
+                f.attrs[f"trigger_{key}"] = "" if value is None else value
+        return buffer.getvalue()
+
+    def require_capture(self) -> dict[str, Any]:
+        if self.capture is None:
+            raise CommandRefusedError("no captured window: arm the trigger and let it fire first")
+        return self.capture
 
     def sample(self, ctl: Any, state: ControllerState) -> dict[str, Any]:
         """This frame's values (None where a channel failed to read)."""
@@ -117,8 +240,16 @@ class Scope:
                 values.append(v if np.isfinite(v) else None)
             except (HexabandError, ValueError, KeyError, IndexError):
                 values.append(None)
-        return {"channels": self.channels, "values": values, "time_s": state.time,
-                "recording": str(self.recording_path) if self.recording is not None else None}
+        t = float(state.time)
+        if self.history and t < self.history[-1][0]:
+            self.history.clear()                  # controller time went back (a new twin)
+        self.history.append((t, values))
+        while self.history and self.history[0][0] < t - HISTORY_S:
+            self.history.popleft()
+        self._watch(t, values)
+        return {"channels": self.channels, "units": [unit_of(c) for c in self.channels], "values": values,
+                "time_s": state.time, "recording": str(self.recording_path) if self.recording is not None else None,
+                "trigger": None if self.trigger is None else self.trigger.describe(), "capture_id": self.capture_id}
 
     def start_recording(self, ctl: Any) -> Path:
         """Record ``time`` and the chosen channels every controller cycle to a new HDF5 file; returns its path."""

@@ -91,6 +91,13 @@ class LinkController:
         """Send one ACSPL+ line and return the reply text; LinkError for an error reply."""
         return self.link.request(line)
 
+    def terminal(self, line: str) -> str:
+        """One ACSPL+ terminal line sent as it is; the controller's reply text (LinkError with the
+        ``?NNNN`` code and its ``??`` text for an error reply)."""
+        if "\n" in line or "\r" in line:
+            raise InputError(f"terminal: {line[:60]!r} holds a line break; send one line at a time")
+        return self.link.request(line.strip())
+
     def query(self, expression: str) -> float:
         """The value of one ACSPL+ expression (``FPOS(0)``) as a float."""
         reply = self.link.request("?" + expression)

@@ -872,6 +872,25 @@ class SimController:
         """Compile ACSPL+ ``text`` into a program buffer (0..9); a CompileError names buffer, line, column."""
         self.programs.load(buffer, text)
 
+    def terminal(self, line: str) -> str:
+        """One ACSPL+ terminal line, as the controller's terminal takes it: ``?expr`` returns the value as
+        text, any other line runs at once and returns "" (``PTP/e`` once its motion has ended).
+
+        Raises
+        ------
+        AcsplError
+            With the controller's ``code`` (``?NNNN``) and message for a line it refuses.
+        """
+        text = str(line).strip()
+        if "\n" in text or "\r" in text:
+            raise InputError(f"terminal: {line[:60]!r} holds a line break; send one line at a time")
+        if text.startswith("?"):
+            return self.programs.query(text[1:])
+        waits = self.programs.immediate(text).wait_axes
+        while any(self.axis_moving(a) for a in waits):
+            self.sleep(self.cycle_time)
+        return ""
+
     def read(self, name: str) -> "float | NDArray[np.float64]":
         """A controller variable by its ACSPL+ name, user units: ``"RPOS(0)"``, ``"X_APOS"``,
         ``"MST(0).#MOVE"``, a program's global or one element of it; a bare array name gives the array."""

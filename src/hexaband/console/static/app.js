@@ -16,13 +16,25 @@ const pending = new Map();
 let jogTimer = null;
 let previewTimer = null;
 let lastFrame = null;
+let captureShown = 0;
+const terminalHistory = [];
+let historyAt = 0;
 
+// The log shows the console's event log (every command, refusal, fault and clear, kept by the server
+// in JSON lines, so it survives a reload); page-only notes (not connected) are added in grey.
 function log(text, bad = false) {
+  addEvent({ wall: new Date().toISOString(), kind: bad ? "refusal" : "info", text, client: "page" });
+}
+
+function addEvent(e) {
   const line = document.createElement("div");
-  line.textContent = `${new Date().toLocaleTimeString()} ${text}`;
-  if (bad) line.className = "bad";
+  const when = (e.wall || "").replace("T", " ").slice(0, 23);
+  line.textContent = `${when} ${e.kind}${e.cmd ? " " + e.cmd : ""}: ${e.text}`;
+  line.className = e.kind;
+  line.dataset.kind = e.kind;
+  line.hidden = $("events-faults").checked && !["fault", "clear"].includes(e.kind);
   $("log").prepend(line);
-  while ($("log").childElementCount > 200) $("log").lastChild.remove();
+  while ($("log").childElementCount > 500) $("log").lastChild.remove();
 }
 
 function send(cmd, args = {}) {
@@ -38,10 +50,10 @@ function send(cmd, args = {}) {
   });
 }
 
+// Outcomes reach the log as events from the server; a refusal is also shown where it happened.
 async function command(cmd, args = {}) {
   const reply = await send(cmd, args);
-  if (reply.ok) log(`${cmd}: ok`);
-  else log(`${cmd} refused: ${reply.reason}`, true);
+  if (!reply.ok && reply.reason === "not connected") log(`${cmd}: not connected`, true);
   return reply;
 }
 
@@ -49,7 +61,11 @@ function connect() {
   const token = new URLSearchParams(location.search).get("token");
   const url = `ws://${location.host}/ws${token ? `?token=${encodeURIComponent(token)}` : ""}`;
   socket = new WebSocket(url);
-  socket.onopen = () => { $("status").textContent = "connected"; $("status").className = "status on"; };
+  socket.onopen = () => {
+    $("status").textContent = "connected";
+    $("status").className = "status on";
+    refreshBuffers();
+  };
   socket.onclose = () => {
     $("status").textContent = "disconnected — reconnecting";
     $("status").className = "status off";
@@ -65,6 +81,8 @@ function connect() {
       pending.delete(msg.id);
       if (resolve) resolve(msg);
     } else if (msg.type === "model") onModel(msg);
+    else if (msg.type === "event") addEvent(msg.event);
+    else if (msg.type === "events") { $("log").innerHTML = ""; msg.items.forEach(addEvent); }
     else if (msg.type === "error") log(msg.reason, true);
   };
 }
@@ -115,7 +133,13 @@ function onFrame(f) {
   AXES.forEach((a, k) => {
     $(`cmd-${a}`).textContent = fmt(f.pose_command_mm_deg[k]);
     $(`fb-${a}`).textContent = fmt(f.pose_feedback_mm_deg[k]);
+    $(`tw-${a}`).textContent = fmt(f.frames.tool_in_work_mm_deg[k]);
   });
+  showLimits(f.limits);
+  showOverride(f.override);
+  showReference(f.reference);
+  showTeach(f.teach);
+  showTrigger(f.scope);
   const rows = $("bands").tBodies[0].rows;
   [[f.band_length_mm, 3], [f.band_force_n, 2], [f.following_error_um, 2]].forEach(([values, d], r) => {
     while (rows[r].cells.length < 7) rows[r].insertCell();
@@ -137,10 +161,84 @@ function onFrame(f) {
   showProgram(f.program);
 }
 
+const LIMIT_ROWS = [["free_length_mm", "free length mm"], ["force_n", "force N"], ["hinge_deg", "hinge °"],
+                    ["cone_deg", "cone °"]];
+
+function showLimits(limits) {
+  const body = $("limits").tBodies[0];
+  if (!body.rows.length) {
+    for (const [, label] of LIMIT_ROWS) {
+      const row = body.insertRow();
+      row.insertCell().outerHTML = `<th>${label}</th>`;
+      for (let k = 0; k < 6; k++) row.insertCell().innerHTML = '<span class="val"></span><span class="bar"></span>';
+    }
+  }
+  LIMIT_ROWS.forEach(([key], r) => {
+    limits.forEach((band, k) => {
+      const e = band[key], cell = body.rows[r].cells[k + 1];
+      const m = e.margin === null ? 0 : Math.max(Math.min(e.margin, 1), 0);
+      cell.querySelector(".val").textContent = fmt(e.value, 1);
+      const bar = cell.querySelector(".bar");
+      bar.style.width = `${(100 * m).toFixed(0)}%`;
+      bar.className = "bar" + (e.margin === null || e.margin < 0.05 ? " bad" : e.margin < 0.2 ? " warn" : "");
+      cell.title = `${key}: ${fmt(e.value, 3)} in [${fmt(e.lo, 3)}, ${fmt(e.hi, 3)}], margin ${fmt(e.margin, 2)}`;
+    });
+  });
+}
+
+function showOverride(o) {
+  const text = o.held ? "HOLD" : `${o.percent.toFixed(0)} %` +
+    (o.effective_percent < o.percent - 0.5 ? ` (${o.effective_percent.toFixed(0)} % by the axis limits)` : "");
+  $("override-value").textContent = text;
+  $("override-box").classList.toggle("held", o.held);
+  if (document.activeElement !== $("override")) $("override").value = String(o.percent);
+}
+
+function showReference(r) {
+  if (!r || !r.phase) { $("reference-progress").textContent = ""; return; }
+  const bands = r.latched.map((on, k) => `${k + 1}${on ? "✓" : "·"}`).join(" ");
+  $("reference-progress").textContent = `referencing: ${r.phase} ${(100 * r.fraction).toFixed(0)} % · index ${bands}` +
+    (r.message ? ` · ${r.message}` : "");
+}
+
+function showTeach(points) {
+  const key = JSON.stringify(points);
+  if ($("teach-list").dataset.key === key) return;
+  $("teach-list").dataset.key = key;
+  $("teach-list").innerHTML = "";
+  for (const [name, pose] of Object.entries(points)) {
+    const row = $("teach-list").insertRow();
+    row.insertCell().textContent = name;
+    row.insertCell().textContent = pose.map((v) => v.toFixed(3)).join(", ");
+    const go = document.createElement("button");
+    go.textContent = "Go to";
+    go.dataset.teach = name;
+    go.addEventListener("click", () => command("teach_goto", { name }));
+    const del = document.createElement("button");
+    del.textContent = "Delete";
+    del.addEventListener("click", () => command("teach_delete", { name }));
+    const cell = row.insertCell();
+    cell.append(go, del);
+  }
+}
+
+async function showTrigger(s) {
+  const t = s.trigger;
+  $("trig-state").textContent = t ? `${t.state}${t.fired_at_s !== null ? ` at ${t.fired_at_s.toFixed(3)} s` : ""}` : "off";
+  $("trig-state").dataset.state = t ? t.state : "off";
+  if (s.capture_id > captureShown) {
+    captureShown = s.capture_id;
+    const reply = await send("scope_capture");
+    if (reply.ok) scope.showCapture(reply.result);
+  }
+}
+
 function showProgram(p) {
   if (!p || !p.name) return;
   const steps = p.steps.map((s) => {
-    const mark = p.step === s.index ? `▶ ${(100 * p.fraction).toFixed(0)} %` : (p.step !== null && s.index < p.step ? "✓" : "");
+    const done = p.step !== null && (s.index < p.step || (!p.running && p.ok && s.index === p.step));
+    const mark = done ? "✓" : (p.step === s.index && p.running ? `▶ ${(100 * p.fraction).toFixed(0)} %` :
+      (p.step === s.index && !p.running ? "■ stopped" : ""));
     return `<div>${s.ok ? "" : "✗ "}${s.label} ${mark}${s.problems.length ? " — " + s.problems.join("; ") : ""}</div>`;
   });
   const state = p.running ? "running" : (p.ok === null ? "checked" : (p.ok ? "done" : `failed: ${p.message}`));
@@ -148,10 +246,11 @@ function showProgram(p) {
 }
 
 // ----- controls ---------------------------------------------------------------------------------
+// The step and speed are positive; the sign is the button's.
 function jogArgs(axis, direction) {
   const mode = $("jog-mode").value;
-  const step = Number($("jog-step").value) * direction;
-  return { axis, mode, step, direction, speed: Number($("jog-speed").value) };
+  return { axis, mode, step: Number($("jog-step").value), direction, speed: Number($("jog-speed").value),
+           frame: $("jog-frame").value };
 }
 
 function stopJogHold() {
@@ -222,7 +321,7 @@ function schedulePreview() {
 }
 
 function buildScope() {
-  scope = new ScopePlot($("scope-plot"));
+  scope = new ScopePlot($("scope-plot"), $("scope-legend"), $("scope-cursors"));
   $("btn-scope").addEventListener("click", () => {
     const channels = $("scope-channels").value.split(",").map((s) => s.trim()).filter(Boolean);
     command("scope", { channels });
@@ -252,6 +351,99 @@ function buildProgram() {
   $("btn-stop-program").addEventListener("click", () => command("program_stop"));
 }
 
+function buildTerminal() {
+  const out = $("terminal-out");
+  const print = (text, cls) => {
+    const line = document.createElement("div");
+    line.textContent = text;
+    line.className = cls;
+    out.appendChild(line);
+    out.scrollTop = out.scrollHeight;
+  };
+  $("terminal-line").addEventListener("keydown", async (ev) => {
+    const input = $("terminal-line");
+    if (ev.key === "ArrowUp" || ev.key === "ArrowDown") {
+      historyAt = Math.max(0, Math.min(terminalHistory.length, historyAt + (ev.key === "ArrowUp" ? -1 : 1)));
+      input.value = terminalHistory[historyAt] || "";
+      ev.preventDefault();
+      return;
+    }
+    if (ev.key !== "Enter" || !input.value.trim()) return;
+    const line = input.value.trim();
+    terminalHistory.push(line);
+    historyAt = terminalHistory.length;
+    input.value = "";
+    print(`> ${line}`, "cmd");
+    const reply = await send("terminal", { line });
+    if (reply.ok) print(reply.result.reply === "" ? "(ok)" : reply.result.reply, "reply");
+    else print(reply.reason, "err");
+  });
+}
+
+let buffers = [];
+
+async function refreshBuffers(keepText = false) {
+  const reply = await send("buffer_list");
+  if (!reply.ok) return;
+  buffers = reply.result;
+  const select = $("buffer-select");
+  const chosen = select.value === "" ? 0 : Number(select.value);
+  select.innerHTML = buffers.map((b) => `<option value="${b.buffer}">buffer ${b.buffer}</option>`).join("");
+  select.value = String(chosen);
+  $("buffer-states").innerHTML = buffers.map((b) =>
+    `<span class="${b.running ? "running" : (b.error ? "error" : "")}" data-buffer="${b.buffer}">` +
+    `${b.buffer}: ${b.running ? "running" : (b.text.trim() ? "stopped" : "empty")} line ${b.line}` +
+    `${b.error ? " — " + b.error : ""}</span>`).join("");
+  if (!keepText) $("buffer-text").value = buffers[chosen] ? buffers[chosen].text : "";
+}
+
+function buildBuffers() {
+  const chosen = () => Number($("buffer-select").value || 0);
+  $("buffer-select").addEventListener("change", () => refreshBuffers());
+  $("btn-buffer-refresh").addEventListener("click", () => refreshBuffers());
+  $("btn-buffer-compile").addEventListener("click", async () => {
+    const reply = await command("buffer_load", { buffer: chosen(), text: $("buffer-text").value });
+    const box = $("buffer-error");
+    if (reply.ok) box.textContent = "compiled";
+    else if (reply.result && reply.result.line) {
+      box.textContent = `line ${reply.result.line}, column ${reply.result.column}: ?${reply.result.code} ${reply.result.text}`;
+      const lines = $("buffer-text").value.split("\n");
+      const at = lines.slice(0, reply.result.line - 1).reduce((n, l) => n + l.length + 1, 0) + reply.result.column - 1;
+      $("buffer-text").focus();
+      $("buffer-text").setSelectionRange(at, at + 1);
+    } else box.textContent = reply.reason;
+    refreshBuffers(true);
+  });
+  $("btn-buffer-start").addEventListener("click", async () => { await command("buffer_start", { buffer: chosen() }); refreshBuffers(true); });
+  $("btn-buffer-stop").addEventListener("click", async () => { await command("buffer_stop", { buffer: chosen() }); refreshBuffers(true); });
+}
+
+function buildPanels() {
+  $("override").addEventListener("change", () => command("override", { percent: Number($("override").value) }));
+  $("btn-reference").addEventListener("click", () => command("reference"));
+  $("btn-frames").addEventListener("click", () => command("set_frames", {
+    pivot_mm: ["x", "y", "z"].map((a) => Number($(`pivot-${a}`).value)),
+    work_mm_deg: AXES.map((a) => Number($(`work-${a}`).value)) }));
+  $("btn-teach").addEventListener("click", () => command("teach_store", { name: $("teach-name").value.trim() }));
+  $("btn-teach-export").addEventListener("click", async () => {
+    const reply = await command("teach_export", { program: "taught points" });
+    if (!reply.ok) return;
+    const url = URL.createObjectURL(new Blob([reply.result.toml], { type: "application/toml" }));
+    const a = document.createElement("a");
+    a.href = url;
+    a.download = "taught-points.toml";
+    a.click();
+    URL.revokeObjectURL(url);
+  });
+  $("btn-arm").addEventListener("click", () => command("scope_trigger", {
+    channel: $("trig-channel").value.trim(), level: Number($("trig-level").value), edge: $("trig-edge").value,
+    pre_s: Number($("trig-pre").value), post_s: Number($("trig-post").value) }));
+  $("btn-live").addEventListener("click", () => scope.live());
+  $("events-faults").addEventListener("change", () => {
+    for (const line of $("log").children) line.hidden = $("events-faults").checked && !["fault", "clear"].includes(line.dataset.kind);
+  });
+}
+
 function bindButtons() {
   const simple = { "btn-enable": "enable", "btn-disable": "disable", "btn-home": "home", "btn-halt": "halt",
                    "btn-clear": "clear_faults" };
@@ -267,4 +459,7 @@ buildJog();
 buildMove();
 buildScope();
 buildProgram();
+buildTerminal();
+buildBuffers();
+buildPanels();
 connect();

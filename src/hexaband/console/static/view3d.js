@@ -1,5 +1,6 @@
 // The 3D view: frame, drums, bands coloured by tension, the platform at the feedback pose and a ghost
-// of it at the commanded pose. Base frame in metres, z up; R = Rz(a)·Ry(b)·Rx(c).
+// of it at the commanded pose, the pivot point (magenta), the work frame (axes) and the workspace's
+// boundary at the present z and orientation (cyan line). Base frame in metres, z up; R = Rz(a)·Ry(b)·Rx(c).
 import * as THREE from "./vendor/three.console.min.js";
 
 const SLACK = new THREE.Color(0x3060ff), NOMINAL = new THREE.Color(0x30d050), HIGH = new THREE.Color(0xff3020);
@@ -99,6 +100,12 @@ export class View3D {
       { color: 0xffd400, wireframe: true, transparent: true, opacity: 0.6 }));
     this.scene.add(this.platform, this.ghost);
     this.scene.add(new THREE.AxesHelper(0.1));
+    this.pivot = new THREE.Mesh(new THREE.SphereGeometry(0.008, 12, 8), new THREE.MeshBasicMaterial({ color: 0xff40ff }));
+    this.workFrame = new THREE.AxesHelper(0.06);
+    this.boundaryGeometry = new THREE.BufferGeometry();
+    this.boundaryGeometry.setAttribute("position", new THREE.Float32BufferAttribute(new Float32Array(3 * 97), 3));
+    this.boundary = new THREE.Line(this.boundaryGeometry, new THREE.LineBasicMaterial({ color: 0x30e0ff }));
+    this.scene.add(this.pivot, this.workFrame, this.boundary);
     const home = model.home_mm_deg;
     const target = new THREE.Vector3(home[0] / 1e3, home[1] / 1e3, (home[2] / 1e3) / 2);
     this.camera.position.set(target.x + 0.8, target.y - 0.95, target.z + 0.25);
@@ -129,6 +136,15 @@ export class View3D {
     });
     pos.needsUpdate = true;
     col.needsUpdate = true;
+    if (frame.frames) {
+      this.pivot.position.set(...frame.frames.pivot_base_m);
+      View3D.place(this.workFrame, frame.frames.work_si);
+    }
+    const ring = (frame.workspace_xy_m || []).slice(0, 96);
+    const b = this.boundaryGeometry.attributes.position;
+    [...ring, ...ring.slice(0, 1)].forEach((p, k) => b.setXYZ(k, p[0], p[1], p[2]));   // closed: first point again
+    this.boundaryGeometry.setDrawRange(0, ring.length ? ring.length + 1 : 0);
+    b.needsUpdate = true;
     this.render();
   }
 

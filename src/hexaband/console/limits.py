@@ -1,0 +1,70 @@
+"""Limits in view: each band's distance to its soft limits, and the workspace's boundary.
+
+Per band, at the feedback pose: free length (mm) within the robot file's free-length limits, the
+measured tension (N) within the force limits, the seat's hinge angle (deg) within the hinge range
+and the band's angle off its ball-joint axis (deg) within the cone. ``margin`` is the distance to
+the nearer limit as a fraction of half the allowed span (1 in the middle, 0 at a limit, negative
+beyond it), what the page draws as bars.
+
+The boundary is the reachable region's edge in the x–y plane at the present z and orientation:
+``RAYS`` rays from the present position, each bisected to the last reachable radius (every
+constraint of :meth:`Robot.check`), the same rule the controller's moves are checked by.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..robot import Robot
+
+__all__ = ["band_limits", "workspace_boundary", "RAYS"]
+
+RAYS = 48
+REACH_M = 0.4          # m: the longest ray searched
+BISECTIONS = 14        # halvings of each ray: 0.4 m / 2**14 ≈ 25 µm
+
+
+def _entry(value: float, lo: float, hi: float) -> dict[str, Any]:
+    half = 0.5 * (hi - lo)
+    margin = min(value - lo, hi - value) / half if half > 0 and np.isfinite(value) else None
+    return {"value": float(value) if np.isfinite(value) else None, "lo": float(lo), "hi": float(hi),
+            "margin": None if margin is None else float(margin)}
+
+
+def band_limits(robot: Robot, pose: NDArray[np.float64], forces: NDArray[np.float64]) -> list[dict[str, Any]]:
+    """Per band: ``free_length_mm``, ``force_n``, ``hinge_deg``, ``cone_deg`` as value, lo, hi, margin."""
+    values = robot.check(pose).values
+    cone_max = np.degrees(robot.ball_cone_half_angle)
+    hinge_lo, hinge_hi = np.degrees(robot.hinge_range)
+    out = []
+    for i in range(6):
+        lo, hi = robot.free_length_limits[i] * 1e3
+        f_lo, f_hi = robot.force_limits[i]
+        cone = np.degrees(values["cone_angle"][i])
+        out.append({
+            "free_length_mm": _entry(values["free_length"][i] * 1e3, lo, hi),
+            "force_n": _entry(float(forces[i]), f_lo, f_hi),
+            "hinge_deg": _entry(np.degrees(values["hinge_angle"][i]), hinge_lo, hinge_hi),
+            # The cone allows 0..max; its margin is what is left of the allowed angle.
+            "cone_deg": {"value": float(cone), "lo": 0.0, "hi": float(cone_max),
+                         "margin": float(1.0 - cone / cone_max) if cone_max > 0 else None},
+        })
+    return out
+
+
+def workspace_boundary(robot: Robot, pose: NDArray[np.float64]) -> list[list[float]]:
+    """The x–y boundary (base frame, m) of the reachable poses at ``pose``'s z and orientation."""
+    angles = np.linspace(0.0, 2 * np.pi, RAYS, endpoint=False)
+    dirs = np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    lo, hi = np.zeros(RAYS), np.full(RAYS, REACH_M)
+    for _ in range(BISECTIONS):
+        mid = 0.5 * (lo + hi)
+        poses = np.tile(pose, (RAYS, 1))
+        poses[:, :2] += dirs * mid[:, None]
+        ok = np.asarray(robot.check(poses).ok)
+        lo, hi = np.where(ok, mid, lo), np.where(ok, hi, mid)
+    points = pose[:2] + dirs * lo[:, None]
+    return [[float(x), float(y), float(pose[2])] for x, y in points]
