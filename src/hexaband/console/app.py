@@ -261,8 +261,9 @@ def create_app(console: Console, policy: AccessPolicy, rate_hz: float = DEFAULT_
         client.queue.put_nowait(_json({"type": "events", "items": list(console.events.recent)}))
         sender = asyncio.create_task(client.send_loop())
         try:
-            # A disconnect ends this client only; the console and the controller go on.
-            with contextlib.suppress(WebSocketDisconnect):
+            # A disconnect ends this client only; the console and the controller go on. (Starlette
+            # raises a RuntimeError subclass when the socket closed while a reply waited for room.)
+            with contextlib.suppress(WebSocketDisconnect, RuntimeError):
                 while True:
                     text = await socket.receive_text()
                     await client.throttle()

@@ -240,8 +240,8 @@ def parse_command(message: Any) -> Any:
     CommandRefusedError
         Naming the field, what is wrong and the value given.
     """
-    if not isinstance(message, dict) or "cmd" not in message:
-        raise CommandRefusedError("a command is a JSON object with a 'cmd' key")
+    if not isinstance(message, dict) or not isinstance(message.get("cmd"), str):
+        raise CommandRefusedError("a command is a JSON object with a 'cmd' key naming the command")
     try:
         return _ADAPTER.validate_python(message)
     except ValidationError as exc:
