@@ -11,6 +11,9 @@ paced in real time as ``hexaband dashboard`` runs it, serves a websocket client 
                     (``console.estop_at``, same clock), to the reply, and to the first frame that shows
                     the latched ES fault; baseline: ``console.handle({"cmd": "estop"})`` called in
                     process from a thread while the twin runs (no websocket).
+``round_trip_ms``   one client's ``teach_list`` round trip while another client floods the console
+                    with ``FLOOD`` commands it never reads the replies of; baseline: the same round
+                    trip with no other client (quiet).
 """
 
 from __future__ import annotations
@@ -33,6 +36,8 @@ SECONDS = 2.0
 REPEATS = 3
 ESTOPS = 8
 RATES_HZ = (30.0, 200.0)
+FLOOD = 1000
+ROUND_TRIPS = 30
 
 
 class _Client:
@@ -86,7 +91,7 @@ def _arm(client: _Client) -> None:
     client.command("clear_faults")
     client.command("enable")
     x = client.last.get("pose_command_mm_deg", [0.0])[0]
-    reply = client.command("jog", axis="x", step=20.0 if x < 0 else -20.0, speed=20.0)
+    reply = client.command("jog", axis="x", step=20.0, direction=1 if x < 0 else -1, speed=20.0)
     if not reply["ok"]:
         raise RuntimeError(f"jog refused: {reply['reason']}")
     deadline = time.monotonic() + 5.0
@@ -127,6 +132,27 @@ def estop_latencies(server: ConsoleServer) -> dict[str, list[float]]:
         client.close()
 
 
+def round_trips(server: ConsoleServer, flood: bool) -> list[float]:
+    """s of ``teach_list`` round trips of one client, with or without another flooding the console."""
+    client = _Client(server)
+    flooder = _Client(server) if flood else None
+    try:
+        if flooder is not None:
+            message = json.dumps({"cmd": "preview", "pose_mm_deg": [1, 0, 0, 0, 0, 0]})
+            for _ in range(FLOOD):
+                flooder.ws.send(message)
+        out = []
+        for _ in range(ROUND_TRIPS):
+            t0 = time.perf_counter()
+            client.command("teach_list")
+            out.append(time.perf_counter() - t0)
+        return out
+    finally:
+        client.close()
+        if flooder is not None:
+            flooder.close()
+
+
 def main() -> None:
     t_start = time.perf_counter()
     robot = hexaband.load_robot()
@@ -142,13 +168,18 @@ def main() -> None:
                         fps["baseline_frame_builder"].append(frame_builder_rate(server))
         with ConsoleServer(robot, port=0, record_dir=Path(tmp)) as server:
             latency = estop_latencies(server)
+            trips = {"baseline_quiet": round_trips(server, flood=False),
+                     "while_another_client_floods": round_trips(server, flood=True)}
     out: dict[str, Any] = {
         "benchmark": "hexaband console: state frames to a websocket client, E-stop latency",
         "frames_per_s": {name: stats(values, higher_is_better=True) for name, values in fps.items()},
         "estop_latency_ms": {name: {k: v * 1e3 for k, v in stats(values, higher_is_better=False).items()}
                              for name, values in latency.items()},
+        "round_trip_ms": {name: {k: v * 1e3 for k, v in stats(values, higher_is_better=False).items()}
+                          for name, values in trips.items()},
         "machine": machine_info(None),
         "settings": {"seconds_per_repeat": SECONDS, "repeats": REPEATS, "estops": ESTOPS, "rates_hz": RATES_HZ,
+                     "flood_commands": FLOOD, "round_trips": ROUND_TRIPS,
                      "server": "ConsoleServer on the twin in real time, in process; client: websockets sync",
                      "total_runtime_s": time.perf_counter() - t_start},
     }

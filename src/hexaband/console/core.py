@@ -40,7 +40,7 @@ from .commands import CommandRefusedError, Jog, ProgramText, Scope as ScopeComma
 from .events import EventLog
 from .frames import frame_message, mm_deg, si_pose
 from .host import ControllerHost
-from .limits import band_limits, workspace_boundary
+from .limits import LimitView, workspace_boundary
 from .override import FeedOverride
 from .runner import ProgramRunner
 from .scope import DEFAULT_CHANNELS, Scope
@@ -89,6 +89,7 @@ class Console:
         self.session = Session.load(self.session_path)
         self.override = FeedOverride(self.session.override_percent)
         self._faults_seen: set[str] = set()
+        self._limits = LimitView(robot)
         self._boundary: tuple[float, np.ndarray, list[list[float]]] = (-np.inf, np.zeros(6), [])
         self._time = 0.0
         from .reference import Referencing
@@ -463,7 +464,7 @@ class Console:
                  "jogging": bool(self._jogs), "jog_clients": sorted(self._jogs), "homing": self._homing,
                  "override": {"percent": self.override.percent, "effective_percent": 100 * self.override.effective,
                               "held": self.override.held, "running_move": self.twin},
-                 "limits": band_limits(self.robot, pose, np.asarray(state.band_force, dtype=np.float64)),
+                 "limits": self._limits(pose, np.asarray(state.band_force, dtype=np.float64)),
                  "workspace_xy_m": self._workspace(np.asarray(state.pose_command, dtype=np.float64)),
                  "frames": summary(self.session, np.asarray(state.pose_command, dtype=np.float64)),
                  "teach": self.session.teach,

@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 
 from ..robot import Robot
 
-__all__ = ["band_limits", "workspace_boundary", "RAYS"]
+__all__ = ["band_limits", "workspace_boundary", "RAYS", "LimitView"]
 
 RAYS = 48
 REACH_M = 0.4          # m: the longest ray searched
@@ -34,9 +34,11 @@ def _entry(value: float, lo: float, hi: float) -> dict[str, Any]:
             "margin": None if margin is None else float(margin)}
 
 
-def band_limits(robot: Robot, pose: NDArray[np.float64], forces: NDArray[np.float64]) -> list[dict[str, Any]]:
-    """Per band: ``free_length_mm``, ``force_n``, ``hinge_deg``, ``cone_deg`` as value, lo, hi, margin."""
-    values = robot.check(pose).values
+def band_limits(robot: Robot, pose: NDArray[np.float64], forces: NDArray[np.float64],
+                values: dict[str, Any] | None = None) -> list[dict[str, Any]]:
+    """Per band: ``free_length_mm``, ``force_n``, ``hinge_deg``, ``cone_deg`` as value, lo, hi, margin
+    (``values``: ``robot.check(pose).values`` when already known)."""
+    values = robot.check(pose).values if values is None else values
     cone_max = np.degrees(robot.ball_cone_half_angle)
     hinge_lo, hinge_hi = np.degrees(robot.hinge_range)
     out = []
@@ -68,3 +70,25 @@ def workspace_boundary(robot: Robot, pose: NDArray[np.float64]) -> list[list[flo
         lo, hi = np.where(ok, mid, lo), np.where(ok, hi, mid)
     points = pose[:2] + dirs * lo[:, None]
     return [[float(x), float(y), float(pose[2])] for x, y in points]
+
+
+class LimitView:
+    """:func:`band_limits` for successive frames, checking the pose again only when it moved (the
+    tensions are measured and taken every frame).
+
+    Parameters
+    ----------
+    robot : Robot
+    tolerance : float
+        m and rad: a pose closer than this to the last one checked reuses its geometry.
+    """
+
+    def __init__(self, robot: Robot, tolerance: float = 1e-7):
+        self.robot, self.tolerance = robot, tolerance
+        self._pose: NDArray[np.float64] | None = None
+        self._values: dict[str, Any] = {}
+
+    def __call__(self, pose: NDArray[np.float64], forces: NDArray[np.float64]) -> list[dict[str, Any]]:
+        if self._pose is None or np.any(np.abs(pose - self._pose) > self.tolerance):
+            self._pose, self._values = pose.copy(), self.robot.check(pose).values
+        return band_limits(self.robot, pose, forces, self._values)
