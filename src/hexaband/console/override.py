@@ -97,6 +97,7 @@ class FeedOverride:
     def set(self, ctl: Any, percent: float, twin: bool) -> None:
         """Take a new override; on the twin re-time the running move at once."""
         self.percent = float(percent)
+        self.effective = self.factor
         if twin:
             self.update(ctl, changed=True)
 
@@ -109,6 +110,7 @@ class FeedOverride:
         active = np.flatnonzero(ctl.axi[:, E.ACTIVE] != 0)
         if ctl.glob[E.STOPPING] != 0.0 or len(active) == 0:
             self._move = None              # ended, or a halt, kill or fault stops it along the path
+            self.effective = self.factor
             return
         cursor = float(ctl.axr[active[0], E.CURSOR])
         move = self._move
