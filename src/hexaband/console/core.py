@@ -42,6 +42,7 @@ from .frames import frame_message, mm_deg, si_pose
 from .host import ControllerHost
 from .limits import LimitView, workspace_boundary
 from .override import FeedOverride
+from .reference import Referencing
 from .runner import ProgramRunner
 from .scope import DEFAULT_CHANNELS, Scope
 from .teach import export_program
@@ -92,8 +93,6 @@ class Console:
         self._limits = LimitView(robot)
         self._boundary: tuple[float, np.ndarray, list[list[float]]] = (-np.inf, np.zeros(6), [])
         self._time = 0.0
-        from .reference import Referencing
-
         self.referencing = Referencing(host, robot, Path(record_dir)) if self.twin else None
         with host.locked():
             ctl = host.controller
@@ -364,12 +363,13 @@ class Console:
         goal = jog_target(start, jog.index, amount, jog.frame, self.session)
         require_reachable(self.robot, goal, f"jog {jog.axis}")
         require_reachable_line(self.robot, start, goal, f"jog {jog.axis}")
+        if jog.frame != "base":
+            # A turn about the pivot or along the work frame moves several pose axes: a pose move
+            # (the controller checks the target and the line from its present command).
+            return {"duration_s": self._move_pose(goal, f"jog {jog.axis}")}
         with self.host.locked():
             if np.any(np.abs(np.asarray(self.ctl.state().pose_command) - start) > 1e-9):
                 raise CommandRefusedError(f"jog {jog.axis} refused: the pose command changed while it was checked")
-            if jog.frame != "base":
-                limits = None if self.twin else self.override.limits(self.ctl)
-                return {"duration_s": float(self.ctl.move_to(goal, limits=limits))}
             duration = self.ctl.move_axes([axis], [jog.signed_step], relative=True, velocity=speed)
         return {"duration_s": duration}
 

@@ -23,7 +23,6 @@ entry gets its own ``zero_offset``), which loads and validates like any robot fi
 
 from __future__ import annotations
 
-import math
 import re
 import threading
 import time
