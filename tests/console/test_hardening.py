@@ -23,8 +23,15 @@ def _reply(client, timeout: float = 5.0) -> dict:
             return message
 
 
-def _x_moving(frame) -> bool:
-    return frame["axes"][0]["moving"] or frame["moving"]
+def _command_x(server) -> float:
+    """mm: the twin's pose command x now (not a frame that may have waited in the socket)."""
+    with server.host.locked():
+        return float(server.host.controller.state().pose_command[0]) * 1e3
+
+
+def _moving(server) -> bool:
+    with server.host.locked():
+        return bool(server.host.controller.moving)
 
 
 def test_a_jog_stops_when_its_client_goes_even_while_another_client_holds_its_own(server, open_client):
@@ -32,19 +39,20 @@ def test_a_jog_stops_when_its_client_goes_even_while_another_client_holds_its_ow
     assert a.command("enable")["ok"]
     assert a.command("jog", axis="x", mode="continuous", speed=5.0)["ok"]
     assert b.command("jog", axis="y", mode="continuous", speed=5.0)["ok"]
-    for _ in range(3):
+    deadline = time.monotonic() + 5.0
+    while _command_x(server) < 0.5:              # both hold until the jog is well under way
+        assert time.monotonic() < deadline, "the jog did not start"
         a.command("jog_hold"), b.command("jog_hold")
         time.sleep(0.1)
-    x_before = b.next_frame()["pose_command_mm_deg"][0]
-    assert x_before > 0.5
+    x_before = _command_x(server)
     a.close()                                    # A's socket closes; B keeps holding
     end = time.monotonic() + 1.5
     while time.monotonic() < end:
         b.command("jog_hold")
         time.sleep(0.1)
-    frame = b.next_frame()
-    assert not frame["moving"], "A's jog survived A's disconnect"
-    assert frame["pose_command_mm_deg"][0] < x_before + 3.0          # it stopped within the stop ramp
+    assert not _moving(server), "A's jog survived A's disconnect"
+    assert _command_x(server) < x_before + 3.0      # it stopped within the dead-man time and the stop ramp
+    frame = b.wait_for(lambda f: not f["moving"], timeout=3)
     assert frame["jog_clients"] == []
 
 
@@ -56,8 +64,8 @@ def test_another_clients_holds_do_not_keep_a_lapsed_jog_alive(server, open_clien
     while time.monotonic() - start < 1.5:       # only B sends holds; A's dead-man lapses after 0.5 s
         b.command("jog_hold")
         time.sleep(0.05)
-    frame = b.wait_for(lambda f: not f["moving"], timeout=2)
-    assert frame["pose_command_mm_deg"][0] < 5.0 * 1.0 + 1.0
+    b.wait_for(lambda f: not f["moving"], timeout=2)
+    assert not _moving(server) and _command_x(server) < 5.0 * 1.0 + 1.0   # 0.5 s + the stop at 5 mm/s
 
 
 @pytest.mark.parametrize("args, words", [
