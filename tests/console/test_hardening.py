@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import asyncio
 import json
+import threading
 import time
 import urllib.error
 import urllib.request
@@ -34,24 +35,42 @@ def _moving(server) -> bool:
         return bool(server.host.controller.moving)
 
 
+class _Holder:
+    """Sends ``jog_hold`` every 0.1 s from its own thread, as a page does while the button is held."""
+
+    def __init__(self, client):
+        self.client, self.stop = client, threading.Event()
+        self.thread = threading.Thread(target=self._run, daemon=True)
+        self.thread.start()
+
+    def _run(self) -> None:
+        while not self.stop.wait(0.1):
+            self.client.ws.send(json.dumps({"cmd": "jog_hold"}))
+
+    def release(self) -> None:
+        self.stop.set()
+        self.thread.join()
+
+
 def test_a_jog_stops_when_its_client_goes_even_while_another_client_holds_its_own(server, open_client):
     a, b = open_client(server), open_client(server)
     assert a.command("enable")["ok"]
     assert a.command("jog", axis="x", mode="continuous", speed=5.0)["ok"]
+    hold_a = _Holder(a)
     assert b.command("jog", axis="y", mode="continuous", speed=5.0)["ok"]
+    hold_b = _Holder(b)
     deadline = time.monotonic() + 5.0
     while _command_x(server) < 0.5:              # both hold until the jog is well under way
         assert time.monotonic() < deadline, "the jog did not start"
-        a.command("jog_hold"), b.command("jog_hold")
-        time.sleep(0.1)
+        time.sleep(0.05)
+    assert _moving(server)
     x_before = _command_x(server)
+    hold_a.release()
     a.close()                                    # A's socket closes; B keeps holding
-    end = time.monotonic() + 1.5
-    while time.monotonic() < end:
-        b.command("jog_hold")
-        time.sleep(0.1)
+    time.sleep(1.5)
     assert not _moving(server), "A's jog survived A's disconnect"
-    assert _command_x(server) < x_before + 3.0      # it stopped within the dead-man time and the stop ramp
+    assert _command_x(server) < x_before + 3.0      # it stopped within the stop ramp
+    hold_b.release()
     frame = b.wait_for(lambda f: not f["moving"], timeout=3)
     assert frame["jog_clients"] == []
 

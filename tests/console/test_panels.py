@@ -24,7 +24,7 @@ def test_terminal_answers_a_query_with_the_twins_value_and_a_bad_line_with_its_c
     assert client.command("terminal", line="VEL(0) = 42")["ok"]
     assert float(client.command("terminal", line="?VEL(0)")["result"]["reply"]) == 42.0
     bad = client.command("terminal", line="?NO_SUCH_VAR_XYZ")
-    assert not bad["ok"] and bad["reason"].startswith("?1064 ") and "NO_SUCH_VAR_XYZ" in bad["reason"]
+    assert not bad["ok"] and bad["reason"] == "?1064 undefined variable"      # the code and its text
     assert bad["result"]["code"] == 1064 and bad["result"]["reply"] == "?1064"
     assert not client.command("terminal", line="?1\n?2")["ok"]          # one line at a time
 

@@ -4,21 +4,20 @@ from __future__ import annotations
 
 import math
 
+from ..control.codes import AXIS_LETTERS, AXIS_VARIABLES
 from . import ast as A
 from . import errors as codes
+from .commands import COMMANDS
 from .errors import CompileError
 from .lexer import Token, tokenize
+from .limits import Deadline, check_size
 
 __all__ = ["parse", "AXIS_VARIABLES", "SYSTEM_VARIABLES", "AXIS_LETTERS", "FUNCTIONS"]
 
-AXIS_LETTERS = "XYZTABCD"
-AXIS_VARIABLES = {"APOS", "RPOS", "FPOS", "FVEL", "PE", "VEL", "ACC", "DEC", "JERK", "KDEC", "MST", "AST", "FAULT",
-                  "FMASK", "MFLAGS", "MERR", "SLLIMIT", "SRLIMIT", "CERRV", "TARGRAD", "EFAC", "RVEL", "RACC"}
 SYSTEM_VARIABLES = {"TIME"}
 FUNCTIONS = {"SIN": 1, "COS": 1, "TAN": 1, "ASIN": 1, "ACOS": 1, "ATAN": 1, "ATAN2": 2, "SQRT": 1, "ABS": 1,
              "POW": 2, "EXP": 1, "LOG": 1, "LOG10": 1, "FLOOR": 1, "CEIL": 1, "MIN": 2, "MAX": 2, "SIGN": 1,
              "ROUND": 1, "TRUNC": 1}
-MOTION_COMMANDS = {"ENABLE", "DISABLE", "PTP", "JOG", "HALT", "KILL", "FCLEAR", "PATH", "POINT", "ENDS"}
 BLOCK_ENDS = {"END", "ELSE", "ELSEIF"}
 MAX_ARRAY_ELEMENTS = 1_000_000      # per array (a twin setting; the controller's memory is smaller still)
 # Statements a BLOCK may hold (PTP/e excepted: it waits).
@@ -29,10 +28,11 @@ PRECEDENCE = [("|", "~"), ("&",), ("=", "<>", "<", ">", "<=", ">="), ("+", "-"),
 
 
 class _Parser:
-    def __init__(self, tokens: list[Token], buffer: int | None):
+    def __init__(self, tokens: list[Token], buffer: int | None, deadline: Deadline | None = None):
         self.tokens = tokens
         self.pos = 0
         self.buffer = buffer
+        self.deadline = deadline
 
     # ----- token helpers --------------------------------------------------------------------------
     @property
@@ -87,6 +87,8 @@ class _Parser:
                 break
             if self.at("NAME") and self.tok.text in BLOCK_ENDS:
                 raise self.error(f"{self.tok.text} without a matching block", code=codes.UNBALANCED_BLOCK)
+            if self.deadline is not None:
+                self.deadline.check(self.tok.line, self.tok.column)
             out.append(self.statement())
         return tuple(out)
 
@@ -111,7 +113,7 @@ class _Parser:
         if handler is not None and word not in AXIS_VARIABLES:
             self.next()
             return handler(tok)
-        if word in MOTION_COMMANDS:
+        if word in COMMANDS:
             self.next()
             return self.motion(tok)
         target = self.postfix()
@@ -189,7 +191,7 @@ class _Parser:
             if not isinstance(stmt, BLOCK_STATEMENTS) or waits:
                 what = f"{stmt.command}/{stmt.switches.lower()}" if waits else type(stmt).__name__.upper()
                 raise self.error(f"{what} is not allowed inside BLOCK", A_token(stmt), code=codes.SYNTAX)
-            for child in _bodies(stmt):
+            for child in A.bodies(stmt):
                 self.check_block(child)
 
     def stmt_if(self, tok: Token) -> A.Stmt:
@@ -304,10 +306,11 @@ class _Parser:
         return A.StopDataCollection(tok.line, tok.column)
 
     def motion(self, tok: Token) -> A.Stmt:
+        """A command statement of ``commands.COMMANDS``: switches, axes, values, then its entry's check."""
+        command = COMMANDS[tok.text]
         switches_tok = self.accept("SWITCH")
         switches = switches_tok.text if switches_tok else ""
-        if tok.text == "FCLEAR" and self.tok.kind in ("NEWLINE", "EOF"):
-            # FCLEAR alone clears the faults of every axis.
+        if command.all_axes_when_bare and self.tok.kind in ("NEWLINE", "EOF"):
             axes = tuple(A.Number(tok.line, tok.column, float(a)) for a in range(8))
         else:
             axes = self.axes()
@@ -322,21 +325,9 @@ class _Parser:
                 continue
             args.append(self.expression())
         self.end_of_statement()
-        if tok.text == "PTP":
-            wanted = len(axes) + (1 if "V" in switches else 0)
-            if len(args) != wanted:
-                what = f"{len(axes)} position(s)" + (" and a velocity" if "V" in switches else "")
-                raise self.error(f"PTP{'/' + switches.lower() if switches else ''} needs {what}, got {len(args)} "
-                                 "value(s)", tok, codes.ARGUMENT_MISSING if len(args) < wanted else codes.BAD_ARGUMENT)
-        if tok.text == "JOG" and len(args) > 1:
-            raise self.error("JOG takes one velocity (with /v) or a direction", tok, codes.BAD_ARGUMENT)
-        if tok.text == "POINT" and len(args) != len(axes):
-            raise self.error(f"POINT needs {len(axes)} position(s), got {len(args)}", tok,
-                             codes.ARGUMENT_MISSING if len(args) < len(axes) else codes.BAD_ARGUMENT)
-        if tok.text == "PATH" and len(args) > 1:
-            raise self.error("PATH takes one point interval in ms (PATH/t axes, ms)", tok, codes.BAD_ARGUMENT)
-        if tok.text == "ENDS" and args:
-            raise self.error("ENDS takes the axes only", tok, codes.BAD_ARGUMENT)
+        problem = command.check(switches, len(axes), len(args))
+        if problem is not None:
+            raise self.error(problem[1], tok, problem[0])
         return A.Motion(tok.line, tok.column, tok.text, switches, axes, tuple(args))
 
     def axes(self) -> tuple[A.Expr, ...]:
@@ -449,31 +440,32 @@ def _reserved(name: str) -> bool:
             or (len(name) > 2 and name[1] == "_" and name[0] in AXIS_LETTERS and name[2:] in AXIS_VARIABLES))
 
 
-def _bodies(stmt: A.Stmt) -> list[tuple[A.Stmt, ...]]:
-    if isinstance(stmt, (A.While, A.Loop)):
-        return [stmt.body]
-    if isinstance(stmt, A.If):
-        return [b for _, b, _ in stmt.branches] + [stmt.otherwise]
-    return []
-
-
 def A_token(stmt: A.Node) -> Token:
     return Token("NAME", type(stmt).__name__, stmt.line, stmt.column)
 
 
-KEYWORDS = ({name[5:].upper() for name in dir(_Parser) if name.startswith("stmt_")} | MOTION_COMMANDS | BLOCK_ENDS
+KEYWORDS = ({name[5:].upper() for name in dir(_Parser) if name.startswith("stmt_")} | set(COMMANDS) | BLOCK_ENDS
             | {"PI", "ALL", "RET"})
 
 
-def parse(text: str, buffer: int | None = None) -> A.Program:
-    """Parse ACSPL+ program text.
+def parse(text: str, buffer: int | None = None, deadline: Deadline | None = None) -> A.Program:
+    """Parse ACSPL+ program text; a pure step, bounded by ``hexaband.acspl.limits``.
+
+    Parameters
+    ----------
+    deadline : Deadline, optional
+        CPU time left for the whole compilation (default: a fresh ``COMPILE_SECONDS``); pass the
+        same one on to the compiler.
 
     Raises
     ------
     CompileError
-        With the buffer, line, column and code of the first problem.
+        With the buffer, line, column and code of the first problem; ``?1024`` for a text over the
+        size limits, ``?1025`` when the time is spent.
     """
-    parser = _Parser(tokenize(text, buffer), buffer)
+    check_size(text, buffer)
+    deadline = deadline or Deadline(buffer=buffer)
+    parser = _Parser(tokenize(text, buffer, deadline), buffer, deadline)
     try:
         return parser.program()
     except RecursionError:

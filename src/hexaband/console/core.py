@@ -2,8 +2,8 @@
 
 Everything here runs in worker threads and holds the host's lock while it touches the controller.
 
-E-stop is what an operator expects of the red button: a latched emergency stop. On the twin it
-raises the emergency-stop input (``inject_fault("estop")``): every axis latches its ES fault, the
+E-stop is what an operator expects of the red button: a latched emergency stop. Where the back end
+can raise its emergency-stop input (``capabilities.fault_injection``, the twin) it raises it (``inject_fault("estop")``): every axis latches its ES fault, the
 robot stops as one (all profiles decelerate together along the path) and the motors are disabled
 with their brakes on; nothing moves again until *clear faults* and *enable*. A controller on a link
 cannot have its E-stop input raised by software, so there the console sends ``KILL`` for all axes
@@ -30,11 +30,10 @@ from typing import Any
 import numpy as np
 
 from ..errors import HexabandError, UnreachablePoseError
-from ..link.server import TwinHost
-from ..link.session import error_of
+from ..control import codes as B
+from ..control.codes import code_text, error_of
 from ..robot import Robot
 from ..robot.reachability import require_reachable, require_reachable_line
-from ..sim import bits as B
 from . import commands as C
 from .commands import CommandRefusedError, Jog, ProgramText, Scope as ScopeCommand, Simple, Target, parse_command
 from .events import EventLog
@@ -57,6 +56,7 @@ _MOTION_COMMANDS = {"home", "jog", "move_to", "enable", "program_run", "buffer_s
 # Commands the event log leaves out: the page sends them many times a second or only reads.
 _QUIET = {"jog_hold", "preview", "buffer_list", "teach_list", "events", "scope_capture"}
 _LINE_COLUMN = re.compile(r"line (\d+), column (\d+)")
+_ERROR_REPLY = re.compile(r"^\s*\?(\d{3,5})\s*$")
 
 
 class Console:
@@ -77,7 +77,9 @@ class Console:
         self.host = host
         self.robot = robot
         self.url = url
-        self.twin = isinstance(host, TwinHost)
+        # The in-process twin: its motion tables can be re-timed (feed override) and it models the
+        # encoders' index pulses (referencing); over a link neither can be reached.
+        self.twin = host.controller.capabilities.backend == "sim"
         self.scope = Scope(record_dir)
         self.runner = ProgramRunner(host, robot)
         self.estop_latched = False     # the console's latch: set by its E-stop, cleared by clear faults
@@ -171,14 +173,24 @@ class Console:
     # ----- terminal and buffers -------------------------------------------------------------------
     def _terminal(self, command: C.Terminal) -> dict[str, Any]:
         """One line to the controller; an error reply is a refusal carrying ``?NNNN`` and its text."""
-        try:
-            with self.host.locked():
-                reply = self.ctl.terminal(command.line)
-        except (HexabandError, ArithmeticError, ValueError, IndexError, RecursionError) as exc:
-            code, text = error_of(exc)
-            raise CommandRefusedError(f"?{code} {text}", {"line": command.line, "reply": f"?{code}",
-                                                          "code": code, "text": text}) from None
+        with self.host.locked():
+            reply = self.ctl.terminal(command.line)
+            m = _ERROR_REPLY.match(reply)
+            text = self._explain(int(m.group(1))) if m else None
+        if m:
+            code = int(m.group(1))
+            raise CommandRefusedError(f"?{code} {text}", {"line": command.line, "reply": reply, "code": code,
+                                                          "text": text})
         return {"line": command.line, "reply": reply, "code": None, "text": None}
+
+    def _explain(self, code: int) -> str:
+        """The text of an error code: over the link the controller's own message for its last error
+        (``??NNNN``), else the code's generic text."""
+        if not self.twin:
+            detail = self.ctl.terminal(f"??{code}")
+            if not _ERROR_REPLY.match(detail):
+                return detail
+        return code_text(code)
 
     def _buffer_list(self) -> list[dict[str, Any]]:
         out = []
@@ -330,7 +342,7 @@ class Console:
         self._homing = False
         with self.host.locked():
             self.estop_at = time.perf_counter()
-            if self.twin:
+            if "estop" in self.ctl.capabilities.fault_injection:
                 self.ctl.inject_fault("estop")
             else:
                 self.ctl.kill()

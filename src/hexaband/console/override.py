@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..sim import bits as B
+from ..control import codes as B
 from ..sim import engine as E
 
 __all__ = ["FeedOverride", "RAMP_S", "MAX_SAMPLES"]
