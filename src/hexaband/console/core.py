@@ -90,7 +90,7 @@ class Console:
         self.events = EventLog(Path(record_dir) / "events.jsonl")
         self.session_path = Path(record_dir) / "session.json"
         self.session = Session.load(self.session_path)
-        self.override = FeedOverride(self.session.override_percent)
+        self.override = FeedOverride(self.session.override_percent, robot)
         self._faults_seen: set[str] = set()
         self._limits = LimitView(robot)
         self._boundary: tuple[float, np.ndarray, list[list[float]]] = (-np.inf, np.zeros(6), [])

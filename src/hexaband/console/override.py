@@ -19,8 +19,10 @@ profile (velocity ·f, acceleration ·f², jerk ·f³) of the moves the console 
 is what :meth:`FeedOverride.limits` gives.
 
 Above 100 % a move only speeds up as far as every axis stays within its VEL and ACC (the re-timed
-profile's peak velocity and acceleration are checked against them), so the override never drives
-the robot beyond the profile limits the controller was set up with.
+profile's peak velocity and acceleration are checked against them) and, for a pose move, as far
+as the planner's band-space check (:func:`~hexaband.motion.feasibility.check_motion`: tensions
+under the faster accelerations, band and motor speeds, torques) still passes for the rest of the
+move at that speed, so the override never drives the robot beyond what a move may do.
 """
 
 from __future__ import annotations
@@ -68,7 +70,8 @@ class FeedOverride:
         Initial override, %.
     """
 
-    def __init__(self, percent: float = 100.0):
+    def __init__(self, percent: float = 100.0, robot: Any = None):
+        self.robot = robot                 # for the band-space check above 100 % (None: VEL and ACC only)
         self.percent = float(percent)
         self.effective = self.factor       # the ratio the running move plays at (above 1: capped by VEL, ACC)
         self._move: _Move | None = None
@@ -158,16 +161,35 @@ class FeedOverride:
         move.sigma, move.rho, move.cursor = sigma, rho, 0.0
         self._load(ctl, move, played)
 
-    @staticmethod
-    def _speed_cap(ctl: Any, move: _Move, sigma0: float) -> float:
-        """The largest ratio (≥ 1) at which the rest of the move keeps every axis within its VEL and ACC:
-        above 100 % the override speeds up only moves planned below the axes' limits."""
+    def _speed_cap(self, ctl: Any, move: _Move, sigma0: float) -> float:
+        """The largest ratio (≥ 1, at most the override) at which the rest of the move keeps every axis
+        within its VEL and ACC and, for a pose move, passes the band-space check: above 100 % the
+        override speeds up only moves planned below what the robot may do."""
         rest = move.table[:, :, int(sigma0):]
         vel = np.max(np.abs(rest[:, 1]), axis=1, initial=0.0)
         acc = np.max(np.abs(rest[:, 2]), axis=1, initial=0.0)
         with np.errstate(divide="ignore"):
             cap = np.minimum(ctl.axr[move.axes, E.VEL] / vel, np.sqrt(ctl.axr[move.axes, E.ACC] / acc))
-        return float(max(np.min(cap), 1.0))
+        ratio = float(min(max(np.min(cap), 1.0), self.factor))
+        if ratio > 1.0 and self.robot is not None and set(move.axes.tolist()) <= set(B.POSE_AXES):
+            ratio = max(ratio * self._band_scale(ctl, move, rest, ratio), 1.0)
+        return ratio
+
+    def _band_scale(self, ctl: Any, move: _Move, rest: NDArray[np.float64], ratio: float) -> float:
+        """``max_scale`` (≤ 1) of the band-space check of the rest of the move played ``ratio`` times faster."""
+        from ..motion.feasibility import check_motion
+
+        n = rest.shape[2]
+        user = np.tile(ctl.axr[list(B.POSE_AXES), E.APOS], (3, n, 1))     # pos, vel, acc per pose axis
+        user[1:] = 0.0
+        for j, axis in enumerate(move.axes):
+            k = B.POSE_AXES.index(int(axis))
+            user[:, :, k] = rest[j]
+        si = np.array([1e-3, 1e-3, 1e-3, np.pi / 180, np.pi / 180, np.pi / 180])
+        times = np.arange(n) * float(ctl.cycle_time) / ratio
+        verdict = check_motion(self.robot, times, user[0] * si, user[1] * si * ratio, user[2] * si * ratio ** 2,
+                               reachability=False)
+        return 1.0 if verdict.ok else float(verdict.max_scale)
 
     @staticmethod
     def _load(ctl: Any, move: _Move, played: NDArray[np.float64]) -> None:
