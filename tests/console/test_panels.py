@@ -219,3 +219,28 @@ def test_referencing_latches_every_index_and_writes_the_zero_offsets_to_a_copy(m
     copy = hexaband.load_robot(status["robot_file"])
     assert np.allclose(copy.zero_offset, status["result"]["zero_offset_m"], atol=1e-12)
     c.close()
+
+
+@pytest.mark.parametrize("limits, faster", [(None, False), ({"translation_velocity": 5.0}, True)])
+def test_override_above_100_percent_speeds_up_only_what_the_robot_may_do(limits, faster):
+    from hexaband.console.override import FeedOverride
+
+    robot = hexaband.load_robot()
+    ctl = hexaband.connect("sim", robot=robot, realtime=False)
+    ctl.enable()
+    planned = ctl.move_to(robot.home_pose + np.array([0.02, 0, 0, 0, 0, 0]), limits=limits)
+    override = FeedOverride(100.0, robot)
+    ctl.sleep(0.05)
+    override.set(ctl, 150.0, twin=True)
+    ratio = override.effective
+    start = ctl.time
+    while ctl.moving:
+        ctl.sleep(0.01)
+        override.update(ctl)
+    took = ctl.time - start + 0.05
+    assert not ctl.faults                                  # never a slack or overloaded band
+    assert np.allclose(ctl.state().pose_command, robot.home_pose + np.array([0.02, 0, 0, 0, 0, 0]), atol=1e-9)
+    if faster:
+        assert 1.0 < ratio <= 1.5 and took < 0.9 * planned
+    else:
+        assert ratio == pytest.approx(1.0) and took >= 0.95 * planned
