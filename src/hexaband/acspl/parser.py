@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from typing import Callable
 
 from . import ast as A
 from . import errors as codes
@@ -12,7 +14,8 @@ from .errors import CompileError
 from .lexer import Token, tokenize
 from .limits import Deadline, check_size
 
-__all__ = ["parse", "AXIS_VARIABLES", "SYSTEM_VARIABLES", "AXIS_LETTERS", "FUNCTIONS"]
+__all__ = ["parse", "parse_expression", "AXIS_VARIABLES", "SYSTEM_VARIABLES", "AXIS_LETTERS", "FUNCTIONS", "STATEMENTS",
+           "RULES", "Statement"]
 
 AXIS_VARIABLES = {"APOS", "RPOS", "FPOS", "FVEL", "PE", "VEL", "ACC", "DEC", "JERK", "KDEC", "MST", "AST", "FAULT",
                   "FMASK", "MFLAGS", "MERR", "SLLIMIT", "SRLIMIT", "CERRV", "TARGRAD", "EFAC", "RVEL", "RACC"}
@@ -22,9 +25,6 @@ FUNCTIONS = {"SIN": 1, "COS": 1, "TAN": 1, "ASIN": 1, "ACOS": 1, "ATAN": 1, "ATA
              "ROUND": 1, "TRUNC": 1}
 BLOCK_ENDS = {"END", "ELSE", "ELSEIF"}
 MAX_ARRAY_ELEMENTS = 1_000_000      # per array (a twin setting; the controller's memory is smaller still)
-# Statements a BLOCK may hold (PTP/e excepted: it waits).
-BLOCK_STATEMENTS = (A.Assign, A.Declare, A.If, A.SetVariable, A.While, A.Loop, A.Motion, A.Connect, A.Depends,
-                    A.Start, A.Stop, A.DataCollection, A.StopDataCollection)
 # Binary operators by precedence, lowest first; "~" between operands is exclusive or.
 PRECEDENCE = [("|", "~"), ("&",), ("=", "<>", "<", ">", "<=", ">="), ("+", "-"), ("*", "/")]
 
@@ -111,10 +111,10 @@ class _Parser:
             self.skip_newlines()
             return A.Label(tok.line, tok.column, tok.text)
         word = tok.text
-        handler = getattr(self, f"stmt_{word.lower()}", None)
-        if handler is not None and word not in AXIS_VARIABLES:
+        entry = STATEMENTS.get(word)
+        if entry is not None and word not in AXIS_VARIABLES:
             self.next()
-            return handler(tok)
+            return entry.parse(self, tok)
         if word in COMMANDS:
             self.next()
             return self.motion(tok)
@@ -126,17 +126,12 @@ class _Parser:
             raise self.error("this cannot be assigned to", tok, code=codes.READ_ONLY)
         return A.Assign(tok.line, tok.column, target, value)
 
-    def stmt_global(self, tok: Token) -> A.Stmt:
-        return self.declaration(tok, "GLOBAL")
-
-    def stmt_local(self, tok: Token) -> A.Stmt:
-        return self.declaration(tok, "LOCAL")
-
-    def stmt_real(self, tok: Token) -> A.Stmt:
-        self.pos -= 1
-        return self.declaration(tok, "LOCAL")
-
-    stmt_int = stmt_real
+    def declaration_statement(self, tok: Token) -> A.Stmt:
+        """GLOBAL or LOCAL REAL|INT names; a bare REAL or INT declares locals."""
+        if tok.text in ("REAL", "INT"):
+            self.pos -= 1
+            return self.declaration(tok, "LOCAL")
+        return self.declaration(tok, tok.text)
 
     def declaration(self, tok: Token, scope: str) -> A.Declare:
         kind_tok = self.expect("NAME", what="REAL or INT")
@@ -190,7 +185,7 @@ class _Parser:
         """A BLOCK runs within one cycle: nothing in it may wait, jump or nest another BLOCK."""
         for stmt in body:
             waits = isinstance(stmt, A.Motion) and "E" in stmt.switches
-            if not isinstance(stmt, BLOCK_STATEMENTS) or waits:
+            if not RULES[type(stmt)].in_block or waits:
                 what = f"{stmt.command}/{stmt.switches.lower()}" if waits else type(stmt).__name__.upper()
                 raise self.error(f"{what} is not allowed inside BLOCK", A_token(stmt), code=codes.SYNTAX)
             for child in A.bodies(stmt):
@@ -446,7 +441,56 @@ def A_token(stmt: A.Node) -> Token:
     return Token("NAME", type(stmt).__name__, stmt.line, stmt.column)
 
 
-KEYWORDS = ({name[5:].upper() for name in dir(_Parser) if name.startswith("stmt_")} | set(COMMANDS) | BLOCK_ENDS
+@dataclass(frozen=True)
+class Statement:
+    """One statement kind: the node it parses to, how it parses, where it may stand.
+
+    Attributes
+    ----------
+    node : type
+        Its syntax-tree node.
+    parse : callable(parser, keyword token) -> node, or None for statements without a keyword
+    in_block : bool
+        It may stand inside BLOCK (it neither waits nor jumps).
+    immediate : bool
+        It may run as a terminal line (it neither waits nor loops).
+    """
+
+    node: type
+    parse: "Callable[[_Parser, Token], A.Stmt] | None"
+    in_block: bool
+    immediate: bool
+
+
+_DECLARE = Statement(A.Declare, _Parser.declaration_statement, True, True)
+# Statement kinds by their keyword; command statements (PTP, ENABLE, ...) are one entry each of
+# ``commands.COMMANDS`` and parse to A.Motion.
+STATEMENTS: dict[str, Statement] = {
+    "GLOBAL": _DECLARE, "LOCAL": _DECLARE, "REAL": _DECLARE, "INT": _DECLARE,
+    "WHILE": Statement(A.While, _Parser.stmt_while, True, False),
+    "LOOP": Statement(A.Loop, _Parser.stmt_loop, True, False),
+    "BLOCK": Statement(A.Block, _Parser.stmt_block, False, True),
+    "IF": Statement(A.If, _Parser.stmt_if, True, True),
+    "TILL": Statement(A.Till, _Parser.stmt_till, False, False),
+    "WAIT": Statement(A.Wait, _Parser.stmt_wait, False, False),
+    "GOTO": Statement(A.Goto, _Parser.stmt_goto, False, True),
+    "CALL": Statement(A.CallLabel, _Parser.stmt_call, False, False),
+    "RET": Statement(A.Ret, _Parser.stmt_ret, False, False),
+    "ON": Statement(A.On, _Parser.stmt_on, False, False),
+    "START": Statement(A.Start, _Parser.stmt_start, True, True),
+    "STOP": Statement(A.Stop, _Parser.stmt_stop, True, True),
+    "CONNECT": Statement(A.Connect, _Parser.stmt_connect, True, True),
+    "DEPENDS": Statement(A.Depends, _Parser.stmt_depends, True, True),
+    "SET": Statement(A.SetVariable, _Parser.stmt_set, True, True),
+    "DC": Statement(A.DataCollection, _Parser.stmt_dc, True, True),
+    "STOPDC": Statement(A.StopDataCollection, _Parser.stmt_stopdc, True, True),
+}
+# Node type → its statement kind, for the checks (BLOCK contents, terminal lines).
+RULES: dict[type, Statement] = {entry.node: entry for entry in STATEMENTS.values()} | {
+    A.Assign: Statement(A.Assign, None, True, True), A.Label: Statement(A.Label, None, False, True),
+    A.Motion: Statement(A.Motion, _Parser.motion, True, True)}
+
+KEYWORDS = (set(STATEMENTS) | set(COMMANDS) | BLOCK_ENDS
             | {"PI", "ALL", "RET"})
 
 

@@ -38,7 +38,7 @@ from ...acspl.commands import COMMANDS
 from ...acspl.errors import AcsplError, CompileError, RuntimeFault
 from ...acspl.format import format_value
 from ...acspl.limits import Deadline
-from ...acspl.parser import parse, parse_expression
+from ...acspl.parser import RULES, STATEMENTS, parse, parse_expression
 from ...errors import HexabandError, InputError, UnreachablePoseError
 from .compiler import CYCLE_BUDGET, CompiledProgram, Instr, Symbols, _over_budget, compile_expression, compile_program
 from .memory import TwinMemory
@@ -48,11 +48,10 @@ if TYPE_CHECKING:
 
 __all__ = ["ProgramManager", "BufferState", "ImmediateResult", "LoadedProgram"]
 
-# Statements a terminal line may not hold: they wait, loop or jump, and a terminal line runs at once.
-_NOT_IMMEDIATE = {A.Wait: "WAIT", A.Till: "TILL", A.CallLabel: "CALL", A.Ret: "RET", A.While: "WHILE",
-                  A.Loop: "LOOP", A.On: "ON"}
 
 BUFFERS = 10
+# A statement's keyword by its node, for the messages (terminal lines may not hold every kind).
+_KEYWORD = {entry.node: word for word, entry in STATEMENTS.items()}
 
 
 @dataclass
@@ -580,8 +579,8 @@ def _first_refused(program: A.Program) -> tuple[str, A.Node] | None:
     """The first statement of a terminal line that only a program buffer may run."""
     def walk(statements) -> tuple[str, A.Node] | None:
         for stmt in statements:
-            if type(stmt) in _NOT_IMMEDIATE:
-                return _NOT_IMMEDIATE[type(stmt)], stmt
+            if not RULES[type(stmt)].immediate:
+                return _KEYWORD[type(stmt)], stmt
             for body in A.bodies(stmt):
                 found = walk(body)
                 if found:
