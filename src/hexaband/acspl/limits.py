@@ -17,7 +17,7 @@ __all__ = ["MAX_PROGRAM_CHARS", "MAX_PROGRAM_LINES", "COMPILE_SECONDS", "Deadlin
 
 MAX_PROGRAM_CHARS = 500_000     # characters of one program (a controller buffer holds less)
 MAX_PROGRAM_LINES = 20_000      # lines of one program
-COMPILE_SECONDS = 2.0           # s of CPU time to lex, parse and compile one program
+COMPILE_SECONDS = 5.0           # s of CPU time to lex, parse and compile one program (20 000 short lines: ≈ 3 s)
 
 
 def check_size(text: str, buffer: int | None = None) -> None:

@@ -10,7 +10,7 @@ run, and fire on the condition's rising edge (the condition counts as false at l
 per buffer; RET restores what they interrupted, waits included.
 
 Each buffer has an instruction budget per cycle (``compiler.CYCLE_BUDGET`` operations, its lines,
-BLOCK bodies, loop turns and autoroutine conditions together); a buffer that spends it stops with
+BLOCK bodies and loop turns together); a buffer that spends it stops with
 ``?3045`` and the cycle goes on, so no program can hold the controller: STOP, KILL, queries and the
 other buffers are served in the same cycle.
 
