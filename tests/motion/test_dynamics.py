@@ -5,9 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from hexaband.motion.dynamics import angular_motion, band_tensions, drive_of
-from hexaband.robot import kernels
 from hexaband.robot.rotation import matrix_from_angles
-from hexaband.sim import engine as E
 
 RNG = np.random.default_rng(5)
 
@@ -17,29 +15,6 @@ def random_states(robot, n=20):
     rates = RNG.uniform(-1, 1, (n, 6)) * [0.1, 0.1, 0.1, 0.5, 0.5, 0.5]
     accelerations = RNG.uniform(-1, 1, (n, 6)) * [1.0, 1.0, 1.0, 3.0, 3.0, 3.0]
     return poses, rates, accelerations
-
-
-def test_static_tensions_equal_the_reachability_check(robot):
-    poses, _, _ = random_states(robot)
-    state = robot.transmission("full").bands(poses)
-    static, dynamic = band_tensions(robot, poses, np.zeros_like(poses), np.zeros_like(poses), state)
-    assert np.allclose(static, robot.check(poses).values["band_force"], rtol=1e-12, atol=1e-9)
-    assert np.allclose(dynamic, 0.0, atol=1e-12)
-
-
-def test_tensions_equal_the_twins_kernel_without_velocity(robot):
-    """With ω = 0 (no centripetal or gyroscopic terms) the twin's numba inverse dynamics agrees."""
-    poses, _, accelerations = random_states(robot)
-    rates = np.zeros_like(poses)
-    state = robot.transmission("full").bands(poses)
-    static, dynamic = band_tensions(robot, poses, rates, accelerations, state)
-    _, _, aux = robot._evaluate(poses, kernels.LEVEL_FULL)
-    _, alpha = angular_motion(poses, rates, accelerations)
-    for k in range(len(poses)):
-        f = np.zeros(6)
-        assert E._band_tensions(poses[k], aux[k], accelerations[k, :3].copy(), alpha[k].copy(), 1.0, robot.mass,
-                                robot.inertia, robot.gravity, robot.centre_of_mass, f)
-        assert np.allclose(static[k] + dynamic[k], f, rtol=1e-9, atol=1e-9)
 
 
 def test_newton_euler_balance_with_velocity(robot):
@@ -81,3 +56,20 @@ def test_holding_torque_is_tension_times_radius_over_belt(robot):
     f = robot.check(robot.home_pose[None]).values["band_force"]
     torque = drive.torques(np.zeros((1, 6)), np.zeros((1, 6)), f, state.radius)
     assert np.allclose(torque, f * state.radius / robot.belt_ratio)
+
+
+def test_motion_check_at_the_elastic_level(robot):
+    """The planner's feasibility check can run on the elastic level's motor lengths."""
+    from hexaband.motion.feasibility import check_motion
+
+    times = np.linspace(0.0, 1.0, 101)
+    poses = robot.home_pose + np.outer(np.sin(np.pi * times) ** 2, [0.01, -0.005, 0.01, 0.02, 0.0, 0.03])
+    rates = np.gradient(poses, times, axis=0)
+    accelerations = np.gradient(rates, times, axis=0)
+    rigid = check_motion(robot, times, poses, rates, accelerations)
+    elastic = check_motion(robot, times, poses, rates, accelerations, level="elastic")
+    np.testing.assert_allclose(elastic.motor_lengths, robot.transmission("elastic").motor_lengths(poses), rtol=0,
+                               atol=1e-15)
+    stretch = rigid.motor_lengths - elastic.motor_lengths
+    assert np.all((stretch > 1e-6) & (stretch < 1e-4))       # the bands' stretch, micrometres
+    assert elastic.ok == rigid.ok

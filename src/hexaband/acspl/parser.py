@@ -6,9 +6,9 @@ import math
 from dataclasses import dataclass
 from typing import Callable
 
+from ..control.codes import AXIS_LETTERS, AXIS_VARIABLES
 from . import ast as A
 from . import errors as codes
-from .axes import AXIS_LETTERS
 from .commands import COMMANDS
 from .errors import CompileError
 from .lexer import Token, tokenize
@@ -17,8 +17,6 @@ from .limits import Deadline, check_size
 __all__ = ["parse", "parse_expression", "AXIS_VARIABLES", "SYSTEM_VARIABLES", "AXIS_LETTERS", "FUNCTIONS", "STATEMENTS",
            "RULES", "Statement"]
 
-AXIS_VARIABLES = {"APOS", "RPOS", "FPOS", "FVEL", "PE", "VEL", "ACC", "DEC", "JERK", "KDEC", "MST", "AST", "FAULT",
-                  "FMASK", "MFLAGS", "MERR", "SLLIMIT", "SRLIMIT", "CERRV", "TARGRAD", "EFAC", "RVEL", "RACC"}
 SYSTEM_VARIABLES = {"TIME"}
 FUNCTIONS = {"SIN": 1, "COS": 1, "TAN": 1, "ASIN": 1, "ACOS": 1, "ATAN": 1, "ATAN2": 2, "SQRT": 1, "ABS": 1,
              "POW": 2, "EXP": 1, "LOG": 1, "LOG10": 1, "FLOOR": 1, "CEIL": 1, "MIN": 2, "MAX": 2, "SIGN": 1,

@@ -32,6 +32,10 @@ class ProgramAPI:
             self._programs = ProgramManager(self)
         return self._programs
 
+    def program_listing(self, buffer: int) -> str:
+        """The program text a buffer holds."""
+        return self.programs.listing(buffer)
+
     def load_program(self, buffer: int, text: str) -> None:
         """Compile ACSPL+ ``text`` into a program buffer (0..9); a CompileError names buffer, line, column."""
         self.programs.load(buffer, text)

@@ -53,6 +53,8 @@ BUFFERS = 10
 # A statement's keyword by its node, for the messages (terminal lines may not hold every kind).
 _KEYWORD = {entry.node: word for word, entry in STATEMENTS.items()}
 
+QUERY_CACHE_SIZE = 1024      # compiled terminal queries kept by their text
+
 
 @dataclass
 class BufferState:
@@ -126,6 +128,7 @@ class ProgramManager:
         self.global_symbols: dict[str, tuple[str, tuple[int, ...]]] = {}
         self.globals: dict[str, Any] = {}
         self.dc: dict[str, Any] | None = None
+        self._compiled: dict[str, tuple[dict, Any]] = {}
 
     # ----- buffers ------------------------------------------------------------------------------
     def _buffer(self, index: int) -> BufferState:
@@ -252,12 +255,21 @@ class ProgramManager:
     def read(self, text: str) -> "float | np.ndarray":
         """The value of an ACSPL+ expression: a variable (``RPOS(0)``, ``X_APOS``, ``MST(0).#MOVE``,
         a global or one of its elements) in user units; a bare array name gives a copy of the array."""
-        expr = parse_expression(text)
-        if isinstance(expr, A.Name) and not expr.indices:
-            kind_dims = self.global_symbols.get(expr.name)
-            if kind_dims is not None and kind_dims[1]:
-                return self.globals[expr.name].copy()
-        fn = compile_expression(expr, Symbols(dict(self.global_symbols)), self.memory)
+        cached = self._compiled.get(text)
+        if cached is not None and cached[0] == self.global_symbols:
+            fn = cached[1]
+        else:
+            expr = parse_expression(text)
+            if isinstance(expr, A.Name) and not expr.indices:
+                kind_dims = self.global_symbols.get(expr.name)
+                if kind_dims is not None and kind_dims[1]:
+                    return self.globals[expr.name].copy()
+            fn = compile_expression(expr, Symbols(dict(self.global_symbols)), self.memory)
+            # Compiled queries are kept by their text (a poll repeats the same few), valid while the
+            # declared globals stay as they were.
+            if len(self._compiled) >= QUERY_CACHE_SIZE:
+                self._compiled.clear()
+            self._compiled[text] = (dict(self.global_symbols), fn)
         try:
             return float(fn(self.globals, {}))
         except _RUNTIME_ERRORS as exc:

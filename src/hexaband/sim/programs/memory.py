@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
-from .. import bits as B
+from ...control import codes as B
 from .. import engine as E
 
 if TYPE_CHECKING:
@@ -19,15 +19,13 @@ if TYPE_CHECKING:
 
 __all__ = ["TwinMemory", "BITS", "WRITABLE"]
 
-# Bit numbers by variable for `.#NAME` access.
-_FAULT_BITS = {name: (bit.bit_length() - 1) for bit, name in B.FAULT_NAMES.items()}
-_MST_BITS = {"ENABLED": 0, "ENABLE": 0, "INPOS": 4, "MOVE": 5, "ACC": 6}
-BITS = {"MST": _MST_BITS, "AST": _MST_BITS, "FAULT": _FAULT_BITS, "FMASK": _FAULT_BITS, "MFLAGS": {"DEFCON": 17}}
+# Bit numbers by variable for `.#NAME` access: the one table of controller facts.
+BITS = B.BITS
 _REAL_COLUMNS = {name: getattr(E, name) for name in
                  ("APOS", "RPOS", "FPOS", "FVEL", "PE", "VEL", "ACC", "DEC", "JERK", "KDEC", "SLLIMIT", "SRLIMIT",
                   "CERRV", "TARGRAD", "RVEL", "RACC")}
 _INT_COLUMNS = {"MST": E.MST, "AST": E.MST, "FAULT": E.FAULT, "FMASK": E.FMASK, "MERR": E.MERR}
-WRITABLE = {"VEL", "ACC", "DEC", "JERK", "KDEC", "SLLIMIT", "SRLIMIT", "CERRV", "TARGRAD", "FMASK"}
+WRITABLE = B.WRITABLE_AXIS_VARIABLES
 
 
 class TwinMemory:
