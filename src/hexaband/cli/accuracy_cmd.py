@@ -5,16 +5,15 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Annotated
 
-import numpy as np
 import typer
 from rich.table import Table
 
-from .common import JsonOption, RobotOption, console, print_json, robot_from_option
+from .common import COMMAND, JsonOption, RobotOption, console, print_json, robot_from_option
 from .sweep_options import SchedulerOption, WorkersOption, executor_from_options
 
 
 def register(app: typer.Typer) -> None:
-    app.command()(accuracy)
+    app.command(**COMMAND)(accuracy)
 
 
 def accuracy(
@@ -32,6 +31,8 @@ def accuracy(
         robot_file: RobotOption = None, json: JsonOption = False) -> None:
     """Move the twin through a grid of the workspace, let it settle, and compare its true pose (displacement
     sensors) with the command for each compensation level: max and rms position and angle error."""
+    import numpy as np
+
     from ..analysis.accuracy import accuracy_map, accuracy_poses
 
     robot = robot_from_option(robot_file)

@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from ..analysis.executor import Executor, make_executor
+if TYPE_CHECKING:      # the analysis package is imported when a sweep runs, not for --help
+    from ..analysis.executor import Executor
 
 __all__ = ["WorkersOption", "SchedulerOption", "executor_from_options"]
 
@@ -17,6 +18,8 @@ SchedulerOption = Annotated[str | None, typer.Option(
                         "overrides --workers.")]
 
 
-def executor_from_options(workers: int | None, scheduler: str | None) -> Executor:
+def executor_from_options(workers: int | None, scheduler: str | None) -> "Executor":
     """The executor the options ask for (close it when done: it is a context manager)."""
+    from ..analysis.executor import make_executor
+
     return make_executor(workers, scheduler)

@@ -10,6 +10,7 @@ project's own choice where no public source settles it (docs/protocol.md lists t
 from __future__ import annotations
 
 from ..errors import HexabandError, InputError
+from . import faults as _faults
 
 __all__ = ["AXIS_LETTERS", "POSE_AXES", "ERROR_TEXT", "MERR_TEXT", "FAULT_NAMES", "MST_BITS", "FAULT_BITS",
            "MFLAGS_BITS", "BITS", "AXIS_VARIABLES", "REAL_AXIS_VARIABLES", "INT_AXIS_VARIABLES",
@@ -27,31 +28,13 @@ MST_MOVE = 0x20
 MST_ACC = 0x40
 MST_BITS = {"ENABLE": 0, "ENABLED": 0, "INPOS": 4, "MOVE": 5, "ACC": 6}
 
-# ----- FAULT (and FMASK) bits: ACSC.h ACSC_SAFETY_*; the band bits are hexaband's -------------------
-FAULT_RL = 0x1          # right hardware limit
-FAULT_LL = 0x2          # left hardware limit
-FAULT_HOT = 0x10
-FAULT_SRL = 0x20        # software right limit
-FAULT_SLL = 0x40        # software left limit
-FAULT_ENCNC = 0x80
-FAULT_DRIVE = 0x200
-FAULT_ENC = 0x400
-FAULT_PE = 0x1000
-FAULT_CPE = 0x2000      # critical position error
-FAULT_VL = 0x4000
-FAULT_AL = 0x8000
-FAULT_CL = 0x10000
-FAULT_ES = 0x10000000   # emergency stop
-FAULT_BAND_SLACK = 0x100000     # hexaband: band tension below f_min
-FAULT_BAND_OVERLOAD = 0x200000  # hexaband: band tension above f_max
-FAULT_CONNECT = 0x400000        # hexaband: the axis's CONNECT formula failed to evaluate
-
-FAULT_NAMES = {
-    FAULT_RL: "RL", FAULT_LL: "LL", FAULT_HOT: "HOT", FAULT_SRL: "SRL", FAULT_SLL: "SLL", FAULT_ENCNC: "ENCNC",
-    FAULT_DRIVE: "DRIVE", FAULT_ENC: "ENC", FAULT_PE: "PE", FAULT_CPE: "CPE", FAULT_VL: "VL", FAULT_AL: "AL",
-    FAULT_CL: "CL", FAULT_ES: "ES", FAULT_BAND_SLACK: "BAND_SLACK", FAULT_BAND_OVERLOAD: "BAND_OVERLOAD",
-    FAULT_CONNECT: "CONNECT",
-}
+# ----- FAULT (and FMASK) bits and their names: from the one fault table (control/faults.py) ------
+FAULT_RL, FAULT_LL, FAULT_HOT, FAULT_SRL, FAULT_SLL = (_faults.bit(n) for n in ("RL", "LL", "HOT", "SRL", "SLL"))
+FAULT_ENCNC, FAULT_DRIVE, FAULT_ENC, FAULT_PE = (_faults.bit(n) for n in ("ENCNC", "DRIVE", "ENC", "PE"))
+FAULT_CPE, FAULT_VL, FAULT_AL, FAULT_CL, FAULT_ES = (_faults.bit(n) for n in ("CPE", "VL", "AL", "CL", "ES"))
+FAULT_BAND_SLACK, FAULT_BAND_OVERLOAD = _faults.bit("BAND_SLACK"), _faults.bit("BAND_OVERLOAD")
+FAULT_CONNECT = _faults.bit("CONNECT")
+FAULT_NAMES = _faults.FAULT_NAMES
 FAULT_BITS = {name: bit.bit_length() - 1 for bit, name in FAULT_NAMES.items()}
 
 # ----- MFLAGS bits: #DEFCON is bit 17 (public, ACSPL+ reference); others are not modelled ----------
@@ -61,27 +44,16 @@ MFLAGS_BITS = {"DEFCON": 17}
 # Bit names per variable, for ``VAR(a).#NAME`` in ACSPL+.
 BITS = {"MST": MST_BITS, "AST": MST_BITS, "FAULT": FAULT_BITS, "FMASK": FAULT_BITS, "MFLAGS": MFLAGS_BITS}
 
-# ----- MERR codes: 5010/5011/5015/5016/5023 public; the others hexaband's ---------------------------
-MERR_KILLED = 5001              # hexaband: motion killed by command
-MERR_RIGHT_LIMIT = 5010
-MERR_LEFT_LIMIT = 5011
-MERR_SOFT_RIGHT_LIMIT = 5015
-MERR_SOFT_LEFT_LIMIT = 5016
-MERR_EMERGENCY_STOP = 5017      # hexaband
-MERR_ENCODER_FAULT = 5018       # hexaband
-MERR_DRIVE_FAULT = 5019         # hexaband
-MERR_CRITICAL_POSITION_ERROR = 5023
-MERR_BAND_SLACK = 5101          # hexaband
-MERR_BAND_OVERLOAD = 5102       # hexaband
-MERR_CONNECT_FORMULA = 5103     # hexaband: CONNECT formula error
-
-MERR_TEXT = {
-    MERR_KILLED: "killed", MERR_RIGHT_LIMIT: "right limit switch", MERR_LEFT_LIMIT: "left limit switch",
-    MERR_SOFT_RIGHT_LIMIT: "software right limit", MERR_SOFT_LEFT_LIMIT: "software left limit",
-    MERR_EMERGENCY_STOP: "emergency stop", MERR_ENCODER_FAULT: "encoder fault", MERR_DRIVE_FAULT: "drive fault",
-    MERR_CRITICAL_POSITION_ERROR: "critical position error", MERR_BAND_SLACK: "band slack",
-    MERR_BAND_OVERLOAD: "band overload", MERR_CONNECT_FORMULA: "CONNECT formula error",
-}
+# ----- MERR codes and their texts: from the one fault table (control/faults.py) ------------------
+MERR_KILLED = _faults.MERR_KILLED
+MERR_RIGHT_LIMIT, MERR_LEFT_LIMIT = _faults.code("RL"), _faults.code("LL")
+MERR_SOFT_RIGHT_LIMIT, MERR_SOFT_LEFT_LIMIT = _faults.code("SRL"), _faults.code("SLL")
+MERR_EMERGENCY_STOP, MERR_ENCODER_FAULT = _faults.code("ES"), _faults.code("ENC")
+MERR_DRIVE_FAULT = _faults.code("DRIVE")
+MERR_CRITICAL_POSITION_ERROR = _faults.code("CPE")
+MERR_BAND_SLACK, MERR_BAND_OVERLOAD = _faults.code("BAND_SLACK"), _faults.code("BAND_OVERLOAD")
+MERR_CONNECT_FORMULA = _faults.code("CONNECT")
+MERR_TEXT = _faults.MERR_TEXT
 
 # ----- error replies ?NNNN: 1064, 2033, 3065, 3254 public; the others hexaband's numbering ----------
 SYNTAX = 1001
@@ -156,9 +128,7 @@ def merr_text(code: int) -> str:
     return MERR_TEXT.get(int(code), "" if not code else f"MERR {code}")
 
 
-def fault_names(bits: int) -> list[str]:
-    """Names of the FAULT bits set in ``bits``."""
-    return [name for bit, name in FAULT_NAMES.items() if bits & bit]
+fault_names = _faults.fault_names
 
 
 def one_line(text: str) -> str:
