@@ -34,10 +34,11 @@ Datum and what cannot be identified
 Band stiffness
 --------------
 The full model treats the bands as inextensible; a real band stretches by G = f·l_f/(E·A) under its
-static tension, and the motor then reads r_nom·G/slope less (``stiffness.elastic_shortening``, tensions
-from the platform's static balance). With ``elastic`` (the default when the ``youngs_modulus`` group is
-identified) the predicted motor length carries that shortening, and each band's effective Young's
-modulus (its stiffness E·A/l_f) is a parameter. Only the *change* of f·l_f/E from pose to pose
+static tension, so the drum holds less band than the inextensible model says: the ``elastic``
+transmission level (tensions from the one statics solver, ``hexaband.robot.statics``). With
+``elastic`` (the default when the ``youngs_modulus`` group is identified) the calibration predicts the
+motor lengths with that level, and each band's effective Young's modulus (its stiffness E·A/l_f) is a
+parameter. Only the *change* of f·l_f/E from pose to pose
 identifies it: a constant part trades exactly with the band's zero offset. Poses whose tensions barely
 vary (e.g. translations at one height) leave E unidentifiable, and the report names the combination
 {youngs_modulus, zero_offset}; tilt the platform and move it across the workspace to excite it.
@@ -57,11 +58,10 @@ from ...errors import ConfigError, InputError
 from ...robot.model import Robot
 from ...robot.rotation import rate_map
 from ...robot.sampling import sample_poses
-from ..stiffness.matrices import elastic_shortening
 from .params import DEFAULT_GROUPS, POSITIVE, ParameterSet, pinned_dict
 
 __all__ = ["Measurements", "Identifiability", "CalibrationResult", "SyntheticCase", "calibrate",
-           "measure", "perturb", "recovery", "synthetic_case", "model_motor_lengths"]
+           "measure", "perturb", "recovery", "synthetic_case"]
 
 FD_STEP = 1e-3          # central-difference step in units of each parameter's scale (GROUP_SCALES)
 RANK_TOLERANCE = 1e-6   # singular values below this fraction of the largest count as zero
@@ -186,17 +186,16 @@ class CalibrationResult:
         return sigmas * self.std
 
 
-def model_motor_lengths(robot: Robot, poses: NDArray[np.float64], elastic: bool = False) -> NDArray[np.float64]:
-    """Motor lengths (m, (n, 6)) the model predicts at poses: the full model, less the stretch if ``elastic``."""
-    lengths = robot.transmission("full").motor_lengths(poses)
-    return lengths - elastic_shortening(robot, poses) if elastic else lengths
+def _level(elastic: bool) -> str:
+    """The transmission level that explains the counts: bands stretching (``elastic``) or not (``full``)."""
+    return "elastic" if elastic else "full"
 
 
 def _motor_residuals(robot: Robot, data: Measurements, elastic: bool = False) -> NDArray[np.float64]:
     """direction·counts·metres_per_count − (m(pose) − zero_offset), m, shape (n, 6)."""
-    tx = robot.transmission("full")
+    tx = robot.transmission(_level(elastic))
     measured = robot.direction * data.counts * tx.metres_per_count
-    return measured - (model_motor_lengths(robot, data.poses, elastic) - robot.zero_offset)
+    return measured - (tx.motor_lengths(data.poses) - robot.zero_offset)
 
 
 def _whitening(robot: Robot, data: Measurements) -> NDArray[np.float64]:
@@ -214,11 +213,7 @@ def _whitening(robot: Robot, data: Measurements) -> NDArray[np.float64]:
 
 
 def _pose_errors(robot: Robot, data: Measurements, elastic: bool = False) -> dict[str, float]:
-    tx = robot.transmission("full")
-    lengths = tx.motor_lengths_from_counts(data.counts)
-    if elastic:     # the inextensible band the counts describe is longer by the stretch (at the measured pose)
-        lengths = lengths + elastic_shortening(robot, data.poses)
-    result = tx.forward(lengths, guess=data.poses)
+    result = robot.transmission(_level(elastic)).pose_from_counts(data.counts, guess=data.poses)
     ok = np.asarray(result.converged)
     d = result.pose[ok] - data.poses[ok]
     position = np.linalg.norm(d[:, :3], axis=1)
@@ -383,7 +378,7 @@ def measure(robot: Robot, poses: NDArray[np.float64], sigma_position: float, sig
         The robot's bands stretch under their static tension (the counts read that much less).
     """
     rng = np.random.default_rng(seed)
-    counts = robot.transmission("full").counts_from_motor_lengths(model_motor_lengths(robot, poses, elastic))
+    counts = robot.transmission(_level(elastic)).counts(poses)
     noise = rng.normal(size=poses.shape) * np.array([sigma_position] * 3 + [sigma_angle] * 3)
     return Measurements(counts, poses + noise, sigma_position, sigma_angle)
 

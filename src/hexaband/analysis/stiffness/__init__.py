@@ -6,12 +6,12 @@ experiment on the twin, compared with the closed-loop prediction).
 """
 
 from .closed_loop import DampedModes, LinearModel, damped_modes, linear_model
-from .matrices import (BandLinearisation, Drive, Modes, band_stiffness, drum_masses, elastic_shortening,
-                       elastic_stiffness, geometric_stiffness, linearise_bands, mass_matrix, modes_at, natural_modes,
+from .matrices import (BandLinearisation, Drive, Modes, band_stiffness, drum_masses, elastic_stiffness,
+                       geometric_stiffness, linearise_bands, mass_matrix, modes_at, natural_modes,
                        platform_mass_matrix, require_drive, series_stiffness, servo_stiffness, skew, stiffness_matrix)
 from .twin import OUTPUTS, TwinModalResult, run_twin_modal
 
 __all__ = ["DampedModes", "LinearModel", "damped_modes", "linear_model", "BandLinearisation", "Drive", "Modes",
-           "band_stiffness", "drum_masses", "elastic_shortening", "elastic_stiffness", "geometric_stiffness", "linearise_bands",
+           "band_stiffness", "drum_masses", "elastic_stiffness", "geometric_stiffness", "linearise_bands",
            "mass_matrix", "modes_at", "natural_modes", "platform_mass_matrix", "require_drive", "series_stiffness",
            "servo_stiffness", "skew", "stiffness_matrix", "OUTPUTS", "TwinModalResult", "run_twin_modal"]

@@ -44,8 +44,8 @@ if TYPE_CHECKING:
     from ...robot import Robot
     from ...sim.params import DriveParameters
 
-__all__ = ["BandLinearisation", "Modes", "Drive", "linearise_bands", "band_stiffness", "elastic_shortening",
-           "servo_stiffness", "series_stiffness", "elastic_stiffness", "geometric_stiffness",
+__all__ = ["BandLinearisation", "Modes", "Drive", "linearise_bands", "band_stiffness", "servo_stiffness",
+           "series_stiffness", "elastic_stiffness", "geometric_stiffness",
            "platform_mass_matrix", "drum_masses", "stiffness_matrix", "mass_matrix", "natural_modes",
            "modes_at", "skew", "require_drive"]
 
@@ -101,18 +101,6 @@ def linearise_bands(robot: "Robot", poses: ArrayLike) -> BandLinearisation:
 def band_stiffness(robot: "Robot", free_length: ArrayLike) -> NDArray[np.float64]:
     """Axial band stiffness E·A / l_f (N/m), A = width·thickness, free lengths (..., 6) in m."""
     return robot.youngs_modulus * robot.width * robot.thickness / np.asarray(free_length, dtype=np.float64)
-
-
-def elastic_shortening(robot: "Robot", poses: ArrayLike) -> NDArray[np.float64]:
-    """How much less each motor reads at a pose than the inextensible full model says, m (..., 6).
-
-    A band under its static tension f stretches by G = f·l_f/(E·A); the drum holds only the unstretched
-    length, so it is wound further by G/slope and the motor (band at the nominal radius) reads
-    r_nom·G/slope less. Tensions from the static balance of the platform (weight, centre of mass).
-    """
-    bands = linearise_bands(robot, poses)
-    stretch = bands.tension / band_stiffness(robot, bands.free_length)
-    return robot.nominal_radius * stretch / bands.slope
 
 
 def servo_stiffness(robot: "Robot", drive: "DriveParameters", slope: ArrayLike) -> NDArray[np.float64]:
