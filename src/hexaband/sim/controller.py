@@ -6,6 +6,7 @@ faults and records data; simulated time runs as fast as it can unless ``realtime
 
 from __future__ import annotations
 
+import math
 import time as wallclock
 from typing import TYPE_CHECKING, Callable, Sequence
 
@@ -13,44 +14,74 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from ruckig import InputParameter, Result, Ruckig, RuckigError, Synchronization, Trajectory
 
+from ..control.api import ALL_CHANNELS, FAULT_KINDS as FAULT_KIND_NAMES, Capabilities
+from ..control.codes import error_of, merr_text
+from ..control.recording import Recording
 from ..control.state import ControllerState, Fault
-from ..errors import HexabandError, InputError, UnreachablePoseError
+from ..errors import ControllerRefused, InputError, UnreachablePoseError
 from ..robot import Robot
 from ..robot.arrays import as_batch
+from ..robot.kernels import AUX_SIZE
 from ..robot.reachability import require_reachable, require_reachable_line, static_band_forces
 from . import bits as B
 from . import engine as E
 from .params import drive_parameters
-from .plant import initial_body
-from .recording import Recording, resolve_channels
+from .plant import initial_body, pack_geometry, plant_of
+from ..units import counts_from_lengths, pose_from_user, user_from_pose
+from .recording import resolve_channels
 
 if TYPE_CHECKING:
-    from ..acspl.interpreter import ProgramManager
+    from .programs import ProgramManager
 
 __all__ = ["SimController", "ControllerError"]
 
-FAULT_KINDS = {"drive": E.INJECT_DRIVE, "encoder": E.INJECT_ENCODER, "left_limit": E.INJECT_LEFT_SWITCH,
-               "right_limit": E.INJECT_RIGHT_SWITCH}
 # Default profiles of the pose axes, user units: mm for X Y Z, degrees for A B C.
 TRANSLATION_PROFILE = {"VEL": 100.0, "ACC": 1000.0, "DEC": 1000.0, "JERK": 20000.0, "KDEC": 3000.0}
 ROTATION_PROFILE = {"VEL": 20.0, "ACC": 200.0, "DEC": 200.0, "JERK": 4000.0, "KDEC": 600.0}
-CHUNK_CYCLES = 100
+CHUNK_CYCLES = 100          # cycles per engine call in real time (the pacing step)
+FAST_CHUNK_CYCLES = 1000    # cycles per engine call otherwise: the call's own cost (≈ 20 µs) is spread thin
 JOG_LIMIT_S = 60.0     # s: longest jog of axes without a workspace (a twin setting)
 PATH_MAX_POINTS = 1_000_000   # points of one PATH … ENDS
 _REAL_VARIABLES = {name: getattr(E, name) for name in
                    ("APOS", "RPOS", "FPOS", "FVEL", "PE", "VEL", "ACC", "DEC", "JERK", "KDEC", "SLLIMIT", "SRLIMIT",
-                    "CERRV", "TARGRAD")}
-_INT_VARIABLES = {"MST": E.MST, "FAULT": E.FAULT, "FMASK": E.FMASK, "MERR": E.MERR}
-_WRITABLE = {"VEL", "ACC", "DEC", "JERK", "KDEC", "SLLIMIT", "SRLIMIT", "CERRV", "TARGRAD", "FMASK"}
+                    "CERRV", "TARGRAD", "RVEL", "RACC")}
+_INT_VARIABLES = {"MST": E.MST, "AST": E.MST, "FAULT": E.FAULT, "FMASK": E.FMASK, "MERR": E.MERR}
+_WRITABLE = B.WRITABLE_AXIS_VARIABLES
+# Settings the engine does not use, kept per axis: maximum velocity and acceleration (user units; not
+# enforced on VEL and ACC by the twin) and the default fault responses.
+_SETTINGS = {"XVEL": 1e4, "XACC": 1e6, "FDEF": -1.0}
 
 
-class ControllerError(HexabandError):
-    """A command the controller refuses, with the controller's error code (``?NNNN``)."""
+def _sample_trajectory(trajectory: Trajectory, times: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Position, velocity and acceleration (3, dofs, len(times)) of a ruckig trajectory at ``times`` (s).
 
-    def __init__(self, code: int, message: str):
-        self.code = code
-        self.detail = message
-        super().__init__(f"?{code}: {message}")
+    Each degree of freedom's profile is seven phases of constant jerk; evaluating their polynomials
+    for all times at once costs a few µs where a call of ``at_time`` per sample costs ms per move.
+    A profile with a braking or accelerating pre-phase (a start outside the limits) is sampled by
+    ``at_time``.
+    """
+    profiles = trajectory.profiles
+    if len(profiles) != 1 or any(p.brake.duration > 0.0 or p.accel.duration > 0.0 for p in profiles[0]):
+        return np.array([trajectory.at_time(float(t)) for t in times]).transpose(1, 2, 0)
+    out = np.empty((3, len(profiles[0]), len(times)))
+    for d, p in enumerate(profiles[0]):
+        starts = np.concatenate([[0.0], np.cumsum(p.t)])
+        k = np.clip(np.searchsorted(starts, times, side="right") - 1, 0, 6)
+        dt = np.where(times >= starts[7], starts[7] - starts[k], times - starts[k])
+        jerk, a0, v0, p0 = np.asarray(p.j)[k], np.asarray(p.a)[k], np.asarray(p.v)[k], np.asarray(p.p)[k]
+        out[0, d] = p0 + dt * (v0 + dt * (a0 / 2.0 + dt * jerk / 6.0))
+        out[1, d] = v0 + dt * (a0 + dt * jerk / 2.0)
+        out[2, d] = a0 + dt * jerk
+    return out
+
+
+class ControllerError(ControllerRefused):
+    """A command the twin refuses, with the controller's error code (``?NNNN``)."""
+
+
+CAPABILITIES = Capabilities(backend="sim", channels=ALL_CHANNELS, max_channels=None,
+                            fault_injection=FAULT_KIND_NAMES, band_forces=True, true_pose=True,
+                            planned_duration=True, simulated_time=True)
 
 
 class SimController:
@@ -65,10 +96,17 @@ class SimController:
         Hz; default the robot file's ``[controller] servo_rate``.
     cycle_time : float, optional
         s; default the robot file's ``[controller] cycle_time``.
+    compensation : str
+        Transmission level of the built-in CONNECT (and of the feedback pose): ``ideal``,
+        ``winding``, ``full`` (the default) or ``elastic`` (full, with each band's stretch under
+        the static tensions of the pose wound in).
     """
 
     def __init__(self, robot: Robot, realtime: bool = False, servo_rate: float | None = None,
-                 cycle_time: float | None = None):
+                 cycle_time: float | None = None, compensation: str = E.DEFAULT_COMPENSATION):
+        if compensation not in E.COMPENSATION:
+            raise InputError(f"compensation {compensation!r} not known; allowed: {', '.join(E.COMPENSATION)}")
+        self.compensation = compensation
         self.robot = robot
         self.realtime = realtime
         cfg = robot.config.controller
@@ -86,6 +124,8 @@ class SimController:
         self._programs: ProgramManager | None = None
         self._recordings: list[Recording] = []
         self._homed = False
+        self._homing = False
+        self._settings: dict[tuple[str, int], float] = {}
         self._last_feedback = robot.home_pose.copy()
         self._build_arrays(int(round(ticks)))
 
@@ -104,7 +144,7 @@ class SimController:
         for a in (3, 7):
             for name, value in TRANSLATION_PROFILE.items():
                 self.axr[a, getattr(E, name)] = value
-        home_user = self.user_from_pose(robot.home_pose)
+        home_user = user_from_pose(robot.home_pose)
         self.axr[self.pose_axes, E.APOS] = home_user
         self.tables = np.zeros((8, 3, 2))
         self.mot = np.zeros((6, E.MOT_SIZE))
@@ -136,7 +176,7 @@ class SimController:
         self.brake = np.ones(6, dtype=np.bool_)
         self.body = initial_body(robot, robot.home_pose)
         fpos = (robot.motor_reference - robot.nominal_radius * self.theta)
-        counts = np.rint(robot.direction * (fpos - robot.zero_offset) / tx.metres_per_count)
+        counts = counts_from_lengths(fpos, robot.zero_offset, robot.direction, tx.metres_per_count)
         fpos_q = robot.zero_offset + robot.direction * counts * tx.metres_per_count
         m[:, E.FPOS_PREV] = fpos_q
         m[:, E.EST_POS] = fpos_q
@@ -154,22 +194,18 @@ class SimController:
         self.sensors[E.SENSOR_POSE:E.SENSOR_POSE + 6] = robot.home_pose
         self.dc_spec = np.zeros((1, 3), dtype=np.int64)
         self.dc_buf = np.zeros((1, 1))
-        self._plant = (robot.platform_joints - robot.centre_of_mass, drive.band_stiffness_ea, drive.band_damping,
-                       drive.belt, drive.inertia_drum, drive.viscous_drum, drive.coulomb_drum, robot.mass,
-                       robot.inertia, np.linalg.inv(robot.inertia), robot.gravity, robot.centre_of_mass,
-                       np.array(robot.config.controller.accelerometer, dtype=np.float64))
-        self._geometry = robot.kernel_geometry()
+        self._plant = plant_of(robot, drive)
+        self._geo = pack_geometry(robot.kernel_geometry())
+        self._work = E.new_work()
+        self.glob[E.LEVEL] = E.COMPENSATION[self.compensation]
+        references = self.motor_references(robot.home_pose)
+        self.axr[motor_axes, E.RPOS] = references * 1e3
+        m[:, E.REF_PREV] = references
 
-    # ----- units --------------------------------------------------------------------------------
-    @staticmethod
-    def user_from_pose(pose: NDArray[np.float64]) -> NDArray[np.float64]:
-        """SI pose (m, rad) → pose-axis user units (mm, deg)."""
-        return np.concatenate([np.asarray(pose[:3]) * 1e3, np.degrees(pose[3:])])
-
-    @staticmethod
-    def pose_from_user(values: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Pose-axis user units (mm, deg) → SI pose (m, rad)."""
-        return np.concatenate([np.asarray(values[:3]) * 1e-3, np.radians(values[3:])])
+    @property
+    def capabilities(self) -> Capabilities:
+        """The twin measures every channel and band force, knows the true pose, injects faults."""
+        return CAPABILITIES
 
     # ----- time ---------------------------------------------------------------------------------
     @property
@@ -182,7 +218,7 @@ class SimController:
         remaining = cycles
         while remaining > 0:
             per_cycle = bool(self._formulas) or (self._programs is not None and self._programs.active)
-            chunk = 1 if per_cycle else min(remaining, CHUNK_CYCLES)
+            chunk = 1 if per_cycle else min(remaining, CHUNK_CYCLES if self.realtime else FAST_CHUNK_CYCLES)
             if per_cycle:
                 # Each cycle: motion profiles → program buffers (one line each) → CONNECT formulas →
                 # servo. The formulas thus see this cycle's APOS and what a BLOCK computed from it.
@@ -192,8 +228,8 @@ class SimController:
                 self._evaluate_formulas()
             started = wallclock.perf_counter()
             done = E.run_cycles(chunk, until_idle, per_cycle, self.axr, self.axi, self.tables, self.mot,
-                                self.glob, self.theta, self.theta_dot, self.brake, self.body, self._geometry,
-                                self.pose_axes, self._plant, self.sensors, self.dc_spec, self.dc_buf)
+                                self.glob, self.theta, self.theta_dot, self.brake, self.body, self._geo,
+                                self.pose_axes, self._plant, self._work, self.sensors, self.dc_spec, self.dc_buf)
             remaining -= done
             self._after_chunk()
             if self.realtime:
@@ -208,23 +244,27 @@ class SimController:
 
         A formula that fails (a math domain error at this pose, an index out of range, ...) leaves
         its axis's RPOS where it was, latches the CONNECT fault (MERR 5103) and stops the robot as
-        any fault does; ``connect_errors`` keeps the message.
+        any fault does; ``connect_errors`` keeps the message, and a formula's ``failed(exc)``, if it
+        has one (an ACSPL+ program's), is told.
         """
-        apos = self.axr[:, E.APOS]
+        apos, rpos = self.axr[:, E.APOS], self.axr[:, E.EXT_RPOS]
         for axis, formula in self._formulas.items():
             try:
                 value = float(formula(apos))
-                if not np.isfinite(value):
+                if not math.isfinite(value):      # math, not numpy: a scalar test each cycle per axis
                     raise ValueError(f"RPOS({axis}) = {value}")
             except Exception as exc:     # noqa: BLE001 - any failure of user code is a fault, not a crash
                 self.connect_errors[axis] = f"CONNECT RPOS({axis}): {type(exc).__name__}: {exc}"
+                failed = getattr(formula, "failed", None)     # a program's formula: its buffer stops too
+                if failed is not None:
+                    failed(exc)
                 if not self.axi[axis, E.FAULT] & B.FAULT_CONNECT:
                     self.axi[axis, E.FAULT] |= B.FAULT_CONNECT
                     if self.axi[axis, E.MERR] == 0:
                         self.axi[axis, E.MERR] = B.MERR_CONNECT_FORMULA
                     self._stop(E.STOP_FAULT)
                 continue
-            self.axr[axis, E.EXT_RPOS] = value
+            rpos[axis] = value
 
     def sleep(self, seconds: float) -> None:
         """Let the twin run for ``seconds`` of simulated time."""
@@ -242,7 +282,7 @@ class SimController:
     @property
     def moving(self) -> bool:
         """True while any axis runs a motion profile or a stop."""
-        return bool(np.any(self.axi[:, E.ACTIVE] != 0) or self.glob[E.STOPPING] != 0.0)
+        return bool(self.glob[E.STOPPING] != 0.0 or self.axi[:, E.ACTIVE].any())
 
     # ----- enable / disable ---------------------------------------------------------------------
     def _motor_axes(self) -> NDArray[np.int64]:
@@ -275,6 +315,7 @@ class SimController:
         m = self.mot
         m[fresh, E.INTEG] = 0.0 if self.glob[E.MODEL_FF] else holding[fresh] / self.drive.velocity_gain
         m[fresh, E.TORQUE_FF] = holding[fresh] if self.glob[E.MODEL_FF] else 0.0
+        self._work.ff_acc[:] = np.nan     # the next cycle solves the feed-forward afresh
         m[fresh, E.VFILT] = 0.0
         m[fresh, E.EST_POS] = m[fresh, E.FPOS_PREV]
         self.axi[self.robot.axes[fresh], E.MST] |= B.MST_ENABLE
@@ -321,9 +362,9 @@ class SimController:
     def _sync_references(self) -> None:
         """Set APOS of the pose axes to the feedback pose so that enabling makes no jump."""
         fb = self._feedback_pose()
-        self.axr[self.pose_axes, E.APOS] = self.user_from_pose(fb)
+        self.axr[self.pose_axes, E.APOS] = user_from_pose(fb)
         self.axi[:, E.ACTIVE] = 0
-        motor_lengths = self.robot.transmission("full").motor_lengths(fb)
+        motor_lengths = self.motor_references(fb)
         self.mot[:, E.REF_PREV] = motor_lengths
         self.mot[:, E.VFF_PREV] = 0.0
         self.axr[self._motor_axes(), E.RPOS] = motor_lengths * 1e3
@@ -372,10 +413,16 @@ class SimController:
         self._require_enabled(axes, "move_to")
         if self.moving:
             raise ControllerError(B.ERR_MOTION_IN_PROGRESS, "move_to refused: motion in progress")
-        require_reachable(self.robot, target, "move_to")
-        require_reachable_line(self.robot, self.pose_from_user(self.axr[self.pose_axes, E.APOS]), target, "move_to")
+        # The line ends at the target, so one check covers both; a refused line whose target is the
+        # problem is reported as an unreachable target.
+        try:
+            require_reachable_line(self.robot, pose_from_user(self.axr[self.pose_axes, E.APOS]), target,
+                                   "move_to")
+        except UnreachablePoseError:
+            require_reachable(self.robot, target, "move_to")
+            raise
         vel, acc, jerk = self._profile(axes, limits)
-        return self._start_ptp(axes, self.user_from_pose(target), vel, acc, jerk)
+        return self._start_ptp(axes, user_from_pose(target), vel, acc, jerk)
 
     def move_axes(self, axes: Sequence[int], positions: Sequence[float], relative: bool = False,
                   velocity: float | None = None) -> float:
@@ -396,7 +443,7 @@ class SimController:
             for a, v in zip(axes, goal):
                 if a in B.POSE_AXES:
                     user[B.POSE_AXES.index(a)] = v
-            target = self.pose_from_user(user)
+            target = pose_from_user(user)
             require_reachable(self.robot, target, "move_axes")
         self._require_enabled(axes, "move_axes")
         if np.any(self.axi[axes, E.ACTIVE]) or self.glob[E.STOPPING]:
@@ -446,7 +493,7 @@ class SimController:
         for k, j in enumerate(index):
             if j >= 0:
                 poses[:, j] = start[k] + unit[k] * steps
-        ok = self.robot.check(np.array([self.pose_from_user(p) for p in poses])).ok
+        ok = self.robot.check(pose_from_user(poses)).ok
         bad = np.flatnonzero(~ok)
         return float(reach if len(bad) == 0 else steps[max(bad[0] - 1, 0)])
 
@@ -500,7 +547,7 @@ class SimController:
             for j, a in enumerate(axes):
                 if a in B.POSE_AXES:
                     user[:, B.POSE_AXES.index(a)] = samples[:, j]
-            verdict = self.robot.check(np.array([self.pose_from_user(u) for u in user]))
+            verdict = self.robot.check(pose_from_user(user))
             if not np.all(verdict.ok):
                 k = int(np.flatnonzero(~verdict.ok)[0])
                 raise UnreachablePoseError(f"ENDS refused: the path leaves the workspace {k + 1} cycles in",
@@ -568,10 +615,10 @@ class SimController:
         duration = trajectory.duration
         samples = max(int(np.ceil(duration / self.cycle_time)), 1) + 1
         times = np.minimum(np.arange(samples) * self.cycle_time, duration)
-        profile = np.array([trajectory.at_time(float(t)) for t in times])   # (samples, 3, n)
-        positions = start[:, None] + profile[:, 0].T
+        profile = _sample_trajectory(trajectory, times)   # (3, n, samples)
+        positions = start[:, None] + profile[0]
         positions[:, -1] = goal
-        self._load_tables(axes, positions, profile[:, 1].T, profile[:, 2].T)
+        self._load_tables(axes, positions, profile[1], profile[2])
         return float(duration)
 
     def move_along(self, poses: ArrayLike) -> float:
@@ -598,7 +645,7 @@ class SimController:
         self._require_enabled(axes, "move_along")
         if self.moving:
             raise ControllerError(B.ERR_MOTION_IN_PROGRESS, "move_along refused: motion in progress")
-        user = np.array([self.user_from_pose(p) for p in path])
+        user = user_from_pose(path)
         current = self.axr[self.pose_axes, E.APOS]
         steps = np.abs(np.diff(np.vstack([current, user]), axis=0))
         limit = self.axr[self.pose_axes, E.VEL] * self.cycle_time * 1.000001
@@ -690,9 +737,18 @@ class SimController:
         self.wait()
         self._homed = True
 
+    def start_home(self) -> None:
+        """Start the move to the home pose without waiting (the terminal's ``HOME``); ``homed`` turns
+        True once it has ended."""
+        self.move_to(self.robot.home_pose)
+        self._homing = True
+
     @property
     def homed(self) -> bool:
-        """True after home() reached the home pose."""
+        """True after home() (or a HOME command) reached the home pose."""
+        if self._homing and not self.moving:
+            self._homing = False
+            self._homed = not self.faults
         return self._homed
 
     def halt(self) -> None:
@@ -704,9 +760,8 @@ class SimController:
         self._stop(E.STOP_KILL)
 
     def _stop(self, kind: int) -> None:
-        plant = self._plant
-        E._start_stop(self.axr, self.axi, self.tables, self.glob, kind, self._geometry, self.pose_axes, self.mot,
-                      plant[7], plant[8], plant[10], plant[11])
+        E.start_stop(self.axr, self.axi, self.tables, self.glob, kind, self._geo, self.pose_axes, self.mot,
+                     self._plant)
 
     # ----- faults -------------------------------------------------------------------------------
     def inject_fault(self, kind: str, band: int | None = None) -> None:
@@ -714,11 +769,11 @@ class SimController:
         if kind == "estop":
             self.glob[E.ESTOP] = 1.0
             return
-        if kind not in FAULT_KINDS:
-            raise InputError(f"inject_fault: kind {kind!r} not known; allowed: estop, {', '.join(FAULT_KINDS)}")
+        if kind not in E.INJECT_BITS:
+            raise InputError(f"inject_fault: kind {kind!r} not known; allowed: estop, {', '.join(E.INJECT_BITS)}")
         if band is None or not isinstance(band, (int, np.integer)) or not 1 <= int(band) <= 6:
             raise InputError(f"inject_fault: band {band!r}; give a band 1..6 for a {kind} fault")
-        self.axi[self.robot.axes[int(band) - 1], E.INJECT] |= FAULT_KINDS[kind]
+        self.axi[self.robot.axes[int(band) - 1], E.INJECT] |= E.INJECT_BITS[kind]
 
     def clear_faults(self) -> None:
         """Remove injected causes and clear latched FAULT bits and MERR codes (motors stay disabled)."""
@@ -739,25 +794,36 @@ class SimController:
             if bits:
                 code = int(self.axi[a, E.MERR])
                 band = int(self.axi[a, E.MOTOR]) + 1 if self.axi[a, E.MOTOR] >= 0 else None
-                out.append(Fault(a, band, B.fault_names(bits), code, B.MERR_TEXT.get(code, "")))
+                out.append(Fault(a, band, B.fault_names(bits), code, merr_text(code)))
         return out
 
     # ----- controller variables -----------------------------------------------------------------
-    def variable(self, name: str, axis: int) -> float:
+    def variable(self, name: str, axis: int | str) -> float:
         """Read a per-axis controller variable in user units (APOS, RPOS, FPOS, FVEL, PE, VEL, ACC, DEC,
         JERK, KDEC, SLLIMIT, SRLIMIT, CERRV, TARGRAD, EFAC) or bits (MST, FAULT, FMASK, MERR, MFLAGS)."""
         key, axis = self._variable_key(name, axis)
-        if key == "EFAC":
-            motor = self.axi[axis, E.MOTOR]
+        motor = int(self.axi[axis, E.MOTOR])
+        if key in ("EFAC", "E2FAC", "STEPF"):
+            # mm per encoder count of a motor axis; 1 on an axis without encoder. STEPF: the same
+            # (a client that scales by STEPF then counts encoder steps).
             return float(self.mot[motor, E.MPC] * 1e3) if motor >= 0 else 1.0
         if key == "MFLAGS":
-            # Bit 17 (#DEFCON) is 1 while RPOS simply follows APOS.
-            return float((1 << 17) if self.axi[axis, E.CONNECT_MODE] == E.CONNECT_NONE else 0)
+            # Bit 17 (#DEFCON) is 1 while RPOS simply follows APOS; bit 3 (#HOME) once homed.
+            defcon = (1 << 17) if self.axi[axis, E.CONNECT_MODE] == E.CONNECT_NONE else 0
+            return float(defcon | ((1 << 3) if self.homed else 0))
+        if key == "E_TYPE":
+            return 1.0 if motor >= 0 else 0.0       # hexaband: 1 = incremental encoder; 0 = none
+        if key in ("E2_TYPE", "MFLAGSX", "F2POS", "ROFFS", "EOFFS", "E2OFFS", "E_AOFFS"):
+            return 0.0                              # no second encoder, no offsets: FPOS = counts·EFAC
+        if key == "EPOS":
+            return float(self._counts()[motor]) if motor >= 0 else 0.0
+        if key in _SETTINGS:
+            return float(self._settings.get((key, axis), _SETTINGS[key]))
         if key in _INT_VARIABLES:
             return float(self.axi[axis, _INT_VARIABLES[key]])
         return float(self.axr[axis, _REAL_VARIABLES[key]])
 
-    def set_variable(self, name: str, axis: int, value: float) -> None:
+    def set_variable(self, name: str, axis: int | str, value: float) -> None:
         """Write a per-axis setting: VEL, ACC, DEC, JERK, KDEC (> 0), SLLIMIT < SRLIMIT, CERRV and TARGRAD (> 0),
         FMASK (bits). Positions and states change only through motion and the controller itself."""
         key, axis = self._variable_key(name, axis)
@@ -768,6 +834,11 @@ class SimController:
             raise InputError(f"{key}({axis}) = {value}: give a finite value")
         if key == "FMASK":
             self.axi[axis, E.FMASK] = int(value)
+            return
+        if key in _SETTINGS:
+            if key != "FDEF" and value <= 0:
+                raise InputError(f"{key}({axis}) = {value}: must be > 0")
+            self._settings[(key, axis)] = int(value) if key == "FDEF" else value
             return
         if key in ("VEL", "ACC", "DEC", "JERK", "KDEC", "CERRV", "TARGRAD") and value <= 0:
             raise InputError(f"{key}({axis}) = {value}: must be > 0")
@@ -780,7 +851,7 @@ class SimController:
     @staticmethod
     def _variable_key(name: str, axis: int) -> tuple[str, int]:
         key = name.upper()
-        known = set(_REAL_VARIABLES) | set(_INT_VARIABLES) | {"EFAC", "MFLAGS"}
+        known = B.AXIS_VARIABLES
         if key not in known:
             raise InputError(f"variable {name!r} not known; known: {', '.join(sorted(known))}")
         try:
@@ -863,10 +934,14 @@ class SimController:
     def programs(self) -> "ProgramManager":
         """The ACSPL+ program buffers and global variables (created on first use)."""
         if self._programs is None:
-            from ..acspl.interpreter import ProgramManager
+            from .programs import ProgramManager
 
             self._programs = ProgramManager(self)
         return self._programs
+
+    def program_listing(self, buffer: int) -> str:
+        """The program text a buffer holds."""
+        return self.programs.listing(buffer)
 
     def load_program(self, buffer: int, text: str) -> None:
         """Compile ACSPL+ ``text`` into a program buffer (0..9); a CompileError names buffer, line, column."""
@@ -901,9 +976,37 @@ class SimController:
             self._run(1)
 
     # ----- state and recording ------------------------------------------------------------------
+    def motor_references(self, pose: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Motor lengths (m) the built-in CONNECT commands at a pose (m, rad), at the compensation level.
+
+        The engine's own band model (``engine.band_lengths``), so what the cycle commands and what
+        the Python side expects agree to the last bit.
+        """
+        values = np.empty(6)
+        aux = np.full((6, AUX_SIZE), np.nan)
+        if not E.band_lengths(np.asarray(pose, dtype=np.float64), self._geo, int(self.glob[E.LEVEL]), self._plant,
+                              np.empty((3, 3)), values, aux):
+            raise UnreachablePoseError(f"pose {np.asarray(pose).tolist()}: the band model has no solution",
+                                       ["geometry"])
+        return values
+
     def _feedback_pose(self) -> NDArray[np.float64]:
+        """Forward kinematics of the encoders at the compensation level.
+
+        Elastic: the full model's forward kinematics of the counts with each band's stretch added
+        back, iterated to a fixed point (the stretch changes by nanometres per micrometre of pose).
+        """
         counts = self._counts()
-        result = self.robot.transmission("full").pose_from_counts(counts, guess=self._last_feedback)
+        tx = self.robot.transmission(self.compensation if self.compensation != "elastic" else "full")
+        result = tx.pose_from_counts(counts, guess=self._last_feedback)
+        if result.converged and self.compensation == "elastic":
+            measured = tx.motor_lengths_from_counts(counts)
+            for _ in range(3):
+                stretch = tx.motor_lengths(result.pose) - self.motor_references(result.pose)
+                step = tx.forward(measured + stretch, guess=result.pose)
+                if not step.converged:
+                    break
+                result = step
         if result.converged:
             self._last_feedback = result.pose
         return self._last_feedback
@@ -911,7 +1014,7 @@ class SimController:
     def _counts(self) -> NDArray[np.int64]:
         r = self.robot
         fpos = self.axr[r.axes, E.FPOS] * 1e-3
-        return np.rint(r.direction * (fpos - r.zero_offset) / self.mot[:, E.MPC]).astype(np.int64)
+        return counts_from_lengths(fpos, r.zero_offset, r.direction, self.mot[:, E.MPC])
 
     def state(self) -> ControllerState:
         """A snapshot: commanded and feedback pose, motor lengths and counts, band forces, faults."""
@@ -919,7 +1022,7 @@ class SimController:
         feedback = self._feedback_pose()
         return ControllerState(
             time=self.time,
-            pose_command=self.pose_from_user(self.axr[self.pose_axes, E.APOS]),
+            pose_command=pose_from_user(self.axr[self.pose_axes, E.APOS]),
             pose_feedback=feedback.copy(),
             motor_lengths_command=self.axr[axes, E.RPOS] * 1e-3,
             motor_lengths_feedback=self.axr[axes, E.FPOS] * 1e-3,
@@ -934,14 +1037,15 @@ class SimController:
         )
 
     def record(self, channels: Sequence[str], period: float | None = None, path: str | None = None,
-               flush_every: int = 1000) -> Recording:
+               capacity: int | None = None, flush_every: int = 1000) -> Recording:
         """Start data collection of named channels every ``period`` s (default every cycle).
 
         Channels: ``time``, ``APOS(i)``, ``RPOS(i)``, ``FPOS(i)``, ``FVEL(i)``, ``PE(i)``, ``MST(i)``,
         ``FAULT(i)`` for axes i = 0..7 (or letters, ``X_FPOS``), ``band_force(k)`` for bands 1..6,
         ``accel(x|y|z)``, ``pose(x|y|z|a|b|c)``, ``velocity(vx|vy|vz|wx|wy|wz)``. Values are in the
         controller's user units (mm, deg) for axis variables and SI for sensors. With ``path`` the
-        samples also go to an HDF5 file, written and flushed every ``flush_every`` samples. Stop with
+        samples also go to an HDF5 file, written and flushed every ``flush_every`` samples. With
+        ``capacity`` the collection ends after that many samples (default: unbounded). Stop with
         ``recording.stop()``.
         """
         if self._recordings:
@@ -952,10 +1056,10 @@ class SimController:
         if not np.isfinite(cycles) or cycles < 1 - 1e-9 or abs(cycles - round(cycles)) > 1e-6:
             raise InputError(f"record: period {period} s must be a whole number of cycles of {self.cycle_time} s")
         spec = resolve_channels(channels)
-        recording = Recording(list(channels), period, path, self._stop_recording, flush_every)
+        recording = Recording(list(channels), period, path, self._stop_recording, flush_every, capacity)
         self.dc_spec = spec
-        # The engine fills dc_buf within one call of at most CHUNK_CYCLES cycles; _after_chunk drains it.
-        self.dc_buf = np.zeros((len(spec), CHUNK_CYCLES))
+        # The engine fills dc_buf within one call of at most FAST_CHUNK_CYCLES cycles; _after_chunk drains it.
+        self.dc_buf = np.zeros((len(spec), max(CHUNK_CYCLES, FAST_CHUNK_CYCLES)))
         self.glob[E.DC_PERIOD] = round(cycles)
         self.glob[E.DC_COUNT] = 0
         self.glob[E.DC_PHASE] = 0
@@ -975,11 +1079,28 @@ class SimController:
         self.glob[E.DC_PERIOD] = 0
         self._recordings.remove(recording)
 
-    def close(self) -> None:
-        """Stop recordings and motion (the twin holds no other resources)."""
+    def close(self, disable: bool = True) -> None:
+        """Stop recordings, and motion and motors unless ``disable`` is False (the twin holds no other
+        resources)."""
         for recording in list(self._recordings):
             recording.stop()
-        self.disable()
+        if disable:
+            self.disable()
+
+    # ----- terminal -----------------------------------------------------------------------------
+    def terminal(self, line: str) -> str:
+        """One ACSPL+ line as a terminal sends it: ``?expr`` gives the value's text, a command gives
+        "" once done (``PTP/e`` after its axes stop), an error gives ``?NNNN``."""
+        from ..control.vocabulary import answer
+
+        try:
+            reply = answer(self, line)
+        except Exception as exc:      # noqa: BLE001 - every failure of a terminal line is a ?NNNN reply
+            return f"?{error_of(exc)[0]}"
+        for axis in reply.wait_axes:
+            while self.axis_moving(axis):
+                self._run(1)
+        return reply.text
 
     def __enter__(self) -> "SimController":
         return self

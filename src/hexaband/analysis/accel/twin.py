@@ -17,12 +17,12 @@ from typing import Callable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ...control import connect
+from ...backends import connect
+from ...control.codes import POSE_AXES
 from ...errors import InputError
 from ...motion import apply_shaper, shaper
 from ...robot.model import Robot
 from ...robot.rotation import matrix_from_angles
-from ...sim.bits import POSE_AXES
 from ..executor import Executor, SerialExecutor
 from .profile import scurve, scurve_samples
 from .range import AXES, AccelProblem, AccelRangeResult, AccelSettings, AxisRange, problem_result
