@@ -42,6 +42,16 @@ def test_full_level_leaves_the_static_stretch(robot, full_map):
     assert 10e-6 < acc.position_error.max() < 40e-6          # the 14–17 µm, more off home
 
 
+def test_elastic_level_reaches_the_micrometre(robot):
+    # Compensating the stretch leaves friction and the model's linearisation: the 2 µm, 10 µrad.
+    result = accuracy_map(robot, robot.home_pose + OFFSETS, levels=("full", "elastic"), settle=1.0,
+                          hysteresis=False)
+    elastic, full = result.levels["elastic"], result.levels["full"]
+    assert elastic.faults == [] and "elastic" in twin_levels()
+    assert elastic.position_error.max() < 2e-6 and elastic.angle_error.max() < 10e-6
+    assert np.all(elastic.position_error < 0.2 * full.position_error)
+
+
 def test_figures_and_json_keys(full_map):
     d = full_map.as_dict()
     full = d["levels"]["full"]

@@ -19,7 +19,6 @@ processes or a cluster with results equal to the serial run.
 
 from __future__ import annotations
 
-import inspect
 from dataclasses import dataclass, field
 from functools import partial
 from typing import Any
@@ -44,25 +43,15 @@ MOVE_LIMITS = {"translation_velocity": 50.0, "translation_acceleration": 100.0, 
 
 
 def twin_levels() -> tuple[str, ...]:
-    """Compensation levels the twin's built-in CONNECT accepts (``connect("sim", compensation=...)``).
+    """Compensation levels the twin's built-in CONNECT accepts (``connect("sim", compensation=...)``)."""
+    from ...sim.engine import COMPENSATION
 
-    A twin without the option runs the full model only.
-    """
-    from ...robot.transmission import LEVELS
-    from ...sim.controller import SimController
-
-    if "compensation" in inspect.signature(SimController.__init__).parameters:
-        return tuple(LEVELS)
-    return ("full",)
+    return tuple(COMPENSATION)
 
 
 def _connect(robot: Robot, level: str):
     from ...backends import connect
 
-    if twin_levels() == ("full",):
-        if level != "full":
-            raise InputError(f"compensation level {level!r}: this twin runs the full model only")
-        return connect("sim", robot=robot)
     return connect("sim", robot=robot, compensation=level)
 
 
