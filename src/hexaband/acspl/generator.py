@@ -24,13 +24,12 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Sequence
 
 from .. import __version__
-from ..control.codes import AXIS_LETTERS, POSE_AXES
-from ..errors import InputError
 from ..robot.transmission import Transmission
 from ..robot.transmission.full import NEWTON_MAX_ITERATIONS, NEWTON_TOLERANCE
 from ..robot.transmission.text import dot as _dot
 from ..robot.transmission.text import minus as _minus
 from ..robot.transmission.text import num as _num
+from ..control.codes import AXIS_LETTERS, POSE_AXES
 
 if TYPE_CHECKING:
     from ..robot import Robot
