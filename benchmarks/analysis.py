@@ -182,8 +182,9 @@ def sweep_cases(robot) -> dict[str, Any]:
             result = accuracy_map(robot, settle=1.0, executor=pool)
             pool_warm.append(time.perf_counter() - t0)
             pool_cold.append(pool_warm[-1] + started)
-        identical &= bool(np.array_equal(result.levels["full"].true_poses, reference.levels["full"].true_poses)
-                          and np.array_equal(result.hysteresis.true_poses, reference.hysteresis.true_poses))
+        identical &= all(np.array_equal(a, b, equal_nan=True) for a, b in (
+            (result.levels["full"].true_poses, reference.levels["full"].true_poses),
+            (result.hysteresis.true_poses, reference.hysteresis.true_poses)))
     runs = 2 * len(reference.poses)
     return {"sweep_workers": {
         "runs": runs, "workers": 2, "cores_available": default_workers(),

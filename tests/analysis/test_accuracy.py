@@ -10,6 +10,7 @@ from typer.testing import CliRunner
 
 import hexaband as hb
 from hexaband.analysis.accuracy import accuracy_map, accuracy_poses, pose_error, twin_levels
+from hexaband.analysis.accuracy.map import twin_can_rest
 from hexaband.analysis.stiffness import band_stiffness, linearise_bands
 from hexaband.cli import app
 from hexaband.errors import InputError
@@ -83,7 +84,8 @@ def test_pose_error_is_frame_free():
 
 def test_grid_and_bad_input(robot):
     poses = accuracy_poses(robot, 0.06, np.radians(8.0), 2)
-    assert 10 <= len(poses) <= 8 + 6 + 8 and np.all(robot.check(poses).ok)
+    assert 6 <= len(poses) <= 8 + 6 + 8 and np.all(twin_can_rest(robot, poses))
+    assert len(accuracy_poses(robot)) >= 20
     with pytest.raises(InputError):
         accuracy_poses(robot, 0.06, 0.1, 1)
     with pytest.raises(InputError, match="not reachable"):
@@ -101,5 +103,5 @@ def test_cli_accuracy_json(tmp_path):
     data = json.loads(result.output)
     full = data["levels"]["full"]
     assert full["max_position_um"] > 5 and full["max_angle_urad"] > 5
-    assert len(data["poses_mm_deg"]) == 8 and "hysteresis" not in data
+    assert len(data["poses_mm_deg"]) == full["poses_measured"] >= 4 and "hysteresis" not in data
     assert all((tmp_path / name).exists() for name in ("accuracy_full.png",))

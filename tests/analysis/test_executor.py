@@ -65,8 +65,8 @@ def test_dask_local_cluster_equals_serial(robot, serial):
     distributed = pytest.importorskip("distributed")
     from hexaband.analysis.executor import DaskExecutor
 
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
-            distributed.Client(cluster) as client:
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
         executor = DaskExecutor(client)
         assert executor.workers == 2 and executor.describe()["kind"] == "dask"
         result = accuracy_map(robot, robot.home_pose + OFFSETS, settle=0.2, executor=executor)

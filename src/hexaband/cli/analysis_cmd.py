@@ -80,7 +80,7 @@ def _twin_check(robot, ws, acc, count: int, workers: int | None, scheduler: str 
 
     if acc is None:
         raise InputError("--twin-check needs --accel or --accel-each")
-    poses = critical_poses(ws, count)
+    poses = critical_poses(robot, ws, count)
     if len(poses) == 0:
         return {"runs": 0, "note": "no dynamically feasible pose to confirm"}
     with executor_from_options(workers, scheduler) as executor:

@@ -119,10 +119,12 @@ def calibrate(
                               sigma_angle=float(np.radians(sigma_angle)), groups=chosen)
         data, truth = case.measurements, case.truth
     elif twin:
+        from ..analysis.accuracy.map import twin_can_rest
         from ..analysis.calibration.twin import twin_measurements
         from ..robot import sample_poses
 
-        chosen_poses = sample_poses(robot, poses, seed=seed, position_range=0.06, angle_range=float(np.radians(8.0)))
+        box = sample_poses(robot, 4 * poses, seed=seed, position_range=0.06, angle_range=float(np.radians(8.0)))
+        chosen_poses = box[twin_can_rest(robot, box)][:poses]
         with executor_from_options(workers, scheduler) as executor:
             data = twin_measurements(robot, chosen_poses, sigma_position / 1e3, float(np.radians(sigma_angle)),
                                      executor=executor)

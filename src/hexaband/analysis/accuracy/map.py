@@ -31,8 +31,8 @@ from ...robot.model import Robot
 from ...robot.rotation import matrix_from_angles
 from ..executor import Executor, run_map
 
-__all__ = ["LevelAccuracy", "AccuracyMap", "TwinReading", "twin_levels", "accuracy_poses", "measure_pose", "accuracy_map",
-           "pose_error"]
+__all__ = ["LevelAccuracy", "AccuracyMap", "TwinReading", "twin_levels", "twin_can_rest", "accuracy_poses",
+           "measure_pose", "accuracy_map", "pose_error"]
 
 SETTLE_S = 1.0           # s of rest after the move before the true pose is read
 OVERSHOOT = 0.2          # hysteresis run: come from beyond the pose by this fraction of its offset from home
@@ -67,13 +67,26 @@ def pose_error(command: ArrayLike, true: ArrayLike) -> tuple[NDArray[np.float64]
     return distance, np.arctan2(np.linalg.norm(skew, axis=-1) / 2.0, cos)
 
 
+def twin_can_rest(robot: Robot, poses: ArrayLike) -> NDArray[np.bool_]:
+    """Poses (..., 6) the twin moves to: every constraint of ``check`` and static tensions inside the
+    planner's force margin (``motion.limits.FORCE_MARGIN``), which the twin's move check enforces."""
+    from ...motion.limits import FORCE_MARGIN
+    from ...robot.statics import tensions_at
+
+    poses = np.asarray(poses, dtype=np.float64)
+    f = tensions_at(robot, poses)
+    lo, hi = robot.force_limits[:, 0] + FORCE_MARGIN, robot.force_limits[:, 1] - FORCE_MARGIN
+    inside = np.all((f >= lo) & (f <= hi), axis=-1)
+    return np.asarray(robot.check(poses).ok, dtype=bool) & inside
+
+
 def accuracy_poses(robot: Robot, position_range: float = 0.06, angle_range: float = float(np.radians(8.0)),
                    points: int = 3) -> NDArray[np.float64]:
     """The reachable poses of the map's grid around home.
 
     A ``points``³ grid of positions (±``position_range`` m) at the home orientation, and the home
     position turned by ±``angle_range`` rad about each of a, b, c, and the grid's corners turned by
-    +``angle_range`` about all three at once; unreachable poses are left out.
+    +``angle_range`` about all three at once; poses the twin cannot rest at (``twin_can_rest``) are left out.
     """
     if int(points) < 2 or not (np.isfinite(position_range) and position_range > 0) \
             or not (np.isfinite(angle_range) and angle_range >= 0):
@@ -91,7 +104,7 @@ def accuracy_poses(robot: Robot, position_range: float = 0.06, angle_range: floa
         corner = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * position_range
         offsets += [np.r_[c, angle_range, angle_range, angle_range] for c in corner]
     poses = robot.home_pose + np.array(offsets)
-    return poses[np.asarray(robot.check(poses).ok)]
+    return poses[twin_can_rest(robot, poses)]
 
 
 @dataclass(frozen=True)
@@ -118,8 +131,12 @@ def measure_pose(robot: Robot, settle: float, item: tuple[str, NDArray[np.float6
     (from beyond it by ``overshoot`` of its offset from home when > 0), settles ``settle`` s, and reports the
     true pose (m, rad)."""
     level, pose, overshoot = item
-    beyond = pose + overshoot * (pose - robot.home_pose)
-    targets = [beyond, pose] if overshoot > 0 and bool(np.all(robot.check(beyond).ok)) else [pose]
+    targets = [pose]
+    if overshoot > 0:
+        beyond = pose + overshoot * (pose - robot.home_pose)
+        if not bool(twin_can_rest(robot, beyond)):       # no room to come from the other side: no figure
+            return TwinReading(np.full(6, np.nan), np.zeros(6, dtype=np.int64), ("no room beyond the pose",))
+        targets = [beyond, pose]
     with _connect(robot, level) as ctl:
         ctl.enable()
         try:
@@ -200,7 +217,9 @@ class AccuracyMap:
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready: ``levels.<name>.max_position_um`` etc., per-pose errors in µm and µrad, poses in mm/deg."""
         def level(acc: LevelAccuracy) -> dict[str, Any]:
-            return {**acc.figures(), "position_error_um": (acc.position_error * 1e6).tolist(),
+            measured = int(np.sum(np.isfinite(acc.position_error) & np.isfinite(acc.angle_error)))
+            return {**acc.figures(), "poses_measured": measured,
+                    "position_error_um": (acc.position_error * 1e6).tolist(),
                     "angle_error_urad": (acc.angle_error * 1e6).tolist(), "faults": acc.faults}
 
         out = {"poses_mm_deg": [np.r_[p[:3] * 1e3, np.degrees(p[3:])].tolist() for p in self.poses],
@@ -232,10 +251,11 @@ def accuracy_map(robot: Robot, poses: ArrayLike | None = None, levels: tuple[str
     poses = accuracy_poses(robot) if poses is None else np.atleast_2d(np.asarray(poses, dtype=np.float64))
     if poses.ndim != 2 or poses.shape[-1] != 6 or len(poses) == 0 or not np.all(np.isfinite(poses)):
         raise InputError(f"accuracy map poses: shape {poses.shape}; give finite (n, 6) poses in m and rad")
-    ok = np.asarray(robot.check(poses).ok)
+    ok = twin_can_rest(robot, poses)
     if not np.all(ok):
         k = int(np.flatnonzero(~ok)[0])
-        raise InputError(f"accuracy map: pose {k} {poses[k].tolist()} is not reachable")
+        raise InputError(f"accuracy map: pose {k} {poses[k].tolist()} is not reachable with the planner's "
+                         "force margin")
     available = twin_levels()
     levels = available if levels is None else tuple(levels)
     unknown = [lv for lv in levels if lv not in available]

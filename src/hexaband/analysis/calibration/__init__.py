@@ -5,8 +5,8 @@ case and the recovery check), ``files`` (measurement CSV, corrected robot file),
 """
 
 from .files import CSV_COLUMNS, read_measurements, toml_text, write_measurements, write_robot_file
-from .fit import (CalibrationResult, Identifiability, Measurements, SyntheticCase, calibrate, measure, perturb, recovery,
-                  synthetic_case)
+from .fit import (CalibrationResult, Identifiability, Measurements, SyntheticCase, calibrate, measure, perturb,
+                  recovery, synthetic_case)
 from .params import DEFAULT_GROUPS, GROUP_SCALES, GROUPS, ParameterSet, pinned_dict
 
 __all__ = ["CSV_COLUMNS", "read_measurements", "toml_text", "write_measurements", "write_robot_file",

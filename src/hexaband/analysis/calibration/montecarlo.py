@@ -99,7 +99,12 @@ def monte_carlo_run(robot: Robot, settings: MonteCarloSettings, seed: int) -> Mo
     true_robot, _, truth = perturb(robot, settings.groups, settings.size, seed)
     poses = sample_poses(robot, 4 * settings.n_poses, seed=seed + 1, position_range=settings.position_range,
                          angle_range=settings.angle_range)
-    poses = poses[np.asarray(true_robot.check(poses).ok)][:settings.n_poses]
+    if settings.on_twin:
+        from ..accuracy.map import twin_can_rest
+
+        poses = poses[twin_can_rest(true_robot, poses)][:settings.n_poses]
+    else:
+        poses = poses[np.asarray(true_robot.check(poses).ok)][:settings.n_poses]
     if len(poses) < settings.n_poses:
         raise InputError(f"Monte-Carlo run {seed}: only {len(poses)} of {settings.n_poses} poses reachable")
     elastic = settings.on_twin or "youngs_modulus" in settings.groups

@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ...errors import HexabandError, InputError
+from ...errors import HexabandError, InputError, UnreachablePoseError
 from ..accel.profile import scurve, scurve_samples
 from ..executor import Executor, run_map
 from .maps import WorkspaceMap, _accelerations, dynamic_band_forces
@@ -69,7 +69,8 @@ class TwinFeasibility:
     twin_ok : ndarray of bool (n, k)
         Tensions in their limits and no fault on the twin.
     tested : ndarray of bool (n, k)
-        False where the pulse's path leaves the static workspace (the twin refuses it; no verdict).
+        False where the twin refuses the run (the pulse leaves the workspace, or its planner's force
+        margin, ``motion.limits.FORCE_MARGIN``, rules the move out): no verdict.
     faults : list of str
     """
 
@@ -129,6 +130,8 @@ def _pulse_run(robot: "Robot", settle: float, item: tuple[NDArray, NDArray]) -> 
             ctl.move_along(path[1:])
             ctl.wait()
             recording.stop()
+        except UnreachablePoseError:       # the twin's own planner refuses (its force margin): no verdict
+            return False, float("nan"), float("nan"), ()
         except HexabandError as exc:
             return True, float("nan"), float("nan"), (str(exc),)
         faults = tuple(str(f) for f in ctl.faults)
@@ -139,11 +142,14 @@ def _pulse_run(robot: "Robot", settle: float, item: tuple[NDArray, NDArray]) -> 
     return True, float(forces.min()), float(forces.max()), faults
 
 
-def critical_poses(ws: WorkspaceMap, count: int) -> NDArray[np.float64]:
-    """The ``count`` feasible poses of a map with the smallest dynamic margin (the ones worth confirming)."""
-    ok = np.asarray(ws.ok).ravel()
-    margin = np.asarray(ws.force_margin).ravel()
+def critical_poses(robot: "Robot", ws: WorkspaceMap, count: int) -> NDArray[np.float64]:
+    """The ``count`` feasible poses of a map with the smallest dynamic margin that the twin can rest at
+    (``accuracy.map.twin_can_rest``): the ones worth confirming."""
+    from ..accuracy.map import twin_can_rest
+
     poses = np.asarray(ws.poses).reshape(-1, 6)
+    ok = np.asarray(ws.ok).ravel() & twin_can_rest(robot, poses)
+    margin = np.asarray(ws.force_margin).ravel()
     index = np.flatnonzero(ok & np.isfinite(margin))
     return poses[index[np.argsort(margin[index], kind="stable")][:int(count)]]
 
