@@ -17,7 +17,7 @@ What is measured (``REPEATS`` repeats each, best / median / worst):
                      written to HDF5 once; timed: ``read_recording`` + ``analyse_recording`` (PSD,
                      H1 FRF, half-power peaks, LSCF order 24 with the stabilisation check).
 ``twin_experiment``  ``run_twin_modal`` end to end (40 passes ≈ 74 s of records): wall time, for scale.
-``sweep_workers``    the accuracy map (35 grid poses and their second approach, 70 independent twin
+``sweep_workers``    the accuracy map (28 grid poses and their second approach, 56 independent twin
                      runs) serially and on a local pool of 2 processes (``ProcessExecutor``), wall time
                      (parallel work has no single CPU clock): ``speedup`` = serial / pool, the pool
                      warm (workers started and hexaband imported by a first small map) and cold; the
