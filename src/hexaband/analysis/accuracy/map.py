@@ -1,17 +1,18 @@
 """The accuracy map: where the twin's platform really is after a move, against the command, per level.
 
 For each compensation level of the twin's built-in CONNECT and each pose of a workspace grid, a fresh
-twin starts at home, moves to the pose (a synchronised PTP with the default limits), settles for
-``settle`` seconds, and its displacement sensors give the true pose (``state().pose_true``). The error
+twin starts at home, moves to the pose (a synchronised PTP with gentle limits, ``MOVE_LIMITS``), settles
+for ``settle`` seconds, and its displacement sensors give the true pose (``state().pose_true``). The error
 is true − commanded pose: the distance |Δp| (m) and the rotation angle of R_cmdᵀ·R_true (rad), so
 neither depends on the frame the components are read in.
 
 What the levels leave is the model's omission: ``ideal`` and ``winding`` miss the drum geometry, ``full``
-treats the bands as inextensible (the stretch f/k under the static tension, ≈ 15 µm), ``elastic`` (where
-the twin offers it) compensates that stretch. What no level compensates the twin shows too: the drums'
+treats the bands as inextensible (the stretch f/k under the static tension, ≈ 15 µm), ``elastic``
+compensates that stretch. What no level compensates the twin shows too: the drums'
 Coulomb friction leaves each axis where the servo's integrator and the friction balance, so a pose
 approached from the other side sits elsewhere — ``hysteresis`` reruns every pose of the last level
-coming from beyond it and reports that difference.
+coming from beyond it (``OVERSHOOT`` of its offset from home, where the twin can rest there) and
+reports that difference.
 
 Every (level, pose) run is independent and deterministic, so an ``Executor`` may spread them over
 processes or a cluster with results equal to the serial run.
