@@ -27,7 +27,7 @@ from ...errors import InputError
 from ...robot.model import conditioning_of
 from ...robot.reachability import CONSTRAINTS
 from ...robot.statics import band_tensions
-from ..stiffness.matrices import linearise_bands, platform_mass_matrix
+from ..stiffness.matrices import linearise_bands
 
 if TYPE_CHECKING:
     from ...robot import Robot
