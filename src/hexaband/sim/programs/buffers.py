@@ -54,6 +54,8 @@ _NOT_IMMEDIATE = {A.Wait: "WAIT", A.Till: "TILL", A.CallLabel: "CALL", A.Ret: "R
 
 BUFFERS = 10
 
+QUERY_CACHE_SIZE = 1024      # compiled terminal queries kept by their text
+
 
 @dataclass
 class BufferState:
@@ -123,9 +125,11 @@ class ProgramManager:
         self.controller = controller
         self.memory = TwinMemory(controller)
         self.buffers = [BufferState() for _ in range(buffers)]
+        self._loaded: list[tuple[int, BufferState]] = []     # (index, buffer) of those holding a program
         self.global_symbols: dict[str, tuple[str, tuple[int, ...]]] = {}
         self.globals: dict[str, Any] = {}
         self.dc: dict[str, Any] | None = None
+        self._compiled: dict[str, tuple[dict, Any]] = {}
 
     # ----- buffers ------------------------------------------------------------------------------
     def _buffer(self, index: int) -> BufferState:
@@ -176,6 +180,7 @@ class ProgramManager:
         self.buffers[index] = BufferState(text=program.text, program=program,
                                           locals_={n: _zero(k, d) for n, (k, d) in program.locals_.items()},
                                           edges=[False] * len(program.autoroutines))
+        self._loaded = [(k, b) for k, b in enumerate(self.buffers) if b.program is not None]
 
     def load(self, index: int, text: str) -> None:
         """Replace a buffer's program and compile it (its globals are declared on success); the
@@ -231,9 +236,14 @@ class ProgramManager:
 
     @property
     def active(self) -> bool:
-        """True while any buffer runs, has armed autoroutines, or a DC from a program runs."""
-        return self.dc is not None or any(b.running or (b.program is not None and b.program.autoroutines)
-                                          for b in self.buffers)
+        """True while any buffer runs, has armed autoroutines, or a DC from a program runs (asked every
+        cycle: a plain loop, quicker than a generator)."""
+        if self.dc is not None:
+            return True
+        for b in self.buffers:
+            if b.running or (b.program is not None and b.program.autoroutines):
+                return True
+        return False
 
     # ----- terminal commands --------------------------------------------------------------------
     def query(self, text: str) -> str:
@@ -246,12 +256,21 @@ class ProgramManager:
     def read(self, text: str) -> "float | np.ndarray":
         """The value of an ACSPL+ expression: a variable (``RPOS(0)``, ``X_APOS``, ``MST(0).#MOVE``,
         a global or one of its elements) in user units; a bare array name gives a copy of the array."""
-        expr = parse_expression(text)
-        if isinstance(expr, A.Name) and not expr.indices:
-            kind_dims = self.global_symbols.get(expr.name)
-            if kind_dims is not None and kind_dims[1]:
-                return self.globals[expr.name].copy()
-        fn = compile_expression(expr, Symbols(dict(self.global_symbols)), self.memory)
+        cached = self._compiled.get(text)
+        if cached is not None and cached[0] == self.global_symbols:
+            fn = cached[1]
+        else:
+            expr = parse_expression(text)
+            if isinstance(expr, A.Name) and not expr.indices:
+                kind_dims = self.global_symbols.get(expr.name)
+                if kind_dims is not None and kind_dims[1]:
+                    return self.globals[expr.name].copy()
+            fn = compile_expression(expr, Symbols(dict(self.global_symbols)), self.memory)
+            # Compiled queries are kept by their text (a poll repeats the same few), valid while the
+            # declared globals stay as they were.
+            if len(self._compiled) >= QUERY_CACHE_SIZE:
+                self._compiled.clear()
+            self._compiled[text] = (dict(self.global_symbols), fn)
         try:
             return float(fn(self.globals, {}))
         except _RUNTIME_ERRORS as exc:
@@ -307,9 +326,7 @@ class ProgramManager:
         """Run one line of every running buffer, fire autoroutines, sample program DC."""
         now_ms = self.memory.now_ms()
         budget = self.memory.budget
-        for index, buf in enumerate(self.buffers):
-            if buf.program is None:
-                continue
+        for index, buf in self._loaded:
             budget[0] = CYCLE_BUDGET        # each buffer its own budget, spent by all it runs this cycle
             try:
                 if buf.program.autoroutines:
