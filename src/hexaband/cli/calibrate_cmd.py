@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import math
 import re
 from pathlib import Path
 from typing import Annotated, Any
@@ -194,7 +195,7 @@ def _monte_carlo(robot, runs: int, seed: int, poses: int, sigma_position: float,
     from ..analysis.calibration.montecarlo import MonteCarloSettings, monte_carlo
 
     settings = MonteCarloSettings(n_poses=poses, sigma_position=sigma_position / 1e3,
-                                  sigma_angle=float(np.radians(sigma_angle)), groups=groups,
+                                  sigma_angle=math.radians(sigma_angle), groups=groups,
                                   bound_sigmas=bound_sigmas, on_twin=on_twin)
     with executor_from_options(workers, scheduler) as executor:
         data = monte_carlo(robot, runs, seed, settings, executor).as_dict()
