@@ -1,14 +1,15 @@
-"""``njit`` for the robot kernels: numba's, or the plain Python function when NUMBA_DISABLE_JIT is set.
+"""``njit`` and ``prange`` for the robot kernels: numba's, or plain Python when NUMBA_DISABLE_JIT is set.
 
 With JIT disabled numba is not even imported, which is what makes one-pose commands (``hexaband
 ik``) start in a fraction of a second: their few microseconds of kernel work cost far less
-interpreted than numba's start-up.
+interpreted than numba's start-up. The choice is made once, when this module is first imported
+(numba reads the variable once too).
 """
 
 from __future__ import annotations
 
 import os
-from typing import Any, Callable
+from typing import Any
 
 __all__ = ["jit_disabled", "njit", "prange"]
 
@@ -18,23 +19,14 @@ def jit_disabled() -> bool:
     return os.environ.get("NUMBA_DISABLE_JIT", "0").strip() not in ("", "0")
 
 
-def njit(*args: Any, **kwargs: Any) -> Any:
-    """``numba.njit`` with its arguments, or an identity decorator when JIT is disabled."""
-    if jit_disabled():
+if jit_disabled():
+    def njit(*args: Any, **kwargs: Any) -> Any:
+        """An identity decorator with numba.njit's signature: the kernel runs as plain Python."""
         if len(args) == 1 and callable(args[0]) and not kwargs:
             return args[0]
         return lambda function: function
-    from numba import njit as numba_njit
 
-    return numba_njit(*args, **kwargs)
-
-
-def __getattr__(name: str) -> Any:
-    # ``prange``: numba's parallel range, or the built-in range when JIT is disabled (numba not imported).
-    if name == "prange":
-        if jit_disabled():
-            return range
-        from numba import prange
-
-        return prange
-    raise AttributeError(name)
+    prange = range
+else:
+    # numba recognises prange by identity inside compiled code: these must be numba's own objects.
+    from numba import njit, prange  # noqa: F401
