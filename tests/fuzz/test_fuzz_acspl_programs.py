@@ -1,5 +1,5 @@
 """ACSPL+ programs over the link: any program uploaded to a twin server gets a clear error (a ``?NNNN``
-code with its text), or runs while the server keeps answering within a second and no move it starts
+code with its text), or runs while the server keeps answering (within ANSWER_S) and no move it starts
 latches a fault. The server runs in a process of its own, so that a frozen server fails the test
 instead of freezing the suite."""
 
@@ -21,7 +21,10 @@ from hexaband.link import LinkController
 
 SERVER = settings(max_examples=25, deadline=None, suppress_health_check=list(HealthCheck),
                   phases=[Phase.explicit, Phase.generate])
-ANSWER_S = 1.0          # s: longest wait for a query's reply while a program runs
+# s: longest wait for a query's reply while a program runs. Not one cycle: a command runs under the
+# twin's lock, and planning a long checked jog (29 s, 29 000 samples) takes about 0.5 s of CPU time,
+# several seconds of wall time on a loaded machine; a frozen server never answers.
+ANSWER_S = 5.0
 RUN_S = 0.3             # s of wall time each program runs before it is stopped
 BUFFER = 3
 
@@ -80,7 +83,7 @@ def _answers(ctl: LinkController) -> bool:
 @given(text=PROGRAM)
 def test_a_program_gets_a_clear_error_or_runs_with_the_server_answering(server_address, robot, text):
     host, port = server_address
-    ctl = LinkController(robot, host, port, timeout=5.0)
+    ctl = LinkController(robot, host, port, timeout=ANSWER_S + 1.0)
     try:
         ctl.enable()
         try:
@@ -113,7 +116,7 @@ def test_a_program_gets_a_clear_error_or_runs_with_the_server_answering(server_a
 def test_nested_loops_in_a_block_do_not_freeze_the_server(server_address, robot):
     """The issue's reproduction: LOOP 100000 inside LOOP 100000 inside BLOCK froze the whole server."""
     host, port = server_address
-    ctl = LinkController(robot, host, port, timeout=5.0)
+    ctl = LinkController(robot, host, port, timeout=ANSWER_S + 1.0)
     try:
         ctl.load_program(BUFFER + 1, "GLOBAL REAL W\nBLOCK\nLOOP 100000\nLOOP 100000\nW = W + 1\nEND\nEND\nEND\nSTOP")
         ctl.start(BUFFER + 1)
