@@ -6,6 +6,7 @@ faults and records data; simulated time runs as fast as it can unless ``realtime
 
 from __future__ import annotations
 
+import math
 import time as wallclock
 from typing import TYPE_CHECKING, Callable, Sequence
 
@@ -16,7 +17,7 @@ from ..control.api import ALL_CHANNELS, FAULT_KINDS as FAULT_KIND_NAMES, Capabil
 from ..control.codes import error_of, merr_text
 from ..control.recording import Recording
 from ..control.state import ControllerState, Fault
-from ..errors import ControllerRefused, InputError, UnreachablePoseError
+from ..errors import ArgumentRefused, ControllerRefused, InputError, UnreachablePoseError
 from ..motion.dynamics import band_tensions
 from ..motion.limits import BandLimits
 from ..motion.plan import Samples, require_feasible_poses, resolve
@@ -29,10 +30,11 @@ from . import engine as E
 from ..robot.drive import drive_parameters
 from .plant import initial_body
 from ..units import counts_from_lengths, pose_from_user, user_from_pose
+from .programs.api import ProgramAPI
 from .recording import resolve_channels
 
 if TYPE_CHECKING:
-    from ..acspl.interpreter import ProgramManager
+    from .programs import ProgramManager
 
 __all__ = ["SimController", "ControllerError"]
 
@@ -63,7 +65,7 @@ CAPABILITIES = Capabilities(backend="sim", channels=ALL_CHANNELS, max_channels=N
                             planned_duration=True, simulated_time=True)
 
 
-class SimController:
+class SimController(ProgramAPI):
     """The digital twin: a SPiiPlus-style controller driving a dynamic model of the robot.
 
     Parameters
@@ -214,23 +216,27 @@ class SimController:
 
         A formula that fails (a math domain error at this pose, an index out of range, ...) leaves
         its axis's RPOS where it was, latches the CONNECT fault (MERR 5103) and stops the robot as
-        any fault does; ``connect_errors`` keeps the message.
+        any fault does; ``connect_errors`` keeps the message, and a formula's ``failed(exc)``, if it
+        has one (an ACSPL+ program's), is told.
         """
-        apos = self.axr[:, E.APOS]
+        apos, rpos = self.axr[:, E.APOS], self.axr[:, E.EXT_RPOS]
         for axis, formula in self._formulas.items():
             try:
                 value = float(formula(apos))
-                if not np.isfinite(value):
+                if not math.isfinite(value):      # math, not numpy: a scalar test each cycle per axis
                     raise ValueError(f"RPOS({axis}) = {value}")
             except Exception as exc:     # noqa: BLE001 - any failure of user code is a fault, not a crash
                 self.connect_errors[axis] = f"CONNECT RPOS({axis}): {type(exc).__name__}: {exc}"
+                failed = getattr(formula, "failed", None)     # a program's formula: its buffer stops too
+                if failed is not None:
+                    failed(exc)
                 if not self.axi[axis, E.FAULT] & B.FAULT_CONNECT:
                     self.axi[axis, E.FAULT] |= B.FAULT_CONNECT
                     if self.axi[axis, E.MERR] == 0:
                         self.axi[axis, E.MERR] = B.MERR_CONNECT_FORMULA
                     self._stop(E.STOP_FAULT)
                 continue
-            self.axr[axis, E.EXT_RPOS] = value
+            rpos[axis] = value
 
     def sleep(self, seconds: float) -> None:
         """Let the twin run for ``seconds`` of simulated time."""
@@ -896,24 +902,25 @@ class SimController:
         FMASK (bits). Positions and states change only through motion and the controller itself."""
         key, axis = self._variable_key(name, axis)
         if key not in _WRITABLE:
-            raise InputError(f"{key}({axis}) is read-only here; writable: {', '.join(sorted(_WRITABLE))}")
+            raise ArgumentRefused(f"{key}({axis}) is read-only here; writable: {', '.join(sorted(_WRITABLE))}",
+                                  B.READ_ONLY)
         value = float(value)
         if not np.isfinite(value):
-            raise InputError(f"{key}({axis}) = {value}: give a finite value")
+            raise ArgumentRefused(f"{key}({axis}) = {value}: give a finite value")
         if key == "FMASK":
             self.axi[axis, E.FMASK] = int(value)
             return
         if key in _SETTINGS:
             if key != "FDEF" and value <= 0:
-                raise InputError(f"{key}({axis}) = {value}: must be > 0")
+                raise ArgumentRefused(f"{key}({axis}) = {value}: must be > 0")
             self._settings[(key, axis)] = int(value) if key == "FDEF" else value
             return
         if key in ("VEL", "ACC", "DEC", "JERK", "KDEC", "CERRV", "TARGRAD") and value <= 0:
-            raise InputError(f"{key}({axis}) = {value}: must be > 0")
+            raise ArgumentRefused(f"{key}({axis}) = {value}: must be > 0")
         if key == "SLLIMIT" and value >= self.axr[axis, E.SRLIMIT]:
-            raise InputError(f"SLLIMIT({axis}) = {value} must stay below SRLIMIT({axis}) = {self.axr[axis, E.SRLIMIT]}")
+            raise ArgumentRefused(f"SLLIMIT({axis}) = {value} must stay below SRLIMIT({axis}) = {self.axr[axis, E.SRLIMIT]}")
         if key == "SRLIMIT" and value <= self.axr[axis, E.SLLIMIT]:
-            raise InputError(f"SRLIMIT({axis}) = {value} must stay above SLLIMIT({axis}) = {self.axr[axis, E.SLLIMIT]}")
+            raise ArgumentRefused(f"SRLIMIT({axis}) = {value} must stay above SLLIMIT({axis}) = {self.axr[axis, E.SLLIMIT]}")
         self.axr[axis, _REAL_VARIABLES[key]] = value
 
     @staticmethod
@@ -997,51 +1004,6 @@ class SimController:
             raise ControllerError(B.ERR_COMMAND_REFUSED, f"SET APOS({axis}) refused: the pose axes carry the "
                                   "platform pose while motors are enabled")
         self.axr[axis, E.APOS] = float(value)
-
-    @property
-    def programs(self) -> "ProgramManager":
-        """The ACSPL+ program buffers and global variables (created on first use)."""
-        if self._programs is None:
-            from ..acspl.interpreter import ProgramManager
-
-            self._programs = ProgramManager(self)
-        return self._programs
-
-    def program_listing(self, buffer: int) -> str:
-        """The program text a buffer holds."""
-        return self.programs.listing(buffer)
-
-    def load_program(self, buffer: int, text: str) -> None:
-        """Compile ACSPL+ ``text`` into a program buffer (0..9); a CompileError names buffer, line, column."""
-        self.programs.load(buffer, text)
-
-    def read(self, name: str) -> "float | NDArray[np.float64]":
-        """A controller variable by its ACSPL+ name, user units: ``"RPOS(0)"``, ``"X_APOS"``,
-        ``"MST(0).#MOVE"``, a program's global or one element of it; a bare array name gives the array."""
-        return self.programs.read(name)
-
-    def write(self, name: str, value: float) -> None:
-        """Assign a writable controller variable or a global (``"VEL(X)"``, ``"MYVAR(2)"``), user units."""
-        self.programs.write(name, value)
-
-    def start(self, buffer: int, label: str | None = None) -> None:
-        """Start a loaded buffer at its first line or a label; it runs as simulated time advances."""
-        self.programs.start(buffer, label)
-
-    def stop(self, buffer: int) -> None:
-        """Stop a buffer."""
-        self.programs.stop(buffer)
-
-    def program_status(self, buffer: int) -> dict[str, object]:
-        """A buffer's state: ``running``, ``line`` (1-based, last executed), ``error`` (text or None),
-        ``error_code`` (int or None)."""
-        return self.programs.status(buffer)
-
-    def wait_program(self, buffer: int, timeout: float = 60.0) -> None:
-        """Run until the buffer's program stops (ends, STOPs or fails) or ``timeout`` s of simulated time pass."""
-        end = self.time + timeout
-        while self.programs.running(buffer) and self.time < end - 1e-12:
-            self._run(1)
 
     # ----- state and recording ------------------------------------------------------------------
     def _feedback_pose(self) -> NDArray[np.float64]:
