@@ -128,8 +128,8 @@ def _on_machine(action: str) -> Execute:
     return execute
 
 
-def _disable(m: Machine, axes: list[int], values: list[float], switches: str) -> None:
-    # The controller's DISABLE: at once, in motion or not (the API's disable() stops first).
+def _disable_now(m: Machine, axes: list[int], values: list[float], switches: str) -> None:
+    # The controller's DISABLE acts at once, in motion or not (the API's disable() stops first).
     m.disable(axes, force=True)
 
 
@@ -144,7 +144,7 @@ def _point(m: Machine, axes: list[int], values: list[float], switches: str) -> N
 
 COMMANDS: dict[str, Command] = {
     "ENABLE": Command(no_check, _on_axes("enable")),
-    "DISABLE": Command(no_check, _disable),
+    "DISABLE": Command(no_check, _disable_now),
     "PTP": Command(_ptp_check, _ptp),
     "JOG": Command(_jog_check, _jog),
     "PATH": Command(_path_check, _path),
