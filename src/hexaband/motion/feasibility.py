@@ -28,7 +28,7 @@ from ..robot import Robot
 from .dynamics import band_tensions, drive_of
 from .limits import BandLimits, PoseLimits
 
-__all__ = ["Violation", "Feasibility", "check_motion", "POSE_LETTERS", "SCALE_MIN"]
+__all__ = ["Violation", "Feasibility", "check_motion", "statically_feasible", "POSE_LETTERS", "SCALE_MIN"]
 
 POSE_LETTERS = "xyzabc"
 SCALE_MIN = 1e-3          # slowest time scaling tried (a move 1000 times slower than asked)
@@ -132,6 +132,19 @@ def _exceed(what: str, unit: str, items: list[str], values: NDArray, limits: NDA
             limit = float(lower[j] if np.isfinite(low) else limits[j])
         out.append(Violation(what, items[j], float(times[k]), value, limit, unit))
     return out
+
+
+def statically_feasible(robot: Robot, poses: NDArray[np.float64],
+                        band_limits: BandLimits | None = None) -> NDArray[np.bool_]:
+    """Per pose (n, 6; m, rad): ``robot.check`` passes and the static band tensions lie inside the
+    planner's force range (``BandLimits``: [f_min, f_max] narrowed by its margin) — a pose a checked
+    move may end at and rest on. Slowing down cannot fix a pose that fails this."""
+    poses = np.atleast_2d(np.asarray(poses, dtype=np.float64))
+    limits = band_limits or BandLimits.from_robot(robot)
+    still = np.zeros_like(poses)
+    static, _ = band_tensions(robot, poses, still, still, robot.transmission("full").bands(poses))
+    inside = np.all((static >= limits.force_min) & (static <= limits.force_max), axis=1)
+    return np.atleast_1d(robot.check(poses).ok) & inside
 
 
 def check_motion(robot: Robot, times: NDArray[np.float64], poses: NDArray[np.float64], rates: NDArray[np.float64],

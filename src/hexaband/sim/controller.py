@@ -18,8 +18,7 @@ from ..control.codes import error_of, merr_text
 from ..control.recording import Recording
 from ..control.state import ControllerState, Fault
 from ..errors import ArgumentRefused, ControllerRefused, InputError, UnreachablePoseError
-from ..motion.dynamics import band_tensions
-from ..motion.limits import BandLimits
+from ..motion.feasibility import statically_feasible
 from ..motion.plan import Samples, require_feasible_poses, resolve
 from ..motion.profile import jerk_limited
 from ..robot import Robot
@@ -486,13 +485,8 @@ class SimController(ProgramAPI):
         for k, j in enumerate(index):
             if j >= 0:
                 poses[:, j] = start[k] + unit[k] * steps
-        si = pose_from_user(poses)
-        ok = np.atleast_1d(self.robot.check(si).ok)
         # The planner keeps the static tensions inside its force margin: a jog ends where they leave it.
-        limits = BandLimits.from_robot(self.robot)
-        still = np.zeros_like(si)
-        static, _ = band_tensions(self.robot, si, still, still, self.robot.transmission("full").bands(si))
-        ok &= np.all((static >= limits.force_min) & (static <= limits.force_max), axis=1)
+        ok = statically_feasible(self.robot, pose_from_user(poses))
         bad = np.flatnonzero(~ok)
         return float(reach if len(bad) == 0 else steps[max(bad[0] - 1, 0)])
 

@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from ...errors import InputError
+from ...motion.feasibility import statically_feasible
 from ...robot.model import Robot
 from ...robot.sampling import sample_poses
 from ..executor import Executor, run_map
@@ -99,7 +100,9 @@ def monte_carlo_run(robot: Robot, settings: MonteCarloSettings, seed: int) -> Mo
     true_robot, _, truth = perturb(robot, settings.groups, settings.size, seed)
     poses = sample_poses(robot, 4 * settings.n_poses, seed=seed + 1, position_range=settings.position_range,
                          angle_range=settings.angle_range)
-    poses = poses[np.asarray(true_robot.check(poses).ok)][:settings.n_poses]
+    # On the twin: poses its checked moves accept (static tensions inside the planner's force margin).
+    keep = statically_feasible(true_robot, poses) if settings.on_twin else np.asarray(true_robot.check(poses).ok)
+    poses = poses[keep][:settings.n_poses]
     if len(poses) < settings.n_poses:
         raise InputError(f"Monte-Carlo run {seed}: only {len(poses)} of {settings.n_poses} poses reachable")
     elastic = settings.on_twin or "youngs_modulus" in settings.groups
