@@ -69,16 +69,13 @@ def pose_error(command: ArrayLike, true: ArrayLike) -> tuple[NDArray[np.float64]
 
 
 def twin_can_rest(robot: Robot, poses: ArrayLike) -> NDArray[np.bool_]:
-    """Poses (..., 6) the twin moves to: every constraint of ``check`` and static tensions inside the
-    planner's force margin (``motion.limits.FORCE_MARGIN``), which the twin's move check enforces."""
-    from ...motion.limits import FORCE_MARGIN
-    from ...robot.statics import tensions_at
+    """Poses (..., 6) the twin moves to and rests at: the twin's own rule
+    (``motion.feasibility.statically_feasible``: every constraint of ``check`` and static tensions
+    inside the planner's force margin), with the poses' leading shape."""
+    from ...motion.feasibility import statically_feasible
 
     poses = np.asarray(poses, dtype=np.float64)
-    f = tensions_at(robot, poses)
-    lo, hi = robot.force_limits[:, 0] + FORCE_MARGIN, robot.force_limits[:, 1] - FORCE_MARGIN
-    inside = np.all((f >= lo) & (f <= hi), axis=-1)
-    return np.asarray(robot.check(poses).ok, dtype=bool) & inside
+    return statically_feasible(robot, poses.reshape(-1, 6)).reshape(poses.shape[:-1])
 
 
 def accuracy_poses(robot: Robot, position_range: float = 0.06, angle_range: float = float(np.radians(8.0)),
