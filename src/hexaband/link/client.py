@@ -145,10 +145,14 @@ class LinkController:
         return self.query("TIME") / 1000.0
 
     def sleep(self, seconds: float) -> None:
-        """Wait ``seconds`` of wall time (the controller runs on meanwhile)."""
+        """Wait until ``seconds`` of controller time have passed (on the wall clock meanwhile; a
+        controller that runs slower than the wall clock is waited for)."""
         if not np.isfinite(seconds) or seconds < 0:
             raise InputError(f"sleep: {seconds} s; give a finite time ≥ 0")
+        end = self.time + seconds
         wallclock.sleep(seconds)
+        while self.time < end - 1e-9:
+            wallclock.sleep(self.poll)
 
     @property
     def moving(self) -> bool:

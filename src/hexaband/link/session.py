@@ -145,12 +145,12 @@ class Session:
             return self._error_reply(*problem)
         try:
             self.host.protect_text(text)
-            programs = self.host.controller.programs
-            # Compiling a long program takes a while: outside the lock, so other clients go on
-            # (the compiler only reads a copy of the declared globals).
-            prepared = programs.prepare(buffer, text)
             with self.host.locked():
-                programs.install(prepared)
+                programs = self.host.controller.programs
+            # Compiling is pure and may be slow: outside the lock, so the twin and the other clients go on.
+            loaded = programs.compile(buffer, text)
+            with self.host.locked():
+                programs.install(loaded)
         except Exception as exc:
             return self._error_reply(*error_of(exc))
         return frame("")

@@ -6,6 +6,7 @@ faults and records data; simulated time runs as fast as it can unless ``realtime
 
 from __future__ import annotations
 
+import math
 import time as wallclock
 from typing import TYPE_CHECKING, Callable, Sequence
 
@@ -29,7 +30,7 @@ from ..units import counts_from_lengths, pose_from_user, user_from_pose
 from .recording import resolve_channels
 
 if TYPE_CHECKING:
-    from ..acspl.interpreter import ProgramManager
+    from .programs import ProgramManager
 
 __all__ = ["SimController", "ControllerError"]
 
@@ -211,23 +212,27 @@ class SimController:
 
         A formula that fails (a math domain error at this pose, an index out of range, ...) leaves
         its axis's RPOS where it was, latches the CONNECT fault (MERR 5103) and stops the robot as
-        any fault does; ``connect_errors`` keeps the message.
+        any fault does; ``connect_errors`` keeps the message, and a formula's ``failed(exc)``, if it
+        has one (an ACSPL+ program's), is told.
         """
-        apos = self.axr[:, E.APOS]
+        apos, rpos = self.axr[:, E.APOS], self.axr[:, E.EXT_RPOS]
         for axis, formula in self._formulas.items():
             try:
                 value = float(formula(apos))
-                if not np.isfinite(value):
+                if not math.isfinite(value):      # math, not numpy: a scalar test each cycle per axis
                     raise ValueError(f"RPOS({axis}) = {value}")
             except Exception as exc:     # noqa: BLE001 - any failure of user code is a fault, not a crash
                 self.connect_errors[axis] = f"CONNECT RPOS({axis}): {type(exc).__name__}: {exc}"
+                failed = getattr(formula, "failed", None)     # a program's formula: its buffer stops too
+                if failed is not None:
+                    failed(exc)
                 if not self.axi[axis, E.FAULT] & B.FAULT_CONNECT:
                     self.axi[axis, E.FAULT] |= B.FAULT_CONNECT
                     if self.axi[axis, E.MERR] == 0:
                         self.axi[axis, E.MERR] = B.MERR_CONNECT_FORMULA
                     self._stop(E.STOP_FAULT)
                 continue
-            self.axr[axis, E.EXT_RPOS] = value
+            rpos[axis] = value
 
     def sleep(self, seconds: float) -> None:
         """Let the twin run for ``seconds`` of simulated time."""
@@ -892,7 +897,7 @@ class SimController:
     def programs(self) -> "ProgramManager":
         """The ACSPL+ program buffers and global variables (created on first use)."""
         if self._programs is None:
-            from ..acspl.interpreter import ProgramManager
+            from .programs import ProgramManager
 
             self._programs = ProgramManager(self)
         return self._programs
