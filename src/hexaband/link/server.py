@@ -18,8 +18,6 @@ import socket
 import sys
 import threading
 import time
-from contextlib import contextmanager
-from typing import Iterator
 
 from ..control.codes import PROTECTED, PROTECTED_VARIABLES, TOO_MANY_CONNECTIONS
 from ..errors import ControllerRefused, InputError
@@ -30,8 +28,9 @@ from .session import Session
 
 __all__ = ["TwinHost", "TwinServer", "bind_warning"]
 
-REALTIME_CHUNK_CYCLES = 1     # cycles per lock hold in real time: a command waits at most one cycle's work
-FAST_CHUNK_CYCLES = 1         # cycles per lock hold in fast mode
+REALTIME_CHUNK_CYCLES = 5     # cycles per wake-up of the stepper in real time (5 ms at the 1 ms cycle)
+FAST_CHUNK_CYCLES = 20        # cycles per wake-up in fast mode
+# The lock is held for one cycle at a time, so a command waits at most one cycle's work.
 MAX_CONNECTIONS = 32          # clients served at once by default; more are refused with ?3104
 MAX_LAG_S = 0.25              # s: a real-time twin further behind the wall clock drops the backlog
 GIL_HANDOFF_S = 0.0001        # s the stepper sleeps after each chunk so client threads get the GIL
@@ -96,15 +95,9 @@ class TwinHost:
             if m:
                 self.protect_write(m.group(1))
 
-    @contextmanager
-    def locked(self) -> Iterator[None]:
-        """Hold the twin between two chunks of controller cycles."""
-        self._waiting += 1
-        try:
-            with self._lock:
-                yield
-        finally:
-            self._waiting -= 1
+    def locked(self) -> "_Held":
+        """Hold the twin between two controller cycles (``with host.locked(): ...``)."""
+        return _Held(self)
 
     def start(self) -> None:
         self._thread = threading.Thread(target=self._advance, name="hexaband-twin", daemon=True)
@@ -137,19 +130,22 @@ class TwinHost:
             else:
                 cycles = FAST_CHUNK_CYCLES
             try:
-                with self._lock:
-                    ctl.sleep(cycles * cycle)
+                for _ in range(cycles):
+                    with self._lock:
+                        ctl.sleep(cycle)
+                    if self._waiting:
+                        self._let_commands_in()
             except Exception as exc:      # a twin failure must not kill the server; report it once
                 message = f"twin stopped advancing for 10 ms: {type(exc).__name__}: {exc}"
                 if message != self.error:
                     print(message, file=sys.stderr)
                 self.error = message
                 time.sleep(0.01)
-            self._let_commands_in()
+            if not self.realtime:
+                time.sleep(GIL_HANDOFF_S)      # hands the GIL to client threads (the engine holds it while it runs)
 
     def _let_commands_in(self) -> None:
-        # A short sleep hands the GIL to the client threads (the engine holds it while it runs);
-        # then wait a little longer while commands queue for the lock.
+        # Commands queue for the lock: step aside until they have run (at most YIELD_S).
         time.sleep(GIL_HANDOFF_S)
         deadline = time.perf_counter() + YIELD_S
         while self._waiting and time.perf_counter() < deadline:
@@ -363,6 +359,24 @@ class CommandLog:
     def close(self) -> None:
         with self._lock:
             self._file.close()
+
+
+class _Held:
+    """The twin's lock as a context manager that counts who waits for it (the stepper steps aside for them)."""
+
+    __slots__ = ("_host",)
+
+    def __init__(self, host: TwinHost):
+        self._host = host
+
+    def __enter__(self) -> None:
+        host = self._host
+        host._waiting += 1
+        host._lock.acquire()
+        host._waiting -= 1
+
+    def __exit__(self, *exc: object) -> None:
+        self._host._lock.release()
 
 
 def _peer(sock: socket.socket) -> str:
