@@ -54,7 +54,7 @@ _NOT_IMMEDIATE = {A.Wait: "WAIT", A.Till: "TILL", A.CallLabel: "CALL", A.Ret: "R
 
 BUFFERS = 10
 
-QUERY_CACHE_SIZE = 1024      # compiled terminal queries kept by their text
+QUERY_CACHE_SIZE = 1024      # compiled terminal queries (and lines) kept by their text
 
 
 @dataclass
@@ -128,7 +128,8 @@ class ProgramManager:
         self.global_symbols: dict[str, tuple[str, tuple[int, ...]]] = {}
         self.globals: dict[str, Any] = {}
         self.dc: dict[str, Any] | None = None
-        self._compiled: dict[str, tuple[dict, Any]] = {}
+        self._compiled: dict[str, tuple[dict, Any]] = {}       # queries by their text
+        self._immediate: dict[str, tuple[dict, Any]] = {}      # terminal lines by their text
 
     # ----- buffers ------------------------------------------------------------------------------
     def _buffer(self, index: int) -> BufferState:
@@ -286,6 +287,23 @@ class ProgramManager:
         refused: they belong in a program buffer. ``PTP/e`` starts the motion; the result names the
         axes whose end the caller waits for before it replies.
         """
+        cached = self._immediate.get(text)
+        program = cached[1] if cached is not None and cached[0] == self.global_symbols else self._compile_line(text)
+        buf = BufferState(text=text, program=program, running=True,
+                          locals_={n: _zero(k, d) for n, (k, d) in program.locals_.items()})
+        now_ms = self.memory.now_ms()
+        self.memory.budget[0] = CYCLE_BUDGET
+        try:
+            # Only forward jumps: every line runs once, and the last instruction ends the program.
+            while buf.running and buf.waiting_motion is None:
+                self._line(-1, buf, now_ms)
+        except _RUNTIME_ERRORS as exc:
+            raise _runtime_error(exc) from exc
+        return ImmediateResult(buf.waiting_motion or [])
+
+    def _compile_line(self, text: str) -> Any:
+        """Compile and check a terminal line, declare its globals; a line that declares nothing is
+        kept by its text (a client repeats the same few commands), valid while the globals stay."""
         tree = parse(text, None)
         refused = _first_refused(tree)
         if refused is not None:
@@ -302,17 +320,11 @@ class ProgramManager:
                 raise AcsplError(codes.COMMAND_REFUSED, "PTP/e waits for the motion end: it must end a terminal "
                                  "line", None, ins.line, ins.column)
         self._declare(program.new_globals)
-        buf = BufferState(text=text, program=program, running=True,
-                          locals_={n: _zero(k, d) for n, (k, d) in program.locals_.items()})
-        now_ms = self.memory.now_ms()
-        self.memory.budget[0] = CYCLE_BUDGET
-        try:
-            # Only forward jumps: every line runs once, and the last instruction ends the program.
-            while buf.running and buf.waiting_motion is None:
-                self._line(-1, buf, now_ms)
-        except _RUNTIME_ERRORS as exc:
-            raise _runtime_error(exc) from exc
-        return ImmediateResult(buf.waiting_motion or [])
+        if not program.new_globals:
+            if len(self._immediate) >= QUERY_CACHE_SIZE:
+                self._immediate.clear()
+            self._immediate[text] = (dict(self.global_symbols), program)
+        return program
 
     # ----- one controller cycle -----------------------------------------------------------------
     def cycle(self) -> None:
