@@ -12,6 +12,7 @@ from rich.console import Console
 
 from ..errors import InputError
 from ..robot import Robot, load_robot
+from ..units import pose_from_user as _pose_from_user_units, user_from_pose
 
 console = Console()
 err_console = Console(stderr=True)
@@ -34,14 +35,14 @@ def pose_from_user(values: list[float], robot: Robot, relative: bool) -> np.ndar
     """[x, y, z] mm and [a, b, c] deg from the command line to an SI pose (m, rad)."""
     if len(values) != 6:
         raise InputError(f"pose: {len(values)} numbers given {values}; give six: X Y Z in mm and A B C in degrees")
-    pose = np.concatenate([np.array(values[:3]) / 1e3, np.radians(values[3:])])
+    pose = _pose_from_user_units(values)
     return robot.home_pose + pose if relative else pose
 
 
 def pose_to_user(pose: np.ndarray) -> dict[str, list[float]]:
     """An SI pose as {"position_mm": [...], "angles_deg": [...]}."""
-    pose = np.asarray(pose, dtype=float)
-    return {"position_mm": (pose[:3] * 1e3).tolist(), "angles_deg": np.degrees(pose[3:]).tolist()}
+    user = user_from_pose(pose)
+    return {"position_mm": user[:3].tolist(), "angles_deg": user[3:].tolist()}
 
 
 def print_json(data: Any) -> None:

@@ -12,9 +12,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..control import codes as B
 from ..control.state import ControllerState
 from ..robot import Robot
-from ..control import codes as B
+from ..units import pose_from_user, user_from_pose
 
 __all__ = ["POSE_LABELS", "FAULT_BITS", "model_message", "frame_message", "mm_deg", "si_pose"]
 
@@ -24,14 +25,12 @@ FAULT_BITS = tuple(B.FAULT_NAMES.values())
 
 def mm_deg(pose: NDArray[np.float64]) -> list[float]:
     """SI pose (m, rad) → [x, y, z mm, a, b, c deg]."""
-    pose = np.asarray(pose, dtype=np.float64)
-    return [*(pose[:3] * 1e3).tolist(), *np.degrees(pose[3:]).tolist()]
+    return user_from_pose(pose).tolist()
 
 
 def si_pose(values: Any) -> NDArray[np.float64]:
     """[x, y, z mm, a, b, c deg] → SI pose (m, rad)."""
-    v = np.asarray(values, dtype=np.float64)
-    return np.concatenate([v[:3] * 1e-3, np.radians(v[3:])])
+    return pose_from_user(values)
 
 
 def _finite(values: Any) -> list[float | None]:

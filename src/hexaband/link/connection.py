@@ -62,7 +62,7 @@ class Connection:
         """
         with self._lock:
             reply = self.exchange([line], timeout)
-            m = _ERROR.match(reply)
+            m = _ERROR.match(reply) if reply[:1] == "?" else None
             if m is None:
                 return reply
             code = int(m.group(1))

@@ -81,7 +81,7 @@ class Session:
         return frame_error(code)
 
     def _dispatch(self, line: str) -> str:
-        explain = _EXPLAIN.match(line)
+        explain = _EXPLAIN.match(line) if line[:2] == "??" else None
         if explain:
             return self._explain(explain.group(1))
         if line.startswith("#") and not line[1:].lstrip().upper().startswith("VGV"):

@@ -30,6 +30,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InputError
+from ..units import counts_from_lengths, lengths_from_counts
 from . import kernels
 from .arrays import as_batch
 
@@ -136,12 +137,12 @@ class Transmission:
     def counts_from_motor_lengths(self, motor_lengths: ArrayLike, check: bool = True) -> NDArray[np.int64]:
         """Encoder counts (rounded to the nearest count) of motor lengths in m, shape (..., 6)."""
         m = as_batch(motor_lengths, "motor_lengths", unit="m") if check else np.asarray(motor_lengths, float)
-        return np.rint(self.robot.direction * (m - self.robot.zero_offset) / self.metres_per_count).astype(np.int64)
+        return counts_from_lengths(m, self.robot.zero_offset, self.robot.direction, self.metres_per_count)
 
     def motor_lengths_from_counts(self, counts: ArrayLike) -> NDArray[np.float64]:
         """Motor lengths in m of encoder counts, shape (..., 6); exact inverse of the rounding above."""
         c = as_batch(counts, "counts")
-        return self.robot.zero_offset + self.robot.direction * c * self.metres_per_count
+        return lengths_from_counts(c, self.robot.zero_offset, self.robot.direction, self.metres_per_count)
 
     def forward(self, motor_lengths: ArrayLike, guess: ArrayLike | None = None) -> "ForwardResult":
         """Platform pose from motor lengths (m) by Newton–Raphson on this model level.
