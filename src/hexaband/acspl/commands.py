@@ -32,7 +32,7 @@ class Machine(Protocol):
     cycle_time: float
 
     def enable(self, axes: Sequence[int] | None = None) -> None: ...
-    def disable(self, axes: Sequence[int] | None = None) -> None: ...
+    def disable(self, axes: Sequence[int] | None = None, force: bool = False) -> None: ...
     def move_axes(self, axes: Sequence[int], positions: Sequence[float], relative: bool = False,
                   velocity: float | None = None) -> float: ...
     def jog(self, axes: Sequence[int], velocity: float | None = None) -> float: ...
@@ -128,6 +128,11 @@ def _on_machine(action: str) -> Execute:
     return execute
 
 
+def _disable_now(m: Machine, axes: list[int], values: list[float], switches: str) -> None:
+    # The controller's DISABLE acts at once, in motion or not (the API's disable() stops first).
+    m.disable(axes, force=True)
+
+
 def _path(m: Machine, axes: list[int], values: list[float], switches: str) -> None:
     # PATH/t axes, interval_ms: points follow at that interval (default: one per cycle).
     m.path_begin(axes, values[0] * 1e-3 if values else m.cycle_time)
@@ -139,7 +144,7 @@ def _point(m: Machine, axes: list[int], values: list[float], switches: str) -> N
 
 COMMANDS: dict[str, Command] = {
     "ENABLE": Command(no_check, _on_axes("enable")),
-    "DISABLE": Command(no_check, _on_axes("disable")),
+    "DISABLE": Command(no_check, _disable_now),
     "PTP": Command(_ptp_check, _ptp),
     "JOG": Command(_jog_check, _jog),
     "PATH": Command(_path_check, _path),

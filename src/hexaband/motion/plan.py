@@ -19,11 +19,13 @@ from ..robot import Robot
 from .feasibility import Feasibility, Violation, check_motion
 from .limits import BandLimits, PoseLimits
 
-__all__ = ["Samples", "Plan", "InfeasibleMotionError", "resolve", "shape_plan", "OnViolation", "ON_VIOLATION"]
+__all__ = ["Samples", "Plan", "InfeasibleMotionError", "resolve", "require_feasible_poses", "shape_plan", "OnViolation",
+           "ON_VIOLATION", "STREAM_FORCE_MARGIN"]
 
 OnViolation = Literal["scale", "refuse"]
 ON_VIOLATION = ("scale", "refuse")
 _RETRIES = 8
+STREAM_FORCE_MARGIN = 0.0   # N kept inside [f_min, f_max] by a stream's check (see require_feasible_poses)
 
 
 class InfeasibleMotionError(UnreachablePoseError):
@@ -37,7 +39,8 @@ class InfeasibleMotionError(UnreachablePoseError):
 @dataclass(frozen=True)
 class Samples:
     """A pose trajectory sampled every controller cycle: times (n,) s; poses (n, 6) m, rad; rates (n, 6)
-    m/s, rad/s; accelerations (n, 6) m/s², rad/s²."""
+    m/s, rad/s; accelerations (n, 6) m/s², rad/s². ``motion.profile.jerk_limited`` also returns any k
+    coordinates (n, k) in their own units in the same record."""
 
     times: NDArray[np.float64]
     poses: NDArray[np.float64]
@@ -82,8 +85,9 @@ class Plan:
         Time scaling applied to the asked limits (1: as asked; 0.5: twice as slow).
     cycle_time : float
         s between samples.
-    limits : PoseLimits
-        The pose limits asked for (before scaling).
+    limits : PoseLimits or None
+        The pose limits asked for (before scaling); None for ``plan_pose_ptp`` (per-coordinate limits
+        that hold by construction).
     feasibility : Feasibility
         The check of the returned samples (band speeds, torques, forces per sample).
     """
@@ -97,7 +101,7 @@ class Plan:
     violations: tuple[Violation, ...]
     scale: float
     cycle_time: float
-    limits: PoseLimits
+    limits: PoseLimits | None
     feasibility: Feasibility = field(repr=False)
 
     @property
@@ -125,16 +129,18 @@ def check_on_violation(on_violation: str) -> None:
         raise InputError(f"on_violation: {on_violation!r}; allowed: {', '.join(ON_VIOLATION)}")
 
 
-def resolve(kind: str, robot: Robot, generate: Callable[[float], Samples], cycle_time: float, limits: PoseLimits,
-            band_limits: BandLimits | None, on_violation: str) -> Plan:
-    """Sample, check and (if asked) time-scale a motion; see the module docstring."""
+def resolve(kind: str, robot: Robot, generate: Callable[[float], Samples], cycle_time: float,
+            limits: PoseLimits | None, band_limits: BandLimits | None, on_violation: str,
+            reachability: bool = True) -> Plan:
+    """Sample, check and (if asked) time-scale a motion; see the module docstring. ``reachability``
+    as for ``check_motion``."""
     check_on_violation(on_violation)
     band_limits = band_limits or BandLimits.from_robot(robot)
 
     def attempt(scale: float) -> tuple[Samples, Feasibility]:
         samples = generate(scale)
         return samples, check_motion(robot, samples.times, samples.poses, samples.rates, samples.accelerations,
-                                     limits, band_limits)
+                                     limits, band_limits, reachability)
 
     def plan(samples: Samples, feasibility: Feasibility, scale: float) -> Plan:
         return Plan(kind, samples.times, samples.poses, samples.rates, samples.accelerations, feasibility.ok,
@@ -152,6 +158,44 @@ def resolve(kind: str, robot: Robot, generate: Callable[[float], Samples], cycle
         # Sampling at another rate moves the peaks a little: step down by what the new check says.
         scale *= min(0.98, checked.max_scale if checked.max_scale > 0 else 0.98)
     return plan(*first, 1.0)
+
+
+def require_feasible_poses(robot: Robot, poses: NDArray[np.float64], cycle_time: float, what: str,
+                           band_limits: BandLimits | None = None) -> Feasibility:
+    """Check a pose trajectory streamed one sample per cycle, as the servo will see it; refuse it if it fails.
+
+    Rates and accelerations are the central differences of the samples (what the controller's
+    feed-forward takes from them), so a stream that jumps or turns sharply shows its real peaks.
+    A stream cannot be slowed down without changing what was asked, so a violation is a refusal.
+    A stream is its sender's plan: its tensions are held to the robot file's [f_min, f_max] itself
+    (``STREAM_FORCE_MARGIN``), not to the planner's ``FORCE_MARGIN``, which is kept for the plans the
+    planner and the twin make themselves. The twin follows a checked stream's tensions within about
+    0.02 N (measured); a stream planned closer than that to a limit may still latch a tension fault.
+
+    Parameters
+    ----------
+    robot : Robot
+    poses : ndarray (n, 6)
+        m and rad, the first sample the present command.
+    cycle_time : float
+        s between samples.
+    what : str
+        The command, for the message (``move_along``).
+    band_limits : BandLimits, optional
+        Default ``BandLimits.from_robot(robot, force_margin=STREAM_FORCE_MARGIN)``.
+
+    Raises
+    ------
+    InfeasibleMotionError
+        Naming each broken limit with its value, limit and the first time it breaks.
+    """
+    samples = Samples.from_poses(poses, cycle_time)
+    feasibility = check_motion(robot, samples.times, samples.poses, samples.rates, samples.accelerations, None,
+                               band_limits or BandLimits.from_robot(robot, force_margin=STREAM_FORCE_MARGIN))
+    if not feasibility.ok:
+        raise InfeasibleMotionError(f"{what} refused: {len(feasibility.violations)} limit(s) broken",
+                                    feasibility.violations)
+    return feasibility
 
 
 def shape_plan(robot: Robot, plan: Plan, amplitudes: NDArray[np.float64], times_s: NDArray[np.float64],
