@@ -140,7 +140,7 @@ def resolve(kind: str, robot: Robot, generate: Callable[[float], Samples], cycle
     def attempt(scale: float) -> tuple[Samples, Feasibility]:
         samples = generate(scale)
         return samples, check_motion(robot, samples.times, samples.poses, samples.rates, samples.accelerations,
-                                     limits, band_limits, reachability)
+                                     limits, band_limits, reachability=reachability)
 
     def plan(samples: Samples, feasibility: Feasibility, scale: float) -> Plan:
         return Plan(kind, samples.times, samples.poses, samples.rates, samples.accelerations, feasibility.ok,
