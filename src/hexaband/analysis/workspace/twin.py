@@ -102,7 +102,7 @@ class TwinFeasibility:
 
 def _pulse_run(robot: "Robot", settle: float, item: tuple[NDArray, NDArray]) -> tuple[bool, float, float, tuple]:
     """(tested, force min, force max, faults) of one pulse at a pose on a fresh twin."""
-    from ...control import connect
+    from ...backends import connect
     from ...sim.bits import POSE_AXES
     from ..accuracy.map import MOVE_LIMITS
 
