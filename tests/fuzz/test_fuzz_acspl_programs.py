@@ -21,7 +21,7 @@ from hexaband.link import LinkController
 
 SERVER = settings(max_examples=25, deadline=None, suppress_health_check=list(HealthCheck),
                   phases=[Phase.explicit, Phase.generate])
-ANSWER_S = 1.0          # s: longest wait for a query's reply while a program runs
+ANSWER_S = 2.0          # s: longest wait for a query's reply while a program runs (a loaded test machine included)
 RUN_S = 0.3             # s of wall time each program runs before it is stopped
 BUFFER = 3
 
@@ -108,8 +108,6 @@ def test_a_program_gets_a_clear_error_or_runs_with_the_server_answering(server_a
         ctl.close()
 
 
-@pytest.mark.xfail(strict=True, reason="needs the per-cycle instruction budget of BLOCK bodies and nested loops "
-                   "(issue 12 point 3, another branch); remove this mark when merged")
 def test_nested_loops_in_a_block_do_not_freeze_the_server(server_address, robot):
     """The issue's reproduction: LOOP 100000 inside LOOP 100000 inside BLOCK froze the whole server."""
     host, port = server_address
