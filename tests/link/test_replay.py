@@ -127,7 +127,9 @@ def wait_done(driver: Driver, axis: int, timeout: float = 20.0) -> dict[str, lis
     while moving(state, axis):
         assert time.monotonic() < end, "the axis did not stop"
         state = poll(driver)
-    return state
+    # One poll is not one instant: APOS was read before MST saw the end, so poll once more (as the
+    # driver's poller does).
+    return poll(driver)
 
 
 @pytest.fixture
