@@ -153,14 +153,18 @@ class LinkController:
         return self.query("TIME") / 1000.0
 
     def sleep(self, seconds: float) -> None:
-        """Wait until ``seconds`` of controller time have passed (on the wall clock meanwhile; a
-        controller that runs slower than the wall clock is waited for)."""
+        """Let ``seconds`` of controller time pass: wait that long on the wall clock, then on until the
+        controller's TIME shows it (a twin server on a busy machine can fall behind the wall clock)."""
         if not np.isfinite(seconds) or seconds < 0:
             raise InputError(f"sleep: {seconds} s; give a finite time ≥ 0")
         end = self.time + seconds
         wallclock.sleep(seconds)
-        while self.time < end - 1e-9:
-            wallclock.sleep(self.poll)
+        give_up = wallclock.monotonic() + seconds + self.link.timeout
+        while (behind := end - self.time) > 0:
+            if wallclock.monotonic() > give_up:
+                raise LinkError(f"sleep: the controller's TIME is still {behind:.3f} s short of {seconds} s "
+                                f"after {seconds + self.link.timeout:.1f} s of wall time")
+            wallclock.sleep(min(behind, 0.01))
 
     @property
     def moving(self) -> bool:
