@@ -161,20 +161,20 @@ def pose_option(name: str, text: str, robot: "Robot", relative: bool) -> "np.nda
 def pose_from_user(values: list[float] | list[str], robot: "Robot", relative: bool,
                    name: str = "pose") -> "np.ndarray":
     """[x, y, z] mm and [a, b, c] deg from the command line (numbers or their text) to an SI pose (m, rad)."""
-    import numpy as np
+    from ..units import pose_from_user as si_pose
 
     values = tokens_to_numbers(name, [str(v) for v in values])
     pose_values(name, values)
-    pose = np.concatenate([np.array(values[:3]) / 1e3, np.radians(values[3:])])
+    pose = si_pose(values)
     return robot.home_pose + pose if relative else pose
 
 
 def pose_to_user(pose: "np.ndarray") -> dict[str, list[float]]:
     """An SI pose as {"position_mm": [...], "angles_deg": [...]}."""
-    import numpy as np
+    from ..units import user_from_pose
 
-    pose = np.asarray(pose, dtype=float)
-    return {"position_mm": (pose[:3] * 1e3).tolist(), "angles_deg": np.degrees(pose[3:]).tolist()}
+    user = user_from_pose(pose)
+    return {"position_mm": user[:3].tolist(), "angles_deg": user[3:].tolist()}
 
 
 def print_json(data: Any) -> None:
