@@ -15,6 +15,11 @@ What is measured (every numba kernel is compiled and warmed up before any timing
               (``math`` only), and a per-pose Python Newton FK with one numpy 6×6 solve per step;
               speed-ups of the package over them.
 ``controller_cycle_budget``  fraction of a 1 ms cycle one single-pose call costs.
+``against_c``  the same Newton solve and IK formula in plain C (``kinematics_reference.c``, gcc -O2,
+              CPU time inside C, same run): one warm ``robot.forward`` call from Python (CPU time per
+              call, median) over the C solve (goal ≤ 4), Newton iterations warm and the convergence
+              from home at ±30°; batch ``robot.inverse`` on every core (wall time) against the scalar
+              one-thread C loop per pose (goal ≥ 4), with the largest difference of the results.
 
 Throughputs report the best, the median and the worst of several timed repeats (poses/s: best =
 highest), each after one untimed run of the same call so that first-touch page faults of the output
@@ -30,13 +35,23 @@ import math
 import time
 import tomllib
 
-from common import json_ready, machine_info  # sets the thread variables before numpy loads
+import ctypes
+import os
+import subprocess
+import tempfile
+from pathlib import Path
 
-import numpy as np
+# Batch kinematics runs on every core: set before common's one-thread defaults and numba's import.
+os.environ.setdefault("NUMBA_NUM_THREADS", str(os.cpu_count() or 1))
 
-from hexaband.robot import kernels, load_robot, robot_from_dict, sample_poses
-from hexaband.robot.model import FORWARD_TOLERANCE, default_robot_path
-from hexaband.robot.rotation import rate_map
+from common import json_ready, machine_info  # noqa: E402  (sets the other thread variables before numpy)
+
+import numpy as np  # noqa: E402
+from numba import get_num_threads  # noqa: E402
+
+from hexaband.robot import kernels, load_robot, robot_from_dict, sample_poses  # noqa: E402
+from hexaband.robot.model import FORWARD_TOLERANCE, default_robot_path  # noqa: E402
+from hexaband.robot.rotation import rate_map  # noqa: E402
 
 SEED = 20240601
 N_REACHABLE = 10_000        # reachable poses from sample_poses (FK batches; tiled for IK)
@@ -227,6 +242,85 @@ def naive_forward(lengths, guess, base, plat, tol=1e-10, max_iter=60):
         J[:, 3:] = np.cross(rp, u) @ rate_map(x[3:])
         x = x + np.linalg.solve(J, -e)
     return x, max_iter, False
+
+
+# ----- the plain C reference -------------------------------------------------------------------
+
+def c_reference():
+    """kinematics_reference.c built with gcc -O2 into a temporary folder and loaded; None without gcc."""
+    source = Path(__file__).with_name("kinematics_reference.c")
+    library = Path(tempfile.mkdtemp(prefix="hexaband-bench-")) / "kinematics_reference.so"
+    try:
+        subprocess.run(["gcc", "-O2", "-shared", "-fPIC", "-o", str(library), str(source), "-lm"], check=True,
+                       capture_output=True)
+    except (OSError, subprocess.CalledProcessError):
+        return None
+    lib = ctypes.CDLL(str(library))
+    D = np.ctypeslib.ndpointer(np.float64, flags="C")
+    I32 = np.ctypeslib.ndpointer(np.int32, flags="C")
+    lib.fk_newton.argtypes = [ctypes.c_int, D, D, D, D, D, I32, ctypes.c_double]
+    lib.fk_newton.restype = ctypes.c_double
+    lib.ik_loop.argtypes = [ctypes.c_int, D, D, D, D]
+    lib.ik_loop.restype = ctypes.c_double
+    return lib
+
+
+def against_c(robot, lib, rng, checks):
+    """One warm FK call and batch IK against the C reference (see the module notes)."""
+    B = np.ascontiguousarray(robot.base_joints)
+    P = np.ascontiguousarray(robot.platform_joints)
+    span = np.r_[[0.02] * 3, [0.26] * 3]
+    poses = robot.home_pose + rng.uniform(-span, span, (3000, 6))
+    poses = np.ascontiguousarray(poses[np.asarray(robot.check(poses).ok)][:1000])
+    lengths = robot.inverse(poses)
+    guesses = np.ascontiguousarray(poses + 1e-4)
+    out = np.empty_like(poses)
+    iters = np.empty(len(poses), dtype=np.int32)
+    py_ns, c_ns = [], []
+    iterations = []
+    for _ in range(REPEATS):
+        c_ns.append(lib.fk_newton(len(poses), lengths, guesses, B, P, out, iters, 1e-12))
+        per_call = []
+        for k in range(len(poses)):
+            t0 = time.process_time_ns()
+            res = robot.forward(lengths[k], guess=guesses[k])
+            per_call.append(time.process_time_ns() - t0)
+            iterations.append(res.iterations)
+        py_ns.append(float(np.median(per_call)))
+    best = min(range(REPEATS), key=lambda k: py_ns[k] / c_ns[k])
+    wide = robot.home_pose + rng.uniform(-np.r_[[0.02] * 3, [np.radians(30)] * 3],
+                                         np.r_[[0.02] * 3, [np.radians(30)] * 3], (4000, 6))
+    wide = wide[np.asarray(robot.check(wide).ok)]
+    from_home = robot.forward(robot.inverse(wide))
+    fk = {"python_single_call_us": py_ns[best] / 1e3, "c_same_solve_us": c_ns[best] / 1e3,
+          "ratio": py_ns[best] / c_ns[best], "goal": "<= 4",
+          "warm_iterations_max": int(max(iterations)), "warm_iterations_mean": float(np.mean(iterations)),
+          "c_iterations_mean": float(iters.mean()),
+          "from_home_at_30deg": {"poses": int(len(wide)), "converged_fraction": float(np.mean(from_home.converged)),
+                                 "max_iterations": int(from_home.iterations.max())},
+          "what": ("1000 reachable poses within ±20 mm / ±15°, guess = pose + 1e-4; Python: CPU time of one "
+                   "robot.forward(lengths (6,), guess (6,)) call, median per repeat; C: fk_newton, CPU time per "
+                   "solve; best ratio of the repeats"),
+          "max_pose_difference_c_vs_python": float(np.abs(out - robot.forward(lengths, guess=guesses).pose).max())}
+    checks["FK from home at ±30°: all converge"] = bool(np.all(from_home.converged))
+    big = robot.home_pose + rng.uniform(-np.r_[[0.05] * 3, [0.3] * 3], np.r_[[0.05] * 3, [0.3] * 3], (N_IK, 6))
+    big = np.ascontiguousarray(big)
+    ik_ratios = []
+    L_c = np.empty_like(big)
+    for _ in range(3):
+        ns_c = lib.ik_loop(len(big), big, B, P, L_c)
+        t0 = time.perf_counter()
+        L_py = robot.inverse(big)
+        ns_py = (time.perf_counter() - t0) / len(big) * 1e9
+        ik_ratios.append((ns_c / ns_py, ns_py, ns_c))
+    ratio, ns_py, ns_c = max(ik_ratios)
+    diff = float(np.abs(L_py - L_c).max())
+    checks["batch IK equals the C loop to 1e-12 m"] = diff <= 1e-12
+    ik = {"python_batch_ns_per_pose": ns_py, "c_scalar_ns_per_pose": ns_c, "ratio": ratio, "goal": ">= 4",
+          "threads": get_num_threads(), "max_difference_m": diff,
+          "what": (f"{N_IK} poses within ±50 mm / ±0.3 rad; robot.inverse wall time on every core against the "
+                   "C loop's CPU time on one thread; best of 3")}
+    return {"fk_single_call": fk, "ik_batch": ik, "compiler": "gcc -O2"}
 
 
 # ----- helpers -------------------------------------------------------------------------------------
@@ -474,6 +568,9 @@ def main():
                 "'both' adds the two quantiles, an upper bound for p99/max",
     }
 
+    lib = c_reference()
+    reference = against_c(robot, lib, rng, checks) if lib is not None else {"skipped": "no gcc on this machine"}
+
     result = {
         "benchmark": "hexaband kinematics",
         "robot": robot.config.name,
@@ -484,6 +581,7 @@ def main():
         "fk_single_call_latency_us": latency,
         "baseline": baseline,
         "controller_cycle_budget": cycle,
+        "against_c": reference,
         "machine": machine_info(None),
         "settings": {"repeats": REPEATS, "baseline_repeats": 3,
                      "untimed_runs_before_repeats": 1, "seed": SEED, "timer": "time.perf_counter",

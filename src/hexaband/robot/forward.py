@@ -1,7 +1,8 @@
 """Newton–Raphson forward kinematics over any transmission level, without allocation in the loop.
 
 The step solves J·[δt; δφ] = −e with the angular columns scaled by a length (m), applies δφ as a
-rotation R ← exp([δφ]×)·R, and halves it until the residual norm falls (at most 10 times). A pivot
+rotation R ← exp([δφ]×)·R (the iterate is the position and R; Euler angles, within π of the guess,
+are read back once at the end), and halves it until the residual norm falls (at most 10 times). A pivot
 ratio below ``pivot_min`` is a singular configuration: the item stops unconverged. Once max |e| ≤ tol
 one polishing step follows (quadratic convergence takes the pose error from ~cond·tol down to
 rounding). Unconverged items get NaN poses; iterations and the final max |e| (m) are reported.
@@ -22,12 +23,13 @@ from numba import njit, prange
 from . import kernels as K
 from .transmission.kernel import level_into
 
-__all__ = ["forward_into", "forward_kernel", "WORK_SIZE", "SETTINGS_SIZE"]
+__all__ = ["forward_into", "forward_single", "forward_kernel", "pack_geometry", "WORK_SIZE", "SETTINGS_SIZE"]
 
-# Work array layout (float64): R (3×3), values (6), J (6×6), aux (6×AUX_SIZE), augmented system (6×7),
-# residual e (6), pose (6), trial pose (6).
+# Work array layout (float64): R (3×3), accepted R (3×3), values (6), J (6×6), aux (6×AUX_SIZE),
+# augmented system (6×7), residual e (6), pose (6), trial pose (6).
 _R = 0
-_VALUES = _R + 9
+_R_POSE = _R + 9
+_VALUES = _R_POSE + 9
 _J = _VALUES + 6
 _AUX = _J + 36
 _SYSTEM = _AUX + 6 * K.AUX_SIZE
@@ -39,7 +41,7 @@ SETTINGS_SIZE = 4
 LINE_SEARCH_HALVINGS = 10
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _residual(target, values, e):
     """e = values − target; returns (Σe², max |e|)."""
     norm = 0.0
@@ -52,14 +54,15 @@ def _residual(target, values, e):
     return norm, worst
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def forward_into(target, guess, g, level, settings, work, pose_out):
     """Pose (m, rad) into pose_out (6,) whose motor lengths under ``level`` are target (6,) (m).
 
     Returns (converged, iterations, final max |e| in m); pose_out is NaN unless converged.
     """
     length_scale, tol, max_iter, pivot_min = settings[0], settings[1], int(settings[2]), settings[3]
-    R = work[_R:_VALUES].reshape((3, 3))
+    R = work[_R:_R_POSE].reshape((3, 3))
+    R_pose = work[_R_POSE:_VALUES].reshape((3, 3))
     values = work[_VALUES:_J]
     J = work[_J:_AUX].reshape((6, 6))
     aux = work[_AUX:_SYSTEM].reshape((6, K.AUX_SIZE))
@@ -67,10 +70,14 @@ def forward_into(target, guess, g, level, settings, work, pose_out):
     e = work[_E:_POSE]
     pose = work[_POSE:_TRIAL]
     trial = work[_TRIAL:WORK_SIZE]
+    # The iterate is (t, R): the rigid levels read only the position and R, so the Euler angles are
+    # read back once at the end; the elastic level's statics needs them at every trial.
+    angles_needed = level == K.LEVEL_ELASTIC
     for c in range(6):
         pose[c] = guess[c]
-    K.rotation_into(pose[3], pose[4], pose[5], R)
-    level_into(pose, R, g, level, values, J, aux, False)
+        trial[c] = guess[c]
+    K.rotation_into(pose[3], pose[4], pose[5], R_pose)
+    level_into(pose, R_pose, g, level, values, J, aux, False)
     norm, worst = _residual(target, values, e)
     ok = False
     polished = False
@@ -98,8 +105,11 @@ def forward_into(target, guess, g, level, settings, work, pose_out):
         alpha = 1.0
         accepted = False
         for _ in range(LINE_SEARCH_HALVINGS + 1):
-            K.move_pose_into(pose, step, alpha, trial)
-            K.rotation_into(trial[3], trial[4], trial[5], R)
+            for c in range(3):
+                trial[c] = pose[c] + alpha * step[c]
+            K.rotate_into(R_pose, step, alpha, R)
+            if angles_needed:
+                K.angles_into(R, pose[3], pose[5], trial[3:6])
             level_into(trial, R, g, level, values, J, aux, False)
             tnorm = 0.0
             for i in range(6):
@@ -113,13 +123,65 @@ def forward_into(target, guess, g, level, settings, work, pose_out):
             break   # converged items keep ok; others stop unconverged
         for c in range(6):
             pose[c] = trial[c]
+        for r in range(3):
+            for c in range(3):
+                R_pose[r, c] = R[r, c]
         norm, worst = _residual(target, values, e)
-    for c in range(6):
-        pose_out[c] = pose[c] if ok else math.nan
+    if ok:
+        for c in range(6):
+            pose_out[c] = pose[c]
+        if it > 0 and not angles_needed:
+            # Without a step the guess comes back bit for bit; after one, the angles of the final R.
+            K.angles_into(R_pose, pose[3], pose[5], pose_out[3:6])
+    else:
+        for c in range(6):
+            pose_out[c] = math.nan
     return ok, it, worst if math.isfinite(worst) else math.inf
 
 
-@njit(cache=True, parallel=True)
+def pack_geometry(g: tuple, settings: np.ndarray) -> np.ndarray:
+    """The kernel geometry tuple and the settings in one flat float64 array, for ``forward_single``:
+    one argument to hand over from Python instead of a tuple of twelve arrays."""
+    return np.concatenate([np.ravel(a) for a in g] + [settings]).astype(np.float64)
+
+
+@njit(cache=True, inline="always")
+def _unpack(packed):
+    """Views of ``pack_geometry``'s array: the geometry tuple and the settings (no copy)."""
+    o = 0
+    base = packed[o:o + 18].reshape((6, 3))
+    o += 18
+    plat = packed[o:o + 18].reshape((6, 3))
+    o += 18
+    hinge = packed[o:o + 18].reshape((6, 3))
+    o += 18
+    sref = packed[o:o + 18].reshape((6, 3))
+    o += 18
+    drum = packed[o:o + 12].reshape((6, 2))
+    o += 12
+    r0, t, L, r_nom, M, ea = (packed[o:o + 6], packed[o + 6:o + 12], packed[o + 12:o + 18], packed[o + 18:o + 24],
+                              packed[o + 24:o + 30], packed[o + 30:o + 36])
+    o += 36
+    platform = packed[o:packed.shape[0] - SETTINGS_SIZE]
+    return (base, plat, hinge, sref, drum, r0, t, L, r_nom, M, ea, platform), packed[packed.shape[0] - SETTINGS_SIZE:]
+
+
+@njit(cache=True, error_model="numpy")
+def forward_single(target, guess, level, packed, work, pose_out):
+    """``forward_into`` for one item with the geometry and settings packed (``pack_geometry``).
+
+    Returns (status, iterations, final max |e|): status 1 converged, 0 not, −1 when target or guess
+    holds a non-finite value (nothing solved; the caller reports it).
+    """
+    for c in range(6):
+        if not (math.isfinite(target[c]) and math.isfinite(guess[c])):
+            return -1, 0, math.inf
+    g, settings = _unpack(packed)
+    ok, it, worst = forward_into(target, guess, g, level, settings, work, pose_out)
+    return (1 if ok else 0), it, worst
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
 def forward_kernel(targets, guesses, g, level, settings, poses_out, converged, iterations, residuals):
     """``forward_into`` for each row of targets (n, 6) from guesses (n, 6), on every core."""
     n = targets.shape[0]

@@ -23,7 +23,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 TWO_PI = 2.0 * math.pi
 
@@ -49,7 +49,7 @@ AUX_WORK = 17         # 17 … 23: scratch of the elastic level's statics solve 
 AUX_SIZE = 24
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def rotation_into(a, b, c, R):
     """Fill R (3,3) with Rz(a)·Ry(b)·Rx(c)."""
     ca, sa = math.cos(a), math.sin(a)
@@ -66,7 +66,7 @@ def rotation_into(a, b, c, R):
     R[2, 2] = cb * cc
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _nearest_turn(angle, near):
     return near + ((angle - near + math.pi) % TWO_PI) - math.pi
 
@@ -103,13 +103,13 @@ def angles_kernel(R, near, out):
         angles_into(R[k], near[k, 0], near[k, 2], out[k])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _joint_in_base(pose, R, plat, i, p):
     for r in range(3):
         p[r] = pose[r] + R[r, 0] * plat[i, 0] + R[r, 1] * plat[i, 1] + R[r, 2] * plat[i, 2]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _twist_row(R, plat, i, u, scale, row):
     """row = scale·[u, (R p_i) × u]: d(length)/d[v, ω]."""
     rx = R[0, 0] * plat[i, 0] + R[0, 1] * plat[i, 1] + R[0, 2] * plat[i, 2]
@@ -123,13 +123,13 @@ def _twist_row(R, plat, i, u, scale, row):
     row[5] = scale * (rx * u[1] - ry * u[0])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def wound_length(theta, r0, t):
     """Band length ℓ(θ) = r0·θ + t·θ²/(4π) on a spiral of core radius r0, thickness t (m, rad)."""
     return r0 * theta + t * theta * theta / (4.0 * math.pi)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def wound_angle(length, r0, t):
     """Inverse of wound_length: θ(ℓ) = (2π/t)(√(r0² + tℓ/π) − r0), written to stay exact as t → 0."""
     root = math.sqrt(r0 * r0 + t * length / math.pi)
@@ -137,7 +137,7 @@ def wound_angle(length, r0, t):
     return 2.0 * length / (root + r0)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _seat_plane(p, g, i, aux):
     """Drum-plane coordinates of joint p (base frame) for band i: (along hinge, across, unit e).
 
@@ -158,7 +158,7 @@ def _seat_plane(p, g, i, aux):
     return along, rho, w0 / rho, w1 / rho, w2 / rho
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def drum_departure(p, g, i, theta, aux):
     """Band i wound to drum angle θ (rad) and running to joint p (m, base frame): the full model.
 
@@ -193,7 +193,7 @@ def drum_departure(p, g, i, theta, aux):
     return wound_length(theta, r0, t) + radius * phi + free - L
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def invalid_band(grad, aux):
     """NaN details and gradient for a band without geometry; returns NaN (the motor length)."""
     for k in range(aux.shape[0]):
@@ -203,7 +203,7 @@ def invalid_band(grad, aux):
     return math.nan
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def straight_departure(pose, R, g, i, aux, details):
     """Band i running straight from its base joint to the ball joint (the ideal and winding levels).
 
@@ -226,18 +226,26 @@ def straight_departure(pose, R, g, i, aux, details):
     return dist
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True, fastmath=True, error_model="numpy")
 def lengths_kernel(poses, base, plat, out):
-    """Point-to-point lengths |t + R p_i − b_i| (m) for each pose row."""
-    R = np.empty((3, 3))
-    for k in range(poses.shape[0]):
-        rotation_into(poses[k, 3], poses[k, 4], poses[k, 5], R)
+    """Point-to-point lengths |t + R p_i − b_i| (m) for each pose row, on every core.
+
+    fastmath only reassociates sums of products here: the lengths stay within a few ulps (1e-15 m)
+    of the plain evaluation.
+    """
+    for k in prange(poses.shape[0]):
+        ca, sa = math.cos(poses[k, 3]), math.sin(poses[k, 3])
+        cb, sb = math.cos(poses[k, 4]), math.sin(poses[k, 4])
+        cc, sc = math.cos(poses[k, 5]), math.sin(poses[k, 5])
+        r00, r01, r02 = ca * cb, ca * sb * sc - sa * cc, ca * sb * cc + sa * sc
+        r10, r11, r12 = sa * cb, sa * sb * sc + ca * cc, sa * sb * cc - ca * sc
+        r20, r21, r22 = -sb, cb * sc, cb * cc
         for i in range(6):
-            s = 0.0
-            for r in range(3):
-                v = poses[k, r] + R[r, 0] * plat[i, 0] + R[r, 1] * plat[i, 1] + R[r, 2] * plat[i, 2] - base[i, r]
-                s += v * v
-            out[k, i] = math.sqrt(s)
+            p0, p1, p2 = plat[i, 0], plat[i, 1], plat[i, 2]
+            v0 = poses[k, 0] + r00 * p0 + r01 * p1 + r02 * p2 - base[i, 0]
+            v1 = poses[k, 1] + r10 * p0 + r11 * p1 + r12 * p2 - base[i, 1]
+            v2 = poses[k, 2] + r20 * p0 + r21 * p1 + r22 * p2 - base[i, 2]
+            out[k, i] = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
 
 
 @njit(cache=True)
@@ -278,44 +286,22 @@ def solve6_inplace(M):
 
 @njit(cache=True)
 def _solve6(A, b, x):
-    """Solve A x = b (6×6) by LU with partial pivoting; returns |smallest pivot| / |largest pivot|."""
-    M = A.copy()
-    y = b.copy()
-    pmax = 0.0
-    pmin = math.inf
-    for col in range(6):
-        piv = col
-        for r in range(col + 1, 6):
-            if abs(M[r, col]) > abs(M[piv, col]):
-                piv = r
-        if piv != col:
-            for c in range(6):
-                M[col, c], M[piv, c] = M[piv, c], M[col, c]
-            y[col], y[piv] = y[piv], y[col]
-        pv = abs(M[col, col])
-        pmax = max(pmax, pv)
-        pmin = min(pmin, pv)
-        if pv == 0.0:
-            return 0.0
-        for r in range(col + 1, 6):
-            f = M[r, col] / M[col, col]
-            for c in range(col, 6):
-                M[r, c] -= f * M[col, c]
-            y[r] -= f * y[col]
-    for r in range(5, -1, -1):
-        s = y[r]
-        for c in range(r + 1, 6):
-            s -= M[r, c] * x[c]
-        x[r] = s / M[r, r]
-    return pmin / pmax
+    """Solve A x = b (6×6) into x, A and b kept; returns the pivot ratio of ``solve6_inplace``."""
+    M = np.empty((6, 7))
+    for r in range(6):
+        for c in range(6):
+            M[r, c] = A[r, c]
+        M[r, 6] = b[r]
+    ratio = solve6_inplace(M)
+    if ratio > 0.0:
+        for r in range(6):
+            x[r] = M[r, 6]
+    return ratio
 
 
-@njit(cache=True)
-def move_pose_into(pose, step, alpha, out):
-    """out = pose moved by alpha·step, step = [δt (m), δφ (rad, base-frame rotation vector)]:
-    t + α·δt and R ← exp([α·δφ]×)·R, angles kept within π of the old ones. No allocation."""
-    for r in range(3):
-        out[r] = pose[r] + alpha * step[r]
+@njit(cache=True, inline="always")
+def rotate_into(R, step, alpha, out):
+    """out = exp([α·δφ]×)·R (3×3), δφ = step[3:6] (rad, base frame), written out; no allocation."""
     wx, wy, wz = alpha * step[3], alpha * step[4], alpha * step[5]
     th2 = wx * wx + wy * wy + wz * wz
     if th2 < 1e-16:
@@ -323,40 +309,25 @@ def move_pose_into(pose, step, alpha, out):
     else:
         th = math.sqrt(th2)
         s, c = math.sin(th) / th, (1.0 - math.cos(th)) / th2
-    # exp([w]×) = I + s·[w]× + c·[w]×², written out
     d00, d01, d02 = 1.0 - c * (wy * wy + wz * wz), -s * wz + c * wx * wy, s * wy + c * wx * wz
     d10, d11, d12 = s * wz + c * wx * wy, 1.0 - c * (wx * wx + wz * wz), -s * wx + c * wy * wz
     d20, d21, d22 = -s * wy + c * wx * wz, s * wx + c * wy * wz, 1.0 - c * (wx * wx + wy * wy)
-    ca, sa = math.cos(pose[3]), math.sin(pose[3])
-    cb, sb = math.cos(pose[4]), math.sin(pose[4])
-    cc, sc = math.cos(pose[5]), math.sin(pose[5])
-    r00, r01, r02 = ca * cb, ca * sb * sc - sa * cc, ca * sb * cc + sa * sc
-    r10, r11, r12 = sa * cb, sa * sb * sc + ca * cc, sa * sb * cc - ca * sc
-    r20, r21, r22 = -sb, cb * sc, cb * cc
-    # Only the entries angles_into reads: column 0, row 2 and the (0, 1), (1, 1) pair.
-    n00 = d00 * r00 + d01 * r10 + d02 * r20
-    n10 = d10 * r00 + d11 * r10 + d12 * r20
-    n20 = d20 * r00 + d21 * r10 + d22 * r20
-    n21 = d20 * r01 + d21 * r11 + d22 * r21
-    n22 = d20 * r02 + d21 * r12 + d22 * r22
-    n01 = d00 * r01 + d01 * r11 + d02 * r21
-    n11 = d10 * r01 + d11 * r11 + d12 * r21
-    sb_new = min(1.0, max(-1.0, -n20))
-    cb_new = math.hypot(n00, n10)
-    b_new = math.atan2(sb_new, cb_new)
-    near_a, near_c = pose[3], pose[5]
-    if cb_new < 1e-12:
-        c_new = near_c
-        if sb_new > 0.0:
-            a_new = c_new - math.atan2(n01, n11)
-        else:
-            a_new = math.atan2(-n01, n11) - c_new
-    else:
-        a_new = math.atan2(n10, n00)
-        c_new = math.atan2(n21, n22)
-    out[3] = _nearest_turn(a_new, near_a)
-    out[4] = b_new
-    out[5] = _nearest_turn(c_new, near_c)
+    for q in range(3):
+        x0, x1, x2 = R[0, q], R[1, q], R[2, q]
+        out[0, q] = d00 * x0 + d01 * x1 + d02 * x2
+        out[1, q] = d10 * x0 + d11 * x1 + d12 * x2
+        out[2, q] = d20 * x0 + d21 * x1 + d22 * x2
+
+
+@njit(cache=True)
+def move_pose_into(pose, step, alpha, out, R, Rn):
+    """out = pose moved by alpha·step, step = [δt (m), δφ (rad, base-frame rotation vector)]:
+    t + α·δt and R ← exp([α·δφ]×)·R, angles kept within π of the old ones; R, Rn (3, 3) scratch."""
+    for r in range(3):
+        out[r] = pose[r] + alpha * step[r]
+    rotation_into(pose[3], pose[4], pose[5], R)
+    rotate_into(R, step, alpha, Rn)
+    angles_into(Rn, pose[3], pose[5], out[3:6])
 
 
 # The level kernels live in ``hexaband.robot.transmission`` (one module each); numba code that

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -15,7 +14,7 @@ from ..errors import ConfigError, InputError
 from . import kernels
 from .arrays import as_batch
 from .config import RobotConfig, load_config, parse_config
-from .forward import WORK_SIZE, forward_into, forward_kernel
+from .forward import WORK_SIZE, forward_kernel, forward_single, pack_geometry
 from .rotation import matrix_from_angles, rate_map
 from .statics import pack_platform
 from .transmission import transmission_of
@@ -74,6 +73,14 @@ class Conditioning:
 
     smallest_singular_value: NDArray[np.float64]
     condition_number: NDArray[np.float64]
+
+
+def _quick_result(pose: NDArray[np.float64], converged: bool, iterations: int, residual: float) -> ForwardResult:
+    """The same ForwardResult as its constructor gives, without the frozen dataclass's per-field
+    ``object.__setattr__`` (a third of a single warm forward call's Python time)."""
+    result = object.__new__(ForwardResult)
+    result.__dict__.update(pose=pose, converged=converged, iterations=iterations, residual=residual)
+    return result
 
 
 def _unit(v: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -206,6 +213,7 @@ class Robot:
         self._forward_work = np.empty(WORK_SIZE)
         self._forward_settings = np.array([self.characteristic_length, FORWARD_TOLERANCE,
                                            FORWARD_MAX_ITERATIONS, FORWARD_PIVOT_MIN])
+        self._forward_packed = pack_geometry(self._geometry, self._forward_settings)
 
     def _pack_geometry(self, nominal_radius: NDArray[np.float64], motor_reference: NDArray[np.float64]) -> tuple:
         return (self.base_joints, self.platform_joints, self.hinge_axes, self.swivel_references,
@@ -263,12 +271,11 @@ class Robot:
         """
         if (type(targets) is np.ndarray and targets.shape == (6,) and targets.dtype == np.float64
                 and (guess is None or (type(guess) is np.ndarray and guess.shape == (6,) and guess.dtype == np.float64))):
-            start = self.home_pose if guess is None else guess
-            if math.isfinite(targets.sum() + start.sum()):
-                pose = np.empty(6)
-                ok, it, worst = forward_into(targets, start, self._geometry, level, self._forward_settings,
-                                             self._forward_work, pose)
-                return ForwardResult(pose, ok, it, worst)
+            pose = np.empty(6)
+            status, it, worst = forward_single(targets, self.home_pose if guess is None else guess, level,
+                                               self._forward_packed, self._forward_work, pose)
+            if status >= 0:
+                return _quick_result(pose, status == 1, it, worst)
         targets = as_batch(targets, name, unit="m")
         shape = targets.shape[:-1]
         flat = np.ascontiguousarray(targets.reshape(-1, 6))

@@ -106,6 +106,7 @@ def jacobian_kernel(poses, g, J):
     scratch = np.empty((6, K.AUX_SIZE))
     J_scratch = np.empty((6, 6))
     moved = np.empty(6)
+    R_old = np.empty((3, 3))
     step = np.zeros(6)
     plus = np.empty(6)
     for n in range(poses.shape[0]):
@@ -115,7 +116,7 @@ def jacobian_kernel(poses, g, J):
         for k in range(6):
             for side in range(2):
                 step[k] = TENSION_STEP if side == 0 else -TENSION_STEP
-                K.move_pose_into(pose, step, 1.0, moved)
+                K.move_pose_into(pose, step, 1.0, moved, R_old, R)
                 K.rotation_into(moved[3], moved[4], moved[5], R)
                 full.evaluate_into(moved, R, g, values, J_scratch, scratch, False)
                 _tensions(moved, g, scratch)

@@ -20,7 +20,7 @@ NEWTON_TOLERANCE = 1e-15        # m: the per-band Newton stops when |Δθ|·r fa
 NEWTON_MAX_ITERATIONS = 30      # cap of the per-band Newton loop (kernel and ACSPL+ text alike)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def solve_drum_angle(p, g, i, theta, strain, aux):
     """Drum angle θ (rad) at which band i, running to joint p, is stretched by strain·l_f (m): Newton
     from θ on Φ(θ) = G(θ) − ε·l_f(θ), ε = ``strain`` (f/EA; 0 for the inextensible full level).
@@ -42,14 +42,14 @@ def solve_drum_angle(p, g, i, theta, strain, aux):
     return theta
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def drum_slope(g, i, strain, aux):
     """Φ'(θ) of ``solve_drum_angle`` at the state in aux (m/rad): G'(θ) + ε·r·t/(2π·l_f)."""
     t, r = g[6][i], aux[K.AUX_RADIUS]
     return r + t * aux[K.AUX_WRAP_ANGLE] / K.TWO_PI + strain * r * t / (K.TWO_PI * aux[K.AUX_FREE_LENGTH])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def band_into(pose, R, g, i, grad, aux, details):
     """Motor length of band i (m) under the full model, gradient into grad (6,), details into aux.
 
@@ -72,7 +72,7 @@ def band_into(pose, R, g, i, grad, aux, details):
     return M - r_nom * theta
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def evaluate_into(pose, R, g, values, J, aux, details):
     """All six bands at a pose whose rotation R (3, 3) is filled: values (6,), J (6, 6), aux (6, AUX_SIZE)."""
     for i in range(6):
@@ -102,11 +102,6 @@ class Full(Transmission):
         return ["W0", "W1", "W2", "QU", "QV", "DQ", "AQ", "ST"]
 
     def acspl_band(self, i: int) -> list[str]:
-        return self.acspl_departure(i, "0")
-
-    def acspl_departure(self, i: int, target: str) -> list[str]:
-        """The full model's lines for band i, Newton on G(θ) − target = 0 (``target``: an ACSPL+
-        expression of the stretch in m, "0" for the full level)."""
         robot = self.robot
         a = int(robot.axes[i])
         h, e = robot.hinge_axes[i], robot.swivel_references[i]
@@ -119,8 +114,6 @@ class Full(Transmission):
         radius = f"RD{a} = {r0} + {t} * TH{a} / {pi2}"
         departure = f"WR{a} = AQ - ACOS(RD{a} / DQ); FL{a} = SQRT(DQ * DQ - RD{a} * RD{a})"
         stretch = f"{r0} * TH{a} + {t} * TH{a} * TH{a} / {pi4} + RD{a} * WR{a} + FL{a} - {L}"
-        if target != "0":
-            stretch += f" - {target}"
         return [
             "  ! Seat swivel plane: joint along the hinge axis HU and across it HV (m); hinge angle HA (rad)",
             f"  HU{a} = {dot((f'D{a}X', f'D{a}Y', f'D{a}Z'), h)}",

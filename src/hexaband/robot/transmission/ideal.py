@@ -14,7 +14,7 @@ from .text import num
 __all__ = ["Ideal", "band_into", "evaluate_into"]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def band_into(pose, R, g, i, grad, aux, details):
     """Motor length of band i (m) = |t + R·p_i − b_i|; its twist gradient into grad (6,), details into
     aux (the hinge angle only with ``details``)."""
@@ -29,7 +29,7 @@ def band_into(pose, R, g, i, grad, aux, details):
     return M - r_nom * theta
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def evaluate_into(pose, R, g, values, J, aux, details):
     """All six bands at a pose whose rotation R (3, 3) is filled: values (6,), J (6, 6), aux (6, AUX_SIZE)."""
     for i in range(6):

@@ -10,7 +10,7 @@ cache, so the id picks the kernel here, in one place; a new level is one more br
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 from numpy.typing import NDArray
 
 from .. import kernels as K
@@ -19,7 +19,7 @@ from . import elastic, full, ideal, winding
 __all__ = ["evaluate_into", "level_into", "transmission_kernel", "evaluate"]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def level_into(pose, R, g, level, values, J, aux, details):
     """The level's kernel at a pose whose rotation R is filled; without ``details`` the straight-band
     levels skip the seat's hinge angle (a Newton step of forward kinematics needs only values and J)."""
@@ -33,19 +33,23 @@ def level_into(pose, R, g, level, values, J, aux, details):
         elastic.evaluate_into(pose, R, g, values, J, aux, details)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def evaluate_into(pose, R, g, level, values, J, aux):
     """All six bands at one pose under a level, every detail: R (3, 3) out, values (6,), J (6, 6), aux."""
     K.rotation_into(pose[3], pose[4], pose[5], R)
     level_into(pose, R, g, level, values, J, aux, True)
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def transmission_kernel(poses, g, level, values, J, aux):
-    """Motor lengths (N,6), their Jacobians (N,6,6) and band details (N,6,AUX_SIZE) for each pose."""
-    R = np.empty((3, 3))
-    for k in range(poses.shape[0]):
-        evaluate_into(poses[k], R, g, level, values[k], J[k], aux[k])
+    """Motor lengths (N,6), their Jacobians (N,6,6) and band details (N,6,AUX_SIZE) for each pose, on
+    every core (chunks of poses, one rotation matrix per chunk)."""
+    n = poses.shape[0]
+    chunks = min(n, 64)
+    for c in prange(chunks):
+        R = np.empty((3, 3))
+        for k in range(c * n // chunks, (c + 1) * n // chunks):
+            evaluate_into(poses[k], R, g, level, values[k], J[k], aux[k])
 
 
 def evaluate(g: tuple, level: int, poses: NDArray[np.float64]

@@ -14,7 +14,7 @@ from .text import PI2, num
 __all__ = ["Winding", "band_into", "evaluate_into"]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def band_into(pose, R, g, i, grad, aux, details):
     """Motor length of band i (m) on the spiral; gradient into grad (6,), details into aux. NaN where
     the band is so short that the winding has no real solution."""
@@ -33,7 +33,7 @@ def band_into(pose, R, g, i, grad, aux, details):
     return M - r_nom * theta
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def evaluate_into(pose, R, g, values, J, aux, details):
     """All six bands at a pose whose rotation R (3, 3) is filled: values (6,), J (6, 6), aux (6, AUX_SIZE)."""
     for i in range(6):
