@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-__all__ = ["HexabandError", "ConfigError", "UnreachablePoseError", "InputError"]
+__all__ = ["HexabandError", "ConfigError", "UnreachablePoseError", "InputError", "ControllerRefused", "ArgumentRefused"]
 
 
 class HexabandError(Exception):
@@ -19,12 +19,14 @@ class ConfigError(HexabandError):
         with the value found and what is allowed.
     source : str, optional
         Where the configuration came from (a file name), for the message.
+    kind : str
+        What the configuration is, for the message ("robot file", "motion program").
     """
 
-    def __init__(self, problems: list[tuple[str, str]], source: str | None = None):
+    def __init__(self, problems: list[tuple[str, str]], source: str | None = None, kind: str = "robot file"):
         self.problems = list(problems)
         self.source = source
-        head = f"invalid robot file {source}" if source else "invalid robot configuration"
+        head = f"invalid {kind} {source}" if source else f"invalid {kind}"
         lines = [f"  {path}: {message}" if path else f"  {message}" for path, message in self.problems]
         super().__init__(head + ":\n" + "\n".join(lines))
 
@@ -39,3 +41,30 @@ class UnreachablePoseError(HexabandError):
     def __init__(self, message: str, reasons: list[str]):
         self.reasons = list(reasons)
         super().__init__(message + ("\n  " + "\n  ".join(self.reasons) if self.reasons else ""))
+
+
+class ControllerRefused(HexabandError):
+    """A controller (the twin or one over the link) refused a request, with its error code.
+
+    Parameters
+    ----------
+    code : int
+        The controller's error code, as a ``?NNNN`` reply carries it (texts in
+        :mod:`hexaband.control.codes`).
+    reason : str
+        Why, naming the item, the value and what is allowed.
+    """
+
+    def __init__(self, code: int, reason: str):
+        self.code = int(code)
+        self.reason = reason
+        self.detail = reason       # the name the twin's refusals used for it
+        super().__init__(f"?{self.code}: {reason}")
+
+
+class ArgumentRefused(ControllerRefused, InputError):
+    """A request the controller refuses for its argument (a value out of range, a read-only variable):
+    code 2034 unless another is given; also an :class:`InputError`."""
+
+    def __init__(self, reason: str, code: int = 2034):
+        ControllerRefused.__init__(self, code, reason)

@@ -2,39 +2,18 @@
 
 from __future__ import annotations
 
-from ..errors import HexabandError
+# Error codes: the one table of controller facts.
+from ..control.codes import (ARGUMENT_MISSING, BAD_ARGUMENT, COMMAND_REFUSED, DIVISION_BY_ZERO,  # noqa: F401
+                             DUPLICATE_NAME, ERROR_TEXT as CODES, INDEX_OUT_OF_RANGE, MATH_DOMAIN, MOTION_IN_PROGRESS,
+                             MOTOR_DISABLED, READ_ONLY, RETURN_WITHOUT_CALL, SYNTAX, UNBALANCED_BLOCK,
+                             UNDEFINED_VARIABLE, UNKNOWN_LABEL, PROGRAM_TOO_LARGE, COMPILE_TIME_LIMIT,
+                             CYCLE_BUDGET)
+from ..errors import ControllerRefused, HexabandError
 
 __all__ = ["AcsplError", "CompileError", "RuntimeFault", "CODES"]
 
-# Error codes. 1064, 2033, 3065 and 3254 are public; the others are hexaband's own numbering.
-SYNTAX = 1001
-UNDEFINED_VARIABLE = 1064
-ARGUMENT_MISSING = 2033
-BAD_ARGUMENT = 2034
-UNKNOWN_LABEL = 1020
-UNBALANCED_BLOCK = 1021
-DUPLICATE_NAME = 1022
-READ_ONLY = 1023
-INDEX_OUT_OF_RANGE = 3041
-DIVISION_BY_ZERO = 3042
-MATH_DOMAIN = 3043
-RETURN_WITHOUT_CALL = 3044
-MOTION_IN_PROGRESS = 3065
-MOTOR_DISABLED = 3254
-COMMAND_REFUSED = 3100
 
-CODES = {
-    SYNTAX: "syntax error", UNDEFINED_VARIABLE: "undefined variable", ARGUMENT_MISSING: "argument missing",
-    BAD_ARGUMENT: "bad argument", UNKNOWN_LABEL: "unknown label", UNBALANCED_BLOCK: "unbalanced block",
-    DUPLICATE_NAME: "name already declared", READ_ONLY: "variable is read-only",
-    INDEX_OUT_OF_RANGE: "index out of range", DIVISION_BY_ZERO: "division by zero",
-    MATH_DOMAIN: "argument outside the function's domain", RETURN_WITHOUT_CALL: "RET without CALL",
-    MOTION_IN_PROGRESS: "motion in progress", MOTOR_DISABLED: "motor must be enabled",
-    COMMAND_REFUSED: "command refused",
-}
-
-
-class AcsplError(HexabandError):
+class AcsplError(ControllerRefused):
     """An ACSPL+ error with its code and where it happened.
 
     Attributes
@@ -58,7 +37,8 @@ class AcsplError(HexabandError):
         if line:
             where.append(f"line {line}" + (f", column {column}" if column else ""))
         prefix = f"{', '.join(where)}: " if where else ""
-        super().__init__(f"?{code} {prefix}{message}")
+        self.reason = f"{prefix}{message}"
+        HexabandError.__init__(self, f"?{code} {prefix}{message}")   # the controller's own message form
 
     def located(self, buffer: int | None = None, line: int | None = None, column: int | None = None) -> "AcsplError":
         """The same error with its position filled in where it was missing."""

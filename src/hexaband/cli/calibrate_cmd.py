@@ -3,30 +3,38 @@
 
 from __future__ import annotations
 
+import math
+import re
 from pathlib import Path
 from typing import Annotated, Any
 
-import numpy as np
 import typer
 from rich.markup import escape
 from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 from ..errors import InputError
-from ..robot import load_robot
-from .common import NUMBERS, JsonOption, RobotOption, console, err_console, pose_from_user, print_json, robot_from_option
+from .common import (COMMAND, POSE_HELP, JsonOption, RobotOption, console, err_console, number, output_dir,
+                     output_file, pose_option, print_json, readable_file, robot_from_option)
+from .sweep_options import SchedulerOption, WorkersOption, executor_from_options
 
-PlotsOption = Annotated[Path | None, typer.Option("--plots", help="Directory for PNG plots.", file_okay=False)]
+PlotsOption = Annotated[Path | None, typer.Option("--plots", help="Directory for PNG plots.", show_default=False)]
 
 
 def register(app: typer.Typer) -> None:
-    app.command()(calibrate)
-    app.command("accel-range", context_settings=NUMBERS)(accel_range)
+    app.command(**COMMAND)(calibrate)
+    app.command("accel-range", **COMMAND)(accel_range)
+
+
+def band_name(name: str) -> str:
+    """A parameter's field path with the band numbered from 1, as everywhere at the command line:
+    ``bands[2].base_joint[x]`` → ``band 3 base_joint[x]``."""
+    return re.sub(r"bands\[(\d+)\]\.", lambda m: f"band {int(m[1]) + 1} ", name)
 
 
 # ----- calibrate --------------------------------------------------------------------------------
 def _groups(text: str) -> tuple[str, ...]:
-    from ..analysis.calibration_params import GROUPS
+    from ..analysis.calibration.params import GROUPS
 
     groups = tuple(g.strip() for g in text.split(",") if g.strip())
     unknown = [g for g in groups if g not in GROUPS]
@@ -36,6 +44,8 @@ def _groups(text: str) -> tuple[str, ...]:
 
 
 def _calibration_data(result, data, groups) -> dict[str, Any]:
+    import numpy as np
+
     idf = result.identifiability
 
     def pose_error(d: dict[str, float]) -> dict[str, float]:
@@ -49,15 +59,21 @@ def _calibration_data(result, data, groups) -> dict[str, Any]:
                  "swivel references, drum centres and nominal radii (count scale) kept from the robot file",
         "rank": idf.rank, "condition_number": idf.condition_number,
         "singular_value_min": float(idf.singular_values[-1]), "rank_tolerance": idf.tolerance,
-        "unidentifiable": idf.unidentifiable,
+        "unidentifiable": [{**combo, "combination": {band_name(n): w for n, w in combo["combination"].items()}}
+                           for combo in idf.unidentifiable],
         "converged": result.converged, "evaluations": result.evaluations, "chi2_per_dof": result.chi2_per_dof,
         "residual_rms_before_um": result.residual_rms_before * 1e6,
         "residual_rms_after_um": result.residual_rms_after * 1e6,
         "residual_max_after_um": result.residual_max_after * 1e6,
         "pose_error_before": pose_error(result.pose_error_before),
         "pose_error_after": pose_error(result.pose_error_after),
-        "estimates": [{"name": n, "nominal_mm": a * 1e3, "estimate_mm": b * 1e3, "std_um": s * 1e6}
-                      for n, a, b, s in zip(result.names, result.nominal, result.estimate, result.std)],
+        "elastic": result.elastic,
+        "estimates": [{"name": band_name(n), "nominal_mm": a * 1e3, "estimate_mm": b * 1e3, "std_um": s * 1e6}
+                      for n, a, b, s in zip(result.names, result.nominal, result.estimate, result.std)
+                      if not n.endswith("youngs_modulus")],
+        "stiffness": [{"name": band_name(n), "nominal_gpa": a / 1e9, "estimate_gpa": b / 1e9, "std_gpa": s / 1e9}
+                      for n, a, b, s in zip(result.names, result.nominal, result.estimate, result.std)
+                      if n.endswith("youngs_modulus")],
     }
 
 
@@ -67,6 +83,12 @@ def calibrate(
             dir_okay=False)] = None,
         synthetic: Annotated[bool, typer.Option("--synthetic", help="Perturb the robot (seeded), measure it with "
                                                 "noise and recover the perturbation.")] = False,
+        twin: Annotated[bool, typer.Option("--twin", help="Measure --poses sampled poses on the digital twin "
+                                           "(counts and its displacement sensors after settling).")] = False,
+        runs: Annotated[int, typer.Option(help="--synthetic: Monte-Carlo of this many seeded perturbed robots "
+                                          "(seeds SEED, SEED+10, ...), each measured and recovered.")] = 1,
+        on_twin: Annotated[bool, typer.Option("--on-twin", help="--synthetic: measure each perturbed robot on "
+                                              "its twin instead of the model.")] = False,
         out: Annotated[Path | None, typer.Option("--out", help="Write the corrected robot file (TOML) here.",
                                                  dir_okay=False)] = None,
         poses: Annotated[int, typer.Option(help="--synthetic: measured poses.")] = 40,
@@ -74,46 +96,80 @@ def calibrate(
         sigma_position: Annotated[float, typer.Option(help="Pose measurement noise per position coordinate, mm.")] = 0.01,
         sigma_angle: Annotated[float, typer.Option(help="Pose measurement noise per angle, deg.")] = 0.00115,
         groups: Annotated[str, typer.Option(help="Parameter groups, comma-separated: base_joint, platform_joint, "
-                                            "zero_offset, core_radius, thickness, total_length.")] =
+                                            "zero_offset, core_radius, thickness, total_length, youngs_modulus "
+                                            "(band stiffness, with the elastic model).")] =
         "base_joint,platform_joint,zero_offset,core_radius,thickness",
         bound_sigmas: Annotated[float, typer.Option(help="--synthetic: bound = this many standard deviations.")] = 4.0,
         save_measurements: Annotated[Path | None, typer.Option(
-            help="--synthetic: also write the measurements as a CSV.", dir_okay=False)] = None,
-        plots: PlotsOption = None, robot_file: RobotOption = None, json: JsonOption = False) -> None:
-    """Identify joint points, zero offsets, drum core radii and band thickness from (counts, pose) pairs.
+            help="--synthetic, --twin: also write the measurements as a CSV.", dir_okay=False)] = None,
+        plots: PlotsOption = None, workers: WorkersOption = None, scheduler: SchedulerOption = None,
+        robot_file: RobotOption = None, json: JsonOption = False) -> None:
+    """Identify joint points, zero offsets, drum core radii, band thickness and band stiffness from (counts,
+    pose) pairs.
 
     Weighted least squares on the motor-length residuals (the pose noise propagated through the band
     model, the counts' quantisation); reports rank, condition number and unidentifiable combinations
     of the scaled Jacobian, residuals and pose errors before and after. With --synthetic, exit code 1
     if any parameter misses its noise bound.
     """
-    from ..analysis.calibration import Measurements, calibrate as run_calibration, recovery, synthetic_case
-    from ..analysis.calibration_io import read_measurements, write_measurements, write_robot_file
+    import numpy as np
 
-    if synthetic == (measurements is not None):
-        raise InputError("calibrate: give either a MEASUREMENTS.csv file or --synthetic")
+    from ..analysis.calibration import Measurements, calibrate as run_calibration, recovery, synthetic_case
+    from ..analysis.calibration import read_measurements, write_measurements, write_robot_file
+    from ..robot import load_robot
+
+    if (measurements is not None) + synthetic + twin != 1:
+        raise InputError("calibrate: give one of a MEASUREMENTS.csv file, --synthetic or --twin")
+    if measurements is not None:
+        readable_file("MEASUREMENTS", measurements)
+    number("--poses", poses, "", 1, 100_000)
+    number("--sigma-position", sigma_position, "mm", 0.0, 100.0, low_open=True)
+    number("--sigma-angle", sigma_angle, "deg", 0.0, 10.0, low_open=True)
+    number("--bound-sigmas", bound_sigmas, "", 0.0, 100.0, low_open=True)
+    for name, path in (("--out", out), ("--save-measurements", save_measurements)):
+        if path is not None:
+            output_file(name, path)
+    if plots is not None:
+        output_dir("--plots", plots)
     robot = robot_from_option(robot_file)
     chosen = _groups(groups)
+    if synthetic and (runs > 1 or on_twin):
+        _monte_carlo(robot, runs, seed, poses, sigma_position, sigma_angle, chosen, bound_sigmas, on_twin, workers,
+                     scheduler, json)
+        return
     truth = None
     if synthetic:
         case = synthetic_case(robot, n_poses=poses, seed=seed, sigma_position=sigma_position / 1e3,
                               sigma_angle=float(np.radians(sigma_angle)), groups=chosen)
         data, truth = case.measurements, case.truth
-        if save_measurements is not None:
-            write_measurements(save_measurements, data.counts, data.poses)
+    elif twin:
+        from ..analysis.calibration.twin import twin_measurements
+        from ..robot import sample_poses
+
+        chosen_poses = sample_poses(robot, poses, seed=seed, position_range=0.06, angle_range=float(np.radians(8.0)))
+        with executor_from_options(workers, scheduler) as executor:
+            data = twin_measurements(robot, chosen_poses, sigma_position / 1e3, float(np.radians(sigma_angle)),
+                                     executor=executor)
     else:
-        counts, measured = read_measurements(measurements)
+        try:
+            counts, measured = read_measurements(measurements)
+        except UnicodeDecodeError as exc:
+            raise InputError(f"MEASUREMENTS {measurements}: not UTF-8 text (byte {exc.object[exc.start]:#04x} at "
+                             f"offset {exc.start}); give the measurement CSV") from None
         data = Measurements(counts, measured, sigma_position / 1e3, float(np.radians(sigma_angle)))
+    if save_measurements is not None and measurements is None:
+        write_measurements(save_measurements, data.counts, data.poses)
     result = run_calibration(robot, data, chosen)
     summary = _calibration_data(result, data, chosen)
     failed = not result.converged
     if truth is not None:
         rec = recovery(result, truth, bound_sigmas)
+        rec["worst_parameter"] = band_name(rec["worst_parameter"])
         summary.update(rec)
         summary["units"] = {"parameter_error_max": "m", "noise_bound": "m"}
         failed = failed or not rec["within_bound"]
     if out is not None:
-        source = "synthetic data" if synthetic else str(measurements)
+        source = "synthetic data" if synthetic else "the digital twin" if twin else str(measurements)
         header = (f"{result.robot.config.name}: calibrated by hexaband from {len(data.counts)} measured poses "
                   f"({source}).\nResidual rms {result.residual_rms_after * 1e6:.3g} µm of motor length; "
                   f"datum: {summary['datum']}.")
@@ -121,7 +177,7 @@ def calibrate(
         load_robot(out)   # the written file must load and validate
         summary["corrected_file"] = str(out)
     if plots is not None:
-        from ..analysis.calibration_plots import plot_calibration
+        from ..analysis.calibration.plots import plot_calibration
 
         summary["plots"] = [str(plot_calibration(result, plots / "calibration.png", truth, bound_sigmas))]
     if json:
@@ -129,6 +185,28 @@ def calibrate(
     else:
         _print_calibration(summary)
     if failed:
+        raise typer.Exit(1)
+
+
+def _monte_carlo(robot, runs: int, seed: int, poses: int, sigma_position: float, sigma_angle: float,
+                 groups: tuple[str, ...], bound_sigmas: float, on_twin: bool, workers: int | None,
+                 scheduler: str | None, json: bool) -> None:
+    """calibrate --synthetic --runs N [--on-twin]: statistics of N seeded recoveries; exit 1 if one misses."""
+    from ..analysis.calibration.montecarlo import MonteCarloSettings, monte_carlo
+
+    settings = MonteCarloSettings(n_poses=poses, sigma_position=sigma_position / 1e3,
+                                  sigma_angle=math.radians(sigma_angle), groups=groups,
+                                  bound_sigmas=bound_sigmas, on_twin=on_twin)
+    with executor_from_options(workers, scheduler) as executor:
+        data = monte_carlo(robot, runs, seed, settings, executor).as_dict()
+    if json:
+        print_json(data)
+    else:
+        console.print(f"{data['runs']} runs ({'measured on the twin' if on_twin else 'model measurements'}): "
+                      f"{data['fraction_within_bound']:.0%} recover every parameter within {bound_sigmas:g}σ; "
+                      f"worst error/bound {data['error_ratio_max']:.3g} (median {data['error_ratio_median']:.3g}); "
+                      f"mean χ²/dof {data['chi2_per_dof_mean']:.3g}")
+    if data["fraction_within_bound"] < 1.0:
         raise typer.Exit(1)
 
 
@@ -146,6 +224,12 @@ def _print_calibration(s: dict[str, Any]) -> None:
         table.add_row(escape(e["name"]), f"{e['nominal_mm']:.4f}", f"{e['estimate_mm']:.4f}", f"{e['std_um']:.3g}")
     console.print("largest corrections:")
     console.print(table)
+    if s["stiffness"]:
+        stiff = Table("band stiffness", "nominal E GPa", "estimate E GPa", "std GPa")
+        for e in s["stiffness"]:
+            stiff.add_row(escape(e["name"]), f"{e['nominal_gpa']:.2f}", f"{e['estimate_gpa']:.2f}",
+                          f"{e['std_gpa']:.3g}")
+        console.print(stiff)
     if "parameter_error_max" in s:
         console.print(f"synthetic recovery: largest error {s['parameter_error_max'] * 1e6:.3g} µm, its bound "
                       f"{s['noise_bound'] * 1e6:.3g} µm; worst error/bound {s['error_ratio_max']:.3g} "
@@ -157,7 +241,7 @@ def _print_calibration(s: dict[str, Any]) -> None:
 
 # ----- accel-range ------------------------------------------------------------------------------
 def _axes(text: str) -> tuple[str, ...]:
-    from ..analysis.accel_range import AXES
+    from ..analysis.accel import AXES
 
     axes = tuple(a.strip() for a in text.split(",") if a.strip())
     if not axes or any(a not in AXES for a in axes):
@@ -166,6 +250,7 @@ def _axes(text: str) -> tuple[str, ...]:
 
 
 def _axis_row(row) -> dict[str, Any]:
+    """One axis of the result with its units."""
     from dataclasses import asdict
 
     d = asdict(row)
@@ -175,8 +260,8 @@ def _axis_row(row) -> dict[str, Any]:
 
 
 def accel_range(
-        pose: Annotated[tuple[float, float, float, float, float, float] | None, typer.Option(
-            "--pose", help="X Y Z in mm and A B C in deg (default: home).")] = None,
+        pose: Annotated[str | None, typer.Option(
+            "--pose", help=f"Pose {POSE_HELP} (default: home).", show_default=False)] = None,
         relative: Annotated[bool, typer.Option("--relative", help="--pose is an offset from home.")] = False,
         region: Annotated[int, typer.Option(help="Also sample this many reachable poses around the pose "
                                             "(seeded): the range holds over all of them.")] = 0,
@@ -195,19 +280,33 @@ def accel_range(
                                            "the digital twin.")] = True,
         seed: Annotated[int, typer.Option(help="Seed of differential evolution and the region.")] = 0,
         maxiter: Annotated[int, typer.Option(help="Generations of differential evolution.")] = 40,
-        plots: PlotsOption = None, robot_file: RobotOption = None, json: JsonOption = False) -> None:
+        plots: PlotsOption = None, workers: WorkersOption = None, scheduler: SchedulerOption = None,
+        robot_file: RobotOption = None, json: JsonOption = False) -> None:
     """Largest acceleration per axis within the band-force limits, and the fastest (acceleration, jerk,
     shaper) whose residual vibration stays under the threshold, by differential evolution (seeded).
 
     With --twin (default) every optimum runs on the digital twin; where the twin shows more vibration
     than the model, or a band leaves its force limits, the search repeats with tighter limits.
     """
-    from ..analysis.accel_range import AccelSettings, safe_acceleration_range
-    from ..analysis.accel_twin import verified_acceleration_range
+    import numpy as np
+
+    from ..analysis.accel import AccelSettings, safe_acceleration_range, verified_acceleration_range
     from ..robot import sample_poses
 
+    number("--region", region, "", 0, 10_000)
+    number("--region-size", region_size, "mm", 0.0, 1000.0)
+    number("--region-angle", region_angle, "deg", 0.0, 90.0)
+    number("--threshold", threshold, "m/s²", 0.0, 1e3, low_open=True)
+    number("--distance", distance, "mm", 0.0, 1e4, low_open=True)
+    number("--velocity", velocity, "mm/s", 0.0, 1e5, low_open=True)
+    number("--rotation-distance", rotation_distance, "deg", 0.0, 360.0, low_open=True)
+    number("--rotation-velocity", rotation_velocity, "deg/s", 0.0, 1e5, low_open=True)
+    number("--force-margin", force_margin, "N", 0.0, 1e5)
+    number("--maxiter", maxiter, "", 1, 10_000)
+    if plots is not None:
+        output_dir("--plots", plots)
     robot = robot_from_option(robot_file)
-    centre = robot.home_pose.copy() if pose is None else pose_from_user(list(pose), robot, relative)
+    centre = robot.home_pose.copy() if pose is None else pose_option("--pose", pose, robot, relative)
     chosen = _axes(axes)
     settings = AccelSettings(distance=distance / 1e3, velocity=velocity / 1e3,
                              rotation_distance=float(np.radians(rotation_distance)),
@@ -229,15 +328,20 @@ def accel_range(
         def progress(axis: str, generation: int) -> None:
             bar.update(task, description=f"axis {axis}: generation {generation}")
 
-        run = verified_acceleration_range if twin else safe_acceleration_range
-        result = run(robot, poses, chosen, settings, seed=seed, maxiter=maxiter, progress=progress)
+        if twin:
+            with executor_from_options(workers, scheduler) as executor:
+                result = verified_acceleration_range(robot, poses, chosen, settings, seed=seed, maxiter=maxiter,
+                                                     progress=progress, executor=executor)
+        else:
+            result = safe_acceleration_range(robot, poses, chosen, settings, seed=seed, maxiter=maxiter,
+                                             progress=progress)
     data = result.as_dict()
     data["axes"] = [_axis_row(r) for r in result.axes]
     data["poses_mm_deg"] = [np.concatenate([p[:3] * 1e3, np.degrees(p[3:])]).tolist() for p in result.poses]
     del data["poses"]
     data["twin_checked"] = twin
     if plots is not None:
-        from ..analysis.accel_plots import plot_accel_report
+        from ..analysis.accel.plots import plot_accel_report
 
         data["plots"] = [str(p) for p in plot_accel_report(robot, result, plots)]
     if json:

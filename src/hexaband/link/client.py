@@ -18,16 +18,20 @@ from typing import Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..control import codes as B
+from ..control.api import Capabilities
+from ..control.channels import AXIS_CHANNELS, parse_channel
+from ..control.recording import Recording
 from ..control.state import ControllerState, Fault
-from ..errors import InputError, UnreachablePoseError
+from ..errors import ControllerRefused, InputError, UnreachablePoseError
+from ..motion.plan import require_feasible_poses
+from ..motion.ptp import plan_pose_ptp
 from ..robot import Robot
 from ..robot.arrays import as_batch
 from ..robot.reachability import require_reachable, require_reachable_line
-from ..sim import bits as B
-from ..sim.controller import SimController
-from ..sim.recording import Recording, resolve_channels
+from ..units import counts_from_lengths, pose_from_user, user_from_pose
 from .connection import Connection
-from .protocol import DEFAULT_PORT, LinkError, format_number
+from .protocol import DEFAULT_PORT, LinkError, LinkRefused, format_number
 from .watchdog import WATCHDOG_BUFFER, Heartbeat, trip_variable, watchdog_program
 
 __all__ = ["LinkController", "parse_url"]
@@ -39,7 +43,12 @@ LIMIT_KEYS = {"translation_velocity": "VEL", "translation_acceleration": "ACC", 
 DC_MAX_VARIABLES = 10          # the controller's limit per DC
 DC_ARRAY = "HB_DC"             # prefix of the GLOBAL REAL arrays record() collects into
 STATUS_CYCLES = 3              # controller cycles after a motion command before MST shows it
-MEASURED_CHANNELS = ("APOS", "RPOS", "FPOS", "FVEL", "PE", "MST", "FAULT")
+STANDSTILL_MM_S = 0.2          # mm/s: a motor this slow stands still (the twin's engine.STANDSTILL_VEL)
+SETTLE_S = 0.2                 # s: longest hold for standstill before disable (the twin's engine.SETTLE_MAX)
+DEFAULT_CAPACITY = 10_000     # samples of a recording when record() is given no capacity
+CAPABILITIES = Capabilities(backend="acs", channels=("time", *AXIS_CHANNELS), max_channels=DC_MAX_VARIABLES - 1,
+                            fault_injection=(), band_forces=False, true_pose=False, planned_duration=False,
+                            simulated_time=False)
 
 
 def parse_url(url: str) -> tuple[str, int]:
@@ -86,7 +95,16 @@ class LinkController:
         self.cycle_time = float(robot.config.controller.cycle_time)
         self._motion_sent = -math.inf
 
+    @property
+    def capabilities(self) -> Capabilities:
+        """Over the link: axis variables only (no band forces, no true pose, no fault injection)."""
+        return CAPABILITIES
+
     # ----- the wire -----------------------------------------------------------------------------
+    def terminal(self, line: str) -> str:
+        """Send one ACSPL+ line as a terminal would and return the reply text (``?NNNN`` on error)."""
+        return self.link.exchange([line])
+
     def command(self, line: str) -> str:
         """Send one ACSPL+ line and return the reply text; LinkError for an error reply."""
         return self.link.request(line)
@@ -177,9 +195,22 @@ class LinkController:
         """``ENABLE`` the motors of ``axes`` (default the robot's six motor axes)."""
         self.command(f"ENABLE {self._axes(axes)}")
 
-    def disable(self, axes: Sequence[int] | None = None) -> None:
-        """``DISABLE`` the motors of ``axes`` (default the robot's six motor axes); brakes hold the drums."""
-        self.command(f"DISABLE {self._axes(axes)}")
+    def disable(self, axes: Sequence[int] | None = None, force: bool = False) -> None:
+        """``DISABLE`` the motors of ``axes`` (default the robot's six motor axes); brakes hold the drums.
+
+        As the twin's ``disable``: during motion the robot is first stopped as one (``KILL ALL``: the
+        controller's stop along the path), the drives hold until every motor stands still
+        (|FVEL| ≤ ``STANDSTILL_MM_S`` or ``SETTLE_S``), then ``DISABLE`` is sent. ``force=True``
+        sends ``DISABLE`` at once, which on a moving band robot lets the bands go slack.
+        """
+        group = self._axes(axes)
+        if not force and self.moving:
+            self._motion("KILL ALL")
+            self.wait()
+            end = wallclock.monotonic() + SETTLE_S
+            while wallclock.monotonic() < end and np.any(np.abs(self._values("FVEL", self.robot.axes)) > STANDSTILL_MM_S):
+                wallclock.sleep(self.poll)
+        self.command(f"DISABLE {group}")
 
     @property
     def enabled(self) -> NDArray[np.bool_]:
@@ -194,7 +225,9 @@ class LinkController:
         """Start a synchronised PTP of the pose axes X Y Z A B C to ``pose`` (m, rad).
 
         The target is checked with ``robot.check`` before anything is sent, then the straight line
-        from the present command. ``limits`` (user units, keys as for the twin:
+        from the present command, then the PTP the controller will run (its VEL, ACC, JERK) in band
+        space as the planner checks it: if it must slow down, the pose axes' VEL, ACC, DEC and JERK
+        are scaled for this move (and restored after it); if no slowing down helps it is refused. ``limits`` (user units, keys as for the twin:
         ``translation_velocity`` mm/s, ``rotation_acceleration`` deg/s², ...) set the pose axes' VEL,
         ACC (and DEC), JERK for this move and are restored right after the PTP.
 
@@ -215,12 +248,38 @@ class LinkController:
             raise InputError(f"pose: shape {target.shape}; give one pose of 6 values")
         require_reachable(self.robot, target, "move_to")
         overrides = self._limit_overrides(limits)
-        start = SimController.pose_from_user(self._pose_command_user())
+        start = pose_from_user(self._pose_command_user())
         require_reachable_line(self.robot, start, target, "move_to")
-        user = SimController.user_from_pose(target)
+        overrides = self._feasible_overrides(start, target, overrides)
+        user = user_from_pose(target)
         line = f"PTP {self._axes(self.pose_axes)}, " + ", ".join(format_number(v) for v in user)
         self._with_settings(overrides, lambda: self._motion(line))
         return math.nan
+
+    def _feasible_overrides(self, start: NDArray[np.float64], target: NDArray[np.float64],
+                            overrides: dict[tuple[str, int], float]) -> dict[tuple[str, int], float]:
+        """The planner's band-space check of the PTP the controller will run (its VEL, ACC, JERK per pose
+        axis with ``overrides``); the overrides that slow it down until it passes.
+
+        Raises
+        ------
+        InfeasibleMotionError
+            No slowing down helps; nothing was sent.
+        """
+        profile = {name: np.array([overrides.get((name, int(a)), self.variable(name, int(a))) for a in self.pose_axes])
+                   for name in ("VEL", "ACC", "JERK")}
+        # The user → SI map is linear: limits per s, s², s³ convert as positions do.
+        plan = plan_pose_ptp(self.robot, start, target, pose_from_user(profile["VEL"]), pose_from_user(profile["ACC"]),
+                             pose_from_user(profile["JERK"]), cycle_time=self.cycle_time).require("move_to")
+        if plan.scale >= 1.0:
+            return overrides
+        s = plan.scale
+        scaled = dict(overrides)
+        for k, a in enumerate(int(x) for x in self.pose_axes):
+            scaled[("VEL", a)] = float(profile["VEL"][k] * s)
+            scaled[("ACC", a)] = scaled[("DEC", a)] = float(profile["ACC"][k] * s**2)
+            scaled[("JERK", a)] = float(profile["JERK"][k] * s**3)
+        return scaled
 
     def _limit_overrides(self, limits: dict[str, float] | None) -> dict[tuple[str, int], float]:
         """{(variable, axis): value} for move_to's ``limits``."""
@@ -270,7 +329,7 @@ class LinkController:
                 if a in B.POSE_AXES:
                     k = B.POSE_AXES.index(a)
                     user[k] = user[k] + v if relative else v
-            target = SimController.pose_from_user(user)
+            target = pose_from_user(user)
             require_reachable(self.robot, target, "move_axes")
         switches = ("r" if relative else "") + ("v" if velocity is not None else "")
         args = [format_number(v) for v in values] + ([format_number(velocity)] if velocity is not None else [])
@@ -295,7 +354,8 @@ class LinkController:
 
     def move_along(self, poses: ArrayLike) -> float:
         """Stream a pose trajectory sampled at the controller cycle (m, rad) to the pose axes; every
-        sample is checked with ``robot.check`` before anything is sent."""
+        sample is checked with ``robot.check`` and the whole stream in band space
+        (``motion.plan.require_feasible_poses``) before anything is sent."""
         path = as_batch(poses, "poses", unit="m and rad")
         if path.ndim != 2 or len(path) < 2:
             raise InputError(f"poses: shape {path.shape}; give (n, 6) samples with n ≥ 2")
@@ -303,7 +363,9 @@ class LinkController:
         if not np.all(verdict.ok):
             k = int(np.flatnonzero(~verdict.ok)[0])
             raise UnreachablePoseError(f"move_along refused: sample {k} is not reachable", verdict.reasons(k))
-        user = np.array([SimController.user_from_pose(p) for p in path])
+        current = pose_from_user(self._pose_command_user())
+        require_feasible_poses(self.robot, np.vstack([current, path]), self.cycle_time, "move_along")
+        user = np.array([user_from_pose(p) for p in path])
         return self.move_axes_along(self.pose_axes, user)
 
     def set_defcon(self, axis: int, value: float) -> None:
@@ -339,24 +401,18 @@ class LinkController:
     # ----- faults -------------------------------------------------------------------------------
     @property
     def faults(self) -> list[Fault]:
-        """Latched faults from FAULT(i) and MERR(i) of the eight axes."""
-        out = []
-        motor_of = {int(a): k for k, a in enumerate(self.robot.axes)}
-        for a in range(8):
-            bits = int(self.query(f"FAULT({a})"))
-            if bits:
-                code = int(self.query(f"MERR({a})"))
-                band = motor_of[a] + 1 if a in motor_of else None
-                out.append(Fault(a, band, B.fault_names(bits), code, B.MERR_TEXT.get(code, "")))
-        return out
+        """Latched faults from FAULT and MERR of the eight axes (two binary reads)."""
+        fault, merr = (self.link.read_array(v, 0, 7, real=False).astype(np.int64) for v in ("FAULT", "MERR"))
+        return self._faults_of(fault, merr)
 
     def clear_faults(self) -> None:
         """``FCLEAR ALL``: clear latched faults whose cause has gone (motors stay disabled)."""
         self.command("FCLEAR ALL")
 
     def inject_fault(self, kind: str, band: int | None = None) -> None:
-        """Not available over the link: faults come from the hardware."""
-        raise LinkError(f"inject_fault({kind!r}) is a twin feature; a controller on a link cannot inject faults")
+        """Not available over the link: faults come from the hardware (ControllerRefused 3105)."""
+        raise ControllerRefused(B.NOT_AVAILABLE, f"inject_fault({kind!r}) is a twin feature; a controller on a "
+                                "link cannot inject faults (capabilities.fault_injection is empty)")
 
     # ----- controller variables -----------------------------------------------------------------
     @staticmethod
@@ -397,7 +453,9 @@ class LinkController:
         reply = self.link.exchange([f"#{self._buffer(buffer)}W", *lines, "#"])
         if reply.startswith("?"):
             code = int(reply[1:]) if reply[1:].isdigit() else None
-            raise LinkError(self.link.request(f"??{code}") if code is not None else reply, code, f"#{buffer}W")
+            if code is None:
+                raise LinkError(reply, None, f"#{buffer}W")
+            raise LinkRefused(code, self.link.request(f"??{code}"), f"#{buffer}W")
 
     def program_listing(self, buffer: int) -> str:
         """The program text held in a buffer (``#nL``)."""
@@ -486,41 +544,51 @@ class LinkController:
 
     # ----- state and recording ------------------------------------------------------------------
     def state(self) -> ControllerState:
-        """A snapshot from queries: APOS of the pose axes, RPOS/FPOS/PE/MST of the motor axes, faults.
+        """A snapshot from four binary array reads of all eight axes (APOS, RPOS, FPOS, PE as reals;
+        MST, FAULT, MERR as integers) after TIME.
 
         The feedback pose is the full band model's forward kinematics of the encoder counts derived
         from FPOS; ``band_force`` is NaN (not measured over the protocol); ``pose_true`` is None.
-        The values come from about 50 queries, so they span a few ms, not one controller cycle
-        (``time`` is read first).
+        The reads follow each other within about a millisecond, not within one controller cycle.
         """
         axes = self.robot.axes
         now = self.time
-        command = SimController.pose_from_user(self._pose_command_user())
-        fpos = self._values("FPOS", axes) * 1e-3
-        counts = np.rint(self.robot.direction * (fpos - self.robot.zero_offset)
-                         / self._tx.metres_per_count).astype(np.int64)
+        fresh = self._motion_sent + STATUS_CYCLES * self.cycle_time - wallclock.monotonic()
+        if fresh > 0:
+            wallclock.sleep(fresh)
+        apos, rpos, fpos_all, pe = (self.link.read_array(v, 0, 7) for v in ("APOS", "RPOS", "FPOS", "PE"))
+        mst, fault, merr = (self.link.read_array(v, 0, 7, real=False).astype(np.int64)
+                            for v in ("MST", "FAULT", "MERR"))
+        fpos = fpos_all[axes] * 1e-3
+        counts = counts_from_lengths(fpos, self.robot.zero_offset, self.robot.direction, self._tx.metres_per_count)
         result = self._tx.pose_from_counts(counts, guess=self._last_feedback)
         if result.converged:
             self._last_feedback = result.pose
         feedback = self._last_feedback.copy()
         return ControllerState(
             time=now,
-            pose_command=command,
+            pose_command=pose_from_user(apos[self.pose_axes]),
             pose_feedback=feedback,
-            motor_lengths_command=self._values("RPOS", axes) * 1e-3,
+            motor_lengths_command=rpos[axes] * 1e-3,
             motor_lengths_feedback=fpos,
-            following_error=self._values("PE", axes) * 1e-3,
+            following_error=pe[axes] * 1e-3,
             motor_counts=counts,
             band_lengths=self._tx.bands(feedback).free_length,
             band_force=np.full(6, np.nan),
-            enabled=self.enabled,
-            moving=self.moving,
-            faults=self.faults,
+            enabled=(mst[axes] & B.MST_ENABLE) != 0,
+            moving=bool(np.any(mst & B.MST_MOVE)),
+            faults=self._faults_of(fault, merr),
             pose_true=None,
         )
 
+    def _faults_of(self, fault: NDArray[np.int64], merr: NDArray[np.int64]) -> list[Fault]:
+        motor_of = {int(a): k for k, a in enumerate(self.robot.axes)}
+        return [Fault(a, motor_of[a] + 1 if a in motor_of else None, B.fault_names(int(fault[a])), int(merr[a]),
+                      B.merr_text(int(merr[a])))
+                for a in range(8) if fault[a]]
+
     def record(self, channels: Sequence[str], period: float | None = None, path: str | None = None,
-               capacity: int = 10_000) -> Recording:
+               capacity: int | None = None, flush_every: int = 1000) -> Recording:
         """Collect channels with the controller's DC into a GLOBAL REAL array; read back at ``stop()``.
 
         Parameters
@@ -533,22 +601,24 @@ class LinkController:
             s between samples; default 1 ms.
         path : str, optional
             HDF5 file written when the recording stops.
-        capacity : int
-            Samples the controller's array holds; collection ends when it is full.
+        capacity : int, optional
+            Samples the controller's array holds (default 10 000); collection ends when it is full.
+        flush_every : int
+            Samples between writes of the HDF5 file (it is written when the recording stops).
         """
         if self._recording is not None and self._recording.active:
-            raise LinkError("data collection already running; stop it first")
+            raise ControllerRefused(B.MOTION_IN_PROGRESS, "data collection already running; stop it first")
         names = list(channels)
-        resolve_channels(names)                      # InputError names a channel the twin does not know
+        if not names:
+            raise InputError("record: give at least one channel")
+        for name in names:
+            parse_channel(name)                      # InputError names a name that is no channel at all
+        problem = CAPABILITIES.recording_problem(names)
+        if problem is not None:
+            raise ControllerRefused(B.NOT_AVAILABLE, problem)
         measured = [name.strip() for name in names if name.strip() != "time"]
-        for name in measured:
-            if not re.match(rf"^(?:[XYZTABCD]_)?(?:{'|'.join(MEASURED_CHANNELS)})\b", name, re.IGNORECASE):
-                raise InputError(f"channel {name!r} is not measured over the link; record time or "
-                                 f"{', '.join(f'{v}(i)' for v in MEASURED_CHANNELS)}")
-        if len(measured) + 1 > DC_MAX_VARIABLES:
-            raise InputError(f"record: {len(measured)} channels; the controller's DC takes at most "
-                             f"{DC_MAX_VARIABLES - 1} besides time")
-        if not float(capacity).is_integer() or not 1 <= capacity <= 1_000_000:
+        capacity = DEFAULT_CAPACITY if capacity is None else capacity
+        if isinstance(capacity, bool) or not float(capacity).is_integer() or not 1 <= capacity <= 1_000_000:
             raise InputError(f"record: capacity {capacity}; give 1..1000000 samples")
         period_ms = 1.0 if period is None else period * 1000.0
         if not (np.isfinite(period_ms) and period_ms >= 1.0 - 1e-9):
@@ -556,9 +626,9 @@ class LinkController:
         rows, array = len(measured) + 1, f"{DC_ARRAY}_{len(measured) + 1}_{int(capacity)}"
         self.command(f"GLOBAL REAL {array}({rows})({int(capacity)})")
         started = self.query("TIME")
-        self.command(f"DC {array}, {int(capacity)}, {format_number(period_ms)}, TIME, " + ", ".join(measured))
+        self.command(f"DC {array}, {int(capacity)}, {format_number(period_ms)}, " + ", ".join(["TIME", *measured]))
         recording = Recording(names, period_ms / 1000.0, path,
-                              lambda rec: self._collect(rec, array, started, names))
+                              lambda rec: self._collect(rec, array, started, names), flush_every)
         self._recording = recording
         return recording
 

@@ -35,21 +35,18 @@ Try it with a terminal: ``hexaband sim-server --port 7010`` and ``nc -C 127.0.0.
 
 from __future__ import annotations
 
-import re
 
-from ..acspl.errors import CODES
-from ..errors import HexabandError
+from ..control.codes import LINE_TOO_LONG, NOT_TEXT, code_text, one_line, strip_code
+from ..errors import ControllerRefused, HexabandError
 
-__all__ = ["LinkError", "DEFAULT_PORT", "MAX_LINE", "PROMPT", "CR", "LINE_TOO_LONG", "NOT_TEXT", "LINK_CODES",
+__all__ = ["LinkError", "LinkRefused", "DEFAULT_PORT", "MAX_LINE", "PROMPT", "CR", "LINE_TOO_LONG", "NOT_TEXT", "LINK_CODES",
            "code_text", "one_line", "strip_code", "LineSplitter", "frame", "frame_error", "format_number"]
 
 DEFAULT_PORT = 701
 MAX_LINE = 4096          # characters of one line, without its end
 CR = "\r"
 PROMPT = ":"
-LINE_TOO_LONG = 1098     # hexaband
-NOT_TEXT = 1099          # hexaband
-LINK_CODES = {LINE_TOO_LONG: f"line longer than {MAX_LINE} characters", NOT_TEXT: "bytes that are not UTF-8 text"}
+LINK_CODES = (LINE_TOO_LONG, NOT_TEXT)     # codes of lines the server could not take
 
 
 class LinkError(HexabandError):
@@ -71,25 +68,18 @@ class LinkError(HexabandError):
         self.command = command
         head = f"?{code} " if code is not None else ""
         where = f" (sent {command!r})" if command is not None else ""
-        super().__init__(f"{head}{text}{where}")
+        HexabandError.__init__(self, f"{head}{text}{where}")   # not super(): LinkRefused mixes in ControllerRefused
 
 
-def code_text(code: int) -> str:
-    """The generic text of an error code; ``unknown error code NNNN`` for a code nobody defines."""
-    return LINK_CODES.get(code) or CODES.get(code) or f"unknown error code {code}"
+class LinkRefused(LinkError, ControllerRefused):
+    """The controller on the link replied ``?NNNN``: a refusal with its code, as the twin's are.
 
+    Attributes as for :class:`LinkError`; ``reason`` is the controller's message (from ``??NNNN``).
+    """
 
-def one_line(text: str) -> str:
-    """A message with its line breaks replaced by ``; `` so that it cannot break the reply framing."""
-    return "; ".join(part.strip() for part in re.split(r"[\r\n]+", text) if part.strip())
-
-
-_CODE_PREFIX = re.compile(r"^(?:\?\d+:?\s*)+")
-
-
-def strip_code(message: str) -> str:
-    """``?1064 line 1, column 1: ...`` → ``line 1, column 1: ...`` (the code is sent separately)."""
-    return _CODE_PREFIX.sub("", message, count=1)
+    def __init__(self, code: int, reason: str, command: str | None = None):
+        LinkError.__init__(self, reason, int(code), command)
+        self.reason = self.detail = reason
 
 
 def frame(text: str) -> bytes:
@@ -111,11 +101,14 @@ def format_number(value: float) -> str:
 
 
 class LineSplitter:
-    """Splits received bytes into lines ended by CR, LF or CRLF, guarding the line length.
+    """Splits received bytes into text lines (ended by CR, LF or CRLF) and binary frames.
 
-    Feed bytes with :meth:`feed`; it returns the complete lines so far, each a ``str`` or, for a line
-    that could not be taken, an ``int`` error code (``LINE_TOO_LONG``, ``NOT_TEXT``) in its place.
-    An overlong line is dropped as it arrives, so it never fills memory.
+    Feed bytes with :meth:`feed`; it returns the complete items so far, in order: a ``str`` for a
+    line, an ``int`` error code in place of a line that could not be taken (``LINE_TOO_LONG``,
+    ``NOT_TEXT``), or a :class:`~hexaband.link.binary.Frame` for a binary request (a ``D3`` byte where
+    a line would start, then the command byte, the 16-bit little-endian body length, the body and
+    ``D6``). A frame never joins the text line after it. An overlong line is dropped as it arrives,
+    so it never fills memory.
 
     Parameters
     ----------
@@ -125,30 +118,47 @@ class LineSplitter:
 
     def __init__(self, max_line: int = MAX_LINE):
         self.max_line = max_line
+        self._buffer = bytearray()
         self._pending = bytearray()
         self._overlong = False
         self._after_cr = False
 
-    def feed(self, data: bytes) -> list[str | int]:
-        out: list[str | int] = []
-        start = 0
-        for k, byte in enumerate(data):
-            if byte not in (0x0D, 0x0A):
+    def feed(self, data: bytes) -> list:
+        from .binary import FRAME_END, FRAME_START, Frame
+
+        buf = self._buffer
+        buf += data
+        out: list = []
+        pos = 0
+        while pos < len(buf):
+            if self._after_cr:
+                self._after_cr = False
+                if buf[pos] == 0x0A:                    # the LF of a CRLF
+                    pos += 1
+                    continue
+            if buf[pos] == FRAME_START and not self._pending and not self._overlong:
+                if len(buf) - pos < 4:
+                    break
+                n = buf[pos + 2] | (buf[pos + 3] & 0x7F) << 8
+                if len(buf) - pos < 5 + n:
+                    break
+                out.append(Frame(buf[pos + 1], bytes(buf[pos + 4:pos + 4 + n]), buf[pos + 4 + n] == FRAME_END))
+                pos += 5 + n
                 continue
-            if byte == 0x0A and self._after_cr and k == start and not self._pending:
-                self._after_cr = False          # the LF of a CRLF
-                start = k + 1
-                continue
-            self._take(data[start:k])
+            cr, lf = buf.find(b"\r", pos), buf.find(b"\n", pos)
+            end = min(k for k in (cr, lf) if k >= 0) if cr >= 0 or lf >= 0 else -1
+            if end < 0:
+                self._take(buf[pos:])
+                pos = len(buf)
+                break
+            self._take(buf[pos:end])
             out.append(self._finish())
-            self._after_cr = byte == 0x0D
-            start = k + 1
-        if start < len(data):
-            self._after_cr = False
-            self._take(data[start:])
+            self._after_cr = buf[end] == 0x0D
+            pos = end + 1
+        del buf[:pos]
         return out
 
-    def _take(self, chunk: bytes) -> None:
+    def _take(self, chunk) -> None:
         if self._overlong:
             return
         self._pending += chunk

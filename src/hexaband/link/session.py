@@ -10,9 +10,12 @@ from __future__ import annotations
 import re
 from typing import TYPE_CHECKING
 
-from ..acspl import errors as codes
+from ..control import codes
+from ..control.codes import code_text, error_of
+from ..control.vocabulary import answer
 from ..errors import HexabandError, InputError
-from .protocol import code_text, frame, frame_error, one_line, strip_code
+from .binary import Frame, handle_frame
+from .protocol import frame, frame_error
 
 if TYPE_CHECKING:
     from .server import TwinHost
@@ -22,30 +25,6 @@ __all__ = ["Session", "error_of"]
 _BUFFER_COMMAND = re.compile(r"^#\s*(\d+)\s*([WLS])$", re.IGNORECASE)
 _EXPLAIN = re.compile(r"^\?\?\s*(\d*)$")
 MAX_PROGRAM_LINES = 20_000
-
-
-def error_of(exc: BaseException) -> tuple[int, str]:
-    """(code, one-line message) for an exception raised by a command, a query or the twin.
-
-    Errors that carry a ``code`` (ACSPL+ errors, ControllerError) keep it; Python errors of an
-    expression map as a running program's would; anything else is ?3100 "internal error".
-    """
-    code = getattr(exc, "code", None)
-    if isinstance(exc, HexabandError) and isinstance(code, int):
-        return code, one_line(strip_code(str(exc)))
-    if isinstance(exc, ZeroDivisionError):
-        return codes.DIVISION_BY_ZERO, "division by zero"
-    if isinstance(exc, IndexError):
-        return codes.INDEX_OUT_OF_RANGE, one_line(str(exc))
-    if isinstance(exc, InputError):
-        return codes.BAD_ARGUMENT, one_line(str(exc))
-    if isinstance(exc, RecursionError):
-        return codes.SYNTAX, "expression nested too deeply"
-    if isinstance(exc, (ValueError, OverflowError)):
-        return codes.MATH_DOMAIN, one_line(str(exc))
-    if isinstance(exc, HexabandError):
-        return codes.COMMAND_REFUSED, one_line(str(exc))
-    return codes.COMMAND_REFUSED, one_line(f"internal error: {type(exc).__name__}: {exc}")
 
 
 class Session:
@@ -60,6 +39,7 @@ class Session:
     def __init__(self, host: "TwinHost"):
         self.host = host
         self.last_error: tuple[int, str] | None = None
+        self.last_code = 0                       # code of the last reply (0: not an error), for the log
         self._writing: int | None = None         # buffer being written
         self._lines: list[str] = []
         self._write_problem: tuple[int, str] | None = None
@@ -69,12 +49,22 @@ class Session:
         """True between ``#nW`` and ``#``."""
         return self._writing is not None
 
+    def handle_frame(self, frame: "Frame") -> bytes:
+        """The reply to one binary request (a buffer write in progress is not disturbed by it)."""
+        with self.host.locked():
+            reply, code = handle_frame(self.host.controller, frame, self.host.protect_write)
+        self.last_code = code
+        if code:
+            self.last_error = (code, code_text(code))
+        return reply
+
     def handle(self, line: str | int) -> bytes | None:
         """The framed reply to one received line (None while a buffer is being written).
 
         ``line`` is the decoded text, or the error code (``LINE_TOO_LONG``, ``NOT_TEXT``) of a line that
         could not be taken.
         """
+        self.last_code = 0
         if self._writing is not None:
             return self._write_line(line)
         try:
@@ -87,22 +77,21 @@ class Session:
 
     def _error_reply(self, code: int, message: str) -> bytes:
         self.last_error = (code, message)
+        self.last_code = code
         return frame_error(code)
 
     def _dispatch(self, line: str) -> str:
         explain = _EXPLAIN.match(line)
         if explain:
             return self._explain(explain.group(1))
-        if line.startswith("?"):
-            with self.host.locked():
-                return self.host.controller.programs.query(line[1:])
-        if line.startswith("#"):
+        if line.startswith("#") and not line[1:].lstrip().upper().startswith("VGV"):
             return self._buffer_command(line)
+        self.host.protect_text(line)
         with self.host.locked():
-            result = self.host.controller.programs.immediate(line)
-        if result.wait_axes:
-            self.host.wait_motion(result.wait_axes)
-        return ""
+            reply = answer(self.host.controller, line)
+        if reply.wait_axes:
+            self.host.wait_motion(reply.wait_axes)
+        return reply.text
 
     def _explain(self, digits: str) -> str:
         if not digits:
@@ -155,8 +144,13 @@ class Session:
         if problem is not None:
             return self._error_reply(*problem)
         try:
+            self.host.protect_text(text)
             with self.host.locked():
-                self.host.controller.programs.load(buffer, text)
+                programs = self.host.controller.programs
+            # Compiling is pure and may be slow: outside the lock, so the twin and the other clients go on.
+            loaded = programs.compile(buffer, text)
+            with self.host.locked():
+                programs.install(loaded)
         except Exception as exc:
             return self._error_reply(*error_of(exc))
         return frame("")

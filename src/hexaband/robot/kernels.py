@@ -23,7 +23,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from .jit import njit, prange
 
 TWO_PI = 2.0 * math.pi
 

@@ -6,26 +6,35 @@ faults and records data; simulated time runs as fast as it can unless ``realtime
 
 from __future__ import annotations
 
+import math
 import time as wallclock
 from typing import TYPE_CHECKING, Callable, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from ruckig import InputParameter, Result, Ruckig, RuckigError, Synchronization, Trajectory
 
+from ..control.api import ALL_CHANNELS, FAULT_KINDS as FAULT_KIND_NAMES, Capabilities
+from ..control.codes import error_of, merr_text
+from ..control.recording import Recording
 from ..control.state import ControllerState, Fault
-from ..errors import HexabandError, InputError, UnreachablePoseError
+from ..errors import ArgumentRefused, ControllerRefused, InputError, UnreachablePoseError
+from ..motion.dynamics import band_tensions
+from ..motion.limits import BandLimits
+from ..motion.plan import Samples, require_feasible_poses, resolve
+from ..motion.profile import jerk_limited
 from ..robot import Robot
 from ..robot.arrays import as_batch
 from ..robot.reachability import require_reachable, require_reachable_line, static_band_forces
 from . import bits as B
 from . import engine as E
-from .params import drive_parameters
+from ..robot.drive import drive_parameters
 from .plant import initial_body
-from .recording import Recording, resolve_channels
+from ..units import counts_from_lengths, pose_from_user, user_from_pose
+from .programs.api import ProgramAPI
+from .recording import resolve_channels
 
 if TYPE_CHECKING:
-    from ..acspl.interpreter import ProgramManager
+    from .programs import ProgramManager
 
 __all__ = ["SimController", "ControllerError"]
 
@@ -39,21 +48,24 @@ JOG_LIMIT_S = 60.0     # s: longest jog of axes without a workspace (a twin sett
 PATH_MAX_POINTS = 1_000_000   # points of one PATH … ENDS
 _REAL_VARIABLES = {name: getattr(E, name) for name in
                    ("APOS", "RPOS", "FPOS", "FVEL", "PE", "VEL", "ACC", "DEC", "JERK", "KDEC", "SLLIMIT", "SRLIMIT",
-                    "CERRV", "TARGRAD")}
-_INT_VARIABLES = {"MST": E.MST, "FAULT": E.FAULT, "FMASK": E.FMASK, "MERR": E.MERR}
-_WRITABLE = {"VEL", "ACC", "DEC", "JERK", "KDEC", "SLLIMIT", "SRLIMIT", "CERRV", "TARGRAD", "FMASK"}
+                    "CERRV", "TARGRAD", "RVEL", "RACC")}
+_INT_VARIABLES = {"MST": E.MST, "AST": E.MST, "FAULT": E.FAULT, "FMASK": E.FMASK, "MERR": E.MERR}
+_WRITABLE = B.WRITABLE_AXIS_VARIABLES
+# Settings the engine does not use, kept per axis: maximum velocity and acceleration (user units; not
+# enforced on VEL and ACC by the twin) and the default fault responses.
+_SETTINGS = {"XVEL": 1e4, "XACC": 1e6, "FDEF": -1.0}
 
 
-class ControllerError(HexabandError):
-    """A command the controller refuses, with the controller's error code (``?NNNN``)."""
-
-    def __init__(self, code: int, message: str):
-        self.code = code
-        self.detail = message
-        super().__init__(f"?{code}: {message}")
+class ControllerError(ControllerRefused):
+    """A command the twin refuses, with the controller's error code (``?NNNN``)."""
 
 
-class SimController:
+CAPABILITIES = Capabilities(backend="sim", channels=ALL_CHANNELS, max_channels=None,
+                            fault_injection=FAULT_KIND_NAMES, band_forces=True, true_pose=True,
+                            planned_duration=True, simulated_time=True)
+
+
+class SimController(ProgramAPI):
     """The digital twin: a SPiiPlus-style controller driving a dynamic model of the robot.
 
     Parameters
@@ -86,6 +98,8 @@ class SimController:
         self._programs: ProgramManager | None = None
         self._recordings: list[Recording] = []
         self._homed = False
+        self._homing = False
+        self._settings: dict[tuple[str, int], float] = {}
         self._last_feedback = robot.home_pose.copy()
         self._build_arrays(int(round(ticks)))
 
@@ -104,7 +118,7 @@ class SimController:
         for a in (3, 7):
             for name, value in TRANSLATION_PROFILE.items():
                 self.axr[a, getattr(E, name)] = value
-        home_user = self.user_from_pose(robot.home_pose)
+        home_user = user_from_pose(robot.home_pose)
         self.axr[self.pose_axes, E.APOS] = home_user
         self.tables = np.zeros((8, 3, 2))
         self.mot = np.zeros((6, E.MOT_SIZE))
@@ -136,7 +150,7 @@ class SimController:
         self.brake = np.ones(6, dtype=np.bool_)
         self.body = initial_body(robot, robot.home_pose)
         fpos = (robot.motor_reference - robot.nominal_radius * self.theta)
-        counts = np.rint(robot.direction * (fpos - robot.zero_offset) / tx.metres_per_count)
+        counts = counts_from_lengths(fpos, robot.zero_offset, robot.direction, tx.metres_per_count)
         fpos_q = robot.zero_offset + robot.direction * counts * tx.metres_per_count
         m[:, E.FPOS_PREV] = fpos_q
         m[:, E.EST_POS] = fpos_q
@@ -160,16 +174,10 @@ class SimController:
                        np.array(robot.config.controller.accelerometer, dtype=np.float64))
         self._geometry = robot.kernel_geometry()
 
-    # ----- units --------------------------------------------------------------------------------
-    @staticmethod
-    def user_from_pose(pose: NDArray[np.float64]) -> NDArray[np.float64]:
-        """SI pose (m, rad) → pose-axis user units (mm, deg)."""
-        return np.concatenate([np.asarray(pose[:3]) * 1e3, np.degrees(pose[3:])])
-
-    @staticmethod
-    def pose_from_user(values: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Pose-axis user units (mm, deg) → SI pose (m, rad)."""
-        return np.concatenate([np.asarray(values[:3]) * 1e-3, np.radians(values[3:])])
+    @property
+    def capabilities(self) -> Capabilities:
+        """The twin measures every channel and band force, knows the true pose, injects faults."""
+        return CAPABILITIES
 
     # ----- time ---------------------------------------------------------------------------------
     @property
@@ -208,23 +216,27 @@ class SimController:
 
         A formula that fails (a math domain error at this pose, an index out of range, ...) leaves
         its axis's RPOS where it was, latches the CONNECT fault (MERR 5103) and stops the robot as
-        any fault does; ``connect_errors`` keeps the message.
+        any fault does; ``connect_errors`` keeps the message, and a formula's ``failed(exc)``, if it
+        has one (an ACSPL+ program's), is told.
         """
-        apos = self.axr[:, E.APOS]
+        apos, rpos = self.axr[:, E.APOS], self.axr[:, E.EXT_RPOS]
         for axis, formula in self._formulas.items():
             try:
                 value = float(formula(apos))
-                if not np.isfinite(value):
+                if not math.isfinite(value):      # math, not numpy: a scalar test each cycle per axis
                     raise ValueError(f"RPOS({axis}) = {value}")
             except Exception as exc:     # noqa: BLE001 - any failure of user code is a fault, not a crash
                 self.connect_errors[axis] = f"CONNECT RPOS({axis}): {type(exc).__name__}: {exc}"
+                failed = getattr(formula, "failed", None)     # a program's formula: its buffer stops too
+                if failed is not None:
+                    failed(exc)
                 if not self.axi[axis, E.FAULT] & B.FAULT_CONNECT:
                     self.axi[axis, E.FAULT] |= B.FAULT_CONNECT
                     if self.axi[axis, E.MERR] == 0:
                         self.axi[axis, E.MERR] = B.MERR_CONNECT_FORMULA
                     self._stop(E.STOP_FAULT)
                 continue
-            self.axr[axis, E.EXT_RPOS] = value
+            rpos[axis] = value
 
     def sleep(self, seconds: float) -> None:
         """Let the twin run for ``seconds`` of simulated time."""
@@ -279,19 +291,41 @@ class SimController:
         m[fresh, E.EST_POS] = m[fresh, E.FPOS_PREV]
         self.axi[self.robot.axes[fresh], E.MST] |= B.MST_ENABLE
 
-    def disable(self, axes: Sequence[int] | None = None) -> None:
-        """Disable motors (default all six); their brakes hold the drums. Motion in progress ends at once.
+    def disable(self, axes: Sequence[int] | None = None, force: bool = False) -> None:
+        """Disable motors (default all six); their brakes hold the drums.
+
+        A band robot cannot simply let go in motion: with the drives off and the drums braked at once
+        the moving platform swings on its bands, which go slack and snap taut again. So during motion
+        the robot first stops as one along its path, the stop planned inside the band force limits
+        (as a fault stops it: KDEC and the tension bound of ``engine._start_stop``), the drives hold
+        until every motor stands still (|FVEL| ≤ ``engine.STANDSTILL_VEL`` or ``engine.SETTLE_MAX``),
+        and only then are the motors disabled. At rest the motors are disabled at once.
 
         Parameters
         ----------
         axes : sequence of int, optional
-            Controller axes whose motors to disable (ACSPL+ ``DISABLE``).
+            Controller axes whose motors to disable.
+        force : bool
+            True: disable at once, motion or not, as the controller's ``DISABLE`` does (ACSPL+
+            programs and the text protocol); a band that goes slack latches BAND_SLACK.
         """
         motors = self._motors_of(axes)
+        if not force and self.moving and np.any(self.enabled):
+            self._stop(E.STOP_KILL)
+            self.wait()
+            self._settle()
         self.axi[:, E.ACTIVE] = 0
         self.glob[E.STOPPING] = 0.0
         self.axi[:, E.MST] &= ~(B.MST_MOVE | B.MST_ACC)
         self.axi[self.robot.axes[motors], E.MST] &= ~B.MST_ENABLE
+
+    def _settle(self) -> None:
+        """Hold position until every enabled motor stands still, at most ``engine.SETTLE_MAX`` s."""
+        end = self.time + E.SETTLE_MAX
+        while self.time < end - 1e-12 and np.any(self.enabled):
+            if np.all(np.abs(self.axr[self.robot.axes, E.FVEL]) <= E.STANDSTILL_VEL):
+                return
+            self._run(1)
 
     def _motors_of(self, axes: Sequence[int] | None) -> NDArray[np.int64]:
         """Band indices (0..5) of the motors on the given controller axes (all six for None)."""
@@ -321,7 +355,7 @@ class SimController:
     def _sync_references(self) -> None:
         """Set APOS of the pose axes to the feedback pose so that enabling makes no jump."""
         fb = self._feedback_pose()
-        self.axr[self.pose_axes, E.APOS] = self.user_from_pose(fb)
+        self.axr[self.pose_axes, E.APOS] = user_from_pose(fb)
         self.axi[:, E.ACTIVE] = 0
         motor_lengths = self.robot.transmission("full").motor_lengths(fb)
         self.mot[:, E.REF_PREV] = motor_lengths
@@ -349,6 +383,10 @@ class SimController:
     def move_to(self, pose: ArrayLike, limits: dict[str, float] | None = None) -> float:
         """Start a synchronised jerk-limited PTP of the pose axes to ``pose`` and return its duration (s).
 
+        The move is checked in band space at every cycle before it starts and, where it would break a
+        limit, slowed down as a whole by the planner's scale (``_feasible_ptp``): the duration returned
+        is that of the move that runs.
+
         Parameters
         ----------
         pose : array-like (6,)
@@ -361,7 +399,8 @@ class SimController:
         Raises
         ------
         UnreachablePoseError
-            If the target or any point of the planned straight line breaks a constraint; nothing moves.
+            If the target or any point of the planned straight line breaks a constraint, or
+            (InfeasibleMotionError) no slowing down keeps it inside the band-space limits; nothing moves.
         ControllerError
             If motors are disabled, faults are latched or a motion is in progress.
         """
@@ -373,9 +412,9 @@ class SimController:
         if self.moving:
             raise ControllerError(B.ERR_MOTION_IN_PROGRESS, "move_to refused: motion in progress")
         require_reachable(self.robot, target, "move_to")
-        require_reachable_line(self.robot, self.pose_from_user(self.axr[self.pose_axes, E.APOS]), target, "move_to")
+        require_reachable_line(self.robot, pose_from_user(self.axr[self.pose_axes, E.APOS]), target, "move_to")
         vel, acc, jerk = self._profile(axes, limits)
-        return self._start_ptp(axes, self.user_from_pose(target), vel, acc, jerk)
+        return self._start_ptp(axes, user_from_pose(target), vel, acc, jerk, "move_to")
 
     def move_axes(self, axes: Sequence[int], positions: Sequence[float], relative: bool = False,
                   velocity: float | None = None) -> float:
@@ -396,7 +435,7 @@ class SimController:
             for a, v in zip(axes, goal):
                 if a in B.POSE_AXES:
                     user[B.POSE_AXES.index(a)] = v
-            target = self.pose_from_user(user)
+            target = pose_from_user(user)
             require_reachable(self.robot, target, "move_axes")
         self._require_enabled(axes, "move_axes")
         if np.any(self.axi[axes, E.ACTIVE]) or self.glob[E.STOPPING]:
@@ -406,15 +445,16 @@ class SimController:
             if not np.isfinite(velocity) or velocity <= 0:
                 raise InputError(f"move_axes: velocity {velocity}; give a finite velocity > 0")
             vel[:] = velocity
-        return self._start_ptp(axes, goal, vel, acc, jerk)
+        return self._start_ptp(axes, goal, vel, acc, jerk, "move_axes")
 
     def jog(self, axes: Sequence[int], velocity: float | None = None) -> float:
         """Move axes at constant velocity until HALT or KILL (ACSPL+ ``JOG``); returns the time (s) it may run.
 
         ``velocity`` is in user units/s, its sign the direction (default +VEL). A jog of pose axes runs
         along a straight line in pose space and ends, decelerating, at the last reachable pose on it
-        (checked in advance), so a forgotten jog cannot drive the platform out of its workspace; other
-        axes jog for at most JOG_LIMIT_S.
+        (checked in advance, static tensions inside the planner's force margin), so a forgotten jog
+        cannot drive the platform out of its workspace; other axes jog for at most JOG_LIMIT_S. The
+        jog is checked in band space as ``move_to`` is, and slowed down or refused.
         """
         axes = [self._axis_number(a, "jog axis") for a in axes]
         if not axes:
@@ -446,7 +486,13 @@ class SimController:
         for k, j in enumerate(index):
             if j >= 0:
                 poses[:, j] = start[k] + unit[k] * steps
-        ok = self.robot.check(np.array([self.pose_from_user(p) for p in poses])).ok
+        si = pose_from_user(poses)
+        ok = np.atleast_1d(self.robot.check(si).ok)
+        # The planner keeps the static tensions inside its force margin: a jog ends where they leave it.
+        limits = BandLimits.from_robot(self.robot)
+        still = np.zeros_like(si)
+        static, _ = band_tensions(self.robot, si, still, still, self.robot.transmission("full").bands(si))
+        ok &= np.all((static >= limits.force_min) & (static <= limits.force_max), axis=1)
         bad = np.flatnonzero(~ok)
         return float(reach if len(bad) == 0 else steps[max(bad[0] - 1, 0)])
 
@@ -500,7 +546,7 @@ class SimController:
             for j, a in enumerate(axes):
                 if a in B.POSE_AXES:
                     user[:, B.POSE_AXES.index(a)] = samples[:, j]
-            verdict = self.robot.check(np.array([self.pose_from_user(u) for u in user]))
+            verdict = self.robot.check(np.array([pose_from_user(u) for u in user]))
             if not np.all(verdict.ok):
                 k = int(np.flatnonzero(~verdict.ok)[0])
                 raise UnreachablePoseError(f"ENDS refused: the path leaves the workspace {k + 1} cycles in",
@@ -537,42 +583,58 @@ class SimController:
                 {"velocity": vel, "acceleration": acc, "jerk": jerk}[what][cols] = value
         return vel, acc, jerk
 
-    def _start_ptp(self, axes: list[int], goal: NDArray[np.float64], vel, acc, jerk) -> float:
-        n = len(axes)
-        start = self.axr[axes, E.APOS].copy()
-        inp = InputParameter(n)
-        # Planned relative to the start: ruckig 0.19 throws ("error in step 1") on some short moves
-        # far from 0 (5.000000000000002 mm → 0) that it solves as the same displacement from 0; a
-        # displacement stretched by 1e-12 (the same line) is the last resort.
-        inp.current_position = [0.0] * n
-        inp.current_velocity = [0.0] * n
-        inp.current_acceleration = [0.0] * n
-        inp.max_velocity, inp.max_acceleration, inp.max_jerk = vel.tolist(), acc.tolist(), jerk.tolist()
-        trajectory = Trajectory(n)
-        result: object = None
-        for sync in (Synchronization.Phase, Synchronization.Time):
-            inp.synchronization = sync
-            for stretch in (1.0, 1.0 + 1e-12, 1.0 - 1e-12):
-                inp.target_position = ((goal - start) * stretch).tolist()
-                try:
-                    result = Ruckig(n).calculate(inp, trajectory)
-                except RuckigError as exc:
-                    result = exc
-                    continue
-                if result in (Result.Working, Result.Finished):
-                    break
-            if result in (Result.Working, Result.Finished):
-                break
-        else:
-            raise InputError(f"motion planning failed for target {goal.tolist()}: ruckig {str(result).strip()[:200]}")
-        duration = trajectory.duration
-        samples = max(int(np.ceil(duration / self.cycle_time)), 1) + 1
-        times = np.minimum(np.arange(samples) * self.cycle_time, duration)
-        profile = np.array([trajectory.at_time(float(t)) for t in times])   # (samples, 3, n)
-        positions = start[:, None] + profile[:, 0].T
-        positions[:, -1] = goal
-        self._load_tables(axes, positions, profile[:, 1].T, profile[:, 2].T)
-        return float(duration)
+    def _start_ptp(self, axes: list[int], goal: NDArray[np.float64], vel, acc, jerk, what: str) -> float:
+        """Plan, check and start a synchronised PTP of ``axes`` to ``goal`` (user units); its duration, s."""
+        profile = self._feasible_ptp(axes, self.axr[axes, E.APOS].copy(), goal, vel, acc, jerk, what)
+        self._load_tables(axes, profile.poses.T, profile.rates.T, profile.accelerations.T)
+        return float(profile.times[-1])
+
+    def _pose_drives_motors(self) -> bool:
+        """True if a motor follows the pose axes (not every motor axis has #DEFCON set)."""
+        return bool(np.any(self.axi[self.robot.axes, E.CONNECT_MODE] != E.CONNECT_NONE))
+
+    def _feasible_ptp(self, axes: list[int], start: NDArray[np.float64], goal: NDArray[np.float64], vel, acc,
+                      jerk, what: str) -> Samples:
+        """The jerk-limited profile (user units) of ``axes`` from ``start`` to ``goal``, checked in band space.
+
+        Where pose axes move the platform, the pose trajectory the profile commands is checked at every
+        cycle as the planner checks its plans (``motion.plan.resolve``: band forces with acceleration and
+        velocity terms, band speed and acceleration, motor speed and torque; the workspace geometry
+        along the straight line, ``require_reachable_line``) and the whole profile is slowed down
+        (VEL·s, ACC·s², JERK·s³) until it passes, or refused.
+
+        Raises
+        ------
+        InfeasibleMotionError
+            No slowing down helps; the violations name limit, value and time. Nothing moves.
+        """
+        dt = self.cycle_time
+        profiles: dict[float, Samples] = {}
+
+        def profile(scale: float) -> Samples:
+            if scale not in profiles:
+                profiles[scale] = jerk_limited(start, goal, vel * scale, acc * scale**2, jerk * scale**3, dt)
+            return profiles[scale]
+
+        columns = [(k, B.POSE_AXES.index(a)) for k, a in enumerate(axes) if a in B.POSE_AXES]
+        if not columns or not self._pose_drives_motors():
+            return profile(1.0)
+        base = self.axr[self.pose_axes, E.APOS].copy()
+
+        def pose_samples(scale: float) -> Samples:
+            p = profile(scale)
+            user = np.tile(base, (len(p.times), 1))
+            rates, accelerations = np.zeros_like(user), np.zeros_like(user)
+            for k, j in columns:
+                user[:, j], rates[:, j], accelerations[:, j] = p.poses[:, k], p.rates[:, k], p.accelerations[:, k]
+            # The user → SI map is linear: rates and accelerations convert as positions do.
+            return Samples(p.times, pose_from_user(user), pose_from_user(rates), pose_from_user(accelerations))
+
+        # The profile is phase-synchronised: a straight line in pose space, whose geometry is checked
+        # once along the line rather than at every cycle (a long jog has tens of thousands of samples).
+        require_reachable_line(self.robot, pose_from_user(base), pose_samples(1.0).poses[-1], what)
+        plan = resolve("ptp", self.robot, pose_samples, dt, None, None, "scale", reachability=False).require(what)
+        return profile(plan.scale)
 
     def move_along(self, poses: ArrayLike) -> float:
         """Follow a pose trajectory sampled at the controller cycle; returns its duration (s).
@@ -581,13 +643,16 @@ class SimController:
         ----------
         poses : array-like, shape (n, 6)
             Commanded pose (m, rad) at each of the next n cycles. It must start within one cycle's
-            travel of the present command, keep every pose axis within its VEL, and pass ``check``
-            at every sample; the pose axes then follow it through CONNECT, as a PATH would.
+            travel of the present command, keep every pose axis within its VEL, pass ``check`` at
+            every sample and the band-space check of the whole stream (``require_feasible_poses``:
+            band forces under its accelerations, band and motor speeds, torques); the pose axes
+            then follow it through CONNECT, as a PATH would.
 
         Raises
         ------
         UnreachablePoseError
-            Naming the first sample that breaks a constraint; nothing moves.
+            Naming the first sample that breaks a constraint (InfeasibleMotionError, a subclass: the
+            band-space limits broken, with value and time); nothing moves.
         InputError
             For a jump or a speed above the axes' VEL.
         """
@@ -598,7 +663,7 @@ class SimController:
         self._require_enabled(axes, "move_along")
         if self.moving:
             raise ControllerError(B.ERR_MOTION_IN_PROGRESS, "move_along refused: motion in progress")
-        user = np.array([self.user_from_pose(p) for p in path])
+        user = np.array([user_from_pose(p) for p in path])
         current = self.axr[self.pose_axes, E.APOS]
         steps = np.abs(np.diff(np.vstack([current, user]), axis=0))
         limit = self.axr[self.pose_axes, E.VEL] * self.cycle_time * 1.000001
@@ -611,6 +676,8 @@ class SimController:
             k = int(np.flatnonzero(~verdict.ok)[0])
             raise UnreachablePoseError(f"move_along refused: sample {k} is not reachable", verdict.reasons(k))
         samples = np.vstack([current, user])
+        if self._pose_drives_motors():
+            require_feasible_poses(self.robot, pose_from_user(samples), self.cycle_time, "move_along")
         vel = np.gradient(samples, self.cycle_time, axis=0)
         acc = np.gradient(vel, self.cycle_time, axis=0)
         self._load_tables(axes, samples.T, vel.T, acc.T)
@@ -665,6 +732,12 @@ class SimController:
             k, j = np.argwhere(outside)[0]
             raise InputError(f"positions[{k}]: axis {B.AXIS_LETTERS[axes[j]]} at {path[k, j]:.4f} is outside its "
                              f"software limits [{low[j]:.4f}, {high[j]:.4f}]")
+        columns = [(k, B.POSE_AXES.index(a)) for k, a in enumerate(axes) if a in B.POSE_AXES]
+        if columns and self._pose_drives_motors():
+            user = np.tile(self.axr[self.pose_axes, E.APOS], (len(samples), 1))
+            for k, j in columns:
+                user[:, j] = samples[:, k]
+            require_feasible_poses(self.robot, pose_from_user(user), self.cycle_time, "move_axes_along")
         vel = np.gradient(samples, self.cycle_time, axis=0)
         acc = np.gradient(vel, self.cycle_time, axis=0)
         self._load_tables(axes, samples.T, vel.T, acc.T)
@@ -690,9 +763,18 @@ class SimController:
         self.wait()
         self._homed = True
 
+    def start_home(self) -> None:
+        """Start the move to the home pose without waiting (the terminal's ``HOME``); ``homed`` turns
+        True once it has ended."""
+        self.move_to(self.robot.home_pose)
+        self._homing = True
+
     @property
     def homed(self) -> bool:
-        """True after home() reached the home pose."""
+        """True after home() (or a HOME command) reached the home pose."""
+        if self._homing and not self.moving:
+            self._homing = False
+            self._homed = not self.faults
         return self._homed
 
     def halt(self) -> None:
@@ -721,7 +803,22 @@ class SimController:
         self.axi[self.robot.axes[int(band) - 1], E.INJECT] |= FAULT_KINDS[kind]
 
     def clear_faults(self) -> None:
-        """Remove injected causes and clear latched FAULT bits and MERR codes (motors stay disabled)."""
+        """Remove injected causes and clear latched FAULT bits and MERR codes (motors stay disabled).
+
+        Refused, changing nothing, while the cause of a latched fault is still present: a band's
+        tension outside its limits (BAND_SLACK, BAND_OVERLOAD), a motor beyond its limit switch or
+        software limit, a CONNECT formula that still fails. Cleared, such a fault would latch again
+        a cycle later (or at the next ENABLE).
+
+        Raises
+        ------
+        ControllerError
+            ?3100 naming each fault whose cause persists, with the value and the limit.
+        """
+        causes = self._persisting_causes()
+        if causes:
+            raise ControllerError(B.ERR_COMMAND_REFUSED, "FCLEAR refused: the cause is still present: "
+                                  + "; ".join(causes))
         self.glob[E.ESTOP] = 0.0
         self.axi[:, E.INJECT] = 0
         self.axi[:, E.FAULT] = 0
@@ -729,6 +826,38 @@ class SimController:
         self.connect_errors.clear()
         # A repaired encoder reads the motor again at once.
         self.axr[self.robot.axes, E.FPOS] = self.mot[:, E.FPOS_PREV] * 1e3
+
+    def _persisting_causes(self) -> list[str]:
+        """Latched faults whose cause is present once the injected ones are removed, one sentence each."""
+        out = []
+        force = self.sensors[E.SENSOR_FORCE:E.SENSOR_FORCE + 6]
+        for i, a in enumerate(int(x) for x in self.robot.axes):
+            bits = int(self.axi[a, E.FAULT])
+            fpos = self.mot[i, E.FPOS_PREV] * 1e3      # mm: the motor's true encoder reading
+            lo, hi = self.mot[i, E.FORCE_MIN], self.mot[i, E.FORCE_MAX]
+            checks = [
+                (B.FAULT_BAND_SLACK, force[i] < lo, f"band {i + 1} tension {force[i]:.3g} N below f_min {lo:g} N"),
+                (B.FAULT_BAND_OVERLOAD, force[i] > hi, f"band {i + 1} tension {force[i]:.3g} N above f_max {hi:g} N"),
+                (B.FAULT_RL, fpos > self.axr[a, E.RIGHT_SWITCH],
+                 f"axis {a} FPOS {fpos:.3f} mm beyond its right limit switch at {self.axr[a, E.RIGHT_SWITCH]:.3f} mm"),
+                (B.FAULT_LL, fpos < self.axr[a, E.LEFT_SWITCH],
+                 f"axis {a} FPOS {fpos:.3f} mm beyond its left limit switch at {self.axr[a, E.LEFT_SWITCH]:.3f} mm"),
+                (B.FAULT_SRL, fpos > self.axr[a, E.SRLIMIT],
+                 f"axis {a} at {fpos:.3f} mm beyond SRLIMIT {self.axr[a, E.SRLIMIT]:.3f} mm"),
+                (B.FAULT_SLL, fpos < self.axr[a, E.SLLIMIT],
+                 f"axis {a} at {fpos:.3f} mm below SLLIMIT {self.axr[a, E.SLLIMIT]:.3f} mm"),
+            ]
+            out += [text for bit, present, text in checks if bits & bit and present]
+        apos = self.axr[:, E.APOS]
+        for axis, formula in self._formulas.items():
+            if self.axi[axis, E.FAULT] & B.FAULT_CONNECT:
+                try:
+                    value = float(formula(apos))
+                    if not np.isfinite(value):
+                        raise ValueError(f"RPOS({axis}) = {value}")
+                except Exception as exc:     # noqa: BLE001 - the formula is user code; its failure is the cause
+                    out.append(f"CONNECT RPOS({axis}) still fails: {type(exc).__name__}: {exc}")
+        return out
 
     @property
     def faults(self) -> list[Fault]:
@@ -739,48 +868,65 @@ class SimController:
             if bits:
                 code = int(self.axi[a, E.MERR])
                 band = int(self.axi[a, E.MOTOR]) + 1 if self.axi[a, E.MOTOR] >= 0 else None
-                out.append(Fault(a, band, B.fault_names(bits), code, B.MERR_TEXT.get(code, "")))
+                out.append(Fault(a, band, B.fault_names(bits), code, merr_text(code)))
         return out
 
     # ----- controller variables -----------------------------------------------------------------
-    def variable(self, name: str, axis: int) -> float:
+    def variable(self, name: str, axis: int | str) -> float:
         """Read a per-axis controller variable in user units (APOS, RPOS, FPOS, FVEL, PE, VEL, ACC, DEC,
         JERK, KDEC, SLLIMIT, SRLIMIT, CERRV, TARGRAD, EFAC) or bits (MST, FAULT, FMASK, MERR, MFLAGS)."""
         key, axis = self._variable_key(name, axis)
-        if key == "EFAC":
-            motor = self.axi[axis, E.MOTOR]
+        motor = int(self.axi[axis, E.MOTOR])
+        if key in ("EFAC", "E2FAC", "STEPF"):
+            # mm per encoder count of a motor axis; 1 on an axis without encoder. STEPF: the same
+            # (a client that scales by STEPF then counts encoder steps).
             return float(self.mot[motor, E.MPC] * 1e3) if motor >= 0 else 1.0
         if key == "MFLAGS":
-            # Bit 17 (#DEFCON) is 1 while RPOS simply follows APOS.
-            return float((1 << 17) if self.axi[axis, E.CONNECT_MODE] == E.CONNECT_NONE else 0)
+            # Bit 17 (#DEFCON) is 1 while RPOS simply follows APOS; bit 3 (#HOME) once homed.
+            defcon = (1 << 17) if self.axi[axis, E.CONNECT_MODE] == E.CONNECT_NONE else 0
+            return float(defcon | ((1 << 3) if self.homed else 0))
+        if key == "E_TYPE":
+            return 1.0 if motor >= 0 else 0.0       # hexaband: 1 = incremental encoder; 0 = none
+        if key in ("E2_TYPE", "MFLAGSX", "F2POS", "ROFFS", "EOFFS", "E2OFFS", "E_AOFFS"):
+            return 0.0                              # no second encoder, no offsets: FPOS = counts·EFAC
+        if key == "EPOS":
+            return float(self._counts()[motor]) if motor >= 0 else 0.0
+        if key in _SETTINGS:
+            return float(self._settings.get((key, axis), _SETTINGS[key]))
         if key in _INT_VARIABLES:
             return float(self.axi[axis, _INT_VARIABLES[key]])
         return float(self.axr[axis, _REAL_VARIABLES[key]])
 
-    def set_variable(self, name: str, axis: int, value: float) -> None:
+    def set_variable(self, name: str, axis: int | str, value: float) -> None:
         """Write a per-axis setting: VEL, ACC, DEC, JERK, KDEC (> 0), SLLIMIT < SRLIMIT, CERRV and TARGRAD (> 0),
         FMASK (bits). Positions and states change only through motion and the controller itself."""
         key, axis = self._variable_key(name, axis)
         if key not in _WRITABLE:
-            raise InputError(f"{key}({axis}) is read-only here; writable: {', '.join(sorted(_WRITABLE))}")
+            raise ArgumentRefused(f"{key}({axis}) is read-only here; writable: {', '.join(sorted(_WRITABLE))}",
+                                  B.READ_ONLY)
         value = float(value)
         if not np.isfinite(value):
-            raise InputError(f"{key}({axis}) = {value}: give a finite value")
+            raise ArgumentRefused(f"{key}({axis}) = {value}: give a finite value")
         if key == "FMASK":
             self.axi[axis, E.FMASK] = int(value)
             return
+        if key in _SETTINGS:
+            if key != "FDEF" and value <= 0:
+                raise ArgumentRefused(f"{key}({axis}) = {value}: must be > 0")
+            self._settings[(key, axis)] = int(value) if key == "FDEF" else value
+            return
         if key in ("VEL", "ACC", "DEC", "JERK", "KDEC", "CERRV", "TARGRAD") and value <= 0:
-            raise InputError(f"{key}({axis}) = {value}: must be > 0")
+            raise ArgumentRefused(f"{key}({axis}) = {value}: must be > 0")
         if key == "SLLIMIT" and value >= self.axr[axis, E.SRLIMIT]:
-            raise InputError(f"SLLIMIT({axis}) = {value} must stay below SRLIMIT({axis}) = {self.axr[axis, E.SRLIMIT]}")
+            raise ArgumentRefused(f"SLLIMIT({axis}) = {value} must stay below SRLIMIT({axis}) = {self.axr[axis, E.SRLIMIT]}")
         if key == "SRLIMIT" and value <= self.axr[axis, E.SLLIMIT]:
-            raise InputError(f"SRLIMIT({axis}) = {value} must stay above SLLIMIT({axis}) = {self.axr[axis, E.SLLIMIT]}")
+            raise ArgumentRefused(f"SRLIMIT({axis}) = {value} must stay above SLLIMIT({axis}) = {self.axr[axis, E.SLLIMIT]}")
         self.axr[axis, _REAL_VARIABLES[key]] = value
 
     @staticmethod
     def _variable_key(name: str, axis: int) -> tuple[str, int]:
         key = name.upper()
-        known = set(_REAL_VARIABLES) | set(_INT_VARIABLES) | {"EFAC", "MFLAGS"}
+        known = B.AXIS_VARIABLES
         if key not in known:
             raise InputError(f"variable {name!r} not known; known: {', '.join(sorted(known))}")
         try:
@@ -859,47 +1005,6 @@ class SimController:
                                   "platform pose while motors are enabled")
         self.axr[axis, E.APOS] = float(value)
 
-    @property
-    def programs(self) -> "ProgramManager":
-        """The ACSPL+ program buffers and global variables (created on first use)."""
-        if self._programs is None:
-            from ..acspl.interpreter import ProgramManager
-
-            self._programs = ProgramManager(self)
-        return self._programs
-
-    def load_program(self, buffer: int, text: str) -> None:
-        """Compile ACSPL+ ``text`` into a program buffer (0..9); a CompileError names buffer, line, column."""
-        self.programs.load(buffer, text)
-
-    def read(self, name: str) -> "float | NDArray[np.float64]":
-        """A controller variable by its ACSPL+ name, user units: ``"RPOS(0)"``, ``"X_APOS"``,
-        ``"MST(0).#MOVE"``, a program's global or one element of it; a bare array name gives the array."""
-        return self.programs.read(name)
-
-    def write(self, name: str, value: float) -> None:
-        """Assign a writable controller variable or a global (``"VEL(X)"``, ``"MYVAR(2)"``), user units."""
-        self.programs.write(name, value)
-
-    def start(self, buffer: int, label: str | None = None) -> None:
-        """Start a loaded buffer at its first line or a label; it runs as simulated time advances."""
-        self.programs.start(buffer, label)
-
-    def stop(self, buffer: int) -> None:
-        """Stop a buffer."""
-        self.programs.stop(buffer)
-
-    def program_status(self, buffer: int) -> dict[str, object]:
-        """A buffer's state: ``running``, ``line`` (1-based, last executed), ``error`` (text or None),
-        ``error_code`` (int or None)."""
-        return self.programs.status(buffer)
-
-    def wait_program(self, buffer: int, timeout: float = 60.0) -> None:
-        """Run until the buffer's program stops (ends, STOPs or fails) or ``timeout`` s of simulated time pass."""
-        end = self.time + timeout
-        while self.programs.running(buffer) and self.time < end - 1e-12:
-            self._run(1)
-
     # ----- state and recording ------------------------------------------------------------------
     def _feedback_pose(self) -> NDArray[np.float64]:
         counts = self._counts()
@@ -911,7 +1016,7 @@ class SimController:
     def _counts(self) -> NDArray[np.int64]:
         r = self.robot
         fpos = self.axr[r.axes, E.FPOS] * 1e-3
-        return np.rint(r.direction * (fpos - r.zero_offset) / self.mot[:, E.MPC]).astype(np.int64)
+        return counts_from_lengths(fpos, r.zero_offset, r.direction, self.mot[:, E.MPC])
 
     def state(self) -> ControllerState:
         """A snapshot: commanded and feedback pose, motor lengths and counts, band forces, faults."""
@@ -919,7 +1024,7 @@ class SimController:
         feedback = self._feedback_pose()
         return ControllerState(
             time=self.time,
-            pose_command=self.pose_from_user(self.axr[self.pose_axes, E.APOS]),
+            pose_command=pose_from_user(self.axr[self.pose_axes, E.APOS]),
             pose_feedback=feedback.copy(),
             motor_lengths_command=self.axr[axes, E.RPOS] * 1e-3,
             motor_lengths_feedback=self.axr[axes, E.FPOS] * 1e-3,
@@ -934,14 +1039,15 @@ class SimController:
         )
 
     def record(self, channels: Sequence[str], period: float | None = None, path: str | None = None,
-               flush_every: int = 1000) -> Recording:
+               capacity: int | None = None, flush_every: int = 1000) -> Recording:
         """Start data collection of named channels every ``period`` s (default every cycle).
 
         Channels: ``time``, ``APOS(i)``, ``RPOS(i)``, ``FPOS(i)``, ``FVEL(i)``, ``PE(i)``, ``MST(i)``,
         ``FAULT(i)`` for axes i = 0..7 (or letters, ``X_FPOS``), ``band_force(k)`` for bands 1..6,
         ``accel(x|y|z)``, ``pose(x|y|z|a|b|c)``, ``velocity(vx|vy|vz|wx|wy|wz)``. Values are in the
         controller's user units (mm, deg) for axis variables and SI for sensors. With ``path`` the
-        samples also go to an HDF5 file, written and flushed every ``flush_every`` samples. Stop with
+        samples also go to an HDF5 file, written and flushed every ``flush_every`` samples. With
+        ``capacity`` the collection ends after that many samples (default: unbounded). Stop with
         ``recording.stop()``.
         """
         if self._recordings:
@@ -952,7 +1058,7 @@ class SimController:
         if not np.isfinite(cycles) or cycles < 1 - 1e-9 or abs(cycles - round(cycles)) > 1e-6:
             raise InputError(f"record: period {period} s must be a whole number of cycles of {self.cycle_time} s")
         spec = resolve_channels(channels)
-        recording = Recording(list(channels), period, path, self._stop_recording, flush_every)
+        recording = Recording(list(channels), period, path, self._stop_recording, flush_every, capacity)
         self.dc_spec = spec
         # The engine fills dc_buf within one call of at most CHUNK_CYCLES cycles; _after_chunk drains it.
         self.dc_buf = np.zeros((len(spec), CHUNK_CYCLES))
@@ -975,11 +1081,28 @@ class SimController:
         self.glob[E.DC_PERIOD] = 0
         self._recordings.remove(recording)
 
-    def close(self) -> None:
-        """Stop recordings and motion (the twin holds no other resources)."""
+    def close(self, disable: bool = True) -> None:
+        """Stop recordings, and motion and motors unless ``disable`` is False (the twin holds no other
+        resources)."""
         for recording in list(self._recordings):
             recording.stop()
-        self.disable()
+        if disable:
+            self.disable()
+
+    # ----- terminal -----------------------------------------------------------------------------
+    def terminal(self, line: str) -> str:
+        """One ACSPL+ line as a terminal sends it: ``?expr`` gives the value's text, a command gives
+        "" once done (``PTP/e`` after its axes stop), an error gives ``?NNNN``."""
+        from ..control.vocabulary import answer
+
+        try:
+            reply = answer(self, line)
+        except Exception as exc:      # noqa: BLE001 - every failure of a terminal line is a ?NNNN reply
+            return f"?{error_of(exc)[0]}"
+        for axis in reply.wait_axes:
+            while self.axis_moving(axis):
+                self._run(1)
+        return reply.text
 
     def __enter__(self) -> "SimController":
         return self
