@@ -9,7 +9,7 @@ from numpy.testing import assert_allclose
 from hexaband.robot import kernels as K
 from hexaband.robot import robot_from_dict, sample_poses
 from hexaband.robot.statics import tensions_at
-from hexaband.sim.params import drive_parameters
+from hexaband.robot.drive import drive_parameters
 from hexaband.sim.plant import BODY_SIZE, band_forces, initial_body
 
 
