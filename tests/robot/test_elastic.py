@@ -71,8 +71,11 @@ def test_twin_plant_holds_the_platform_still_at_the_elastic_drum_angles(robot, p
     assert np.abs(forces).max() < 1e-6
 
 
-def test_stiff_bands_reduce_to_the_full_level(raw, poses):
-    raw["band_defaults"]["youngs_modulus"] = 2.0e11 * 1e6
+def test_stretch_scales_with_the_band_compliance(raw, poses, robot):
+    """Six times stiffer bands (the plausible maximum of Young's modulus) stretch six times less: the
+    elastic level's correction over the full level is linear in the compliance 1/EA."""
+    raw["band_defaults"]["youngs_modulus"] = 1.2e12
     stiff = robot_from_dict(raw, "stiff bands")
-    gap = stiff.transmission("elastic").motor_lengths(poses) - stiff.transmission("full").motor_lengths(poses)
-    assert np.abs(gap).max() < 1e-10
+    soft_gap = robot.transmission("full").motor_lengths(poses) - robot.transmission("elastic").motor_lengths(poses)
+    stiff_gap = stiff.transmission("full").motor_lengths(poses) - stiff.transmission("elastic").motor_lengths(poses)
+    assert_allclose(stiff_gap, soft_gap * 2.0e11 / 1.2e12, rtol=1e-3)
