@@ -21,6 +21,8 @@ KERNEL_MODULES = ("hexaband.robot.kernels", "hexaband.sim.engine", "hexaband.sim
 OutOption = Annotated[Path, typer.Option("--out", help="Directory for recording.h5 and the plots.",
                                          file_okay=False)]
 PlotsOption = Annotated[bool, typer.Option("--plots/--no-plots", help="Write PNG plots of the recording.")]
+CompensationOption = Annotated[str, typer.Option("--compensation", help="The twin's built-in CONNECT level: "
+                                                 "ideal, winding, full or elastic.")]
 
 
 def register(app: typer.Typer) -> None:
@@ -69,7 +71,7 @@ def session_summary(result: "SessionResult", robot_name: str, motor_axes, force_
 
 
 def demo(out: OutOption = Path("out/demo"), robot_file: RobotOption = None, plots: PlotsOption = True,
-         json: JsonOption = False) -> None:
+         json: JsonOption = False, compensation: CompensationOption = "full") -> None:
     """A recorded session on the digital twin, summarised. Exit code 1 if a fault latched.
 
     Enable, home, ±40 mm in x and y, z +60 mm, ±20° about each axis, a 35 mm circle with
@@ -83,7 +85,7 @@ def demo(out: OutOption = Path("out/demo"), robot_file: RobotOption = None, plot
     if kernel_cache_cold():
         err_console.print("first run: compiling the twin's numba kernels (a minute or so; cached for the next "
                           "runs, which start at once and run faster than real time)", highlight=False)
-    ctl = connect("sim", robot=robot)
+    ctl = connect("sim", robot=robot, compensation=compensation)
     try:
         result = run_session(ctl, out / "recording.h5")
     finally:
