@@ -1,0 +1,77 @@
+"""The package's layers: which subpackage may import which.
+
+The robot model, the ACSPL+ language and motion planning stand below the back ends; the link client
+never borrows the twin; io stays below analysis; and no two subpackages import each other.
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1] / "src" / "hexaband"
+
+#: subpackage -> subpackages (or top-level modules) it must not import
+FORBIDDEN = {
+    "acspl": {"sim", "link", "console", "cli", "motion", "analysis"},
+    "motion": {"sim", "link", "console", "cli", "analysis"},
+    "io": {"analysis"},
+}
+#: the robot model imports nothing of hexaband but these
+ROBOT_ALLOWED = {"robot", "errors", "units"}
+
+
+def _imports(path: Path) -> set[str]:
+    """Absolute names of the hexaband modules one source file imports."""
+    module = path.relative_to(ROOT.parent).with_suffix("").parts
+    package = module[:-1]  # the package a relative import starts from (also right for __init__)
+    names: set[str] = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.ImportFrom):
+            base = list(package[: len(package) - node.level + 1]) if node.level else []
+            name = ".".join(base + ([node.module] if node.module else [])) if node.level else node.module or ""
+            names.add(name)
+            names.update(f"{name}.{alias.name}" for alias in node.names)
+        elif isinstance(node, ast.Import):
+            names.update(alias.name for alias in node.names)
+    return {n for n in names if n.startswith("hexaband.")}
+
+
+def _edges() -> list[tuple[str, str, str]]:
+    """(importing subpackage, imported subpackage, file relative to the package) for every import."""
+    out = []
+    for path in sorted(ROOT.rglob("*.py")):
+        rel = path.relative_to(ROOT)
+        source = rel.parts[0].removesuffix(".py")
+        for name in _imports(path):
+            target = name.split(".")[1]
+            if target != source:
+                out.append((source, target, str(rel)))
+    return out
+
+
+EDGES = _edges()
+
+
+@pytest.mark.parametrize("source", sorted(FORBIDDEN))
+def test_lower_layers_do_not_import_upper_ones(source):
+    hits = sorted({f"{rel} imports hexaband.{t}" for s, t, rel in EDGES if s == source and t in FORBIDDEN[source]})
+    assert not hits, hits
+
+
+def test_robot_model_stands_alone():
+    hits = sorted({f"{rel} imports hexaband.{t}" for s, t, rel in EDGES if s == "robot" and t not in ROBOT_ALLOWED})
+    assert not hits, hits
+
+
+def test_link_client_does_not_borrow_the_twin():
+    hits = sorted({rel for s, t, rel in EDGES if rel.startswith("link/client") and t == "sim"})
+    assert not hits, hits
+
+
+def test_no_two_subpackages_import_each_other():
+    pairs = {(s, t) for s, t, _ in EDGES}
+    cycles = sorted({tuple(sorted(p)) for p in pairs if (p[1], p[0]) in pairs})
+    assert not cycles, cycles
