@@ -118,8 +118,6 @@ IMPOSSIBLE = [
 ]
 
 
-@pytest.mark.xfail(strict=True, reason="needs the robot-file plausibility rules of robot/config.py (issue 12 "
-                   "point 5, another branch); remove this mark when they are merged")
 @pytest.mark.parametrize("path, value", IMPOSSIBLE, ids=[".".join(p) for p, _ in IMPOSSIBLE])
 def test_the_issues_impossible_machines_are_refused_with_their_field(_default_raw, path, value):
     with pytest.raises(HexabandError) as refused:
