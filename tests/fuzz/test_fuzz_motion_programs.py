@@ -75,8 +75,6 @@ def test_a_program_the_dry_run_accepts_runs_to_its_end_without_a_fault(robot, st
         ctl.close()
 
 
-@pytest.mark.xfail(strict=True, reason="needs motion programs to reject non-finite values at load (issue 12 "
-                   "point 5, another branch); remove this mark when merged")
 @pytest.mark.parametrize("seconds", [math.inf])
 def test_a_non_finite_dwell_is_refused_at_load(robot, seconds):
     """The issue's reproduction: ``seconds = inf`` in a dwell passed the dry run and failed mid-run."""
