@@ -27,7 +27,7 @@ class Client:
         url = server.ws_url() if token is None else server.ws_url().split("?")[0] + f"?token={token}"
         headers = {"Origin": server.origin if origin is None else origin}
         self._stack = ExitStack()
-        self.ws = self._stack.enter_context(ws_connect(url, additional_headers=headers, open_timeout=5))
+        self.ws = self._stack.enter_context(ws_connect(url, additional_headers=headers, open_timeout=5, close_timeout=1))
         self.model = json.loads(self.ws.recv(timeout=5))
         self.frame: dict[str, Any] | None = None
         self._id = 0

@@ -150,7 +150,7 @@ def test_band_force_above_limit(raw):
     result = r.check(r.home_pose + [0.02, 0, 0, 0, 0, 0])
     lines = assert_reported(result, "band_force", bands=[0], only=True)
     assert np.all(result.values["band_force"][result.violations["band_force"]] > 9.5)
-    assert "allowed [1.00, 9.50] N" in lines[0]
+    assert "allowed [1, 9.5] N" in lines[0]
 
 
 @pytest.mark.parametrize("section, values, name", [

@@ -240,7 +240,7 @@ LINE_TARGET = np.array([0.07, -0.06, -0.55, 0.16, 0.05, 0.36])
 
 
 @pytest.mark.parametrize("move, reason, detail", [
-    (dict(dx=0.3), "band_force", "static tension -20.33 N, allowed [1.00, 300.00] N"),
+    (dict(dx=0.3), "band_force", "static tension -20.33 N, allowed [1, 300] N"),
     (dict(dz=-0.7), "free_length", "is 1318.14 mm, allowed [300.00, 1200.00] mm"),
     (dict(c=60.0), "ball_cone", "deg off its ball-joint axis, allowed 45.00 deg"),
 ], ids=["x+300mm", "z-700mm", "c+60deg"])
@@ -264,7 +264,7 @@ def test_target_whose_line_leaves_the_workspace_is_refused(enabled_ctl, robot, s
     assert not ctl.faults, ctl.faults
     refused = refuse_without_motion(ctl, snapshot, LINE_TARGET, "band_force")
     assert "the straight line leaves the workspace at 68% of the way" in str(refused)
-    assert any("band 4 static tension 0.98 N" in r for r in refused.reasons), refused.reasons
+    assert any("band 4 static tension 0.98" in r for r in refused.reasons), refused.reasons
 
 
 def refuse_without_motion(ctl, snapshot, pose, reason) -> UnreachablePoseError:

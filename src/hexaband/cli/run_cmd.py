@@ -111,7 +111,7 @@ def _print(s: dict[str, Any]) -> None:
     console.print(f"[bold]{s['program']}[/] ({s['mode']}-side on {s['controller']}), {what}: {verdict}")
     table = Table("step", "ok", "duration (s)", "time scale", "tracking error (mm)", "note")
     for step in s["steps"]:
-        note = step.get("message") or "; ".join(step.get("problems") or [])
+        note = step.get("message") or "\n".join(step.get("problems") or [])
         table.add_row(step["label"], "yes" if step["ok"] else "[red]no[/]", _fmt(step.get("duration_s"), 3),
                       _fmt(step.get("scale"), 3), _fmt(step.get("max_tracking_error_mm")), note)
     console.print(table, highlight=False)

@@ -242,7 +242,7 @@ class ProgramRefusedError(HexabandError):
 
     def __init__(self, program: str, failures: list[tuple[str, list[str]]]):
         self.failures = failures
-        lines = [f"  {label}: " + "; ".join(reasons) for label, reasons in failures]
+        lines = [f"  {label}:" + "".join(f"\n    - {reason}" for reason in reasons) for label, reasons in failures]
         super().__init__(f"program {program!r} refused, nothing moved:\n" + "\n".join(lines))
 
 

@@ -97,8 +97,9 @@ class CheckResult:
                        f"allowed at most {r.condition_max:.4g} (near a singularity)")
         for i in bands("band_force"):
             lo, hi = r.force_limits[i]
-            out.append(f"band_force: band {i + 1} static tension {val['band_force'][index][i]:.2f} N, "
-                       f"allowed [{lo:.2f}, {hi:.2f}] N")
+            # Four significant digits: a tension just under f_min must not read as f_min itself.
+            out.append(f"band_force: band {i + 1} static tension {val['band_force'][index][i]:.4g} N, "
+                       f"allowed [{lo:.4g}, {hi:.4g}] N")
         return out
 
 
