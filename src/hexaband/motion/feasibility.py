@@ -181,7 +181,7 @@ def check_motion(robot: Robot, times: NDArray[np.float64], poses: NDArray[np.flo
             violations.append(Violation(f"reachability:{name}", "pose", float(times[k]), float(k), math.nan, "",
                                         "; ".join(reasons)))
 
-    state = robot.transmission(level).bands(poses)
+    state = robot.transmission(level).bands(poses, along=True)   # samples of one trajectory
     m = state.motor_length
     m_dot = _derivative(m, times)
     m_ddot = _derivative(m_dot, times)

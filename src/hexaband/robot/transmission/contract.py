@@ -99,12 +99,18 @@ class Transmission:
         """The level's name."""
         return self.name
 
-    def evaluate(self, poses: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    def evaluate(self, poses: ArrayLike, along: bool = False
+                 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """Motor lengths (..., 6) m, their twist Jacobians (..., 6, 6) and the per-band details
-        (..., 6, ``kernels.AUX_SIZE``) of this level's kernel at poses (m, rad)."""
+        (..., 6, ``kernels.AUX_SIZE``) of this level's kernel at poses (m, rad).
+
+        ``along``: the poses are consecutive samples of a trajectory (close to one another), and
+        the full level's per-band Newton starts from the samples before (same results to rounding,
+        about half the work; ``kernel.transmission_kernel_along``)."""
         from .kernel import evaluate   # the kernel module imports every level, which import this one
 
-        return evaluate(self.robot.kernel_geometry(), self.level_id, as_batch(poses, "poses", unit="m and rad"))
+        return evaluate(self.robot.kernel_geometry(), self.level_id, as_batch(poses, "poses", unit="m and rad"),
+                        along)
 
     @property
     def metres_per_count(self) -> NDArray[np.float64]:
@@ -124,9 +130,9 @@ class Transmission:
         """Encoder counts (..., 6) that put the platform at the poses."""
         return self.counts_from_motor_lengths(self.motor_lengths(poses))
 
-    def bands(self, poses: ArrayLike) -> BandState:
-        """Every intermediate of the chain pose → counts, per band."""
-        values, _, aux = self.evaluate(poses)
+    def bands(self, poses: ArrayLike, along: bool = False) -> BandState:
+        """Every intermediate of the chain pose → counts, per band; ``along`` as for ``evaluate``."""
+        values, _, aux = self.evaluate(poses, along)
         motor_angle = self.motor_angles_from_motor_lengths(values)
         K = kernels
         finite = np.isfinite(values)

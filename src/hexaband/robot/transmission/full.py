@@ -13,7 +13,7 @@ from .. import kernels as K
 from .contract import Transmission
 from .text import PI2, PI4, dot, minus, num
 
-__all__ = ["Full", "band_into", "evaluate_into", "solve_drum_angle", "drum_slope", "NEWTON_TOLERANCE",
+__all__ = ["Full", "band_into", "band_from", "evaluate_into", "evaluate_from", "solve_drum_angle", "warm_drum_angle", "drum_slope", "NEWTON_TOLERANCE",
            "NEWTON_MAX_ITERATIONS"]
 
 NEWTON_TOLERANCE = 1e-15        # m: the per-band Newton stops when |Δθ|·r falls below this
@@ -43,6 +43,37 @@ def solve_drum_angle(p, g, i, theta, strain, aux):
 
 
 @njit(cache=True)
+def warm_drum_angle(p, g, i, theta):
+    """``solve_drum_angle`` of the inextensible band from a close guess θ (rad), cheaper per step.
+
+    The seat plane depends on the joint p alone, so it is solved once and each Newton step evaluates
+    only the drum-plane part of G(θ) (radius, wrap angle, free length: the same expressions as
+    ``kernels.drum_departure``). NaN if a step leaves the geometry (the caller starts cold instead);
+    aux is filled afterwards by the caller's ``drum_departure`` at the solution.
+    """
+    drum_c, r0, t, L = g[4], g[5][i], g[6][i], g[7][i]
+    base, hinge = g[0], g[2]
+    d0, d1, d2 = p[0] - base[i, 0], p[1] - base[i, 1], p[2] - base[i, 2]
+    along = d0 * hinge[i, 0] + d1 * hinge[i, 1] + d2 * hinge[i, 2]
+    w0, w1, w2 = d0 - along * hinge[i, 0], d1 - along * hinge[i, 1], d2 - along * hinge[i, 2]
+    rho = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
+    qu, qv = along - drum_c[i, 0], rho - drum_c[i, 1]
+    D = math.hypot(qu, qv)
+    direction = math.atan2(qv, qu)
+    for _ in range(NEWTON_MAX_ITERATIONS):
+        radius = r0 + t * theta / K.TWO_PI
+        if not (radius < D and radius > 0.0 and rho >= 1e-12):
+            return math.nan
+        phi = direction - math.acos(radius / D)
+        stretch = K.wound_length(theta, r0, t) + radius * phi + math.sqrt(D * D - radius * radius) - L
+        step = stretch / (radius + t * phi / K.TWO_PI)
+        theta -= step
+        if abs(step) * radius < NEWTON_TOLERANCE:
+            break
+    return theta
+
+
+@njit(cache=True)
 def drum_slope(g, i, strain, aux):
     """Φ'(θ) of ``solve_drum_angle`` at the state in aux (m/rad): G'(θ) + ε·r·t/(2π·l_f)."""
     t, r = g[6][i], aux[K.AUX_RADIUS]
@@ -57,13 +88,24 @@ def band_into(pose, R, g, i, grad, aux, details):
     dm/d[v, ω] = (r_nom / G'(θ))·[u; (R·p_i) × u]: dθ/dp = −u/G'(θ), the r-derivatives of r·φ_T and
     l_f cancel (see docs/model.md).
     """
+    return band_from(pose, R, g, i, math.nan, grad, aux)
+
+
+@njit(cache=True)
+def band_from(pose, R, g, i, guess, grad, aux):
+    """``band_into`` with Newton started from the drum angle ``guess`` (rad), e.g. extrapolated from
+    the previous samples of a trajectory; a NaN guess, or one from which Newton finds no geometry,
+    starts from the winding model's drum angle. G(θ) grows strictly with θ (G' = r + t·φ_T/2π > 0),
+    so every start that converges reaches the same root."""
     base, L, r0, t, r_nom, M = g[0], g[7][i], g[5][i], g[6][i], g[8][i], g[9][i]
     p = aux[K.AUX_JOINT:K.AUX_JOINT + 3]
     K._joint_in_base(pose, R, g[1], i, p)
-    d0, d1, d2 = p[0] - base[i, 0], p[1] - base[i, 1], p[2] - base[i, 2]
-    dist = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
-    # Newton on the stretch G(θ) = 0 from the winding model's drum angle.
-    theta = solve_drum_angle(p, g, i, K.wound_angle(max(L - dist, 0.0), r0, t), 0.0, aux)
+    theta = warm_drum_angle(p, g, i, guess) if math.isfinite(guess) else math.nan
+    if not (math.isfinite(theta) and math.isfinite(K.drum_departure(p, g, i, theta, aux))):
+        d0, d1, d2 = p[0] - base[i, 0], p[1] - base[i, 1], p[2] - base[i, 2]
+        dist = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+        # Newton on the stretch G(θ) = 0 from the winding model's drum angle.
+        theta = solve_drum_angle(p, g, i, K.wound_angle(max(L - dist, 0.0), r0, t), 0.0, aux)
     if not math.isfinite(theta):
         return K.invalid_band(grad, aux)
     aux[K.AUX_TENSION] = math.nan
@@ -77,6 +119,13 @@ def evaluate_into(pose, R, g, values, J, aux, details):
     """All six bands at a pose whose rotation R (3, 3) is filled: values (6,), J (6, 6), aux (6, AUX_SIZE)."""
     for i in range(6):
         values[i] = band_into(pose, R, g, i, J[i], aux[i], details)
+
+
+@njit(cache=True)
+def evaluate_from(pose, R, g, guesses, values, J, aux):
+    """``evaluate_into`` with each band's Newton started from guesses[i] (rad; NaN: cold start)."""
+    for i in range(6):
+        values[i] = band_from(pose, R, g, i, guesses[i], J[i], aux[i])
 
 
 class Full(Transmission):

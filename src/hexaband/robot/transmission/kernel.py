@@ -5,9 +5,17 @@
 kernel (one module per level) fills the motor lengths values (6,), their twist Jacobian J (6, 6) and
 the per-band details aux (6, ``kernels.AUX_SIZE``). numba has no table of functions that it can
 cache, so the id picks the kernel here, in one place; a new level is one more branch.
+
+``transmission_kernel_along`` evaluates poses that are consecutive samples of a trajectory: the
+full level's per-band Newton starts from the drum angle extrapolated from the two samples before
+(θ ≈ 2·θ[k−1] − θ[k−2]), a second-order guess from which one or two steps reach the tolerance,
+instead of the winding model's guess, which needs three or four. The root is the same (the stretch
+equation has one), so the results equal the cold solve's to rounding.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 from ..jit import njit
@@ -16,7 +24,7 @@ from numpy.typing import NDArray
 from .. import kernels as K
 from . import elastic, full, ideal, winding
 
-__all__ = ["evaluate_into", "level_into", "transmission_kernel", "evaluate"]
+__all__ = ["evaluate_into", "level_into", "transmission_kernel", "transmission_kernel_along", "evaluate"]
 
 
 @njit(cache=True)
@@ -48,15 +56,38 @@ def transmission_kernel(poses, g, level, values, J, aux):
         evaluate_into(poses[k], R, g, level, values[k], J[k], aux[k])
 
 
-def evaluate(g: tuple, level: int, poses: NDArray[np.float64]
+@njit(cache=True)
+def transmission_kernel_along(poses, g, level, values, J, aux):
+    """``transmission_kernel`` for poses (N, 6) that follow one another along a trajectory: the full
+    level's Newton warm-starts from the previous samples' drum angles (other levels: as
+    ``transmission_kernel``, the winding and ideal levels have no iteration to warm-start)."""
+    if level != K.LEVEL_FULL:
+        transmission_kernel(poses, g, level, values, J, aux)
+        return
+    R = np.empty((3, 3))
+    guesses = np.empty(6)
+    for k in range(poses.shape[0]):
+        for i in range(6):
+            if k >= 2:
+                guesses[i] = 2.0 * aux[k - 1, i, K.AUX_DRUM_ANGLE] - aux[k - 2, i, K.AUX_DRUM_ANGLE]
+            elif k == 1:
+                guesses[i] = aux[0, i, K.AUX_DRUM_ANGLE]
+            else:
+                guesses[i] = math.nan
+        K.rotation_into(poses[k, 3], poses[k, 4], poses[k, 5], R)
+        full.evaluate_from(poses[k], R, g, guesses, values[k], J[k], aux[k])
+
+
+def evaluate(g: tuple, level: int, poses: NDArray[np.float64], along: bool = False
              ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Motor lengths (..., 6), Jacobians (..., 6, 6) and details (..., 6, AUX_SIZE) at poses (..., 6)
-    for a kernel geometry ``g`` (``Robot.kernel_geometry()``) and a level id."""
+    for a kernel geometry ``g`` (``Robot.kernel_geometry()``) and a level id. ``along``: the poses,
+    in C order, are consecutive samples of a trajectory (``transmission_kernel_along``)."""
     flat = np.ascontiguousarray(poses.reshape(-1, 6), dtype=np.float64)
     n = flat.shape[0]
     values = np.empty((n, 6))
     J = np.empty((n, 6, 6))
     aux = np.empty((n, 6, K.AUX_SIZE))
-    transmission_kernel(flat, g, level, values, J, aux)
+    (transmission_kernel_along if along else transmission_kernel)(flat, g, level, values, J, aux)
     shape = poses.shape[:-1]
     return values.reshape(shape + (6,)), J.reshape(shape + (6, 6)), aux.reshape(shape + (6, K.AUX_SIZE))
