@@ -13,6 +13,10 @@ wall time of one call each):
                    time scaling and the re-plan that passes.
 ``path_segment``   ``plan_path`` through 5 waypoints with 5 mm blends (8 ruckig segments), per segment.
 ``curve``          ``plan_curve`` of a 30 mm circle.
+``band_model``     the full band model over each PTP's samples, CPU time (``time.process_time``) per
+                   sample: solved cold at every pose (``bands(poses)``) and along the trajectory, each
+                   Newton started from the samples before (``bands(poses, along=True)``, what the
+                   check uses); ``along_speedup`` is cold / along in the same run.
 
 Baselines in the same run: ``ruckig_only`` — the same PTP planned and sampled without any check
 (what the twin's ``move_to`` does), so ``check_overhead`` is what the band-space check costs;
@@ -98,10 +102,16 @@ def planning(robot) -> dict[str, Any]:
     home, dt = robot.home_pose, robot.config.controller.cycle_time
     goals = targets(robot)
     ptp_t, ruckig_t, naive_t, scaled_t, scales, samples = [], [], [], [], [], []
+    cold_us, along_us = [], []
+    full = robot.transmission("full")
     for g in goals:
         t, plan = wall(lambda: plan_ptp(robot, home, g))
         ptp_t.append(t)
         samples.append(len(plan.times))
+        for along, out in ((False, cold_us), (True, along_us)):
+            cpu = time.process_time()
+            full.bands(plan.poses, along=along)
+            out.append((time.process_time() - cpu) / len(plan.times) * 1e6)
         ruckig_t.append(wall(lambda: ruckig_segment(home, g, PoseLimits(), dt))[0])
         if len(naive_t) < 5:                      # slow: a few suffice
             naive_t.append(wall(lambda: naive_check(robot, plan.poses, dt))[0] + ruckig_t[-1])
@@ -121,6 +131,8 @@ def planning(robot) -> dict[str, Any]:
         "ptp_scaled": {**summary(scaled_t), "scale_median": float(np.median(scales))},
         "path_segment": {**summary(path_t), "segments_per_path": segments},
         "curve": summary(curve_t),
+        "band_model": {"cold_us_per_sample": summary(cold_us, "us"), "along_us_per_sample": summary(along_us, "us"),
+                       "along_speedup": float(np.median(cold_us)) / float(np.median(along_us))},
         "baseline": {
             "ruckig_only": summary(ruckig_t),
             "check_overhead": med / float(np.median(ruckig_t)),

@@ -171,7 +171,7 @@ def check_motion(robot: Robot, times: NDArray[np.float64], poses: NDArray[np.flo
 
     fixable = True
     if reachability:
-        verdict = robot.check(poses)
+        verdict = robot.check(poses, along=True)
         ok_poses = np.atleast_1d(verdict.ok)
         fixable = bool(np.all(ok_poses))
     if not fixable:

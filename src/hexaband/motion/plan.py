@@ -161,7 +161,7 @@ def resolve(kind: str, robot: Robot, generate: Callable[[float], Samples], cycle
 
 
 def require_feasible_poses(robot: Robot, poses: NDArray[np.float64], cycle_time: float, what: str,
-                           band_limits: BandLimits | None = None) -> Feasibility:
+                           band_limits: BandLimits | None = None, reachability: bool = True) -> Feasibility:
     """Check a pose trajectory streamed one sample per cycle, as the servo will see it; refuse it if it fails.
 
     Rates and accelerations are the central differences of the samples (what the controller's
@@ -183,6 +183,8 @@ def require_feasible_poses(robot: Robot, poses: NDArray[np.float64], cycle_time:
         The command, for the message (``move_along``).
     band_limits : BandLimits, optional
         Default ``BandLimits.from_robot(robot, force_margin=STREAM_FORCE_MARGIN)``.
+    reachability : bool
+        False: the caller has checked every sample's reachability already (as ``check_motion``).
 
     Raises
     ------
@@ -191,7 +193,8 @@ def require_feasible_poses(robot: Robot, poses: NDArray[np.float64], cycle_time:
     """
     samples = Samples.from_poses(poses, cycle_time)
     feasibility = check_motion(robot, samples.times, samples.poses, samples.rates, samples.accelerations, None,
-                               band_limits or BandLimits.from_robot(robot, force_margin=STREAM_FORCE_MARGIN))
+                               band_limits or BandLimits.from_robot(robot, force_margin=STREAM_FORCE_MARGIN),
+                               reachability=reachability)
     if not feasibility.ok:
         raise InfeasibleMotionError(f"{what} refused: {len(feasibility.violations)} limit(s) broken",
                                     feasibility.violations)

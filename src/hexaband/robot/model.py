@@ -332,14 +332,15 @@ class Robot:
         """The band transmission at one model level by name: "ideal", "winding", "full" or "elastic"."""
         return transmission_of(self, level)
 
-    def check(self, poses: ArrayLike) -> "CheckResult":
+    def check(self, poses: ArrayLike, along: bool = False) -> "CheckResult":
         """Reachability of each pose with every constraint it breaks, by name.
 
-        See ``hexaband.robot.reachability.check``.
+        See ``hexaband.robot.reachability.check``; ``along``: the poses are consecutive samples of a
+        trajectory (``Transmission.evaluate``).
         """
         from .reachability import check
 
-        return check(self, poses)
+        return check(self, poses, along)
 
     def __repr__(self) -> str:
         return f"Robot({self.config.name!r}, source={self.source!r})"

@@ -129,7 +129,7 @@ def static_band_forces(robot: "Robot", poses: NDArray, directions: NDArray, join
     return band_tensions(robot, poses, directions, joints)
 
 
-def check(robot: "Robot", poses: ArrayLike) -> CheckResult:
+def check(robot: "Robot", poses: ArrayLike, along: bool = False) -> CheckResult:
     """Check poses against every constraint of the robot file.
 
     Parameters
@@ -137,6 +137,9 @@ def check(robot: "Robot", poses: ArrayLike) -> CheckResult:
     robot : Robot
     poses : array-like, shape (..., 6)
         [x, y, z, a, b, c] in m and rad.
+    along : bool
+        The poses are consecutive samples of a trajectory: the band model warm-starts from the
+        samples before (``Transmission.evaluate``; same results to rounding).
 
     Returns
     -------
@@ -147,7 +150,7 @@ def check(robot: "Robot", poses: ArrayLike) -> CheckResult:
     from .rotation import matrix_from_angles
 
     poses = as_batch(poses, "poses", unit="m and rad")
-    _, _, aux = robot.transmission("full").evaluate(poses)
+    _, _, aux = robot.transmission("full").evaluate(poses, along)
     K = kernels
     geometry = ~np.isfinite(aux[..., K.AUX_FREE_LENGTH])
     free = aux[..., K.AUX_FREE_LENGTH]

@@ -681,13 +681,17 @@ class SimController(ProgramAPI):
             k, j = np.argwhere(steps > limit)[0]
             raise InputError(f"poses[{k}]: axis {B.AXIS_LETTERS[B.POSE_AXES[j]]} moves {steps[k, j]:.4g} in one cycle, "
                              f"above VEL·CTIME = {limit[j]:.4g} (a jump from the present command or too fast)")
-        verdict = self.robot.check(path)
+        samples = np.vstack([current, user])
+        # The present command and every sample, in one pass along the trajectory.
+        verdict = self.robot.check(pose_from_user(samples), along=True)
         if not np.all(verdict.ok):
             k = int(np.flatnonzero(~verdict.ok)[0])
-            raise UnreachablePoseError(f"move_along refused: sample {k} is not reachable", verdict.reasons(k))
-        samples = np.vstack([current, user])
+            where = "the present command" if k == 0 else f"sample {k - 1}"
+            raise UnreachablePoseError(f"move_along refused: {where} is not reachable", verdict.reasons(k))
         if self._pose_drives_motors():
-            require_feasible_poses(self.robot, pose_from_user(samples), self.cycle_time, "move_along")
+            # Every sample's reachability was checked just above.
+            require_feasible_poses(self.robot, pose_from_user(samples), self.cycle_time, "move_along",
+                                   reachability=False)
         vel = np.gradient(samples, self.cycle_time, axis=0)
         acc = np.gradient(vel, self.cycle_time, axis=0)
         self._load_tables(axes, samples.T, vel.T, acc.T)
