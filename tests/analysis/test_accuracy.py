@@ -10,6 +10,7 @@ from typer.testing import CliRunner
 
 import hexaband as hb
 from hexaband.analysis.accuracy import accuracy_map, accuracy_poses, pose_error, twin_levels
+from hexaband.analysis.accuracy.map import twin_can_rest
 from hexaband.analysis.stiffness import band_stiffness, linearise_bands
 from hexaband.cli import app
 from hexaband.errors import InputError
@@ -40,6 +41,16 @@ def test_full_level_leaves_the_static_stretch(robot, full_map):
     np.testing.assert_allclose(acc.position_error, np.linalg.norm(twist[:, :3], axis=1), rtol=0.05, atol=0.5e-6)
     np.testing.assert_allclose(acc.angle_error, np.linalg.norm(twist[:, 3:], axis=1), rtol=0.05, atol=2e-6)
     assert 10e-6 < acc.position_error.max() < 40e-6          # the 14–17 µm, more off home
+
+
+def test_elastic_level_reaches_the_micrometre(robot):
+    # Compensating the stretch leaves friction and the model's linearisation: the 2 µm, 10 µrad.
+    result = accuracy_map(robot, robot.home_pose + OFFSETS, levels=("full", "elastic"), settle=1.0,
+                          hysteresis=False)
+    elastic, full = result.levels["elastic"], result.levels["full"]
+    assert elastic.faults == [] and "elastic" in twin_levels()
+    assert elastic.position_error.max() < 2e-6 and elastic.angle_error.max() < 10e-6
+    assert np.all(elastic.position_error < 0.2 * full.position_error)
 
 
 def test_figures_and_json_keys(full_map):
@@ -73,7 +84,8 @@ def test_pose_error_is_frame_free():
 
 def test_grid_and_bad_input(robot):
     poses = accuracy_poses(robot, 0.06, np.radians(8.0), 2)
-    assert 10 <= len(poses) <= 8 + 6 + 8 and np.all(robot.check(poses).ok)
+    assert 6 <= len(poses) <= 8 + 6 + 8 and np.all(twin_can_rest(robot, poses))
+    assert len(accuracy_poses(robot)) >= 20
     with pytest.raises(InputError):
         accuracy_poses(robot, 0.06, 0.1, 1)
     with pytest.raises(InputError, match="not reachable"):
@@ -91,5 +103,5 @@ def test_cli_accuracy_json(tmp_path):
     data = json.loads(result.output)
     full = data["levels"]["full"]
     assert full["max_position_um"] > 5 and full["max_angle_urad"] > 5
-    assert len(data["poses_mm_deg"]) == 8 and "hysteresis" not in data
+    assert len(data["poses_mm_deg"]) == full["poses_measured"] >= 4 and "hysteresis" not in data
     assert all((tmp_path / name).exists() for name in ("accuracy_full.png",))

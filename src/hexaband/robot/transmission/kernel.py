@@ -18,16 +18,18 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from ..jit import njit
+from ..jit import njit, prange
 from numpy.typing import NDArray
 
 from .. import kernels as K
 from . import elastic, full, ideal, winding
 
-__all__ = ["evaluate_into", "level_into", "transmission_kernel", "transmission_kernel_along", "evaluate"]
+ALONG_CHUNK = 64   # fewest consecutive poses per chunk of ``transmission_kernel_along`` (a cold start each)
+
+__all__ = ["ALONG_CHUNK", "evaluate_into", "level_into", "transmission_kernel", "transmission_kernel_along", "evaluate"]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def level_into(pose, R, g, level, values, J, aux, details):
     """The level's kernel at a pose whose rotation R is filled; without ``details`` the straight-band
     levels skip the seat's hinge angle (a Newton step of forward kinematics needs only values and J)."""
@@ -41,41 +43,50 @@ def level_into(pose, R, g, level, values, J, aux, details):
         elastic.evaluate_into(pose, R, g, values, J, aux, details)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def evaluate_into(pose, R, g, level, values, J, aux):
     """All six bands at one pose under a level, every detail: R (3, 3) out, values (6,), J (6, 6), aux."""
     K.rotation_into(pose[3], pose[4], pose[5], R)
     level_into(pose, R, g, level, values, J, aux, True)
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def transmission_kernel(poses, g, level, values, J, aux):
-    """Motor lengths (N,6), their Jacobians (N,6,6) and band details (N,6,AUX_SIZE) for each pose."""
-    R = np.empty((3, 3))
-    for k in range(poses.shape[0]):
-        evaluate_into(poses[k], R, g, level, values[k], J[k], aux[k])
+    """Motor lengths (N,6), their Jacobians (N,6,6) and band details (N,6,AUX_SIZE) for each pose, on
+    every core (chunks of poses, one rotation matrix per chunk)."""
+    n = poses.shape[0]
+    chunks = min(n, 64)
+    for c in prange(chunks):
+        R = np.empty((3, 3))
+        for k in range(c * n // chunks, (c + 1) * n // chunks):
+            evaluate_into(poses[k], R, g, level, values[k], J[k], aux[k])
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def transmission_kernel_along(poses, g, level, values, J, aux):
     """``transmission_kernel`` for poses (N, 6) that follow one another along a trajectory: the full
     level's Newton warm-starts from the previous samples' drum angles (other levels: as
-    ``transmission_kernel``, the winding and ideal levels have no iteration to warm-start)."""
+    ``transmission_kernel``, the winding and ideal levels have no iteration to warm-start). On every
+    core: chunks of at least ``ALONG_CHUNK`` consecutive poses, each starting cold."""
     if level != K.LEVEL_FULL:
         transmission_kernel(poses, g, level, values, J, aux)
         return
-    R = np.empty((3, 3))
-    guesses = np.empty(6)
-    for k in range(poses.shape[0]):
-        for i in range(6):
-            if k >= 2:
-                guesses[i] = 2.0 * aux[k - 1, i, K.AUX_DRUM_ANGLE] - aux[k - 2, i, K.AUX_DRUM_ANGLE]
-            elif k == 1:
-                guesses[i] = aux[0, i, K.AUX_DRUM_ANGLE]
-            else:
-                guesses[i] = math.nan
-        K.rotation_into(poses[k, 3], poses[k, 4], poses[k, 5], R)
-        full.evaluate_from(poses[k], R, g, guesses, values[k], J[k], aux[k])
+    n = poses.shape[0]
+    chunks = max(1, min(n // ALONG_CHUNK, 64))
+    for c in prange(chunks):
+        R = np.empty((3, 3))
+        guesses = np.empty(6)
+        first = c * n // chunks
+        for k in range(first, (c + 1) * n // chunks):
+            for i in range(6):
+                if k >= first + 2:
+                    guesses[i] = 2.0 * aux[k - 1, i, K.AUX_DRUM_ANGLE] - aux[k - 2, i, K.AUX_DRUM_ANGLE]
+                elif k == first + 1:
+                    guesses[i] = aux[first, i, K.AUX_DRUM_ANGLE]
+                else:
+                    guesses[i] = math.nan
+            K.rotation_into(poses[k, 3], poses[k, 4], poses[k, 5], R)
+            full.evaluate_from(poses[k], R, g, guesses, values[k], J[k], aux[k])
 
 
 def evaluate(g: tuple, level: int, poses: NDArray[np.float64], along: bool = False
