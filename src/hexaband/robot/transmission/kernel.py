@@ -24,9 +24,7 @@ from numpy.typing import NDArray
 from .. import kernels as K
 from . import elastic, full, ideal, winding
 
-ALONG_CHUNK = 64   # fewest consecutive poses per chunk of ``transmission_kernel_along`` (a cold start each)
-
-__all__ = ["ALONG_CHUNK", "evaluate_into", "level_into", "transmission_kernel", "transmission_kernel_along", "evaluate"]
+__all__ = ["evaluate_into", "level_into", "transmission_kernel", "transmission_kernel_along", "evaluate"]
 
 
 @njit(cache=True, inline="always")
@@ -62,31 +60,28 @@ def transmission_kernel(poses, g, level, values, J, aux):
             evaluate_into(poses[k], R, g, level, values[k], J[k], aux[k])
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def transmission_kernel_along(poses, g, level, values, J, aux):
     """``transmission_kernel`` for poses (N, 6) that follow one another along a trajectory: the full
     level's Newton warm-starts from the previous samples' drum angles (other levels: as
-    ``transmission_kernel``, the winding and ideal levels have no iteration to warm-start). On every
-    core: chunks of at least ``ALONG_CHUNK`` consecutive poses, each starting cold."""
+    ``transmission_kernel``, the winding and ideal levels have no iteration to warm-start). One
+    thread: each sample needs the one before, and a trajectory of a few thousand samples costs less
+    CPU time in one chain than in parallel chunks with their thread start-up and cold starts."""
     if level != K.LEVEL_FULL:
         transmission_kernel(poses, g, level, values, J, aux)
         return
-    n = poses.shape[0]
-    chunks = max(1, min(n // ALONG_CHUNK, 64))
-    for c in prange(chunks):
-        R = np.empty((3, 3))
-        guesses = np.empty(6)
-        first = c * n // chunks
-        for k in range(first, (c + 1) * n // chunks):
-            for i in range(6):
-                if k >= first + 2:
-                    guesses[i] = 2.0 * aux[k - 1, i, K.AUX_DRUM_ANGLE] - aux[k - 2, i, K.AUX_DRUM_ANGLE]
-                elif k == first + 1:
-                    guesses[i] = aux[first, i, K.AUX_DRUM_ANGLE]
-                else:
-                    guesses[i] = math.nan
-            K.rotation_into(poses[k, 3], poses[k, 4], poses[k, 5], R)
-            full.evaluate_from(poses[k], R, g, guesses, values[k], J[k], aux[k])
+    R = np.empty((3, 3))
+    guesses = np.empty(6)
+    for k in range(poses.shape[0]):
+        for i in range(6):
+            if k >= 2:
+                guesses[i] = 2.0 * aux[k - 1, i, K.AUX_DRUM_ANGLE] - aux[k - 2, i, K.AUX_DRUM_ANGLE]
+            elif k == 1:
+                guesses[i] = aux[0, i, K.AUX_DRUM_ANGLE]
+            else:
+                guesses[i] = math.nan
+        K.rotation_into(poses[k, 3], poses[k, 4], poses[k, 5], R)
+        full.evaluate_from(poses[k], R, g, guesses, values[k], J[k], aux[k])
 
 
 def evaluate(g: tuple, level: int, poses: NDArray[np.float64], along: bool = False
