@@ -217,7 +217,7 @@ def require_reachable_line(robot: "Robot", start: ArrayLike, target: ArrayLike, 
     start, target = np.asarray(start, dtype=np.float64), np.asarray(target, dtype=np.float64)
     steps = LINE_SAMPLES - 1
     line = start + np.linspace(0.0, 1.0, LINE_SAMPLES)[:, None] * (target - start)
-    along = check(robot, line)
+    along = check(robot, line, along=True)   # consecutive samples: the band model warm-starts
     if not np.all(along.ok):
         k = int(np.flatnonzero(~along.ok)[0])
         raise UnreachablePoseError(f"{what} refused: the straight line leaves the workspace at {k / steps:.0%} "
