@@ -226,6 +226,22 @@ def straight_departure(pose, R, g, i, aux, details):
     return dist
 
 
+@njit(cache=True, fastmath=True, error_model="numpy", inline="always")
+def _lengths_at(poses, k, base, plat, out):
+    ca, sa = math.cos(poses[k, 3]), math.sin(poses[k, 3])
+    cb, sb = math.cos(poses[k, 4]), math.sin(poses[k, 4])
+    cc, sc = math.cos(poses[k, 5]), math.sin(poses[k, 5])
+    r00, r01, r02 = ca * cb, ca * sb * sc - sa * cc, ca * sb * cc + sa * sc
+    r10, r11, r12 = sa * cb, sa * sb * sc + ca * cc, sa * sb * cc - ca * sc
+    r20, r21, r22 = -sb, cb * sc, cb * cc
+    for i in range(6):
+        p0, p1, p2 = plat[i, 0], plat[i, 1], plat[i, 2]
+        v0 = poses[k, 0] + r00 * p0 + r01 * p1 + r02 * p2 - base[i, 0]
+        v1 = poses[k, 1] + r10 * p0 + r11 * p1 + r12 * p2 - base[i, 1]
+        v2 = poses[k, 2] + r20 * p0 + r21 * p1 + r22 * p2 - base[i, 2]
+        out[k, i] = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
+
+
 @njit(cache=True, parallel=True, fastmath=True, error_model="numpy")
 def lengths_kernel(poses, base, plat, out):
     """Point-to-point lengths |t + R p_i − b_i| (m) for each pose row, on every core.
@@ -234,18 +250,14 @@ def lengths_kernel(poses, base, plat, out):
     of the plain evaluation.
     """
     for k in prange(poses.shape[0]):
-        ca, sa = math.cos(poses[k, 3]), math.sin(poses[k, 3])
-        cb, sb = math.cos(poses[k, 4]), math.sin(poses[k, 4])
-        cc, sc = math.cos(poses[k, 5]), math.sin(poses[k, 5])
-        r00, r01, r02 = ca * cb, ca * sb * sc - sa * cc, ca * sb * cc + sa * sc
-        r10, r11, r12 = sa * cb, sa * sb * sc + ca * cc, sa * sb * cc - ca * sc
-        r20, r21, r22 = -sb, cb * sc, cb * cc
-        for i in range(6):
-            p0, p1, p2 = plat[i, 0], plat[i, 1], plat[i, 2]
-            v0 = poses[k, 0] + r00 * p0 + r01 * p1 + r02 * p2 - base[i, 0]
-            v1 = poses[k, 1] + r10 * p0 + r11 * p1 + r12 * p2 - base[i, 1]
-            v2 = poses[k, 2] + r20 * p0 + r21 * p1 + r22 * p2 - base[i, 2]
-            out[k, i] = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
+        _lengths_at(poses, k, base, plat, out)
+
+
+@njit(cache=True, fastmath=True, error_model="numpy")
+def lengths_serial(poses, base, plat, out):
+    """``lengths_kernel`` in the calling thread, for batches too small to share out."""
+    for k in range(poses.shape[0]):
+        _lengths_at(poses, k, base, plat, out)
 
 
 @njit(cache=True)

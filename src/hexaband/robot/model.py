@@ -18,7 +18,7 @@ from .forward import WORK_SIZE, forward_kernel, forward_single, pack_geometry
 from .rotation import matrix_from_angles, rate_map
 from .statics import pack_platform
 from .transmission import transmission_of
-from .transmission.kernel import evaluate
+from .transmission.kernel import PARALLEL_MIN_POSES, evaluate
 
 if TYPE_CHECKING:
     from .reachability import CheckResult
@@ -207,7 +207,7 @@ class Robot:
             [b.nominal_radius if b.nominal_radius is not None else home_radius[i] for i, b in enumerate(bands)])
         # Motor length = point-to-point length at home: one map from drum angle to motor length for all levels.
         home_lengths = np.empty((1, 6))
-        kernels.lengths_kernel(self.home_pose[None], self.base_joints, self.platform_joints, home_lengths)
+        kernels.lengths_serial(self.home_pose[None], self.base_joints, self.platform_joints, home_lengths)
         self.motor_reference = home_lengths[0] + self.nominal_radius * home_drum
         self._geometry = self._pack_geometry(self.nominal_radius, self.motor_reference)
         self._forward_work = np.empty(WORK_SIZE)
@@ -242,7 +242,10 @@ class Robot:
         poses = as_batch(poses, "poses", unit="m and rad")
         flat = np.ascontiguousarray(poses.reshape(-1, 6))
         out = np.empty_like(flat)
-        kernels.lengths_kernel(flat, self.base_joints, self.platform_joints, out)
+        # A parallel region costs more than a small batch's work (and, on a busy machine, waits for
+        # the other core): small batches run in this thread.
+        kernel = kernels.lengths_serial if flat.shape[0] < PARALLEL_MIN_POSES else kernels.lengths_kernel
+        kernel(flat, self.base_joints, self.platform_joints, out)
         return out.reshape(poses.shape)
 
     def forward(self, lengths: ArrayLike, guess: ArrayLike | None = None) -> ForwardResult:

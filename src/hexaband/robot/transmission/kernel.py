@@ -48,6 +48,19 @@ def evaluate_into(pose, R, g, level, values, J, aux):
     level_into(pose, R, g, level, values, J, aux, True)
 
 
+# Below this many poses a batch runs in the calling thread: a parallel region costs more than the work
+# (thread hand-over, and on a busy machine a wait for the other core), in wall and in CPU time.
+PARALLEL_MIN_POSES = 256
+
+
+@njit(cache=True, error_model="numpy")
+def evaluate_range(poses, g, level, values, J, aux, start, stop):
+    """``evaluate_into`` for poses[start:stop], in this thread (one rotation matrix for the range)."""
+    R = np.empty((3, 3))
+    for k in range(start, stop):
+        evaluate_into(poses[k], R, g, level, values[k], J[k], aux[k])
+
+
 @njit(cache=True, parallel=True, error_model="numpy")
 def transmission_kernel(poses, g, level, values, J, aux):
     """Motor lengths (N,6), their Jacobians (N,6,6) and band details (N,6,AUX_SIZE) for each pose, on
@@ -55,9 +68,7 @@ def transmission_kernel(poses, g, level, values, J, aux):
     n = poses.shape[0]
     chunks = min(n, 64)
     for c in prange(chunks):
-        R = np.empty((3, 3))
-        for k in range(c * n // chunks, (c + 1) * n // chunks):
-            evaluate_into(poses[k], R, g, level, values[k], J[k], aux[k])
+        evaluate_range(poses, g, level, values, J, aux, c * n // chunks, (c + 1) * n // chunks)
 
 
 @njit(cache=True, error_model="numpy")
@@ -68,7 +79,7 @@ def transmission_kernel_along(poses, g, level, values, J, aux):
     thread: each sample needs the one before, and a trajectory of a few thousand samples costs less
     CPU time in one chain than in parallel chunks with their thread start-up and cold starts."""
     if level != K.LEVEL_FULL:
-        transmission_kernel(poses, g, level, values, J, aux)
+        evaluate_range(poses, g, level, values, J, aux, 0, poses.shape[0])
         return
     R = np.empty((3, 3))
     guesses = np.empty(6)
@@ -94,6 +105,11 @@ def evaluate(g: tuple, level: int, poses: NDArray[np.float64], along: bool = Fal
     values = np.empty((n, 6))
     J = np.empty((n, 6, 6))
     aux = np.empty((n, 6, K.AUX_SIZE))
-    (transmission_kernel_along if along else transmission_kernel)(flat, g, level, values, J, aux)
+    if along:
+        transmission_kernel_along(flat, g, level, values, J, aux)
+    elif n < PARALLEL_MIN_POSES:
+        evaluate_range(flat, g, level, values, J, aux, 0, n)
+    else:
+        transmission_kernel(flat, g, level, values, J, aux)
     shape = poses.shape[:-1]
     return values.reshape(shape + (6,)), J.reshape(shape + (6, 6)), aux.reshape(shape + (6, K.AUX_SIZE))
