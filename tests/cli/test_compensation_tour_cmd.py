@@ -16,6 +16,23 @@ def test_compensation_json(invoke_json):
     assert levels["winding"]["band_error_max_mm"] < levels["ideal"]["band_error_max_mm"]
 
 
+def test_compensation_against_the_elastic_model_reports_what_full_leaves(invoke_json):
+    code, data = invoke_json("compensation", "--samples", "100", "--reference", "elastic")
+    assert code == 0 and data["reference"] == "elastic"
+    levels = {row["level"]: row for row in data["levels"]}
+    assert set(levels) == {"ideal", "winding", "full"}
+    # The full level leaves only the bands' stretch: micrometres to tens of micrometres, far below
+    # what the winding model leaves.
+    assert 1e-3 < levels["full"]["position_error_max_mm"] < 0.2
+    assert levels["full"]["position_error_max_mm"] < levels["winding"]["position_error_max_mm"] / 5
+    assert levels["full"]["unsolved"] == 0
+
+
+def test_compensation_reference_must_be_known(invoke):
+    result = invoke("compensation", "--reference", "ideal")
+    assert result.exit_code == 2 and "allowed: full, elastic" in result.output
+
+
 def test_tour_json(invoke_json):
     code, data = invoke_json("tour")
     assert code == 0

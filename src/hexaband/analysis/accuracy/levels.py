@@ -1,7 +1,8 @@
-"""How far the simpler transmission models are from the full one, in band length and in pose.
+"""How far the simpler transmission models are from a reference one, in band length and in pose.
 
-A controller that drives the motors with a simpler model's motor lengths puts the real (full-model)
-robot somewhere else: the pose error is full.forward(level.motor_lengths(pose)) − pose.
+A controller that drives the motors with a simpler model's motor lengths puts the real robot (the
+reference model: "full", or "elastic" with the bands' stretch) somewhere else: the pose error is
+reference.forward(level.motor_lengths(pose)) − pose.
 """
 
 from __future__ import annotations
@@ -22,19 +23,19 @@ __all__ = ["LevelComparison", "compare_levels"]
 
 @dataclass(frozen=True)
 class LevelComparison:
-    """One model level against the full model over a set of poses (SI units).
+    """One model level against the reference model over a set of poses (SI units).
 
     Attributes
     ----------
     level : str
     band_error_max, band_error_rms : float
-        m, |motor length(level) − motor length(full)| over all poses and bands.
+        m, |motor length(level) − motor length(reference)| over all poses and bands.
     position_error_max, position_error_rms : float
         m, platform position error when the motors follow this level's lengths.
     orientation_error_max : float
         rad, angle of the platform's rotation error.
     unsolved : int
-        Poses where the full model's forward kinematics did not converge (left out).
+        Poses where the reference model's forward kinematics did not converge (left out).
     """
 
     level: str
@@ -49,9 +50,9 @@ class LevelComparison:
         return asdict(self)
 
 
-def compare_levels(robot: "Robot", poses: NDArray[np.float64], levels: tuple[str, ...] = ("ideal", "winding")
-                   ) -> list[LevelComparison]:
-    """Compare model levels with the full transmission model at the given poses.
+def compare_levels(robot: "Robot", poses: NDArray[np.float64], levels: tuple[str, ...] = ("ideal", "winding"),
+                   reference: str = "full") -> list[LevelComparison]:
+    """Compare model levels with a reference transmission model at the given poses.
 
     Parameters
     ----------
@@ -59,14 +60,17 @@ def compare_levels(robot: "Robot", poses: NDArray[np.float64], levels: tuple[str
     poses : ndarray, shape (n, 6)
         m and rad, reachable poses.
     levels : tuple of str
-        Levels to compare ("ideal", "winding").
+        Levels to compare ("ideal", "winding", "full").
+    reference : str
+        The model taken for the real robot: "full" (inextensible bands) or "elastic" (bands stretched
+        by the static tensions of each pose).
     """
-    full = robot.transmission("full")
-    reference = full.motor_lengths(poses)
+    full = robot.transmission(reference)
+    reference_lengths = full.motor_lengths(poses)
     out = []
     for level in levels:
         lengths = robot.transmission(level).motor_lengths(poses)
-        band_error = np.abs(lengths - reference)
+        band_error = np.abs(lengths - reference_lengths)
         reached = full.forward(lengths, guess=poses)
         ok = np.asarray(reached.converged)
         dp = np.linalg.norm(reached.pose[ok, :3] - poses[ok, :3], axis=-1)
