@@ -123,19 +123,7 @@ class Connection:
                     head, data = self._buffer[:4], self._buffer[4:4 + n]
                     self._buffer = self._buffer[n + 5:]
                     return head, data
-            left = deadline - time.monotonic()
-            if left <= 0:
-                self.close()
-                raise LinkError(f"no binary reply within {timeout:g} s; the link is closed", command=what)
-            sock.settimeout(left)
-            try:
-                data = sock.recv(1 << 16)
-            except TimeoutError:
-                continue
-            if not data:
-                self.close()
-                raise LinkError(f"the controller at {self.host}:{self.port} closed the link", command=what)
-            self._buffer += data
+            self._receive(sock, deadline, timeout, "binary reply", what)
 
     def _open(self) -> socket.socket:
         if self._sock is None:
@@ -152,19 +140,24 @@ class Connection:
             if end >= 0:
                 reply, self._buffer = self._buffer[:end], self._buffer[end + len(_END):]
                 return reply.decode("utf-8", errors="replace")
-            left = deadline - time.monotonic()
-            if left <= 0:
-                self.close()
-                raise LinkError(f"no reply within {timeout:g} s; the link is closed", command=line)
-            sock.settimeout(left)
-            try:
-                data = sock.recv(1 << 16)
-            except TimeoutError:
-                continue
-            if not data:
-                self.close()
-                raise LinkError(f"the controller at {self.host}:{self.port} closed the link", command=line)
-            self._buffer += data
+            self._receive(sock, deadline, timeout, "reply", line)
+
+    def _receive(self, sock: socket.socket, deadline: float, timeout: float, what: str, command: str) -> None:
+        """Append what the socket brings before ``deadline`` (monotonic s) to the buffer; a timeout or a
+        closed link closes this end and raises LinkError naming ``what`` was awaited for ``command``."""
+        left = deadline - time.monotonic()
+        if left <= 0:
+            self.close()
+            raise LinkError(f"no {what} within {timeout:g} s; the link is closed", command=command)
+        sock.settimeout(left)
+        try:
+            data = sock.recv(1 << 16)
+        except TimeoutError:
+            return
+        if not data:
+            self.close()
+            raise LinkError(f"the controller at {self.host}:{self.port} closed the link", command=command)
+        self._buffer += data
 
     def close(self) -> None:
         with self._lock:
