@@ -1,0 +1,462 @@
+"""The motion side of the twin's Controller API: checked PTP, jog, PATH … ENDS, streamed paths, home.
+
+:class:`MotionAPI` is a base of ``SimController``. It needs from the controller the engine's arrays
+(``axr``, ``axi``, ``glob``, ``tables``), ``robot``, ``cycle_time`` (s), ``pose_axes``, the PATH being
+collected (``_path``), the DEPENDS table (``_depends``), the homing flags (``_homed``, ``_homing``),
+``moving``, ``faults``, ``wait()``, ``_axis_number()``, ``_motor_axes()`` and ``_refuse_if_faulted()``.
+Every move is planned and checked in band space before anything moves, then loaded into the engine's
+tables (``_load_tables``).
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..errors import InputError, UnreachablePoseError
+from ..motion.feasibility import statically_feasible
+from ..motion.plan import Samples, require_feasible_poses, resolve
+from ..motion.profile import jerk_limited
+from ..robot import Robot
+from ..robot.arrays import as_batch
+from ..robot.reachability import require_reachable, require_reachable_line
+from ..units import pose_from_user, user_from_pose
+from . import bits as B
+from . import engine as E
+from .refusal import ControllerError
+from .settings import JOG_LIMIT_S, PATH_MAX_POINTS
+
+if TYPE_CHECKING:
+    from ..control.state import Fault
+
+__all__ = ["MotionAPI"]
+
+
+class MotionAPI:
+    """Motion commands of a controller with the engine's arrays, its robot and its cycle time."""
+
+    axr: NDArray[np.float64]
+    axi: NDArray[np.int64]
+    glob: NDArray[np.float64]
+    tables: NDArray[np.float64]
+    robot: Robot
+    cycle_time: float
+    pose_axes: NDArray[np.int64]
+    _path: dict | None
+    _depends: dict[int, list[int]]
+    _homed: bool
+    _homing: bool
+    moving: bool
+    faults: list[Fault]
+
+    if TYPE_CHECKING:
+        def wait(self, timeout: float = 60.0) -> None: ...
+
+        @staticmethod
+        def _axis_number(axis: int | str, what: str) -> int: ...
+
+        def _motor_axes(self) -> NDArray[np.int64]: ...
+
+        def _refuse_if_faulted(self, what: str) -> None: ...
+
+    def _require_enabled(self, axes: Sequence[int], what: str) -> None:
+        self._refuse_if_faulted(what)
+        motors = [a for a in axes if self.axi[a, E.MOTOR] >= 0 or self.axi[a, E.CONNECT_MODE] != E.CONNECT_NONE]
+        needed = set(int(x) for x in self._motor_axes()) if any(a in B.POSE_AXES for a in axes) else set(motors)
+        off = [a for a in sorted(needed) if not self.axi[a, E.MST] & B.MST_ENABLE]
+        if off:
+            raise ControllerError(B.ERR_MOTOR_DISABLED, f"{what} refused: motor must be enabled on axes {off}")
+
+    def move_to(self, pose: ArrayLike, limits: dict[str, float] | None = None) -> float:
+        """Start a synchronised jerk-limited PTP of the pose axes to ``pose`` and return its duration (s).
+
+        The move is checked in band space at every cycle before it starts and, where it would break a
+        limit, slowed down as a whole by the planner's scale (``_feasible_ptp``): the duration returned
+        is that of the move that runs.
+
+        Parameters
+        ----------
+        pose : array-like (6,)
+            Target [x, y, z, a, b, c] in m and rad.
+        limits : dict, optional
+            Overrides of the pose axes' profile for this move, user units: ``translation_velocity``
+            (mm/s), ``translation_acceleration`` (mm/s²), ``translation_jerk`` (mm/s³),
+            ``rotation_velocity`` (deg/s), ``rotation_acceleration``, ``rotation_jerk``.
+
+        Raises
+        ------
+        UnreachablePoseError
+            If the target or any point of the planned straight line breaks a constraint, or
+            (InfeasibleMotionError) no slowing down keeps it inside the band-space limits; nothing moves.
+        ControllerError
+            If motors are disabled, faults are latched or a motion is in progress.
+        """
+        target = as_batch(pose, "pose", unit="m and rad")
+        if target.shape != (6,):
+            raise InputError(f"pose: shape {target.shape}; give one pose of 6 values")
+        axes = list(B.POSE_AXES)
+        self._require_enabled(axes, "move_to")
+        if self.moving:
+            raise ControllerError(B.ERR_MOTION_IN_PROGRESS, "move_to refused: motion in progress")
+        # The target here (its own message); the straight line to it with the profile (_feasible_ptp).
+        require_reachable(self.robot, target, "move_to")
+        vel, acc, jerk = self._profile(axes, limits)
+        return self._start_ptp(axes, user_from_pose(target), vel, acc, jerk, "move_to")
+
+    def move_axes(self, axes: Sequence[int], positions: Sequence[float], relative: bool = False,
+                  velocity: float | None = None) -> float:
+        """PTP of any axes to positions in their user units (mm or deg), synchronised; returns the duration (s).
+
+        Moving a pose axis moves the platform through CONNECT (the target pose is checked first).
+        ``velocity`` (user units/s) replaces the axes' VEL for this move, as ``PTP/v`` does.
+        """
+        axes = [int(a) for a in axes]
+        if any(a < 0 or a > 7 for a in axes) or len(set(axes)) != len(axes) or len(axes) != len(positions):
+            raise InputError(f"move_axes: axes {axes} must be distinct axes 0..7, one position each "
+                             f"(got {len(positions)} positions)")
+        goal = np.array(positions, dtype=float) + (self.axr[axes, E.APOS] if relative else 0.0)
+        if not np.all(np.isfinite(goal)):
+            raise InputError(f"move_axes: positions {list(positions)} must be finite")
+        if any(a in B.POSE_AXES for a in axes):
+            user = self.axr[self.pose_axes, E.APOS].copy()
+            for a, v in zip(axes, goal):
+                if a in B.POSE_AXES:
+                    user[B.POSE_AXES.index(a)] = v
+            target = pose_from_user(user)
+            require_reachable(self.robot, target, "move_axes")
+        self._require_enabled(axes, "move_axes")
+        if np.any(self.axi[axes, E.ACTIVE]) or self.glob[E.STOPPING]:
+            raise ControllerError(B.ERR_MOTION_IN_PROGRESS, f"move_axes refused: motion in progress on {axes}")
+        vel, acc, jerk = self._profile(axes, None)
+        if velocity is not None:
+            if not np.isfinite(velocity) or velocity <= 0:
+                raise InputError(f"move_axes: velocity {velocity}; give a finite velocity > 0")
+            vel[:] = velocity
+        return self._start_ptp(axes, goal, vel, acc, jerk, "move_axes")
+
+    def jog(self, axes: Sequence[int], velocity: float | None = None) -> float:
+        """Move axes at constant velocity until HALT or KILL (ACSPL+ ``JOG``); returns the time (s) it may run.
+
+        ``velocity`` is in user units/s, its sign the direction (default +VEL). A jog of pose axes runs
+        along a straight line in pose space and ends, decelerating, at the last reachable pose on it
+        (checked in advance, static tensions inside the planner's force margin), so a forgotten jog
+        cannot drive the platform out of its workspace; other axes jog for at most JOG_LIMIT_S. The
+        jog is checked in band space as ``move_to`` is, and slowed down or refused.
+        """
+        axes = [self._axis_number(a, "jog axis") for a in axes]
+        if not axes:
+            raise InputError("jog: give at least one axis")
+        speeds = self.axr[axes, E.VEL].copy()
+        if velocity is not None:
+            if not np.isfinite(velocity) or velocity == 0:
+                raise InputError(f"jog: velocity {velocity}; give a finite, non-zero velocity")
+            speeds[:] = abs(velocity)
+        sign = -1.0 if velocity is not None and velocity < 0 else 1.0
+        direction = np.full(len(axes), sign)
+        start = self.axr[axes, E.APOS].copy()
+        reach = float(speeds.max()) * JOG_LIMIT_S
+        pose_axes = [k for k, a in enumerate(axes) if a in B.POSE_AXES]
+        if pose_axes:
+            reach = self._jog_reach(axes, start, direction * speeds / speeds.max(), reach)
+            if reach <= 0:
+                raise UnreachablePoseError("jog refused: the first step leaves the workspace",
+                                           ["no reachable pose in the jog direction"])
+        return self.move_axes(axes, list(start + direction * speeds / speeds.max() * reach),
+                              velocity=None if velocity is None else abs(velocity))
+
+    def _jog_reach(self, axes: list[int], start: NDArray, unit: NDArray, reach: float) -> float:
+        """Longest travel (user units along ``unit``) up to ``reach`` over which the pose stays reachable."""
+        user = self.axr[self.pose_axes, E.APOS].copy()
+        index = [B.POSE_AXES.index(a) if a in B.POSE_AXES else -1 for a in axes]
+        steps = np.linspace(0.0, reach, 2001)
+        poses = np.tile(user, (len(steps), 1))
+        for k, j in enumerate(index):
+            if j >= 0:
+                poses[:, j] = start[k] + unit[k] * steps
+        # The planner keeps the static tensions inside its force margin: a jog ends where they leave it.
+        ok = statically_feasible(self.robot, pose_from_user(poses))
+        bad = np.flatnonzero(~ok)
+        return float(reach if len(bad) == 0 else steps[max(bad[0] - 1, 0)])
+
+    def path_begin(self, axes: Sequence[int], interval: float) -> None:
+        """ACSPL+ ``PATH/t axes, ms``: begin a path of points ``interval`` s apart (a whole number of cycles).
+
+        The twin collects the POINTs and starts the path at ENDS, from the present reference, with
+        the points linearly interpolated at the controller cycle (a controller starts at once and
+        consumes points as they arrive; the motion is the same when they arrive in time).
+        """
+        axes = [self._axis_number(a, "PATH axis") for a in axes]
+        cycles = interval / self.cycle_time
+        if not np.isfinite(cycles) or cycles < 1 - 1e-9 or abs(cycles - round(cycles)) > 1e-6:
+            raise InputError(f"PATH: point interval {interval * 1e3:g} ms; give a whole number of "
+                             f"{self.cycle_time * 1e3:g} ms cycles")
+        if len(set(axes)) != len(axes):
+            raise InputError(f"PATH: axes {axes} must be distinct")
+        self._path = {"axes": axes, "cycles": int(round(cycles)), "points": []}
+
+    def path_point(self, axes: Sequence[int], values: Sequence[float]) -> None:
+        """ACSPL+ ``POINT axes, values``: the next point (user units) of the path begun by PATH."""
+        path = self._open_path(axes, "POINT")
+        point = np.array(values, dtype=np.float64)
+        if point.shape != (len(path["axes"]),) or not np.all(np.isfinite(point)):
+            raise InputError(f"POINT: {list(values)}; give {len(path['axes'])} finite positions")
+        if len(path["points"]) >= PATH_MAX_POINTS:
+            raise InputError(f"POINT: more than {PATH_MAX_POINTS} points in one path")
+        path["points"].append(point)
+
+    def path_end(self, axes: Sequence[int]) -> float:
+        """ACSPL+ ``ENDS axes``: close the path and start it; returns its duration (s).
+
+        Checked as ``move_axes_along`` checks its samples (speed, software limits, reachability of
+        the pose axes); a refused path is dropped and nothing moves.
+        """
+        path = self._open_path(axes, "ENDS")
+        self._path = None
+        if not path["points"]:
+            raise InputError("ENDS: the path has no POINT")
+        axes, every = path["axes"], path["cycles"]
+        defcon = (self.axi[axes, E.CONNECT_MODE] == E.CONNECT_NONE) & (self.axi[axes, E.MOTOR] >= 0)
+        start = np.where(defcon, self.axr[axes, E.RPOS], self.axr[axes, E.APOS])
+        knots = np.vstack([start, np.array(path["points"])])
+        t_knots = np.arange(len(knots)) * every
+        t = np.arange(1, t_knots[-1] + 1)
+        samples = np.column_stack([np.interp(t, t_knots, knots[:, j]) for j in range(len(axes))])
+        if len(samples) < 2:
+            samples = np.vstack([samples, samples])
+        if any(a in B.POSE_AXES for a in axes) and not np.all(defcon):
+            user = np.tile(self.axr[self.pose_axes, E.APOS], (len(samples), 1))
+            for j, a in enumerate(axes):
+                if a in B.POSE_AXES:
+                    user[:, B.POSE_AXES.index(a)] = samples[:, j]
+            verdict = self.robot.check(pose_from_user(user))
+            if not np.all(verdict.ok):
+                k = int(np.flatnonzero(~verdict.ok)[0])
+                raise UnreachablePoseError(f"ENDS refused: the path leaves the workspace {k + 1} cycles in",
+                                           verdict.reasons(k))
+        return self.move_axes_along(axes, samples)
+
+    def _open_path(self, axes: Sequence[int], what: str) -> dict:
+        if self._path is None:
+            raise ControllerError(B.ERR_COMMAND_REFUSED, f"{what} without PATH")
+        if [self._axis_number(a, f"{what} axis") for a in axes] != self._path["axes"]:
+            raise InputError(f"{what}: axes {list(axes)} differ from the PATH's {self._path['axes']}")
+        return self._path
+
+    def axis_moving(self, axis: int) -> bool:
+        """True while the axis, or an axis it DEPENDS on, runs a profile, or a stop is in progress."""
+        if self.glob[E.STOPPING]:
+            return True
+        return any(self.axi[a, E.ACTIVE] for a in [axis] + self._depends.get(axis, []))
+
+    def _profile(self, axes: list[int], limits: dict[str, float] | None):
+        vel = self.axr[axes, E.VEL].copy()
+        acc = self.axr[axes, E.ACC].copy()
+        jerk = self.axr[axes, E.JERK].copy()
+        if limits:
+            allowed = {f"{kind}_{what}" for kind in ("translation", "rotation")
+                       for what in ("velocity", "acceleration", "jerk")}
+            for key, value in limits.items():
+                if key not in allowed:
+                    raise InputError(f"limits: {key!r} not known; allowed: {', '.join(sorted(allowed))}")
+                if not np.isfinite(value) or value <= 0:
+                    raise InputError(f"limits: {key} = {value}; give a positive number")
+                kind, what = key.split("_")
+                cols = [k for k, a in enumerate(axes) if (B.POSE_AXES.index(a) < 3) == (kind == "translation")]
+                {"velocity": vel, "acceleration": acc, "jerk": jerk}[what][cols] = value
+        return vel, acc, jerk
+
+    def _start_ptp(self, axes: list[int], goal: NDArray[np.float64], vel, acc, jerk, what: str) -> float:
+        """Plan, check and start a synchronised PTP of ``axes`` to ``goal`` (user units); its duration, s."""
+        profile = self._feasible_ptp(axes, self.axr[axes, E.APOS].copy(), goal, vel, acc, jerk, what)
+        self._load_tables(axes, profile.poses.T, profile.rates.T, profile.accelerations.T)
+        return float(profile.times[-1])
+
+    def _pose_drives_motors(self) -> bool:
+        """True if a motor follows the pose axes (not every motor axis has #DEFCON set)."""
+        return bool(np.any(self.axi[self.robot.axes, E.CONNECT_MODE] != E.CONNECT_NONE))
+
+    def _feasible_ptp(self, axes: list[int], start: NDArray[np.float64], goal: NDArray[np.float64], vel, acc,
+                      jerk, what: str) -> Samples:
+        """The jerk-limited profile (user units) of ``axes`` from ``start`` to ``goal``, checked in band space.
+
+        Where pose axes move the platform, the pose trajectory the profile commands is checked at every
+        cycle as the planner checks its plans (``motion.plan.resolve``: band forces with acceleration and
+        velocity terms, band speed and acceleration, motor speed and torque; the workspace geometry
+        along the straight line, ``require_reachable_line``) and the whole profile is slowed down
+        (VEL·s, ACC·s², JERK·s³) until it passes, or refused.
+
+        Raises
+        ------
+        InfeasibleMotionError
+            No slowing down helps; the violations name limit, value and time. Nothing moves.
+        """
+        dt = self.cycle_time
+        profiles: dict[float, Samples] = {}
+
+        def profile(scale: float) -> Samples:
+            if scale not in profiles:
+                profiles[scale] = jerk_limited(start, goal, vel * scale, acc * scale**2, jerk * scale**3, dt)
+            return profiles[scale]
+
+        columns = [(k, B.POSE_AXES.index(a)) for k, a in enumerate(axes) if a in B.POSE_AXES]
+        if not columns or not self._pose_drives_motors():
+            return profile(1.0)
+        base = self.axr[self.pose_axes, E.APOS].copy()
+
+        def pose_samples(scale: float) -> Samples:
+            p = profile(scale)
+            user = np.tile(base, (len(p.times), 1))
+            rates, accelerations = np.zeros_like(user), np.zeros_like(user)
+            for k, j in columns:
+                user[:, j], rates[:, j], accelerations[:, j] = p.poses[:, k], p.rates[:, k], p.accelerations[:, k]
+            # The user → SI map is linear: rates and accelerations convert as positions do.
+            return Samples(p.times, pose_from_user(user), pose_from_user(rates), pose_from_user(accelerations))
+
+        # The profile is phase-synchronised: a straight line in pose space, whose geometry is checked
+        # once along the line rather than at every cycle (a long jog has tens of thousands of samples).
+        require_reachable_line(self.robot, pose_from_user(base), pose_samples(1.0).poses[-1], what)
+        plan = resolve("ptp", self.robot, pose_samples, dt, None, None, "scale", reachability=False).require(what)
+        return profile(plan.scale)
+
+    def move_along(self, poses: ArrayLike) -> float:
+        """Follow a pose trajectory sampled at the controller cycle; returns its duration (s).
+
+        Parameters
+        ----------
+        poses : array-like, shape (n, 6)
+            Commanded pose (m, rad) at each of the next n cycles. It must start within one cycle's
+            travel of the present command, keep every pose axis within its VEL, pass ``check`` at
+            every sample and the band-space check of the whole stream (``require_feasible_poses``:
+            band forces under its accelerations, band and motor speeds, torques); the pose axes
+            then follow it through CONNECT, as a PATH would.
+
+        Raises
+        ------
+        UnreachablePoseError
+            Naming the first sample that breaks a constraint (InfeasibleMotionError, a subclass: the
+            band-space limits broken, with value and time); nothing moves.
+        InputError
+            For a jump or a speed above the axes' VEL.
+        """
+        path = as_batch(poses, "poses", unit="m and rad")
+        if path.ndim != 2 or len(path) < 2:
+            raise InputError(f"poses: shape {path.shape}; give (n, 6) samples with n ≥ 2")
+        axes = list(B.POSE_AXES)
+        self._require_enabled(axes, "move_along")
+        if self.moving:
+            raise ControllerError(B.ERR_MOTION_IN_PROGRESS, "move_along refused: motion in progress")
+        user = user_from_pose(path)
+        current = self.axr[self.pose_axes, E.APOS]
+        steps = np.abs(np.diff(np.vstack([current, user]), axis=0))
+        limit = self.axr[self.pose_axes, E.VEL] * self.cycle_time * 1.000001
+        if np.any(steps > limit):
+            k, j = np.argwhere(steps > limit)[0]
+            raise InputError(f"poses[{k}]: axis {B.AXIS_LETTERS[B.POSE_AXES[j]]} moves {steps[k, j]:.4g} in one cycle, "
+                             f"above VEL·CTIME = {limit[j]:.4g} (a jump from the present command or too fast)")
+        verdict = self.robot.check(path)
+        if not np.all(verdict.ok):
+            k = int(np.flatnonzero(~verdict.ok)[0])
+            raise UnreachablePoseError(f"move_along refused: sample {k} is not reachable", verdict.reasons(k))
+        samples = np.vstack([current, user])
+        if self._pose_drives_motors():
+            require_feasible_poses(self.robot, pose_from_user(samples), self.cycle_time, "move_along")
+        vel = np.gradient(samples, self.cycle_time, axis=0)
+        acc = np.gradient(vel, self.cycle_time, axis=0)
+        self._load_tables(axes, samples.T, vel.T, acc.T)
+        return float((len(samples) - 1) * self.cycle_time)
+
+    def move_axes_along(self, axes: Sequence[int], positions: ArrayLike) -> float:
+        """Follow a path of any axes sampled at the controller cycle, in user units; returns its duration (s).
+
+        The host-side counterpart of ``move_along``: with #DEFCON set on the motor axes (``set_defcon(axis,
+        1)``) their APOS is the motor length in mm and RPOS follows it, so a host that runs the inverse
+        kinematics itself streams motor lengths here, as PATH/POINT would.
+
+        Parameters
+        ----------
+        axes : sequence of int
+            Distinct controller axes 0..7.
+        positions : array-like, shape (n, len(axes))
+            Position of each axis (mm or deg) at each of the next n cycles. It must start within one
+            cycle's travel of the present reference (APOS; RPOS for a motor axis with #DEFCON set,
+            which is what its motor follows), keep each axis within its VEL, and keep each motor
+            axis with #DEFCON set within its software limits.
+
+        Raises
+        ------
+        InputError
+            For a jump, a speed above VEL or a sample beyond a software limit; nothing moves.
+        ControllerError
+            If motors are disabled, faults are latched or the axes are moving.
+        """
+        axes = [self._axis_number(a, "move_axes_along axis") for a in axes]
+        path = np.asarray(positions, dtype=np.float64)
+        if len(set(axes)) != len(axes) or path.ndim != 2 or path.shape[1] != len(axes) or len(path) < 2:
+            raise InputError(f"move_axes_along: positions of shape {path.shape} for axes {axes}; give (n ≥ 2, "
+                             f"{len(axes)}) samples for distinct axes")
+        if not np.all(np.isfinite(path)):
+            raise InputError("move_axes_along: positions must be finite")
+        self._require_enabled(axes, "move_axes_along")
+        if np.any(self.axi[axes, E.ACTIVE]) or self.glob[E.STOPPING]:
+            raise ControllerError(B.ERR_MOTION_IN_PROGRESS, f"move_axes_along refused: motion in progress on {axes}")
+        defcon = (self.axi[axes, E.CONNECT_MODE] == E.CONNECT_NONE) & (self.axi[axes, E.MOTOR] >= 0)
+        current = np.where(defcon, self.axr[axes, E.RPOS], self.axr[axes, E.APOS])
+        samples = np.vstack([current, path])
+        steps = np.abs(np.diff(samples, axis=0))
+        limit = self.axr[axes, E.VEL] * self.cycle_time * 1.000001
+        if np.any(steps > limit):
+            k, j = np.argwhere(steps > limit)[0]
+            raise InputError(f"positions[{k}]: axis {B.AXIS_LETTERS[axes[j]]} moves {steps[k, j]:.4g} in one cycle, "
+                             f"above VEL·CTIME = {limit[j]:.4g} (a jump from the present reference or too fast)")
+        low, high = self.axr[axes, E.SLLIMIT], self.axr[axes, E.SRLIMIT]
+        outside = defcon & ((path < low) | (path > high))
+        if np.any(outside):
+            k, j = np.argwhere(outside)[0]
+            raise InputError(f"positions[{k}]: axis {B.AXIS_LETTERS[axes[j]]} at {path[k, j]:.4f} is outside its "
+                             f"software limits [{low[j]:.4f}, {high[j]:.4f}]")
+        columns = [(k, B.POSE_AXES.index(a)) for k, a in enumerate(axes) if a in B.POSE_AXES]
+        if columns and self._pose_drives_motors():
+            user = np.tile(self.axr[self.pose_axes, E.APOS], (len(samples), 1))
+            for k, j in columns:
+                user[:, j] = samples[:, k]
+            require_feasible_poses(self.robot, pose_from_user(user), self.cycle_time, "move_axes_along")
+        vel = np.gradient(samples, self.cycle_time, axis=0)
+        acc = np.gradient(vel, self.cycle_time, axis=0)
+        self._load_tables(axes, samples.T, vel.T, acc.T)
+        return float((len(samples) - 1) * self.cycle_time)
+
+    def _load_tables(self, axes: list[int], pos: NDArray, vel: NDArray, acc: NDArray) -> None:
+        """Profiles (len(axes), n) per cycle into the engine's tables and start them."""
+        samples = pos.shape[1]
+        if samples > self.tables.shape[2]:
+            grown = np.zeros((8, 3, samples))
+            grown[:, :, :self.tables.shape[2]] = self.tables
+            self.tables = grown
+        self.tables[axes, 0, :samples], self.tables[axes, 1, :samples], self.tables[axes, 2, :samples] = pos, vel, acc
+        self.tables[axes, :, samples:] = self.tables[axes, :, samples - 1:samples]
+        self.axi[axes, E.TABLE_LEN] = samples
+        self.axr[axes, E.CURSOR] = 0.0
+        self.axi[axes, E.ACTIVE] = 1
+        self.axi[axes, E.MST] |= B.MST_MOVE     # moving from the command on, as MST reads on the controller
+
+    def home(self) -> None:
+        """Move to the home pose and wait; the twin's encoders are referenced from the start."""
+        self.move_to(self.robot.home_pose)
+        self.wait()
+        self._homed = True
+
+    def start_home(self) -> None:
+        """Start the move to the home pose without waiting (the terminal's ``HOME``); ``homed`` turns
+        True once it has ended."""
+        self.move_to(self.robot.home_pose)
+        self._homing = True
+
+    @property
+    def homed(self) -> bool:
+        """True after home() (or a HOME command) reached the home pose."""
+        if self._homing and not self.moving:
+            self._homing = False
+            self._homed = not self.faults
+        return self._homed
