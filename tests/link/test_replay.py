@@ -139,6 +139,15 @@ def driver(server):
     d.close()
 
 
+@pytest.fixture
+def paced_driver(realtime_server):
+    """The driver against a twin paced to the wall clock, as a controller is: a stop sent half-way
+    through a move lands half-way (an unpaced twin finishes a 0.5 s move in milliseconds)."""
+    d = Driver(realtime_server.address)
+    yield d, realtime_server
+    d.close()
+
+
 def test_connect_reads_the_setup(driver):
     setup = connect(driver)
     assert setup["STEPF"] == setup["EFAC"]           # resolution = STEPF for a non-brushless motor
@@ -148,7 +157,8 @@ def test_connect_reads_the_setup(driver):
     assert state["AST"] == state["MST"]
 
 
-def test_move_stop_and_jog_as_the_driver_sends_them(driver, server):
+def test_move_stop_and_jog_as_the_driver_sends_them(paced_driver):
+    driver, server = paced_driver
     connect(driver)
     for axis in range(AXES):                          # setClosedLoop(true) of each axis
         driver.ack(f"ENABLE {axis}")
