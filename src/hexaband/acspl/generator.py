@@ -10,7 +10,11 @@ transmission levels of ``hexaband.robot.transmission``:
     straight band from b_i, drum radius growing with the wound band (spiral);
 ``full``
     the seat swivels about its hinge axis into the joint's plane, the band leaves the drum
-    tangentially, and a bounded Newton iteration solves the stretch equation G(θ) = 0 per band.
+    tangentially, and a bounded Newton iteration solves the stretch equation G(θ) = 0 per band;
+``elastic``
+    the full level, then the statics of the pose (the 6×6 system of the band tensions under the
+    weight, Gaussian elimination with partial pivoting written out) and per band a second bounded
+    Newton that winds the band in by its stretch f·l_f/(E·A).
 
 Each level writes its own per-band text (``Transmission.acspl_band`` and its declarations), the same
 formulas in the same order as its numba kernel in ``hexaband.robot.transmission``, so the
@@ -197,6 +201,7 @@ def generate_connect_program(robot: "Robot", level: str = "full") -> str:
     body = _pose_and_rotation()
     for i in range(6):
         body += _joint(robot, i) + model.acspl_band(i)
+    body += model.acspl_after_bands()
     lines = (_header(robot, model) + _band_table(robot) + _declarations(robot, model) + _efac_check(robot)
              + _connects(robot)
              + ["!", "! ----- Every controller cycle: pose -> motor lengths, all in one BLOCK -----",

@@ -35,8 +35,8 @@ RobotOption = Annotated[
     Path | None, typer.Option("--robot", "-r", help="Robot file (TOML); default: the packaged robot.",
                               show_default=False)]
 JsonOption = Annotated[bool, typer.Option("--json", help="Print JSON (units in the key names).")]
-LevelOption = Annotated[str, typer.Option("--level", help="Transmission model: ideal, winding or full.")]
-LEVELS = ("ideal", "winding", "full")
+LevelOption = Annotated[str, typer.Option("--level", help="Transmission model: ideal, winding, full or elastic.")]
+LEVELS = ("ideal", "winding", "full", "elastic")
 POSE_HELP = "'X,Y,Z,A,B,C': X Y Z in mm and A B C in degrees"
 
 

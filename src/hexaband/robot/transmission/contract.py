@@ -190,6 +190,10 @@ class Transmission:
         """Local REAL names the level's per-band text uses besides the common ones."""
         return []
 
+    def acspl_after_bands(self) -> list[str]:
+        """Program lines run after all six bands' text in the cycle (levels that couple the bands)."""
+        return []
+
     def acspl_band(self, i: int) -> list[str]:
         """Program lines that turn band i's D_X D_Y D_Z and DL_ into its motor length ML_ (m)."""
         raise InputError(f"transmission level {self.name!r} has no ACSPL+ text; "

@@ -35,9 +35,11 @@ from numpy.typing import ArrayLike, NDArray
 
 from .. import kernels as K
 from ..arrays import as_batch
-from ..statics import static_tensions_into
+from ..statics import (PLATFORM_COM, PLATFORM_GRAVITY, PLATFORM_LENGTH, PLATFORM_MASS, SINGULAR_PIVOT_RATIO,
+                       pack_platform, static_tensions_into)
 from . import full
 from .contract import Transmission
+from .text import num
 
 __all__ = ["Elastic", "evaluate_into", "jacobian_kernel", "TENSION_STEP"]
 
@@ -137,6 +139,100 @@ class Elastic(Transmission):
     name = "elastic"
     level_id = K.LEVEL_ELASTIC
     acspl_note = "elastic: the full model with each band stretched by its static tension"
+
+    # ----- ACSPL+ text: the full level's per band, then the statics and the stretched Newton ---------
+    # The same arithmetic in the same order as ``evaluate_into``: the full level's geometry of each
+    # band, the tensions by ``solve6_inplace`` on the system of ``statics._solve`` at rest, then
+    # ``full.solve_drum_angle`` with ε = f/EA from the full level's drum angle.
+    def _full(self) -> full.Full:
+        return full.Full(self.robot)
+
+    def acspl_names(self, axis: int) -> list[str]:
+        extra = ("DQ{}", "AQ{}", "UX{}", "UY{}", "UZ{}", "FT{}", "EP{}", "SE{}")
+        return self._full().acspl_names(axis) + [n.format(axis) for n in extra]
+
+    def acspl_declarations(self) -> list[str]:
+        return self._full().acspl_declarations() + [
+            "! Elastic level: DQ_ AQ_ the joint from the drum centre (m, rad), UX_ UY_ UZ_ band direction at the",
+            "! full level (base frame), FT_ static tension (N), EP_ strain f/EA, SE_ stretch (m), NE_ its Newton",
+            "! iterations; HS the augmented 6x7 statics system, HP its pivot row; HXSING = 1 stops the program",
+            "! at a pose whose statics is singular (smallest/largest pivot below "
+            f"{SINGULAR_PIVOT_RATIO:g})."]
+
+    def acspl_globals(self) -> list[str]:
+        return self._full().acspl_globals() + [
+            "GLOBAL INT " + ", ".join(f"NE{int(a)}" for a in self.robot.axes), "GLOBAL REAL HS(6)(7)",
+            "GLOBAL INT HP, HXSING"]
+
+    def acspl_temporaries(self) -> list[str]:
+        return self._full().acspl_temporaries() + ["IV", "FQ", "PV", "PMIN", "PMAX", "RC0", "RC1", "RC2"]
+
+    def acspl_band(self, i: int) -> list[str]:
+        robot = self.robot
+        a = int(robot.axes[i])
+        h = robot.hinge_axes[i]
+        return self._full().acspl_geometry(i) + [
+            "  ! Band direction u = (joint - tangent point) / FL at the full level, base frame; joint from the drum",
+            f"  DQ{a} = DQ; AQ{a} = AQ",
+            f"  UX{a} = (D{a}X - TU{a} * {num(h[0])} - TV{a} * W0 / HV{a}) / FL{a}",
+            f"  UY{a} = (D{a}Y - TU{a} * {num(h[1])} - TV{a} * W1 / HV{a}) / FL{a}",
+            f"  UZ{a} = (D{a}Z - TU{a} * {num(h[2])} - TV{a} * W2 / HV{a}) / FL{a}"]
+
+    def acspl_after_bands(self) -> list[str]:
+        return self._statics() + [line for i in range(6) for line in self._stretched(i)]
+
+    def _statics(self) -> list[str]:
+        """The static tensions FT_ (N): sum f_i [u_i; r_i x u_i / L] = [m g; (R c) x m g / L]."""
+        robot = self.robot
+        platform = pack_platform(robot)
+        m, L = platform[PLATFORM_MASS], platform[PLATFORM_LENGTH]
+        c = platform[PLATFORM_COM:PLATFORM_COM + 3]
+        load = [num(m * gk) for gk in platform[PLATFORM_GRAVITY:PLATFORM_GRAVITY + 3]]   # m (g - 0) at rest
+        inv = num(1.0 / L)
+        out = ["  ! Statics at rest: sum f_i [u_i; r_i x u_i / L] = [m g; (R c) x m g / L], r_i = joint - t (m),",
+               f"  ! m = {m!r} kg, g = {list(map(float, platform[PLATFORM_GRAVITY:PLATFORM_GRAVITY + 3]))} m/s^2, "
+               f"c = {list(map(float, c))} m (platform frame), L = {L!r} m",
+               "  ! Columns: bands; rows 0-2 forces, 3-5 moments about the platform origin over L"]
+        for i in range(6):
+            a = int(robot.axes[i])
+            b = robot.base_joints[i]
+            out += [f"  W0 = D{a}X + {num(b[0])} - PX; W1 = D{a}Y + {num(b[1])} - PY; W2 = D{a}Z + {num(b[2])} - PZ",
+                    f"  HS(0)({i}) = UX{a}; HS(1)({i}) = UY{a}; HS(2)({i}) = UZ{a}",
+                    f"  HS(3)({i}) = (W1 * UZ{a} - W2 * UY{a}) * {inv}; HS(4)({i}) = (W2 * UX{a} - W0 * UZ{a}) * {inv}; "
+                    f"HS(5)({i}) = (W0 * UY{a} - W1 * UX{a}) * {inv}"]
+        out += [f"  RC{r} = {' + '.join(f'C{r}{k} * {num(c[k])}' for k in range(3))}" for r in range(3)]
+        out += [f"  HS(0)(6) = {load[0]}; HS(1)(6) = {load[1]}; HS(2)(6) = {load[2]}",
+                f"  HS(3)(6) = (RC1 * {load[2]} - RC2 * {load[1]}) * {inv}",
+                f"  HS(4)(6) = (RC2 * {load[0]} - RC0 * {load[2]}) * {inv}",
+                f"  HS(5)(6) = (RC0 * {load[1]} - RC1 * {load[0]}) * {inv}",
+                "  ! Gaussian elimination with partial pivoting, written out (a zero pivot is a math error)"]
+        for k in range(6):
+            out.append(f"  HP = {k}" + "".join(f"; IF ABS(HS({r})({k})) > ABS(HS(HP)({k})); HP = {r}; END"
+                                                 for r in range(k + 1, 6)))
+            if k < 5:
+                out.append(f"  IF HP <> {k}" + "".join(f"; W0 = HS({k})({j}); HS({k})({j}) = HS(HP)({j}); HS(HP)({j}) = W0"
+                                                      for j in range(k, 7)) + "; END")
+            bounds = "PMIN = PV; PMAX = PV" if k == 0 else "PMIN = MIN(PMIN, PV); PMAX = MAX(PMAX, PV)"
+            out.append(f"  PV = ABS(HS({k})({k})); {bounds}; IV = 1 / HS({k})({k})")
+            for r in range(k + 1, 6):
+                out.append(f"  FQ = HS({r})({k}) * IV" + "".join(f"; HS({r})({j}) = HS({r})({j}) - FQ * HS({k})({j})"
+                                                                 for j in range(k + 1, 7)))
+        out.append(f"  IF PMIN < {num(SINGULAR_PIVOT_RATIO)} * PMAX; HXSING = 1; STOP; END")
+        for r in range(5, -1, -1):
+            terms = "".join(f" - HS({r})({j}) * HS({j})(6)" for j in range(r + 1, 6))
+            out.append(f"  HS({r})(6) = (HS({r})(6){terms}) / HS({r})({r})")
+        out.append("  " + "; ".join(f"FT{int(a)} = HS({i})(6)" for i, a in enumerate(robot.axes)))
+        return out
+
+    def _stretched(self, i: int) -> list[str]:
+        """Band i wound in by its stretch: Newton on G = EP·FL from the full level's drum angle."""
+        robot = self.robot
+        a = int(robot.axes[i])
+        return [f"  ! Band {i + 1} (axis {a}): strain EP = f / EA, EA = {float(robot.stiffness_ea[i])!r} N; Newton on "
+                "G(theta) = EP*FL from the full level's angle",
+                f"  EP{a} = FT{a} / {num(robot.stiffness_ea[i])}; DQ = DQ{a}; AQ = AQ{a}",
+                ] + self._full().acspl_newton(i, f"NE{a}", f"EP{a}") + [
+                f"  SE{a} = EP{a} * FL{a}"] + self._full().acspl_motor_length(i)
 
     def jacobian(self, poses: ArrayLike) -> NDArray[np.float64]:
         """d(motor length)/d[v, ω] (..., 6, 6) with the tension gradient (see the module notes)."""
