@@ -16,6 +16,9 @@ Cases, each over ``REPEATS`` repeats on a fresh controller, interleaved, CPU tim
                     assignments) and six CONNECT formulas.
 ``generated``       ``hexaband acspl``'s program for the packaged robot at the full level (per band the
                     swivel plane, tangent point and a Newton iteration on the stretch).
+``elastic``         the same at the elastic level: the full level's text, then per cycle the statics of the
+                    pose (6×6 Gaussian elimination with partial pivoting, written out) and a second Newton
+                    per band on the stretched band.
 
 ``*_cost_us_per_cycle`` = (case − stepped) CPU time / cycles, paired by repeat;
 ``*_cost_best_of_repeats_us_per_cycle`` = fastest case − fastest stepped (load from other work only adds
@@ -49,7 +52,7 @@ REPEATS = 7
 SLEEP_S = 2.0           # s simulated per repeat
 N_SINGLE = 2000         # single cycles timed one by one
 N_INSIDE = 5000         # cycles of the programs' own work timed directly
-REQUIREMENT_US = {"listing": 10.0, "generated": 20.0}
+REQUIREMENT_US = {"listing": 10.0, "generated": 20.0, "elastic": 1000.0}   # elastic: the 1 ms cycle itself
 
 STEPPED = "GLOBAL INT NEVER\nSTOP\nON NEVER = 1\nRET\n"
 
@@ -105,7 +108,8 @@ def main() -> None:
     affinity = pin_one_core()
     robot = hexaband.load_robot()
     programs: dict[str, str | None] = {"baseline": None, "stepped": STEPPED, "listing": listing_program(robot),
-                                       "generated": generate_connect_program(robot, "full")}
+                                       "generated": generate_connect_program(robot, "full"),
+                                       "elastic": generate_connect_program(robot, "elastic")}
     for program in programs.values():            # warm-up: numba kernels, first compiles
         controller(robot, program).sleep(0.2)
 
@@ -115,12 +119,12 @@ def main() -> None:
         for name, program in programs.items():
             ctl = controller(robot, program)
             cpus[name].append(cpu(lambda: ctl.sleep(SLEEP_S)))
-            if name in ("listing", "generated"):
+            if name in ("listing", "generated", "elastic"):
                 assert ctl.program_status(0)["running"] and ctl.program_status(0)["error"] is None
             ctl.close()
     per_cycle = {name: np.array(w) / cycles * 1e6 for name, w in cpus.items()}
     singles = {name: single_cycles_us(controller(robot, program)) for name, program in programs.items()}
-    inside = {name: in_cycle_us(robot, programs[name]) for name in ("listing", "generated")}
+    inside = {name: in_cycle_us(robot, programs[name]) for name in ("listing", "generated", "elastic")}
 
     def spread(us: np.ndarray) -> dict[str, float]:
         return {"median": float(np.median(us)), "p99": float(np.percentile(us, 99)), "max": float(us.max())}
@@ -132,7 +136,7 @@ def main() -> None:
         "us_per_cycle": {name: stats(list(v), higher_is_better=False) for name, v in per_cycle.items()},
         "requirement_us_per_cycle": REQUIREMENT_US,
     }
-    for name in ("listing", "generated"):
+    for name in ("listing", "generated", "elastic"):
         cost = per_cycle[name] - per_cycle["stepped"]          # paired by repeat
         out[f"{name}_cost_us_per_cycle"] = stats(list(cost), higher_is_better=False)
         out[f"{name}_cost_ratio_to_twin_per_cycle"] = float(np.median(cost) / np.median(per_cycle["stepped"]))

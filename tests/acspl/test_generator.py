@@ -25,7 +25,7 @@ from hexaband.sim import engine as E
 from hexaband.sim.bits import POSE_AXES
 from hexaband.units import user_from_pose
 
-LEVELS = ("full", "winding", "ideal")
+LEVELS = ("full", "winding", "ideal", "elastic")
 TOLERANCE_MM = 1e-9
 N_POSES = 60
 
@@ -121,8 +121,10 @@ def test_motor_references_are_the_models_motor_lengths(gen_robots, name, level):
         ctl.sleep(0.002)
         got[k] = ctl.axr[robot.axes, E.RPOS]
         assert got[k] == pytest.approx([1e3 * ctl.programs.globals[f"ML{a}"] for a in robot.axes], abs=1e-12)
-        if level == "full":
+        if level in ("full", "elastic"):
             assert all(0 < ctl.programs.globals[f"NI{a}"] < NEWTON_MAX_ITERATIONS for a in robot.axes)
+        if level == "elastic":
+            assert all(0 < ctl.programs.globals[f"NE{a}"] < NEWTON_MAX_ITERATIONS for a in robot.axes)
     assert np.abs(got - want).max() <= TOLERANCE_MM
     assert ctl.program_status(0)["running"] and ctl.program_status(0)["error"] is None
     if level == "full":
@@ -134,6 +136,14 @@ def test_motor_references_are_the_models_motor_lengths(gen_robots, name, level):
             assert g[f"WR{a}"] == pytest.approx(state.wrap_angle[i], abs=1e-12)
             assert g[f"HA{a}"] == pytest.approx(state.hinge_angle[i], abs=1e-12)
             assert g[f"RD{a}"] == pytest.approx(state.radius[i], abs=1e-12)
+    if level == "elastic":
+        # The statics and the stretch are the model's: tensions to 1e-9 N, stretches to 1e-15 m.
+        state = robot.transmission("elastic").bands(poses[-1])
+        g = ctl.programs.globals
+        assert np.all(state.stretch > 1e-6)
+        for i, a in enumerate(robot.axes):
+            assert g[f"FT{a}"] == pytest.approx(state.tension[i], abs=1e-9)
+            assert g[f"SE{a}"] == pytest.approx(state.stretch[i], abs=1e-15)
 
 
 def test_efac_mismatch_stops_the_program_before_it_connects(gen_robots):
@@ -162,6 +172,26 @@ def test_a_pose_without_solution_stops_the_buffer_and_the_references_hold(gen_ro
     status = ctl.program_status(0)
     assert not status["running"] and status["error_code"] == codes.MATH_DOMAIN
     assert np.array_equal(ctl.axr[robot.axes, E.RPOS], before)
+
+
+def test_elastic_program_puts_the_true_platform_on_the_command(gen_robots):
+    """With the elastic program the twin's true pose (its displacement sensors, bands stretched) settles
+    within 2 µm and 10 µrad of the command; with the full program the stretch leaves it far off."""
+    robot = gen_robots["default"]
+    target = robot.home_pose + np.array([0.05, -0.04, 0.03, np.radians(6), np.radians(-5), np.radians(7)])
+    errors = {}
+    for level in ("full", "elastic"):
+        ctl = _running(robot, level)
+        ctl.enable()
+        ctl.sleep(0.1)
+        ctl.move_to(target)
+        ctl.wait()
+        ctl.sleep(1.0)
+        state = ctl.state()
+        assert state.faults == [] and ctl.program_status(0)["running"]
+        errors[level] = (np.abs(state.pose_true[:3] - target[:3]).max(), np.abs(state.pose_true[3:] - target[3:]).max())
+    assert errors["elastic"][0] <= 2e-6 and errors["elastic"][1] <= 10e-6, errors
+    assert errors["full"][0] > 5 * errors["elastic"][0], errors
 
 
 @pytest.mark.parametrize("name", ["default", "no_model_ff"])
@@ -226,7 +256,7 @@ def test_cli_prints_to_stdout_and_reads_the_robot_file(gen_cli, tmp_path):
 
 
 @pytest.mark.parametrize("args, message", [
-    (("--level", "exact"), "--level 'exact' is not a transmission model; allowed: ideal, winding, full"),
+    (("--level", "exact"), "--level 'exact' is not a transmission model; allowed: ideal, winding, full, elastic"),
     (("--out", "/nonexistent-dir/ik.prg"), "directory /nonexistent-dir does not exist"),
     (("--robot", "/nonexistent.toml"), "--robot /nonexistent.toml: no such file"),
 ])
