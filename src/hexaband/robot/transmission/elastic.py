@@ -155,17 +155,18 @@ class Elastic(Transmission):
         return self._full().acspl_declarations() + [
             "! Elastic level: DQ_ AQ_ the joint from the drum centre (m, rad), UX_ UY_ UZ_ band direction at the",
             "! full level (base frame), FT_ static tension (N), EP_ strain f/EA, SE_ stretch (m), NE_ its Newton",
-            "! iterations; HS the augmented 6x7 statics system, HP its pivot row; HXSING = 1 stops the program",
-            "! at a pose whose statics is singular (smallest/largest pivot below "
-            f"{SINGULAR_PIVOT_RATIO:g})."]
+            "! iterations; S00..S56 the augmented 6x7 statics system, HP its pivot row; HXSING = 1 while the",
+            "! statics of the pose is singular (smallest/largest pivot below "
+            f"{SINGULAR_PIVOT_RATIO:g}): the motor lengths then hold."]
 
     def acspl_globals(self) -> list[str]:
         return self._full().acspl_globals() + [
-            "GLOBAL INT " + ", ".join(f"NE{int(a)}" for a in self.robot.axes), "GLOBAL REAL HS(6)(7)",
+            "GLOBAL INT " + ", ".join(f"NE{int(a)}" for a in self.robot.axes),
             "GLOBAL INT HP, HXSING"]
 
     def acspl_temporaries(self) -> list[str]:
-        return self._full().acspl_temporaries() + ["IV", "FQ", "PV", "PMIN", "PMAX", "RC0", "RC1", "RC2"]
+        system = [f"S{r}{c}" for r in range(6) for c in range(7)]
+        return self._full().acspl_temporaries() + ["IV", "FQ", "PV", "PMIN", "PMAX", "RC0", "RC1", "RC2"] + system
 
     def acspl_band(self, i: int) -> list[str]:
         robot = self.robot
@@ -179,7 +180,8 @@ class Elastic(Transmission):
             f"  UZ{a} = (D{a}Z - TU{a} * {num(h[2])} - TV{a} * W2 / HV{a}) / FL{a}"]
 
     def acspl_after_bands(self) -> list[str]:
-        return self._statics() + [line for i in range(6) for line in self._stretched(i)]
+        # No STOP here: a BLOCK of assignments, IF and WHILE alone runs as one compiled function.
+        return self._statics() + ["  IF HXSING = 0"] + ["  " + line for i in range(6) for line in self._stretched(i)] + ["  END"]
 
     def _statics(self) -> list[str]:
         """The static tensions FT_ (N): sum f_i [u_i; r_i x u_i / L] = [m g; (R c) x m g / L]."""
@@ -197,31 +199,34 @@ class Elastic(Transmission):
             a = int(robot.axes[i])
             b = robot.base_joints[i]
             out += [f"  W0 = D{a}X + {num(b[0])} - PX; W1 = D{a}Y + {num(b[1])} - PY; W2 = D{a}Z + {num(b[2])} - PZ",
-                    f"  HS(0)({i}) = UX{a}; HS(1)({i}) = UY{a}; HS(2)({i}) = UZ{a}",
-                    f"  HS(3)({i}) = (W1 * UZ{a} - W2 * UY{a}) * {inv}; HS(4)({i}) = (W2 * UX{a} - W0 * UZ{a}) * {inv}; "
-                    f"HS(5)({i}) = (W0 * UY{a} - W1 * UX{a}) * {inv}"]
+                    f"  S0{i} = UX{a}; S1{i} = UY{a}; S2{i} = UZ{a}",
+                    f"  S3{i} = (W1 * UZ{a} - W2 * UY{a}) * {inv}; S4{i} = (W2 * UX{a} - W0 * UZ{a}) * {inv}; "
+                    f"S5{i} = (W0 * UY{a} - W1 * UX{a}) * {inv}"]
         out += [f"  RC{r} = {' + '.join(f'C{r}{k} * {num(c[k])}' for k in range(3))}" for r in range(3)]
-        out += [f"  HS(0)(6) = {load[0]}; HS(1)(6) = {load[1]}; HS(2)(6) = {load[2]}",
-                f"  HS(3)(6) = (RC1 * {load[2]} - RC2 * {load[1]}) * {inv}",
-                f"  HS(4)(6) = (RC2 * {load[0]} - RC0 * {load[2]}) * {inv}",
-                f"  HS(5)(6) = (RC0 * {load[1]} - RC1 * {load[0]}) * {inv}",
-                "  ! Gaussian elimination with partial pivoting, written out (a zero pivot is a math error)"]
+        out += [f"  S06 = {load[0]}; S16 = {load[1]}; S26 = {load[2]}",
+                f"  S36 = (RC1 * {load[2]} - RC2 * {load[1]}) * {inv}",
+                f"  S46 = (RC2 * {load[0]} - RC0 * {load[2]}) * {inv}",
+                f"  S56 = (RC0 * {load[1]} - RC1 * {load[0]}) * {inv}",
+                "  ! Gaussian elimination with partial pivoting, written out on the scalars Src (row r, column c):",
+                "  ! pivot row HP = the first row of largest |S| in the column, swapped with row k (a zero pivot is",
+                "  ! a math error)"]
         for k in range(6):
-            out.append(f"  HP = {k}" + "".join(f"; IF ABS(HS({r})({k})) > ABS(HS(HP)({k})); HP = {r}; END"
-                                                 for r in range(k + 1, 6)))
-            if k < 5:
-                out.append(f"  IF HP <> {k}" + "".join(f"; W0 = HS({k})({j}); HS({k})({j}) = HS(HP)({j}); HS(HP)({j}) = W0"
+            out.append(f"  HP = {k}; PV = ABS(S{k}{k})" + "".join(
+                f"; IF ABS(S{r}{k}) > PV; HP = {r}; PV = ABS(S{r}{k}); END" for r in range(k + 1, 6)))
+            for r in range(k + 1, 6):
+                out.append(f"  IF HP = {r}" + "".join(f"; W0 = S{k}{j}; S{k}{j} = S{r}{j}; S{r}{j} = W0"
                                                       for j in range(k, 7)) + "; END")
             bounds = "PMIN = PV; PMAX = PV" if k == 0 else "PMIN = MIN(PMIN, PV); PMAX = MAX(PMAX, PV)"
-            out.append(f"  PV = ABS(HS({k})({k})); {bounds}; IV = 1 / HS({k})({k})")
+            out.append(f"  {bounds}; IV = 1 / S{k}{k}")
             for r in range(k + 1, 6):
-                out.append(f"  FQ = HS({r})({k}) * IV" + "".join(f"; HS({r})({j}) = HS({r})({j}) - FQ * HS({k})({j})"
-                                                                 for j in range(k + 1, 7)))
-        out.append(f"  IF PMIN < {num(SINGULAR_PIVOT_RATIO)} * PMAX; HXSING = 1; STOP; END")
+                out.append(f"  FQ = S{r}{k} * IV" + "".join(f"; S{r}{j} = S{r}{j} - FQ * S{k}{j}"
+                                                            for j in range(k + 1, 7)))
+        out += ["  ! A singular statics (the rule of robot/statics.py) holds the motor lengths and sets HXSING",
+                f"  IF PMIN < {num(SINGULAR_PIVOT_RATIO)} * PMAX; HXSING = 1; ELSE; HXSING = 0; END"]
         for r in range(5, -1, -1):
-            terms = "".join(f" - HS({r})({j}) * HS({j})(6)" for j in range(r + 1, 6))
-            out.append(f"  HS({r})(6) = (HS({r})(6){terms}) / HS({r})({r})")
-        out.append("  " + "; ".join(f"FT{int(a)} = HS({i})(6)" for i, a in enumerate(robot.axes)))
+            terms = "".join(f" - S{r}{j} * S{j}6" for j in range(r + 1, 6))
+            out.append(f"  S{r}6 = (S{r}6{terms}) / S{r}{r}")
+        out.append("  " + "; ".join(f"FT{int(a)} = S{i}6" for i, a in enumerate(robot.axes)))
         return out
 
     def _stretched(self, i: int) -> list[str]:
