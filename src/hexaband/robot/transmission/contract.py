@@ -197,7 +197,7 @@ class Transmission:
     def acspl_band(self, i: int) -> list[str]:
         """Program lines that turn band i's D_X D_Y D_Z and DL_ into its motor length ML_ (m)."""
         raise InputError(f"transmission level {self.name!r} has no ACSPL+ text; "
-                                "generate the program at the ideal, winding or full level")
+                                "generate the program at a level that has it")
 
     def __repr__(self) -> str:
         return f"Transmission({self.name!r})"
