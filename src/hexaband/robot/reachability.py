@@ -97,8 +97,9 @@ class CheckResult:
                        f"allowed at most {r.condition_max:.4g} (near a singularity)")
         for i in bands("band_force"):
             lo, hi = r.force_limits[i]
-            out.append(f"band_force: band {i + 1} static tension {val['band_force'][index][i]:.2f} N, "
-                       f"allowed [{lo:.2f}, {hi:.2f}] N")
+            # Four significant digits: a tension just under f_min must not read as f_min itself.
+            out.append(f"band_force: band {i + 1} static tension {val['band_force'][index][i]:.4g} N, "
+                       f"allowed [{lo:.4g}, {hi:.4g}] N")
         return out
 
 
@@ -129,7 +130,7 @@ def static_band_forces(robot: "Robot", poses: NDArray, directions: NDArray, join
     return band_tensions(robot, poses, directions, joints)
 
 
-def check(robot: "Robot", poses: ArrayLike) -> CheckResult:
+def check(robot: "Robot", poses: ArrayLike, along: bool = False) -> CheckResult:
     """Check poses against every constraint of the robot file.
 
     Parameters
@@ -137,6 +138,9 @@ def check(robot: "Robot", poses: ArrayLike) -> CheckResult:
     robot : Robot
     poses : array-like, shape (..., 6)
         [x, y, z, a, b, c] in m and rad.
+    along : bool
+        The poses are consecutive samples of a trajectory: the band model warm-starts from the
+        samples before (``Transmission.evaluate``; same results to rounding).
 
     Returns
     -------
@@ -147,7 +151,7 @@ def check(robot: "Robot", poses: ArrayLike) -> CheckResult:
     from .rotation import matrix_from_angles
 
     poses = as_batch(poses, "poses", unit="m and rad")
-    _, _, aux = robot.transmission("full").evaluate(poses)
+    _, _, aux = robot.transmission("full").evaluate(poses, along)
     K = kernels
     geometry = ~np.isfinite(aux[..., K.AUX_FREE_LENGTH])
     free = aux[..., K.AUX_FREE_LENGTH]
@@ -214,7 +218,7 @@ def require_reachable_line(robot: "Robot", start: ArrayLike, target: ArrayLike, 
     start, target = np.asarray(start, dtype=np.float64), np.asarray(target, dtype=np.float64)
     steps = LINE_SAMPLES - 1
     line = start + np.linspace(0.0, 1.0, LINE_SAMPLES)[:, None] * (target - start)
-    along = check(robot, line)
+    along = check(robot, line, along=True)   # consecutive samples: the band model warm-starts
     if not np.all(along.ok):
         k = int(np.flatnonzero(~along.ok)[0])
         raise UnreachablePoseError(f"{what} refused: the straight line leaves the workspace at {k / steps:.0%} "
