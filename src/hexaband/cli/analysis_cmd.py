@@ -13,7 +13,7 @@ import typer
 from rich.table import Table
 
 from ..errors import InputError
-from .common import (COMMAND, POSE_HELP, JsonOption, RobotOption, console, err_console, number, numbers, output_dir,
+from .common import (COMMAND, POSE_HELP, JsonOption, RobotOption, console, number, numbers, output_dir,
                      pose_from_user, pose_option, print_json, progress_bar, robot_from_option)
 from .sweep_options import SchedulerOption, WorkersOption, executor_from_options
 

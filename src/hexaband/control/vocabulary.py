@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ControllerRefused, InputError
+from ..errors import ControllerRefused
 from . import codes
 
 __all__ = ["Reply", "answer", "HOME_METHODS", "POINT_BUFFER"]
@@ -31,7 +31,7 @@ TAG_PREFIX = "TAG_"                         # GETVAR/SETVAR(tag) live in the glo
 _AXES = r"(?:\(\s*[\d\s,]+\)|\d+)"
 _NUM = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
 _JOG = re.compile(rf"^JOG\s*/\s*V\s+({_AXES})\s*,\s*({_NUM})\s*(?:,\s*([+-]))?$", re.IGNORECASE)
-_HOME = re.compile(rf"^HOME\s+(\d+)\s*(?:,\s*(.*))?$", re.IGNORECASE)
+_HOME = re.compile(r"^HOME\s+(\d+)\s*(?:,\s*(.*))?$", re.IGNORECASE)
 _SET = re.compile(r"^SET\s+(RPOS|FPOS|APOS)\s*\(\s*(\d+)\s*\)\s*=\s*(.+)$", re.IGNORECASE)
 _VGV = re.compile(r"^#\s*VGV\s+([A-Za-z_]\w*)$", re.IGNORECASE)
 _GETVAR = re.compile(r"^\?\s*GETVAR\s*\(\s*(\d+)\s*\)$", re.IGNORECASE)

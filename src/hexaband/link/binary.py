@@ -15,7 +15,6 @@ each carrying as many whole values as fit in 1400 bytes after the command text.
 from __future__ import annotations
 
 import re
-import struct
 from dataclasses import dataclass
 from typing import Any, Callable
 

@@ -12,7 +12,7 @@ from typing import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from ..control.channels import SENSOR_CHANNELS, parse_channel
+from ..control.channels import parse_channel
 from ..control.recording import Recording, channel_unit, read_recording
 from ..errors import InputError
 from . import engine as E

@@ -28,7 +28,6 @@ def solve_drum_angle(p, g, i, theta, strain, aux):
     Φ'(θ) = G'(θ) + ε·r·t/(2π·l_f), with G'(θ) = r + t·φ_T/2π and dl_f/dθ = −(r/l_f)·t/2π (the
     tangent from a growing circle). Fills aux at the solution (``drum_departure``); NaN without geometry.
     """
-    t = g[6][i]
     for _ in range(NEWTON_MAX_ITERATIONS):
         stretch = K.drum_departure(p, g, i, theta, aux)
         if not math.isfinite(stretch):
