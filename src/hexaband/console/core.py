@@ -469,8 +469,9 @@ class Console:
             self._homing = False
             self._homed = not state.faults and bool(
                 np.all(np.abs(state.pose_command - self.robot.home_pose) < HOME_TOLERANCE))
-        homed = self._homed or bool(getattr(ctl, "homed", False)) or bool(
-            self.referencing is not None and self.referencing.referenced)
+        # One snapshot of the referencing status per frame: its thread may finish while the frame is built.
+        reference = None if self.referencing is None else self.referencing.status
+        homed = self._homed or bool(getattr(ctl, "homed", False)) or bool(reference is not None and reference["ok"])
         pose = np.asarray(state.pose_feedback, dtype=np.float64)
         extra = {"scope": scope, "program": self.runner.status, "estop": self.estop_latched,
                  "jogging": bool(self._jogs), "jog_clients": sorted(self._jogs), "homing": self._homing,
@@ -480,7 +481,7 @@ class Console:
                  "workspace_xy_m": self._workspace(np.asarray(state.pose_command, dtype=np.float64)),
                  "frames": summary(self.session, np.asarray(state.pose_command, dtype=np.float64)),
                  "teach": self.session.teach,
-                 "reference": None if self.referencing is None else self.referencing.status}
+                 "reference": reference}
         return frame_message(state, mst, faults, homed, extra)
 
     def close(self) -> None:

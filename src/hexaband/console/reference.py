@@ -45,10 +45,6 @@ class Referencing:
     def running(self) -> bool:
         return self._thread is not None and self._thread.is_alive()
 
-    @property
-    def referenced(self) -> bool:
-        return bool(self.status["ok"])
-
     def start(self) -> dict[str, Any]:
         if self.running:
             raise CommandRefusedError("referencing is already running")
