@@ -18,6 +18,8 @@ from one run to the next.
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
+
 import multiprocessing
 import os
 from concurrent.futures import ProcessPoolExecutor
@@ -39,8 +41,9 @@ def default_workers() -> int:
         return max(os.cpu_count() or 1, 1)
 
 
-class Executor:
-    """Maps a function over independent items; results come back in item order.
+class Executor(ABC):
+    """Maps a function over independent items; results come back in item order (an abstract base:
+    ``SerialExecutor``, ``ProcessExecutor`` and ``DaskExecutor`` implement ``map``).
 
     Attributes
     ----------
@@ -53,9 +56,9 @@ class Executor:
     workers: int = 1
     in_process: bool = True
 
+    @abstractmethod
     def map(self, fn: Callable[[Any], T], items: Sequence[Any]) -> list[T]:
         """``[fn(item) for item in items]``, perhaps elsewhere; ``fn`` must be picklable unless in-process."""
-        raise NotImplementedError
 
     def close(self) -> None:
         """Release workers (a no-op for the serial executor)."""

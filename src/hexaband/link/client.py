@@ -123,10 +123,6 @@ class LinkController:
         user units; a bare array name gives the array (rows by CR, values by spaces in the reply)."""
         reply = self.link.request("?" + name)
         try:
-            return float(reply)              # the common case: one value
-        except ValueError:
-            pass
-        try:
             rows = [[float(v) for v in row.split()] for row in reply.split("\r") if row.strip()]
         except ValueError:
             raise LinkError(f"reply {reply[:80]!r} to ?{name} is not a number", command="?" + name) from None
