@@ -9,8 +9,9 @@ rounding). Unconverged items get NaN poses; iterations and the final max |e| (m)
 
 ``forward_into`` solves one item in a caller's work array (``WORK_SIZE`` floats, laid out below), so
 that a single warm-started call from Python (``Robot.forward`` on one pose) costs one small numba
-call; ``forward_kernel`` runs a batch on every core (numba ``prange`` over chunks, one work array
-per chunk). Settings travel as one array: [length_scale (m), tol (m), max_iter, pivot_min].
+call (``forward_single``: five arguments, one of them the robot's geometry, settings and work array
+packed together); ``forward_kernel`` runs a batch on every core (numba ``prange`` over chunks, one
+work array per chunk). Settings travel as one array: [length_scale (m), tol (m), max_iter, pivot_min].
 """
 
 from __future__ import annotations
@@ -23,20 +24,23 @@ from .jit import njit, prange
 from . import kernels as K
 from .transmission.kernel import level_into
 
-__all__ = ["forward_into", "forward_single", "forward_kernel", "pack_geometry", "WORK_SIZE", "SETTINGS_SIZE"]
+__all__ = ["forward_into", "forward_single", "forward_range", "forward_kernel", "pack_state", "WORK_SIZE",
+           "SETTINGS_SIZE"]
 
-# Work array layout (float64): R (3×3), accepted R (3×3), values (6), J (6×6), aux (6×AUX_SIZE),
-# augmented system (6×7), residual e (6), pose (6), trial pose (6).
-_R = 0
-_R_POSE = _R + 9
-_VALUES = _R_POSE + 9
-_J = _VALUES + 6
-_AUX = _J + 36
-_SYSTEM = _AUX + 6 * K.AUX_SIZE
-_E = _SYSTEM + 42
+# Work array layout (float64). numba's reshape costs ~25 ns a call, a large part of a warm solve, so
+# the matrices come from two reshapes: the trial and accepted rotations (2, 3, 3), and a (2, 6,
+# AUX_SIZE) block of the augmented system (its first 7 columns: the Jacobian, which the level
+# kernels write straight into it, and the right-hand side) and the band details. Then the motor
+# lengths, the residual, the pose, the trial pose and the step, 6 each.
+_ROTATIONS = 0
+_SYSTEM = _ROTATIONS + 18
+_VALUES = _SYSTEM + 12 * K.AUX_SIZE
+_E = _VALUES + 6
 _POSE = _E + 6
 _TRIAL = _POSE + 6
-WORK_SIZE = _TRIAL + 6
+_STEP = _TRIAL + 6
+WORK_SIZE = _STEP + 6
+assert K.AUX_SIZE >= 7, "the augmented 6×7 system lives in rows of the band details' width"
 SETTINGS_SIZE = 4
 LINE_SEARCH_HALVINGS = 10
 
@@ -54,6 +58,16 @@ def _residual(target, values, e):
     return norm, worst
 
 
+@njit(cache=True, inline="always")
+def _evaluate(pose, R, g, level, values, J, aux):
+    """Motor lengths and their Jacobian at (pose, R) under the level; the ideal level's motor length is
+    the point-to-point length, which a Newton step needs without the band details."""
+    if level == K.LEVEL_IDEAL:
+        K.point_to_point_into(pose, R, g[0], g[1], values, J)
+    else:
+        level_into(pose, R, g, level, values, J, aux, False)
+
+
 @njit(cache=True, error_model="numpy")
 def forward_into(target, guess, g, level, settings, work, pose_out):
     """Pose (m, rad) into pose_out (6,) whose motor lengths under ``level`` are target (6,) (m).
@@ -61,15 +75,15 @@ def forward_into(target, guess, g, level, settings, work, pose_out):
     Returns (converged, iterations, final max |e| in m); pose_out is NaN unless converged.
     """
     length_scale, tol, max_iter, pivot_min = settings[0], settings[1], int(settings[2]), settings[3]
-    R = work[_R:_R_POSE].reshape((3, 3))
-    R_pose = work[_R_POSE:_VALUES].reshape((3, 3))
-    values = work[_VALUES:_J]
-    J = work[_J:_AUX].reshape((6, 6))
-    aux = work[_AUX:_SYSTEM].reshape((6, K.AUX_SIZE))
-    M = work[_SYSTEM:_E].reshape((6, 7))
+    rotations = work[_ROTATIONS:_SYSTEM].reshape((2, 3, 3))
+    R, R_pose = rotations[0], rotations[1]
+    system = work[_SYSTEM:_VALUES].reshape((2, 6, K.AUX_SIZE))
+    M, aux = system[0], system[1]
+    values = work[_VALUES:_E]
     e = work[_E:_POSE]
     pose = work[_POSE:_TRIAL]
-    trial = work[_TRIAL:WORK_SIZE]
+    trial = work[_TRIAL:_STEP]
+    step = work[_STEP:WORK_SIZE]
     # The iterate is (t, R): the rigid levels read only the position and R, so the Euler angles are
     # read back once at the end; the elastic level's statics needs them at every trial.
     angles_needed = level == K.LEVEL_ELASTIC
@@ -77,7 +91,7 @@ def forward_into(target, guess, g, level, settings, work, pose_out):
         pose[c] = guess[c]
         trial[c] = guess[c]
     K.rotation_into(pose[3], pose[4], pose[5], R_pose)
-    level_into(pose, R_pose, g, level, values, J, aux, False)
+    _evaluate(pose, R_pose, g, level, values, M, aux)
     norm, worst = _residual(target, values, e)
     ok = False
     polished = False
@@ -91,16 +105,17 @@ def forward_into(target, guess, g, level, settings, work, pose_out):
             polished = True
         if it >= max_iter:
             break
+        # The evaluation left the Jacobian in M's first six columns.
         for i in range(6):
-            M[i, 0], M[i, 1], M[i, 2] = J[i, 0], J[i, 1], J[i, 2]
-            M[i, 3], M[i, 4], M[i, 5] = J[i, 3] * inv_scale, J[i, 4] * inv_scale, J[i, 5] * inv_scale
+            M[i, 3] *= inv_scale
+            M[i, 4] *= inv_scale
+            M[i, 5] *= inv_scale
             M[i, 6] = -e[i]
         if K.solve6_inplace(M) < pivot_min:
             break
-        # The step sits in column 6; its angular part goes back to rad.
-        for c in range(3, 6):
-            M[c, 6] *= inv_scale
-        step = M[:, 6]
+        # The step, in column 6, is kept apart (the trials below overwrite M); its angular part back to rad.
+        for c in range(6):
+            step[c] = M[c, 6] * inv_scale if c >= 3 else M[c, 6]
         it += 1
         alpha = 1.0
         accepted = False
@@ -110,7 +125,7 @@ def forward_into(target, guess, g, level, settings, work, pose_out):
             K.rotate_into(R_pose, step, alpha, R)
             if angles_needed:
                 K.angles_into(R, pose[3], pose[5], trial[3:6])
-            level_into(trial, R, g, level, values, J, aux, False)
+            _evaluate(trial, R, g, level, values, M, aux)
             tnorm = 0.0
             for i in range(6):
                 d = values[i] - target[i]
@@ -139,57 +154,70 @@ def forward_into(target, guess, g, level, settings, work, pose_out):
     return ok, it, worst if math.isfinite(worst) else math.inf
 
 
-def pack_geometry(g: tuple, settings: np.ndarray) -> np.ndarray:
-    """The kernel geometry tuple and the settings in one flat float64 array, for ``forward_single``:
-    one argument to hand over from Python instead of a tuple of twelve arrays."""
-    return np.concatenate([np.ravel(a) for a in g] + [settings]).astype(np.float64)
+def pack_state(g: tuple, settings: np.ndarray) -> np.ndarray:
+    """The kernel geometry tuple, the settings and a work array in one flat float64 array, for
+    ``forward_single``: one argument to hand over from Python instead of fourteen arrays. The drum
+    centres (6, 2) get a third, zero column so that all five per-band point arrays form one
+    (5, 6, 3) block (one reshape in ``_unpack``; the kernels read the drum centres' two columns)."""
+    base, plat, hinge, sref, drum = g[:5]
+    block = np.stack([base, plat, hinge, sref, np.c_[drum, np.zeros(len(drum))]])
+    return np.concatenate([block.ravel()] + [np.ravel(a) for a in g[5:]] + [settings, np.zeros(WORK_SIZE)]
+                          ).astype(np.float64)
 
 
 @njit(cache=True, inline="always")
-def _unpack(packed):
-    """Views of ``pack_geometry``'s array: the geometry tuple and the settings (no copy)."""
-    o = 0
-    base = packed[o:o + 18].reshape((6, 3))
-    o += 18
-    plat = packed[o:o + 18].reshape((6, 3))
-    o += 18
-    hinge = packed[o:o + 18].reshape((6, 3))
-    o += 18
-    sref = packed[o:o + 18].reshape((6, 3))
-    o += 18
-    drum = packed[o:o + 12].reshape((6, 2))
-    o += 12
-    r0, t, L, r_nom, M, ea = (packed[o:o + 6], packed[o + 6:o + 12], packed[o + 12:o + 18], packed[o + 18:o + 24],
-                              packed[o + 24:o + 30], packed[o + 30:o + 36])
+def _unpack(state):
+    """Views of ``pack_state``'s array: the geometry tuple, the settings and the work array (no copy)."""
+    points = state[:90].reshape((5, 6, 3))
+    o = 90
+    r0, t, L, r_nom, M, ea = (state[o:o + 6], state[o + 6:o + 12], state[o + 12:o + 18], state[o + 18:o + 24],
+                              state[o + 24:o + 30], state[o + 30:o + 36])
     o += 36
-    platform = packed[o:packed.shape[0] - SETTINGS_SIZE]
-    return (base, plat, hinge, sref, drum, r0, t, L, r_nom, M, ea, platform), packed[packed.shape[0] - SETTINGS_SIZE:]
+    end = state.shape[0] - WORK_SIZE - SETTINGS_SIZE
+    return ((points[0], points[1], points[2], points[3], points[4], r0, t, L, r_nom, M, ea, state[o:end]),
+            state[end:end + SETTINGS_SIZE], state[end + SETTINGS_SIZE:])
 
 
-@njit(cache=True, error_model="numpy")
-def forward_single(target, guess, level, packed, work, pose_out):
-    """``forward_into`` for one item with the geometry and settings packed (``pack_geometry``).
+# One compiled signature, given up front: a call with any other types (another dtype or layout, a
+# read-only array) raises TypeError instead of compiling and caching a second specialisation, whose
+# presence alone would slow every call's dispatch (numba then resolves the overload in Python).
+SINGLE_SIGNATURE = "Tuple((int64, int64, float64))(float64[::1], float64[::1], int64, float64[::1], float64[::1])"
+
+
+@njit(SINGLE_SIGNATURE, cache=True, error_model="numpy")
+def forward_single(target, guess, level, state, pose_out):
+    """``forward_into`` for one item, with the geometry, settings and work array packed in ``state``
+    (``pack_state``): target, guess, pose_out (6,) C-contiguous float64.
 
     Returns (status, iterations, final max |e|): status 1 converged, 0 not, −1 when target or guess
-    holds a non-finite value (nothing solved; the caller reports it).
+    is not six finite values (nothing solved; the caller reports it).
     """
+    if target.shape[0] != 6 or guess.shape[0] != 6:
+        return -1, 0, math.inf
     for c in range(6):
         if not (math.isfinite(target[c]) and math.isfinite(guess[c])):
             return -1, 0, math.inf
-    g, settings = _unpack(packed)
+    g, settings, work = _unpack(state)
     ok, it, worst = forward_into(target, guess, g, level, settings, work, pose_out)
     return (1 if ok else 0), it, worst
 
 
+@njit(cache=True, error_model="numpy")
+def forward_range(targets, guesses, g, level, settings, poses_out, converged, iterations, residuals, start, stop):
+    """``forward_into`` for rows start … stop − 1 of targets (n, 6) from guesses (n, 6), in this thread."""
+    work = np.empty(WORK_SIZE)
+    for k in range(start, stop):
+        ok, it, worst = forward_into(targets[k], guesses[k], g, level, settings, work, poses_out[k])
+        converged[k] = ok
+        iterations[k] = it
+        residuals[k] = worst
+
+
 @njit(cache=True, parallel=True, error_model="numpy")
 def forward_kernel(targets, guesses, g, level, settings, poses_out, converged, iterations, residuals):
-    """``forward_into`` for each row of targets (n, 6) from guesses (n, 6), on every core."""
+    """``forward_range`` over all rows on every core, in chunks (one work array per chunk)."""
     n = targets.shape[0]
     chunks = min(n, 64)
     for c in prange(chunks):
-        work = np.empty(WORK_SIZE)
-        for k in range(c * n // chunks, (c + 1) * n // chunks):
-            ok, it, worst = forward_into(targets[k], guesses[k], g, level, settings, work, poses_out[k])
-            converged[k] = ok
-            iterations[k] = it
-            residuals[k] = worst
+        forward_range(targets, guesses, g, level, settings, poses_out, converged, iterations, residuals,
+                      c * n // chunks, (c + 1) * n // chunks)

@@ -23,6 +23,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from .fastmath import SINCOS_MAX, sincos
 from .jit import njit, prange
 
 TWO_PI = 2.0 * math.pi
@@ -68,6 +69,9 @@ def rotation_into(a, b, c, R):
 
 @njit(cache=True, inline="always")
 def _nearest_turn(angle, near):
+    """angle + k·2π within [near − π, near + π); the angle itself, unrounded, when it already is."""
+    if near - math.pi <= angle < near + math.pi:
+        return angle
     return near + ((angle - near + math.pi) % TWO_PI) - math.pi
 
 
@@ -121,6 +125,24 @@ def _twist_row(R, plat, i, u, scale, row):
     row[3] = scale * (ry * u[2] - rz * u[1])
     row[4] = scale * (rz * u[0] - rx * u[2])
     row[5] = scale * (rx * u[1] - ry * u[0])
+
+
+@njit(cache=True, inline="always")
+def point_to_point_into(pose, R, base, plat, values, J):
+    """Point-to-point lengths |t + R·p_i − b_i| (m) into values (6,), their twist Jacobian
+    [u_i, (R·p_i) × u_i] into J (6, 6): the ideal level without its band details, what a Newton step
+    of forward kinematics on those lengths needs."""
+    for i in range(6):
+        p0, p1, p2 = plat[i, 0], plat[i, 1], plat[i, 2]
+        rx = R[0, 0] * p0 + R[0, 1] * p1 + R[0, 2] * p2
+        ry = R[1, 0] * p0 + R[1, 1] * p1 + R[1, 2] * p2
+        rz = R[2, 0] * p0 + R[2, 1] * p1 + R[2, 2] * p2
+        d0, d1, d2 = pose[0] + rx - base[i, 0], pose[1] + ry - base[i, 1], pose[2] + rz - base[i, 2]
+        dist = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+        u0, u1, u2 = d0 / dist, d1 / dist, d2 / dist
+        values[i] = dist
+        J[i, 0], J[i, 1], J[i, 2] = u0, u1, u2
+        J[i, 3], J[i, 4], J[i, 5] = ry * u2 - rz * u1, rz * u0 - rx * u2, rx * u1 - ry * u0
 
 
 @njit(cache=True, inline="always")
@@ -226,8 +248,9 @@ def straight_departure(pose, R, g, i, aux, details):
     return dist
 
 
-@njit(cache=True, fastmath=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _lengths_at(poses, k, base, plat, out):
+    """Pose row k's six point-to-point lengths with the library's sin and cos (any angle)."""
     ca, sa = math.cos(poses[k, 3]), math.sin(poses[k, 3])
     cb, sb = math.cos(poses[k, 4]), math.sin(poses[k, 4])
     cc, sc = math.cos(poses[k, 5]), math.sin(poses[k, 5])
@@ -242,22 +265,83 @@ def _lengths_at(poses, k, base, plat, out):
         out[k, i] = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
 
 
-@njit(cache=True, parallel=True, fastmath=True, error_model="numpy")
+# Batch inverse kinematics runs in blocks of IK_BLOCK poses through a scratch array of IK_ROWS rows
+# (position 3, rotation 9, lengths 6), one row per quantity, so that every inner loop walks
+# contiguous memory with the band constants as scalars: LLVM vectorises them (four poses per AVX2
+# instruction), which ``fastmath.sincos`` makes possible. Only FMA contraction is allowed: it
+# changes the lengths by an ulp at most, whereas reassociation would undo the sincos reduction's
+# exact steps and the no-NaN flags would drop the checks for non-finite values.
+IK_BLOCK = 128
+IK_ROWS = 18
+_IK_FASTMATH = {"contract"}
+
+
+@njit(cache=True, fastmath=_IK_FASTMATH, error_model="numpy")
+def lengths_range(poses, base, plat, out, start, stop, scratch):
+    """Point-to-point lengths |t + R·p_i − b_i| (m) of pose rows start … stop − 1 into out, in this
+    thread; scratch (IK_ROWS, IK_BLOCK). Returns True if any length came out non-finite (a NaN or
+    infinite pose value, or an overflow)."""
+    x = poses.reshape(poses.shape[0] * 6)
+    y = out.reshape(out.shape[0] * 6)
+    w = scratch
+    bad = False
+    for first in range(start, stop, IK_BLOCK):
+        n = min(IK_BLOCK, stop - first)
+        xb = x[6 * first:6 * (first + n)]
+        yb = y[6 * first:6 * (first + n)]
+        # The position in a loop of its own: with it, the rotation loop below does not vectorise.
+        for j in range(n):
+            w[0, j], w[1, j], w[2, j] = xb[6 * j], xb[6 * j + 1], xb[6 * j + 2]
+        huge = False
+        for j in range(n):
+            a, b, c = xb[6 * j + 3], xb[6 * j + 4], xb[6 * j + 5]
+            huge |= (abs(a) > SINCOS_MAX) | (abs(b) > SINCOS_MAX) | (abs(c) > SINCOS_MAX)
+            sa, ca = sincos(a)
+            sb, cb = sincos(b)
+            sc, cc = sincos(c)
+            w[3, j], w[4, j], w[5, j] = ca * cb, ca * sb * sc - sa * cc, ca * sb * cc + sa * sc
+            w[6, j], w[7, j], w[8, j] = sa * cb, sa * sb * sc + ca * cc, sa * sb * cc - ca * sc
+            w[9, j], w[10, j], w[11, j] = -sb, cb * sc, cb * cc
+        for i in range(6):
+            p0, p1, p2 = plat[i, 0], plat[i, 1], plat[i, 2]
+            b0, b1, b2 = base[i, 0], base[i, 1], base[i, 2]
+            for j in range(n):
+                v0 = w[0, j] + w[3, j] * p0 + w[4, j] * p1 + w[5, j] * p2 - b0
+                v1 = w[1, j] + w[6, j] * p0 + w[7, j] * p1 + w[8, j] * p2 - b1
+                v2 = w[2, j] + w[9, j] * p0 + w[10, j] * p1 + w[11, j] * p2 - b2
+                w[12 + i, j] = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
+        for j in range(n):
+            for i in range(6):
+                v = w[12 + i, j]
+                yb[6 * j + i] = v
+                bad |= not (abs(v) < math.inf)
+        if huge:
+            # Angles beyond the reduction's exact range: those poses again with the library's sin and cos.
+            for k in range(first, first + n):
+                if abs(poses[k, 3]) > SINCOS_MAX or abs(poses[k, 4]) > SINCOS_MAX or abs(poses[k, 5]) > SINCOS_MAX:
+                    _lengths_at(poses, k, base, plat, out)
+    return bad
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
 def lengths_kernel(poses, base, plat, out):
-    """Point-to-point lengths |t + R p_i − b_i| (m) for each pose row, on every core.
+    """Point-to-point lengths |t + R p_i − b_i| (m) for each pose row (n, 6) into out (n, 6), on every
+    core (``lengths_range`` over chunks of whole blocks). Returns True if any came out non-finite."""
+    n = poses.shape[0]
+    blocks = (n + IK_BLOCK - 1) // IK_BLOCK
+    chunks = min(blocks, 64)
+    flags = np.zeros(max(chunks, 1), dtype=np.bool_)
+    for c in prange(chunks):
+        scratch = np.empty((IK_ROWS, IK_BLOCK))
+        flags[c] = lengths_range(poses, base, plat, out, min(n, c * blocks // chunks * IK_BLOCK),
+                                 min(n, (c + 1) * blocks // chunks * IK_BLOCK), scratch)
+    return flags.any()
 
-    fastmath only reassociates sums of products here: the lengths stay within a few ulps (1e-15 m)
-    of the plain evaluation.
-    """
-    for k in prange(poses.shape[0]):
-        _lengths_at(poses, k, base, plat, out)
 
-
-@njit(cache=True, fastmath=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def lengths_serial(poses, base, plat, out):
     """``lengths_kernel`` in the calling thread, for batches too small to share out."""
-    for k in range(poses.shape[0]):
-        _lengths_at(poses, k, base, plat, out)
+    return lengths_range(poses, base, plat, out, 0, poses.shape[0], np.empty((IK_ROWS, IK_BLOCK)))
 
 
 @njit(cache=True)

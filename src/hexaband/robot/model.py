@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -14,7 +14,7 @@ from ..errors import ConfigError, InputError
 from . import kernels
 from .arrays import as_batch
 from .config import RobotConfig, load_config, parse_config
-from .forward import WORK_SIZE, forward_kernel, forward_single, pack_geometry
+from .forward import forward_kernel, forward_range, forward_single, pack_state
 from .rotation import matrix_from_angles, rate_map
 from .statics import pack_platform
 from .transmission import transmission_of
@@ -37,9 +37,10 @@ def default_robot_path() -> Path:
     return Path(str(resources.files("hexaband") / "robots" / "default.toml"))
 
 
-@dataclass(frozen=True)
-class ForwardResult:
-    """Outcome of forward kinematics.
+class ForwardResult(NamedTuple):
+    """Outcome of forward kinematics: an immutable record (a named tuple, so it also unpacks as
+    ``pose, converged, iterations, residual``; one warm single-pose call builds it in a fraction of a
+    frozen dataclass's time).
 
     Attributes
     ----------
@@ -75,12 +76,9 @@ class Conditioning:
     condition_number: NDArray[np.float64]
 
 
-def _quick_result(pose: NDArray[np.float64], converged: bool, iterations: int, residual: float) -> ForwardResult:
-    """The same ForwardResult as its constructor gives, without the frozen dataclass's per-field
-    ``object.__setattr__`` (a third of a single warm forward call's Python time)."""
-    result = object.__new__(ForwardResult)
-    result.__dict__.update(pose=pose, converged=converged, iterations=iterations, residual=residual)
-    return result
+# Looked up once for the single-pose path of ``Robot.solve_forward``, where each global and attribute
+# lookup is a measurable part of the call.
+_ndarray, _empty, _record = np.ndarray, np.empty, tuple.__new__
 
 
 def _unit(v: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -210,10 +208,10 @@ class Robot:
         kernels.lengths_serial(self.home_pose[None], self.base_joints, self.platform_joints, home_lengths)
         self.motor_reference = home_lengths[0] + self.nominal_radius * home_drum
         self._geometry = self._pack_geometry(self.nominal_radius, self.motor_reference)
-        self._forward_work = np.empty(WORK_SIZE)
         self._forward_settings = np.array([self.characteristic_length, FORWARD_TOLERANCE,
                                            FORWARD_MAX_ITERATIONS, FORWARD_PIVOT_MIN])
-        self._forward_packed = pack_geometry(self._geometry, self._forward_settings)
+        # Geometry, settings and work array of the single-pose solve in one array (see ``solve_forward``).
+        self._forward_state = pack_state(self._geometry, self._forward_settings)
 
     def _pack_geometry(self, nominal_radius: NDArray[np.float64], motor_reference: NDArray[np.float64]) -> tuple:
         return (self.base_joints, self.platform_joints, self.hinge_axes, self.swivel_references,
@@ -239,13 +237,18 @@ class Robot:
         lengths : ndarray, shape (..., 6)
             m, one per band.
         """
-        poses = as_batch(poses, "poses", unit="m and rad")
+        # A float64 array of shape (..., 6) skips as_batch's pass over the batch for non-finite values
+        # (as long as the kernel itself): the kernel reports non-finite lengths, and only then are the
+        # poses checked, for the message naming the first bad value.
+        if not (type(poses) is _ndarray and poses.dtype == np.float64 and poses.ndim and poses.shape[-1] == 6):
+            poses = as_batch(poses, "poses", unit="m and rad")
         flat = np.ascontiguousarray(poses.reshape(-1, 6))
         out = np.empty_like(flat)
         # A parallel region costs more than a small batch's work (and, on a busy machine, waits for
         # the other core): small batches run in this thread.
         kernel = kernels.lengths_serial if flat.shape[0] < PARALLEL_MIN_POSES else kernels.lengths_kernel
-        kernel(flat, self.base_joints, self.platform_joints, out)
+        if kernel(flat, self.base_joints, self.platform_joints, out):
+            as_batch(poses, "poses", unit="m and rad")   # raises for a non-finite pose; else lengths overflowed
         return out.reshape(poses.shape)
 
     def forward(self, lengths: ArrayLike, guess: ArrayLike | None = None) -> ForwardResult:
@@ -269,16 +272,20 @@ class Robot:
     def solve_forward(self, targets: ArrayLike, guess: ArrayLike | None, level: int, name: str) -> ForwardResult:
         """Newton forward kinematics on point-to-point lengths (level ideal) or a transmission model.
 
-        One set of targets (6,) with a guess (6,) or none, both float64 arrays, takes the single-pose
-        path: no broadcasting, the robot's preallocated work array, one numba call.
+        One set of targets (6,) with a guess (6,) or none, both C-contiguous writable float64 arrays, takes the
+        single-pose path: no broadcasting or conversion, one numba call with the robot's packed
+        geometry and work array; anything else goes through the general batch path.
         """
-        if (type(targets) is np.ndarray and targets.shape == (6,) and targets.dtype == np.float64
-                and (guess is None or (type(guess) is np.ndarray and guess.shape == (6,) and guess.dtype == np.float64))):
-            pose = np.empty(6)
-            status, it, worst = forward_single(targets, self.home_pose if guess is None else guess, level,
-                                               self._forward_packed, self._forward_work, pose)
-            if status >= 0:
-                return _quick_result(pose, status == 1, it, worst)
+        if type(targets) is _ndarray and targets.ndim == 1 and (guess is None or (type(guess) is _ndarray
+                                                                                 and guess.ndim == 1)):
+            pose = _empty(6)
+            try:
+                status, it, worst = forward_single(targets, self.home_pose if guess is None else guess, level,
+                                                   self._forward_state, pose)
+            except TypeError:   # not C-contiguous writable float64 (the one compiled signature)
+                status = -1
+            if status >= 0:   # −1: not six finite values each, which the checks below report
+                return _record(ForwardResult, (pose, status == 1, it, worst))
         targets = as_batch(targets, name, unit="m")
         shape = targets.shape[:-1]
         flat = np.ascontiguousarray(targets.reshape(-1, 6))
@@ -293,8 +300,13 @@ class Robot:
         converged = np.empty(n, dtype=np.bool_)
         iterations = np.empty(n, dtype=np.int64)
         residuals = np.empty(n)
-        forward_kernel(flat, start, self._geometry, level, self._forward_settings,
-                       poses, converged, iterations, residuals)
+        # A small batch costs less than a parallel region's start-up: it runs in this thread.
+        if n < PARALLEL_MIN_POSES:
+            forward_range(flat, start, self._geometry, level, self._forward_settings,
+                          poses, converged, iterations, residuals, 0, n)
+        else:
+            forward_kernel(flat, start, self._geometry, level, self._forward_settings,
+                           poses, converged, iterations, residuals)
         if shape == ():
             return ForwardResult(poses[0], bool(converged[0]), int(iterations[0]), float(residuals[0]))
         return ForwardResult(poses.reshape(shape + (6,)), converged.reshape(shape),
