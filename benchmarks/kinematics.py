@@ -315,9 +315,18 @@ def against_c(robot, lib, rng, checks):
         ik_ratios.append((ns_c / ns_py, ns_py, ns_c))
     ratio, ns_py, ns_c = max(ik_ratios)
     diff = float(np.abs(L_py - L_c).max())
+    # Per core: the same kernel in this thread into a preallocated output, CPU time, against the C loop.
+    per_core = []
+    for _ in range(3):
+        ns_c1 = lib.ik_loop(len(big), big, B, P, L_c)
+        t0 = time.process_time()
+        kernels.lengths_serial(big, B, P, L_py)
+        per_core.append((ns_c1 / ((time.process_time() - t0) / len(big) * 1e9), ns_c1))
     checks["batch IK equals the C loop to 1e-12 m"] = diff <= 1e-12
     ik = {"python_batch_ns_per_pose": ns_py, "c_scalar_ns_per_pose": ns_c, "ratio": ratio, "goal": ">= 4",
           "threads": get_num_threads(), "max_difference_m": diff,
+          "one_thread_ratio": max(per_core)[0],
+          "one_thread_what": "kernels.lengths_serial into a preallocated output, CPU time, over the C loop; best of 3",
           "what": (f"{N_IK} poses within ±50 mm / ±0.3 rad; robot.inverse wall time on every core against the "
                    "C loop's CPU time on one thread; best of 3")}
     return {"fk_single_call": fk, "ik_batch": ik, "compiler": "gcc -O2"}
@@ -393,7 +402,7 @@ def main():
     out = np.empty_like(ik_poses)
     times, _ = repeat(lambda: kernels.lengths_kernel(ik_poses, robot.base_joints, robot.platform_joints, out))
     ik["lengths_kernel_only"] = throughput(times, N_IK)
-    ik["lengths_kernel_only"]["note"] = "robot.inverse's numba kernel without as_batch's finite/shape checks"
+    ik["lengths_kernel_only"]["note"] = "robot.inverse's numba kernel into a preallocated output (no page faults)"
     checks["kernel_matches_inverse"] = bool(np.array_equal(out, lengths_ik))
     full_poses = ik_poses[:N_IK_FULL]
     times, motor_full = repeat(lambda: full.motor_lengths(full_poses))
