@@ -20,7 +20,8 @@ What is measured (``REPEATS`` repeats each, best / median / worst):
 ``sweep_workers``    the accuracy map (28 grid poses and their second approach, 56 independent twin
                      runs) serially and on a local pool of 2 processes (``ProcessExecutor``), wall time
                      (parallel work has no single CPU clock): ``speedup`` = serial / pool, the pool
-                     warm (workers started and hexaband imported by a first small map) and cold; the
+                     warm (workers started, hexaband imported and its kernels loaded by a first small
+                     map of two poses) and cold (the pool's start and that first map added); the
                      results must be identical. Run before the script pins itself to one core, and
                      with the load average beside it: other work on the machine takes cores away.
 """
@@ -176,7 +177,8 @@ def sweep_cases(robot) -> dict[str, Any]:
         serial_cpu.append(time.process_time() - c0)
         with ProcessExecutor(2) as pool:
             t0 = time.perf_counter()
-            pool.map(abs, [-1, -2])                           # start the workers, import in them
+            # a first small map of the same runs: the workers start, import hexaband and load its kernels
+            accuracy_map(robot, poses=reference.poses[:2], settle=0.1, executor=pool)
             started = time.perf_counter() - t0
             t0 = time.perf_counter()
             result = accuracy_map(robot, settle=1.0, executor=pool)
