@@ -169,6 +169,30 @@ def test_forward_scalar_and_batch_types(robot, poses):
     assert_allclose(batch.pose.reshape(20, 6), poses[:20], rtol=0, atol=1e-9)
 
 
+def test_forward_one_pose_same_answer_from_any_array_kind(robot, poses):
+    """The single-pose path takes C-contiguous writable float64 arrays; a read-only, strided, long double
+    or list argument gets the same answer through the general path, and never a second compiled
+    specialisation of the single-pose kernel (which would slow every later call's dispatch)."""
+    from hexaband.robot.forward import forward_single
+
+    L, guess = robot.inverse(poses[3]), poses[3] + 1e-4
+    fast = robot.forward(L, guess=guess)
+    assert isinstance(fast, ForwardResult) and fast.converged and fast.iterations <= 3
+    frozen = L.copy()
+    frozen.setflags(write=False)
+    strided = np.repeat(guess, 2)[::2]
+    kinds = [(frozen, guess), (L, strided), (L.astype(np.longdouble), guess), (L.tolist(), guess.tolist())]
+    for lengths, start in kinds:
+        res = robot.forward(lengths, guess=start)
+        assert res.converged and type(res.iterations) is int
+        assert_allclose(res.pose, fast.pose, rtol=0, atol=1e-12)
+    pose, converged, iterations, residual = fast   # a named tuple: unpacks, and stays immutable
+    assert converged is True and residual <= 1e-10 and np.array_equal(pose, fast.pose)
+    with pytest.raises(AttributeError):
+        fast.converged = False
+    assert len(getattr(forward_single, "signatures", [None])) == 1
+
+
 def impossible_lengths(robot):
     L = robot.inverse(robot.home_pose)
     one_tiny = L.copy()
