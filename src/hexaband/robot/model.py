@@ -237,9 +237,9 @@ class Robot:
         lengths : ndarray, shape (..., 6)
             m, one per band.
         """
-        # A float64 array of shape (..., 6) skips as_batch's pass over the batch for non-finite values
-        # (as long as the kernel itself): the kernel reports non-finite lengths, and only then are the
-        # poses checked, for the message naming the first bad value.
+        # A float64 array of shape (..., 6) skips as_batch's own pass over the batch for non-finite
+        # values, which costs about as much as the kernel: the kernel reports non-finite lengths, and
+        # only then are the poses checked (for the message naming the first bad value).
         if not (type(poses) is _ndarray and poses.dtype == np.float64 and poses.ndim and poses.shape[-1] == 6):
             poses = as_batch(poses, "poses", unit="m and rad")
         flat = np.ascontiguousarray(poses.reshape(-1, 6))
@@ -272,9 +272,9 @@ class Robot:
     def solve_forward(self, targets: ArrayLike, guess: ArrayLike | None, level: int, name: str) -> ForwardResult:
         """Newton forward kinematics on point-to-point lengths (level ideal) or a transmission model.
 
-        One set of targets (6,) with a guess (6,) or none, both C-contiguous writable float64 arrays, takes the
-        single-pose path: no broadcasting or conversion, one numba call with the robot's packed
-        geometry and work array; anything else goes through the general batch path.
+        One set of targets (6,) with a guess (6,) or none, both C-contiguous writable float64 arrays,
+        takes the single-pose path: no broadcasting or conversion, one numba call with the robot's
+        packed geometry and work array; anything else goes through the general batch path.
         """
         if type(targets) is _ndarray and targets.ndim == 1 and (guess is None or (type(guess) is _ndarray
                                                                                  and guess.ndim == 1)):
