@@ -42,6 +42,7 @@ from ...acspl.parser import RULES, STATEMENTS, parse, parse_expression
 from ...errors import HexabandError, InputError, UnreachablePoseError
 from .compiler import CYCLE_BUDGET, CompiledProgram, Instr, Symbols, _over_budget, compile_expression, compile_program
 from .memory import TwinMemory
+from .variables import Slots, Variables
 
 if TYPE_CHECKING:
     from ..controller import SimController
@@ -62,7 +63,7 @@ class BufferState:
 
     text: str = ""
     program: CompiledProgram | None = None
-    locals_: dict[str, Any] = field(default_factory=dict)
+    locals_: Variables = field(default_factory=Variables)
     running: bool = False
     pc: int = 0
     stack: list[int] = field(default_factory=list)
@@ -104,10 +105,12 @@ class _Interrupted:
 _TIME_EPS_MS = 1e-6
 
 
-def _zero(kind: str, dims: tuple[int, ...]) -> Any:
-    if not dims:
-        return 0 if kind == "INT" else 0.0
-    return np.zeros(dims, dtype=np.int64 if kind == "INT" else np.float64)
+def _locals(program: CompiledProgram) -> Variables:
+    """A fresh set of a program's local variables, all zero."""
+    variables = Variables(program.local_slots)
+    for name, (kind, dims) in program.locals_.items():
+        variables.declare(name, kind, dims)
+    return variables
 
 
 class ProgramManager:
@@ -126,7 +129,7 @@ class ProgramManager:
         self.buffers = [BufferState() for _ in range(buffers)]
         self._loaded: list[tuple[int, BufferState]] = []     # (index, buffer) of those holding a program
         self.global_symbols: dict[str, tuple[str, tuple[int, ...]]] = {}
-        self.globals: dict[str, Any] = {}
+        self.globals = Variables(Slots())
         self.dc: dict[str, Any] | None = None
         self._compiled: dict[str, tuple[dict, Any]] = {}       # queries by their text
         self._immediate: dict[str, tuple[dict, Any]] = {}      # terminal lines by their text
@@ -158,7 +161,7 @@ class ProgramManager:
         self._buffer(index)
         deadline = Deadline(buffer=index)
         tree = parse(text, index, deadline)
-        program = compile_program(tree, Symbols(dict(self.global_symbols)), self.memory, index, text, deadline)
+        program = compile_program(tree, self._symbols(), self.memory, index, text, deadline)
         return LoadedProgram(int(index), program)
 
     def install(self, loaded: LoadedProgram) -> None:
@@ -177,8 +180,7 @@ class ProgramManager:
                 raise CompileError(codes.DUPLICATE_NAME, f"{name} was declared meanwhile as {known[0]}"
                                    f"{''.join(f'({d})' for d in known[1])}; load the program again", index)
         self._declare(program.new_globals)
-        self.buffers[index] = BufferState(text=program.text, program=program,
-                                          locals_={n: _zero(k, d) for n, (k, d) in program.locals_.items()},
+        self.buffers[index] = BufferState(text=program.text, program=program, locals_=_locals(program),
                                           edges=[False] * len(program.autoroutines))
         self._loaded = [(k, b) for k, b in enumerate(self.buffers) if b.program is not None]
 
@@ -190,10 +192,13 @@ class ProgramManager:
             raise AcsplError(codes.COMMAND_REFUSED, "buffer is running; stop it first", index)
         self.install(self.compile(index, text))
 
+    def _symbols(self) -> Symbols:
+        """What compiling needs of the globals: a copy of their declarations and their slot table."""
+        return Symbols(dict(self.global_symbols), global_slots=self.globals.slots)
+
     def _declare(self, new_globals: dict[str, tuple[str, tuple[int, ...]]]) -> None:
         for name, (kind, dims) in new_globals.items():
-            if name not in self.globals:
-                self.globals[name] = _zero(kind, dims)
+            self.globals.declare(name, kind, dims)
         self.global_symbols.update(new_globals)
 
     def listing(self, index: int) -> str:
@@ -265,7 +270,7 @@ class ProgramManager:
                 kind_dims = self.global_symbols.get(expr.name)
                 if kind_dims is not None and kind_dims[1]:
                     return self.globals[expr.name].copy()
-            fn = compile_expression(expr, Symbols(dict(self.global_symbols)), self.memory)
+            fn = compile_expression(expr, self._symbols(), self.memory)
             # Compiled queries are kept by their text (a poll repeats the same few), valid while the
             # declared globals stay as they were.
             if len(self._compiled) >= QUERY_CACHE_SIZE:
@@ -295,8 +300,7 @@ class ProgramManager:
         """
         cached = self._immediate.get(text)
         program = cached[1] if cached is not None and cached[0] == self.global_symbols else self._compile_line(text)
-        buf = BufferState(text=text, program=program, running=True,
-                          locals_={n: _zero(k, d) for n, (k, d) in program.locals_.items()})
+        buf = BufferState(text=text, program=program, running=True, locals_=_locals(program))
         now_ms = self.memory.now_ms()
         self.memory.budget[0] = CYCLE_BUDGET
         try:
@@ -316,7 +320,7 @@ class ProgramManager:
             what, node = refused
             raise AcsplError(codes.COMMAND_REFUSED, f"{what} cannot run as an immediate command; "
                              "load it into a program buffer", None, node.line, node.column)
-        program = compile_program(tree, Symbols(dict(self.global_symbols)), self.memory, None, text)
+        program = compile_program(tree, self._symbols(), self.memory, None, text)
         for k, ins in enumerate(program.instructions):
             if ins.kind == "JUMP" and ins.target <= k:
                 raise AcsplError(codes.COMMAND_REFUSED, "a backward GOTO cannot run as an immediate command; "
@@ -621,9 +625,10 @@ def _where_in_block(buf: BufferState, exc: BaseException) -> tuple[int, int] | t
     ins = buf.program.instructions[buf.pc]
     if ins.kind != "EXEC" or not isinstance(ins.data, dict) or ins.fn is None:
         return ()
+    code = (ins.native.python if ins.native is not None else ins.fn).__code__
     tb, found = exc.__traceback__, None
     while tb is not None:
-        if tb.tb_frame.f_code is ins.fn.__code__:
+        if tb.tb_frame.f_code is code:
             found = ins.data.get(tb.tb_lineno)
         tb = tb.tb_next
     return found or ()

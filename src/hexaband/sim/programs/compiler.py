@@ -30,7 +30,10 @@ from ...acspl import ast as A
 from ...acspl import errors as codes
 from ...acspl.errors import CompileError, RuntimeFault
 from ...acspl.limits import Deadline
+from .costs import body_cost, own_cost
 from .memory import TwinMemory
+from .native import NativeBlock, Unsupported, native_source
+from .variables import Slots
 
 __all__ = ["Instr", "CompiledProgram", "compile_program", "Symbols", "compile_expression", "compile_formula",
            "CYCLE_BUDGET", "positions"]
@@ -40,10 +43,13 @@ CYCLE_BUDGET = 50_000       # operations per buffer per controller cycle: at mos
 
 @dataclass
 class Symbols:
-    """Declared variables: name → (kind REAL|INT, dims). Globals are shared by all buffers."""
+    """Declared variables: name → (kind REAL|INT, dims), and the slot tables that place their scalars
+    (:mod:`.variables`). Globals are shared by all buffers; each program has its own locals."""
 
     globals_: dict[str, tuple[str, tuple[int, ...]]]
     locals_: dict[str, tuple[str, tuple[int, ...]]] = field(default_factory=dict)
+    global_slots: Slots = field(default_factory=Slots)
+    local_slots: Slots = field(default_factory=Slots)
 
 
 @dataclass
@@ -59,6 +65,7 @@ class Instr:
     target: int = -1
     data: Any = None
     cost: int = 1
+    native: NativeBlock | None = None     # a BLOCK's native function beside its Python one ``fn``
 
 
 @dataclass
@@ -69,6 +76,7 @@ class CompiledProgram:
     locals_: dict[str, tuple[str, tuple[int, ...]]]
     new_globals: dict[str, tuple[str, tuple[int, ...]]]
     text: str
+    local_slots: Slots = field(default_factory=Slots)
 
 
 # ----- run-time helpers the generated code calls ------------------------------------------------------
@@ -124,26 +132,6 @@ def _sum_type(a: str, b: str) -> str:
     return "i" if a in "ib" and b in "ib" else "?"
 
 
-# ----- costs -----------------------------------------------------------------------------------
-def own_cost(stmt: A.Stmt) -> int:
-    """Operations of a statement itself: 1 plus the nodes of its expressions (not of nested bodies)."""
-    if isinstance(stmt, A.If):
-        return 1 + sum(len(list(A.nodes(cond))) for cond, _, _ in stmt.branches)
-    fields = [getattr(stmt, name) for name in stmt.__dataclass_fields__ if name not in ("line", "column", "body")]
-    return 1 + sum(len(list(A.nodes(value))) for value in fields)
-
-
-def body_cost(statements: tuple[A.Stmt, ...]) -> int:
-    """Operations of one pass over a body: every statement once, IF branches all counted, nested loops
-    at their own cost only (their turns charge themselves)."""
-    total = 0
-    for stmt in statements:
-        total += own_cost(stmt)
-        if isinstance(stmt, A.If):
-            total += sum(body_cost(body) for body in A.bodies(stmt))
-    return total
-
-
 class _Gen:
     """Python source for expressions and straight-line statements of one program."""
 
@@ -169,13 +157,39 @@ class _Gen:
             return "G", kind, dims
         raise self.error(node, f"variable {node.name} is not declared", codes.UNDEFINED_VARIABLE)
 
+    def home(self, scope: str, name: str, prefix: str = "") -> str:
+        """Source of where a variable lives: its slot (``G.r[3]``, ``L.i[0]``) or its array
+        (``G.a['X']``); ``prefix`` replaces ``G.``/``L.`` by a name bound to ``G.r`` etc. (``_G``)."""
+        kind, dims = (self.symbols.locals_ if scope == "L" else self.symbols.globals_)[name]
+        part = "a" if dims else ("r" if kind == "REAL" else "i")
+        where = f"{prefix}{scope}{part}" if prefix else f"{scope}.{part}"
+        if dims:
+            return f"{where}[{name!r}]"
+        slots = self.symbols.local_slots if scope == "L" else self.symbols.global_slots
+        return f"{where}[{slots.slot(name, kind)}]"
+
+    def bind(self, node: Any, indent: str) -> tuple[dict[tuple[str, str], str], dict[tuple[str, str], str], list[str]]:
+        """Python locals for the declared variables under ``node``: (scope, name) → local name, →
+        where it lives (on ``_Gr`` etc.), and the lines that bind ``_Gr = G.r`` etc. once."""
+        cached = {}
+        for name in sorted({n.name for n in A.nodes(node) if isinstance(n, A.Name)}):
+            try:
+                scope, _, _ = self.variable(A.Name(0, 0, name))
+            except CompileError:
+                continue     # undeclared: reported with its position when the code is generated
+            cached[(scope, name)] = f"_{scope}_{name}"
+        homes = {key: self.home(*key, prefix="_") for key in cached}
+        binds = [f"{indent}_{scope}{part} = {scope}.{part}" for scope in "GL" for part in "ria"
+                 if any(home.startswith(f"_{scope}{part}[") for home in homes.values())]
+        return cached, homes, binds
+
     def name_ref(self, node: A.Name) -> tuple[str, str]:
         """Source of a variable or element reference and its type."""
         scope, kind, dims = self.variable(node)
         if len(node.indices) != len(dims):
             raise self.error(node, f"{node.name} has {len(dims)} dimension(s), indexed with {len(node.indices)}",
                              codes.BAD_ARGUMENT)
-        ref = self.cached.get((scope, node.name), f"{scope}[{node.name!r}]")
+        ref = self.cached.get((scope, node.name)) or self.home(scope, node.name)
         for idx, size in zip(node.indices, dims):
             ref += f"[_index({self.expr(idx)}, {size})]"
         return ref, ("f" if kind == "REAL" else "i")
@@ -358,9 +372,12 @@ def compile_formula(node: A.Expr, symbols: Symbols, memory: TwinMemory, buffer: 
     """A CONNECT formula: ``make(G, L)`` gives the callable ``formula(apos)`` that the controller calls
     every cycle (the variables bound once, no wrapper between the controller and the expression)."""
     with _too_complex(buffer, node):
-        source = (f"def make(G, L):\n    def formula(apos):\n        return {_Gen(symbols, memory, buffer).expr(node)}\n"
-                  "    return formula\n")
-        return _function(source, memory.env, "make")
+        gen = _Gen(symbols, memory, buffer)
+        # Each variable read once per call (a formula often squares its terms), through G.r bound once.
+        gen.cached, homes, binds = gen.bind(node, "        ")
+        loads = [f"        {ident} = {homes[key]}" for key, ident in gen.cached.items()]
+        body = "\n".join(binds + loads + [f"        return {gen.expr(node)}"])
+        return _function(f"def make(G, L):\n    def formula(apos):\n{body}\n    return formula\n", memory.env, "make")
 
 
 @contextmanager
@@ -437,21 +454,14 @@ class _Compiler:
         """
         g = self.gen
         body = block.body
-        used = {node.name for node in A.nodes(body) if isinstance(node, A.Name)}
         assigned = {s.target.name for s in A.statements(body)
                     if isinstance(s, A.Assign) and isinstance(s.target, A.Name) and not s.target.indices}
-        cached = {}
-        for name in sorted(used):
-            try:
-                scope, _, dims = g.variable(A.Name(block.line, block.column, name))
-            except CompileError:
-                continue     # undeclared: reported with its position when the body is generated
-            cached[(scope, name)] = f"_{scope}_{name}"
+        cached, homes, binds = g.bind(body, "    ")
         at = f"  # @{block.line}:{block.column}"
-        prologue = [f"    _b = _B[0] - {body_cost(body) + 1}", f"    if _b < 0: _over_budget(){at}"]
+        prologue = [f"    _b = _B[0] - {body_cost(body) + 1}", f"    if _b < 0: _over_budget(){at}"] + binds
         fresh = _assigned_before_use(body)
-        prologue += [f"    {ident} = {scope}[{name!r}]" for (scope, name), ident in cached.items() if name not in fresh]
-        epilogue = [f"    {scope}[{name!r}] = {ident}" for (scope, name), ident in cached.items() if name in assigned]
+        prologue += [f"    {ident} = {homes[key]}" for key, ident in cached.items() if key[1] not in fresh]
+        epilogue = [f"    {homes[key]} = {ident}" for key, ident in cached.items() if key[1] in assigned]
         if not _writes_memory(body):
             reads = sorted({self.memory.read(n.name, g.axis(n.axis))[0] for n in A.nodes(body)
                             if isinstance(n, A.AxisVariable) and isinstance(n.axis, A.Number)})
@@ -509,7 +519,8 @@ class _Compiler:
                 raise CompileError(codes.UNKNOWN_LABEL, f"label {label} is not defined", self.buffer,
                                    node.line, node.column)
             ins.target = self.labels[label]
-        return CompiledProgram(self.code, self.labels, autos, dict(self.symbols.locals_), self.new_globals, self.text)
+        return CompiledProgram(self.code, self.labels, autos, dict(self.symbols.locals_), self.new_globals, self.text,
+                               self.symbols.local_slots)
 
     def statements(self, statements: tuple[A.Stmt, ...]) -> None:
         for stmt in statements:
@@ -534,7 +545,11 @@ class _Compiler:
         self.emit("BLOCK", s)
         if _straight_only(s.body):
             body = self.block_body(s)
-            self.emit("EXEC", s, fn=self.fn(body), data=positions(body), cost=0)
+            ins = self.emit("EXEC", s, fn=self.fn(body), data=positions(body), cost=0)
+            try:
+                ins.native = NativeBlock(ins, native_source(s, self.gen), ins.fn, self.memory)
+            except Unsupported:
+                pass              # the Python function alone
         else:
             # Commands inside: their instructions, run without a cycle break until ENDBLOCK.
             self.statements(s.body)
@@ -551,11 +566,12 @@ class _Compiler:
         counter = f"__LOOP{self.loops}"
         self.loops += 1
         self.symbols.locals_[counter] = ("INT", ())
-        self.emit("EXEC", s, fn=self.fn([f"    L[{counter!r}] = int({self.gen.expr(s.count)})"]))
+        home = self.gen.home("L", counter)
+        self.emit("EXEC", s, fn=self.fn([f"    {home} = int({self.gen.expr(s.count)})"]))
         top = len(self.code)
-        test = self.emit("JUMPF", s, fn=self.fn([f"    return L[{counter!r}] > 0"]))
+        test = self.emit("JUMPF", s, fn=self.fn([f"    return {home} > 0"]))
         self.statements(s.body)
-        self.emit("EXEC", s, line=s.end_line, fn=self.fn([f"    L[{counter!r}] -= 1"]))
+        self.emit("EXEC", s, line=s.end_line, fn=self.fn([f"    {home} -= 1"]))
         self.emit("JUMP", s, line=s.end_line, target=top)
         test.target = len(self.code)
 

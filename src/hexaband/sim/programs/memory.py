@@ -62,6 +62,16 @@ class TwinMemory:
         return f"M.variable({name!r}, {axis})", "f"
 
     @staticmethod
+    def column(name: str) -> tuple[str, int] | None:
+        """Where native code reads standard variable ``name``: (``"AXR"`` or ``"AXI"``, its column), or
+        None for one read through the controller."""
+        if name in _REAL_COLUMNS:
+            return "AXR", _REAL_COLUMNS[name]
+        if name in _INT_COLUMNS:
+            return "AXI", _INT_COLUMNS[name]
+        return None
+
+    @staticmethod
     def bits(name: str) -> dict[str, int] | None:
         """Bit numbers of a standard variable's named bits, or None if it has none."""
         return BITS.get(name)
