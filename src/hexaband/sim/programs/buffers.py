@@ -42,6 +42,7 @@ from ...acspl.parser import RULES, STATEMENTS, parse, parse_expression
 from ...errors import HexabandError, InputError, UnreachablePoseError
 from .compiler import CYCLE_BUDGET, CompiledProgram, Instr, Symbols, _over_budget, compile_expression, compile_program
 from .memory import TwinMemory
+from .native import NativeBlock, compile_now
 from .variables import Slots, Variables
 
 if TYPE_CHECKING:
@@ -200,6 +201,16 @@ class ProgramManager:
         for name, (kind, dims) in new_globals.items():
             self.globals.declare(name, kind, dims)
         self.global_symbols.update(new_globals)
+
+    def native_blocks(self, index: int) -> list[NativeBlock]:
+        """The BLOCKs of a buffer's program that have a native function (:mod:`.native`)."""
+        program = self._buffer(index).program
+        return [ins.native for ins in program.instructions if ins.native is not None] if program else []
+
+    def compile_native(self, index: int, timeout: float | None = None) -> bool:
+        """Build (or load from the cache) the native functions of a buffer's BLOCKs now, not after
+        ``native.HOT_CALLS`` runs, and wait up to ``timeout`` s; True when all of them run natively."""
+        return compile_now(self.native_blocks(index), timeout)
 
     def listing(self, index: int) -> str:
         """The program text of a buffer."""

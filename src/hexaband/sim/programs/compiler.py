@@ -30,6 +30,7 @@ from ...acspl import ast as A
 from ...acspl import errors as codes
 from ...acspl.errors import CompileError, RuntimeFault
 from ...acspl.limits import Deadline
+from .blocks import BodyWriter
 from .costs import body_cost, own_cost
 from .memory import TwinMemory
 from .native import NativeBlock, Unsupported, native_source
@@ -132,10 +133,13 @@ def _sum_type(a: str, b: str) -> str:
     return "i" if a in "ib" and b in "ib" else "?"
 
 
-class _Gen:
-    """Python source for expressions and straight-line statements of one program."""
+class _Gen(BodyWriter):
+    """Python source for expressions and straight-line statements of one program; a BLOCK body's
+    lines (``body``) end, where they may raise, in a ``# @line:column`` comment naming their ACSPL+
+    statement (see ``positions``)."""
 
     def __init__(self, symbols: Symbols, memory: TwinMemory, buffer: int | None):
+        super().__init__()
         self.symbols = symbols
         self.memory = memory
         self.buffer = buffer
@@ -143,7 +147,6 @@ class _Gen:
         self.cached: dict[tuple[str, str], str] = {}
         # Standard variables read once at the start of a BLOCK that writes none: source → identifier.
         self.hoisted: dict[str, str] = {}
-        self.loops = 0
 
     def error(self, node: A.Node, message: str, code: int) -> CompileError:
         return CompileError(code, message, self.buffer, node.line, node.column)
@@ -302,44 +305,17 @@ class _Gen:
             return source
         raise self.error(stmt, "this cannot be assigned to", codes.READ_ONLY)
 
-    def straight(self, statements: tuple[A.Stmt, ...], indent: str = "    ") -> list[str]:
-        """Python lines for the contents of a BLOCK: assignments, SET, IF, WHILE and LOOP, with the
-        budget charged per loop turn (``_b``, the function's local count). Each line that may raise
-        ends in a ``# @line:column`` comment naming its ACSPL+ statement (see ``positions``)."""
-        out: list[str] = []
-        for stmt in statements:
-            at = f"  # @{stmt.line}:{stmt.column}"
-            if isinstance(stmt, A.Assign):
-                out.append(indent + self.assign(stmt) + at)
-            elif isinstance(stmt, A.Declare):
-                continue
-            elif isinstance(stmt, A.If):
-                for k, (cond, body, line) in enumerate(stmt.branches):
-                    out.append(f"{indent}{'if' if k == 0 else 'elif'} {self.expr(cond)}:  # @{line}:"
-                               f"{stmt.column if k == 0 else 0}")
-                    out.extend(self.straight(body, indent + "    ") or [indent + "    pass"])
-                if stmt.otherwise:
-                    out.append(f"{indent}else:")
-                    out.extend(self.straight(stmt.otherwise, indent + "    ") or [indent + "    pass"])
-            elif isinstance(stmt, A.SetVariable):
-                out.append(indent + self.memory.set_position(stmt.target.name, self.axis(stmt.target.axis),
-                                                             self.expr(stmt.value)) + at)
-            elif isinstance(stmt, A.While):
-                out.append(f"{indent}while {self.expr(stmt.condition)}:{at}")
-                out.append(f"{indent}    _b -= {body_cost(stmt.body) + own_cost(stmt)}")
-                out.append(f"{indent}    if _b < 0: _over_budget(){at}")
-                out.extend(self.straight(stmt.body, indent + "    "))
-            elif isinstance(stmt, A.Loop):
-                self.loops += 1
-                n = f"_n{self.loops}"
-                out.append(f"{indent}{n} = max(int({self.expr(stmt.count)}), 0){at}")
-                out.append(f"{indent}_b -= {n} * {body_cost(stmt.body) + 1}")
-                out.append(f"{indent}if _b < 0: _over_budget(){at}")
-                out.append(f"{indent}for _ in range({n}):")
-                out.extend(self.straight(stmt.body, indent + "    ") or [indent + "    pass"])
-            else:
-                raise self.error(stmt, f"{type(stmt).__name__.upper()} is not allowed inside BLOCK", codes.SYNTAX)
-        return out
+    # ----- a BLOCK body (``BodyWriter.body``): its LOOP counts and other statements -------------------
+    def condition(self, node: A.Expr) -> str:
+        return self.expr(node)
+
+    def count(self, node: A.Expr) -> str:
+        return f"int({self.expr(node)})"
+
+    def other(self, stmt: A.Stmt) -> str:
+        if isinstance(stmt, A.SetVariable):
+            return self.memory.set_position(stmt.target.name, self.axis(stmt.target.axis), self.expr(stmt.value))
+        raise self.error(stmt, f"{type(stmt).__name__.upper()} is not allowed inside BLOCK", codes.SYNTAX)
 
 
 _POSITION = re.compile(r"# @(\d+):(\d+)$")
@@ -413,7 +389,7 @@ def _writes_memory(statements: tuple[A.Stmt, ...]) -> bool:
 
 
 def _straight_only(statements: tuple[A.Stmt, ...]) -> bool:
-    """True when a BLOCK holds only what ``_Gen.straight`` turns into one Python function."""
+    """True when a BLOCK holds only what ``_Gen.body`` turns into one Python function."""
     return all(isinstance(s, (A.Assign, A.Declare, A.If, A.SetVariable, A.While, A.Loop))
                and all(_straight_only(body) for body in A.bodies(s)) for s in statements)
 
@@ -469,7 +445,7 @@ class _Compiler:
             prologue += [f"    {ident} = {source}{at}" for source, ident in g.hoisted.items()]
         g.cached = cached
         try:
-            lines = g.straight(body)
+            lines = g.body(body)
         finally:
             g.cached, g.hoisted = {}, {}
         return prologue + lines + epilogue + ["    _B[0] = _b"]
@@ -539,7 +515,7 @@ class _Compiler:
         self.emit("EXEC", s, fn=self.fn(["    " + self.gen.assign(s)]))
 
     def set_variable(self, s: A.SetVariable) -> None:
-        self.emit("EXEC", s, fn=self.fn(self.gen.straight((s,))))
+        self.emit("EXEC", s, fn=self.fn(self.gen.body((s,))))
 
     def block(self, s: A.Block) -> None:
         self.emit("BLOCK", s)

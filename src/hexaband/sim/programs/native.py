@@ -15,26 +15,33 @@ runs that BLOCK instead, from the same values: it gives the exact result or the 
 its line. On the values where both run they compute the same IEEE operations in the same order
 with the same C math library, so a program's results do not depend on which one ran.
 
-Compiling natively takes seconds of CPU, so it happens on a background thread once a BLOCK has run
-``HOT_CALLS`` times (a short test program never pays for it), and a compiled function is kept by
-its source for the life of the process: a program loaded again (a new twin, the same robot) runs
-natively from its first cycle. :func:`compile_now` compiles at once and waits.
+Compiling natively takes seconds of CPU (≈ 2.5 s for the paper's listing, 8 s for the generated
+program at the full level, 14 s at the elastic level), so it is done once per machine: a BLOCK that
+has run ``HOT_CALLS`` times (a short program never pays) has its native function built by a child
+process, while the twin goes on with the Python function, into a module and numba's on-disk cache
+under :func:`cache_directory`; the twin then loads the machine code from there (≈ 20–40 ms) and
+keeps it by its source for the life of the process, so a program loaded again (a new twin, the
+same robot) runs natively from its first cycle, and in a new process once it is hot.
+:func:`compile_now` (``ProgramManager.compile_native``) builds or loads at once and waits.
 """
 
 from __future__ import annotations
 
-import math
-import queue
+import hashlib
+import importlib.util
+import os
 import re
-import threading
+import subprocess
+import sys
 import time
-from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, Callable
 
 from ...acspl import ast as A
-from .costs import body_cost, own_cost
+from .blocks import BodyWriter
+from .costs import body_cost
 
-__all__ = ["Unsupported", "native_source", "NativeBlock", "HOT_CALLS", "compile_now", "compile_seconds"]
+__all__ = ["Unsupported", "native_source", "NativeBlock", "HOT_CALLS", "compile_now", "compile_times", "cache_directory"]
 
 HOT_CALLS = 200            # BLOCK runs before its native function is compiled in the background
 CACHE_SIZE = 64            # native functions kept by their source
@@ -54,15 +61,18 @@ _ARITHMETIC = {"+": "_iadd", "-": "_isub", "*": "_imul"}
 _LITERAL = re.compile(r"-?\d+")
 
 
-class _Source:
+class _Source(BodyWriter):
     """Native source of one BLOCK body, on names resolved by the program's Python generator ``gen``
     (its symbols, slot tables, memory and bit names)."""
 
+    spent = "raise OverflowError('budget')"
+    marks = False
+
     def __init__(self, gen: Any):
+        super().__init__()
         self.gen = gen
         self.scalars: dict[tuple[str, str], tuple[str, str, int]] = {}   # (scope, name) → (ident, kind, slot)
         self.assigned: set[tuple[str, str]] = set()
-        self.loops = 0
 
     def variable(self, node: A.Name) -> tuple[str, str]:
         scope, kind, dims = self.gen.variable(node)
@@ -162,7 +172,7 @@ class _Source:
             return f"_sign({self.float(*args[0])})", "f"
         raise Unsupported(name)
 
-    def truth(self, node: A.Expr) -> str:
+    def condition(self, node: A.Expr) -> str:
         source, kind = self.expr(node)
         return source if kind == "b" else f"({source}) != 0"
 
@@ -174,39 +184,11 @@ class _Source:
         self.assigned.add(("L" if stmt.target.name in self.gen.symbols.locals_ else "G", stmt.target.name))
         return f"{ident} = {self.int(value, kind) if want == 'i' else self.float(value, kind)}"
 
-    def body(self, statements: tuple[A.Stmt, ...], indent: str) -> list[str]:
-        out: list[str] = []
-        for stmt in statements:
-            if isinstance(stmt, A.Assign):
-                out.append(indent + self.assign(stmt))
-            elif isinstance(stmt, A.Declare):
-                continue
-            elif isinstance(stmt, A.If):
-                for k, (cond, body, _) in enumerate(stmt.branches):
-                    out.append(f"{indent}{'if' if k == 0 else 'elif'} {self.truth(cond)}:")
-                    out.extend(self.body(body, indent + "    ") or [indent + "    pass"])
-                if stmt.otherwise:
-                    out.append(f"{indent}else:")
-                    out.extend(self.body(stmt.otherwise, indent + "    ") or [indent + "    pass"])
-            elif isinstance(stmt, A.While):
-                out.append(f"{indent}while {self.truth(stmt.condition)}:")
-                out.append(f"{indent}    b -= {body_cost(stmt.body) + own_cost(stmt)}")
-                out.append(f"{indent}    if b < 0: raise OverflowError('budget')")
-                out.extend(self.body(stmt.body, indent + "    "))
-            elif isinstance(stmt, A.Loop):
-                self.loops += 1
-                n = f"n{self.loops}"
-                count, kind = self.expr(stmt.count)
-                out.append(f"{indent}{n} = max({self.int(count, kind)}, 0)")
-                # n ≤ b first: n·cost may not overflow, and over b the budget is spent anyway.
-                out.append(f"{indent}if {n} > b: raise OverflowError('budget')")
-                out.append(f"{indent}b -= {n} * {body_cost(stmt.body) + 1}")
-                out.append(f"{indent}if b < 0: raise OverflowError('budget')")
-                out.append(f"{indent}for _ in range({n}):")
-                out.extend(self.body(stmt.body, indent + "    ") or [indent + "    pass"])
-            else:
-                raise Unsupported(type(stmt).__name__)
-        return out
+    def count(self, node: A.Expr) -> str:
+        return self.int(*self.expr(node))
+
+    def other(self, stmt: A.Stmt) -> str:
+        raise Unsupported(type(stmt).__name__)
 
 
 # Arguments a native function may take, in this order, and where its caller finds them.
@@ -216,8 +198,8 @@ _TYPES = {"Gr": "float64[::1]", "Gi": "int64[::1]", "Lr": "float64[::1]", "Li": 
 
 
 def native_source(block: A.Block, gen: Any) -> str:
-    """Source of the native function ``block(..., b)`` of a BLOCK: the arrays it uses of the slot
-    arrays ``Gr Gi Lr Li`` and the twin's axis arrays ``AXR AXI``, and the budget left ``b``; it
+    """Source of the native function ``block(..., _b)`` of a BLOCK: the arrays it uses of the slot
+    arrays ``Gr Gi Lr Li`` and the twin's axis arrays ``AXR AXI``, and the budget left ``_b``; it
     returns the budget left after it.
 
     Raises
@@ -226,7 +208,7 @@ def native_source(block: A.Block, gen: Any) -> str:
         When the BLOCK uses something the native code does not do.
     """
     src = _Source(gen)
-    lines = src.body(block.body, "    ")
+    lines = src.body(block.body)
     arrays = {("G", "REAL"): "Gr", ("G", "INT"): "Gi", ("L", "REAL"): "Lr", ("L", "INT"): "Li"}
     loads, stores = [], []
     for (scope, name), (ident, kind, slot) in src.scalars.items():
@@ -236,9 +218,8 @@ def native_source(block: A.Block, gen: Any) -> str:
             stores.append(f"    {home} = {ident}")
     text = "\n".join(loads + lines + stores)
     args = [a for a in _ARGUMENTS if re.search(rf"\b{a}\[", text)]
-    head = [f"def block({', '.join(args + ['b'])}):", f"    b -= {body_cost(block.body) + 1}",
-            "    if b < 0: raise OverflowError('budget')"]
-    return "\n".join(head + loads + lines + stores + ["    return b"]) + "\n"
+    head = [f"def block({', '.join(args + ['_b'])}):"] + src.charge("    ", str(body_cost(block.body) + 1), "")
+    return "\n".join(head + loads + lines + stores + ["    return _b"]) + "\n"
 
 
 def _arguments(source: str) -> list[str]:
@@ -247,155 +228,233 @@ def _arguments(source: str) -> list[str]:
     return [a.strip() for a in head.split(",")][:-1]
 
 
-# ----- run-time helpers of the native code ----------------------------------------------------------
-def _helpers() -> dict[str, Any]:
-    """The njit helpers the native source calls (compiled with the first BLOCK that uses them)."""
-    from numba import njit
+# ----- the module file of a native function ------------------------------------------------------
+# Its helpers, written into every module so that it needs numba and math only. Where Python raises or
+# may raise, they raise (any exception hands the BLOCK to its Python function).
+_MATH1_HELPER = """
+@njit
+def _{name}(x):
+    r = math.{name}(x)
+    if not (math.isfinite(x) and math.isfinite(r)):
+        raise ValueError("math")
+    return r
+"""
+_MATH2_HELPER = """
+@njit
+def _{name}(x, y):
+    r = math.{name}(x, y)
+    if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(r)):
+        raise ValueError("math")
+    return r
+"""
+_WHOLE_HELPER = """
+@njit
+def _{name}(x):
+    if not abs(x) < LIMIT:
+        raise ValueError("math")
+    return float(math.{name}(x))
+"""
+_HELPERS = f"""
+import math
 
-    limit = float(_EXACT_INT)
+from numba import njit
 
-    def checked(fn: Callable[[float], float]) -> Callable[[float], float]:
-        @njit
-        def one(x):
-            r = fn(x)
-            if not (math.isfinite(x) and math.isfinite(r)):
-                raise ValueError("math")
-            return r
-        return one
-
-    def checked2(fn: Callable[[float, float], float]) -> Callable[[float, float], float]:
-        @njit
-        def two(x, y):
-            r = fn(x, y)
-            if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(r)):
-                raise ValueError("math")
-            return r
-        return two
-
-    @njit
-    def to_int(x):
-        if not abs(x) < limit:            # NaN too
-            raise OverflowError("int")
-        return int(x)
-
-    @njit
-    def ichk(v):
-        if v > _EXACT_INT or v < -_EXACT_INT:
-            raise OverflowError("int")
-        return v
-
-    @njit
-    def imul(a, b):
-        if abs(float(a) * float(b)) > limit:
-            raise OverflowError("int")
-        return a * b
-
-    def integral(fn: Callable[[float], float]) -> Callable[[float], float]:
-        @njit
-        def whole(x):
-            if not abs(x) < limit:
-                raise ValueError("math")
-            return float(fn(x))
-        return whole
-
-    @njit
-    def sign(x):
-        return 1.0 if x > 0 else (-1.0 if x < 0 else 0.0)
-
-    @njit
-    def lesser(a, b):               # Python's min(a, b)
-        return b if b < a else a
-
-    @njit
-    def greater(a, b):              # Python's max(a, b)
-        return b if b > a else a
-
-    env: dict[str, Any] = {name: checked(getattr(math, name[1:])) for name in
-                           ("_sin", "_cos", "_tan", "_asin", "_acos", "_atan", "_sqrt", "_exp", "_log", "_log10")}
-    env.update({"_atan2": checked2(math.atan2), "_pow": checked2(math.pow), "_floor": integral(math.floor),
-                "_ceil": integral(math.ceil), "_trunc": integral(math.trunc), "_int": to_int, "_ichk": ichk,
-                "_iload": ichk, "_iadd": njit(lambda a, b: ichk(a + b)),
-                "_isub": njit(lambda a, b: ichk(a - b)), "_imul": imul, "_sign": sign,
-                "_min": lesser, "_max": greater})
-    return env
+LIMIT = {float(_EXACT_INT)!r}
+ILIMIT = {_EXACT_INT}
 
 
-# ----- compiling, in the background -------------------------------------------------------------
-@dataclass
+@njit
+def _int(x):
+    if not abs(x) < LIMIT:            # NaN too
+        raise OverflowError("int")
+    return int(x)
+
+
+@njit
+def _ichk(v):
+    if v > ILIMIT or v < -ILIMIT:
+        raise OverflowError("int")
+    return v
+
+
+_iload = _ichk
+
+
+@njit
+def _iadd(a, b):
+    return _ichk(a + b)
+
+
+@njit
+def _isub(a, b):
+    return _ichk(a - b)
+
+
+@njit
+def _imul(a, b):
+    if abs(float(a) * float(b)) > LIMIT:
+        raise OverflowError("int")
+    return a * b
+
+
+@njit
+def _sign(x):
+    return 1.0 if x > 0 else (-1.0 if x < 0 else 0.0)
+
+
+@njit
+def _min(a, b):        # Python's min(a, b)
+    return b if b < a else a
+
+
+@njit
+def _max(a, b):        # Python's max(a, b)
+    return b if b > a else a
+""" + "".join(_MATH1_HELPER.format(name=n) for n in ("sin", "cos", "tan", "asin", "acos", "atan", "sqrt", "exp",
+                                                      "log", "log10")) \
+    + "".join(_MATH2_HELPER.format(name=n) for n in ("atan2", "pow")) \
+    + "".join(_WHOLE_HELPER.format(name=n) for n in ("floor", "ceil", "trunc"))
+
+
+def _module_text(source: str) -> str:
+    """The module of one native function: helpers, the function (numba's on-disk cache on), its signature."""
+    import numba
+
+    signature = f"int64({', '.join([_TYPES[a] for a in _arguments(source)] + ['int64'])})"
+    return (f'"""hexaband ACSPL+ native BLOCK (numba {numba.__version__}); generated, kept as a cache."""\n'
+            + _HELPERS + "\n\n" + source.replace("def block(", "@njit(cache=True, nogil=True)\ndef block(", 1)
+            + f"\n\nSIGNATURE = {signature!r}\n")
+
+
+def cache_directory() -> Path | None:
+    """Where native BLOCK modules and numba's cache of them are kept: ``HEXABAND_CACHE_DIR``, else
+    ``$XDG_CACHE_HOME/hexaband`` or ``~/.cache/hexaband``, then ``acspl``; None if it cannot be made."""
+    root = os.environ.get("HEXABAND_CACHE_DIR") or Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache",
+                                                         "hexaband")
+    directory = Path(root) / "acspl"
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+    except OSError:
+        return None
+    return directory if os.access(directory, os.W_OK) else None
+
+
+# The child process that compiles one module: numba writes its cache beside the module, and the
+# twin's process then loads the machine code from there (milliseconds) without compiling.
+_BUILD = ("import importlib, sys, time; sys.path.insert(0, sys.argv[1]); t0 = time.process_time(); "
+          "m = importlib.import_module(sys.argv[2]); m.block.compile(m.SIGNATURE); print(time.process_time() - t0)")
+
+
+# ----- compiling, in a child process ----------------------------------------------------------------
 class _Compiled:
-    """One native function by its source: ready when ``function`` is set (None if compiling failed)."""
+    """One native function by its source: built by a child process into the cache, then loaded.
 
-    done: threading.Event = field(default_factory=threading.Event)
-    function: Callable[..., int] | None = None
-    seconds: float = 0.0                  # CPU time of its compilation
+    ``function`` is the compiled function once loaded; ``failed`` is True if it cannot be had (no
+    cache directory, numba refused the source); ``build_s`` the child's CPU seconds (None when the
+    cache held it already), ``load_s`` this process's CPU seconds to load it.
+    """
+
+    def __init__(self, source: str):
+        self.source = source
+        self.function: Callable[..., int] | None = None
+        self.failed = False
+        self.build_s: float | None = None
+        self.load_s = 0.0
+        self._process: subprocess.Popen | None = None
+        self._module: tuple[Path, str] | None = None
+
+    @property
+    def done(self) -> bool:
+        return self.function is not None or self.failed
+
+    def start(self) -> None:
+        """Write the module (once: its time stamp keys numba's cache) and build it unless cached."""
+        if self._module is not None or self.done:
+            return
+        directory = cache_directory()
+        if directory is None:
+            self.failed = True
+            return
+        text = _module_text(self.source)
+        name = "hb_" + hashlib.sha256(text.encode()).hexdigest()[:24]
+        path = directory / f"{name}.py"
+        self._module = (path, name)
+        try:
+            if not path.exists():
+                tmp = path.with_suffix(f".{os.getpid()}.tmp")
+                tmp.write_text(text, encoding="utf-8")
+                os.replace(tmp, path)
+            if any((directory / "__pycache__").glob(f"{name}.block-*.nbi")):
+                self._load()
+                return
+            self._process = subprocess.Popen([sys.executable, "-c", _BUILD, str(directory), name],
+                                             stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+        except OSError:
+            self.failed = True
+
+    def poll(self, timeout: float | None = 0.0) -> bool:
+        """True once done; waits up to ``timeout`` s (None: for good) for the child."""
+        if self.done or self._process is None:
+            return self.done
+        if timeout == 0.0 and self._process.poll() is None:      # the quick check, once per cycle
+            return False
+        try:
+            out, _ = self._process.communicate(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            return False
+        ok = self._process.returncode == 0
+        self._process = None
+        if not ok:
+            self.failed = True
+            return True
+        self.build_s = float(out.split()[-1])
+        self._load()
+        return True
+
+    def _load(self) -> None:
+        assert self._module is not None
+        path, name = self._module
+        t0 = time.process_time()
+        try:
+            spec = importlib.util.spec_from_file_location(name, path)
+            module = importlib.util.module_from_spec(spec)
+            sys.modules[name] = module           # numba's cache finds the module's globals by its name
+            spec.loader.exec_module(module)
+            # compile() gives the compiled function itself, without the dispatcher's type checks: its
+            # callers pass the exact arrays of the signature (see NativeBlock).
+            self.function = module.block.compile(module.SIGNATURE)
+        except Exception:        # noqa: BLE001 - whatever numba refuses, the BLOCK keeps its Python function
+            self.failed = True
+        self.load_s = time.process_time() - t0
 
 
 _cache: dict[str, _Compiled] = {}
-_cache_lock = threading.Lock()
-_queue: "queue.Queue[tuple[str, _Compiled]]" = queue.Queue()
-_worker: threading.Thread | None = None
-_env: dict[str, Any] | None = None
 
 
-def _compile(source: str, entry: _Compiled) -> None:
-    global _env
-    from numba import njit
-
-    t0 = time.thread_time()
-    try:
-        if _env is None:
-            _env = {"math": math, **_helpers()}
-        namespace: dict[str, Any] = {}
-        exec(compile(source, "<acspl native block>", "exec"), _env, namespace)
-        function = njit(nogil=True)(namespace["block"])
-        # compile() gives the compiled function itself, without the dispatcher's type checks: its
-        # callers pass the exact arrays of the signature (see NativeBlock).
-        entry.function = function.compile(f"int64({', '.join([_TYPES[a] for a in _arguments(source)] + ['int64'])})")
-    except Exception:        # noqa: BLE001 - whatever numba refuses, the BLOCK keeps its Python function
-        entry.function = None
-    entry.seconds = time.thread_time() - t0
-    entry.done.set()
-
-
-def _work() -> None:
-    while True:
-        source, entry = _queue.get()
-        _compile(source, entry)
-
-
-def _entry(source: str, background: bool) -> _Compiled:
-    """The cache entry of ``source``, its compilation queued (or done here) if it is new."""
-    global _worker
-    with _cache_lock:
-        entry = _cache.get(source)
-        if entry is not None:
-            return entry
+def _entry(source: str) -> _Compiled:
+    """The entry of ``source`` (built once per process, kept while ``CACHE_SIZE`` allows)."""
+    entry = _cache.get(source)
+    if entry is None:
         if len(_cache) >= CACHE_SIZE:
-            for key in [k for k, e in _cache.items() if e.done.is_set()][:CACHE_SIZE // 2]:
+            for key in [k for k, e in _cache.items() if e.done][:CACHE_SIZE // 2]:
                 del _cache[key]
-        entry = _cache[source] = _Compiled()
-        if background:
-            if _worker is None:
-                _worker = threading.Thread(target=_work, name="acspl-native", daemon=True)
-                _worker.start()
-            _queue.put((source, entry))
-    if not background:
-        _compile(source, entry)
+        entry = _cache[source] = _Compiled(source)
     return entry
 
 
-def compile_seconds(source: str) -> float | None:
-    """CPU seconds that compiling ``source`` took, None while it is not compiled."""
+def compile_times(source: str) -> tuple[float | None, float] | None:
+    """(child CPU s to build, None if cached; CPU s to load) of a native source, None while not loaded."""
     entry = _cache.get(source)
-    return entry.seconds if entry is not None and entry.done.is_set() else None
+    return (entry.build_s, entry.load_s) if entry is not None and entry.function is not None else None
 
 
 class NativeBlock:
     """The two functions of one BLOCK and which one its instruction runs (``ins.fn(G, L)``).
 
     Until the native function is ready that is the Python one, counting its calls: at
-    ``HOT_CALLS`` the native source is queued for compiling. Once it is compiled the instruction
-    calls it, and the Python function wherever the native one declines (see the module docstring).
+    ``HOT_CALLS`` the native function is built in a child process (or loaded from the cache).
+    Once it is loaded the instruction calls it, and the Python function wherever the native one
+    declines (see the module docstring).
 
     Parameters
     ----------
@@ -414,61 +473,63 @@ class NativeBlock:
         self.source = source
         self.python = python
         self.calls = 0
+        self.native = False              # True while the native function runs
+        self.declined = [0]              # runs the native function left to the Python one
         self._axr, self._axi, self._budget = memory.env["AXR"], memory.env["AXI"], memory.budget
         if not (self._axr.flags.c_contiguous and self._axi.flags.c_contiguous):
             raise Unsupported("axis arrays not C-contiguous")
-        entry = _cache.get(source)
-        self._entry: _Compiled | None = entry
+        self._entry: _Compiled | None = _cache.get(source)
         ins.fn = self._counting
-        if entry is not None and entry.done.is_set():
-            self._use(entry)
-
-    @property
-    def native(self) -> bool:
-        """True once the native function runs."""
-        return self.ins.fn is not self._counting and self.ins.fn is not self.python
+        if self._entry is not None and self._entry.function is not None:
+            self._use()
 
     def _counting(self, G: Any, L: Any) -> None:
         self.calls += 1
         if self.calls >= HOT_CALLS:
             self.start()
-        entry = self._entry
-        if entry is not None and entry.done.is_set():
-            self._use(entry)
+            if self._entry.poll():
+                self._use()
         self.python(G, L)
 
-    def start(self, background: bool = True) -> None:
-        """Queue (or, ``background=False``, do now) the native compilation, once."""
+    def start(self) -> None:
+        """Have the native function built (or loaded), once."""
         if self._entry is None:
-            self._entry = _entry(self.source, background)
-        if self._entry.done.is_set():
-            self._use(self._entry)
+            self._entry = _entry(self.source)
+        self._entry.start()
 
-    def _use(self, entry: _Compiled) -> None:
-        native = entry.function
-        if native is None:                   # numba refused it: Python for good
+    def python_only(self) -> None:
+        """Run the Python function from now on (the reference, for comparisons)."""
+        self.ins.fn = self.python
+        self.native = False
+
+    def wait(self, timeout: float | None = None) -> bool:
+        """Start, wait up to ``timeout`` s for the native function and use it; True if it runs."""
+        self.start()
+        if self._entry.poll(timeout):
+            self._use()
+        return self.native
+
+    def _use(self) -> None:
+        native = self._entry.function
+        if native is None:                   # it cannot be had: Python for good
             self.ins.fn = self.python
             return
         args = ", ".join(_ARGUMENTS[a] for a in _arguments(self.source))
-        source = (f"def make(native, python, AXR, AXI, budget):\n    def run(G, L):\n        try:\n"
+        source = (f"def make(native, python, AXR, AXI, budget, declined):\n    def run(G, L):\n        try:\n"
                   f"            budget[0] = native({args}, budget[0])\n"
-                  "        except Exception:\n            python(G, L)\n    return run\n")
+                  "        except Exception:\n            declined[0] += 1\n            python(G, L)\n"
+                  "    return run\n")
         namespace: dict[str, Any] = {}
         exec(compile(source, "<acspl native call>", "exec"), {}, namespace)
         # Any exception of the native function means it declined (see the module docstring).
-        self.ins.fn = namespace["make"](native, self.python, self._axr, self._axi, self._budget)
+        self.ins.fn = namespace["make"](native, self.python, self._axr, self._axi, self._budget, self.declined)
+        self.native = True
 
 
 def compile_now(blocks: "list[NativeBlock]", timeout: float | None = None) -> bool:
-    """Compile the native functions of ``blocks`` (in the background thread, each source once) and
-    wait for them; True when all are ready within ``timeout`` s."""
+    """Build (in parallel child processes) or load the native functions of ``blocks`` and wait for
+    them; True when all run natively within ``timeout`` s."""
     for block in blocks:
         block.start()
     end = None if timeout is None else time.monotonic() + timeout
-    for block in blocks:
-        entry = block._entry
-        left = None if end is None else max(end - time.monotonic(), 0.0)
-        if entry is None or not entry.done.wait(left):
-            return False
-        block._use(entry)
-    return True
+    return all([block.wait(None if end is None else max(end - time.monotonic(), 0.0)) for block in blocks])
