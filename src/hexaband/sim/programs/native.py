@@ -43,8 +43,9 @@ from .costs import body_cost
 
 __all__ = ["Unsupported", "native_source", "NativeBlock", "HOT_CALLS", "compile_now", "compile_times", "cache_directory"]
 
-HOT_CALLS = 200            # BLOCK runs before its native function is compiled in the background
+HOT_CALLS = 1000           # runs of a BLOCK (1 s at one a cycle) before its native function is built
 CACHE_SIZE = 64            # native functions kept by their source
+MAX_BUILDS = 2             # child processes building at a time (each needs a few hundred MB)
 _EXACT_INT = 2 ** 53       # INT values the native code handles (exact as floats, no int64 overflow)
 
 
@@ -292,9 +293,9 @@ def _isub(a, b):
 
 @njit
 def _imul(a, b):
-    if abs(float(a) * float(b)) > LIMIT:
+    if abs(float(a) * float(b)) > LIMIT:      # first, so that a * b cannot overflow int64
         raise OverflowError("int")
-    return a * b
+    return _ichk(a * b)
 
 
 @njit
@@ -368,27 +369,33 @@ class _Compiled:
         return self.function is not None or self.failed
 
     def start(self) -> None:
-        """Write the module (once: its time stamp keys numba's cache) and build it unless cached."""
-        if self._module is not None or self.done:
+        """Write the module (once: its time stamp keys numba's cache), then load it if cached or have
+        it built (at most ``MAX_BUILDS`` children at a time: a later call starts it then)."""
+        if self.done or self._process is not None:
             return
-        directory = cache_directory()
-        if directory is None:
-            self.failed = True
-            return
-        text = _module_text(self.source)
-        name = "hb_" + hashlib.sha256(text.encode()).hexdigest()[:24]
-        path = directory / f"{name}.py"
-        self._module = (path, name)
         try:
-            if not path.exists():
-                tmp = path.with_suffix(f".{os.getpid()}.tmp")
-                tmp.write_text(text, encoding="utf-8")
-                os.replace(tmp, path)
-            if any((directory / "__pycache__").glob(f"{name}.block-*.nbi")):
-                self._load()
+            if self._module is None:
+                directory = cache_directory()
+                if directory is None:
+                    self.failed = True
+                    return
+                text = _module_text(self.source)
+                name = "hb_" + hashlib.sha256(text.encode()).hexdigest()[:24]
+                path = directory / f"{name}.py"
+                if not path.exists():
+                    tmp = path.with_suffix(f".{os.getpid()}.tmp")
+                    tmp.write_text(text, encoding="utf-8")
+                    os.replace(tmp, path)
+                self._module = (path, name)
+                if any((directory / "__pycache__").glob(f"{name}.block-*.nbi")):
+                    self._load()
+                    return
+            if sum(e._process is not None and e._process.poll() is None for e in _building) >= MAX_BUILDS:
                 return
-            self._process = subprocess.Popen([sys.executable, "-c", _BUILD, str(directory), name],
+            path, name = self._module
+            self._process = subprocess.Popen([sys.executable, "-c", _BUILD, str(path.parent), name],
                                              stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+            _building.add(self)
         except OSError:
             self.failed = True
 
@@ -404,6 +411,7 @@ class _Compiled:
             return False
         ok = self._process.returncode == 0
         self._process = None
+        _building.discard(self)
         if not ok:
             self.failed = True
             return True
@@ -429,6 +437,7 @@ class _Compiled:
 
 
 _cache: dict[str, _Compiled] = {}
+_building: set[_Compiled] = set()          # entries whose child process was started and not yet reaped
 
 
 def _entry(source: str) -> _Compiled:
@@ -504,10 +513,17 @@ class NativeBlock:
 
     def wait(self, timeout: float | None = None) -> bool:
         """Start, wait up to ``timeout`` s for the native function and use it; True if it runs."""
-        self.start()
-        if self._entry.poll(timeout):
-            self._use()
-        return self.native
+        end = None if timeout is None else time.monotonic() + timeout
+        while True:
+            self.start()
+            if self._entry.poll(0.05):
+                self._use()
+                return self.native
+            if end is not None and time.monotonic() >= end:
+                return False
+            if self._entry._process is None:
+                time.sleep(0.02)          # waiting for a free build
+
 
     def _use(self) -> None:
         native = self._entry.function
