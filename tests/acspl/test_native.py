@@ -9,8 +9,10 @@ from __future__ import annotations
 
 import math
 
+import hypothesis.strategies as st
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
 
 import hexaband
 from hexaband.acspl import errors as codes
@@ -85,6 +87,26 @@ def test_native_block_gives_the_python_values_bit_for_bit(acspl_robot):
         assert native.program_status(0)["running"]
     assert native.programs.native_blocks(0)[0].declined == [0]          # the native code ran every time
     assert native.programs.globals["IV"] == -6 and native.programs.globals["YV"] != 0     # int(-0.999 * 7)
+
+
+@pytest.fixture(scope="module")
+def pair(acspl_robot):
+    """A native and a Python-only twin running EVERYTHING (kept across examples)."""
+    return twin(acspl_robot, EVERYTHING, True), twin(acspl_robot, EVERYTHING, False)
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=list(HealthCheck))
+@given(x=st.floats(allow_nan=True, allow_infinity=True), w=st.floats(-1e200, 1e200))
+def test_any_input_gives_the_same_values_or_the_same_error(pair, x, w):
+    """Extremes too (NaN, ±inf, huge): where Python raises, the native code declines and both stop
+    with the same error at the same line; otherwise they agree bit for bit."""
+    native, python = pair
+    for ctl in native, python:
+        if not ctl.program_status(0)["running"]:
+            ctl.start(0)
+        ctl.programs.globals["XV"], ctl.programs.globals["WV"] = x, w
+        ctl.sleep(0.002)
+    assert_same_state(native, python)
 
 
 @pytest.mark.parametrize("value, code, line", [
