@@ -4,12 +4,15 @@ A program becomes a list of instructions (one per statement, jumps for the contr
 program buffers step through, a line per cycle. Expressions and straight-line statements are Python
 source compiled once: a BLOCK of assignments, SET, IF, WHILE and LOOP is one function, a CONNECT
 formula another, so a running program never re-parses and its hot path has no per-statement
-dispatch. Names resolve at compile time: user variables must be declared (``?1064`` otherwise);
+dispatch. A BLOCK that the native code can do also gets a native function (:mod:`.native`), which
+replaces the Python one once it is built. Names resolve at compile time: user variables must be
+declared (``?1064`` otherwise) and each scalar reads and writes its slot (:mod:`.variables`);
 standard variables come from :class:`~hexaband.sim.programs.memory.TwinMemory`.
 
 Compiling is a pure step: it reads the declared globals (a copy) and the memory's table, writes
-nothing the controller uses, and is bounded by the language's limits (``hexaband.acspl.limits``),
-so it may run outside the twin's lock.
+nothing the controller uses (it may reserve slots for the names it compiles, which no value holds
+until they are declared), and is bounded by the language's limits (``hexaband.acspl.limits``), so
+it may run outside the twin's lock.
 
 Every instruction and BLOCK function charges the buffer's **instruction budget** of the cycle
 (``CYCLE_BUDGET`` operations, one per node of the syntax tree executed; a loop charges its body's
@@ -162,7 +165,7 @@ class _Gen(BodyWriter):
 
     def home(self, scope: str, name: str, prefix: str = "") -> str:
         """Source of where a variable lives: its slot (``G.r[3]``, ``L.i[0]``) or its array
-        (``G.a['X']``); ``prefix`` replaces ``G.``/``L.`` by a name bound to ``G.r`` etc. (``_G``)."""
+        (``G.a['X']``); ``prefix`` replaces ``G.``/``L.`` by a name bound to ``G.r`` etc. (``_Gr``)."""
         kind, dims = (self.symbols.locals_ if scope == "L" else self.symbols.globals_)[name]
         part = "a" if dims else ("r" if kind == "REAL" else "i")
         where = f"{prefix}{scope}{part}" if prefix else f"{scope}.{part}"
