@@ -340,6 +340,20 @@ def cache_directory() -> Path | None:
     return directory if os.access(directory, os.W_OK) else None
 
 
+def _numba_cache_dir() -> str:
+    """This process's ``NUMBA_CACHE_DIR`` as numba read it ("" when unset): its children use the same."""
+    from numba.core import config
+
+    return config.CACHE_DIR
+
+
+def _in_numba_cache(directory: Path, name: str) -> bool:
+    """True when numba's cache holds module ``name`` of ``directory`` (beside it, or under numba's
+    cache directory when one is set)."""
+    roots = [directory / "__pycache__"] + ([Path(_numba_cache_dir())] if _numba_cache_dir() else [])
+    return any(next(root.rglob(f"{name}.block-*.nbi"), None) is not None for root in roots if root.is_dir())
+
+
 # The child process that compiles one module: numba writes its cache beside the module, and the
 # twin's process then loads the machine code from there (milliseconds) without compiling.
 _BUILD = ("import importlib, sys, time; sys.path.insert(0, sys.argv[1]); t0 = time.process_time(); "
@@ -387,13 +401,16 @@ class _Compiled:
                     tmp.write_text(text, encoding="utf-8")
                     os.replace(tmp, path)
                 self._module = (path, name)
-                if any((directory / "__pycache__").glob(f"{name}.block-*.nbi")):
+                if _in_numba_cache(path.parent, name):
                     self._load()
                     return
             if sum(e._process is not None and e._process.poll() is None for e in _building) >= MAX_BUILDS:
                 return
             path, name = self._module
-            self._process = subprocess.Popen([sys.executable, "-c", _BUILD, str(path.parent), name],
+            env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+            if _numba_cache_dir():
+                env["NUMBA_CACHE_DIR"] = _numba_cache_dir()
+            self._process = subprocess.Popen([sys.executable, "-c", _BUILD, str(path.parent), name], env=env,
                                              stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
             _building.add(self)
         except OSError:
@@ -412,7 +429,8 @@ class _Compiled:
         ok = self._process.returncode == 0
         self._process = None
         _building.discard(self)
-        if not ok:
+        # Without numba's cache (one it could not write) loading would compile here, for seconds.
+        if not (ok and _in_numba_cache(self._module[0].parent, self._module[1])):
             self.failed = True
             return True
         self.build_s = float(out.split()[-1])
