@@ -33,6 +33,7 @@ import os
 import re
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 from typing import Any, Callable
@@ -377,6 +378,7 @@ class _Compiled:
         self.load_s = 0.0
         self._process: subprocess.Popen | None = None
         self._module: tuple[Path, str] | None = None
+        self._lock = threading.Lock()           # the twin's thread and a caller of compile_now may both poll
 
     @property
     def done(self) -> bool:
@@ -385,6 +387,10 @@ class _Compiled:
     def start(self) -> None:
         """Write the module (once: its time stamp keys numba's cache), then load it if cached or have
         it built (at most ``MAX_BUILDS`` children at a time: a later call starts it then)."""
+        with self._lock:
+            self._start()
+
+    def _start(self) -> None:
         if self.done or self._process is not None:
             return
         try:
@@ -417,7 +423,18 @@ class _Compiled:
             self.failed = True
 
     def poll(self, timeout: float | None = 0.0) -> bool:
-        """True once done; waits up to ``timeout`` s (None: for good) for the child."""
+        """True once done; waits up to ``timeout`` s (None: for good) for the child. Another thread
+        polling meanwhile makes a quick poll (``timeout`` 0) answer False."""
+        if self.done:
+            return True
+        if not self._lock.acquire(blocking=timeout != 0.0):
+            return False
+        try:
+            return self._poll(timeout)
+        finally:
+            self._lock.release()
+
+    def _poll(self, timeout: float | None) -> bool:
         if self.done or self._process is None:
             return self.done
         if timeout == 0.0 and self._process.poll() is None:      # the quick check, once per cycle
