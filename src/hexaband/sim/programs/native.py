@@ -15,11 +15,11 @@ runs that BLOCK instead, from the same values: it gives the exact result or the 
 its line. On the values where both run they compute the same IEEE operations in the same order
 with the same C math library, so a program's results do not depend on which one ran.
 
-Compiling natively takes seconds of CPU (≈ 2.5 s for the paper's listing, 8 s for the generated
-program at the full level, 14 s at the elastic level), so it is done once per machine: a BLOCK that
-has run ``HOT_CALLS`` times (a short program never pays) has its native function built by a child
-process, while the twin goes on with the Python function, into a module and numba's on-disk cache
-under :func:`cache_directory`; the twin then loads the machine code from there (≈ 20–40 ms) and
+Compiling natively takes seconds of CPU (≈ 2–3 s for the paper's listing, 6–9 s for the generated
+program at the full level, 15–18 s at the elastic level), so it is done once per machine: a BLOCK
+that has run ``HOT_CALLS`` times (a short program never pays) has its native function built by a
+child process, while the twin goes on with the Python function, into a module and numba's on-disk
+cache under :func:`cache_directory`; the twin then loads the machine code from there (≈ 10–50 ms) and
 keeps it by its source for the life of the process, so a program loaded again (a new twin, the
 same robot) runs natively from its first cycle, and in a new process once it is hot.
 :func:`compile_now` (``ProgramManager.compile_native``) builds or loads at once and waits.
