@@ -27,6 +27,7 @@ same robot) runs natively from its first cycle, and in a new process once it is 
 
 from __future__ import annotations
 
+import atexit
 import hashlib
 import importlib.util
 import os
@@ -473,6 +474,16 @@ class _Compiled:
 
 _cache: dict[str, _Compiled] = {}
 _building: set[_Compiled] = set()          # entries whose child process was started and not yet reaped
+
+
+@atexit.register
+def _stop_builds() -> None:
+    """No build outlives the process that asked for it (numba writes its cache whole or not at all)."""
+    for entry in list(_building):
+        process = entry._process
+        if process is not None and process.poll() is None:
+            process.kill()
+            process.wait()
 
 
 def _entry(source: str) -> _Compiled:
