@@ -14,6 +14,8 @@ The drive torque per motor (N·m at the motor shaft), θ the drum angle wound an
 
 from __future__ import annotations
 
+import math
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -21,26 +23,77 @@ from numpy.typing import NDArray
 
 from ..robot import Robot, statics
 from ..robot.drive import drive_parameters
-from ..robot.rotation import rate_map
+from ..robot.jit import njit
 from ..robot.transmission import BandState
 
-__all__ = ["angular_motion", "band_tensions", "Drive", "drive_of"]
+__all__ = ["angular_motion", "band_tensions", "tensions_along", "Drive", "drive_of"]
 
 
 def angular_motion(poses: NDArray[np.float64], rates: NDArray[np.float64],
                    accelerations: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Angular velocity ω (rad/s) and acceleration α (rad/s²), base frame, (n, 3) each, from Euler
     angles, rates and accelerations: ω = E·ė, α = E·ë + Ė·ė (R = Rz(a)·Ry(b)·Rx(c))."""
-    a, b = poses[:, 3], poses[:, 4]
-    da, db, dc = rates[:, 3], rates[:, 4], rates[:, 5]
-    E = rate_map(poses[:, 3:])
-    omega = np.einsum("nij,nj->ni", E, rates[:, 3:])
-    col1_dot = np.stack([-np.cos(a) * da, -np.sin(a) * da, np.zeros_like(a)], axis=-1)
-    col2_dot = np.stack([-np.sin(a) * np.cos(b) * da - np.cos(a) * np.sin(b) * db,
-                         np.cos(a) * np.cos(b) * da - np.sin(a) * np.sin(b) * db,
-                         -np.cos(b) * db], axis=-1)
-    alpha = np.einsum("nij,nj->ni", E, accelerations[:, 3:]) + col1_dot * db[:, None] + col2_dot * dc[:, None]
-    return omega, alpha
+    poses, rates, accelerations = (np.ascontiguousarray(x, dtype=np.float64) for x in (poses, rates, accelerations))
+    motion = np.empty((len(poses), statics.MOTION_SIZE))
+    _motions_kernel(poses, rates, accelerations, motion)
+    return (motion[:, statics.MOTION_OMEGA:statics.MOTION_OMEGA + 3],
+            motion[:, statics.MOTION_ALPHA:statics.MOTION_ALPHA + 3])
+
+
+@njit(cache=True, inline="always")
+def _motion_into(pose, rate, acceleration, motion):
+    """The statics' motion vector [a, α, ω] (``statics.MOTION_*``) of one sample: Euler angles, rates
+    and accelerations (rad, rad/s, rad/s²) → α = E·ë + Ė·ė and ω = E·ė, base frame; a as given.
+
+    E's columns are z, Rz(a)·y and Rz(a)·Ry(b)·x (``rotation.rate_map``); Ė·ė = ė_b·dcol1/dt + ė_c·dcol2/dt.
+    """
+    sa, ca, sb, cb = math.sin(pose[3]), math.cos(pose[3]), math.sin(pose[4]), math.cos(pose[4])
+    da, db, dc = rate[3], rate[4], rate[5]
+    e01, e11, e02, e12, e22 = -sa, ca, ca * cb, sa * cb, -sb
+    c1x, c1y = -ca * da, -sa * da                                   # d(col 1)/dt; its z is 0
+    c2x = -sa * cb * da - ca * sb * db                              # d(col 2)/dt
+    c2y = ca * cb * da - sa * sb * db
+    c2z = -cb * db
+    dda, ddb, ddc = acceleration[3], acceleration[4], acceleration[5]
+    for r in range(3):
+        motion[statics.MOTION_ACCELERATION + r] = acceleration[r]
+    motion[statics.MOTION_ALPHA] = e01 * ddb + e02 * ddc + c1x * db + c2x * dc
+    motion[statics.MOTION_ALPHA + 1] = e11 * ddb + e12 * ddc + c1y * db + c2y * dc
+    motion[statics.MOTION_ALPHA + 2] = dda + e22 * ddc + c2z * dc
+    motion[statics.MOTION_OMEGA] = e01 * db + e02 * dc
+    motion[statics.MOTION_OMEGA + 1] = e11 * db + e12 * dc
+    motion[statics.MOTION_OMEGA + 2] = da + e22 * dc
+
+
+@njit(cache=True)
+def _motions_kernel(poses, rates, accelerations, motion):
+    """``_motion_into`` for each row of (n, 6) poses, rates and accelerations, into motion (n, 9)."""
+    for k in range(poses.shape[0]):
+        _motion_into(poses[k], rates[k], accelerations[k], motion[k])
+
+
+@njit(cache=True)
+def _tensions_along_kernel(poses, rates, accelerations, directions, joints, platform, static, dynamic):
+    """Static and dynamic band tensions (n, 6) of each sample, one pass: the sample's motion
+    (``_motion_into``), then the one statics solve at rest with the weight and with the motion alone."""
+    motion = np.empty(statics.MOTION_SIZE)
+    work = np.empty((6, 7))
+    for k in range(poses.shape[0]):
+        _motion_into(poses[k], rates[k], accelerations[k], motion)
+        statics.static_tensions_into(poses[k], directions[k], joints[k], platform, work, static[k])
+        statics.tensions_into(poses[k], directions[k], joints[k], platform, motion, 0.0, work, dynamic[k])
+
+
+def tensions_along(robot: Robot, poses: NDArray[np.float64], rates: NDArray[np.float64],
+                   accelerations: NDArray[np.float64], directions: NDArray[np.float64],
+                   joints: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """``band_tensions`` from the band directions and joints (n, 6, 3) of the samples (base frame, m)."""
+    n = len(poses)
+    static, dynamic = np.empty((n, 6)), np.empty((n, 6))
+    _tensions_along_kernel(*(np.ascontiguousarray(x, dtype=np.float64)
+                             for x in (poses, rates, accelerations, directions, joints)),
+                           robot.kernel_geometry()[-1], static, dynamic)
+    return static, dynamic
 
 
 def band_tensions(robot: Robot, poses: NDArray[np.float64], rates: NDArray[np.float64],
@@ -61,15 +114,11 @@ def band_tensions(robot: Robot, poses: NDArray[np.float64], rates: NDArray[np.fl
     static : ndarray (n, 6)
         Tensions that hold the platform still at each pose (gravity alone).
     dynamic : ndarray (n, 6)
-        Tensions added by the motion; the total is ``static + dynamic``. Run the same path s times
-        faster and the dynamic part becomes s²·dynamic. NaN where the bands cannot balance the load.
+        Tensions added by the motion (ω, α from ``angular_motion``, centripetal and gyroscopic terms
+        kept); the total is ``static + dynamic``. Run the same path s times faster and the dynamic
+        part becomes s²·dynamic. NaN where the bands cannot balance the load.
     """
-    omega, alpha = angular_motion(poses, rates, accelerations)
-    twist_acc = np.concatenate([accelerations[:, :3], alpha], axis=-1)
-    twist = np.concatenate([rates[:, :3], omega], axis=-1)
-    static = statics.band_tensions(robot, poses, bands.direction, bands.joint)
-    dynamic = statics.band_tensions(robot, poses, bands.direction, bands.joint, twist_acc, twist, gravity_scale=0.0)
-    return static, dynamic
+    return tensions_along(robot, poses, rates, accelerations, bands.direction, bands.joint)
 
 
 @dataclass(frozen=True)
@@ -94,7 +143,14 @@ class Drive:
         return drum / self.belt
 
 
+# A robot's drive numbers never change (a Robot is built once from its file): derived once per robot.
+_DRIVES: "weakref.WeakKeyDictionary[Robot, Drive]" = weakref.WeakKeyDictionary()
+
+
 def drive_of(robot: Robot) -> Drive:
     """The drive numbers the twin uses (``drive_parameters``), for the torque check."""
-    d = drive_parameters(robot)
-    return Drive(d.inertia_drum, d.viscous_drum, d.coulomb_drum, d.belt, robot.nominal_radius)
+    drive = _DRIVES.get(robot)
+    if drive is None:
+        d = drive_parameters(robot)
+        drive = _DRIVES[robot] = Drive(d.inertia_drum, d.viscous_drum, d.coulomb_drum, d.belt, robot.nominal_radius)
+    return drive

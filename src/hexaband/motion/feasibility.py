@@ -25,7 +25,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..robot import Robot
-from .dynamics import band_tensions, drive_of
+from ..robot import kernels as K
+from ..robot.jit import njit
+from .dynamics import band_tensions, drive_of, tensions_along
 from .limits import BandLimits, PoseLimits
 
 __all__ = ["Violation", "Feasibility", "check_motion", "statically_feasible", "POSE_LETTERS", "SCALE_MIN"]
@@ -106,7 +108,33 @@ class Feasibility:
 
 
 def _derivative(values: NDArray[np.float64], times: NDArray[np.float64]) -> NDArray[np.float64]:
-    return np.gradient(values, times, axis=0) if len(times) > 2 else np.zeros_like(values)
+    """d(values)/dt along axis 0 (n, k), as ``np.gradient(values, times, axis=0)``; zeros for n ≤ 2."""
+    out = np.zeros_like(values, dtype=np.float64)
+    if len(times) > 2:
+        steps = np.diff(times)
+        _gradient_kernel(np.ascontiguousarray(values, dtype=np.float64), steps, bool(np.all(steps == steps[0])), out)
+    return out
+
+
+@njit(cache=True)
+def _gradient_kernel(f, steps, uniform, out):
+    """numpy's ``gradient`` along axis 0 with its arithmetic (second-order central differences inside,
+    first-order at the ends; its uniform-spacing form when every step equals the first), into out."""
+    n = f.shape[0]
+    for k in range(1, n - 1):
+        if uniform:
+            for j in range(f.shape[1]):
+                out[k, j] = (f[k + 1, j] - f[k - 1, j]) / (2.0 * steps[0])
+        else:
+            h1, h2 = steps[k - 1], steps[k]
+            a = -h2 / (h1 * (h1 + h2))
+            b = (h2 - h1) / (h1 * h2)
+            c = h1 / (h2 * (h1 + h2))
+            for j in range(f.shape[1]):
+                out[k, j] = a * f[k - 1, j] + b * f[k, j] + c * f[k + 1, j]
+    for j in range(f.shape[1]):
+        out[0, j] = (f[1, j] - f[0, j]) / steps[0]
+        out[n - 1, j] = (f[n - 1, j] - f[n - 2, j]) / steps[n - 2]
 
 
 def _exceed(what: str, unit: str, items: list[str], values: NDArray, limits: NDArray, times: NDArray,
@@ -194,15 +222,16 @@ def check_motion(robot: Robot, times: NDArray[np.float64], poses: NDArray[np.flo
             violations.append(Violation(f"reachability:{name}", "pose", float(times[k]), float(k), math.nan, "",
                                         "; ".join(reasons)))
 
-    state = robot.transmission(level).bands(poses, along=True)   # samples of one trajectory
-    m = state.motor_length
+    m, _, aux = robot.transmission(level).evaluate(poses, along=True)   # samples of one trajectory
+    radius = aux[..., K.AUX_RADIUS]
     m_dot = _derivative(m, times)
     m_ddot = _derivative(m_dot, times)
     drive = drive_of(robot)
     motor_speed = m_dot * drive.belt / drive.nominal_radius
-    static, dynamic = band_tensions(robot, poses, rates, accelerations, state)
+    static, dynamic = tensions_along(robot, poses, rates, accelerations, aux[..., K.AUX_DIRECTION:K.AUX_DIRECTION + 3],
+                                     aux[..., K.AUX_JOINT:K.AUX_JOINT + 3])
     force = static + dynamic
-    torque = drive.torques(m_dot, m_ddot, force, state.radius)
+    torque = drive.torques(m_dot, m_ddot, force, radius)
 
     axes_txt = [f"axis {c}" for c in POSE_LETTERS]
     if pose_limits is not None:
@@ -224,7 +253,7 @@ def check_motion(robot: Robot, times: NDArray[np.float64], poses: NDArray[np.flo
     else:
         def passes(s: float) -> bool:
             f = static + s * s * dynamic
-            tq = drive.torques(s * m_dot, s * s * m_ddot, f, state.radius)
+            tq = drive.torques(s * m_dot, s * s * m_ddot, f, radius)
             good = (np.all(s * np.abs(m_dot) <= limits.band_speed)
                     and np.all(s * s * np.abs(m_ddot) <= limits.band_acceleration)
                     and np.all(s * np.abs(motor_speed) <= limits.motor_speed)

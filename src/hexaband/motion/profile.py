@@ -24,9 +24,10 @@ from numpy.typing import NDArray
 from ruckig import DurationDiscretization, InputParameter, Result, Ruckig, RuckigError, Synchronization, Trajectory
 
 from ..errors import InputError
+from ..robot.jit import njit
 from .plan import Samples
 
-__all__ = ["jerk_limited", "quintic", "QUINTIC_PEAK_RATE"]
+__all__ = ["jerk_limited", "sample", "quintic", "QUINTIC_PEAK_RATE"]
 
 # Phase synchronisation (straight in coordinate space) and a whole number of cycles first.
 _ATTEMPTS = [(Synchronization.Phase, DurationDiscretization.Discrete),
@@ -119,11 +120,76 @@ def jerk_limited(start: NDArray[np.float64], target: NDArray[np.float64], veloci
         trajectory = _whole_cycles(inp, cycles * cycle_time, cycle_time, trajectory)
         cycles = max(int(np.ceil(trajectory.duration / cycle_time - 1e-9)), 1)
     times = np.arange(cycles + 1) * cycle_time
-    clipped = np.minimum(times, trajectory.duration).tolist()
-    profile = np.array([trajectory.at_time(t) for t in clipped])  # (n, 3, k)
-    positions = start + profile[:, 0]
+    offsets, rates, accelerations = sample(trajectory, np.minimum(times, trajectory.duration))
+    positions = start + offsets
     positions[0], positions[-1] = start, target
-    return Samples(times, positions, profile[:, 1], profile[:, 2])
+    return Samples(times, positions, rates, accelerations)
+
+
+def sample(trajectory: Trajectory, times: NDArray[np.float64]
+           ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Positions, velocities and accelerations (n, k) of a one-section ruckig trajectory at times (n,) s.
+
+    ``Trajectory.at_time`` for every time at once (``_sample_kernel``), equal to it to the bit
+    without a Python call per time.
+    """
+    profiles = trajectory.profiles[0]
+    phases = np.array([p.t for p in profiles], dtype=np.float64)                    # (k, 7) s
+    states = np.array([[p.p, p.v, p.a] for p in profiles], dtype=np.float64)       # (k, 3, 8)
+    jerks = np.array([p.j for p in profiles], dtype=np.float64)                     # (k, 7)
+    brakes = np.array([[p.brake.duration, *p.brake.t] for p in profiles], dtype=np.float64)   # (k, 3)
+    brake_states = np.array([[p.brake.p, p.brake.v, p.brake.a, p.brake.j] for p in profiles],
+                            dtype=np.float64)                                      # (k, 4, 2)
+    out = np.empty((3, len(times), len(profiles)))
+    _sample_kernel(np.ascontiguousarray(times, dtype=np.float64), float(trajectory.duration), phases, states, jerks,
+                   brakes, brake_states, out)
+    return out[0], out[1], out[2]
+
+
+@njit(cache=True)
+def _sample_kernel(times, duration, phases, states, jerks, brakes, brake_states, out):
+    """Ruckig's ``at_time`` arithmetic for each time and coordinate, states into out (3, n, k).
+
+    Each coordinate's profile is a brake pre-trajectory (two phases of constant jerk, usually of zero
+    duration) and seven phases of constant jerk. A time selects its phase by the phases' running end
+    times (ruckig's ``t_sum``, summed in order; the first end greater than the time, ``upper_bound``)
+    and the state integrates from the phase's start, p + τ·(v + τ·(a/2 + τ·j/6)). Past a coordinate's
+    own end (time synchronisation) and past the duration it continues from its end state at zero jerk.
+    """
+    k = phases.shape[0]
+    ends = np.empty(7)
+    for d in range(k):
+        ends[0] = phases[d, 0]
+        for q in range(1, 7):
+            ends[q] = ends[q - 1] + phases[d, q]
+        brake = brakes[d, 0]
+        for n in range(times.shape[0]):
+            tau = times[n]
+            if tau >= duration:
+                tau -= brake + ends[6]
+                p, v, a, j = states[d, 0, 7], states[d, 1, 7], states[d, 2, 7], 0.0
+            elif brake > 0.0 and tau < brake:
+                phase = 0 if tau < brakes[d, 1] else 1
+                if phase == 1:
+                    tau -= brakes[d, 1]
+                p, v = brake_states[d, 0, phase], brake_states[d, 1, phase]
+                a, j = brake_states[d, 2, phase], brake_states[d, 3, phase]
+            else:
+                if brake > 0.0:
+                    tau -= brake
+                if tau >= ends[6]:
+                    tau -= ends[6]
+                    p, v, a, j = states[d, 0, 7], states[d, 1, 7], states[d, 2, 7], 0.0
+                else:
+                    index = 0
+                    while ends[index] <= tau:
+                        index += 1
+                    if index > 0:
+                        tau -= ends[index - 1]
+                    p, v, a, j = states[d, 0, index], states[d, 1, index], states[d, 2, index], jerks[d, index]
+            out[0, n, d] = p + tau * (v + tau * (a / 2 + tau * j / 6))
+            out[1, n, d] = v + tau * (a + tau * j / 2)
+            out[2, n, d] = a + tau * j
 
 
 def _whole_cycles(inp: InputParameter, duration: float, cycle_time: float, fallback: Trajectory) -> Trajectory:

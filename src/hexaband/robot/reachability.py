@@ -127,7 +127,7 @@ def segment_distances(p0: NDArray, p1: NDArray, q0: NDArray, q1: NDArray) -> NDA
 def static_band_forces(robot: "Robot", poses: NDArray, directions: NDArray, joints: NDArray) -> NDArray[np.float64]:
     """Band tensions (N, (..., 6)) that hold the platform still under gravity: ``statics.band_tensions``
     at rest, for band directions and joints (..., 6, 3) already solved; NaN at singular poses."""
-    return band_tensions(robot, poses, directions, joints)
+    return band_tensions(robot, poses, directions, joints, platform=robot.kernel_geometry()[-1])
 
 
 def check(robot: "Robot", poses: ArrayLike, along: bool = False) -> CheckResult:
@@ -210,15 +210,24 @@ def require_reachable(robot: "Robot", target: ArrayLike, what: str) -> None:
         raise UnreachablePoseError(f"{what} refused: target {target.tolist()} is not reachable", verdict.reasons())
 
 
-def require_reachable_line(robot: "Robot", start: ArrayLike, target: ArrayLike, what: str) -> None:
+def require_reachable_line(robot: "Robot", start: ArrayLike, target: ArrayLike, what: str,
+                           asked: ArrayLike | None = None) -> None:
     """Raise UnreachablePoseError unless the straight line from ``start`` to ``target`` (m, rad),
-    sampled at LINE_SAMPLES poses, passes ``check``; the message says how far along it fails."""
+    sampled at LINE_SAMPLES poses, passes ``check``; the message says how far along it fails.
+
+    ``asked``: the target as the command gave it (m, rad; ``target`` is then the pose it commands,
+    equal to rounding). A line whose end fails is then refused as ``require_reachable`` refuses that
+    target, so one check of the line stands for both.
+    """
     from ..errors import UnreachablePoseError
 
     start, target = np.asarray(start, dtype=np.float64), np.asarray(target, dtype=np.float64)
     steps = LINE_SAMPLES - 1
     line = start + np.linspace(0.0, 1.0, LINE_SAMPLES)[:, None] * (target - start)
     along = check(robot, line, along=True)   # consecutive samples: the band model warm-starts
+    if asked is not None and not along.ok[-1]:
+        raise UnreachablePoseError(f"{what} refused: target {np.asarray(asked, dtype=np.float64).tolist()} is not "
+                                   "reachable", along.reasons(steps))
     if not np.all(along.ok):
         k = int(np.flatnonzero(~along.ok)[0])
         raise UnreachablePoseError(f"{what} refused: the straight line leaves the workspace at {k / steps:.0%} "

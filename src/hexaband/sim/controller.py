@@ -30,6 +30,7 @@ from . import bits as B
 from . import engine as E
 from ..robot.drive import drive_parameters
 from .motion_api import MotionAPI
+from .plan_cache import PlanCache
 from .plant import initial_body, pack_geometry, plant_of
 from ..units import counts_from_lengths, pose_from_user, user_from_pose
 from .programs.api import ProgramAPI
@@ -95,6 +96,7 @@ class SimController(MotionAPI, SafetyAPI, RecordingAPI, VariablesAPI, ProgramAPI
         self._homing = False
         self._settings: dict[tuple[str, int], float] = {}
         self._last_feedback = robot.home_pose.copy()
+        self._plans = PlanCache()
         self._build_arrays(int(round(ticks)))
 
     # ----- set-up -------------------------------------------------------------------------------

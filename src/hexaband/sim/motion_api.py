@@ -3,7 +3,8 @@
 :class:`MotionAPI` is a base of ``SimController``. It needs from the controller the engine's arrays
 (``axr``, ``axi``, ``glob``, ``tables``), ``robot``, ``cycle_time`` (s), ``pose_axes``, the PATH being
 collected (``_path``), the DEPENDS table (``_depends``), the homing flags (``_homed``, ``_homing``),
-``moving``, ``faults``, ``wait()``, ``_axis_number()``, ``_motor_axes()`` and ``_refuse_if_faulted()``.
+``moving``, ``faults``, the plans checked so far (``_plans``, a ``PlanCache``), ``wait()``, ``_axis_number()``,
+``_motor_axes()`` and ``_refuse_if_faulted()``.
 Every move is planned and checked in band space before anything moves, then loaded into the engine's
 tables (``_load_tables``).
 """
@@ -25,6 +26,7 @@ from ..robot.reachability import require_reachable, require_reachable_line
 from ..units import pose_from_user, user_from_pose
 from . import bits as B
 from . import engine as E
+from .plan_cache import PlanCache
 from .refusal import ControllerError
 from .settings import JOG_LIMIT_S, PATH_MAX_POINTS
 
@@ -48,6 +50,7 @@ class MotionAPI:
     _depends: dict[int, list[int]]
     _homed: bool
     _homing: bool
+    _plans: PlanCache
     moving: bool
     faults: list[Fault]
 
@@ -100,10 +103,24 @@ class MotionAPI:
         self._require_enabled(axes, "move_to")
         if self.moving:
             raise ControllerError(B.ERR_MOTION_IN_PROGRESS, "move_to refused: motion in progress")
-        # The target here (its own message); the straight line to it with the profile (_feasible_ptp).
-        require_reachable(self.robot, target, "move_to")
+        goal = user_from_pose(target)
+        # The target (its own message) and the straight line to it, in one check.
+        self._require_reachable_move(pose_from_user(goal), target, "move_to")
         vel, acc, jerk = self._profile(axes, limits)
-        return self._start_ptp(axes, user_from_pose(target), vel, acc, jerk, "move_to")
+        return self._start_ptp(axes, goal, vel, acc, jerk, "move_to", line_checked=True)
+
+    def _require_reachable_move(self, end: NDArray[np.float64], target: NDArray[np.float64], what: str) -> None:
+        """Refuse a move of the pose to ``target`` (m, rad, as asked; ``end`` the pose it commands)
+        unless the target, and where the pose drives the motors the straight line to it from the
+        present command, pass ``check``; a line that passed is remembered (``PlanCache``)."""
+        if not self._pose_drives_motors():
+            require_reachable(self.robot, target, what)
+            return
+        start = pose_from_user(self.axr[self.pose_axes, E.APOS])
+        key = PlanCache.key("line", start, end)
+        if self._plans.get(key) is None:
+            require_reachable_line(self.robot, start, end, what, asked=target)
+            self._plans.put(key, True)
 
     def move_axes(self, axes: Sequence[int], positions: Sequence[float], relative: bool = False,
                   velocity: float | None = None) -> float:
@@ -267,9 +284,20 @@ class MotionAPI:
                 {"velocity": vel, "acceleration": acc, "jerk": jerk}[what][cols] = value
         return vel, acc, jerk
 
-    def _start_ptp(self, axes: list[int], goal: NDArray[np.float64], vel, acc, jerk, what: str) -> float:
-        """Plan, check and start a synchronised PTP of ``axes`` to ``goal`` (user units); its duration, s."""
-        profile = self._feasible_ptp(axes, self.axr[axes, E.APOS].copy(), goal, vel, acc, jerk, what)
+    def _start_ptp(self, axes: list[int], goal: NDArray[np.float64], vel, acc, jerk, what: str,
+                   line_checked: bool = False) -> float:
+        """Plan, check and start a synchronised PTP of ``axes`` to ``goal`` (user units); its duration, s.
+
+        ``line_checked``: the straight line to the goal has passed ``check`` already
+        (``_require_reachable_move``). A plan asked for again comes from ``_plans``.
+        """
+        start = self.axr[axes, E.APOS].copy()
+        drives = self._pose_drives_motors()
+        key = PlanCache.key("ptp", axes, start, goal, vel, acc, jerk, self.axr[self.pose_axes, E.APOS], drives)
+        profile = self._plans.get(key)
+        if profile is None:
+            profile = self._feasible_ptp(axes, start, goal, vel, acc, jerk, what, line_checked)
+            self._plans.put(key, profile, len(profile.times))
         self._load_tables(axes, profile.poses.T, profile.rates.T, profile.accelerations.T)
         return float(profile.times[-1])
 
@@ -278,14 +306,15 @@ class MotionAPI:
         return bool(np.any(self.axi[self.robot.axes, E.CONNECT_MODE] != E.CONNECT_NONE))
 
     def _feasible_ptp(self, axes: list[int], start: NDArray[np.float64], goal: NDArray[np.float64], vel, acc,
-                      jerk, what: str) -> Samples:
+                      jerk, what: str, line_checked: bool) -> Samples:
         """The jerk-limited profile (user units) of ``axes`` from ``start`` to ``goal``, checked in band space.
 
         Where pose axes move the platform, the pose trajectory the profile commands is checked at every
         cycle as the planner checks its plans (``motion.plan.resolve``: band forces with acceleration and
         velocity terms, band speed and acceleration, motor speed and torque; the workspace geometry
-        along the straight line, ``require_reachable_line``) and the whole profile is slowed down
-        (VEL·s, ACC·s², JERK·s³) until it passes, or refused.
+        along the straight line, ``require_reachable_line``, unless ``line_checked``: the caller has
+        checked it) and the whole profile is slowed down (VEL·s, ACC·s², JERK·s³) until it passes,
+        or refused.
 
         Raises
         ------
@@ -316,7 +345,11 @@ class MotionAPI:
 
         # The profile is phase-synchronised: a straight line in pose space, whose geometry is checked
         # once along the line rather than at every cycle (a long jog has tens of thousands of samples).
-        require_reachable_line(self.robot, pose_from_user(base), pose_samples(1.0).poses[-1], what)
+        if not line_checked:
+            end = base.copy()
+            for k, j in columns:
+                end[j] = goal[k]
+            require_reachable_line(self.robot, pose_from_user(base), pose_from_user(end), what)
         plan = resolve("ptp", self.robot, pose_samples, dt, None, None, "scale", reachability=False).require(what)
         return profile(plan.scale)
 
