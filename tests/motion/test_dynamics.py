@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from hexaband.motion.dynamics import angular_motion, band_tensions, drive_of
 from hexaband.robot.rotation import matrix_from_angles
@@ -73,3 +74,44 @@ def test_motion_check_at_the_elastic_level(robot):
     stretch = rigid.motor_lengths - elastic.motor_lengths
     assert np.all((stretch > 1e-6) & (stretch < 1e-4))       # the bands' stretch, micrometres
     assert elastic.ok == rigid.ok
+
+
+def test_tensions_along_equal_the_statics_with_the_euler_rate_map(robot):
+    """The one-pass tensions of a trajectory equal ``statics.band_tensions`` with ω = E·ė and
+    α = E·ë + Ė·ė from ``rotation.rate_map`` (numpy), to rounding."""
+    from hexaband.robot import statics
+    from hexaband.robot.rotation import rate_map
+
+    poses, rates, accelerations = random_states(robot, 40)
+    state = robot.transmission("full").bands(poses)
+    E = rate_map(poses[:, 3:])
+    a, b = poses[:, 3], poses[:, 4]
+    da, db, dc = rates[:, 3], rates[:, 4], rates[:, 5]
+    dcol1 = np.stack([-np.cos(a) * da, -np.sin(a) * da, 0.0 * a], axis=-1)
+    dcol2 = np.stack([-np.sin(a) * np.cos(b) * da - np.cos(a) * np.sin(b) * db,
+                      np.cos(a) * np.cos(b) * da - np.sin(a) * np.sin(b) * db, -np.cos(b) * db], axis=-1)
+    omega = np.einsum("nij,nj->ni", E, rates[:, 3:])
+    alpha = np.einsum("nij,nj->ni", E, accelerations[:, 3:]) + dcol1 * db[:, None] + dcol2 * dc[:, None]
+    static = statics.band_tensions(robot, poses, state.direction, state.joint)
+    dynamic = statics.band_tensions(robot, poses, state.direction, state.joint,
+                                    np.concatenate([accelerations[:, :3], alpha], axis=-1),
+                                    np.concatenate([rates[:, :3], omega], axis=-1), gravity_scale=0.0)
+    got_static, got_dynamic = band_tensions(robot, poses, rates, accelerations, state)
+    np.testing.assert_array_equal(got_static, static)
+    np.testing.assert_allclose(got_dynamic, dynamic, rtol=1e-12, atol=1e-9)
+    got_omega, got_alpha = angular_motion(poses, rates, accelerations)
+    np.testing.assert_allclose(got_omega, omega, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(got_alpha, alpha, rtol=0, atol=1e-14)
+
+
+@pytest.mark.parametrize("times", [np.arange(9) * 1e-3, np.linspace(0.0, 0.01, 9),
+                                   np.cumsum([0.0, 1e-3, 2e-3, 1e-3, 1.5e-3, 1e-3, 3e-3])],
+                         ids=["cycles", "uniform", "uneven"])
+def test_band_space_derivative_is_numpy_gradient_to_the_bit(times):
+    """The check's derivative is ``np.gradient(values, times, axis=0)`` exactly, on uneven, uniform
+    and cycle-sampled times (whose steps differ by rounding)."""
+    from hexaband.motion.feasibility import _derivative
+
+    values = np.random.default_rng(3).normal(size=(len(times), 6))
+    np.testing.assert_array_equal(_derivative(values, times), np.gradient(values, times, axis=0))
+    np.testing.assert_array_equal(_derivative(values[:2], times[:2]), np.zeros((2, 6)))

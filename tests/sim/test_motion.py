@@ -287,3 +287,35 @@ def test_a_short_move_back_to_home_is_planned(enabled_ctl):
     ctl.move_to(home)
     ctl.wait()
     assert ctl.read("X_APOS") == 0.0 and not ctl.faults
+
+
+def test_a_move_asked_again_runs_the_plan_checked_the_first_time(enabled_ctl, robot):
+    """A PTP asked again from the same start with the same limits loads, bit for bit, the profile
+    planned and checked the first time (kept read-only); other limits plan afresh; a refused move
+    is refused again with its reasons, nothing kept for it."""
+    from hexaband.sim import engine as E
+
+    ctl = enabled_ctl
+    target, home = offset(robot, dx=0.03, c=5.0), ctl.axr[list(B.POSE_AXES), E.APOS].copy()
+    first = ctl.move_to(target)
+    n = int(ctl.axi[B.POSE_AXES[0], E.TABLE_LEN])
+    loaded = ctl.tables[list(B.POSE_AXES), :, :n].copy()
+    ctl.wait()
+    ctl.move_axes(list(B.POSE_AXES), list(home))
+    ctl.wait()
+    kept = len(ctl._plans)
+    assert ctl.move_to(target) == first
+    assert np.array_equal(ctl.tables[list(B.POSE_AXES), :, :n], loaded)
+    assert len(ctl._plans) == kept
+    ctl.wait()
+    ctl.move_axes(list(B.POSE_AXES), list(home))
+    ctl.wait()
+    slower = ctl.move_to(target, limits={"translation_velocity": 20.0})
+    assert slower > first
+    ctl.wait()
+    arrays = [a for plan in ctl._plans._items.values() for a in getattr(plan, "__dict__", {}).values()
+              if isinstance(a, np.ndarray)]
+    assert arrays and not any(a.flags.writeable for a in arrays)
+    for _ in range(2):
+        with pytest.raises(UnreachablePoseError, match="is not reachable"):
+            ctl.move_to(offset(robot, dx=0.3))

@@ -27,6 +27,7 @@ from numpy.typing import NDArray
 from ..robot import Robot
 from ..robot import kernels as K
 from ..robot.jit import njit
+from ..robot.reachability import check
 from .dynamics import band_tensions, drive_of, tensions_along
 from .limits import BandLimits, PoseLimits
 
@@ -178,7 +179,9 @@ def statically_feasible(robot: Robot, poses: NDArray[np.float64],
 def check_motion(robot: Robot, times: NDArray[np.float64], poses: NDArray[np.float64], rates: NDArray[np.float64],
                  accelerations: NDArray[np.float64], pose_limits: PoseLimits | None = None,
                  band_limits: BandLimits | None = None, level: str = "full",
-                 reachability: bool = True) -> Feasibility:
+                 reachability: bool = True,
+                 evaluation: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None = None
+                 ) -> Feasibility:
     """Check a sampled pose trajectory against the pose limits, band-space limits and the workspace.
 
     Parameters
@@ -199,6 +202,10 @@ def check_motion(robot: Robot, times: NDArray[np.float64], poses: NDArray[np.flo
         False: skip ``robot.check`` at every sample, for a caller that has checked the path's
         geometry otherwise (a straight line in pose space: ``require_reachable_line``); band forces,
         speeds and torques are checked all the same.
+    evaluation : tuple, optional
+        ``robot.transmission(level).evaluate(poses, along=True)`` when the caller has it already;
+        the band model is solved along the samples once, for the workspace check and the band
+        space alike (at the full level the two use the same solve).
 
     Returns
     -------
@@ -210,9 +217,11 @@ def check_motion(robot: Robot, times: NDArray[np.float64], poses: NDArray[np.flo
     bands_txt = [f"band {i + 1}" for i in range(6)]
     violations: list[Violation] = []
 
+    if evaluation is None:
+        evaluation = robot.transmission(level).evaluate(poses, along=True)   # samples of one trajectory
     fixable = True
     if reachability:
-        verdict = robot.check(poses, along=True)
+        verdict = check(robot, poses, along=True, evaluation=evaluation if level == "full" else None)
         ok_poses = np.atleast_1d(verdict.ok)
         fixable = bool(np.all(ok_poses))
     if not fixable:
@@ -222,7 +231,7 @@ def check_motion(robot: Robot, times: NDArray[np.float64], poses: NDArray[np.flo
             violations.append(Violation(f"reachability:{name}", "pose", float(times[k]), float(k), math.nan, "",
                                         "; ".join(reasons)))
 
-    m, _, aux = robot.transmission(level).evaluate(poses, along=True)   # samples of one trajectory
+    m, _, aux = evaluation
     radius = aux[..., K.AUX_RADIUS]
     m_dot = _derivative(m, times)
     m_ddot = _derivative(m_dot, times)

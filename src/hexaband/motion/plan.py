@@ -161,7 +161,8 @@ def resolve(kind: str, robot: Robot, generate: Callable[[float], Samples], cycle
 
 
 def require_feasible_poses(robot: Robot, poses: NDArray[np.float64], cycle_time: float, what: str,
-                           band_limits: BandLimits | None = None, reachability: bool = True) -> Feasibility:
+                           band_limits: BandLimits | None = None, reachability: bool = True,
+                           evaluation: tuple[NDArray[np.float64], ...] | None = None) -> Feasibility:
     """Check a pose trajectory streamed one sample per cycle, as the servo will see it; refuse it if it fails.
 
     Rates and accelerations are the central differences of the samples (what the controller's
@@ -185,6 +186,8 @@ def require_feasible_poses(robot: Robot, poses: NDArray[np.float64], cycle_time:
         Default ``BandLimits.from_robot(robot, force_margin=STREAM_FORCE_MARGIN)``.
     reachability : bool
         False: the caller has checked every sample's reachability already (as ``check_motion``).
+    evaluation : tuple, optional
+        The full band model along the samples, as ``check_motion`` takes it.
 
     Raises
     ------
@@ -194,7 +197,7 @@ def require_feasible_poses(robot: Robot, poses: NDArray[np.float64], cycle_time:
     samples = Samples.from_poses(poses, cycle_time)
     feasibility = check_motion(robot, samples.times, samples.poses, samples.rates, samples.accelerations, None,
                                band_limits or BandLimits.from_robot(robot, force_margin=STREAM_FORCE_MARGIN),
-                               reachability=reachability)
+                               reachability=reachability, evaluation=evaluation)
     if not feasibility.ok:
         raise InfeasibleMotionError(f"{what} refused: {len(feasibility.violations)} limit(s) broken",
                                     feasibility.violations)

@@ -130,7 +130,9 @@ def static_band_forces(robot: "Robot", poses: NDArray, directions: NDArray, join
     return band_tensions(robot, poses, directions, joints, platform=robot.kernel_geometry()[-1])
 
 
-def check(robot: "Robot", poses: ArrayLike, along: bool = False) -> CheckResult:
+def check(robot: "Robot", poses: ArrayLike, along: bool = False,
+          evaluation: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None = None
+          ) -> CheckResult:
     """Check poses against every constraint of the robot file.
 
     Parameters
@@ -141,6 +143,9 @@ def check(robot: "Robot", poses: ArrayLike, along: bool = False) -> CheckResult:
     along : bool
         The poses are consecutive samples of a trajectory: the band model warm-starts from the
         samples before (``Transmission.evaluate``; same results to rounding).
+    evaluation : tuple, optional
+        The full transmission's ``evaluate(poses, along)`` at these poses (motor lengths, Jacobians,
+        band details), for a caller that solved the band model already for another check of them.
 
     Returns
     -------
@@ -151,7 +156,7 @@ def check(robot: "Robot", poses: ArrayLike, along: bool = False) -> CheckResult:
     from .rotation import matrix_from_angles
 
     poses = as_batch(poses, "poses", unit="m and rad")
-    _, _, aux = robot.transmission("full").evaluate(poses, along)
+    _, _, aux = robot.transmission("full").evaluate(poses, along) if evaluation is None else evaluation
     K = kernels
     geometry = ~np.isfinite(aux[..., K.AUX_FREE_LENGTH])
     free = aux[..., K.AUX_FREE_LENGTH]

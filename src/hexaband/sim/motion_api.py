@@ -22,7 +22,7 @@ from ..motion.plan import Samples, require_feasible_poses, resolve
 from ..motion.profile import jerk_limited
 from ..robot import Robot
 from ..robot.arrays import as_batch
-from ..robot.reachability import require_reachable, require_reachable_line
+from ..robot.reachability import check, require_reachable, require_reachable_line
 from ..units import pose_from_user, user_from_pose
 from . import bits as B
 from . import engine as E
@@ -389,20 +389,29 @@ class MotionAPI:
             raise InputError(f"poses[{k}]: axis {B.AXIS_LETTERS[B.POSE_AXES[j]]} moves {steps[k, j]:.4g} in one cycle, "
                              f"above VEL·CTIME = {limit[j]:.4g} (a jump from the present command or too fast)")
         samples = np.vstack([current, user])
-        # The present command and every sample, in one pass along the trajectory.
-        verdict = self.robot.check(pose_from_user(samples), along=True)
-        if not np.all(verdict.ok):
-            k = int(np.flatnonzero(~verdict.ok)[0])
-            where = "the present command" if k == 0 else f"sample {k - 1}"
-            raise UnreachablePoseError(f"move_along refused: {where} is not reachable", verdict.reasons(k))
-        if self._pose_drives_motors():
-            # Every sample's reachability was checked just above.
-            require_feasible_poses(self.robot, pose_from_user(samples), self.cycle_time, "move_along",
-                                   reachability=False)
+        drives = self._pose_drives_motors()
+        key = PlanCache.key("stream", samples, drives)
+        if self._plans.get(key) is None:
+            self._check_stream(pose_from_user(samples), drives)
+            self._plans.put(key, True, len(samples))
         vel = np.gradient(samples, self.cycle_time, axis=0)
         acc = np.gradient(vel, self.cycle_time, axis=0)
         self._load_tables(axes, samples.T, vel.T, acc.T)
         return float((len(samples) - 1) * self.cycle_time)
+
+    def _check_stream(self, poses: NDArray[np.float64], drives: bool) -> None:
+        """``move_along``'s check of the present command and its samples (m, rad): reachability of each,
+        in one pass along the trajectory, and where the pose drives the motors the band space of the
+        stream, both from one solve of the band model along it."""
+        evaluation = self.robot.transmission("full").evaluate(poses, along=True)
+        verdict = check(self.robot, poses, along=True, evaluation=evaluation)
+        if not np.all(verdict.ok):
+            k = int(np.flatnonzero(~verdict.ok)[0])
+            where = "the present command" if k == 0 else f"sample {k - 1}"
+            raise UnreachablePoseError(f"move_along refused: {where} is not reachable", verdict.reasons(k))
+        if drives:
+            require_feasible_poses(self.robot, poses, self.cycle_time, "move_along", reachability=False,
+                                   evaluation=evaluation)
 
     def move_axes_along(self, axes: Sequence[int], positions: ArrayLike) -> float:
         """Follow a path of any axes sampled at the controller cycle, in user units; returns its duration (s).
