@@ -279,3 +279,32 @@ def test_check_rejects_bad_input(robot):
         robot.check(np.zeros((2, 5)))
     with pytest.raises(hexaband.InputError, match="poses"):
         robot.check([0.0, 0.0, np.nan, 0.0, 0.0, 0.0])
+
+
+def test_check_geometry_equals_the_vectorised_formulas(robot):
+    """The check's one pass over poses (cone angles, clearance of every band pair, the Jacobian's
+    condition number) equals the same quantities from vectorised numpy formulas, to rounding, at
+    reachable and unreachable poses alike; a segment with a point that is not finite has no distance."""
+    from itertools import combinations
+
+    from hexaband.robot import kernels as K
+    from hexaband.robot.model import conditioning_of
+    from hexaband.robot.rotation import matrix_from_angles
+
+    rng = np.random.default_rng(8)
+    poses = robot.home_pose + rng.uniform(-1, 1, (300, 6)) * [0.4, 0.4, 0.5, 0.8, 0.8, 0.8]
+    result = robot.check(poses)
+    aux = robot.transmission("full").evaluate(poses)[2]
+    u, joint, T = (aux[..., c:c + 3] for c in (K.AUX_DIRECTION, K.AUX_JOINT, K.AUX_DEPARTURE))
+    ball = np.einsum("nij,kj->nki", matrix_from_angles(poses[:, 3:]), robot.ball_axes)
+    cone = np.arccos(np.clip(-np.einsum("nki,nki->nk", u, ball), -1.0, 1.0))
+    np.testing.assert_allclose(result.values["cone_angle"], cone, rtol=0, atol=1e-13)
+    pairs = np.array(list(combinations(range(6), 2)))
+    gaps = segment_distances(T[:, pairs[:, 0]], joint[:, pairs[:, 0]], T[:, pairs[:, 1]], joint[:, pairs[:, 1]])
+    clearance = np.where(np.isnan(gaps), np.inf, gaps).min(axis=1)
+    np.testing.assert_allclose(result.values["clearance"], clearance, rtol=0, atol=1e-15)
+    J = np.concatenate([u, np.cross(joint - poses[:, None, :3], u)], axis=-1)
+    cond = conditioning_of(J, robot.characteristic_length).condition_number
+    np.testing.assert_allclose(result.values["condition_number"], cond, rtol=1e-12)
+    assert np.any(result.ok) and not np.all(result.ok)
+    assert np.isnan(segment_distances(np.zeros(3), np.ones(3), np.full(3, np.nan), np.ones(3)))

@@ -14,6 +14,7 @@ Constraints (names are stable; per band unless noted):
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from itertools import combinations
 from typing import TYPE_CHECKING
@@ -21,8 +22,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import kernels
+from . import kernels as K
 from .arrays import as_batch
+from .jit import njit
 from .statics import band_tensions
 
 if TYPE_CHECKING:
@@ -106,22 +108,82 @@ class CheckResult:
 def segment_distances(p0: NDArray, p1: NDArray, q0: NDArray, q1: NDArray) -> NDArray[np.float64]:
     """Shortest distances between segments p0–p1 and q0–q1, points of shape (..., 3), m.
 
-    Closest points of two segments (clamped parameters), vectorised over leading dimensions.
+    Closest points of two segments (clamped parameters), vectorised over leading dimensions; NaN
+    where a point is not finite.
     """
-    d1, d2, w = p1 - p0, q1 - q0, p0 - q0
-    a = np.einsum("...i,...i", d1, d1)
-    e = np.einsum("...i,...i", d2, d2)
-    b = np.einsum("...i,...i", d1, d2)
-    c = np.einsum("...i,...i", d1, w)
-    f = np.einsum("...i,...i", d2, w)
+    p0, p1, q0, q1 = np.broadcast_arrays(*(np.asarray(x, dtype=np.float64) for x in (p0, p1, q0, q1)))
+    flat = [np.ascontiguousarray(x.reshape(-1, 3)) for x in (p0, p1, q0, q1)]
+    out = np.empty(flat[0].shape[0])
+    _segment_distances_kernel(*flat, out)
+    return out.reshape(p0.shape[:-1])
+
+
+@njit(cache=True, inline="always")
+def _clip01(x):
+    """x clipped to [0, 1]; NaN stays NaN."""
+    return 0.0 if x < 0.0 else (1.0 if x > 1.0 else x)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _segment_distance(p0, p1, q0, q1):
+    """Shortest distance (m) between segments p0–p1 and q0–q1 (3,): the closest points' parameters
+    s on the first and t on the second, clamped to the segments."""
+    d10, d11, d12 = p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]
+    d20, d21, d22 = q1[0] - q0[0], q1[1] - q0[1], q1[2] - q0[2]
+    w0, w1, w2 = p0[0] - q0[0], p0[1] - q0[1], p0[2] - q0[2]
+    a = d10 * d10 + d11 * d11 + d12 * d12
+    e = d20 * d20 + d21 * d21 + d22 * d22
+    b = d10 * d20 + d11 * d21 + d12 * d22
+    c = d10 * w0 + d11 * w1 + d12 * w2
+    f = d20 * w0 + d21 * w1 + d22 * w2
     denom = a * e - b * b
-    with np.errstate(divide="ignore", invalid="ignore"):
-        s = np.where(denom > 1e-18 * a * e, np.clip((b * f - c * e) / denom, 0.0, 1.0), 0.0)
-        t = (b * s + f) / e
-        t_clamped = np.clip(t, 0.0, 1.0)
-        s = np.where(t != t_clamped, np.clip((b * t_clamped - c) / a, 0.0, 1.0), s)
-    diff = p0 + s[..., None] * d1 - (q0 + t_clamped[..., None] * d2)
-    return np.linalg.norm(diff, axis=-1)
+    s = _clip01((b * f - c * e) / denom) if denom > 1e-18 * a * e else 0.0
+    t = (b * s + f) / e
+    t_clamped = _clip01(t)
+    if t != t_clamped:
+        s = _clip01((b * t_clamped - c) / a)
+    x0 = p0[0] + s * d10 - (q0[0] + t_clamped * d20)
+    x1 = p0[1] + s * d11 - (q0[1] + t_clamped * d21)
+    x2 = p0[2] + s * d12 - (q0[2] + t_clamped * d22)
+    return math.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
+
+
+@njit(cache=True, error_model="numpy")
+def _segment_distances_kernel(p0, p1, q0, q1, out):
+    for k in range(out.shape[0]):
+        out[k] = _segment_distance(p0[k], p1[k], q0[k], q1[k])
+
+
+@njit(cache=True, error_model="numpy")
+def _geometry_kernel(poses, aux, ball_axes, pairs, cone, gaps, J):
+    """Per pose (n, 6) with its band details aux (n, 6, AUX_SIZE): each band's angle off its ball
+    joint's axis (rad, into cone (n, 6)), the distances between the free bands of each pair (m, into
+    gaps (n, len(pairs)); NaN without geometry) and the geometric twist Jacobian [u, (p − t) × u]
+    (into J (n, 6, 6))."""
+    R = np.empty((3, 3))
+    for k in range(poses.shape[0]):
+        K.rotation_into(poses[k, 3], poses[k, 4], poses[k, 5], R)
+        for i in range(6):
+            u0, u1, u2 = aux[k, i, K.AUX_DIRECTION], aux[k, i, K.AUX_DIRECTION + 1], aux[k, i, K.AUX_DIRECTION + 2]
+            b = ball_axes[i]
+            ball0 = R[0, 0] * b[0] + R[0, 1] * b[1] + R[0, 2] * b[2]
+            ball1 = R[1, 0] * b[0] + R[1, 1] * b[1] + R[1, 2] * b[2]
+            ball2 = R[2, 0] * b[0] + R[2, 1] * b[1] + R[2, 2] * b[2]
+            along = -(u0 * ball0 + u1 * ball1 + u2 * ball2)
+            cone[k, i] = math.acos(-1.0 if along < -1.0 else (1.0 if along > 1.0 else along))
+            a0 = aux[k, i, K.AUX_JOINT] - poses[k, 0]
+            a1 = aux[k, i, K.AUX_JOINT + 1] - poses[k, 1]
+            a2 = aux[k, i, K.AUX_JOINT + 2] - poses[k, 2]
+            J[k, i, 0], J[k, i, 1], J[k, i, 2] = u0, u1, u2
+            J[k, i, 3] = a1 * u2 - a2 * u1
+            J[k, i, 4] = a2 * u0 - a0 * u2
+            J[k, i, 5] = a0 * u1 - a1 * u0
+        for q in range(pairs.shape[0]):
+            i, j = pairs[q, 0], pairs[q, 1]
+            gaps[k, q] = _segment_distance(aux[k, i, K.AUX_DEPARTURE:K.AUX_DEPARTURE + 3],
+                                           aux[k, i, K.AUX_JOINT:K.AUX_JOINT + 3],
+                                           aux[k, j, K.AUX_DEPARTURE:K.AUX_DEPARTURE + 3],
+                                           aux[k, j, K.AUX_JOINT:K.AUX_JOINT + 3])
 
 
 def static_band_forces(robot: "Robot", poses: NDArray, directions: NDArray, joints: NDArray) -> NDArray[np.float64]:
@@ -153,31 +215,25 @@ def check(robot: "Robot", poses: ArrayLike, along: bool = False,
         ``ok`` is a plain bool for a single pose.
     """
     from .model import conditioning_of
-    from .rotation import matrix_from_angles
 
     poses = as_batch(poses, "poses", unit="m and rad")
     _, _, aux = robot.transmission("full").evaluate(poses, along) if evaluation is None else evaluation
-    K = kernels
     geometry = ~np.isfinite(aux[..., K.AUX_FREE_LENGTH])
     free = aux[..., K.AUX_FREE_LENGTH]
     hinge = aux[..., K.AUX_HINGE_ANGLE]
     drum = aux[..., K.AUX_DRUM_ANGLE]
-    T = aux[..., K.AUX_DEPARTURE:K.AUX_DEPARTURE + 3]
     u = aux[..., K.AUX_DIRECTION:K.AUX_DIRECTION + 3]
     joint = aux[..., K.AUX_JOINT:K.AUX_JOINT + 3]
 
-    R = matrix_from_angles(poses[..., 3:])
-    ball = np.einsum("...ij,kj->...ki", R, robot.ball_axes)
-    cone = np.arccos(np.clip(-np.einsum("...i,...i", u, ball), -1.0, 1.0))
-
-    gaps = segment_distances(T[..., PAIRS[:, 0], :], joint[..., PAIRS[:, 0], :],
-                             T[..., PAIRS[:, 1], :], joint[..., PAIRS[:, 1], :])
+    shape = poses.shape[:-1]
+    n = int(np.prod(shape, dtype=np.int64))
+    cone, gaps, J = np.empty((n, 6)), np.empty((n, len(PAIRS))), np.empty((n, 6, 6))
+    _geometry_kernel(np.ascontiguousarray(poses.reshape(n, 6)), np.ascontiguousarray(aux.reshape(n, 6, K.AUX_SIZE)),
+                     robot.ball_axes, PAIRS, cone, gaps, J)
+    cone, gaps, J = cone.reshape(shape + (6,)), gaps.reshape(shape + (len(PAIRS),)), J.reshape(shape + (6, 6))
     gaps = np.where(np.isnan(gaps), np.inf, gaps)
     closest = np.argmin(gaps, axis=-1)
     clearance = np.take_along_axis(gaps, closest[..., None], axis=-1)[..., 0]
-
-    arms = joint - poses[..., None, :3]
-    J = np.concatenate([u, np.cross(arms, u)], axis=-1)
     cond = conditioning_of(J, robot.characteristic_length).condition_number
     forces = static_band_forces(robot, poses, u, joint)
 
