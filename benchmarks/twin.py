@@ -8,6 +8,8 @@ real-time factor, worst = lowest):
 
 ``idle``              ``sleep(IDLE_S)`` after enable: servo loops, plant and feedback, no motion.
 ``ptp``               ``move_to`` x +40 mm, a +10° and back (ruckig planning included), to rest.
+``ptp_again``         the same two moves once more on the same controller, which runs the plans it
+                      checked the first time (``sim.plan_cache``): the cycles and the per-move Python alone.
 ``circle``            ``move_along`` of the demo's 35 mm circle in the xy plane around home
                       (``plan_curve``, 80 mm/s, jerk-limited from and to rest); the path is built and the circle's
                       start reached outside the timing.
@@ -82,6 +84,11 @@ def case_ptp(ctl) -> tuple[float, float]:
     return timed(ctl, lambda: ptp(ctl))
 
 
+def case_ptp_again(ctl) -> tuple[float, float]:
+    ptp(ctl)
+    return timed(ctl, lambda: ptp(ctl))
+
+
 def case_circle(ctl) -> tuple[float, float]:
     path = circle_path(ctl.robot, ctl.cycle_time)
     ctl.move_to(path[0])
@@ -113,6 +120,7 @@ def case_recording(ctl, hdf5: bool) -> tuple[float, float]:
 CASES: dict[str, Callable] = {
     "idle": case_idle,
     "ptp": case_ptp,
+    "ptp_again": case_ptp_again,
     "circle": case_circle,
     "ptp_recording": lambda ctl: case_recording(ctl, hdf5=False),
     "ptp_recording_hdf5": lambda ctl: case_recording(ctl, hdf5=True),

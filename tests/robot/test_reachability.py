@@ -308,3 +308,25 @@ def test_check_geometry_equals_the_vectorised_formulas(robot):
     np.testing.assert_allclose(result.values["condition_number"], cond, rtol=1e-12)
     assert np.any(result.ok) and not np.all(result.ok)
     assert np.isnan(segment_distances(np.zeros(3), np.ones(3), np.full(3, np.nan), np.ones(3)))
+
+
+def test_condition_numbers_take_the_reference_at_the_limit(robot, raw):
+    """The check's condition numbers equal ``conditioning_of``'s SVD to 1e-13; within CONDITION_RECHECK
+    of the limit they are the SVD's own values (so the verdict is the reference's), and so are those
+    of a singular Jacobian (a vanishing column); a non-finite entry reads NaN."""
+    from hexaband.robot.model import conditioning_of
+    from hexaband.robot.reachability import condition_numbers
+
+    poses = robot.home_pose + np.random.default_rng(9).uniform(-1, 1, (50, 6)) * [0.1, 0.1, 0.1, 0.3, 0.3, 0.3]
+    J = robot.transmission("full").jacobian(poses)
+    reference = conditioning_of(J, robot.characteristic_length).condition_number
+    assert_allclose(condition_numbers(robot, J), reference, rtol=1e-13)
+    k = int(np.argmax(reference))     # the worst pose, above home's, so that home stays reachable
+    at_limit = variant(raw, "limits", condition_max=float(reference[k]))
+    assert condition_numbers(at_limit, J)[k] == reference[k]
+    odd = np.stack([J[0], J[0], J[0]])
+    odd[1][:, 2] = 0.0
+    odd[2][0, 0] = np.nan
+    got = condition_numbers(robot, odd)
+    assert got[1] == conditioning_of(odd[1], robot.characteristic_length).condition_number > 1e15
+    assert np.isnan(got[2])

@@ -30,10 +30,17 @@ from .statics import band_tensions
 if TYPE_CHECKING:
     from .model import Robot
 
-__all__ = ["CheckResult", "check", "CONSTRAINTS", "segment_distances", "static_band_forces", "require_reachable",
+__all__ = ["CheckResult", "check", "CONSTRAINTS", "condition_numbers", "CONDITION_RECHECK",
+           "CONDITION_SINGULAR", "segment_distances", "static_band_forces", "require_reachable",
            "require_reachable_line", "LINE_SAMPLES"]
 
 LINE_SAMPLES = 41   # poses checked along a straight move, ends included
+# A condition number within CONDITION_RECHECK (relative) of the robot's limit, above CONDITION_SINGULAR
+# or not finite is taken from numpy's SVD (``model.conditioning_of``, the reference) rather than the
+# check's Jacobi rotations, which agree with it to about 1e-16·cond relative: the verdict is then the
+# reference's, and so are the values of near-singular poses (inf where the reference finds a zero).
+CONDITION_RECHECK = 1e-9
+CONDITION_SINGULAR = 1e10
 
 CONSTRAINTS = ("geometry", "band_exhausted", "free_length", "hinge_range", "ball_cone",
                "band_clearance", "conditioning", "band_force")
@@ -192,6 +199,67 @@ def static_band_forces(robot: "Robot", poses: NDArray, directions: NDArray, join
     return band_tensions(robot, poses, directions, joints, platform=robot.kernel_geometry()[-1])
 
 
+@njit(cache=True, error_model="numpy")
+def _condition_numbers(J, length, out):
+    """Condition number s_max/s_min of each twist Jacobian J (n, 6, 6) with its angular columns
+    divided by ``length`` (m), into out (n,): one-sided Jacobi rotations (Hestenes) orthogonalise the
+    columns of a copy until every pair is orthogonal to rounding; the singular values are then the
+    column norms. NaN where an entry is not finite, inf where a column norm is 0."""
+    A = np.empty((6, 6))
+    for k in range(J.shape[0]):
+        finite = True
+        for r in range(6):
+            for c in range(6):
+                A[r, c] = J[k, r, c] / length if c >= 3 else J[k, r, c]
+                finite = finite and math.isfinite(A[r, c])
+        if not finite:
+            out[k] = math.nan
+            continue
+        for _ in range(60):
+            rotated = False
+            for p in range(5):
+                for q in range(p + 1, 6):
+                    alpha = beta = gamma = 0.0
+                    for r in range(6):
+                        alpha += A[r, p] * A[r, p]
+                        beta += A[r, q] * A[r, q]
+                        gamma += A[r, p] * A[r, q]
+                    if abs(gamma) <= 1e-15 * math.sqrt(alpha * beta):
+                        continue
+                    rotated = True
+                    zeta = (beta - alpha) / (2.0 * gamma)
+                    t = math.copysign(1.0, zeta) / (abs(zeta) + math.sqrt(1.0 + zeta * zeta))
+                    cos = 1.0 / math.sqrt(1.0 + t * t)
+                    sin = cos * t
+                    for r in range(6):
+                        ap, aq = A[r, p], A[r, q]
+                        A[r, p] = cos * ap - sin * aq
+                        A[r, q] = sin * ap + cos * aq
+            if not rotated:
+                break
+        largest, smallest = 0.0, math.inf
+        for c in range(6):
+            norm = math.sqrt(A[0, c] ** 2 + A[1, c] ** 2 + A[2, c] ** 2 + A[3, c] ** 2 + A[4, c] ** 2 + A[5, c] ** 2)
+            largest, smallest = max(largest, norm), min(smallest, norm)
+        out[k] = largest / smallest if smallest > 0.0 else math.inf
+
+
+def condition_numbers(robot: "Robot", J: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Condition numbers (...) of twist Jacobians J (..., 6, 6) scaled by ``robot.characteristic_length``,
+    as ``model.conditioning_of`` gives them: by Jacobi rotations, and from the reference's SVD where
+    that decides the verdict or the pose is near singular (``CONDITION_RECHECK``, ``CONDITION_SINGULAR``)."""
+    from .model import conditioning_of
+
+    flat = np.ascontiguousarray(J.reshape(-1, 6, 6))
+    cond = np.empty(len(flat))
+    _condition_numbers(flat, float(robot.characteristic_length), cond)
+    near = (~(cond <= CONDITION_SINGULAR)
+            | (np.abs(cond - robot.condition_max) <= CONDITION_RECHECK * robot.condition_max))
+    if np.any(near):
+        cond[near] = conditioning_of(flat[near], robot.characteristic_length).condition_number
+    return cond.reshape(J.shape[:-2])
+
+
 def check(robot: "Robot", poses: ArrayLike, along: bool = False,
           evaluation: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None = None
           ) -> CheckResult:
@@ -214,8 +282,6 @@ def check(robot: "Robot", poses: ArrayLike, along: bool = False,
     CheckResult
         ``ok`` is a plain bool for a single pose.
     """
-    from .model import conditioning_of
-
     poses = as_batch(poses, "poses", unit="m and rad")
     _, _, aux = robot.transmission("full").evaluate(poses, along) if evaluation is None else evaluation
     geometry = ~np.isfinite(aux[..., K.AUX_FREE_LENGTH])
@@ -234,7 +300,7 @@ def check(robot: "Robot", poses: ArrayLike, along: bool = False,
     gaps = np.where(np.isnan(gaps), np.inf, gaps)
     closest = np.argmin(gaps, axis=-1)
     clearance = np.take_along_axis(gaps, closest[..., None], axis=-1)[..., 0]
-    cond = conditioning_of(J, robot.characteristic_length).condition_number
+    cond = condition_numbers(robot, J)
     forces = static_band_forces(robot, poses, u, joint)
 
     with np.errstate(invalid="ignore"):
