@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hexaband.errors import UnreachablePoseError
+from hexaband.errors import InputError, UnreachablePoseError
 from hexaband.robot.reachability import static_band_forces
 from hexaband.robot.rotation import rate_map
 from hexaband.sim import bits as B
@@ -265,6 +265,15 @@ def test_target_whose_line_leaves_the_workspace_is_refused(enabled_ctl, robot, s
     refused = refuse_without_motion(ctl, snapshot, LINE_TARGET, "band_force")
     assert "the straight line leaves the workspace at 68% of the way" in str(refused)
     assert any("band 4 static tension 0.98" in r for r in refused.reasons), refused.reasons
+
+
+def test_bad_limits_are_named_as_bad_input_even_for_an_unreachable_target(enabled_ctl, robot, snapshot):
+    """move_to with a limit that is not a positive number raises InputError naming the limit and its
+    value before the target's geometry is looked at; nothing moves."""
+    before = snapshot(enabled_ctl)
+    with pytest.raises(InputError, match="translation_velocity = -5.0"):
+        enabled_ctl.move_to(offset(robot, dz=-0.7), limits={"translation_velocity": -5.0})
+    before.assert_nothing_moves(enabled_ctl, 0.1)
 
 
 def refuse_without_motion(ctl, snapshot, pose, reason) -> UnreachablePoseError:

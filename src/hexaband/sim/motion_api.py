@@ -93,6 +93,9 @@ class MotionAPI:
         UnreachablePoseError
             If the target or any point of the planned straight line breaks a constraint, or
             (InfeasibleMotionError) no slowing down keeps it inside the band-space limits; nothing moves.
+        InputError
+            For a pose that is not 6 finite numbers or a limit that is not a positive number (checked
+            before the geometry, so bad input is named as such even when the target is unreachable).
         ControllerError
             If motors are disabled, faults are latched or a motion is in progress.
         """
@@ -104,9 +107,9 @@ class MotionAPI:
         if self.moving:
             raise ControllerError(B.ERR_MOTION_IN_PROGRESS, "move_to refused: motion in progress")
         goal = user_from_pose(target)
+        vel, acc, jerk = self._profile(axes, limits)       # bad limits are bad input, named before the geometry
         # The target (its own message) and the straight line to it, in one check.
         self._require_reachable_move(pose_from_user(goal), target, "move_to")
-        vel, acc, jerk = self._profile(axes, limits)
         return self._start_ptp(axes, goal, vel, acc, jerk, "move_to", line_checked=True)
 
     def _require_reachable_move(self, end: NDArray[np.float64], target: NDArray[np.float64], what: str) -> None:
