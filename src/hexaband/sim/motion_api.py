@@ -3,7 +3,8 @@
 :class:`MotionAPI` is a base of ``SimController``. It needs from the controller the engine's arrays
 (``axr``, ``axi``, ``glob``, ``tables``), ``robot``, ``cycle_time`` (s), ``pose_axes``, the PATH being
 collected (``_path``), the DEPENDS table (``_depends``), the homing flags (``_homed``, ``_homing``),
-``moving``, ``faults``, ``wait()``, ``_axis_number()``, ``_motor_axes()`` and ``_refuse_if_faulted()``.
+``moving``, ``faults``, the plans checked so far (``_plans``, a ``PlanCache``), ``wait()``, ``_axis_number()``,
+``_motor_axes()`` and ``_refuse_if_faulted()``.
 Every move is planned and checked in band space before anything moves, then loaded into the engine's
 tables (``_load_tables``).
 """
@@ -21,10 +22,11 @@ from ..motion.plan import Samples, require_feasible_poses, resolve
 from ..motion.profile import jerk_limited
 from ..robot import Robot
 from ..robot.arrays import as_batch
-from ..robot.reachability import require_reachable, require_reachable_line
+from ..robot.reachability import check, require_reachable, require_reachable_line
 from ..units import pose_from_user, user_from_pose
 from . import bits as B
 from . import engine as E
+from .plan_cache import PlanCache
 from .refusal import ControllerError
 from .settings import JOG_LIMIT_S, PATH_MAX_POINTS
 
@@ -48,6 +50,7 @@ class MotionAPI:
     _depends: dict[int, list[int]]
     _homed: bool
     _homing: bool
+    _plans: PlanCache
     moving: bool
     faults: list[Fault]
 
@@ -90,6 +93,9 @@ class MotionAPI:
         UnreachablePoseError
             If the target or any point of the planned straight line breaks a constraint, or
             (InfeasibleMotionError) no slowing down keeps it inside the band-space limits; nothing moves.
+        InputError
+            For a pose that is not 6 finite numbers or a limit that is not a positive number (checked
+            before the geometry, so bad input is named as such even when the target is unreachable).
         ControllerError
             If motors are disabled, faults are latched or a motion is in progress.
         """
@@ -100,10 +106,24 @@ class MotionAPI:
         self._require_enabled(axes, "move_to")
         if self.moving:
             raise ControllerError(B.ERR_MOTION_IN_PROGRESS, "move_to refused: motion in progress")
-        # The target here (its own message); the straight line to it with the profile (_feasible_ptp).
-        require_reachable(self.robot, target, "move_to")
-        vel, acc, jerk = self._profile(axes, limits)
-        return self._start_ptp(axes, user_from_pose(target), vel, acc, jerk, "move_to")
+        goal = user_from_pose(target)
+        vel, acc, jerk = self._profile(axes, limits)       # bad limits are bad input, named before the geometry
+        # The target (its own message) and the straight line to it, in one check.
+        self._require_reachable_move(pose_from_user(goal), target, "move_to")
+        return self._start_ptp(axes, goal, vel, acc, jerk, "move_to", line_checked=True)
+
+    def _require_reachable_move(self, end: NDArray[np.float64], target: NDArray[np.float64], what: str) -> None:
+        """Refuse a move of the pose to ``target`` (m, rad, as asked; ``end`` the pose it commands)
+        unless the target, and where the pose drives the motors the straight line to it from the
+        present command, pass ``check``; a line that passed is remembered (``PlanCache``)."""
+        if not self._pose_drives_motors():
+            require_reachable(self.robot, target, what)
+            return
+        start = pose_from_user(self.axr[self.pose_axes, E.APOS])
+        key = PlanCache.key("line", start, end)
+        if self._plans.get(key) is None:
+            require_reachable_line(self.robot, start, end, what, asked=target)
+            self._plans.put(key, True)
 
     def move_axes(self, axes: Sequence[int], positions: Sequence[float], relative: bool = False,
                   velocity: float | None = None) -> float:
@@ -267,9 +287,20 @@ class MotionAPI:
                 {"velocity": vel, "acceleration": acc, "jerk": jerk}[what][cols] = value
         return vel, acc, jerk
 
-    def _start_ptp(self, axes: list[int], goal: NDArray[np.float64], vel, acc, jerk, what: str) -> float:
-        """Plan, check and start a synchronised PTP of ``axes`` to ``goal`` (user units); its duration, s."""
-        profile = self._feasible_ptp(axes, self.axr[axes, E.APOS].copy(), goal, vel, acc, jerk, what)
+    def _start_ptp(self, axes: list[int], goal: NDArray[np.float64], vel, acc, jerk, what: str,
+                   line_checked: bool = False) -> float:
+        """Plan, check and start a synchronised PTP of ``axes`` to ``goal`` (user units); its duration, s.
+
+        ``line_checked``: the straight line to the goal has passed ``check`` already
+        (``_require_reachable_move``). A plan asked for again comes from ``_plans``.
+        """
+        start = self.axr[axes, E.APOS].copy()
+        drives = self._pose_drives_motors()
+        key = PlanCache.key("ptp", axes, start, goal, vel, acc, jerk, self.axr[self.pose_axes, E.APOS], drives)
+        profile = self._plans.get(key)
+        if profile is None:
+            profile = self._feasible_ptp(axes, start, goal, vel, acc, jerk, what, line_checked)
+            self._plans.put(key, profile, len(profile.times))
         self._load_tables(axes, profile.poses.T, profile.rates.T, profile.accelerations.T)
         return float(profile.times[-1])
 
@@ -278,14 +309,15 @@ class MotionAPI:
         return bool(np.any(self.axi[self.robot.axes, E.CONNECT_MODE] != E.CONNECT_NONE))
 
     def _feasible_ptp(self, axes: list[int], start: NDArray[np.float64], goal: NDArray[np.float64], vel, acc,
-                      jerk, what: str) -> Samples:
+                      jerk, what: str, line_checked: bool) -> Samples:
         """The jerk-limited profile (user units) of ``axes`` from ``start`` to ``goal``, checked in band space.
 
         Where pose axes move the platform, the pose trajectory the profile commands is checked at every
         cycle as the planner checks its plans (``motion.plan.resolve``: band forces with acceleration and
         velocity terms, band speed and acceleration, motor speed and torque; the workspace geometry
-        along the straight line, ``require_reachable_line``) and the whole profile is slowed down
-        (VEL·s, ACC·s², JERK·s³) until it passes, or refused.
+        along the straight line, ``require_reachable_line``, unless ``line_checked``: the caller has
+        checked it) and the whole profile is slowed down (VEL·s, ACC·s², JERK·s³) until it passes,
+        or refused.
 
         Raises
         ------
@@ -316,7 +348,11 @@ class MotionAPI:
 
         # The profile is phase-synchronised: a straight line in pose space, whose geometry is checked
         # once along the line rather than at every cycle (a long jog has tens of thousands of samples).
-        require_reachable_line(self.robot, pose_from_user(base), pose_samples(1.0).poses[-1], what)
+        if not line_checked:
+            end = base.copy()
+            for k, j in columns:
+                end[j] = goal[k]
+            require_reachable_line(self.robot, pose_from_user(base), pose_from_user(end), what)
         plan = resolve("ptp", self.robot, pose_samples, dt, None, None, "scale", reachability=False).require(what)
         return profile(plan.scale)
 
@@ -356,20 +392,29 @@ class MotionAPI:
             raise InputError(f"poses[{k}]: axis {B.AXIS_LETTERS[B.POSE_AXES[j]]} moves {steps[k, j]:.4g} in one cycle, "
                              f"above VEL·CTIME = {limit[j]:.4g} (a jump from the present command or too fast)")
         samples = np.vstack([current, user])
-        # The present command and every sample, in one pass along the trajectory.
-        verdict = self.robot.check(pose_from_user(samples), along=True)
-        if not np.all(verdict.ok):
-            k = int(np.flatnonzero(~verdict.ok)[0])
-            where = "the present command" if k == 0 else f"sample {k - 1}"
-            raise UnreachablePoseError(f"move_along refused: {where} is not reachable", verdict.reasons(k))
-        if self._pose_drives_motors():
-            # Every sample's reachability was checked just above.
-            require_feasible_poses(self.robot, pose_from_user(samples), self.cycle_time, "move_along",
-                                   reachability=False)
+        drives = self._pose_drives_motors()
+        key = PlanCache.key("stream", samples, drives)
+        if self._plans.get(key) is None:
+            self._check_stream(pose_from_user(samples), drives)
+            self._plans.put(key, True, len(samples))
         vel = np.gradient(samples, self.cycle_time, axis=0)
         acc = np.gradient(vel, self.cycle_time, axis=0)
         self._load_tables(axes, samples.T, vel.T, acc.T)
         return float((len(samples) - 1) * self.cycle_time)
+
+    def _check_stream(self, poses: NDArray[np.float64], drives: bool) -> None:
+        """``move_along``'s check of the present command and its samples (m, rad): reachability of each,
+        in one pass along the trajectory, and where the pose drives the motors the band space of the
+        stream, both from one solve of the band model along it."""
+        evaluation = self.robot.transmission("full").evaluate(poses, along=True)
+        verdict = check(self.robot, poses, along=True, evaluation=evaluation)
+        if not np.all(verdict.ok):
+            k = int(np.flatnonzero(~verdict.ok)[0])
+            where = "the present command" if k == 0 else f"sample {k - 1}"
+            raise UnreachablePoseError(f"move_along refused: {where} is not reachable", verdict.reasons(k))
+        if drives:
+            require_feasible_poses(self.robot, poses, self.cycle_time, "move_along", reachability=False,
+                                   evaluation=evaluation)
 
     def move_axes_along(self, axes: Sequence[int], positions: ArrayLike) -> float:
         """Follow a path of any axes sampled at the controller cycle, in user units; returns its duration (s).

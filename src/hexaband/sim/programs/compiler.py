@@ -4,12 +4,15 @@ A program becomes a list of instructions (one per statement, jumps for the contr
 program buffers step through, a line per cycle. Expressions and straight-line statements are Python
 source compiled once: a BLOCK of assignments, SET, IF, WHILE and LOOP is one function, a CONNECT
 formula another, so a running program never re-parses and its hot path has no per-statement
-dispatch. Names resolve at compile time: user variables must be declared (``?1064`` otherwise);
+dispatch. A BLOCK that the native code can do also gets a native function (:mod:`.native`), which
+replaces the Python one once it is built. Names resolve at compile time: user variables must be
+declared (``?1064`` otherwise) and each scalar reads and writes its slot (:mod:`.variables`);
 standard variables come from :class:`~hexaband.sim.programs.memory.TwinMemory`.
 
 Compiling is a pure step: it reads the declared globals (a copy) and the memory's table, writes
-nothing the controller uses, and is bounded by the language's limits (``hexaband.acspl.limits``),
-so it may run outside the twin's lock.
+nothing the controller uses (it may reserve slots for the names it compiles, which no value holds
+until they are declared), and is bounded by the language's limits (``hexaband.acspl.limits``), so
+it may run outside the twin's lock.
 
 Every instruction and BLOCK function charges the buffer's **instruction budget** of the cycle
 (``CYCLE_BUDGET`` operations, one per node of the syntax tree executed; a loop charges its body's
@@ -30,7 +33,11 @@ from ...acspl import ast as A
 from ...acspl import errors as codes
 from ...acspl.errors import CompileError, RuntimeFault
 from ...acspl.limits import Deadline
+from .blocks import BodyWriter
+from .costs import body_cost, own_cost
 from .memory import TwinMemory
+from .native import NativeBlock, Unsupported, native_source
+from .variables import Slots
 
 __all__ = ["Instr", "CompiledProgram", "compile_program", "Symbols", "compile_expression", "compile_formula",
            "CYCLE_BUDGET", "positions"]
@@ -40,10 +47,13 @@ CYCLE_BUDGET = 50_000       # operations per buffer per controller cycle: at mos
 
 @dataclass
 class Symbols:
-    """Declared variables: name → (kind REAL|INT, dims). Globals are shared by all buffers."""
+    """Declared variables: name → (kind REAL|INT, dims), and the slot tables that place their scalars
+    (:mod:`.variables`). Globals are shared by all buffers; each program has its own locals."""
 
     globals_: dict[str, tuple[str, tuple[int, ...]]]
     locals_: dict[str, tuple[str, tuple[int, ...]]] = field(default_factory=dict)
+    global_slots: Slots = field(default_factory=Slots)
+    local_slots: Slots = field(default_factory=Slots)
 
 
 @dataclass
@@ -59,6 +69,7 @@ class Instr:
     target: int = -1
     data: Any = None
     cost: int = 1
+    native: NativeBlock | None = None     # a BLOCK's native function beside its Python one ``fn``
 
 
 @dataclass
@@ -69,6 +80,7 @@ class CompiledProgram:
     locals_: dict[str, tuple[str, tuple[int, ...]]]
     new_globals: dict[str, tuple[str, tuple[int, ...]]]
     text: str
+    local_slots: Slots = field(default_factory=Slots)
 
 
 # ----- run-time helpers the generated code calls ------------------------------------------------------
@@ -124,30 +136,13 @@ def _sum_type(a: str, b: str) -> str:
     return "i" if a in "ib" and b in "ib" else "?"
 
 
-# ----- costs -----------------------------------------------------------------------------------
-def own_cost(stmt: A.Stmt) -> int:
-    """Operations of a statement itself: 1 plus the nodes of its expressions (not of nested bodies)."""
-    if isinstance(stmt, A.If):
-        return 1 + sum(len(list(A.nodes(cond))) for cond, _, _ in stmt.branches)
-    fields = [getattr(stmt, name) for name in stmt.__dataclass_fields__ if name not in ("line", "column", "body")]
-    return 1 + sum(len(list(A.nodes(value))) for value in fields)
-
-
-def body_cost(statements: tuple[A.Stmt, ...]) -> int:
-    """Operations of one pass over a body: every statement once, IF branches all counted, nested loops
-    at their own cost only (their turns charge themselves)."""
-    total = 0
-    for stmt in statements:
-        total += own_cost(stmt)
-        if isinstance(stmt, A.If):
-            total += sum(body_cost(body) for body in A.bodies(stmt))
-    return total
-
-
-class _Gen:
-    """Python source for expressions and straight-line statements of one program."""
+class _Gen(BodyWriter):
+    """Python source for expressions and straight-line statements of one program; a BLOCK body's
+    lines (``body``) end, where they may raise, in a ``# @line:column`` comment naming their ACSPL+
+    statement (see ``positions``)."""
 
     def __init__(self, symbols: Symbols, memory: TwinMemory, buffer: int | None):
+        super().__init__()
         self.symbols = symbols
         self.memory = memory
         self.buffer = buffer
@@ -155,7 +150,6 @@ class _Gen:
         self.cached: dict[tuple[str, str], str] = {}
         # Standard variables read once at the start of a BLOCK that writes none: source → identifier.
         self.hoisted: dict[str, str] = {}
-        self.loops = 0
 
     def error(self, node: A.Node, message: str, code: int) -> CompileError:
         return CompileError(code, message, self.buffer, node.line, node.column)
@@ -169,13 +163,39 @@ class _Gen:
             return "G", kind, dims
         raise self.error(node, f"variable {node.name} is not declared", codes.UNDEFINED_VARIABLE)
 
+    def home(self, scope: str, name: str, prefix: str = "") -> str:
+        """Source of where a variable lives: its slot (``G.r[3]``, ``L.i[0]``) or its array
+        (``G.a['X']``); ``prefix`` replaces ``G.``/``L.`` by a name bound to ``G.r`` etc. (``_Gr``)."""
+        kind, dims = (self.symbols.locals_ if scope == "L" else self.symbols.globals_)[name]
+        part = "a" if dims else ("r" if kind == "REAL" else "i")
+        where = f"{prefix}{scope}{part}" if prefix else f"{scope}.{part}"
+        if dims:
+            return f"{where}[{name!r}]"
+        slots = self.symbols.local_slots if scope == "L" else self.symbols.global_slots
+        return f"{where}[{slots.slot(name, kind)}]"
+
+    def bind(self, node: Any, indent: str) -> tuple[dict[tuple[str, str], str], dict[tuple[str, str], str], list[str]]:
+        """Python locals for the declared variables under ``node``: (scope, name) → local name, →
+        where it lives (on ``_Gr`` etc.), and the lines that bind ``_Gr = G.r`` etc. once."""
+        cached = {}
+        for name in sorted({n.name for n in A.nodes(node) if isinstance(n, A.Name)}):
+            try:
+                scope, _, _ = self.variable(A.Name(0, 0, name))
+            except CompileError:
+                continue     # undeclared: reported with its position when the code is generated
+            cached[(scope, name)] = f"_{scope}_{name}"
+        homes = {key: self.home(*key, prefix="_") for key in cached}
+        binds = [f"{indent}_{scope}{part} = {scope}.{part}" for scope in "GL" for part in "ria"
+                 if any(home.startswith(f"_{scope}{part}[") for home in homes.values())]
+        return cached, homes, binds
+
     def name_ref(self, node: A.Name) -> tuple[str, str]:
         """Source of a variable or element reference and its type."""
         scope, kind, dims = self.variable(node)
         if len(node.indices) != len(dims):
             raise self.error(node, f"{node.name} has {len(dims)} dimension(s), indexed with {len(node.indices)}",
                              codes.BAD_ARGUMENT)
-        ref = self.cached.get((scope, node.name), f"{scope}[{node.name!r}]")
+        ref = self.cached.get((scope, node.name)) or self.home(scope, node.name)
         for idx, size in zip(node.indices, dims):
             ref += f"[_index({self.expr(idx)}, {size})]"
         return ref, ("f" if kind == "REAL" else "i")
@@ -288,44 +308,17 @@ class _Gen:
             return source
         raise self.error(stmt, "this cannot be assigned to", codes.READ_ONLY)
 
-    def straight(self, statements: tuple[A.Stmt, ...], indent: str = "    ") -> list[str]:
-        """Python lines for the contents of a BLOCK: assignments, SET, IF, WHILE and LOOP, with the
-        budget charged per loop turn (``_b``, the function's local count). Each line that may raise
-        ends in a ``# @line:column`` comment naming its ACSPL+ statement (see ``positions``)."""
-        out: list[str] = []
-        for stmt in statements:
-            at = f"  # @{stmt.line}:{stmt.column}"
-            if isinstance(stmt, A.Assign):
-                out.append(indent + self.assign(stmt) + at)
-            elif isinstance(stmt, A.Declare):
-                continue
-            elif isinstance(stmt, A.If):
-                for k, (cond, body, line) in enumerate(stmt.branches):
-                    out.append(f"{indent}{'if' if k == 0 else 'elif'} {self.expr(cond)}:  # @{line}:"
-                               f"{stmt.column if k == 0 else 0}")
-                    out.extend(self.straight(body, indent + "    ") or [indent + "    pass"])
-                if stmt.otherwise:
-                    out.append(f"{indent}else:")
-                    out.extend(self.straight(stmt.otherwise, indent + "    ") or [indent + "    pass"])
-            elif isinstance(stmt, A.SetVariable):
-                out.append(indent + self.memory.set_position(stmt.target.name, self.axis(stmt.target.axis),
-                                                             self.expr(stmt.value)) + at)
-            elif isinstance(stmt, A.While):
-                out.append(f"{indent}while {self.expr(stmt.condition)}:{at}")
-                out.append(f"{indent}    _b -= {body_cost(stmt.body) + own_cost(stmt)}")
-                out.append(f"{indent}    if _b < 0: _over_budget(){at}")
-                out.extend(self.straight(stmt.body, indent + "    "))
-            elif isinstance(stmt, A.Loop):
-                self.loops += 1
-                n = f"_n{self.loops}"
-                out.append(f"{indent}{n} = max(int({self.expr(stmt.count)}), 0){at}")
-                out.append(f"{indent}_b -= {n} * {body_cost(stmt.body) + 1}")
-                out.append(f"{indent}if _b < 0: _over_budget(){at}")
-                out.append(f"{indent}for _ in range({n}):")
-                out.extend(self.straight(stmt.body, indent + "    ") or [indent + "    pass"])
-            else:
-                raise self.error(stmt, f"{type(stmt).__name__.upper()} is not allowed inside BLOCK", codes.SYNTAX)
-        return out
+    # ----- a BLOCK body (``BodyWriter.body``): its LOOP counts and other statements -------------------
+    def condition(self, node: A.Expr) -> str:
+        return self.expr(node)
+
+    def count(self, node: A.Expr) -> str:
+        return f"int({self.expr(node)})"
+
+    def other(self, stmt: A.Stmt) -> str:
+        if isinstance(stmt, A.SetVariable):
+            return self.memory.set_position(stmt.target.name, self.axis(stmt.target.axis), self.expr(stmt.value))
+        raise self.error(stmt, f"{type(stmt).__name__.upper()} is not allowed inside BLOCK", codes.SYNTAX)
 
 
 _POSITION = re.compile(r"# @(\d+):(\d+)$")
@@ -358,9 +351,12 @@ def compile_formula(node: A.Expr, symbols: Symbols, memory: TwinMemory, buffer: 
     """A CONNECT formula: ``make(G, L)`` gives the callable ``formula(apos)`` that the controller calls
     every cycle (the variables bound once, no wrapper between the controller and the expression)."""
     with _too_complex(buffer, node):
-        source = (f"def make(G, L):\n    def formula(apos):\n        return {_Gen(symbols, memory, buffer).expr(node)}\n"
-                  "    return formula\n")
-        return _function(source, memory.env, "make")
+        gen = _Gen(symbols, memory, buffer)
+        # Each variable read once per call (a formula often squares its terms), through G.r bound once.
+        gen.cached, homes, binds = gen.bind(node, "        ")
+        loads = [f"        {ident} = {homes[key]}" for key, ident in gen.cached.items()]
+        body = "\n".join(binds + loads + [f"        return {gen.expr(node)}"])
+        return _function(f"def make(G, L):\n    def formula(apos):\n{body}\n    return formula\n", memory.env, "make")
 
 
 @contextmanager
@@ -396,7 +392,7 @@ def _writes_memory(statements: tuple[A.Stmt, ...]) -> bool:
 
 
 def _straight_only(statements: tuple[A.Stmt, ...]) -> bool:
-    """True when a BLOCK holds only what ``_Gen.straight`` turns into one Python function."""
+    """True when a BLOCK holds only what ``_Gen.body`` turns into one Python function."""
     return all(isinstance(s, (A.Assign, A.Declare, A.If, A.SetVariable, A.While, A.Loop))
                and all(_straight_only(body) for body in A.bodies(s)) for s in statements)
 
@@ -437,21 +433,14 @@ class _Compiler:
         """
         g = self.gen
         body = block.body
-        used = {node.name for node in A.nodes(body) if isinstance(node, A.Name)}
         assigned = {s.target.name for s in A.statements(body)
                     if isinstance(s, A.Assign) and isinstance(s.target, A.Name) and not s.target.indices}
-        cached = {}
-        for name in sorted(used):
-            try:
-                scope, _, dims = g.variable(A.Name(block.line, block.column, name))
-            except CompileError:
-                continue     # undeclared: reported with its position when the body is generated
-            cached[(scope, name)] = f"_{scope}_{name}"
+        cached, homes, binds = g.bind(body, "    ")
         at = f"  # @{block.line}:{block.column}"
-        prologue = [f"    _b = _B[0] - {body_cost(body) + 1}", f"    if _b < 0: _over_budget(){at}"]
+        prologue = [f"    _b = _B[0] - {body_cost(body) + 1}", f"    if _b < 0: _over_budget(){at}"] + binds
         fresh = _assigned_before_use(body)
-        prologue += [f"    {ident} = {scope}[{name!r}]" for (scope, name), ident in cached.items() if name not in fresh]
-        epilogue = [f"    {scope}[{name!r}] = {ident}" for (scope, name), ident in cached.items() if name in assigned]
+        prologue += [f"    {ident} = {homes[key]}" for key, ident in cached.items() if key[1] not in fresh]
+        epilogue = [f"    {homes[key]} = {ident}" for key, ident in cached.items() if key[1] in assigned]
         if not _writes_memory(body):
             reads = sorted({self.memory.read(n.name, g.axis(n.axis))[0] for n in A.nodes(body)
                             if isinstance(n, A.AxisVariable) and isinstance(n.axis, A.Number)})
@@ -459,7 +448,7 @@ class _Compiler:
             prologue += [f"    {ident} = {source}{at}" for source, ident in g.hoisted.items()]
         g.cached = cached
         try:
-            lines = g.straight(body)
+            lines = g.body(body)
         finally:
             g.cached, g.hoisted = {}, {}
         return prologue + lines + epilogue + ["    _B[0] = _b"]
@@ -509,7 +498,8 @@ class _Compiler:
                 raise CompileError(codes.UNKNOWN_LABEL, f"label {label} is not defined", self.buffer,
                                    node.line, node.column)
             ins.target = self.labels[label]
-        return CompiledProgram(self.code, self.labels, autos, dict(self.symbols.locals_), self.new_globals, self.text)
+        return CompiledProgram(self.code, self.labels, autos, dict(self.symbols.locals_), self.new_globals, self.text,
+                               self.symbols.local_slots)
 
     def statements(self, statements: tuple[A.Stmt, ...]) -> None:
         for stmt in statements:
@@ -528,13 +518,17 @@ class _Compiler:
         self.emit("EXEC", s, fn=self.fn(["    " + self.gen.assign(s)]))
 
     def set_variable(self, s: A.SetVariable) -> None:
-        self.emit("EXEC", s, fn=self.fn(self.gen.straight((s,))))
+        self.emit("EXEC", s, fn=self.fn(self.gen.body((s,))))
 
     def block(self, s: A.Block) -> None:
         self.emit("BLOCK", s)
         if _straight_only(s.body):
             body = self.block_body(s)
-            self.emit("EXEC", s, fn=self.fn(body), data=positions(body), cost=0)
+            ins = self.emit("EXEC", s, fn=self.fn(body), data=positions(body), cost=0)
+            try:
+                ins.native = NativeBlock(ins, native_source(s, self.gen), ins.fn, self.memory)
+            except Unsupported:
+                pass              # the Python function alone
         else:
             # Commands inside: their instructions, run without a cycle break until ENDBLOCK.
             self.statements(s.body)
@@ -551,11 +545,12 @@ class _Compiler:
         counter = f"__LOOP{self.loops}"
         self.loops += 1
         self.symbols.locals_[counter] = ("INT", ())
-        self.emit("EXEC", s, fn=self.fn([f"    L[{counter!r}] = int({self.gen.expr(s.count)})"]))
+        home = self.gen.home("L", counter)
+        self.emit("EXEC", s, fn=self.fn([f"    {home} = int({self.gen.expr(s.count)})"]))
         top = len(self.code)
-        test = self.emit("JUMPF", s, fn=self.fn([f"    return L[{counter!r}] > 0"]))
+        test = self.emit("JUMPF", s, fn=self.fn([f"    return {home} > 0"]))
         self.statements(s.body)
-        self.emit("EXEC", s, line=s.end_line, fn=self.fn([f"    L[{counter!r}] -= 1"]))
+        self.emit("EXEC", s, line=s.end_line, fn=self.fn([f"    {home} -= 1"]))
         self.emit("JUMP", s, line=s.end_line, target=top)
         test.target = len(self.code)
 
