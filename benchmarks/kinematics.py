@@ -6,7 +6,7 @@ takes well under two minutes on a 2-core machine.
 What is measured (every numba kernel is compiled and warmed up before any timing):
 
 ``ik``        poses/s of ``robot.inverse`` (1e6 poses) and of ``transmission("full").motor_lengths``
-              (1e5 poses), plus the bare ``lengths_kernel`` without the argument checks.
+              (1e5 poses), plus the bare ``lengths_kernel`` into a preallocated output.
 ``fk``        poses/s of ``robot.forward`` and ``transmission("full").forward`` on reachable poses,
               from the home guess and warm-started (true pose + ~1 mm / ~1 mrad), with mean iterations.
 ``fk_single_call_latency_us``  one ``robot.forward(lengths (6,), guess=previous pose)`` call along a
