@@ -178,6 +178,13 @@ def _unpack(state):
             state[end:end + SETTINGS_SIZE], state[end + SETTINGS_SIZE:])
 
 
+# The solve inlined into the single-pose entry (numba inlines at its own IR level): the call into
+# ``forward_into`` with the unpacked state tuple costs ~0.15 µs of a 1.2 µs warm solve. Batches keep
+# the call (``forward_range``). Without JIT, ``forward_into`` is the plain function.
+_forward_into_inline = njit(cache=True, error_model="numpy", inline="always")(
+    getattr(forward_into, "py_func", forward_into))
+
+
 # One compiled signature, given up front: a call with any other types (another dtype or layout, a
 # read-only array) raises TypeError instead of compiling and caching a second specialisation, whose
 # presence alone would slow every call's dispatch (numba then resolves the overload in Python).
@@ -198,7 +205,7 @@ def forward_single(target, guess, level, state, pose_out):
         if not (math.isfinite(target[c]) and math.isfinite(guess[c])):
             return -1, 0, math.inf
     g, settings, work = _unpack(state)
-    ok, it, worst = forward_into(target, guess, g, level, settings, work, pose_out)
+    ok, it, worst = _forward_into_inline(target, guess, g, level, settings, work, pose_out)
     return (1 if ok else 0), it, worst
 
 
