@@ -62,12 +62,9 @@ def console(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def socket(console):
-    ws = ws_connect(console.ws_url(), additional_headers={"Origin": console.origin}, open_timeout=5)
-    ws.recv(timeout=5)            # the model message
-    try:
+    with ws_connect(console.ws_url(), additional_headers={"Origin": console.origin}, open_timeout=5) as ws:
+        ws.recv(timeout=5)            # the model message
         yield ws
-    finally:
-        ws.close()
 
 
 def _reply(ws, ident=None) -> dict:
