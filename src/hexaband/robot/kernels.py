@@ -396,18 +396,26 @@ def _solve6(A, b, x):
 
 
 @njit(cache=True, inline="always")
-def rotate_into(R, step, alpha, out):
-    """out = exp([α·δφ]×)·R (3×3), δφ = step[3:6] (rad, base frame), written out; no allocation."""
-    wx, wy, wz = alpha * step[3], alpha * step[4], alpha * step[5]
+def rotation_step(wx, wy, wz):
+    """exp([w]×) of a rotation vector w = (wx, wy, wz) (rad, base frame) by Rodrigues' formula, as its
+    nine entries row by row. Below 1e-3 rad the series of sin θ/θ and (1 − cos θ)/θ² to θ⁴ is exact
+    to rounding (the next terms are θ⁶/5040 and θ⁶/40320) where the closed form would cancel."""
     th2 = wx * wx + wy * wy + wz * wz
-    if th2 < 1e-16:
-        s, c = 1.0 - th2 / 6.0, 0.5 - th2 / 24.0
+    if th2 < 1e-6:
+        s = 1.0 - th2 / 6.0 + th2 * th2 / 120.0
+        c = 0.5 - th2 / 24.0 + th2 * th2 / 720.0
     else:
         th = math.sqrt(th2)
         s, c = math.sin(th) / th, (1.0 - math.cos(th)) / th2
-    d00, d01, d02 = 1.0 - c * (wy * wy + wz * wz), -s * wz + c * wx * wy, s * wy + c * wx * wz
-    d10, d11, d12 = s * wz + c * wx * wy, 1.0 - c * (wx * wx + wz * wz), -s * wx + c * wy * wz
-    d20, d21, d22 = -s * wy + c * wx * wz, s * wx + c * wy * wz, 1.0 - c * (wx * wx + wy * wy)
+    return (1.0 - c * (wy * wy + wz * wz), -s * wz + c * wx * wy, s * wy + c * wx * wz,
+            s * wz + c * wx * wy, 1.0 - c * (wx * wx + wz * wz), -s * wx + c * wy * wz,
+            -s * wy + c * wx * wz, s * wx + c * wy * wz, 1.0 - c * (wx * wx + wy * wy))
+
+
+@njit(cache=True, inline="always")
+def rotate_into(R, step, alpha, out):
+    """out = exp([α·δφ]×)·R (3×3), δφ = step[3:6] (rad, base frame), written out; no allocation."""
+    d00, d01, d02, d10, d11, d12, d20, d21, d22 = rotation_step(alpha * step[3], alpha * step[4], alpha * step[5])
     for q in range(3):
         x0, x1, x2 = R[0, q], R[1, q], R[2, q]
         out[0, q] = d00 * x0 + d01 * x1 + d02 * x2

@@ -20,7 +20,6 @@ from ..errors import InputError, UnreachablePoseError
 from ..motion.feasibility import statically_feasible
 from ..motion.plan import Samples, require_feasible_poses, resolve
 from ..motion.profile import jerk_limited
-from ..robot import Robot
 from ..robot.arrays import as_batch
 from ..robot.reachability import check, require_reachable, require_reachable_line
 from ..units import pose_from_user, user_from_pose
@@ -29,6 +28,7 @@ from . import engine as E
 from .plan_cache import PlanCache
 from .refusal import ControllerError
 from .settings import JOG_LIMIT_S, PATH_MAX_POINTS
+from .twin_base import TwinBase
 
 if TYPE_CHECKING:
     from ..control.state import Fault
@@ -36,18 +36,10 @@ if TYPE_CHECKING:
 __all__ = ["MotionAPI"]
 
 
-class MotionAPI:
+class MotionAPI(TwinBase):
     """Motion commands of a controller with the engine's arrays, its robot and its cycle time."""
 
-    axr: NDArray[np.float64]
-    axi: NDArray[np.int64]
-    glob: NDArray[np.float64]
-    tables: NDArray[np.float64]
-    robot: Robot
-    cycle_time: float
-    pose_axes: NDArray[np.int64]
     _path: dict | None
-    _depends: dict[int, list[int]]
     _homed: bool
     _homing: bool
     _plans: PlanCache
@@ -102,15 +94,21 @@ class MotionAPI:
         target = as_batch(pose, "pose", unit="m and rad")
         if target.shape != (6,):
             raise InputError(f"pose: shape {target.shape}; give one pose of 6 values")
-        axes = list(B.POSE_AXES)
-        self._require_enabled(axes, "move_to")
-        if self.moving:
-            raise ControllerError(B.ERR_MOTION_IN_PROGRESS, "move_to refused: motion in progress")
+        axes = self._free_pose_axes("move_to")
         goal = user_from_pose(target)
         vel, acc, jerk = self._profile(axes, limits)       # bad limits are bad input, named before the geometry
         # The target (its own message) and the straight line to it, in one check.
         self._require_reachable_move(pose_from_user(goal), target, "move_to")
         return self._start_ptp(axes, goal, vel, acc, jerk, "move_to", line_checked=True)
+
+    def _free_pose_axes(self, what: str) -> list[int]:
+        """The pose axes, for a command ``what`` that moves the platform: refused unless they are
+        enabled with no fault latched and nothing moves."""
+        axes = list(B.POSE_AXES)
+        self._require_enabled(axes, what)
+        if self.moving:
+            raise ControllerError(B.ERR_MOTION_IN_PROGRESS, f"{what} refused: motion in progress")
+        return axes
 
     def _require_reachable_move(self, end: NDArray[np.float64], target: NDArray[np.float64], what: str) -> None:
         """Refuse a move of the pose to ``target`` (m, rad, as asked; ``end`` the pose it commands)
@@ -379,10 +377,7 @@ class MotionAPI:
         path = as_batch(poses, "poses", unit="m and rad")
         if path.ndim != 2 or len(path) < 2:
             raise InputError(f"poses: shape {path.shape}; give (n, 6) samples with n ≥ 2")
-        axes = list(B.POSE_AXES)
-        self._require_enabled(axes, "move_along")
-        if self.moving:
-            raise ControllerError(B.ERR_MOTION_IN_PROGRESS, "move_along refused: motion in progress")
+        axes = self._free_pose_axes("move_along")
         user = user_from_pose(path)
         current = self.axr[self.pose_axes, E.APOS]
         steps = np.abs(np.diff(np.vstack([current, user]), axis=0))

@@ -280,20 +280,10 @@ def _rigid_body(body, forces, aux, plant, dt, accel):
         body[BODY_VEL + r] += accel[r] * dt
         body[BODY_POS + r] += body[BODY_VEL + r] * dt
         body[BODY_OMEGA + r] += accel[3 + r] * dt
-    # R ← exp([ω dt]×)·R (Rodrigues) keeps R a rotation to rounding. Below 1e-3 rad per step the
-    # series to θ⁴ is exact to rounding (the next terms are θ⁶/5040 and θ⁶/40320).
+    # R ← exp([ω dt]×)·R (Rodrigues) keeps R a rotation to rounding.
     wx, wy, wz = body[BODY_OMEGA] * dt, body[BODY_OMEGA + 1] * dt, body[BODY_OMEGA + 2] * dt
-    th2 = wx * wx + wy * wy + wz * wz
-    if th2 > 0.0:
-        if th2 < 1e-6:
-            s = 1.0 - th2 / 6.0 + th2 * th2 / 120.0
-            c = 0.5 - th2 / 24.0 + th2 * th2 / 720.0
-        else:
-            th = math.sqrt(th2)
-            s, c = math.sin(th) / th, (1.0 - math.cos(th)) / th2
-        d00, d01, d02 = 1.0 - c * (wy * wy + wz * wz), -s * wz + c * wx * wy, s * wy + c * wx * wz
-        d10, d11, d12 = s * wz + c * wx * wy, 1.0 - c * (wx * wx + wz * wz), -s * wx + c * wy * wz
-        d20, d21, d22 = -s * wy + c * wx * wz, s * wx + c * wy * wz, 1.0 - c * (wx * wx + wy * wy)
+    if wx * wx + wy * wy + wz * wz > 0.0:
+        d00, d01, d02, d10, d11, d12, d20, d21, d22 = K.rotation_step(wx, wy, wz)
         for q in range(3):
             x0, x1, x2 = R[q], R[3 + q], R[6 + q]
             R[q] = d00 * x0 + d01 * x1 + d02 * x2

@@ -11,7 +11,6 @@ from __future__ import annotations
 from typing import Sequence
 
 import numpy as np
-from numpy.typing import NDArray
 
 from ..control.recording import Recording
 from ..errors import InputError
@@ -20,17 +19,14 @@ from . import engine as E
 from .recording import resolve_channels
 from .refusal import ControllerError
 from .settings import CHUNK_CYCLES, FAST_CHUNK_CYCLES
+from .twin_base import TwinBase
 
 __all__ = ["RecordingAPI"]
 
 
-class RecordingAPI:
+class RecordingAPI(TwinBase):
     """Data collection of a controller with the engine's DC counters and buffer."""
 
-    glob: NDArray[np.float64]
-    dc_spec: NDArray[np.int64]
-    dc_buf: NDArray[np.float64]
-    cycle_time: float
     _recordings: list[Recording]
 
     def record(self, channels: Sequence[str], period: float | None = None, path: str | None = None,

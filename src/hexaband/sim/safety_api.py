@@ -8,40 +8,22 @@ and their messages (``connect_errors``).
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Callable
-
 import numpy as np
-from numpy.typing import NDArray
 
 from ..control.codes import merr_text
 from ..control.state import Fault
 from ..errors import InputError
-from ..robot import Robot
 from . import bits as B
 from . import engine as E
 from .refusal import ControllerError
-
-if TYPE_CHECKING:
-    from .plant import Plant
+from .twin_base import TwinBase
 
 __all__ = ["SafetyAPI"]
 
 
-class SafetyAPI:
+class SafetyAPI(TwinBase):
     """Stops and faults of a controller with the engine's arrays, its plant and its CONNECT formulas."""
 
-    axr: NDArray[np.float64]
-    axi: NDArray[np.int64]
-    glob: NDArray[np.float64]
-    tables: NDArray[np.float64]
-    mot: NDArray[np.float64]
-    sensors: NDArray[np.float64]
-    _plant: "Plant"
-    _geo: NDArray[np.float64]
-    pose_axes: NDArray[np.int64]
-    robot: Robot
-    _formulas: dict[int, Callable[[NDArray[np.float64]], float]]
-    connect_errors: dict[int, str]
 
     def _refuse_if_faulted(self, what: str) -> None:
         faults = self.faults

@@ -19,6 +19,7 @@ from ..errors import ArgumentRefused, InputError
 from . import bits as B
 from . import engine as E
 from .refusal import ControllerError
+from .twin_base import TwinBase
 
 __all__ = ["VariablesAPI"]
 
@@ -32,15 +33,9 @@ _WRITABLE = B.WRITABLE_AXIS_VARIABLES
 _SETTINGS = {"XVEL": 1e4, "XACC": 1e6, "FDEF": -1.0}
 
 
-class VariablesAPI:
+class VariablesAPI(TwinBase):
     """Controller variables and CONNECT of a controller with the engine's arrays and its formulas."""
 
-    axr: NDArray[np.float64]
-    axi: NDArray[np.int64]
-    mot: NDArray[np.float64]
-    _formulas: dict[int, Callable[[NDArray[np.float64]], float]]
-    connect_errors: dict[int, str]
-    _depends: dict[int, list[int]]
     _settings: dict[tuple[str, int], float]
     enabled: NDArray[np.bool_]
     homed: bool

@@ -9,14 +9,17 @@ read, which other statements it has, and what a spent budget does.
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
+
 from ...acspl import ast as A
 from .costs import body_cost, own_cost
 
 __all__ = ["BodyWriter"]
 
 
-class BodyWriter:
-    """Python lines of a BLOCK body; the budget left is the local ``_b``.
+class BodyWriter(ABC):
+    """Python lines of a BLOCK body; the budget left is the local ``_b`` (an abstract base: the
+    compiler's ``_Gen`` and the native ``_Source`` say how statements read).
 
     Attributes
     ----------
@@ -33,19 +36,21 @@ class BodyWriter:
         self.loops = 0
 
     # ----- what a subclass says ------------------------------------------------------------------
+    @abstractmethod
     def assign(self, stmt: A.Assign) -> str:
-        raise NotImplementedError
+        """One assignment as a Python statement."""
 
+    @abstractmethod
     def condition(self, node: A.Expr) -> str:
-        raise NotImplementedError
+        """An IF or WHILE condition as a Python boolean expression."""
 
+    @abstractmethod
     def count(self, node: A.Expr) -> str:
         """A LOOP's count as a Python int."""
-        raise NotImplementedError
 
+    @abstractmethod
     def other(self, stmt: A.Stmt) -> str:
         """A statement other than assignment, declaration, IF, WHILE and LOOP (or raise)."""
-        raise NotImplementedError
 
     # ----- the walker ----------------------------------------------------------------------------
     def mark(self, line: int, column: int) -> str:

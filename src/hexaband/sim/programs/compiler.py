@@ -526,9 +526,10 @@ class _Compiler:
             body = self.block_body(s)
             ins = self.emit("EXEC", s, fn=self.fn(body), data=positions(body), cost=0)
             try:
-                ins.native = NativeBlock(ins, native_source(s, self.gen), ins.fn, self.memory)
-            except Unsupported:
-                pass              # the Python function alone
+                native = NativeBlock(ins, native_source(s, self.gen), ins.fn, self.memory)
+            except Unsupported:   # a statement numba's form lacks: the Python function alone runs it
+                native = None
+            ins.native = native
         else:
             # Commands inside: their instructions, run without a cycle break until ENDBLOCK.
             self.statements(s.body)
