@@ -13,7 +13,9 @@ Every sample of a trajectory is checked, vectorised over samples and bands:
 
 Running the same path s times as fast (s < 1: slower) multiplies velocities by s, accelerations by
 s² and jerks by s³, and the dynamic tensions by s²; ``max_scale`` is the largest s ≤ 1 for which
-every constraint holds, found by bisection on these laws without re-planning.
+every constraint holds at every scale up to s, solved from these laws without re-planning: each
+constraint of each sample is a polynomial in s (the motor torque a quadratic, through the drum's
+inertia, viscous friction and the tension), so its first crossing of the limit is a root.
 """
 
 from __future__ import annotations
@@ -35,7 +37,6 @@ __all__ = ["Violation", "Feasibility", "check_motion", "statically_feasible", "P
 
 POSE_LETTERS = "xyzabc"
 SCALE_MIN = 1e-3          # slowest time scaling tried (a move 1000 times slower than asked)
-_BISECTIONS = 40
 _RTOL = 1e-6              # relative slack on every limit (sampling and rounding)
 
 
@@ -136,6 +137,69 @@ def _gradient_kernel(f, steps, uniform, out):
     for j in range(f.shape[1]):
         out[0, j] = (f[1, j] - f[0, j]) / steps[0]
         out[n - 1, j] = (f[n - 1, j] - f[n - 2, j]) / steps[n - 2]
+
+
+@njit(cache=True)
+def _first_exit(a, b, c, limit):
+    """Smallest s > 0 at which |a·s² + b·s + c| reaches ``limit`` (inf if never), given |c| ≤ limit."""
+    first = math.inf
+    for d in (c - limit, c + limit):       # the two boundaries a·s² + b·s + d = 0
+        if a == 0.0:
+            if b != 0.0 and -d / b > 0.0:
+                first = min(first, -d / b)
+            continue
+        disc = b * b - 4.0 * a * d
+        if disc < 0.0:
+            continue
+        q = -0.5 * (b + math.copysign(math.sqrt(disc), b))     # the stable form of the two roots
+        for root in (q / a, d / q if q != 0.0 else -1.0):
+            if root > 0.0:
+                first = min(first, root)
+    return first
+
+
+@njit(cache=True)
+def _largest_scale(m_dot, m_ddot, static, dynamic, radius, inertia, viscous, coulomb, belt, nominal_radius,
+                   band_speed, band_acceleration, motor_speed, motor_torque, force_min, force_max,
+                   rates, accelerations, jerks, pose_velocity, pose_acceleration, pose_jerk):
+    """The largest s such that every constraint holds for every scale in (0, s] (``check_motion``'s
+    laws; arrays (n, 6), limits (6,); pose rows (0, 6) when pose limits are not checked); 0 if one
+    fails however slowly the trajectory runs, and at least 1 when nothing binds."""
+    largest = math.inf
+    for k in range(m_dot.shape[0]):
+        for i in range(6):
+            v, acc, st, dy = m_dot[k, i], m_ddot[k, i], static[k, i], dynamic[k, i]
+            if not (math.isfinite(v) and math.isfinite(acc) and math.isfinite(st) and math.isfinite(dy)):
+                return 0.0
+            if v != 0.0:
+                largest = min(largest, band_speed[i] / abs(v),
+                              motor_speed[i] * nominal_radius[i] / (abs(v) * belt[i]))
+            if acc != 0.0:
+                largest = min(largest, math.sqrt(band_acceleration[i] / abs(acc)))
+            # Tension st + s²·dy inside [force_min, force_max].
+            if not (force_min[i] <= st <= force_max[i]):
+                return 0.0
+            if dy > 0.0:
+                largest = min(largest, math.sqrt((force_max[i] - st) / dy))
+            elif dy < 0.0:
+                largest = min(largest, math.sqrt((st - force_min[i]) / -dy))
+            # Motor torque a·s² + b·s + c (Drive.torques at the scaled speed, acceleration and tension).
+            sign = 1.0 if v < 0.0 else (-1.0 if v > 0.0 else 0.0)     # of the drum speed −ṁ/r_nom
+            a = (-inertia[i] * acc / nominal_radius[i] + dy * radius[k, i]) / belt[i]
+            b = -viscous[i] * v / nominal_radius[i] / belt[i]
+            c = (coulomb[i] * sign + st * radius[k, i]) / belt[i]
+            if abs(c) > motor_torque[i]:
+                return 0.0
+            largest = min(largest, _first_exit(a, b, c, motor_torque[i]))
+    for k in range(rates.shape[0]):
+        for j in range(6):
+            if rates[k, j] != 0.0:
+                largest = min(largest, pose_velocity[j] / abs(rates[k, j]))
+            if accelerations[k, j] != 0.0:
+                largest = min(largest, math.sqrt(pose_acceleration[j] / abs(accelerations[k, j])))
+            if jerks[k, j] != 0.0:
+                largest = min(largest, (pose_jerk[j] / abs(jerks[k, j])) ** (1.0 / 3.0))
+    return largest
 
 
 def _exceed(what: str, unit: str, items: list[str], values: NDArray, limits: NDArray, times: NDArray,
@@ -260,25 +324,14 @@ def check_motion(robot: Robot, times: NDArray[np.float64], poses: NDArray[np.flo
     elif not fixable or not np.all(np.isfinite(force)):
         scale = 0.0
     else:
-        def passes(s: float) -> bool:
-            f = static + s * s * dynamic
-            tq = drive.torques(s * m_dot, s * s * m_ddot, f, radius)
-            good = (np.all(s * np.abs(m_dot) <= limits.band_speed)
-                    and np.all(s * s * np.abs(m_ddot) <= limits.band_acceleration)
-                    and np.all(s * np.abs(motor_speed) <= limits.motor_speed)
-                    and np.all(np.abs(tq) <= limits.motor_torque)
-                    and np.all((f >= limits.force_min) & (f <= limits.force_max)))
-            if good and pose_limits is not None:
-                good = (np.all(s * np.abs(rates) <= vel) and np.all(s * s * np.abs(accelerations) <= acc)
-                        and np.all(s**3 * np.abs(jerk) <= jerk_limit * 1.02))
-            return bool(good)
-
-        if not passes(SCALE_MIN):
-            scale = 0.0
-        else:
-            lo, hi = SCALE_MIN, 1.0
-            for _ in range(_BISECTIONS):
-                mid = 0.5 * (lo + hi)
-                lo, hi = (mid, hi) if passes(mid) else (lo, mid)
-            scale = lo
+        pose_rows = (np.zeros((0, 6)),) * 3 if pose_limits is None else (rates, accelerations, jerk)
+        pose_caps = (np.zeros(6),) * 3 if pose_limits is None else (vel, acc, jerk_limit * 1.02)
+        largest = _largest_scale(
+            *(np.ascontiguousarray(x, dtype=np.float64) for x in (m_dot, m_ddot, static, dynamic, radius)),
+            drive.inertia, drive.viscous, drive.coulomb, drive.belt, drive.nominal_radius,
+            limits.band_speed, limits.band_acceleration, limits.motor_speed, limits.motor_torque,
+            limits.force_min, limits.force_max,
+            *(np.ascontiguousarray(x, dtype=np.float64) for x in pose_rows), *pose_caps)
+        # A hair below the root, so that the scale returned passes however the limit is rounded.
+        scale = min(largest, 1.0) * (1.0 - 1e-9) if largest >= SCALE_MIN else 0.0
     return Feasibility(not violations, tuple(violations), scale, m, m_dot, m_ddot, motor_speed, torque, force)
