@@ -59,7 +59,7 @@ def plan_ptp(robot: Robot, start: ArrayLike, target: ArrayLike, limits: PoseLimi
     band_limits : BandLimits, optional
         Default ``BandLimits.from_robot(robot)``.
     on_violation : {"scale", "refuse"}
-        ``scale``: slow the move down (all pose limits scaled together, bisection on the scaling)
+        ``scale``: slow the move down (all pose limits scaled together, by the largest scaling that passes)
         until every check passes; ``refuse``: return a plan with ``ok = False`` and the violations.
     cycle_time : float, optional
         s between samples; default the robot file's controller cycle.

@@ -56,11 +56,29 @@ def _within(lo: float, hi: float, unit: str, what: str = "physical range"):
     def check(v: Any) -> Any:
         values = v if isinstance(v, tuple) else (v,)
         if any(not lo <= x <= hi for x in values):
-            shown = f"[{v[0]:g}, {v[1]:g}]" if isinstance(v, tuple) else f"{v:g}"
+            shown = f"[{', '.join(f'{x:g}' for x in v)}]" if isinstance(v, tuple) else f"{v:g}"
             message = f"{shown} {unit} is outside the {what} {lo:g} … {hi:g} {unit}"
             raise ValueError(message.replace("  ", " ").strip())
         return v
     return AfterValidator(check)
+
+
+# A machine's points lie within a kilometre of its origin and the gravity it stands in is at most
+# ten g; beyond, the geometry's squares overflow before any check could name the field.
+Point3 = Annotated[Vector3, _within(-1000.0, 1000.0, "m", "range of a machine's coordinates")]
+Gravity3 = Annotated[Vector3, _within(-100.0, 100.0, "m/s²", "range of a gravity field (each component)")]
+Axis3 = Annotated[Direction3, _within(-1e6, 1e6, "", "range of a direction's components")]
+
+
+def _plausible_pose(v: tuple[float, ...]) -> tuple[float, ...]:
+    if any(abs(x) > 1000.0 for x in v[:3]) or any(abs(x) > 2.0 * PI for x in v[3:]):
+        raise ValueError(f"{list(v)}: give x, y, z within ±1000 m and a, b, c within ±2π rad")
+    return v
+
+
+Pose6 = Annotated[tuple[FiniteFloat, FiniteFloat, FiniteFloat, FiniteFloat, FiniteFloat, FiniteFloat],
+                  AfterValidator(_plausible_pose)]
+InertiaRow3 = Annotated[Vector3, _within(-1e12, 1e12, "kg·m²", "range of an inertia's entries")]
 
 
 def _positive_range(v: tuple[float, float]) -> tuple[float, float]:
@@ -80,15 +98,15 @@ class _Strict(BaseModel):
 class BandConfig(_Strict):
     """One band: its joints, hinge, drum, band material and transmission (SI units)."""
 
-    base_joint: Vector3 = Field(description="m, base frame: point on the hinge axis where the ideal band starts (b_i)")
-    platform_joint: Vector3 = Field(description="m, platform frame: centre of the ball joint (p_i)")
-    hinge_axis: Direction3 | None = Field(
+    base_joint: Point3 = Field(description="m, base frame: point on the hinge axis where the ideal band starts (b_i)")
+    platform_joint: Point3 = Field(description="m, platform frame: centre of the ball joint (p_i)")
+    hinge_axis: Axis3 | None = Field(
         None, description="unit vector, base frame: swivel axis of the motor seat (normalised on load); "
         "default: horizontal and perpendicular to the band at the home pose")
-    swivel_reference: Direction3 | None = Field(
+    swivel_reference: Axis3 | None = Field(
         None, description="vector, base frame: in-plane band direction at swivel angle 0 (made perpendicular "
         "to the hinge axis on load); default: the band direction at the home pose")
-    ball_axis: Direction3 | None = Field(
+    ball_axis: Axis3 | None = Field(
         None, description="vector, platform frame: axis of the ball joint's cone; default: along the band "
         "towards the base at the home pose")
     drum_centre: tuple[FiniteFloat, FiniteFloat] | None = Field(
@@ -171,8 +189,8 @@ class PlatformConfig(_Strict):
 
     mass: Annotated[PositiveFloat, _within(1e-3, 1e5, "kg")] = Field(
         description="kg: platform mass with its payload, 1 g … 100 t")
-    centre_of_mass: Vector3 = Field((0.0, 0.0, 0.0), description="m, platform frame")
-    inertia: tuple[Vector3, Vector3, Vector3] = Field(
+    centre_of_mass: Point3 = Field((0.0, 0.0, 0.0), description="m, platform frame")
+    inertia: tuple[InertiaRow3, InertiaRow3, InertiaRow3] = Field(
         description="kg·m², platform axes, about the centre of mass: symmetric positive-definite 3×3")
 
     @model_validator(mode="after")
@@ -213,7 +231,7 @@ class ControllerConfig(_Strict):
     cycle_time: Annotated[float, Field(gt=0.0, le=0.1)] = Field(0.001, description="s: controller cycle (CTIME)")
     servo_rate: Annotated[float, Field(ge=1000.0, le=100000.0)] = Field(
         20000.0, description="Hz: servo loop rate; a whole number of servo ticks per cycle")
-    accelerometer: Vector3 = Field((0.0, 0.0, 0.0), description="m, platform frame: accelerometer position")
+    accelerometer: Point3 = Field((0.0, 0.0, 0.0), description="m, platform frame: accelerometer position")
     velocity_filter: PositiveFloat = Field(
         2000.0, description="Hz: bandwidth of the tracking observer that estimates FVEL from the encoder")
 
@@ -235,8 +253,8 @@ class RobotConfig(_Strict):
 
     name: str = Field(description="a name for people")
     description: str = Field("", description="free text")
-    gravity: Vector3 = Field((0.0, 0.0, -9.81), description="m/s², base frame")
-    home_pose: tuple[FiniteFloat, FiniteFloat, FiniteFloat, FiniteFloat, FiniteFloat, FiniteFloat] = Field(
+    gravity: Gravity3 = Field((0.0, 0.0, -9.81), description="m/s², base frame")
+    home_pose: Pose6 = Field(
         description="[x, y, z, a, b, c] in m and rad, R = Rz(a)·Ry(b)·Rx(c): pose at start and after homing")
     platform: PlatformConfig
     limits: LimitsConfig
