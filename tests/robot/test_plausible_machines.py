@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import tomllib
+import warnings
 
 import pytest
 
@@ -70,3 +71,23 @@ def test_hinge_range_beyond_pi(raw, value):
 
 def test_the_packaged_robot_is_plausible(raw):
     robot_from_dict(raw, "packaged")
+
+
+@pytest.mark.parametrize("edit, field, words", [
+    (lambda r: r.update(gravity=[0.0, 0.0, -1e200]), "gravity", ["-1e+200", "-100 … 100 m/s²"]),
+    (lambda r: r.update(home_pose=[5000.0, 0.0, 0.5, 0.0, 0.0, 0.0]), "home_pose", ["5000", "±1000 m", "±2π"]),
+    (lambda r: r["bands"][2].update(base_joint=[1e154, 0.0, 0.0]), "bands[2].base_joint", ["1e+154", "1000 m"]),
+    (lambda r: r["bands"][0].update(hinge_axis=[1e300, 0.0, 1.0]), "bands[0].hinge_axis", ["1e+300", "1e+06"]),
+    (lambda r: r.update(platform={**r["platform"], "inertia": [[1e160, 0, 0], [0, 1e160, 0], [0, 0, 1e160]]}),
+     "platform.inertia", ["1e+160", "kg·m²"]),
+])
+def test_magnitudes_beyond_any_machine_are_named_before_the_geometry_overflows(edit, field, words):
+    edited = tomllib.loads(default_robot_path().read_text(encoding="utf-8"))
+    edit(edited)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)      # no overflow on the way to the message
+        with pytest.raises(ConfigError) as info:
+            robot_from_dict(edited, "edited")
+    found = {p: m for p, m in info.value.problems if p.startswith(field)}
+    assert found, info.value.problems
+    assert any(all(w in m for w in words) for m in found.values()), found
