@@ -172,3 +172,28 @@ def test_payload_shifts_mass_centre_and_inertia(robot):
                                band_tensions(heavier, pose, state.direction, state.joint), rtol=1e-12)
     with pytest.raises(InputError, match="payload_mass"):
         pack_platform(robot, -1.0)
+
+
+def test_one_factorisation_gives_each_solve_bit_for_bit():
+    """``static_and_dynamic_into`` equals ``static_tensions_into`` and ``tensions_into(…, 0.0, …)``
+    exactly, on random band geometry and motions, and is NaN for both at a singular system."""
+    import hexaband
+
+    robot = hexaband.load_robot()
+    platform = pack_platform(robot)
+    rng = np.random.default_rng(5)
+    for _ in range(50):
+        pose = robot.home_pose + rng.uniform(-1, 1, 6) * [0.03, 0.03, 0.03, 0.2, 0.2, 0.2]
+        state = robot.transmission("full").bands(pose)
+        u, p = np.ascontiguousarray(state.direction), np.ascontiguousarray(state.joint)
+        motion = rng.normal(size=statics.MOTION_SIZE)
+        static, dynamic, one, other = (np.empty(6) for _ in range(4))
+        assert statics.static_and_dynamic_into(pose, u, p, platform, motion, np.empty((6, 8)), static, dynamic)
+        statics.static_tensions_into(pose, u, p, platform, np.empty((6, 7)), one)
+        tensions_into(pose, u, p, platform, motion, 0.0, np.empty((6, 7)), other)
+        assert np.array_equal(static, one) and np.array_equal(dynamic, other)
+    parallel = np.tile([0.0, 0.0, 1.0], (6, 1))          # six parallel bands carry no moment about z
+    static, dynamic = np.empty(6), np.empty(6)
+    assert not statics.static_and_dynamic_into(robot.home_pose, parallel, p, platform, motion, np.empty((6, 8)),
+                                               static, dynamic)
+    assert np.isnan(static).all() and np.isnan(dynamic).all()

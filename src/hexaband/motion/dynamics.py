@@ -75,13 +75,14 @@ def _motions_kernel(poses, rates, accelerations, motion):
 @njit(cache=True)
 def _tensions_along_kernel(poses, rates, accelerations, directions, joints, platform, static, dynamic):
     """Static and dynamic band tensions (n, 6) of each sample, one pass: the sample's motion
-    (``_motion_into``), then the one statics solve at rest with the weight and with the motion alone."""
+    (``_motion_into``), then one factorisation of the statics for the weight at rest and the motion
+    alone (``statics.static_and_dynamic_into``)."""
     motion = np.empty(statics.MOTION_SIZE)
-    work = np.empty((6, 7))
+    work = np.empty((6, 8))
     for k in range(poses.shape[0]):
         _motion_into(poses[k], rates[k], accelerations[k], motion)
-        statics.static_tensions_into(poses[k], directions[k], joints[k], platform, work, static[k])
-        statics.tensions_into(poses[k], directions[k], joints[k], platform, motion, 0.0, work, dynamic[k])
+        statics.static_and_dynamic_into(poses[k], directions[k], joints[k], platform, motion, work, static[k],
+                                        dynamic[k])
 
 
 def tensions_along(robot: Robot, poses: NDArray[np.float64], rates: NDArray[np.float64],

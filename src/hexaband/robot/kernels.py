@@ -344,13 +344,10 @@ def lengths_serial(poses, base, plat, out):
     return lengths_range(poses, base, plat, out, 0, poses.shape[0], np.empty((IK_ROWS, IK_BLOCK)))
 
 
-@njit(cache=True)
-def solve6_inplace(M):
-    """Solve the 6×6 system held augmented in M (6, 7) = [A | b] in place, by LU with partial pivoting.
-
-    The solution overwrites column 6; columns 0–5 are destroyed. No allocation. Returns
-    |smallest pivot| / |largest pivot| (0 where a pivot vanishes, column 6 then undefined).
-    """
+@njit(cache=True, inline="always")
+def _solve6_columns(M, columns):
+    """LU with partial pivoting of M[:, :6], applied to the right-hand sides M[:, 6:columns]; see
+    ``solve6_inplace``. ``columns`` is a constant at each call, so each form compiles to fixed loops."""
     pmax = 0.0
     pmin = math.inf
     for col in range(6):
@@ -359,7 +356,7 @@ def solve6_inplace(M):
             if abs(M[r, col]) > abs(M[piv, col]):
                 piv = r
         if piv != col:
-            for c in range(col, 7):
+            for c in range(col, columns):
                 M[col, c], M[piv, c] = M[piv, c], M[col, c]
         pv = abs(M[col, col])
         pmax = max(pmax, pv)
@@ -370,14 +367,32 @@ def solve6_inplace(M):
         for r in range(col + 1, 6):
             f = M[r, col] * inv
             if f != 0.0:
-                for c in range(col + 1, 7):
+                for c in range(col + 1, columns):
                     M[r, c] -= f * M[col, c]
-    for r in range(5, -1, -1):
-        s = M[r, 6]
-        for c in range(r + 1, 6):
-            s -= M[r, c] * M[c, 6]
-        M[r, 6] = s / M[r, r]
+    for rhs in range(6, columns):
+        for r in range(5, -1, -1):
+            s = M[r, rhs]
+            for c in range(r + 1, 6):
+                s -= M[r, c] * M[c, rhs]
+            M[r, rhs] = s / M[r, r]
     return pmin / pmax
+
+
+@njit(cache=True)
+def solve6_inplace(M):
+    """Solve the 6×6 system held augmented in M (6, 7) = [A | b] in place, by LU with partial pivoting.
+
+    The solution overwrites column 6; columns 0–5 are destroyed. No allocation. Returns
+    |smallest pivot| / |largest pivot| (0 where a pivot vanishes, column 6 then undefined).
+    """
+    return _solve6_columns(M, 7)
+
+
+@njit(cache=True)
+def solve6_pair_inplace(M):
+    """``solve6_inplace`` with two right-hand sides, M (6, 8) = [A | b₁ b₂]: one factorisation, the
+    solutions in columns 6 and 7, each equal to its own ``solve6_inplace`` bit for bit."""
+    return _solve6_columns(M, 8)
 
 
 @njit(cache=True)

@@ -46,10 +46,10 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InputError
 from .arrays import as_batch
-from .kernels import solve6_inplace
+from .kernels import solve6_inplace, solve6_pair_inplace
 
 __all__ = ["SINGULAR_PIVOT_RATIO", "PLATFORM_SIZE", "MOTION_SIZE", "pack_platform", "tensions_into",
-           "static_tensions_into", "tensions_kernel", "band_tensions", "tensions_at"]
+           "static_tensions_into", "static_and_dynamic_into", "tensions_kernel", "band_tensions", "tensions_at"]
 
 SINGULAR_PIVOT_RATIO = 1e-12   # smallest / largest LU pivot of the scaled system below which a pose is singular
 
@@ -164,10 +164,28 @@ def static_tensions_into(pose, directions, joints, platform, work, f):
     return _solve(pose, directions, joints, platform, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, work, f)
 
 
-@njit(cache=True)
-def _solve(pose, directions, joints, platform, a0, a1, a2, al0, al1, al2, w0, w1, w2, s, work, f):
-    """``tensions_into`` with the motion as scalars: a (a0–a2), α (al0–al2), ω (w0–w2), gravity scale s."""
-    r00, r01, r02, r10, r11, r12, r20, r21, r22 = _rotation(pose[3], pose[4], pose[5])
+@njit(cache=True, inline="always")
+def _system_into(pose, directions, joints, inv_len, work):
+    """Columns 0–5 of the scaled system: band i's wrench [u_i; r_i × u_i / L]. False if not finite."""
+    finite = True
+    for i in range(6):
+        u0, u1, u2 = directions[i, 0], directions[i, 1], directions[i, 2]
+        p0, p1, p2 = joints[i, 0] - pose[0], joints[i, 1] - pose[1], joints[i, 2] - pose[2]
+        work[0, i] = u0
+        work[1, i] = u1
+        work[2, i] = u2
+        work[3, i] = (p1 * u2 - p2 * u1) * inv_len
+        work[4, i] = (p2 * u0 - p0 * u2) * inv_len
+        work[5, i] = (p0 * u1 - p1 * u0) * inv_len
+        finite = finite and math.isfinite(u0 + u1 + u2 + p0 + p1 + p2)
+    return finite
+
+
+@njit(cache=True, inline="always")
+def _load_into(rot, platform, a0, a1, a2, al0, al1, al2, w0, w1, w2, s, inv_len, work, column):
+    """The load side of the system, [m(s·g − a_c); (R·c × m(s·g − a_c) − I·α − ω × I·ω) / L], into
+    work[:, column]; ``rot`` the nine entries of R, row-major."""
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = rot
     c0, c1, c2 = platform[PLATFORM_COM], platform[PLATFORM_COM + 1], platform[PLATFORM_COM + 2]
     rc0 = r00 * c0 + r01 * c1 + r02 * c2
     rc1 = r10 * c0 + r11 * c1 + r12 * c2
@@ -204,30 +222,48 @@ def _solve(pose, directions, joints, platform, a0, a1, a2, al0, al1, al2, w0, w1
     sp0 = Ia0 + w1 * Iw2 - w2 * Iw1
     sp1 = Ia1 + w2 * Iw0 - w0 * Iw2
     sp2 = Ia2 + w0 * Iw1 - w1 * Iw0
+    work[0, column] = l0
+    work[1, column] = l1
+    work[2, column] = l2
+    work[3, column] = (rc1 * l2 - rc2 * l1 - sp0) * inv_len
+    work[4, column] = (rc2 * l0 - rc0 * l2 - sp1) * inv_len
+    work[5, column] = (rc0 * l1 - rc1 * l0 - sp2) * inv_len
+
+
+@njit(cache=True)
+def _solve(pose, directions, joints, platform, a0, a1, a2, al0, al1, al2, w0, w1, w2, s, work, f):
+    """``tensions_into`` with the motion as scalars: a (a0–a2), α (al0–al2), ω (w0–w2), gravity scale s."""
     inv_len = 1.0 / platform[PLATFORM_LENGTH]
-    finite = True
-    for i in range(6):
-        u0, u1, u2 = directions[i, 0], directions[i, 1], directions[i, 2]
-        p0, p1, p2 = joints[i, 0] - pose[0], joints[i, 1] - pose[1], joints[i, 2] - pose[2]
-        work[0, i] = u0
-        work[1, i] = u1
-        work[2, i] = u2
-        work[3, i] = (p1 * u2 - p2 * u1) * inv_len
-        work[4, i] = (p2 * u0 - p0 * u2) * inv_len
-        work[5, i] = (p0 * u1 - p1 * u0) * inv_len
-        finite = finite and math.isfinite(u0 + u1 + u2 + p0 + p1 + p2)
-    work[0, 6] = l0
-    work[1, 6] = l1
-    work[2, 6] = l2
-    work[3, 6] = (rc1 * l2 - rc2 * l1 - sp0) * inv_len
-    work[4, 6] = (rc2 * l0 - rc0 * l2 - sp1) * inv_len
-    work[5, 6] = (rc0 * l1 - rc1 * l0 - sp2) * inv_len
+    finite = _system_into(pose, directions, joints, inv_len, work)
+    _load_into(_rotation(pose[3], pose[4], pose[5]), platform, a0, a1, a2, al0, al1, al2, w0, w1, w2, s, inv_len,
+               work, 6)
     if finite and solve6_inplace(work) >= SINGULAR_PIVOT_RATIO:
         for i in range(6):
             f[i] = work[i, 6]
         return True
     for i in range(6):
         f[i] = math.nan
+    return False
+
+
+@njit(cache=True)
+def static_and_dynamic_into(pose, directions, joints, platform, motion, work, static, dynamic):
+    """``static_tensions_into`` into static and ``tensions_into(..., motion, 0.0, ...)`` into dynamic
+    (N, (6,) each) from one factorisation of the system; work (6, 8) scratch. Each equals its own
+    solve bit for bit. Returns False (both NaN) at a singular pose."""
+    inv_len = 1.0 / platform[PLATFORM_LENGTH]
+    finite = _system_into(pose, directions, joints, inv_len, work)
+    rot = _rotation(pose[3], pose[4], pose[5])
+    _load_into(rot, platform, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, inv_len, work, 6)
+    _load_into(rot, platform, motion[0], motion[1], motion[2], motion[3], motion[4], motion[5], motion[6], motion[7],
+               motion[8], 0.0, inv_len, work, 7)
+    if finite and solve6_pair_inplace(work) >= SINGULAR_PIVOT_RATIO:
+        for i in range(6):
+            static[i] = work[i, 6]
+            dynamic[i] = work[i, 7]
+        return True
+    for i in range(6):
+        static[i] = dynamic[i] = math.nan
     return False
 
 

@@ -303,9 +303,7 @@ def _stop_duration(axr, axi, plan, kind, cycle, geo, pose_axes, mot, plant):
         static = np.zeros(6)
         per_rate = np.zeros(6)
         dirs, joints = aux[:, K.AUX_DIRECTION:K.AUX_DIRECTION + 3], aux[:, K.AUX_JOINT:K.AUX_JOINT + 3]
-        scratch = np.empty((6, 7))
-        if (S.tensions_into(pose, dirs, joints, plant.platform, np.zeros(S.MOTION_SIZE), 1.0, scratch, static)
-                and S.tensions_into(pose, dirs, joints, plant.platform, motion, 0.0, scratch, per_rate)):
+        if S.static_and_dynamic_into(pose, dirs, joints, plant.platform, motion, np.empty((6, 8)), static, per_rate):
             # Tension at peak deceleration κ = π/(2T): static − κ·per_rate.
             kappa = math.inf
             for i in range(6):
