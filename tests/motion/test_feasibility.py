@@ -1,5 +1,6 @@
-"""The time scaling of ``check_motion``: the largest s that passes, against a plain bisection on the
-same laws (velocities ·s, accelerations and dynamic tensions ·s², jerks ·s³)."""
+"""The time scaling of ``check_motion``: the largest s that passes, solved from the scaling laws
+(velocities ·s, accelerations and dynamic tensions ·s², jerks ·s³), against a bisection that runs
+the whole check again on the samples re-timed by each s."""
 
 from __future__ import annotations
 
@@ -17,6 +18,7 @@ MOVES = [np.array([0.04, 0.0, 0.0, 0.0, 0.0, 0.0]), np.array([0.02, -0.015, 0.03
 
 
 def bisection(check, lo=SCALE_MIN, hi=1.0, steps=60):
+    """The largest s in [lo, hi] with check(s) true, to 2⁻⁶⁰; 0 if check(lo) fails."""
     if not check(lo):
         return 0.0
     for _ in range(steps):
