@@ -8,7 +8,8 @@ of named phases (each an inlined numba function):
 3. ``_detect`` reference  software limits on the new RPOS
 4. ``_servo_tick`` and ``plant.plant_step``, ``ticks`` times: encoders, velocity observer, PI, plant
 5. ``_feedback`` and ``_detect`` feedback: FPOS, PE, in-position, the fault table's detectors
-6. ``_sensors``           band forces, accelerometer, true pose and velocity
+6. ``_sensors``           band forces, accelerometer, true pose and velocity (every cycle while they
+                          are recorded, else after the last cycle of the call)
 7. ``_collect``           data collection into the preallocated block
 8. ``_fault_reaction``    a coordinated stop (``start_stop``), then disable once still
 
@@ -39,7 +40,7 @@ from ..robot import kernels as K
 from ..robot import statics as S
 from . import bits as B
 from .plant import (BODY_OMEGA, BODY_POS, BODY_ROT, BODY_VEL, GEO_BASE, GEO_CORE, GEO_MREF, GEO_PLAT, GEO_RNOM,
-                    GEO_THICK, GEO_TOTAL, LIN_SIZE, departure, plant_step)
+                    GEO_THICK, GEO_TOTAL, LIN_SIZE, departure_into, plant_step, seat_frame, stretch_at)
 
 # axr columns
 APOS, RPOS, FPOS, FVEL, PE, VEL, ACC, DEC, JERK, KDEC = range(10)
@@ -148,7 +149,7 @@ class Work(NamedTuple):
     band details, rotation); ``conn_pose`` the pose it was made at (NaN: none, evaluate afresh);
     ``inv_mpc``: encoder counts per metre; ``band_aux`` and ``lin``: the plant's band details and
     linearisation; ``tension``, ``swork``, ``motion``, ``rest`` (zeros: at rest): the statics solve
-    (robot.statics); ``ff_acc``: the acceleration of the last model feed-forward (NaN: solve
+    (robot.statics); ``ff_racc``: the pose axes' RACC of the last model feed-forward (NaN: solve
     again); ``detect``: ``detector_rows()``.
     """
 
@@ -172,7 +173,7 @@ class Work(NamedTuple):
     swork: NDArray[np.float64]
     motion: NDArray[np.float64]
     rest: NDArray[np.float64]
-    ff_acc: NDArray[np.float64]
+    ff_racc: NDArray[np.float64]
     detect: NDArray[np.int64]
 
 
@@ -184,7 +185,7 @@ def new_work() -> Work:
                 lin=np.full((6, LIN_SIZE), np.nan), torque=np.zeros(6), forces=np.zeros(6), accel=np.zeros(6),
                 ref_end=np.zeros(6), vff=np.zeros(6), aff=np.zeros(6), tension=np.zeros(6),
                 swork=np.zeros((6, 7)), motion=np.zeros(S.MOTION_SIZE), rest=np.zeros(S.MOTION_SIZE),
-                ff_acc=np.full(6, np.nan), detect=detector_rows())
+                ff_racc=np.full(6, np.nan), detect=detector_rows())
 
 
 # ----- faults and the stop planner ------------------------------------------------------------
@@ -203,24 +204,30 @@ def _fault(axi, glob, axis, bit, code):
 def _detect(phase, axr, axi, mot, glob, work):
     """The fault table's detectors of one phase, for every motor axis (rows of ``work.detect``).
 
-    The band-slack detector is the row whose value is VALUE_BAND_FORCE and limit FORCE_MIN.
+    Row by row, each row's rule read once and applied to the six motors; an axis meets its rows in
+    table order, so of two faults raised in one cycle MERR keeps the first row's code. The band-slack
+    detector is the row whose value is VALUE_BAND_FORCE and limit FORCE_MIN.
     """
     rows = work.detect
-    for i in range(6):
-        a = work.motor_axis[i]
-        for r in range(rows.shape[0]):
-            if rows[r, D_PHASE] != phase or (rows[r, D_ENABLED] != 0 and not work.enabled[i]):
+    estop = glob[ESTOP] != 0.0
+    for r in range(rows.shape[0]):
+        if rows[r, D_PHASE] != phase:
+            continue
+        rule, inject, enabled_only = rows[r, D_RULE], rows[r, D_INJECT], rows[r, D_ENABLED] != 0
+        col, absolute, lim = rows[r, D_VALUE], rows[r, D_ABS] != 0, rows[r, D_LIMIT]
+        compare = rule == RULE_GREATER or rule == RULE_LESS
+        for i in range(6):
+            if enabled_only and not work.enabled[i]:
                 continue
-            rule = rows[r, D_RULE]
-            fire = rows[r, D_INJECT] != 0 and axi[a, INJECT] & rows[r, D_INJECT] != 0
+            a = work.motor_axis[i]
             if rule == RULE_ESTOP:
-                fire = glob[ESTOP] != 0.0
-            elif rule != RULE_INJECTED:
-                col = rows[r, D_VALUE]
+                fire = estop
+            else:
+                fire = inject != 0 and axi[a, INJECT] & inject != 0
+            if compare:
                 value = work.forces[i] if col == VALUE_BAND_FORCE else axr[a, col]
-                if rows[r, D_ABS] != 0:
+                if absolute:
                     value = abs(value)
-                lim = rows[r, D_LIMIT]
                 limit = mot[i, lim - LIMIT_MOT] if lim >= LIMIT_MOT else axr[a, lim]
                 fire = fire or (value > limit if rule == RULE_GREATER else value < limit)
             if fire:
@@ -413,14 +420,21 @@ def _band_length(pose, R, geo, i, level, warm, aux):
                                          + aux[K.AUX_DIRECTION + 2] * (p2 - aux[K.AUX_JOINT + 2])) / slope
     else:
         theta = K.wound_angle(max(L - dist, 0.0), r0, t)
+    # The seat frame depends on the joint alone: solved once, each step evaluates the drum plane.
+    qu, qv, D, heading, rho, ex, ey, ez = seat_frame(geo, i, p0, p1, p2)
+    aux[K.AUX_JOINT], aux[K.AUX_JOINT + 1], aux[K.AUX_JOINT + 2] = p0, p1, p2
+    evaluated, radius, phi, free = theta, math.nan, math.nan, math.nan
     for _ in range(30):
-        stretch = departure(geo, i, p0, p1, p2, theta, aux)
+        stretch, radius, phi, free = stretch_at(geo, i, theta, D, heading, rho)
         if not math.isfinite(stretch):
             return math.nan
-        step = stretch / (aux[K.AUX_RADIUS] + t * aux[K.AUX_WRAP_ANGLE] / K.TWO_PI)
+        step = stretch / (radius + t * phi / K.TWO_PI)
+        evaluated = theta
         theta -= step
-        if abs(step) * aux[K.AUX_RADIUS] < 1e-9:
+        if abs(step) * radius < 1e-9:
             break
+    # The details of the last evaluation (the Jacobian's and statics' band directions), the angle after its step.
+    departure_into(geo, i, p0, p1, p2, evaluated, radius, phi, free, ex, ey, ez, aux)
     aux[K.AUX_DRUM_ANGLE] = theta
     return M - r_nom * theta
 
@@ -532,9 +546,18 @@ def _model_feedforward(axr, pose_axes, plant, work, mot, fresh):
 
     Inverse dynamics through the bands (``robot.statics.tensions_into`` with the commanded
     acceleration and the weight; centripetal and gyroscopic terms left out) gives each motor
-    −f_i·r_i/N_i. Solved again only when CONNECT solved afresh (``fresh``)
-    or the commanded acceleration changed (work.ff_acc; NaN: solve).
+    −f_i·r_i/N_i. Solved again only when CONNECT solved afresh (``fresh``) or the pose axes'
+    commanded acceleration RACC changed (work.ff_racc; NaN: solve).
     """
+    if not fresh:
+        same = True
+        for k in range(6):
+            if axr[pose_axes[k], RACC] != work.ff_racc[k]:
+                same = False
+        if same:
+            return
+    for k in range(6):
+        work.ff_racc[k] = axr[pose_axes[k], RACC]
     acc = work.motion     # [a, α, ω = 0]: the commanded acceleration, base frame
     deg = math.pi / 180.0
     for k in range(3):
@@ -547,15 +570,6 @@ def _model_feedforward(axr, pose_axes, plant, work, mot, fresh):
     acc[S.MOTION_ALPHA] = -sa * e1 + ca * cb * e2
     acc[S.MOTION_ALPHA + 1] = ca * e1 + sa * cb * e2
     acc[S.MOTION_ALPHA + 2] = e0 - sb * e2
-    if not fresh:
-        same = True
-        for k in range(6):
-            if acc[k] != work.ff_acc[k]:
-                same = False
-        if same:
-            return
-    for k in range(6):
-        work.ff_acc[k] = acc[k]
     if S.tensions_into(work.pose, work.aux[:, K.AUX_DIRECTION:K.AUX_DIRECTION + 3],
                        work.aux[:, K.AUX_JOINT:K.AUX_JOINT + 3], plant.platform, acc, 1.0, work.swork, work.tension):
         for i in range(6):
@@ -746,6 +760,13 @@ def run_cycles(n_cycles, until_idle, profiles_done, axr, axi, tables, mot, glob,
                 pose_connected = True
         model_ff = pose_connected
     slack = int(glob[SLACK_BITS])
+    # The sensors are a function of the plant's state at a cycle's end: worked out every cycle only
+    # while data collection records one of them, otherwise once, after the last cycle run.
+    sensors_every_cycle = False
+    if glob[DC_PERIOD] > 0.0:
+        for v in range(dc_spec.shape[0]):
+            if dc_spec[v, 0] == DC_SENSOR:
+                sensors_every_cycle = True
     for c in range(n_cycles):
         for i in range(6):
             work.enabled[i] = axi[work.motor_axis[i], MST] & B.MST_ENABLE != 0
@@ -777,7 +798,8 @@ def run_cycles(n_cycles, until_idle, profiles_done, axr, axi, tables, mot, glob,
         _feedback(axr, axi, mot, work)
         _detect(PHASE_FEEDBACK, axr, axi, mot, glob, work)
         _in_position(axr, axi, work)
-        _sensors(body, plant, work, sensors)
+        if sensors_every_cycle:
+            _sensors(body, plant, work, sensors)
         # 7. data collection
         glob[TIME] += cycle
         _collect(axr, axi, glob, sensors, dc_spec, dc_buf)
@@ -793,5 +815,7 @@ def run_cycles(n_cycles, until_idle, profiles_done, axr, axi, tables, mot, glob,
                     idle = False
             if idle:
                 break
+    if done > 0 and not sensors_every_cycle:
+        _sensors(body, plant, work, sensors)
     glob[CYCLES_DONE] = done
     return done

@@ -131,29 +131,45 @@ def body_pose(body, com, out):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def departure(geo, i, p0, p1, p2, theta, aux):
-    """``kernels.drum_departure`` on packed geometry: band i wound to drum angle θ (rad), joint at p (m).
+def seat_frame(geo, i, p0, p1, p2):
+    """The part of band i's departure that depends on its joint p (m, base frame) alone.
 
-    The same formulas in the same order, without the hinge angle (the twin does not use it): fills
-    the band details of aux (AUX_SIZE,), the joint included, and returns the stretch G (m), NaN where
-    the joint lies on the hinge axis or inside the drum. dG/dθ = r + t·φ_T/2π.
+    Returns (qu, qv, D, heading, rho, ex, ey, ez): the joint seen from the drum centre in the seat
+    plane (along and across the hinge axis, distance D and direction atan2(qv, qu)), its distance
+    rho from the hinge axis and the unit vector e across the axis toward it (base frame).
     """
     d0, d1, d2 = p0 - geo[i, GEO_BASE], p1 - geo[i, GEO_BASE + 1], p2 - geo[i, GEO_BASE + 2]
     h0, h1, h2 = geo[i, GEO_HINGE], geo[i, GEO_HINGE + 1], geo[i, GEO_HINGE + 2]
     along = d0 * h0 + d1 * h1 + d2 * h2
     w0, w1, w2 = d0 - along * h0, d1 - along * h1, d2 - along * h2
     rho = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
-    r0, t = geo[i, GEO_CORE], geo[i, GEO_THICK]
-    radius = r0 + t * theta / K.TWO_PI
     qu = along - geo[i, GEO_DRUM]
     qv = rho - geo[i, GEO_DRUM + 1]
-    D = math.hypot(qu, qv)
-    aux[K.AUX_JOINT], aux[K.AUX_JOINT + 1], aux[K.AUX_JOINT + 2] = p0, p1, p2
+    return qu, qv, math.hypot(qu, qv), math.atan2(qv, qu), rho, w0 / rho, w1 / rho, w2 / rho
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def stretch_at(geo, i, theta, D, heading, rho):
+    """Band i's stretch G (m) wound to drum angle θ (rad), its joint's seat frame given (``seat_frame``).
+
+    Returns (G, radius, wrap angle φ_T, free length): NaN G where the joint lies on the hinge axis
+    or inside the drum. dG/dθ = r + t·φ_T/2π.
+    """
+    r0, t = geo[i, GEO_CORE], geo[i, GEO_THICK]
+    radius = r0 + t * theta / K.TWO_PI
     if not (radius < D and radius > 0.0 and rho >= 1e-12):
-        return math.nan
-    ex, ey, ez = w0 / rho, w1 / rho, w2 / rho
-    phi = math.atan2(qv, qu) - math.acos(radius / D)
+        return math.nan, radius, math.nan, math.nan
+    phi = heading - math.acos(radius / D)
     free = math.sqrt(D * D - radius * radius)
+    return (r0 * theta + t * theta * theta / (4.0 * math.pi) + radius * phi + free - geo[i, GEO_TOTAL],
+            radius, phi, free)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def departure_into(geo, i, p0, p1, p2, theta, radius, phi, free, ex, ey, ez, aux):
+    """Band i's details at drum angle θ (rad) into aux (AUX_SIZE,): departure point, direction, wrap
+    angle, free and paid-out lengths, radius (``stretch_at``'s values; e from ``seat_frame``)."""
+    h0, h1, h2 = geo[i, GEO_HINGE], geo[i, GEO_HINGE + 1], geo[i, GEO_HINGE + 2]
     cu = geo[i, GEO_DRUM] + radius * math.cos(phi)
     cv = geo[i, GEO_DRUM + 1] + radius * math.sin(phi)
     T0 = geo[i, GEO_BASE] + cu * h0 + cv * ex
@@ -168,7 +184,24 @@ def departure(geo, i, p0, p1, p2, theta, aux):
     aux[K.AUX_PAID_OUT] = free + radius * phi
     aux[K.AUX_DRUM_ANGLE] = theta
     aux[K.AUX_RADIUS] = radius
-    return r0 * theta + t * theta * theta / (4.0 * math.pi) + radius * phi + free - geo[i, GEO_TOTAL]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def departure(geo, i, p0, p1, p2, theta, aux):
+    """``kernels.drum_departure`` on packed geometry: band i wound to drum angle θ (rad), joint at p (m).
+
+    The same formulas in the same order, without the hinge angle (the twin does not use it), in
+    three parts (``seat_frame``, ``stretch_at``, ``departure_into``) so that a Newton solve for θ
+    evaluates the frame once: fills the band details of aux (AUX_SIZE,), the joint included, and
+    returns the stretch G (m), NaN where the joint lies on the hinge axis or inside the drum.
+    """
+    qu, qv, D, heading, rho, ex, ey, ez = seat_frame(geo, i, p0, p1, p2)
+    aux[K.AUX_JOINT], aux[K.AUX_JOINT + 1], aux[K.AUX_JOINT + 2] = p0, p1, p2
+    stretch, radius, phi, free = stretch_at(geo, i, theta, D, heading, rho)
+    if not math.isfinite(stretch):
+        return math.nan
+    departure_into(geo, i, p0, p1, p2, theta, radius, phi, free, ex, ey, ez, aux)
+    return stretch
 
 
 @njit(cache=True, error_model="numpy", inline="always")
