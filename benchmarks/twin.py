@@ -18,9 +18,9 @@ real-time factor, worst = lowest):
 
 real-time factor = simulated seconds / CPU seconds (``time.process_time``) of the timed call(s).
 
-``kernel``: the cycle engine alone (``engine.run_cycles`` in chunks of 100 cycles, CPU time, best of
-``REPEATS``) on an enabled twin at rest at 20 kHz and 40 kHz servo, and during the PTP moves at
-20 kHz: per servo tick = (cost at 40 kHz − cost at 20 kHz) / 20 ticks, fixed per controller cycle =
+``kernel``: the cycle engine alone (``engine.run_cycles`` in chunks of 100 cycles, CPU time, the
+three configurations timed in turn over ``KERNEL_ROUNDS`` rounds, best of each) on an enabled twin at
+rest at 20 kHz and 40 kHz servo, and during the PTP moves at 20 kHz: per servo tick = (cost at 40 kHz − cost at 20 kHz) / 20 ticks, fixed per controller cycle =
 cost at 20 kHz − 20 ticks; against the goals (0.4 µs per tick, 2 µs fixed) and the same-run
 baseline below.
 
@@ -155,6 +155,7 @@ def baseline(robot) -> dict[str, Any]:
 
 
 KERNEL_CYCLES = 2000         # cycles per kernel timing
+KERNEL_ROUNDS = 20           # rounds of the three kernel configurations in turn
 TICK_GOAL_US, CYCLE_GOAL_US = 0.4, 2.0
 
 
@@ -177,14 +178,22 @@ def kernel_us_per_cycle(ctl, cycles: int, moving: bool) -> float:
 
 
 def kernel_costs() -> dict[str, Any]:
-    """Per-tick and fixed per-cycle cost of the cycle engine (best of REPEATS), µs."""
-    best: dict[str, float] = {}
-    for rate, moving, key in ((20000.0, False, "rest_20k"), (40000.0, False, "rest_40k"), (20000.0, True, "ptp_20k")):
+    """Per-tick and fixed per-cycle cost of the cycle engine, µs: the three configurations measured in
+    turn, KERNEL_ROUNDS rounds, best of each (this machine's speed drifts from minute to minute, so a
+    difference of figures taken minutes apart would measure the drift)."""
+    configs = {"rest_20k": (20000.0, False), "rest_40k": (40000.0, False), "ptp_20k": (20000.0, True)}
+    controllers = {}
+    for key, (rate, moving) in configs.items():
         ctl = hexaband.connect("sim", servo_rate=rate)
         ctl.enable()
         ctl.home()
         kernel_us_per_cycle(ctl, 200, moving)
-        best[key] = min(kernel_us_per_cycle(ctl, KERNEL_CYCLES, moving) for _ in range(REPEATS))
+        controllers[key] = ctl
+    best = {key: float("inf") for key in configs}
+    for _ in range(KERNEL_ROUNDS):
+        for key, (_, moving) in configs.items():
+            best[key] = min(best[key], kernel_us_per_cycle(controllers[key], KERNEL_CYCLES // 4, moving))
+    for ctl in controllers.values():
         ctl.close()
     tick = (best["rest_40k"] - best["rest_20k"]) / 20.0
     fixed = best["rest_20k"] - 20.0 * tick
@@ -249,7 +258,7 @@ def main() -> None:
             "ik_call_fraction_of_cycle": ik_us * 1e-6 / cycle_s,
         },
         "machine": machine_info(affinity),
-        "settings": {"repeats": REPEATS, "idle_s": IDLE_S, "ptp_offset_mm_deg": [40.0, 0, 0, 10.0, 0, 0],
+        "settings": {"repeats": REPEATS, "kernel_rounds": KERNEL_ROUNDS, "idle_s": IDLE_S, "ptp_offset_mm_deg": [40.0, 0, 0, 10.0, 0, 0],
                      "circle_radius_mm": CIRCLE_RADIUS * 1e3, "circle_peak_axis_speed_mm_s": CIRCLE_SPEED * 1e3,
                      "timer": "time.process_time (cases and kernel), time.perf_counter (baseline calls)", "summary": "best = highest real-time factor / lowest time",
                      "warmup_s": warmup_s, "threads": "NUMBA/OMP/OPENBLAS/MKL_NUM_THREADS=1 unless set"},
