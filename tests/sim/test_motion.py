@@ -10,6 +10,7 @@ from hexaband.errors import InputError, UnreachablePoseError
 from hexaband.robot.reachability import static_band_forces
 from hexaband.robot.rotation import rate_map
 from hexaband.sim import bits as B
+from hexaband.sim.plan_cache import arrays_in
 from hexaband.units import user_from_pose
 
 X_STEP = 0.040              # m, the move along x
@@ -322,8 +323,7 @@ def test_a_move_asked_again_runs_the_plan_checked_the_first_time(enabled_ctl, ro
     slower = ctl.move_to(target, limits={"translation_velocity": 20.0})
     assert slower > first
     ctl.wait()
-    arrays = [a for plan in ctl._plans._items.values() for a in getattr(plan, "__dict__", {}).values()
-              if isinstance(a, np.ndarray)]
+    arrays = [a for plan in ctl._plans.values() for a in arrays_in(plan)]
     assert arrays and not any(a.flags.writeable for a in arrays)
     for _ in range(2):
         with pytest.raises(UnreachablePoseError, match="is not reachable"):

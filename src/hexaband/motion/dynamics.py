@@ -26,7 +26,7 @@ from ..robot.drive import drive_parameters
 from ..robot.jit import njit
 from ..robot.transmission import BandState
 
-__all__ = ["angular_motion", "band_tensions", "tensions_along", "Drive", "drive_of"]
+__all__ = ["angular_motion", "band_tensions", "tensions_along", "motion_into", "Drive", "drive_of"]
 
 
 def angular_motion(poses: NDArray[np.float64], rates: NDArray[np.float64],
@@ -41,7 +41,7 @@ def angular_motion(poses: NDArray[np.float64], rates: NDArray[np.float64],
 
 
 @njit(cache=True, inline="always")
-def _motion_into(pose, rate, acceleration, motion):
+def motion_into(pose, rate, acceleration, motion):
     """The statics' motion vector [a, α, ω] (``statics.MOTION_*``) of one sample: Euler angles, rates
     and accelerations (rad, rad/s, rad/s²) → α = E·ë + Ė·ė and ω = E·ė, base frame; a as given.
 
@@ -67,20 +67,20 @@ def _motion_into(pose, rate, acceleration, motion):
 
 @njit(cache=True)
 def _motions_kernel(poses, rates, accelerations, motion):
-    """``_motion_into`` for each row of (n, 6) poses, rates and accelerations, into motion (n, 9)."""
+    """``motion_into`` for each row of (n, 6) poses, rates and accelerations, into motion (n, 9)."""
     for k in range(poses.shape[0]):
-        _motion_into(poses[k], rates[k], accelerations[k], motion[k])
+        motion_into(poses[k], rates[k], accelerations[k], motion[k])
 
 
 @njit(cache=True)
 def _tensions_along_kernel(poses, rates, accelerations, directions, joints, platform, static, dynamic):
     """Static and dynamic band tensions (n, 6) of each sample, one pass: the sample's motion
-    (``_motion_into``), then one factorisation of the statics for the weight at rest and the motion
+    (``motion_into``), then one factorisation of the statics for the weight at rest and the motion
     alone (``statics.static_and_dynamic_into``)."""
     motion = np.empty(statics.MOTION_SIZE)
     work = np.empty((6, 8))
     for k in range(poses.shape[0]):
-        _motion_into(poses[k], rates[k], accelerations[k], motion)
+        motion_into(poses[k], rates[k], accelerations[k], motion)
         statics.static_and_dynamic_into(poses[k], directions[k], joints[k], platform, motion, work, static[k],
                                         dynamic[k])
 

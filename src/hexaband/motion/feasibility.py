@@ -92,6 +92,8 @@ class Feasibility:
     motor_lengths, band_speed, band_acceleration : ndarray (n, 6)
         m, m/s, m/s² of the motor coordinate.
     motor_speed : ndarray (n, 6), rad/s.  motor_torque : ndarray (n, 6), N·m.  band_force : ndarray (n, 6), N.
+    wound_radius : ndarray (n, 6)
+        m, the radius each band leaves its drum at (its lever arm on the drum).
     """
 
     ok: bool
@@ -103,6 +105,7 @@ class Feasibility:
     motor_speed: NDArray[np.float64] = field(repr=False)
     motor_torque: NDArray[np.float64] = field(repr=False)
     band_force: NDArray[np.float64] = field(repr=False)
+    wound_radius: NDArray[np.float64] = field(repr=False)
 
     def reasons(self) -> list[str]:
         """One sentence per violation."""
@@ -334,4 +337,4 @@ def check_motion(robot: Robot, times: NDArray[np.float64], poses: NDArray[np.flo
             *(np.ascontiguousarray(x, dtype=np.float64) for x in pose_rows), *pose_caps)
         # A hair below the root, so that the scale returned passes however the limit is rounded.
         scale = min(largest, 1.0) * (1.0 - 1e-9) if largest >= SCALE_MIN else 0.0
-    return Feasibility(not violations, tuple(violations), scale, m, m_dot, m_ddot, motor_speed, torque, force)
+    return Feasibility(not violations, tuple(violations), scale, m, m_dot, m_ddot, motor_speed, torque, force, radius)

@@ -258,7 +258,7 @@ class SimController(MotionAPI, SafetyAPI, RecordingAPI, VariablesAPI, ProgramAPI
         m = self.mot
         m[fresh, E.INTEG] = 0.0 if self.glob[E.MODEL_FF] else holding[fresh] / self.drive.velocity_gain
         m[fresh, E.TORQUE_FF] = holding[fresh] if self.glob[E.MODEL_FF] else 0.0
-        self._work.ff_racc[:] = np.nan     # the next cycle solves the feed-forward afresh
+        self._work.ff_rates[:] = np.nan    # the next cycle solves the feed-forward afresh
         m[fresh, E.VFILT] = 0.0
         m[fresh, E.EST_POS] = m[fresh, E.FPOS_PREV]
         self.axi[self.robot.axes[fresh], E.MST] |= B.MST_ENABLE

@@ -36,11 +36,13 @@ from numpy.typing import NDArray
 
 from ..control import faults as F
 from ..errors import InputError
+from ..motion.dynamics import motion_into
 from ..robot import kernels as K
 from ..robot import statics as S
 from . import bits as B
 from .plant import (BODY_OMEGA, BODY_POS, BODY_ROT, BODY_VEL, GEO_BASE, GEO_CORE, GEO_MREF, GEO_PLAT, GEO_RNOM,
-                    GEO_THICK, GEO_TOTAL, LIN_SIZE, departure_into, plant_step, seat_frame, stretch_at)
+                    CYCLE_FASTMATH, GEO_THICK, GEO_TOTAL, LIN_SIZE, departure_into, plant_step, seat_frame,
+                    stretch_at)
 
 # axr columns
 APOS, RPOS, FPOS, FVEL, PE, VEL, ACC, DEC, JERK, KDEC = range(10)
@@ -57,8 +59,14 @@ MOT_SIZE = 20
 # glob entries
 (TIME, CYCLE, TICKS, STOPPING, STOP_KIND, STOP_ELAPSED, STOP_DURATION, ESTOP, VEL_ALPHA, NEW_FAULT,
  MOTION_ENDED, CYCLES_DONE, SLACK_BITS, DC_PERIOD, DC_COUNT, DC_PHASE, MODEL_FF, SETTLE_ELAPSED,
- LEVEL) = range(19)
-GLOB_SIZE = 19
+ LEVEL, BAND_ROWS) = range(20)
+GLOB_SIZE = 20
+# Band table (Work.band_table, glob[BAND_ROWS] rows): the band model along the running motion as its
+# check solved it, one row per table sample: the pose axes' APOS, RVEL, RACC (user units) it holds
+# for, the motor lengths (m) and the model feed-forward torques (N·m). A cycle whose pose axes hold
+# exactly a row's values takes CONNECT's lengths and the feed-forward from it instead of solving.
+BT_APOS, BT_RVEL, BT_RACC, BT_LENGTH, BT_FF = 0, 6, 12, 18, 24
+BT_SIZE = 30
 # After a fault stop's profile ends the drives hold until every motor is still (|FVEL| below
 # STANDSTILL_VEL, mm/s) or SETTLE_MAX s pass, and only then disable and brake: braking a drum
 # that still swings makes the platform sway.
@@ -149,8 +157,9 @@ class Work(NamedTuple):
     band details, rotation); ``conn_pose`` the pose it was made at (NaN: none, evaluate afresh);
     ``inv_mpc``: encoder counts per metre; ``band_aux`` and ``lin``: the plant's band details and
     linearisation; ``tension``, ``swork``, ``motion``, ``rest`` (zeros: at rest): the statics solve
-    (robot.statics); ``ff_racc``: the pose axes' RACC of the last model feed-forward (NaN: solve
-    again); ``detect``: ``detector_rows()``.
+    (robot.statics); ``ff_rates``: the pose axes' RVEL and RACC of the last model feed-forward (NaN:
+    solve again), ``rate`` and ``acc`` the same in SI; ``detect``: ``detector_rows()``;
+    ``band_table``: see BT_SIZE (rows beyond glob[BAND_ROWS] unused; replace the field to grow it).
     """
 
     motor_axis: NDArray[np.int64]
@@ -173,8 +182,11 @@ class Work(NamedTuple):
     swork: NDArray[np.float64]
     motion: NDArray[np.float64]
     rest: NDArray[np.float64]
-    ff_racc: NDArray[np.float64]
+    ff_rates: NDArray[np.float64]
+    rate: NDArray[np.float64]
+    acc: NDArray[np.float64]
     detect: NDArray[np.int64]
+    band_table: NDArray[np.float64]
 
 
 def new_work() -> Work:
@@ -185,11 +197,12 @@ def new_work() -> Work:
                 lin=np.full((6, LIN_SIZE), np.nan), torque=np.zeros(6), forces=np.zeros(6), accel=np.zeros(6),
                 ref_end=np.zeros(6), vff=np.zeros(6), aff=np.zeros(6), tension=np.zeros(6),
                 swork=np.zeros((6, 7)), motion=np.zeros(S.MOTION_SIZE), rest=np.zeros(S.MOTION_SIZE),
-                ff_racc=np.full(6, np.nan), detect=detector_rows())
+                ff_rates=np.full(12, np.nan), rate=np.zeros(6), acc=np.zeros(6), detect=detector_rows(),
+                band_table=np.zeros((1, BT_SIZE)))
 
 
 # ----- faults and the stop planner ------------------------------------------------------------
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH)
 def _fault(axi, glob, axis, bit, code):
     if axi[axis, FMASK] & bit == 0:
         return
@@ -200,7 +213,7 @@ def _fault(axi, glob, axis, bit, code):
         glob[NEW_FAULT] = 1.0
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH, inline="always")
 def _detect(phase, axr, axi, mot, glob, work):
     """The fault table's detectors of one phase, for every motor axis (rows of ``work.detect``).
 
@@ -234,7 +247,7 @@ def _detect(phase, axr, axi, mot, glob, work):
                 _fault(axi, glob, a, rows[r, D_BIT], rows[r, D_CODE])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH)
 def start_stop(axr, axi, tables, glob, kind, geo, pose_axes, mot, plant):
     """Begin a stop (STOP_HALT, STOP_KILL or STOP_FAULT) along the current path: every profile slows
     by the same factor ρ(τ).
@@ -281,7 +294,7 @@ def start_stop(axr, axi, tables, glob, kind, geo, pose_axes, mot, plant):
     glob[STOP_DURATION] = duration
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH)
 def _stop_duration(axr, axi, plan, kind, cycle, geo, pose_axes, mot, plant):
     """Stop duration T (s) for path velocities ``plan`` (8, 1) in user units/s at the present pose."""
     ratio = 0.0
@@ -327,7 +340,7 @@ def _stop_duration(axr, axi, plan, kind, cycle, geo, pose_axes, mot, plant):
 
 
 # ----- phase 1: motion profiles -----------------------------------------------------------------
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH, inline="always")
 def _profiles(axr, axi, tables, glob):
     rho = 1.0
     rho_rate = 0.0   # dρ/dt, 1/s
@@ -371,14 +384,14 @@ def _profiles(axr, axi, tables, glob):
         axi[a, MST] = (axi[a, MST] | B.MST_ACC) if accelerating else (axi[a, MST] & ~B.MST_ACC)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH)
 def advance_profiles(axr, axi, tables, glob):
     """The motion phase of one cycle alone: APOS of every moving axis."""
     _profiles(axr, axi, tables, glob)
 
 
 # ----- phase 2: CONNECT, the band model at the compensation level ------------------------------
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH, inline="always")
 def _band_length(pose, R, geo, i, level, warm, aux):
     """Motor length (m) of band i at a pose with rotation R, band details into aux (AUX_SIZE,).
 
@@ -439,7 +452,7 @@ def _band_length(pose, R, geo, i, level, warm, aux):
     return M - r_nom * theta
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH)
 def band_lengths(pose, geo, level, plant, R, values, aux):
     """Motor lengths (m) of the built-in CONNECT at a pose (m, rad) into values (6,), band details into aux.
 
@@ -467,7 +480,7 @@ def band_lengths(pose, geo, level, plant, R, values, aux):
     return ok
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH, inline="always")
 def _stretch_out(values, aux, tension, geo, plant):
     """values −= each band's stretch f·l_f/(E·A) under ``tension`` (N), as motor length (m)."""
     for i in range(6):
@@ -475,20 +488,51 @@ def _stretch_out(values, aux, tension, geo, plant):
         values[i] -= geo[i, GEO_RNOM] * tension[i] * aux[i, K.AUX_FREE_LENGTH] / plant.ea[i] / slope
 
 
-@njit(cache=True, error_model="numpy", inline="always")
-def _connect(axr, axi, geo, pose_axes, level, plant, work, need_model):
+@njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH, inline="always")
+def _band_row(axr, axi, pose_axes, glob, work):
+    """The band-table row (BT_SIZE) made for this cycle's pose-axis APOS, RVEL and RACC, or −1.
+
+    Only the row at the cursor of the first pose axis that moves is compared, value for value: a
+    stop, a re-timed table or any other motion of the pose axes matches no row and falls back to
+    solving, and so does a cycle in which no pose axis moves.
+    """
+    k = -1
+    for j in range(6):
+        if axi[pose_axes[j], ACTIVE] != 0:
+            k = int(axr[pose_axes[j], CURSOR])
+            break
+    if k < 0 or k >= int(glob[BAND_ROWS]):
+        return -1
+    row = work.band_table[k]
+    for j in range(6):
+        a = pose_axes[j]
+        if (axr[a, APOS] != row[BT_APOS + j] or axr[a, RVEL] != row[BT_RVEL + j]
+                or axr[a, RACC] != row[BT_RACC + j]):
+            return -1
+    return k
+
+
+@njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH, inline="always")
+def _connect(axr, axi, geo, pose_axes, level, plant, work, need_model, row):
     """RPOS of every axis: its APOS (no connect), the band model of the pose axes or a formula's value.
 
     The band model runs when an axis uses the default connect, or when the model feed-forward needs
     the pose, tensions and Jacobian it leaves in work.aux; it is solved again only when the pose
-    axes' APOS changed since the last solve (work.conn_pose). Returns True when it solved afresh.
+    axes' APOS changed since the last solve (work.conn_pose), and not at all in a cycle that has a
+    band-table row (``row`` ≥ 0, ``_band_row``): its lengths are taken, and the next solve starts
+    cold. Returns True when it solved afresh.
     """
     need = need_model
     fresh = False
     for a in range(8):
         if axi[a, CONNECT_MODE] == CONNECT_TRANSMISSION:
             need = True
-    if need:
+    if need and row >= 0:
+        for i in range(6):
+            work.values[i] = work.band_table[row, BT_LENGTH + i]
+            work.aux[i, K.AUX_DRUM_ANGLE] = math.nan
+            work.conn_pose[i] = math.nan
+    elif need:
         pose = work.pose
         same = True
         for k in range(6):
@@ -521,7 +565,7 @@ def _connect(axr, axi, geo, pose_axes, level, plant, work, need_model):
     return fresh
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH)
 def _pose_accelerations(axr, pose_axes, column, pose, acc_t, alpha):
     """Translational (m/s²) and angular (rad/s², base frame) acceleration from the pose axes' column.
 
@@ -540,44 +584,44 @@ def _pose_accelerations(axr, pose_axes, column, pose, acc_t, alpha):
     alpha[2] = e0 - math.sin(b) * e2
 
 
-@njit(cache=True, error_model="numpy", inline="always")
-def _model_feedforward(axr, pose_axes, plant, work, mot, fresh):
+@njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH, inline="always")
+def _model_feedforward(axr, pose_axes, plant, work, mot, fresh, row):
     """Motor torques (N·m) that hold and accelerate the platform along the commanded pose profile.
 
-    Inverse dynamics through the bands (``robot.statics.tensions_into`` with the commanded
-    acceleration and the weight; centripetal and gyroscopic terms left out) gives each motor
-    −f_i·r_i/N_i. Solved again only when CONNECT solved afresh (``fresh``) or the pose axes'
-    commanded acceleration RACC changed (work.ff_racc; NaN: solve).
+    Inverse dynamics through the bands (``robot.statics.tensions_into`` with the weight and the
+    commanded motion: a, α = E·ë + Ė·ė and ω = E·ė from the pose axes' RVEL and RACC, as the
+    planner's check takes them, ``motion.dynamics.motion_into``) gives each motor −f_i·r_i/N_i.
+    A band-table row (``row`` ≥ 0) holds the torques its check worked out; otherwise they are solved
+    again only when CONNECT solved afresh (``fresh``) or RVEL or RACC changed (work.ff_rates; NaN: solve).
     """
+    if row >= 0:
+        for i in range(6):
+            mot[i, TORQUE_FF] = work.band_table[row, BT_FF + i]
+            work.ff_rates[i] = math.nan
+        return
     if not fresh:
         same = True
         for k in range(6):
-            if axr[pose_axes[k], RACC] != work.ff_racc[k]:
+            a = pose_axes[k]
+            if axr[a, RVEL] != work.ff_rates[k] or axr[a, RACC] != work.ff_rates[6 + k]:
                 same = False
         if same:
             return
-    for k in range(6):
-        work.ff_racc[k] = axr[pose_axes[k], RACC]
-    acc = work.motion     # [a, α, ω = 0]: the commanded acceleration, base frame
     deg = math.pi / 180.0
-    for k in range(3):
-        acc[S.MOTION_ACCELERATION + k] = axr[pose_axes[k], RACC] * 1e-3
-    e0 = axr[pose_axes[3], RACC] * deg
-    e1 = axr[pose_axes[4], RACC] * deg
-    e2 = axr[pose_axes[5], RACC] * deg
-    a, b = work.pose[3], work.pose[4]
-    ca, sa, cb, sb = math.cos(a), math.sin(a), math.cos(b), math.sin(b)
-    acc[S.MOTION_ALPHA] = -sa * e1 + ca * cb * e2
-    acc[S.MOTION_ALPHA + 1] = ca * e1 + sa * cb * e2
-    acc[S.MOTION_ALPHA + 2] = e0 - sb * e2
-    if S.tensions_into(work.pose, work.aux[:, K.AUX_DIRECTION:K.AUX_DIRECTION + 3],
-                       work.aux[:, K.AUX_JOINT:K.AUX_JOINT + 3], plant.platform, acc, 1.0, work.swork, work.tension):
+    for k in range(6):
+        a = pose_axes[k]
+        work.ff_rates[k], work.ff_rates[6 + k] = axr[a, RVEL], axr[a, RACC]
+        scale = 1e-3 if k < 3 else deg
+        work.rate[k], work.acc[k] = axr[a, RVEL] * scale, axr[a, RACC] * scale
+    motion_into(work.pose, work.rate, work.acc, work.motion)
+    if S.tensions_into(work.pose, work.aux[:, K.AUX_DIRECTION:K.AUX_DIRECTION + 3], work.aux[:, K.AUX_JOINT:K.AUX_JOINT + 3],
+                       plant.platform, work.motion, 1.0, work.swork, work.tension):
         for i in range(6):
             mot[i, TORQUE_FF] = -work.tension[i] * work.aux[i, K.AUX_RADIUS] / plant.belt[i]
 
 
 # ----- phase 4: servo ticks -------------------------------------------------------------------
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH, inline="always")
 def _servo_tick(mot, theta, work, frac, dt, alpha):
     """One servo tick of every drive: encoder, velocity observer, position and velocity loops → torque.
 
@@ -612,7 +656,7 @@ def _servo_tick(mot, theta, work, frac, dt, alpha):
 
 
 # ----- phases 5 and 6: feedback and sensors -----------------------------------------------------
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH, inline="always")
 def _feedback(axr, axi, mot, work):
     """FPOS, FVEL and PE of every axis; the in-position bit of the motor axes."""
     for i in range(6):
@@ -628,7 +672,7 @@ def _feedback(axr, axi, mot, work):
             axr[a, PE] = 0.0
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH, inline="always")
 def _in_position(axr, axi, work):
     for i in range(6):
         a = work.motor_axis[i]
@@ -636,7 +680,7 @@ def _in_position(axr, axi, work):
         axi[a, MST] = (axi[a, MST] | B.MST_INPOS) if inpos else (axi[a, MST] & ~B.MST_INPOS)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH, inline="always")
 def _sensors(body, plant, work, sensors):
     """Band forces, accelerometer (specific force a − g at its point, platform axes), true pose, velocity."""
     for i in range(6):
@@ -674,7 +718,7 @@ def _sensors(body, plant, work, sensors):
 
 
 # ----- phases 7 and 8: data collection, fault reaction --------------------------------------------
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH, inline="always")
 def _collect(axr, axi, glob, sensors, dc_spec, dc_buf):
     """One sample of every recorded channel into the next column of dc_buf, every DC_PERIOD cycles."""
     if glob[DC_PERIOD] <= 0.0:
@@ -697,7 +741,7 @@ def _collect(axr, axi, glob, sensors, dc_spec, dc_buf):
     glob[DC_PHASE] -= 1.0
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH, inline="always")
 def _fault_reaction(axr, axi, tables, glob, geo, pose_axes, mot, plant, work):
     """A new fault starts a coordinated stop along the path; once it has ended and the motors are
     still (or SETTLE_MAX has passed), every motor is disabled."""
@@ -726,7 +770,7 @@ def _fault_reaction(axr, axi, tables, glob, geo, pose_axes, mot, plant, work):
 
 
 # ----- the cycle --------------------------------------------------------------------------------
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH)
 def run_cycles(n_cycles, until_idle, profiles_done, axr, axi, tables, mot, glob, theta, theta_dot, brake, body, geo,
                pose_axes, plant, work, sensors, dc_spec, dc_buf):
     """Advance the twin by at most n_cycles controller cycles; returns the number run.
@@ -774,9 +818,10 @@ def run_cycles(n_cycles, until_idle, profiles_done, axr, axi, tables, mot, glob,
         # 1. motion profiles → APOS; 2. CONNECT → RPOS
         if c > 0 or not profiles_done:
             _profiles(axr, axi, tables, glob)
-        fresh = _connect(axr, axi, geo, pose_axes, level, plant, work, model_ff)
+        row = _band_row(axr, axi, pose_axes, glob, work)
+        fresh = _connect(axr, axi, geo, pose_axes, level, plant, work, model_ff, row)
         if model_ff:
-            _model_feedforward(axr, pose_axes, plant, work, mot, fresh)
+            _model_feedforward(axr, pose_axes, plant, work, mot, fresh, row)
         # 3. software limits on the motor references
         _detect(PHASE_REFERENCE, axr, axi, mot, glob, work)
         # 4. servo ticks with the plant

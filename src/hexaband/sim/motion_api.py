@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InputError, UnreachablePoseError
-from ..motion.feasibility import statically_feasible
+from ..motion.feasibility import Feasibility, statically_feasible
 from ..motion.plan import Samples, require_feasible_poses, resolve
 from ..motion.profile import jerk_limited
 from ..robot.arrays import as_batch
@@ -295,11 +295,15 @@ class MotionAPI(TwinBase):
         start = self.axr[axes, E.APOS].copy()
         drives = self._pose_drives_motors()
         key = PlanCache.key("ptp", axes, start, goal, vel, acc, jerk, self.axr[self.pose_axes, E.APOS], drives)
-        profile = self._plans.get(key)
-        if profile is None:
-            profile = self._feasible_ptp(axes, start, goal, vel, acc, jerk, what, line_checked)
-            self._plans.put(key, profile, len(profile.times))
-        self._load_tables(axes, profile.poses.T, profile.rates.T, profile.accelerations.T)
+        planned = self._plans.get(key)
+        if planned is None:
+            profile, feasibility = self._feasible_ptp(axes, start, goal, vel, acc, jerk, what, line_checked)
+            band = None if feasibility is None else self._band_table(
+                self._pose_profile(axes, profile, self.axr[self.pose_axes, E.APOS]), feasibility)
+            planned = (profile, band)
+            self._plans.put(key, planned, len(profile.times))
+        profile, band = planned
+        self._load_tables(axes, profile.poses.T, profile.rates.T, profile.accelerations.T, band)
         return float(profile.times[-1])
 
     def _pose_drives_motors(self) -> bool:
@@ -307,8 +311,9 @@ class MotionAPI(TwinBase):
         return bool(np.any(self.axi[self.robot.axes, E.CONNECT_MODE] != E.CONNECT_NONE))
 
     def _feasible_ptp(self, axes: list[int], start: NDArray[np.float64], goal: NDArray[np.float64], vel, acc,
-                      jerk, what: str, line_checked: bool) -> Samples:
-        """The jerk-limited profile (user units) of ``axes`` from ``start`` to ``goal``, checked in band space.
+                      jerk, what: str, line_checked: bool) -> tuple[Samples, Feasibility | None]:
+        """The jerk-limited profile (user units) of ``axes`` from ``start`` to ``goal``, checked in band
+        space, and its check (None where the pose drives no motor).
 
         Where pose axes move the platform, the pose trajectory the profile commands is checked at every
         cycle as the planner checks its plans (``motion.plan.resolve``: band forces with acceleration and
@@ -330,29 +335,54 @@ class MotionAPI(TwinBase):
                 profiles[scale] = jerk_limited(start, goal, vel * scale, acc * scale**2, jerk * scale**3, dt)
             return profiles[scale]
 
-        columns = [(k, B.POSE_AXES.index(a)) for k, a in enumerate(axes) if a in B.POSE_AXES]
-        if not columns or not self._pose_drives_motors():
-            return profile(1.0)
+        if not any(a in B.POSE_AXES for a in axes) or not self._pose_drives_motors():
+            return profile(1.0), None
         base = self.axr[self.pose_axes, E.APOS].copy()
 
         def pose_samples(scale: float) -> Samples:
             p = profile(scale)
-            user = np.tile(base, (len(p.times), 1))
-            rates, accelerations = np.zeros_like(user), np.zeros_like(user)
-            for k, j in columns:
-                user[:, j], rates[:, j], accelerations[:, j] = p.poses[:, k], p.rates[:, k], p.accelerations[:, k]
             # The user → SI map is linear: rates and accelerations convert as positions do.
-            return Samples(p.times, pose_from_user(user), pose_from_user(rates), pose_from_user(accelerations))
+            return Samples(p.times, *(pose_from_user(x) for x in self._pose_profile(axes, p, base)))
 
         # The profile is phase-synchronised: a straight line in pose space, whose geometry is checked
         # once along the line rather than at every cycle (a long jog has tens of thousands of samples).
         if not line_checked:
             end = base.copy()
-            for k, j in columns:
-                end[j] = goal[k]
+            for k, a in enumerate(axes):
+                if a in B.POSE_AXES:
+                    end[B.POSE_AXES.index(a)] = goal[k]
             require_reachable_line(self.robot, pose_from_user(base), pose_from_user(end), what)
         plan = resolve("ptp", self.robot, pose_samples, dt, None, None, "scale", reachability=False).require(what)
-        return profile(plan.scale)
+        return profile(plan.scale), plan.feasibility
+
+    @staticmethod
+    def _pose_profile(axes: list[int], profile: Samples, base: NDArray[np.float64]
+                      ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """The pose axes' positions, rates and accelerations (user units, (n, 6) each) while ``axes``
+        run ``profile``: the other pose axes stay at ``base`` (their APOS) with no rate."""
+        user = np.tile(base, (len(profile.times), 1))
+        rates, accelerations = np.zeros_like(user), np.zeros_like(user)
+        for k, a in enumerate(axes):
+            if a in B.POSE_AXES:
+                j = B.POSE_AXES.index(a)
+                user[:, j], rates[:, j], accelerations[:, j] = (profile.poses[:, k], profile.rates[:, k],
+                                                               profile.accelerations[:, k])
+        return user, rates, accelerations
+
+    def _band_table(self, user: tuple[NDArray[np.float64], ...], feasibility: Feasibility
+                    ) -> NDArray[np.float64] | None:
+        """The engine's band table (``engine.BT_SIZE`` columns) of a checked pose motion: the pose
+        axes' APOS, RVEL and RACC it is made for (user units, (n, 6) each, as the tables hold them),
+        the motor lengths its check solved and the model feed-forward −f·r/N of the tensions it
+        found; None where the twin's CONNECT is not the full band model that the check solves."""
+        if self.glob[E.LEVEL] != E.COMPENSATION["full"]:
+            return None
+        table = np.empty((len(user[0]), E.BT_SIZE))
+        for column, values in zip((E.BT_APOS, E.BT_RVEL, E.BT_RACC), user):
+            table[:, column:column + 6] = values
+        table[:, E.BT_LENGTH:E.BT_LENGTH + 6] = feasibility.motor_lengths
+        table[:, E.BT_FF:E.BT_FF + 6] = -feasibility.band_force * feasibility.wound_radius / self._plant.belt
+        return table
 
     def move_along(self, poses: ArrayLike) -> float:
         """Follow a pose trajectory sampled at the controller cycle; returns its duration (s).
@@ -388,28 +418,31 @@ class MotionAPI(TwinBase):
                              f"above VEL·CTIME = {limit[j]:.4g} (a jump from the present command or too fast)")
         samples = np.vstack([current, user])
         drives = self._pose_drives_motors()
-        key = PlanCache.key("stream", samples, drives)
-        if self._plans.get(key) is None:
-            self._check_stream(pose_from_user(samples), drives)
-            self._plans.put(key, True, len(samples))
         vel = np.gradient(samples, self.cycle_time, axis=0)
         acc = np.gradient(vel, self.cycle_time, axis=0)
-        self._load_tables(axes, samples.T, vel.T, acc.T)
+        key = PlanCache.key("stream", samples, drives)
+        planned = self._plans.get(key)
+        if planned is None:
+            feasibility = self._check_stream(pose_from_user(samples), drives)
+            planned = (None if feasibility is None else self._band_table((samples, vel, acc), feasibility),)
+            self._plans.put(key, planned, len(samples))
+        self._load_tables(axes, samples.T, vel.T, acc.T, planned[0])
         return float((len(samples) - 1) * self.cycle_time)
 
-    def _check_stream(self, poses: NDArray[np.float64], drives: bool) -> None:
+    def _check_stream(self, poses: NDArray[np.float64], drives: bool) -> Feasibility | None:
         """``move_along``'s check of the present command and its samples (m, rad): reachability of each,
         in one pass along the trajectory, and where the pose drives the motors the band space of the
-        stream, both from one solve of the band model along it."""
+        stream (returned), both from one solve of the band model along it."""
         evaluation = self.robot.transmission("full").evaluate(poses, along=True)
         verdict = check(self.robot, poses, along=True, evaluation=evaluation)
         if not np.all(verdict.ok):
             k = int(np.flatnonzero(~verdict.ok)[0])
             where = "the present command" if k == 0 else f"sample {k - 1}"
             raise UnreachablePoseError(f"move_along refused: {where} is not reachable", verdict.reasons(k))
-        if drives:
-            require_feasible_poses(self.robot, poses, self.cycle_time, "move_along", reachability=False,
-                                   evaluation=evaluation)
+        if not drives:
+            return None
+        return require_feasible_poses(self.robot, poses, self.cycle_time, "move_along", reachability=False,
+                                      evaluation=evaluation)
 
     def move_axes_along(self, axes: Sequence[int], positions: ArrayLike) -> float:
         """Follow a path of any axes sampled at the controller cycle, in user units; returns its duration (s).
@@ -471,8 +504,16 @@ class MotionAPI(TwinBase):
         self._load_tables(axes, samples.T, vel.T, acc.T)
         return float((len(samples) - 1) * self.cycle_time)
 
-    def _load_tables(self, axes: list[int], pos: NDArray, vel: NDArray, acc: NDArray) -> None:
-        """Profiles (len(axes), n) per cycle into the engine's tables and start them."""
+    def _load_tables(self, axes: list[int], pos: NDArray, vel: NDArray, acc: NDArray,
+                     band: NDArray[np.float64] | None = None) -> None:
+        """Profiles (len(axes), n) per cycle into the engine's tables and start them, with the band
+        table of a checked pose motion (``_band_table``; None: CONNECT solves every cycle)."""
+        self.glob[E.BAND_ROWS] = 0
+        if band is not None:
+            if len(band) > len(self._work.band_table):
+                self._work = self._work._replace(band_table=np.empty((len(band), E.BT_SIZE)))
+            self._work.band_table[:len(band)] = band
+            self.glob[E.BAND_ROWS] = len(band)
         samples = pos.shape[1]
         if samples > self.tables.shape[2]:
             grown = np.zeros((8, 3, samples))

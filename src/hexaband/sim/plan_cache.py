@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["PlanCache", "PLAN_CACHE_ENTRIES", "PLAN_CACHE_MAX_SAMPLES"]
+__all__ = ["PlanCache", "PLAN_CACHE_ENTRIES", "PLAN_CACHE_MAX_SAMPLES", "arrays_in"]
 
 PLAN_CACHE_ENTRIES = 32             # plans and lines kept, least recently used dropped first
 PLAN_CACHE_MAX_SAMPLES = 20_000     # profiles longer than this (20 s at 1 kHz, a long jog) are not kept
@@ -42,6 +42,10 @@ class PlanCache:
                        array.tobytes()]
         return b"\0".join(chunks)
 
+    def values(self) -> list[Any]:
+        """The kept values, least recently used first."""
+        return list(self._items.values())
+
     def get(self, key: bytes) -> Any:
         """The kept value, or None."""
         value = self._items.get(key)
@@ -53,9 +57,8 @@ class PlanCache:
         """Keep ``value`` (its arrays made read-only) unless it holds more than PLAN_CACHE_MAX_SAMPLES samples."""
         if samples > PLAN_CACHE_MAX_SAMPLES:
             return
-        for array in getattr(value, "__dict__", {}).values():
-            if isinstance(array, np.ndarray):
-                array.setflags(write=False)
+        for array in arrays_in(value):
+            array.setflags(write=False)
         self._items[key] = value
         self._items.move_to_end(key)
         while len(self._items) > self._entries:
@@ -63,3 +66,12 @@ class PlanCache:
 
     def __len__(self) -> int:
         return len(self._items)
+
+
+def arrays_in(value: Any) -> list[np.ndarray]:
+    """The arrays a kept value holds: itself, a tuple's items, an object's fields, at any depth."""
+    if isinstance(value, np.ndarray):
+        return [value]
+    if isinstance(value, tuple):
+        return [a for item in value for a in arrays_in(item)]
+    return [a for item in getattr(value, "__dict__", {}).values() for a in arrays_in(item)]
