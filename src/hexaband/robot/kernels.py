@@ -189,15 +189,23 @@ def drum_departure(p, g, i, theta, aux):
     G = ℓ(θ) + r·φ_T + l_f − total_length: zero when the band is just taut, positive when stretched.
     NaN where the joint lies on the hinge axis or inside the drum. dG/dθ = r + t·φ_T/2π.
     """
-    base, hinge, drum_c, r0, t, L = g[0], g[2], g[4], g[5][i], g[6][i], g[7][i]
+    drum_c = g[4]
     along, rho, ex, ey, ez = _seat_plane(p, g, i, aux)
-    radius = r0 + t * theta / TWO_PI
     qu = along - drum_c[i, 0]
     qv = rho - drum_c[i, 1]
-    D = math.hypot(qu, qv)
+    return departure_in_plane(p, g, i, theta, rho, ex, ey, ez, math.hypot(qu, qv), math.atan2(qv, qu), aux)
+
+
+@njit(cache=True, inline="always")
+def departure_in_plane(p, g, i, theta, rho, ex, ey, ez, D, direction, aux):
+    """``drum_departure`` once the seat plane of joint p is known: its distance ρ from the hinge axis,
+    unit direction e (base frame) and, in the plane, the joint's distance D (m) and direction (rad)
+    from the drum centre; fills aux as ``drum_departure`` does (not the hinge angle) and returns the stretch."""
+    base, hinge, drum_c, r0, t, L = g[0], g[2], g[4], g[5][i], g[6][i], g[7][i]
+    radius = r0 + t * theta / TWO_PI
     if not (radius < D and radius > 0.0 and rho >= 1e-12):
         return math.nan
-    phi = math.atan2(qv, qu) - math.acos(radius / D)
+    phi = direction - math.acos(radius / D)
     free = math.sqrt(D * D - radius * radius)
     cu = drum_c[i, 0] + radius * math.cos(phi)
     cv = drum_c[i, 1] + radius * math.sin(phi)

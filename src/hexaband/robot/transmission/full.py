@@ -42,20 +42,17 @@ def solve_drum_angle(p, g, i, theta, strain, aux):
 
 
 @njit(cache=True, inline="always")
-def warm_drum_angle(p, g, i, theta):
+def warm_drum_angle(p, g, i, theta, aux):
     """``solve_drum_angle`` of the inextensible band from a close guess θ (rad), cheaper per step.
 
-    The seat plane depends on the joint p alone, so it is solved once and each Newton step evaluates
-    only the drum-plane part of G(θ) (radius, wrap angle, free length: the same expressions as
-    ``kernels.drum_departure``). NaN if a step leaves the geometry (the caller starts cold instead);
-    aux is filled afterwards by the caller's ``drum_departure`` at the solution.
+    The seat plane depends on the joint p alone, so it is solved once (its hinge angle into aux) and
+    each Newton step evaluates only the drum-plane part of G(θ) (radius, wrap angle, free length: the
+    same expressions as ``kernels.drum_departure``), as does the departure filled into aux at the
+    solution (``kernels.departure_in_plane``). NaN if a step leaves the geometry (the caller starts
+    cold instead).
     """
     drum_c, r0, t, L = g[4], g[5][i], g[6][i], g[7][i]
-    base, hinge = g[0], g[2]
-    d0, d1, d2 = p[0] - base[i, 0], p[1] - base[i, 1], p[2] - base[i, 2]
-    along = d0 * hinge[i, 0] + d1 * hinge[i, 1] + d2 * hinge[i, 2]
-    w0, w1, w2 = d0 - along * hinge[i, 0], d1 - along * hinge[i, 1], d2 - along * hinge[i, 2]
-    rho = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
+    along, rho, ex, ey, ez = K._seat_plane(p, g, i, aux)
     qu, qv = along - drum_c[i, 0], rho - drum_c[i, 1]
     D = math.hypot(qu, qv)
     direction = math.atan2(qv, qu)
@@ -69,6 +66,8 @@ def warm_drum_angle(p, g, i, theta):
         theta -= step
         if abs(step) * radius < NEWTON_TOLERANCE:
             break
+    if not math.isfinite(K.departure_in_plane(p, g, i, theta, rho, ex, ey, ez, D, direction, aux)):
+        return math.nan
     return theta
 
 
@@ -99,8 +98,8 @@ def band_from(pose, R, g, i, guess, grad, aux):
     base, L, r0, t, r_nom, M = g[0], g[7][i], g[5][i], g[6][i], g[8][i], g[9][i]
     p = aux[K.AUX_JOINT:K.AUX_JOINT + 3]
     K._joint_in_base(pose, R, g[1], i, p)
-    theta = warm_drum_angle(p, g, i, guess) if math.isfinite(guess) else math.nan
-    if not (math.isfinite(theta) and math.isfinite(K.drum_departure(p, g, i, theta, aux))):
+    theta = warm_drum_angle(p, g, i, guess, aux) if math.isfinite(guess) else math.nan
+    if not math.isfinite(theta):
         d0, d1, d2 = p[0] - base[i, 0], p[1] - base[i, 1], p[2] - base[i, 2]
         dist = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
         # Newton on the stretch G(θ) = 0 from the winding model's drum angle.
