@@ -14,7 +14,7 @@ real-time factor, worst = lowest):
                       (``plan_curve``, 80 mm/s, jerk-limited from and to rest); the path is built and the circle's
                       start reached outside the timing.
 ``ptp_recording``     the ``ptp`` case with the demo's 28 channels recorded every cycle in memory.
-``ptp_recording_hdf5``  the same into an HDF5 file (flushed every 100 cycles).
+``ptp_recording_hdf5``  the same into an HDF5 file (written and flushed every 1000 samples, and at the end).
 
 real-time factor = simulated seconds / CPU seconds (``time.process_time``) of the timed call(s).
 

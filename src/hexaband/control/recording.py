@@ -108,10 +108,17 @@ class Recording:
             waiting.append(block)
             count += block.shape[1]
         pending = np.concatenate(waiting[::-1], axis=1)[:, -self._unwritten:]
-        n = self._datasets[0].shape[0]
+        import h5py
+
+        # h5py's low-level calls: the high-level resize and slice assignment build their selections
+        # in Python, about 0.15 ms per channel and write, four times the whole write here.
+        n, m = self._datasets[0].shape[0], pending.shape[1]
+        memory = h5py.h5s.create_simple((m,))
         for k, ds in enumerate(self._datasets):
-            ds.resize((n + pending.shape[1],))
-            ds.write_direct(np.ascontiguousarray(pending[k]), dest_sel=np.s_[n:])
+            ds.id.set_extent((n + m,))
+            space = ds.id.get_space()
+            space.select_hyperslab((n,), (m,))
+            ds.id.write(memory, space, np.ascontiguousarray(pending[k]))
         self._file.flush()
         self._unwritten = 0
 
