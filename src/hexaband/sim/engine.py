@@ -159,7 +159,8 @@ class Work(NamedTuple):
     linearisation; ``tension``, ``swork``, ``motion``, ``rest`` (zeros: at rest): the statics solve
     (robot.statics); ``ff_rates``: the pose axes' RVEL and RACC of the last model feed-forward (NaN:
     solve again), ``rate`` and ``acc`` the same in SI; ``detect``: ``detector_rows()``;
-    ``band_table``: see BT_SIZE (rows beyond glob[BAND_ROWS] unused; replace the field to grow it).
+    ``band_table``: see BT_SIZE (rows beyond glob[BAND_ROWS] unused; replace the field to grow it);
+    ``stop_*``: the stop planner's scratch (``start_stop``), so that the cycle allocates nothing.
     """
 
     motor_axis: NDArray[np.int64]
@@ -187,6 +188,15 @@ class Work(NamedTuple):
     acc: NDArray[np.float64]
     detect: NDArray[np.int64]
     band_table: NDArray[np.float64]
+    stop_plan: NDArray[np.float64]
+    stop_pose: NDArray[np.float64]
+    stop_values: NDArray[np.float64]
+    stop_aux: NDArray[np.float64]
+    stop_R: NDArray[np.float64]
+    stop_motion: NDArray[np.float64]
+    stop_static: NDArray[np.float64]
+    stop_rate: NDArray[np.float64]
+    stop_swork: NDArray[np.float64]
 
 
 def new_work() -> Work:
@@ -198,7 +208,10 @@ def new_work() -> Work:
                 ref_end=np.zeros(6), vff=np.zeros(6), aff=np.zeros(6), tension=np.zeros(6),
                 swork=np.zeros((6, 7)), motion=np.zeros(S.MOTION_SIZE), rest=np.zeros(S.MOTION_SIZE),
                 ff_rates=np.full(12, np.nan), rate=np.zeros(6), acc=np.zeros(6), detect=detector_rows(),
-                band_table=np.zeros((1, BT_SIZE)))
+                band_table=np.zeros((1, BT_SIZE)), stop_plan=np.zeros((8, 1)), stop_pose=np.zeros(6),
+                stop_values=np.zeros(6), stop_aux=np.zeros((6, K.AUX_SIZE)), stop_R=np.eye(3),
+                stop_motion=np.zeros(S.MOTION_SIZE), stop_static=np.zeros(6), stop_rate=np.zeros(6),
+                stop_swork=np.zeros((6, 8)))
 
 
 # ----- faults and the stop planner ------------------------------------------------------------
@@ -248,7 +261,7 @@ def _detect(phase, axr, axi, mot, glob, work):
 
 
 @njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH)
-def start_stop(axr, axi, tables, glob, kind, geo, pose_axes, mot, plant):
+def start_stop(axr, axi, tables, glob, kind, geo, pose_axes, mot, plant, work):
     """Begin a stop (STOP_HALT, STOP_KILL or STOP_FAULT) along the current path: every profile slows
     by the same factor ρ(τ).
 
@@ -262,10 +275,10 @@ def start_stop(axr, axi, tables, glob, kind, geo, pose_axes, mot, plant):
     """
     if glob[STOPPING] != 0.0 and glob[STOP_KIND] >= kind:
         return
-    plan = np.zeros((8, 1))
+    plan = work.stop_plan
     for a in range(8):
         plan[a, 0] = axr[a, RVEL]
-    duration = _stop_duration(axr, axi, plan, kind, glob[CYCLE], geo, pose_axes, mot, plant)
+    duration = _stop_duration(axr, axi, plan, kind, glob[CYCLE], geo, pose_axes, mot, plant, work)
     for _ in range(3):
         # The stop covers ∫ρ dτ = T/2 of path time: the window of table samples it can reach.
         window = int(0.5 * duration / glob[CYCLE]) + 2
@@ -283,7 +296,7 @@ def start_stop(axr, axi, tables, glob, kind, geo, pose_axes, mot, plant):
             if axi[a, ACTIVE] != 0:
                 k = min(int(axr[a, CURSOR]) + best_j, axi[a, TABLE_LEN] - 1)
                 plan[a, 0] = tables[a, 1, k]
-        longer = _stop_duration(axr, axi, plan, kind, glob[CYCLE], geo, pose_axes, mot, plant)
+        longer = _stop_duration(axr, axi, plan, kind, glob[CYCLE], geo, pose_axes, mot, plant, work)
         if longer <= duration * (1.0 + 1e-9):
             break
         duration = longer
@@ -295,8 +308,9 @@ def start_stop(axr, axi, tables, glob, kind, geo, pose_axes, mot, plant):
 
 
 @njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH)
-def _stop_duration(axr, axi, plan, kind, cycle, geo, pose_axes, mot, plant):
-    """Stop duration T (s) for path velocities ``plan`` (8, 1) in user units/s at the present pose."""
+def _stop_duration(axr, axi, plan, kind, cycle, geo, pose_axes, mot, plant, work):
+    """Stop duration T (s) for path velocities ``plan`` (8, 1) in user units/s at the present pose
+    (the full band model solved cold there, in ``work``'s stop scratch)."""
     ratio = 0.0
     for a in range(8):
         if axi[a, ACTIVE] != 0:
@@ -308,22 +322,21 @@ def _stop_duration(axr, axi, plan, kind, cycle, geo, pose_axes, mot, plant):
         if axi[pose_axes[k], ACTIVE] != 0 and plan[pose_axes[k], 0] != 0.0:
             moving_pose = True
     if moving_pose:
-        pose = np.empty(6)
+        pose, aux, R, motion = work.stop_pose, work.stop_aux, work.stop_R, work.stop_motion
+        static, per_rate = work.stop_static, work.stop_rate
         for k in range(6):
             v = axr[pose_axes[k], APOS]
             pose[k] = v * 1e-3 if k < 3 else v * math.pi / 180.0
-        values = np.empty(6)
-        aux = np.full((6, K.AUX_SIZE), np.nan)
-        R = np.empty((3, 3))
-        band_lengths(pose, geo, K.LEVEL_FULL, plant, R, values, aux)
-        motion = np.zeros(S.MOTION_SIZE)
+        K.rotation_into(pose[3], pose[4], pose[5], R)
+        for i in range(6):
+            work.stop_values[i] = _band_length(pose, R, geo, i, K.LEVEL_FULL, False, aux[i])
+        for q in range(S.MOTION_SIZE):
+            motion[q] = 0.0
         acc_t = motion[S.MOTION_ACCELERATION:S.MOTION_ACCELERATION + 3]
         alpha = motion[S.MOTION_ALPHA:S.MOTION_ALPHA + 3]
         _pose_accelerations(plan, pose_axes, 0, pose, acc_t, alpha)   # the velocity as an "acceleration"
-        static = np.zeros(6)
-        per_rate = np.zeros(6)
         dirs, joints = aux[:, K.AUX_DIRECTION:K.AUX_DIRECTION + 3], aux[:, K.AUX_JOINT:K.AUX_JOINT + 3]
-        if S.static_and_dynamic_into(pose, dirs, joints, plant.platform, motion, np.empty((6, 8)), static, per_rate):
+        if S.static_and_dynamic_into(pose, dirs, joints, plant.platform, motion, work.stop_swork, static, per_rate):
             # Tension at peak deceleration κ = π/(2T): static − κ·per_rate.
             kappa = math.inf
             for i in range(6):
@@ -746,7 +759,7 @@ def _fault_reaction(axr, axi, tables, glob, geo, pose_axes, mot, plant, work):
     """A new fault starts a coordinated stop along the path; once it has ended and the motors are
     still (or SETTLE_MAX has passed), every motor is disabled."""
     if glob[NEW_FAULT] != 0.0:
-        start_stop(axr, axi, tables, glob, STOP_FAULT, geo, pose_axes, mot, plant)
+        start_stop(axr, axi, tables, glob, STOP_FAULT, geo, pose_axes, mot, plant, work)
     if glob[STOPPING] == 0.0:
         return
     for a in range(8):
@@ -770,7 +783,11 @@ def _fault_reaction(axr, axi, tables, glob, geo, pose_axes, mot, plant, work):
 
 
 # ----- the cycle --------------------------------------------------------------------------------
-@njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH)
+# Compiled without numba's reference counting (``_nrt=False``): the cycle allocates nothing, and the
+# count updates of the arrays in the Plant and Work records handed to every inlined phase, which
+# numba's pruning leaves in the loops, cost about a fifth of a cycle (measured side by side: 5.8 →
+# 4.6 µs at rest, 6.6 → 5.2 µs moving). Any allocation added to the cycle fails to compile here.
+@njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH, _nrt=False)
 def run_cycles(n_cycles, until_idle, profiles_done, axr, axi, tables, mot, glob, theta, theta_dot, brake, body, geo,
                pose_axes, plant, work, sensors, dc_spec, dc_buf):
     """Advance the twin by at most n_cycles controller cycles; returns the number run.

@@ -41,7 +41,7 @@ class SafetyAPI(TwinBase):
 
     def _stop(self, kind: int) -> None:
         E.start_stop(self.axr, self.axi, self.tables, self.glob, kind, self._geo, self.pose_axes, self.mot,
-                     self._plant)
+                     self._plant, self._work)
 
     # ----- faults -------------------------------------------------------------------------------
     def inject_fault(self, kind: str, band: int | None = None) -> None:
