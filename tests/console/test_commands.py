@@ -77,8 +77,10 @@ def test_move_to_jog_and_home(client):
 def test_estop_latches_and_only_clear_faults_and_enable_restore_motion(client):
     client.command("enable")
     assert client.command("estop")["ok"]
-    frame = client.wait_for(lambda f: f["estop"] and not f["moving"])
-    assert all(a["faults"]["ES"] and not a["enabled"] for a in frame["axes"])
+    # The console latches at once; the twin's cycle then latches ES on every axis, stops and disables.
+    # A frame sent between the two shows the latch with nothing moving yet: wait for the axes' ES.
+    frame = client.wait_for(lambda f: f["estop"] and all(a["faults"]["ES"] for a in f["axes"]) and not f["moving"])
+    assert not any(a["enabled"] for a in frame["axes"])
     assert "emergency stop latched" in client.command("enable")["reason"]
     assert client.command("clear_faults")["ok"] and client.command("enable")["ok"]
     assert client.command("jog", axis="y", step=1.0, speed=10.0)["ok"]

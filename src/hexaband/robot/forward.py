@@ -191,7 +191,10 @@ _forward_into_inline = njit(cache=True, error_model="numpy", inline="always")(
 SINGLE_SIGNATURE = "Tuple((int64, int64, float64))(float64[::1], float64[::1], int64, float64[::1], float64[::1])"
 
 
-@njit(SINGLE_SIGNATURE, cache=True, error_model="numpy")
+# Without numba's reference counting (nothing is allocated: the work array is in ``state``): the
+# count updates of the state's views and of the geometry tuple's arrays cost a quarter of a warm
+# call (2.1 → 1.6 µs, measured side by side).
+@njit(SINGLE_SIGNATURE, cache=True, error_model="numpy", _nrt=False)
 def forward_single(target, guess, level, state, pose_out):
     """``forward_into`` for one item, with the geometry, settings and work array packed in ``state``
     (``pack_state``): target, guess, pose_out (6,) C-contiguous float64.

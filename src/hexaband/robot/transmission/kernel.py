@@ -81,8 +81,15 @@ def transmission_kernel_along(poses, g, level, values, J, aux):
     if level != K.LEVEL_FULL:
         evaluate_range(poses, g, level, values, J, aux, 0, poses.shape[0])
         return
-    R = np.empty((3, 3))
-    guesses = np.empty(6)
+    _full_along(poses, g, values, J, aux, np.empty((3, 3)), np.empty(6))
+
+
+# Compiled without numba's reference counting: the loop allocates nothing (R and the guesses come
+# in), and the count updates of the views and of the geometry tuple's arrays handed to the inlined
+# band kernels cost half of its time (2.1 → 1.1 µs per pose, measured side by side).
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _full_along(poses, g, values, J, aux, R, guesses):
+    """The full level of ``transmission_kernel_along``; R (3, 3) and guesses (6,) are scratch."""
     for k in range(poses.shape[0]):
         for i in range(6):
             if k >= 2:
