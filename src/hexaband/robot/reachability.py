@@ -199,22 +199,44 @@ def static_band_forces(robot: "Robot", poses: NDArray, directions: NDArray, join
     return band_tensions(robot, poses, directions, joints, platform=robot.kernel_geometry()[-1])
 
 
+# Along a trajectory neighbouring samples' Jacobians differ little: the rotation V that orthogonalised
+# one sample's columns nearly does the next's, so a sample starts from B·V (B its scaled Jacobian,
+# the same singular values) and needs a sweep or two where a cold start takes six to eight (2.1 →
+# 1.6 µs per pose on the demo circle, equal to the cold values to 1e-14). V starts afresh every
+# WARM_RESTART samples, so that its rounding cannot build up.
+WARM_RESTART = 64
+
+
 @njit(cache=True, error_model="numpy")
-def _condition_numbers(J, length, out):
+def _condition_numbers(J, length, along, out):
     """Condition number s_max/s_min of each twist Jacobian J (n, 6, 6) with its angular columns
     divided by ``length`` (m), into out (n,): one-sided Jacobi rotations (Hestenes) orthogonalise the
     columns of a copy until every pair is orthogonal to rounding; the singular values are then the
-    column norms. NaN where an entry is not finite, inf where a column norm is 0."""
-    A = np.empty((6, 6))
+    column norms. ``along``: the Jacobians are consecutive samples of a trajectory (warm starts, see
+    WARM_RESTART). NaN where an entry is not finite, inf where a column norm is 0."""
+    A, B, V = np.empty((6, 6)), np.empty((6, 6)), np.empty((6, 6))
+    warm = False
     for k in range(J.shape[0]):
         finite = True
         for r in range(6):
             for c in range(6):
-                A[r, c] = J[k, r, c] / length if c >= 3 else J[k, r, c]
-                finite = finite and math.isfinite(A[r, c])
+                B[r, c] = J[k, r, c] / length if c >= 3 else J[k, r, c]
+                finite = finite and math.isfinite(B[r, c])
         if not finite:
             out[k] = math.nan
+            warm = False
             continue
+        if warm and k % WARM_RESTART != 0:
+            for r in range(6):
+                for c in range(6):
+                    A[r, c] = (B[r, 0] * V[0, c] + B[r, 1] * V[1, c] + B[r, 2] * V[2, c]
+                               + B[r, 3] * V[3, c] + B[r, 4] * V[4, c] + B[r, 5] * V[5, c])
+        else:
+            for r in range(6):
+                for c in range(6):
+                    A[r, c] = B[r, c]
+                    V[r, c] = 1.0 if r == c else 0.0
+        warm = along
         for _ in range(60):
             rotated = False
             for p in range(5):
@@ -235,6 +257,11 @@ def _condition_numbers(J, length, out):
                         ap, aq = A[r, p], A[r, q]
                         A[r, p] = cos * ap - sin * aq
                         A[r, q] = sin * ap + cos * aq
+                    if along:
+                        for r in range(6):
+                            vp, vq = V[r, p], V[r, q]
+                            V[r, p] = cos * vp - sin * vq
+                            V[r, q] = sin * vp + cos * vq
             if not rotated:
                 break
         largest, smallest = 0.0, math.inf
@@ -244,15 +271,16 @@ def _condition_numbers(J, length, out):
         out[k] = largest / smallest if smallest > 0.0 else math.inf
 
 
-def condition_numbers(robot: "Robot", J: NDArray[np.float64]) -> NDArray[np.float64]:
+def condition_numbers(robot: "Robot", J: NDArray[np.float64], along: bool = False) -> NDArray[np.float64]:
     """Condition numbers (...) of twist Jacobians J (..., 6, 6) scaled by ``robot.characteristic_length``,
     as ``model.conditioning_of`` gives them: by Jacobi rotations, and from the reference's SVD where
-    that decides the verdict or the pose is near singular (``CONDITION_RECHECK``, ``CONDITION_SINGULAR``)."""
+    that decides the verdict or the pose is near singular (``CONDITION_RECHECK``, ``CONDITION_SINGULAR``).
+    ``along``: the Jacobians, in C order, are consecutive samples of a trajectory (warm-started)."""
     from .model import conditioning_of
 
     flat = np.ascontiguousarray(J.reshape(-1, 6, 6))
     cond = np.empty(len(flat))
-    _condition_numbers(flat, float(robot.characteristic_length), cond)
+    _condition_numbers(flat, float(robot.characteristic_length), along, cond)
     near = (~(cond <= CONDITION_SINGULAR)
             | (np.abs(cond - robot.condition_max) <= CONDITION_RECHECK * robot.condition_max))
     if np.any(near):
@@ -300,7 +328,7 @@ def check(robot: "Robot", poses: ArrayLike, along: bool = False,
     gaps = np.where(np.isnan(gaps), np.inf, gaps)
     closest = np.argmin(gaps, axis=-1)
     clearance = np.take_along_axis(gaps, closest[..., None], axis=-1)[..., 0]
-    cond = condition_numbers(robot, J)
+    cond = condition_numbers(robot, J, along)
     forces = static_band_forces(robot, poses, u, joint)
 
     with np.errstate(invalid="ignore"):
