@@ -211,9 +211,13 @@ def _exceed(what: str, unit: str, items: list[str], values: NDArray, limits: NDA
     if lower is None:
         magnitude = np.abs(values)
         bad = ~(magnitude <= limits * (1 + _RTOL) + 1e-12)
-        worst = np.where(np.isfinite(magnitude), magnitude, np.inf)
     else:
         bad = ~((values >= lower - 1e-9) & (values <= limits + 1e-9))
+    if not bad.any():
+        return []
+    if lower is None:
+        worst = np.where(np.isfinite(magnitude), magnitude, np.inf)
+    else:
         worst = np.where(values > limits, values, np.where(values < lower, values, np.nan))
     out = []
     for j in np.flatnonzero(bad.any(axis=0)):
