@@ -149,6 +149,17 @@ def test_second_concurrent_recording_is_refused(ctl):
     assert len(second) == 3
 
 
+def test_a_channel_named_twice_is_refused_before_anything_is_collected(ctl, tmp_path):
+    """The same channel twice is an InputError naming it; no file is made and collection does not start."""
+    with pytest.raises(InputError, match=r"\['FPOS\(0\)'\] given more than once"):
+        ctl.record(["time", "FPOS(0)", "FPOS(0)"], path=tmp_path / "twice.h5")
+    assert not (tmp_path / "twice.h5").exists() and ctl.glob[E.DC_PERIOD] == 0
+    recording = ctl.record(["time", "FPOS(0)"])
+    ctl.sleep(0.002)
+    recording.stop()
+    assert len(recording) == 2
+
+
 @pytest.mark.parametrize("flush_every", [1, 64, 1000])
 def test_file_holds_exactly_the_recording_in_memory(ctl, tmp_path, flush_every):
     """Recorded to HDF5 with flush_every 1, 64 (not a divisor of the engine's 100-cycle chunks) and

@@ -61,6 +61,9 @@ class Recording:
                                      or not 1 <= capacity <= 100_000_000):
             raise InputError(f"record: capacity {capacity} samples; give a whole number 1..100000000 or None")
         self.capacity = None if capacity is None else int(capacity)
+        repeated = sorted({name for name in channels if list(channels).count(name) > 1})
+        if repeated:
+            raise InputError(f"record: channels {repeated} given more than once; name each channel once")
         self.channels = channels
         self.period = period
         self.path = Path(path) if path is not None else None
@@ -77,11 +80,7 @@ class Recording:
             self._file = h5py.File(self.path, "w")
             self._file.attrs["period_s"] = period
             self._file.attrs["channels"] = list(channels)
-            self._datasets = []
-            for name in channels:
-                ds = self._file.create_dataset(name, shape=(0,), maxshape=(None,), dtype="f8", chunks=(4096,))
-                ds.attrs["unit"] = channel_unit(name)
-                self._datasets.append(ds)
+            self._datasets = _create_channels(self._file, channels)
             self._file.flush()
 
     def append(self, block: NDArray[np.float64]) -> None:
@@ -149,6 +148,25 @@ class Recording:
 
     def __exit__(self, *exc) -> None:
         self.stop()
+
+
+def _create_channels(file, channels: list[str]) -> list:
+    """One resizable float64 dataset per channel (chunks of 4096 samples) with its ``unit``
+    attribute (a UTF-8 string), through h5py's low-level calls: the high-level ``create_dataset``
+    and ``attrs`` take three times as long, most of a short recording's file cost."""
+    import h5py
+
+    chunked = h5py.h5p.create(h5py.h5p.DATASET_CREATE)
+    chunked.set_chunk((4096,))
+    growing = h5py.h5s.create_simple((0,), (h5py.h5s.UNLIMITED,))
+    text = h5py.string_dtype("utf-8")
+    text_type, scalar = h5py.h5t.py_create(text, logical=True), h5py.h5s.create(h5py.h5s.SCALAR)
+    datasets = []
+    for name in channels:
+        dataset = h5py.h5d.create(file.id, name.encode(), h5py.h5t.IEEE_F64LE, growing, dcpl=chunked)
+        h5py.h5a.create(dataset, b"unit", text_type, scalar).write(np.array(channel_unit(name), dtype=text))
+        datasets.append(h5py.Dataset(dataset))
+    return datasets
 
 
 def read_recording(path: str | Path) -> tuple[dict[str, NDArray[np.float64]], dict[str, str], float]:
