@@ -213,6 +213,8 @@ def _whole_cycles(inp: InputParameter, duration: float, cycle_time: float, fallb
 def _reaches(trajectory: Trajectory, inp: InputParameter) -> bool:
     """True if the profile ends on its target state (see the module docstring: ruckig 0.19)."""
     position, velocity, _ = trajectory.at_time(trajectory.duration)
-    scale = max(1.0, float(np.max(np.abs(inp.target_position))))
-    return (np.allclose(position, inp.target_position, rtol=0.0, atol=1e-9 * scale)
-            and np.allclose(velocity, inp.target_velocity, rtol=0.0, atol=1e-9 * scale))
+    target_position, target_velocity = inp.target_position, inp.target_velocity
+    tolerance = 1e-9 * max(1.0, max(abs(x) for x in target_position))
+    # Six numbers each: plain comparisons (a NaN compares False) cost a fraction of np.allclose.
+    return (all(abs(x - y) <= tolerance for x, y in zip(position, target_position))
+            and all(abs(x - y) <= tolerance for x, y in zip(velocity, target_velocity)))
