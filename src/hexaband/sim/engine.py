@@ -190,7 +190,6 @@ class Work(NamedTuple):
     band_table: NDArray[np.float64]
     stop_plan: NDArray[np.float64]
     stop_pose: NDArray[np.float64]
-    stop_values: NDArray[np.float64]
     stop_aux: NDArray[np.float64]
     stop_R: NDArray[np.float64]
     stop_motion: NDArray[np.float64]
@@ -209,7 +208,7 @@ def new_work() -> Work:
                 swork=np.zeros((6, 7)), motion=np.zeros(S.MOTION_SIZE), rest=np.zeros(S.MOTION_SIZE),
                 ff_rates=np.full(12, np.nan), rate=np.zeros(6), acc=np.zeros(6), detect=detector_rows(),
                 band_table=np.zeros((1, BT_SIZE)), stop_plan=np.zeros((8, 1)), stop_pose=np.zeros(6),
-                stop_values=np.zeros(6), stop_aux=np.zeros((6, K.AUX_SIZE)), stop_R=np.eye(3),
+                stop_aux=np.zeros((6, K.AUX_SIZE)), stop_R=np.eye(3),
                 stop_motion=np.zeros(S.MOTION_SIZE), stop_static=np.zeros(6), stop_rate=np.zeros(6),
                 stop_swork=np.zeros((6, 8)))
 
@@ -329,7 +328,7 @@ def _stop_duration(axr, axi, plan, kind, cycle, geo, pose_axes, mot, plant, work
             pose[k] = v * 1e-3 if k < 3 else v * math.pi / 180.0
         K.rotation_into(pose[3], pose[4], pose[5], R)
         for i in range(6):
-            work.stop_values[i] = _band_length(pose, R, geo, i, K.LEVEL_FULL, False, aux[i])
+            _band_length(pose, R, geo, i, K.LEVEL_FULL, False, aux[i])     # its details, in aux
         for q in range(S.MOTION_SIZE):
             motion[q] = 0.0
         acc_t = motion[S.MOTION_ACCELERATION:S.MOTION_ACCELERATION + 3]
