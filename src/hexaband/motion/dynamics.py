@@ -76,13 +76,19 @@ def _motions_kernel(poses, rates, accelerations, motion):
 def _tensions_along_kernel(poses, rates, accelerations, directions, joints, platform, static, dynamic):
     """Static and dynamic band tensions (n, 6) of each sample, one pass: the sample's motion
     (``motion_into``), then one factorisation of the statics for the weight at rest and the motion
-    alone (``statics.static_and_dynamic_into``)."""
+    alone (``statics.static_and_dynamic_into``). directions and joints (n, 6, 3) may be strided views
+    (of the band details): each sample's are copied into contiguous scratch first, as the statics
+    solved on strided views round differently (1e-15 relative) from the same on contiguous ones."""
     motion = np.empty(statics.MOTION_SIZE)
     work = np.empty((6, 8))
+    u, p = np.empty((6, 3)), np.empty((6, 3))
     for k in range(poses.shape[0]):
+        for i in range(6):
+            for r in range(3):
+                u[i, r] = directions[k, i, r]
+                p[i, r] = joints[k, i, r]
         motion_into(poses[k], rates[k], accelerations[k], motion)
-        statics.static_and_dynamic_into(poses[k], directions[k], joints[k], platform, motion, work, static[k],
-                                        dynamic[k])
+        statics.static_and_dynamic_into(poses[k], u, p, platform, motion, work, static[k], dynamic[k])
 
 
 def tensions_along(robot: Robot, poses: NDArray[np.float64], rates: NDArray[np.float64],
@@ -91,8 +97,8 @@ def tensions_along(robot: Robot, poses: NDArray[np.float64], rates: NDArray[np.f
     """``band_tensions`` from the band directions and joints (n, 6, 3) of the samples (base frame, m)."""
     n = len(poses)
     static, dynamic = np.empty((n, 6)), np.empty((n, 6))
-    _tensions_along_kernel(*(np.ascontiguousarray(x, dtype=np.float64)
-                             for x in (poses, rates, accelerations, directions, joints)),
+    _tensions_along_kernel(*(np.ascontiguousarray(x, dtype=np.float64) for x in (poses, rates, accelerations)),
+                           *(np.asarray(x, dtype=np.float64) for x in (directions, joints)),
                            robot.kernel_geometry()[-1], static, dynamic)
     return static, dynamic
 

@@ -29,7 +29,7 @@ from numpy.typing import NDArray
 from ..robot import Robot
 from ..robot import kernels as K
 from ..robot.jit import njit
-from ..robot.reachability import check
+from ..robot.reachability import CheckResult, check
 from .dynamics import band_tensions, drive_of, tensions_along
 from .limits import BandLimits, PoseLimits
 
@@ -94,6 +94,8 @@ class Feasibility:
     motor_speed : ndarray (n, 6), rad/s.  motor_torque : ndarray (n, 6), N·m.  band_force : ndarray (n, 6), N.
     wound_radius : ndarray (n, 6)
         m, the radius each band leaves its drum at (its lever arm on the drum).
+    reachability : CheckResult or None
+        ``robot.check`` of the samples (None where the caller checked their geometry otherwise).
     """
 
     ok: bool
@@ -106,6 +108,7 @@ class Feasibility:
     motor_torque: NDArray[np.float64] = field(repr=False)
     band_force: NDArray[np.float64] = field(repr=False)
     wound_radius: NDArray[np.float64] = field(repr=False)
+    reachability: CheckResult | None = field(default=None, repr=False)
 
     def reasons(self) -> list[str]:
         """One sentence per violation."""
@@ -288,20 +291,8 @@ def check_motion(robot: Robot, times: NDArray[np.float64], poses: NDArray[np.flo
     bands_txt = [f"band {i + 1}" for i in range(6)]
     violations: list[Violation] = []
 
-    if evaluation is None:
-        evaluation = robot.transmission(level).evaluate(poses, along=True)   # samples of one trajectory
-    fixable = True
-    if reachability:
-        verdict = check(robot, poses, along=True, evaluation=evaluation if level == "full" else None)
-        ok_poses = np.atleast_1d(verdict.ok)
-        fixable = bool(np.all(ok_poses))
-    if not fixable:
-        k = int(np.flatnonzero(~ok_poses)[0])
-        for name in verdict.violated(k):
-            reasons = [r for r in verdict.reasons(k) if r.startswith(name)]
-            violations.append(Violation(f"reachability:{name}", "pose", float(times[k]), float(k), math.nan, "",
-                                        "; ".join(reasons)))
-
+    if evaluation is None:   # samples of one trajectory; the lengths and details are all it reads
+        evaluation = robot.transmission(level).evaluate(poses, along=True, jacobian=False)
     m, _, aux = evaluation
     radius = aux[..., K.AUX_RADIUS]
     m_dot = _derivative(m, times)
@@ -312,6 +303,21 @@ def check_motion(robot: Robot, times: NDArray[np.float64], poses: NDArray[np.flo
                                      aux[..., K.AUX_JOINT:K.AUX_JOINT + 3])
     force = static + dynamic
     torque = drive.torques(m_dot, m_ddot, force, radius)
+
+    fixable = True
+    verdict = None
+    if reachability:
+        # At the full level the check's static tensions are these (the same solve, bit for bit).
+        verdict = (check(robot, poses, along=True, evaluation=evaluation, static_forces=static) if level == "full"
+                   else check(robot, poses, along=True))
+        ok_poses = np.atleast_1d(verdict.ok)
+        fixable = bool(np.all(ok_poses))
+    if not fixable:
+        k = int(np.flatnonzero(~ok_poses)[0])
+        for name in verdict.violated(k):
+            reasons = [r for r in verdict.reasons(k) if r.startswith(name)]
+            violations.append(Violation(f"reachability:{name}", "pose", float(times[k]), float(k), math.nan, "",
+                                        "; ".join(reasons)))
 
     axes_txt = [f"axis {c}" for c in POSE_LETTERS]
     if pose_limits is not None:
@@ -341,4 +347,5 @@ def check_motion(robot: Robot, times: NDArray[np.float64], poses: NDArray[np.flo
             *(np.ascontiguousarray(x, dtype=np.float64) for x in pose_rows), *pose_caps)
         # A hair below the root, so that the scale returned passes however the limit is rounded.
         scale = min(largest, 1.0) * (1.0 - 1e-9) if largest >= SCALE_MIN else 0.0
-    return Feasibility(not violations, tuple(violations), scale, m, m_dot, m_ddot, motor_speed, torque, force, radius)
+    return Feasibility(not violations, tuple(violations), scale, m, m_dot, m_ddot, motor_speed, torque, force, radius,
+                       verdict)

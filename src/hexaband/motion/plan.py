@@ -19,7 +19,8 @@ from ..robot import Robot
 from .feasibility import Feasibility, Violation, check_motion
 from .limits import BandLimits, PoseLimits
 
-__all__ = ["Samples", "Plan", "InfeasibleMotionError", "resolve", "require_feasible_poses", "shape_plan", "OnViolation",
+__all__ = ["Samples", "Plan", "InfeasibleMotionError", "resolve", "require_feasible_poses", "stream_feasibility",
+           "require_feasible", "shape_plan", "OnViolation",
            "ON_VIOLATION", "STREAM_FORCE_MARGIN"]
 
 OnViolation = Literal["scale", "refuse"]
@@ -160,6 +161,25 @@ def resolve(kind: str, robot: Robot, generate: Callable[[float], Samples], cycle
     return plan(*first, 1.0)
 
 
+def stream_feasibility(robot: Robot, poses: NDArray[np.float64], cycle_time: float,
+                       band_limits: BandLimits | None = None, reachability: bool = True,
+                       evaluation: tuple[NDArray[np.float64], ...] | None = None) -> Feasibility:
+    """The check of ``require_feasible_poses`` without the refusal: its Feasibility, whose
+    ``reachability`` holds ``robot.check`` of the samples unless ``reachability`` is False."""
+    samples = Samples.from_poses(poses, cycle_time)
+    return check_motion(robot, samples.times, samples.poses, samples.rates, samples.accelerations, None,
+                        band_limits or BandLimits.from_robot(robot, force_margin=STREAM_FORCE_MARGIN),
+                        reachability=reachability, evaluation=evaluation)
+
+
+def require_feasible(feasibility: Feasibility, what: str) -> Feasibility:
+    """``feasibility`` if it passed, else InfeasibleMotionError naming each broken limit of ``what``."""
+    if not feasibility.ok:
+        raise InfeasibleMotionError(f"{what} refused: {len(feasibility.violations)} limit(s) broken",
+                                    feasibility.violations)
+    return feasibility
+
+
 def require_feasible_poses(robot: Robot, poses: NDArray[np.float64], cycle_time: float, what: str,
                            band_limits: BandLimits | None = None, reachability: bool = True,
                            evaluation: tuple[NDArray[np.float64], ...] | None = None) -> Feasibility:
@@ -194,14 +214,7 @@ def require_feasible_poses(robot: Robot, poses: NDArray[np.float64], cycle_time:
     InfeasibleMotionError
         Naming each broken limit with its value, limit and the first time it breaks.
     """
-    samples = Samples.from_poses(poses, cycle_time)
-    feasibility = check_motion(robot, samples.times, samples.poses, samples.rates, samples.accelerations, None,
-                               band_limits or BandLimits.from_robot(robot, force_margin=STREAM_FORCE_MARGIN),
-                               reachability=reachability, evaluation=evaluation)
-    if not feasibility.ok:
-        raise InfeasibleMotionError(f"{what} refused: {len(feasibility.violations)} limit(s) broken",
-                                    feasibility.violations)
-    return feasibility
+    return require_feasible(stream_feasibility(robot, poses, cycle_time, band_limits, reachability, evaluation), what)
 
 
 def shape_plan(robot: Robot, plan: Plan, amplitudes: NDArray[np.float64], times_s: NDArray[np.float64],

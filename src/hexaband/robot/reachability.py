@@ -25,7 +25,7 @@ from numpy.typing import ArrayLike, NDArray
 from . import kernels as K
 from .arrays import as_batch
 from .jit import njit
-from .statics import band_tensions
+from .statics import band_tensions, static_tensions_into
 
 if TYPE_CHECKING:
     from .model import Robot
@@ -161,38 +161,6 @@ def _segment_distances_kernel(p0, p1, q0, q1, out):
         out[k] = _segment_distance(p0[k], p1[k], q0[k], q1[k])
 
 
-@njit(cache=True, error_model="numpy")
-def _geometry_kernel(poses, aux, ball_axes, pairs, cone, gaps, J):
-    """Per pose (n, 6) with its band details aux (n, 6, AUX_SIZE): each band's angle off its ball
-    joint's axis (rad, into cone (n, 6)), the distances between the free bands of each pair (m, into
-    gaps (n, len(pairs)); NaN without geometry) and the geometric twist Jacobian [u, (p − t) × u]
-    (into J (n, 6, 6))."""
-    R = np.empty((3, 3))
-    for k in range(poses.shape[0]):
-        K.rotation_into(poses[k, 3], poses[k, 4], poses[k, 5], R)
-        for i in range(6):
-            u0, u1, u2 = aux[k, i, K.AUX_DIRECTION], aux[k, i, K.AUX_DIRECTION + 1], aux[k, i, K.AUX_DIRECTION + 2]
-            b = ball_axes[i]
-            ball0 = R[0, 0] * b[0] + R[0, 1] * b[1] + R[0, 2] * b[2]
-            ball1 = R[1, 0] * b[0] + R[1, 1] * b[1] + R[1, 2] * b[2]
-            ball2 = R[2, 0] * b[0] + R[2, 1] * b[1] + R[2, 2] * b[2]
-            along = -(u0 * ball0 + u1 * ball1 + u2 * ball2)
-            cone[k, i] = math.acos(-1.0 if along < -1.0 else (1.0 if along > 1.0 else along))
-            a0 = aux[k, i, K.AUX_JOINT] - poses[k, 0]
-            a1 = aux[k, i, K.AUX_JOINT + 1] - poses[k, 1]
-            a2 = aux[k, i, K.AUX_JOINT + 2] - poses[k, 2]
-            J[k, i, 0], J[k, i, 1], J[k, i, 2] = u0, u1, u2
-            J[k, i, 3] = a1 * u2 - a2 * u1
-            J[k, i, 4] = a2 * u0 - a0 * u2
-            J[k, i, 5] = a0 * u1 - a1 * u0
-        for q in range(pairs.shape[0]):
-            i, j = pairs[q, 0], pairs[q, 1]
-            gaps[k, q] = _segment_distance(aux[k, i, K.AUX_DEPARTURE:K.AUX_DEPARTURE + 3],
-                                           aux[k, i, K.AUX_JOINT:K.AUX_JOINT + 3],
-                                           aux[k, j, K.AUX_DEPARTURE:K.AUX_DEPARTURE + 3],
-                                           aux[k, j, K.AUX_JOINT:K.AUX_JOINT + 3])
-
-
 def static_band_forces(robot: "Robot", poses: NDArray, directions: NDArray, joints: NDArray) -> NDArray[np.float64]:
     """Band tensions (N, (..., 6)) that hold the platform still under gravity: ``statics.band_tensions``
     at rest, for band directions and joints (..., 6, 3) already solved; NaN at singular poses."""
@@ -205,70 +173,195 @@ def static_band_forces(robot: "Robot", poses: NDArray, directions: NDArray, join
 # 1.6 µs per pose on the demo circle, equal to the cold values to 1e-14). V starts afresh every
 # WARM_RESTART samples, so that its rounding cannot build up.
 WARM_RESTART = 64
+JACOBI_MAX_SWEEPS = 60
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _jacobi_condition(Bt, At, V, norms, warm, along):
+    """Condition number s_max/s_min of the 6×6 matrix whose columns are the rows of Bt (6, 6):
+    one-sided Jacobi rotations (Hestenes) orthogonalise the columns of A = B·V (V the identity
+    unless ``warm``; At holds A's columns as rows) until every pair is orthogonal to rounding; the
+    singular values are then the column norms. ``along``: the rotations are accumulated into V for
+    the next sample. ``norms`` (6,) scratch: the squared column norms, taken afresh at each sweep
+    and carried through its rotations (α − tγ, β + tγ), so that a pair costs one dot product.
+    inf where a column norm is 0."""
+    if warm:
+        for c in range(6):
+            for r in range(6):
+                At[c, r] = (V[0, c] * Bt[0, r] + V[1, c] * Bt[1, r] + V[2, c] * Bt[2, r]
+                            + V[3, c] * Bt[3, r] + V[4, c] * Bt[4, r] + V[5, c] * Bt[5, r])
+    else:
+        for c in range(6):
+            for r in range(6):
+                At[c, r] = Bt[c, r]
+                V[r, c] = 1.0 if r == c else 0.0
+    for _ in range(JACOBI_MAX_SWEEPS):
+        for c in range(6):
+            norms[c] = (At[c, 0] * At[c, 0] + At[c, 1] * At[c, 1] + At[c, 2] * At[c, 2]
+                        + At[c, 3] * At[c, 3] + At[c, 4] * At[c, 4] + At[c, 5] * At[c, 5])
+        rotated = False
+        for p in range(5):
+            for q in range(p + 1, 6):
+                gamma = (At[p, 0] * At[q, 0] + At[p, 1] * At[q, 1] + At[p, 2] * At[q, 2]
+                         + At[p, 3] * At[q, 3] + At[p, 4] * At[q, 4] + At[p, 5] * At[q, 5])
+                alpha, beta = norms[p], norms[q]
+                if abs(gamma) <= 1e-15 * math.sqrt(alpha * beta):
+                    continue
+                rotated = True
+                zeta = (beta - alpha) / (2.0 * gamma)
+                t = math.copysign(1.0, zeta) / (abs(zeta) + math.sqrt(1.0 + zeta * zeta))
+                cos = 1.0 / math.sqrt(1.0 + t * t)
+                sin = cos * t
+                for r in range(6):
+                    ap, aq = At[p, r], At[q, r]
+                    At[p, r] = cos * ap - sin * aq
+                    At[q, r] = sin * ap + cos * aq
+                if along:
+                    for r in range(6):
+                        vp, vq = V[r, p], V[r, q]
+                        V[r, p] = cos * vp - sin * vq
+                        V[r, q] = sin * vp + cos * vq
+                norms[p] = alpha - t * gamma
+                norms[q] = beta + t * gamma
+        if not rotated:
+            break
+    largest, smallest = 0.0, math.inf
+    for c in range(6):
+        norm = math.sqrt(At[c, 0] ** 2 + At[c, 1] ** 2 + At[c, 2] ** 2 + At[c, 3] ** 2 + At[c, 4] ** 2 + At[c, 5] ** 2)
+        largest, smallest = max(largest, norm), min(smallest, norm)
+    return largest / smallest if smallest > 0.0 else math.inf
 
 
 @njit(cache=True, error_model="numpy")
 def _condition_numbers(J, length, along, out):
     """Condition number s_max/s_min of each twist Jacobian J (n, 6, 6) with its angular columns
-    divided by ``length`` (m), into out (n,): one-sided Jacobi rotations (Hestenes) orthogonalise the
-    columns of a copy until every pair is orthogonal to rounding; the singular values are then the
-    column norms. ``along``: the Jacobians are consecutive samples of a trajectory (warm starts, see
-    WARM_RESTART). NaN where an entry is not finite, inf where a column norm is 0."""
-    A, B, V = np.empty((6, 6)), np.empty((6, 6)), np.empty((6, 6))
+    divided by ``length`` (m), into out (n,), by ``_jacobi_condition``. ``along``: the Jacobians are
+    consecutive samples of a trajectory (warm starts, see WARM_RESTART). NaN where an entry is not
+    finite."""
+    Bt, At, V, norms = np.empty((6, 6)), np.empty((6, 6)), np.empty((6, 6)), np.empty(6)
     warm = False
     for k in range(J.shape[0]):
         finite = True
         for r in range(6):
             for c in range(6):
-                B[r, c] = J[k, r, c] / length if c >= 3 else J[k, r, c]
-                finite = finite and math.isfinite(B[r, c])
+                Bt[c, r] = J[k, r, c] / length if c >= 3 else J[k, r, c]
+                finite = finite and math.isfinite(Bt[c, r])
         if not finite:
             out[k] = math.nan
             warm = False
             continue
-        if warm and k % WARM_RESTART != 0:
-            for r in range(6):
-                for c in range(6):
-                    A[r, c] = (B[r, 0] * V[0, c] + B[r, 1] * V[1, c] + B[r, 2] * V[2, c]
-                               + B[r, 3] * V[3, c] + B[r, 4] * V[4, c] + B[r, 5] * V[5, c])
-        else:
-            for r in range(6):
-                for c in range(6):
-                    A[r, c] = B[r, c]
-                    V[r, c] = 1.0 if r == c else 0.0
+        out[k] = _jacobi_condition(Bt, At, V, norms, warm and k % WARM_RESTART != 0, along)
         warm = along
-        for _ in range(60):
-            rotated = False
-            for p in range(5):
-                for q in range(p + 1, 6):
-                    alpha = beta = gamma = 0.0
-                    for r in range(6):
-                        alpha += A[r, p] * A[r, p]
-                        beta += A[r, q] * A[r, q]
-                        gamma += A[r, p] * A[r, q]
-                    if abs(gamma) <= 1e-15 * math.sqrt(alpha * beta):
-                        continue
-                    rotated = True
-                    zeta = (beta - alpha) / (2.0 * gamma)
-                    t = math.copysign(1.0, zeta) / (abs(zeta) + math.sqrt(1.0 + zeta * zeta))
-                    cos = 1.0 / math.sqrt(1.0 + t * t)
-                    sin = cos * t
-                    for r in range(6):
-                        ap, aq = A[r, p], A[r, q]
-                        A[r, p] = cos * ap - sin * aq
-                        A[r, q] = sin * ap + cos * aq
-                    if along:
-                        for r in range(6):
-                            vp, vq = V[r, p], V[r, q]
-                            V[r, p] = cos * vp - sin * vq
-                            V[r, q] = sin * vp + cos * vq
-            if not rotated:
-                break
-        largest, smallest = 0.0, math.inf
-        for c in range(6):
-            norm = math.sqrt(A[0, c] ** 2 + A[1, c] ** 2 + A[2, c] ** 2 + A[3, c] ** 2 + A[4, c] ** 2 + A[5, c] ** 2)
-            largest, smallest = max(largest, norm), min(smallest, norm)
-        out[k] = largest / smallest if smallest > 0.0 else math.inf
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _twist_of_band(pose, aux, i):
+    """Band i's row of the geometric twist Jacobian [u, (p − t) × u] at a pose with band details aux
+    (6, AUX_SIZE): direction u and the moment arm of the joint p about the platform origin t."""
+    u0, u1, u2 = aux[i, K.AUX_DIRECTION], aux[i, K.AUX_DIRECTION + 1], aux[i, K.AUX_DIRECTION + 2]
+    a0, a1, a2 = aux[i, K.AUX_JOINT] - pose[0], aux[i, K.AUX_JOINT + 1] - pose[1], aux[i, K.AUX_JOINT + 2] - pose[2]
+    return u0, u1, u2, a1 * u2 - a2 * u1, a2 * u0 - a0 * u2, a0 * u1 - a1 * u0
+
+
+@njit(cache=True, error_model="numpy")
+def _twist_jacobians(poses, aux, J):
+    """``_twist_of_band`` of each band at each pose (n, 6) with band details aux (n, 6, AUX_SIZE), into J (n, 6, 6)."""
+    for k in range(poses.shape[0]):
+        for i in range(6):
+            J[k, i, 0], J[k, i, 1], J[k, i, 2], J[k, i, 3], J[k, i, 4], J[k, i, 5] = _twist_of_band(poses[k], aux[k], i)
+
+
+# Rows of the check kernel's flags: per band (``BAND_FLAGS``) and per pose (``POSE_FLAGS``), named as
+# in CONSTRAINTS.
+BAND_FLAGS = ("geometry", "band_exhausted", "free_length", "hinge_range", "ball_cone", "band_force")
+POSE_FLAGS = ("band_clearance", "conditioning")
+
+
+@njit(cache=True, error_model="numpy")
+def _check_kernel(poses, aux, ball_axes, pairs, platform, limits, free_limits, force_limits, along, forces_given,
+                  forces, cone, clearance, closest, cond, band_flags, pose_flags, recheck, ok):
+    """Every constraint of ``check`` at each pose (n, 6) with its band details aux (n, 6, AUX_SIZE), in
+    one pass: the cone angles (n, 6), the closest pair of free bands (clearance (n,) m, its index
+    into ``pairs`` (n,)), the condition number of the scaled twist Jacobian (n,;
+    ``_jacobi_condition``, warm-started ``along`` a trajectory), the static band tensions (n, 6) N
+    (solved here unless ``forces_given``), the flags (``BAND_FLAGS`` (6, n, 6), ``POSE_FLAGS``
+    (2, n)), which condition numbers the caller takes from the reference instead (recheck (n,)) and
+    ok (n,). ``limits``: [hinge min, hinge max, cone half angle, band clearance, condition max,
+    characteristic length]."""
+    R = np.empty((3, 3))
+    Bt, At, V, norms = np.empty((6, 6)), np.empty((6, 6)), np.empty((6, 6)), np.empty(6)
+    work, directions, joints = np.empty((6, 7)), np.empty((6, 3)), np.empty((6, 3))
+    hinge_lo, hinge_hi, cone_max, clearance_min, cond_max, length = (limits[0], limits[1], limits[2], limits[3],
+                                                                     limits[4], limits[5])
+    warm = False
+    for k in range(poses.shape[0]):
+        K.rotation_into(poses[k, 3], poses[k, 4], poses[k, 5], R)
+        no_geometry = True
+        finite = True
+        for i in range(6):
+            u0, u1, u2, m0, m1, m2 = _twist_of_band(poses[k], aux[k], i)
+            Bt[0, i], Bt[1, i], Bt[2, i] = u0, u1, u2
+            Bt[3, i], Bt[4, i], Bt[5, i] = m0 / length, m1 / length, m2 / length
+            for r in range(6):
+                finite = finite and math.isfinite(Bt[r, i])
+            b = ball_axes[i]
+            ball0 = R[0, 0] * b[0] + R[0, 1] * b[1] + R[0, 2] * b[2]
+            ball1 = R[1, 0] * b[0] + R[1, 1] * b[1] + R[1, 2] * b[2]
+            ball2 = R[2, 0] * b[0] + R[2, 1] * b[1] + R[2, 2] * b[2]
+            along_axis = -(u0 * ball0 + u1 * ball1 + u2 * ball2)
+            cone[k, i] = math.acos(-1.0 if along_axis < -1.0 else (1.0 if along_axis > 1.0 else along_axis))
+        best, index = math.inf, 0
+        for q in range(pairs.shape[0]):
+            i, j = pairs[q, 0], pairs[q, 1]
+            gap = _segment_distance(aux[k, i, K.AUX_DEPARTURE:K.AUX_DEPARTURE + 3], aux[k, i, K.AUX_JOINT:K.AUX_JOINT + 3],
+                                    aux[k, j, K.AUX_DEPARTURE:K.AUX_DEPARTURE + 3], aux[k, j, K.AUX_JOINT:K.AUX_JOINT + 3])
+            if gap < best:
+                best, index = gap, q
+        clearance[k], closest[k] = best, index
+        if finite:
+            cond[k] = _jacobi_condition(Bt, At, V, norms, warm and k % WARM_RESTART != 0, along)
+            warm = along
+        else:
+            cond[k] = math.nan
+            warm = False
+        if not forces_given:
+            # Contiguous copies: the statics solved on strided views round differently (1e-15 relative).
+            for i in range(6):
+                for r in range(3):
+                    directions[i, r] = aux[k, i, K.AUX_DIRECTION + r]
+                    joints[i, r] = aux[k, i, K.AUX_JOINT + r]
+            static_tensions_into(poses[k], directions, joints, platform, work, forces[k])
+        bad = False
+        for i in range(6):
+            free = aux[k, i, K.AUX_FREE_LENGTH]
+            geometry = not math.isfinite(free)
+            no_geometry = no_geometry and geometry
+            hinge, force = aux[k, i, K.AUX_HINGE_ANGLE], forces[k, i]
+            band_flags[0, k, i] = geometry
+            band_flags[1, k, i] = not geometry and aux[k, i, K.AUX_DRUM_ANGLE] < 0.0
+            band_flags[2, k, i] = not geometry and (free < free_limits[i, 0] or free > free_limits[i, 1])
+            band_flags[3, k, i] = not geometry and (hinge < hinge_lo or hinge > hinge_hi)
+            band_flags[4, k, i] = not geometry and cone[k, i] > cone_max
+            band_flags[5, k, i] = not geometry and not (force >= force_limits[i, 0] and force <= force_limits[i, 1])
+            for f in range(6):
+                bad = bad or band_flags[f, k, i]
+        pose_flags[0, k] = best < clearance_min
+        pose_flags[1, k] = not no_geometry and not (cond[k] <= cond_max)
+        recheck[k] = not (cond[k] <= CONDITION_SINGULAR) or abs(cond[k] - cond_max) <= CONDITION_RECHECK * cond_max
+        ok[k] = not (bad or pose_flags[0, k] or pose_flags[1, k])
+
+
+def _reference_conditions(robot: "Robot", J: NDArray[np.float64], cond: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """Where the Jacobi condition numbers cond (n,) of twist Jacobians J (n, 6, 6) decide a verdict or are
+    near singular (``CONDITION_RECHECK``, ``CONDITION_SINGULAR``), replace them by the reference's
+    (``model.conditioning_of``); returns where."""
+    from .model import conditioning_of
+
+    near = (~(cond <= CONDITION_SINGULAR)
+            | (np.abs(cond - robot.condition_max) <= CONDITION_RECHECK * robot.condition_max))
+    if np.any(near):
+        cond[near] = conditioning_of(J[near], robot.characteristic_length).condition_number
+    return near
 
 
 def condition_numbers(robot: "Robot", J: NDArray[np.float64], along: bool = False) -> NDArray[np.float64]:
@@ -276,21 +369,16 @@ def condition_numbers(robot: "Robot", J: NDArray[np.float64], along: bool = Fals
     as ``model.conditioning_of`` gives them: by Jacobi rotations, and from the reference's SVD where
     that decides the verdict or the pose is near singular (``CONDITION_RECHECK``, ``CONDITION_SINGULAR``).
     ``along``: the Jacobians, in C order, are consecutive samples of a trajectory (warm-started)."""
-    from .model import conditioning_of
-
     flat = np.ascontiguousarray(J.reshape(-1, 6, 6))
     cond = np.empty(len(flat))
     _condition_numbers(flat, float(robot.characteristic_length), along, cond)
-    near = (~(cond <= CONDITION_SINGULAR)
-            | (np.abs(cond - robot.condition_max) <= CONDITION_RECHECK * robot.condition_max))
-    if np.any(near):
-        cond[near] = conditioning_of(flat[near], robot.characteristic_length).condition_number
+    _reference_conditions(robot, flat, cond)
     return cond.reshape(J.shape[:-2])
 
 
 def check(robot: "Robot", poses: ArrayLike, along: bool = False,
-          evaluation: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None = None
-          ) -> CheckResult:
+          evaluation: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None = None,
+          static_forces: NDArray[np.float64] | None = None) -> CheckResult:
     """Check poses against every constraint of the robot file.
 
     Parameters
@@ -304,6 +392,9 @@ def check(robot: "Robot", poses: ArrayLike, along: bool = False,
     evaluation : tuple, optional
         The full transmission's ``evaluate(poses, along)`` at these poses (motor lengths, Jacobians,
         band details), for a caller that solved the band model already for another check of them.
+    static_forces : ndarray (..., 6), optional
+        N: the static band tensions at these poses (``static_band_forces``), for a caller that
+        solved them already (``motion.dynamics.tensions_along`` gives the same values).
 
     Returns
     -------
@@ -312,44 +403,39 @@ def check(robot: "Robot", poses: ArrayLike, along: bool = False,
     """
     poses = as_batch(poses, "poses", unit="m and rad")
     _, _, aux = robot.transmission("full").evaluate(poses, along) if evaluation is None else evaluation
-    geometry = ~np.isfinite(aux[..., K.AUX_FREE_LENGTH])
-    free = aux[..., K.AUX_FREE_LENGTH]
-    hinge = aux[..., K.AUX_HINGE_ANGLE]
-    drum = aux[..., K.AUX_DRUM_ANGLE]
-    u = aux[..., K.AUX_DIRECTION:K.AUX_DIRECTION + 3]
-    joint = aux[..., K.AUX_JOINT:K.AUX_JOINT + 3]
-
     shape = poses.shape[:-1]
     n = int(np.prod(shape, dtype=np.int64))
-    cone, gaps, J = np.empty((n, 6)), np.empty((n, len(PAIRS))), np.empty((n, 6, 6))
-    _geometry_kernel(np.ascontiguousarray(poses.reshape(n, 6)), np.ascontiguousarray(aux.reshape(n, 6, K.AUX_SIZE)),
-                     robot.ball_axes, PAIRS, cone, gaps, J)
-    cone, gaps, J = cone.reshape(shape + (6,)), gaps.reshape(shape + (len(PAIRS),)), J.reshape(shape + (6, 6))
-    gaps = np.where(np.isnan(gaps), np.inf, gaps)
-    closest = np.argmin(gaps, axis=-1)
-    clearance = np.take_along_axis(gaps, closest[..., None], axis=-1)[..., 0]
-    cond = condition_numbers(robot, J, along)
-    forces = static_band_forces(robot, poses, u, joint)
+    flat_poses = np.ascontiguousarray(poses.reshape(n, 6))
+    flat_aux = np.ascontiguousarray(aux.reshape(n, 6, K.AUX_SIZE))
+    forces = np.empty((n, 6)) if static_forces is None else np.ascontiguousarray(static_forces, dtype=np.float64).reshape(n, 6)
+    cone, clearance, closest, cond = np.empty((n, 6)), np.empty(n), np.empty(n, dtype=np.int64), np.empty(n)
+    band_flags, pose_flags = np.empty((len(BAND_FLAGS), n, 6), dtype=bool), np.empty((len(POSE_FLAGS), n), dtype=bool)
+    recheck, ok = np.empty(n, dtype=bool), np.empty(n, dtype=bool)
+    limits = np.array([robot.hinge_range[0], robot.hinge_range[1], robot.ball_cone_half_angle, robot.band_clearance,
+                       robot.condition_max, robot.characteristic_length], dtype=np.float64)
+    _check_kernel(flat_poses, flat_aux, robot.ball_axes, PAIRS, robot.kernel_geometry()[-1], limits,
+                  robot.free_length_limits, robot.force_limits, along, static_forces is not None,
+                  forces, cone, clearance, closest, cond, band_flags, pose_flags, recheck, ok)
+    if np.any(recheck):   # rare: at the limit or near singular
+        rows = np.flatnonzero(recheck)
+        J = np.empty((len(rows), 6, 6))
+        _twist_jacobians(flat_poses[rows], flat_aux[rows], J)
+        values = cond[rows]
+        _reference_conditions(robot, J, values)
+        cond[rows] = values
+        pose_flags[1, rows] = ~np.all(band_flags[0, rows], axis=-1) & ~(values <= robot.condition_max)
+        ok[rows] = ~(np.any(band_flags[:, rows], axis=(0, 2)) | np.any(pose_flags[:, rows], axis=0))
 
-    with np.errstate(invalid="ignore"):
-        violations = {
-            "geometry": geometry,
-            "band_exhausted": ~geometry & (drum < 0.0),
-            "free_length": ~geometry & ((free < robot.free_length_limits[:, 0]) | (free > robot.free_length_limits[:, 1])),
-            "hinge_range": ~geometry & ((hinge < robot.hinge_range[0]) | (hinge > robot.hinge_range[1])),
-            "ball_cone": ~geometry & (cone > robot.ball_cone_half_angle),
-            "band_clearance": clearance < robot.band_clearance,
-            "conditioning": ~np.all(geometry, axis=-1) & ~(cond <= robot.condition_max),
-            "band_force": ~geometry & ~((forces >= robot.force_limits[:, 0]) & (forces <= robot.force_limits[:, 1])),
-        }
-    bad = np.zeros(poses.shape[:-1], dtype=bool)
-    for name, flags in violations.items():
-        bad |= flags if flags.shape == bad.shape else np.any(flags, axis=-1)
-    values = {"free_length": free, "hinge_angle": hinge, "cone_angle": cone, "drum_angle": drum,
-              "clearance": clearance, "closest_pair": PAIRS[closest], "condition_number": cond,
-              "band_force": forces}
-    ok = bool(~bad) if bad.shape == () else ~bad
+    violations = {name: band_flags[f].reshape(shape + (6,)) for f, name in enumerate(BAND_FLAGS)}
+    violations.update({name: pose_flags[f].reshape(shape) for f, name in enumerate(POSE_FLAGS)})
+    violations = {name: violations[name] for name in CONSTRAINTS}
+    values = {"free_length": aux[..., K.AUX_FREE_LENGTH], "hinge_angle": aux[..., K.AUX_HINGE_ANGLE],
+              "cone_angle": cone.reshape(shape + (6,)), "drum_angle": aux[..., K.AUX_DRUM_ANGLE],
+              "clearance": clearance.reshape(shape), "closest_pair": PAIRS[closest].reshape(shape + (2,)),
+              "condition_number": cond.reshape(shape), "band_force": forces.reshape(shape + (6,))}
+    ok = bool(ok[0]) if shape == () else ok.reshape(shape)
     return CheckResult(ok, violations, values, robot)
+
 
 
 def require_reachable(robot: "Robot", target: ArrayLike, what: str) -> None:

@@ -18,7 +18,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InputError, UnreachablePoseError
 from ..motion.feasibility import Feasibility, statically_feasible
-from ..motion.plan import Samples, require_feasible_poses, resolve
+from ..motion.plan import Samples, require_feasible, require_feasible_poses, resolve, stream_feasibility
 from ..motion.profile import jerk_limited
 from ..robot.arrays import as_batch
 from ..robot.reachability import check, require_reachable, require_reachable_line
@@ -432,17 +432,16 @@ class MotionAPI(TwinBase):
     def _check_stream(self, poses: NDArray[np.float64], drives: bool) -> Feasibility | None:
         """``move_along``'s check of the present command and its samples (m, rad): reachability of each,
         in one pass along the trajectory, and where the pose drives the motors the band space of the
-        stream (returned), both from one solve of the band model along it."""
-        evaluation = self.robot.transmission("full").evaluate(poses, along=True)
-        verdict = check(self.robot, poses, along=True, evaluation=evaluation)
+        stream (returned), both from one solve of the band model and of the statics along it."""
+        evaluation = self.robot.transmission("full").evaluate(poses, along=True, jacobian=False)
+        feasibility = stream_feasibility(self.robot, poses, self.cycle_time, evaluation=evaluation) if drives else None
+        verdict = (check(self.robot, poses, along=True, evaluation=evaluation) if feasibility is None
+                   else feasibility.reachability)
         if not np.all(verdict.ok):
             k = int(np.flatnonzero(~verdict.ok)[0])
             where = "the present command" if k == 0 else f"sample {k - 1}"
             raise UnreachablePoseError(f"move_along refused: {where} is not reachable", verdict.reasons(k))
-        if not drives:
-            return None
-        return require_feasible_poses(self.robot, poses, self.cycle_time, "move_along", reachability=False,
-                                      evaluation=evaluation)
+        return None if feasibility is None else require_feasible(feasibility, "move_along")
 
     def move_axes_along(self, axes: Sequence[int], positions: ArrayLike) -> float:
         """Follow a path of any axes sampled at the controller cycle, in user units; returns its duration (s).

@@ -100,18 +100,19 @@ class Transmission:
         """The level's name."""
         return self.name
 
-    def evaluate(self, poses: ArrayLike, along: bool = False
-                 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    def evaluate(self, poses: ArrayLike, along: bool = False, jacobian: bool = True
+                 ) -> tuple[NDArray[np.float64], NDArray[np.float64] | None, NDArray[np.float64]]:
         """Motor lengths (..., 6) m, their twist Jacobians (..., 6, 6) and the per-band details
         (..., 6, ``kernels.AUX_SIZE``) of this level's kernel at poses (m, rad).
 
         ``along``: the poses are consecutive samples of a trajectory (close to one another), and
         the full level's per-band Newton starts from the samples before (same results to rounding,
-        about half the work; ``kernel.transmission_kernel_along``)."""
+        about half the work; ``kernel.transmission_kernel_along``). ``jacobian=False``: None in
+        place of the Jacobians, for a caller that reads only the lengths and details."""
         from .kernel import evaluate   # the kernel module imports every level, which import this one
 
         return evaluate(self.robot.kernel_geometry(), self.level_id, as_batch(poses, "poses", unit="m and rad"),
-                        along)
+                        along, jacobian)
 
     @property
     def metres_per_count(self) -> NDArray[np.float64]:

@@ -58,7 +58,7 @@ def evaluate_range(poses, g, level, values, J, aux, start, stop):
     """``evaluate_into`` for poses[start:stop], in this thread (one rotation matrix for the range)."""
     R = np.empty((3, 3))
     for k in range(start, stop):
-        evaluate_into(poses[k], R, g, level, values[k], J[k], aux[k])
+        evaluate_into(poses[k], R, g, level, values[k], J[min(k, J.shape[0] - 1)], aux[k])
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
@@ -99,18 +99,21 @@ def _full_along(poses, g, values, J, aux, R, guesses):
             else:
                 guesses[i] = math.nan
         K.rotation_into(poses[k, 3], poses[k, 4], poses[k, 5], R)
-        full.evaluate_from(poses[k], R, g, guesses, values[k], J[k], aux[k])
+        full.evaluate_from(poses[k], R, g, guesses, values[k], J[min(k, J.shape[0] - 1)], aux[k])
 
 
-def evaluate(g: tuple, level: int, poses: NDArray[np.float64], along: bool = False
-             ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+def evaluate(g: tuple, level: int, poses: NDArray[np.float64], along: bool = False, jacobian: bool = True
+             ) -> tuple[NDArray[np.float64], NDArray[np.float64] | None, NDArray[np.float64]]:
     """Motor lengths (..., 6), Jacobians (..., 6, 6) and details (..., 6, AUX_SIZE) at poses (..., 6)
     for a kernel geometry ``g`` (``Robot.kernel_geometry()``) and a level id. ``along``: the poses,
-    in C order, are consecutive samples of a trajectory (``transmission_kernel_along``)."""
+    in C order, are consecutive samples of a trajectory (``transmission_kernel_along``).
+    ``jacobian=False``: None for the Jacobians, which the kernels then write into one scratch row
+    (a check along a long trajectory that reads only lengths and details keeps 288 bytes per
+    sample off the heap)."""
     flat = np.ascontiguousarray(poses.reshape(-1, 6), dtype=np.float64)
     n = flat.shape[0]
     values = np.empty((n, 6))
-    J = np.empty((n, 6, 6))
+    J = np.empty((n if jacobian else 1, 6, 6))
     aux = np.empty((n, 6, K.AUX_SIZE))
     if along:
         transmission_kernel_along(flat, g, level, values, J, aux)
@@ -119,4 +122,5 @@ def evaluate(g: tuple, level: int, poses: NDArray[np.float64], along: bool = Fal
     else:
         transmission_kernel(flat, g, level, values, J, aux)
     shape = poses.shape[:-1]
-    return values.reshape(shape + (6,)), J.reshape(shape + (6, 6)), aux.reshape(shape + (6, K.AUX_SIZE))
+    return (values.reshape(shape + (6,)), J.reshape(shape + (6, 6)) if jacobian else None,
+            aux.reshape(shape + (6, K.AUX_SIZE)))
