@@ -23,7 +23,7 @@ from numpy.typing import NDArray
 
 from ..robot import Robot, statics
 from ..robot.drive import drive_parameters
-from ..robot.jit import njit
+from ..robot.jit import ROUNDING_FASTMATH, njit
 from ..robot.transmission import BandState
 
 __all__ = ["angular_motion", "band_tensions", "tensions_along", "motion_into", "Drive", "drive_of"]
@@ -72,7 +72,7 @@ def _motions_kernel(poses, rates, accelerations, motion):
         motion_into(poses[k], rates[k], accelerations[k], motion[k])
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=ROUNDING_FASTMATH)
 def _tensions_along_kernel(poses, rates, accelerations, directions, joints, platform, static, dynamic):
     """Static and dynamic band tensions (n, 6) of each sample, one pass: the sample's motion
     (``motion_into``), then one factorisation of the statics for the weight at rest and the motion

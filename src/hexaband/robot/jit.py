@@ -11,7 +11,15 @@ from __future__ import annotations
 import os
 from typing import Any
 
-__all__ = ["jit_disabled", "njit", "prange"]
+__all__ = ["jit_disabled", "njit", "prange", "ROUNDING_FASTMATH"]
+
+# Floating-point freedoms of the kernels that step the twin and check trajectories along their
+# samples: fused multiply-add, division by a reciprocal, signless zeros. A result moves by a few ulps
+# and the loop costs a tenth less; the no-NaN/no-inf flags stay off (slack and degenerate geometry
+# are found by finiteness tests that they would delete) and so does reassociation (the sums keep
+# their written order, which holds the small stretch of a band apart from its free length of about
+# a metre).
+ROUNDING_FASTMATH = {"contract", "arcp", "nsz"}
 
 
 def jit_disabled() -> bool:

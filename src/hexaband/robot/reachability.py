@@ -24,7 +24,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import kernels as K
 from .arrays import as_batch
-from .jit import njit
+from .jit import ROUNDING_FASTMATH, njit
 from .statics import band_tensions, static_tensions_into
 
 if TYPE_CHECKING:
@@ -176,15 +176,24 @@ WARM_RESTART = 64
 JACOBI_MAX_SWEEPS = 60
 
 
+# A pair of columns counts as orthogonal when |γ| ≤ JACOBI_ORTHOGONAL·√(αβ) (α, β their squared norms,
+# γ their dot product). Once every other pair's remaining rotation is small against the gap of its
+# squared norms, the rotations left would move each squared norm by γ²/(α − β) and by terms of order
+# |γ|³/(α − β)²: with the latter below JACOBI_CUBIC·α the sweeps stop and the squared norms take
+# the second-order correction instead (a warm start then needs one sweep instead of two and a
+# check; the values agree with the full sweeps to rounding).
+JACOBI_ORTHOGONAL = 1e-15
+JACOBI_CUBIC = 1e-16
+
+
 @njit(cache=True, error_model="numpy", inline="always")
-def _jacobi_condition(Bt, At, V, norms, warm, along):
+def _jacobi_condition(Bt, At, V, G, warm, along):
     """Condition number s_max/s_min of the 6×6 matrix whose columns are the rows of Bt (6, 6):
     one-sided Jacobi rotations (Hestenes) orthogonalise the columns of A = B·V (V the identity
-    unless ``warm``; At holds A's columns as rows) until every pair is orthogonal to rounding; the
-    singular values are then the column norms. ``along``: the rotations are accumulated into V for
-    the next sample. ``norms`` (6,) scratch: the squared column norms, taken afresh at each sweep
-    and carried through its rotations (α − tγ, β + tγ), so that a pair costs one dot product.
-    inf where a column norm is 0."""
+    unless ``warm``; At holds A's columns as rows) until every pair is orthogonal to rounding, or
+    near enough for the second-order correction (see JACOBI_CUBIC); the singular values are then
+    the column norms. ``along``: the rotations are accumulated into V for the next sample. G (6, 6)
+    scratch: the Gram matrix AᵀA of each sweep's start. inf where a column norm is 0."""
     if warm:
         for c in range(6):
             for r in range(6):
@@ -196,18 +205,42 @@ def _jacobi_condition(Bt, At, V, norms, warm, along):
                 At[c, r] = Bt[c, r]
                 V[r, c] = 1.0 if r == c else 0.0
     for _ in range(JACOBI_MAX_SWEEPS):
-        for c in range(6):
-            norms[c] = (At[c, 0] * At[c, 0] + At[c, 1] * At[c, 1] + At[c, 2] * At[c, 2]
-                        + At[c, 3] * At[c, 3] + At[c, 4] * At[c, 4] + At[c, 5] * At[c, 5])
-        rotated = False
+        for p in range(6):
+            for q in range(p, 6):
+                G[p, q] = G[q, p] = (At[p, 0] * At[q, 0] + At[p, 1] * At[q, 1] + At[p, 2] * At[q, 2]
+                                     + At[p, 3] * At[q, 3] + At[p, 4] * At[q, 4] + At[p, 5] * At[q, 5])
+        orthogonal, corrected = True, True
         for p in range(5):
             for q in range(p + 1, 6):
-                gamma = (At[p, 0] * At[q, 0] + At[p, 1] * At[q, 1] + At[p, 2] * At[q, 2]
-                         + At[p, 3] * At[q, 3] + At[p, 4] * At[q, 4] + At[p, 5] * At[q, 5])
-                alpha, beta = norms[p], norms[q]
-                if abs(gamma) <= 1e-15 * math.sqrt(alpha * beta):
+                gamma, alpha, beta = G[p, q], G[p, p], G[q, q]
+                if abs(gamma) <= JACOBI_ORTHOGONAL * math.sqrt(alpha * beta):
+                    G[p, q] = G[q, p] = 0.0
                     continue
-                rotated = True
+                orthogonal = False
+                gap = alpha - beta
+                corrected = corrected and abs(gamma) ** 3 <= JACOBI_CUBIC * min(alpha, beta) * gap * gap
+        if orthogonal or corrected:
+            largest, smallest = 0.0, math.inf
+            for p in range(6):
+                value = G[p, p]
+                if not orthogonal:
+                    for q in range(6):
+                        if q != p and G[p, q] != 0.0:
+                            value += G[p, q] * G[p, q] / (G[p, p] - G[q, q])
+                largest, smallest = max(largest, value), min(smallest, value)
+            if orthogonal or smallest > 0.0:
+                return math.sqrt(largest) / math.sqrt(smallest) if smallest > 0.0 else math.inf
+        for p in range(5):
+            for q in range(p + 1, 6):
+                if p == 0 and q == 1:
+                    gamma, alpha, beta = G[0, 1], G[0, 0], G[1, 1]
+                else:
+                    alpha = At[p, 0] ** 2 + At[p, 1] ** 2 + At[p, 2] ** 2 + At[p, 3] ** 2 + At[p, 4] ** 2 + At[p, 5] ** 2
+                    beta = At[q, 0] ** 2 + At[q, 1] ** 2 + At[q, 2] ** 2 + At[q, 3] ** 2 + At[q, 4] ** 2 + At[q, 5] ** 2
+                    gamma = (At[p, 0] * At[q, 0] + At[p, 1] * At[q, 1] + At[p, 2] * At[q, 2]
+                             + At[p, 3] * At[q, 3] + At[p, 4] * At[q, 4] + At[p, 5] * At[q, 5])
+                if abs(gamma) <= JACOBI_ORTHOGONAL * math.sqrt(alpha * beta):
+                    continue
                 zeta = (beta - alpha) / (2.0 * gamma)
                 t = math.copysign(1.0, zeta) / (abs(zeta) + math.sqrt(1.0 + zeta * zeta))
                 cos = 1.0 / math.sqrt(1.0 + t * t)
@@ -221,10 +254,6 @@ def _jacobi_condition(Bt, At, V, norms, warm, along):
                         vp, vq = V[r, p], V[r, q]
                         V[r, p] = cos * vp - sin * vq
                         V[r, q] = sin * vp + cos * vq
-                norms[p] = alpha - t * gamma
-                norms[q] = beta + t * gamma
-        if not rotated:
-            break
     largest, smallest = 0.0, math.inf
     for c in range(6):
         norm = math.sqrt(At[c, 0] ** 2 + At[c, 1] ** 2 + At[c, 2] ** 2 + At[c, 3] ** 2 + At[c, 4] ** 2 + At[c, 5] ** 2)
@@ -238,7 +267,7 @@ def _condition_numbers(J, length, along, out):
     divided by ``length`` (m), into out (n,), by ``_jacobi_condition``. ``along``: the Jacobians are
     consecutive samples of a trajectory (warm starts, see WARM_RESTART). NaN where an entry is not
     finite."""
-    Bt, At, V, norms = np.empty((6, 6)), np.empty((6, 6)), np.empty((6, 6)), np.empty(6)
+    Bt, At, V, G = np.empty((6, 6)), np.empty((6, 6)), np.empty((6, 6)), np.empty((6, 6))
     warm = False
     for k in range(J.shape[0]):
         finite = True
@@ -250,7 +279,7 @@ def _condition_numbers(J, length, along, out):
             out[k] = math.nan
             warm = False
             continue
-        out[k] = _jacobi_condition(Bt, At, V, norms, warm and k % WARM_RESTART != 0, along)
+        out[k] = _jacobi_condition(Bt, At, V, G, warm and k % WARM_RESTART != 0, along)
         warm = along
 
 
@@ -277,7 +306,7 @@ BAND_FLAGS = ("geometry", "band_exhausted", "free_length", "hinge_range", "ball_
 POSE_FLAGS = ("band_clearance", "conditioning")
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=ROUNDING_FASTMATH)
 def _check_kernel(poses, aux, ball_axes, pairs, platform, limits, free_limits, force_limits, along, forces_given,
                   forces, cone, clearance, closest, cond, band_flags, pose_flags, recheck, ok):
     """Every constraint of ``check`` at each pose (n, 6) with its band details aux (n, 6, AUX_SIZE), in
@@ -289,7 +318,7 @@ def _check_kernel(poses, aux, ball_axes, pairs, platform, limits, free_limits, f
     ok (n,). ``limits``: [hinge min, hinge max, cone half angle, band clearance, condition max,
     characteristic length]."""
     R = np.empty((3, 3))
-    Bt, At, V, norms = np.empty((6, 6)), np.empty((6, 6)), np.empty((6, 6)), np.empty(6)
+    Bt, At, V, G = np.empty((6, 6)), np.empty((6, 6)), np.empty((6, 6)), np.empty((6, 6))
     work, directions, joints = np.empty((6, 7)), np.empty((6, 3)), np.empty((6, 3))
     hinge_lo, hinge_hi, cone_max, clearance_min, cond_max, length = (limits[0], limits[1], limits[2], limits[3],
                                                                      limits[4], limits[5])
@@ -319,7 +348,7 @@ def _check_kernel(poses, aux, ball_axes, pairs, platform, limits, free_limits, f
                 best, index = gap, q
         clearance[k], closest[k] = best, index
         if finite:
-            cond[k] = _jacobi_condition(Bt, At, V, norms, warm and k % WARM_RESTART != 0, along)
+            cond[k] = _jacobi_condition(Bt, At, V, G, warm and k % WARM_RESTART != 0, along)
             warm = along
         else:
             cond[k] = math.nan

@@ -39,9 +39,10 @@ from ..errors import InputError
 from ..motion.dynamics import motion_into
 from ..robot import kernels as K
 from ..robot import statics as S
+from ..robot.jit import ROUNDING_FASTMATH
 from . import bits as B
 from .plant import (BODY_OMEGA, BODY_POS, BODY_ROT, BODY_VEL, GEO_BASE, GEO_CORE, GEO_MREF, GEO_PLAT, GEO_RNOM,
-                    CYCLE_FASTMATH, GEO_THICK, GEO_TOTAL, LIN_SIZE, departure_into, plant_step, seat_frame,
+                    GEO_THICK, GEO_TOTAL, LIN_SIZE, departure_into, plant_step, seat_frame,
                     stretch_at)
 
 # axr columns
@@ -214,7 +215,7 @@ def new_work() -> Work:
 
 
 # ----- faults and the stop planner ------------------------------------------------------------
-@njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH)
+@njit(cache=True, error_model="numpy", fastmath=ROUNDING_FASTMATH)
 def _fault(axi, glob, axis, bit, code):
     if axi[axis, FMASK] & bit == 0:
         return
@@ -225,7 +226,7 @@ def _fault(axi, glob, axis, bit, code):
         glob[NEW_FAULT] = 1.0
 
 
-@njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH, inline="always")
+@njit(cache=True, error_model="numpy", fastmath=ROUNDING_FASTMATH, inline="always")
 def _detect(phase, axr, axi, mot, glob, work):
     """The fault table's detectors of one phase, for every motor axis (rows of ``work.detect``).
 
@@ -259,7 +260,7 @@ def _detect(phase, axr, axi, mot, glob, work):
                 _fault(axi, glob, a, rows[r, D_BIT], rows[r, D_CODE])
 
 
-@njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH)
+@njit(cache=True, error_model="numpy", fastmath=ROUNDING_FASTMATH)
 def start_stop(axr, axi, tables, glob, kind, geo, pose_axes, mot, plant, work):
     """Begin a stop (STOP_HALT, STOP_KILL or STOP_FAULT) along the current path: every profile slows
     by the same factor ρ(τ).
@@ -306,7 +307,7 @@ def start_stop(axr, axi, tables, glob, kind, geo, pose_axes, mot, plant, work):
     glob[STOP_DURATION] = duration
 
 
-@njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH)
+@njit(cache=True, error_model="numpy", fastmath=ROUNDING_FASTMATH)
 def _stop_duration(axr, axi, plan, kind, cycle, geo, pose_axes, mot, plant, work):
     """Stop duration T (s) for path velocities ``plan`` (8, 1) in user units/s at the present pose
     (the full band model solved cold there, in ``work``'s stop scratch)."""
@@ -352,7 +353,7 @@ def _stop_duration(axr, axi, plan, kind, cycle, geo, pose_axes, mot, plant, work
 
 
 # ----- phase 1: motion profiles -----------------------------------------------------------------
-@njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH, inline="always")
+@njit(cache=True, error_model="numpy", fastmath=ROUNDING_FASTMATH, inline="always")
 def _profiles(axr, axi, tables, glob):
     rho = 1.0
     rho_rate = 0.0   # dρ/dt, 1/s
@@ -396,14 +397,14 @@ def _profiles(axr, axi, tables, glob):
         axi[a, MST] = (axi[a, MST] | B.MST_ACC) if accelerating else (axi[a, MST] & ~B.MST_ACC)
 
 
-@njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH)
+@njit(cache=True, error_model="numpy", fastmath=ROUNDING_FASTMATH)
 def advance_profiles(axr, axi, tables, glob):
     """The motion phase of one cycle alone: APOS of every moving axis."""
     _profiles(axr, axi, tables, glob)
 
 
 # ----- phase 2: CONNECT, the band model at the compensation level ------------------------------
-@njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH, inline="always")
+@njit(cache=True, error_model="numpy", fastmath=ROUNDING_FASTMATH, inline="always")
 def _band_length(pose, R, geo, i, level, warm, aux):
     """Motor length (m) of band i at a pose with rotation R, band details into aux (AUX_SIZE,).
 
@@ -464,7 +465,7 @@ def _band_length(pose, R, geo, i, level, warm, aux):
     return M - r_nom * theta
 
 
-@njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH)
+@njit(cache=True, error_model="numpy", fastmath=ROUNDING_FASTMATH)
 def band_lengths(pose, geo, level, plant, R, values, aux):
     """Motor lengths (m) of the built-in CONNECT at a pose (m, rad) into values (6,), band details into aux.
 
@@ -492,7 +493,7 @@ def band_lengths(pose, geo, level, plant, R, values, aux):
     return ok
 
 
-@njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH, inline="always")
+@njit(cache=True, error_model="numpy", fastmath=ROUNDING_FASTMATH, inline="always")
 def _stretch_out(values, aux, tension, geo, plant):
     """values −= each band's stretch f·l_f/(E·A) under ``tension`` (N), as motor length (m)."""
     for i in range(6):
@@ -500,7 +501,7 @@ def _stretch_out(values, aux, tension, geo, plant):
         values[i] -= geo[i, GEO_RNOM] * tension[i] * aux[i, K.AUX_FREE_LENGTH] / plant.ea[i] / slope
 
 
-@njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH, inline="always")
+@njit(cache=True, error_model="numpy", fastmath=ROUNDING_FASTMATH, inline="always")
 def _band_row(axr, axi, pose_axes, glob, work):
     """The band-table row (BT_SIZE) made for this cycle's pose-axis APOS, RVEL and RACC, or −1.
 
@@ -524,7 +525,7 @@ def _band_row(axr, axi, pose_axes, glob, work):
     return k
 
 
-@njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH, inline="always")
+@njit(cache=True, error_model="numpy", fastmath=ROUNDING_FASTMATH, inline="always")
 def _connect(axr, axi, geo, pose_axes, level, plant, work, need_model, row):
     """RPOS of every axis: its APOS (no connect), the band model of the pose axes or a formula's value.
 
@@ -577,7 +578,7 @@ def _connect(axr, axi, geo, pose_axes, level, plant, work, need_model, row):
     return fresh
 
 
-@njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH)
+@njit(cache=True, error_model="numpy", fastmath=ROUNDING_FASTMATH)
 def _pose_accelerations(axr, pose_axes, column, pose, acc_t, alpha):
     """Translational (m/s²) and angular (rad/s², base frame) acceleration from the pose axes' column.
 
@@ -596,7 +597,7 @@ def _pose_accelerations(axr, pose_axes, column, pose, acc_t, alpha):
     alpha[2] = e0 - math.sin(b) * e2
 
 
-@njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH, inline="always")
+@njit(cache=True, error_model="numpy", fastmath=ROUNDING_FASTMATH, inline="always")
 def _model_feedforward(axr, pose_axes, plant, work, mot, fresh, row):
     """Motor torques (N·m) that hold and accelerate the platform along the commanded pose profile.
 
@@ -633,7 +634,7 @@ def _model_feedforward(axr, pose_axes, plant, work, mot, fresh, row):
 
 
 # ----- phase 4: servo ticks -------------------------------------------------------------------
-@njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH, inline="always")
+@njit(cache=True, error_model="numpy", fastmath=ROUNDING_FASTMATH, inline="always")
 def _servo_tick(mot, theta, work, frac, dt, alpha):
     """One servo tick of every drive: encoder, velocity observer, position and velocity loops → torque.
 
@@ -668,7 +669,7 @@ def _servo_tick(mot, theta, work, frac, dt, alpha):
 
 
 # ----- phases 5 and 6: feedback and sensors -----------------------------------------------------
-@njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH, inline="always")
+@njit(cache=True, error_model="numpy", fastmath=ROUNDING_FASTMATH, inline="always")
 def _feedback(axr, axi, mot, work):
     """FPOS, FVEL and PE of every axis; the in-position bit of the motor axes."""
     for i in range(6):
@@ -684,7 +685,7 @@ def _feedback(axr, axi, mot, work):
             axr[a, PE] = 0.0
 
 
-@njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH, inline="always")
+@njit(cache=True, error_model="numpy", fastmath=ROUNDING_FASTMATH, inline="always")
 def _in_position(axr, axi, work):
     for i in range(6):
         a = work.motor_axis[i]
@@ -692,7 +693,7 @@ def _in_position(axr, axi, work):
         axi[a, MST] = (axi[a, MST] | B.MST_INPOS) if inpos else (axi[a, MST] & ~B.MST_INPOS)
 
 
-@njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH, inline="always")
+@njit(cache=True, error_model="numpy", fastmath=ROUNDING_FASTMATH, inline="always")
 def _sensors(body, plant, work, sensors):
     """Band forces, accelerometer (specific force a − g at its point, platform axes), true pose, velocity."""
     for i in range(6):
@@ -730,7 +731,7 @@ def _sensors(body, plant, work, sensors):
 
 
 # ----- phases 7 and 8: data collection, fault reaction --------------------------------------------
-@njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH, inline="always")
+@njit(cache=True, error_model="numpy", fastmath=ROUNDING_FASTMATH, inline="always")
 def _collect(axr, axi, glob, sensors, dc_spec, dc_buf):
     """One sample of every recorded channel into the next column of dc_buf, every DC_PERIOD cycles."""
     if glob[DC_PERIOD] <= 0.0:
@@ -753,7 +754,7 @@ def _collect(axr, axi, glob, sensors, dc_spec, dc_buf):
     glob[DC_PHASE] -= 1.0
 
 
-@njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH, inline="always")
+@njit(cache=True, error_model="numpy", fastmath=ROUNDING_FASTMATH, inline="always")
 def _fault_reaction(axr, axi, tables, glob, geo, pose_axes, mot, plant, work):
     """A new fault starts a coordinated stop along the path; once it has ended and the motors are
     still (or SETTLE_MAX has passed), every motor is disabled."""
@@ -786,7 +787,7 @@ def _fault_reaction(axr, axi, tables, glob, geo, pose_axes, mot, plant, work):
 # count updates of the arrays in the Plant and Work records handed to every inlined phase, which
 # numba's pruning leaves in the loops, cost about a fifth of a cycle (measured side by side: 5.8 →
 # 4.6 µs at rest, 6.6 → 5.2 µs moving). Any allocation added to the cycle fails to compile here.
-@njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH, _nrt=False)
+@njit(cache=True, error_model="numpy", fastmath=ROUNDING_FASTMATH, _nrt=False)
 def run_cycles(n_cycles, until_idle, profiles_done, axr, axi, tables, mot, glob, theta, theta_dot, brake, body, geo,
                pose_axes, plant, work, sensors, dc_spec, dc_buf):
     """Advance the twin by at most n_cycles controller cycles; returns the number run.

@@ -21,6 +21,7 @@ from numba import njit
 from numpy.typing import NDArray
 
 from ..robot import kernels as K
+from ..robot.jit import ROUNDING_FASTMATH
 from ..robot.statics import pack_platform
 
 BODY_POS = 0
@@ -45,12 +46,6 @@ LIN_SIZE = 7
 # turn) and across it as the seat swivels (below 0.1 nm).
 REFRESH_DISTANCE = 100e-6    # m
 
-# Floating-point freedoms of the twin's kernels (here and in the cycle engine): fused multiply-add,
-# division by a reciprocal, signless zeros. A step's result moves by a few ulps and the cycle costs
-# about a tenth less; the no-NaN/no-inf flags stay off (slack and degenerate geometry are found by
-# finiteness tests that they would delete) and so does reassociation (the sums keep their written
-# order, which holds the small stretch of a band apart from its free length of about a metre).
-CYCLE_FASTMATH = {"contract", "arcp", "nsz"}
 
 
 class Plant(NamedTuple):
@@ -128,7 +123,7 @@ def initial_body(robot, pose: np.ndarray) -> np.ndarray:
     return body
 
 
-@njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH)
+@njit(cache=True, error_model="numpy", fastmath=ROUNDING_FASTMATH)
 def body_pose(body, com, out):
     """Platform pose [x, y, z, a, b, c] (m, rad) of a body state into out (6,)."""
     R = body[BODY_ROT:BODY_ROT + 9].reshape(3, 3)
@@ -137,7 +132,7 @@ def body_pose(body, com, out):
     K.angles_into(R, 0.0, 0.0, out[3:6])
 
 
-@njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH, inline="always")
+@njit(cache=True, error_model="numpy", fastmath=ROUNDING_FASTMATH, inline="always")
 def seat_frame(geo, i, p0, p1, p2):
     """The part of band i's departure that depends on its joint p (m, base frame) alone.
 
@@ -155,7 +150,7 @@ def seat_frame(geo, i, p0, p1, p2):
     return qu, qv, math.hypot(qu, qv), math.atan2(qv, qu), rho, w0 / rho, w1 / rho, w2 / rho
 
 
-@njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH, inline="always")
+@njit(cache=True, error_model="numpy", fastmath=ROUNDING_FASTMATH, inline="always")
 def stretch_at(geo, i, theta, D, heading, rho):
     """Band i's stretch G (m) wound to drum angle θ (rad), its joint's seat frame given (``seat_frame``).
 
@@ -172,7 +167,7 @@ def stretch_at(geo, i, theta, D, heading, rho):
             radius, phi, free)
 
 
-@njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH, inline="always")
+@njit(cache=True, error_model="numpy", fastmath=ROUNDING_FASTMATH, inline="always")
 def departure_into(geo, i, p0, p1, p2, theta, radius, phi, free, ex, ey, ez, aux):
     """Band i's details at drum angle θ (rad) into aux (AUX_SIZE,): departure point, direction, wrap
     angle, free and paid-out lengths, radius (``stretch_at``'s values; e from ``seat_frame``)."""
@@ -193,7 +188,7 @@ def departure_into(geo, i, p0, p1, p2, theta, radius, phi, free, ex, ey, ez, aux
     aux[K.AUX_RADIUS] = radius
 
 
-@njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH, inline="always")
+@njit(cache=True, error_model="numpy", fastmath=ROUNDING_FASTMATH, inline="always")
 def departure(geo, i, p0, p1, p2, theta, aux):
     """``kernels.drum_departure`` on packed geometry: band i wound to drum angle θ (rad), joint at p (m).
 
@@ -211,7 +206,7 @@ def departure(geo, i, p0, p1, p2, theta, aux):
     return stretch
 
 
-@njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH, inline="always")
+@njit(cache=True, error_model="numpy", fastmath=ROUNDING_FASTMATH, inline="always")
 def band_forces(theta, theta_dot, body, geo, plant, forces, aux, lin):
     """Band tensions (N) into forces (6,) and band details into aux (6, AUX_SIZE); returns slack mask bits.
 
@@ -269,7 +264,7 @@ def band_forces(theta, theta_dot, body, geo, plant, forces, aux, lin):
     return slack
 
 
-@njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH, inline="always")
+@njit(cache=True, error_model="numpy", fastmath=ROUNDING_FASTMATH, inline="always")
 def _rigid_body(body, forces, aux, plant, dt, accel):
     """The platform under gravity and band tensions: accel (6,) = [a_com, α], then one semi-implicit Euler step."""
     R = body[BODY_ROT:BODY_ROT + 9]
@@ -331,7 +326,7 @@ def _rigid_body(body, forces, aux, plant, dt, accel):
             R[6 + q] = d20 * x0 + d21 * x1 + d22 * x2
 
 
-@njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH, inline="always")
+@njit(cache=True, error_model="numpy", fastmath=ROUNDING_FASTMATH, inline="always")
 def _drums(theta, theta_dot, brake, torque, forces, aux, geo, plant, dt):
     """Each drum under its motor torque, band tension and friction: one semi-implicit Euler step."""
     for i in range(6):
@@ -357,7 +352,7 @@ def _drums(theta, theta_dot, brake, torque, forces, aux, geo, plant, dt):
         theta[i] += new_rate * dt
 
 
-@njit(cache=True, error_model="numpy", fastmath=CYCLE_FASTMATH, inline="always")
+@njit(cache=True, error_model="numpy", fastmath=ROUNDING_FASTMATH, inline="always")
 def plant_step(theta, theta_dot, brake, body, torque, dt, geo, plant, forces, aux, accel, lin):
     """Advance the plant by dt (s) with motor torques (N·m, + pays out) by semi-implicit Euler.
 

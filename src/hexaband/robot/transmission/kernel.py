@@ -18,7 +18,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from ..jit import njit, prange
+from ..jit import ROUNDING_FASTMATH, njit, prange
 from numpy.typing import NDArray
 
 from .. import kernels as K
@@ -87,7 +87,7 @@ def transmission_kernel_along(poses, g, level, values, J, aux):
 # Compiled without numba's reference counting: the loop allocates nothing (R and the guesses come
 # in), and the count updates of the views and of the geometry tuple's arrays handed to the inlined
 # band kernels cost half of its time (2.1 → 1.1 µs per pose, measured side by side).
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=ROUNDING_FASTMATH)
 def _full_along(poses, g, values, J, aux, R, guesses):
     """The full level of ``transmission_kernel_along``; R (3, 3) and guesses (6,) are scratch."""
     for k in range(poses.shape[0]):
