@@ -20,13 +20,19 @@ MM_PER_M = 1e3
 def user_from_pose(pose: ArrayLike) -> NDArray[np.float64]:
     """SI pose(s) (..., 6) [x, y, z m; a, b, c rad] → user units (..., 6) [mm; deg]."""
     p = np.asarray(pose, dtype=np.float64)
-    return np.concatenate([p[..., :3] * MM_PER_M, np.degrees(p[..., 3:])], axis=-1)
+    out = np.empty(p.shape)   # written in place: a trajectory's (n, 6) converts without temporaries
+    np.multiply(p[..., :3], MM_PER_M, out=out[..., :3])
+    np.degrees(p[..., 3:], out=out[..., 3:])
+    return out
 
 
 def pose_from_user(values: ArrayLike) -> NDArray[np.float64]:
     """User-unit pose(s) (..., 6) [mm; deg] → SI (..., 6) [m; rad]."""
     v = np.asarray(values, dtype=np.float64)
-    return np.concatenate([v[..., :3] / MM_PER_M, np.radians(v[..., 3:])], axis=-1)
+    out = np.empty(v.shape)
+    np.divide(v[..., :3], MM_PER_M, out=out[..., :3])
+    np.radians(v[..., 3:], out=out[..., 3:])
+    return out
 
 
 def mm_from_m(metres: ArrayLike) -> NDArray[np.float64]:
