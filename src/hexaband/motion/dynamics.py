@@ -21,12 +21,13 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ..robot import Robot, statics
+from ..robot import Robot, kernels, statics
 from ..robot.drive import drive_parameters
 from ..robot.jit import ROUNDING_FASTMATH, njit
 from ..robot.transmission import BandState
+from ..robot.transmission.kernel import along_step
 
-__all__ = ["angular_motion", "band_tensions", "tensions_along", "motion_into", "Drive", "drive_of"]
+__all__ = ["angular_motion", "band_tensions", "tensions_along", "band_space_along", "motion_into", "Drive", "drive_of"]
 
 
 def angular_motion(poses: NDArray[np.float64], rates: NDArray[np.float64],
@@ -101,6 +102,47 @@ def tensions_along(robot: Robot, poses: NDArray[np.float64], rates: NDArray[np.f
                            *(np.asarray(x, dtype=np.float64) for x in (directions, joints)),
                            robot.kernel_geometry()[-1], static, dynamic)
     return static, dynamic
+
+
+# The band-space check of a trajectory whose geometry is checked otherwise (a PTP's straight line)
+# reads, per sample, the motor lengths, the wound radii and the tensions: solved here in one pass,
+# each sample's band details kept only until the next two have warm-started from them (three rows
+# of them instead of n, 192 bytes per band and sample that never reach the heap).
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=ROUNDING_FASTMATH)
+def _band_space_kernel(poses, rates, accelerations, g, platform, values, radius, static, dynamic, aux, J, R, guesses,
+                       motion, work, u, p):
+    """Per sample of (n, 6) poses, rates and accelerations: the full level's motor lengths (values),
+    the radii each band leaves its drum at (radius), the static and dynamic tensions (each (n, 6));
+    the same solves as ``transmission_kernel_along`` then ``_tensions_along_kernel``, bit for bit.
+    aux (3, 6, AUX_SIZE), J (6, 6), R (3, 3), guesses (6,), motion (MOTION_SIZE,), work (6, 8), u and
+    p (6, 3): scratch."""
+    for k in range(poses.shape[0]):
+        row = aux[k % 3]
+        along_step(poses[k], g, R, guesses, k, aux[(k + 2) % 3], aux[(k + 1) % 3], values[k], J, row)
+        for i in range(6):
+            radius[k, i] = row[i, kernels.AUX_RADIUS]
+            for r in range(3):
+                u[i, r] = row[i, kernels.AUX_DIRECTION + r]
+                p[i, r] = row[i, kernels.AUX_JOINT + r]
+        motion_into(poses[k], rates[k], accelerations[k], motion)
+        statics.static_and_dynamic_into(poses[k], u, p, platform, motion, work, static[k], dynamic[k])
+
+
+def band_space_along(robot: Robot, poses: NDArray[np.float64], rates: NDArray[np.float64],
+                     accelerations: NDArray[np.float64]
+                     ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Motor lengths (m), wound radii (m), static and dynamic tensions (N), each (n, 6), of the full
+    band model along a sampled trajectory: poses (n, 6) m and rad in order, their rates and
+    accelerations (m/s, rad/s; m/s², rad/s²). Equal to ``transmission("full").evaluate(poses,
+    along=True)`` followed by ``tensions_along``, in one pass."""
+    poses, rates, accelerations = (np.ascontiguousarray(x, dtype=np.float64) for x in (poses, rates, accelerations))
+    n = len(poses)
+    values, radius, static, dynamic = (np.empty((n, 6)) for _ in range(4))
+    _band_space_kernel(poses, rates, accelerations, robot.kernel_geometry(), robot.kernel_geometry()[-1], values,
+                       radius, static, dynamic, np.empty((3, 6, kernels.AUX_SIZE)), np.empty((6, 6)),
+                       np.empty((3, 3)), np.empty(6), np.empty(statics.MOTION_SIZE), np.empty((6, 8)),
+                       np.empty((6, 3)), np.empty((6, 3)))
+    return values, radius, static, dynamic
 
 
 def band_tensions(robot: Robot, poses: NDArray[np.float64], rates: NDArray[np.float64],

@@ -30,7 +30,7 @@ from ..robot import Robot
 from ..robot import kernels as K
 from ..robot.jit import njit
 from ..robot.reachability import CheckResult, check
-from .dynamics import band_tensions, drive_of, tensions_along
+from .dynamics import band_space_along, band_tensions, drive_of, tensions_along
 from .limits import BandLimits, PoseLimits
 
 __all__ = ["Violation", "Feasibility", "check_motion", "statically_feasible", "POSE_LETTERS", "SCALE_MIN"]
@@ -291,16 +291,20 @@ def check_motion(robot: Robot, times: NDArray[np.float64], poses: NDArray[np.flo
     bands_txt = [f"band {i + 1}" for i in range(6)]
     violations: list[Violation] = []
 
-    if evaluation is None:   # samples of one trajectory; the lengths and details are all it reads
-        evaluation = robot.transmission(level).evaluate(poses, along=True, jacobian=False)
-    m, _, aux = evaluation
-    radius = aux[..., K.AUX_RADIUS]
+    if evaluation is None and level == "full" and not reachability:
+        # Nothing reads the band details beyond the lengths, radii and tensions: one pass.
+        m, radius, static, dynamic = band_space_along(robot, poses, rates, accelerations)
+    else:
+        if evaluation is None:   # samples of one trajectory; the lengths and details are all it reads
+            evaluation = robot.transmission(level).evaluate(poses, along=True, jacobian=False)
+        m, _, aux = evaluation
+        radius = aux[..., K.AUX_RADIUS]
+        static, dynamic = tensions_along(robot, poses, rates, accelerations,
+                                         aux[..., K.AUX_DIRECTION:K.AUX_DIRECTION + 3], aux[..., K.AUX_JOINT:K.AUX_JOINT + 3])
     m_dot = _derivative(m, times)
     m_ddot = _derivative(m_dot, times)
     drive = drive_of(robot)
     motor_speed = m_dot * drive.belt / drive.nominal_radius
-    static, dynamic = tensions_along(robot, poses, rates, accelerations, aux[..., K.AUX_DIRECTION:K.AUX_DIRECTION + 3],
-                                     aux[..., K.AUX_JOINT:K.AUX_JOINT + 3])
     force = static + dynamic
     torque = drive.torques(m_dot, m_ddot, force, radius)
 

@@ -24,7 +24,8 @@ from numpy.typing import NDArray
 from .. import kernels as K
 from . import elastic, full, ideal, winding
 
-__all__ = ["evaluate_into", "level_into", "transmission_kernel", "transmission_kernel_along", "evaluate"]
+__all__ = ["evaluate_into", "level_into", "transmission_kernel", "transmission_kernel_along", "along_step",
+           "evaluate"]
 
 
 @njit(cache=True, inline="always")
@@ -84,6 +85,23 @@ def transmission_kernel_along(poses, g, level, values, J, aux):
     _full_along(poses, g, values, J, aux, np.empty((3, 3)), np.empty(6))
 
 
+@njit(cache=True, inline="always")
+def along_step(pose, g, R, guesses, k, before, before2, values, J, aux):
+    """Sample k of a trajectory under the full level, warm-started: each band's Newton from the drum
+    angle extrapolated from the two samples before (their details before, before2 (6, AUX_SIZE)),
+    2·θ[k−1] − θ[k−2] (sample 1: θ[0]; sample 0 cold); values (6,), J (6, 6) and aux (6, AUX_SIZE)
+    out, R (3, 3) and guesses (6,) scratch."""
+    for i in range(6):
+        if k >= 2:
+            guesses[i] = 2.0 * before[i, K.AUX_DRUM_ANGLE] - before2[i, K.AUX_DRUM_ANGLE]
+        elif k == 1:
+            guesses[i] = before[i, K.AUX_DRUM_ANGLE]
+        else:
+            guesses[i] = math.nan
+    K.rotation_into(pose[3], pose[4], pose[5], R)
+    full.evaluate_from(pose, R, g, guesses, values, J, aux)
+
+
 # Compiled without numba's reference counting: the loop allocates nothing (R and the guesses come
 # in), and the count updates of the views and of the geometry tuple's arrays handed to the inlined
 # band kernels cost half of its time (2.1 → 1.1 µs per pose, measured side by side).
@@ -91,15 +109,8 @@ def transmission_kernel_along(poses, g, level, values, J, aux):
 def _full_along(poses, g, values, J, aux, R, guesses):
     """The full level of ``transmission_kernel_along``; R (3, 3) and guesses (6,) are scratch."""
     for k in range(poses.shape[0]):
-        for i in range(6):
-            if k >= 2:
-                guesses[i] = 2.0 * aux[k - 1, i, K.AUX_DRUM_ANGLE] - aux[k - 2, i, K.AUX_DRUM_ANGLE]
-            elif k == 1:
-                guesses[i] = aux[0, i, K.AUX_DRUM_ANGLE]
-            else:
-                guesses[i] = math.nan
-        K.rotation_into(poses[k, 3], poses[k, 4], poses[k, 5], R)
-        full.evaluate_from(poses[k], R, g, guesses, values[k], J[min(k, J.shape[0] - 1)], aux[k])
+        along_step(poses[k], g, R, guesses, k, aux[max(k - 1, 0)], aux[max(k - 2, 0)], values[k],
+                   J[min(k, J.shape[0] - 1)], aux[k])
 
 
 def evaluate(g: tuple, level: int, poses: NDArray[np.float64], along: bool = False, jacobian: bool = True
