@@ -330,3 +330,29 @@ def test_condition_numbers_take_the_reference_at_the_limit(robot, raw):
     got = condition_numbers(robot, odd)
     assert got[1] == conditioning_of(odd[1], robot.characteristic_length).condition_number > 1e15
     assert np.isnan(got[2])
+
+
+def test_stream_check_reports_the_check_of_its_samples(robot, raw):
+    """A stream's band-space check solves the band model, the statics and the workspace check in one
+    pass along its samples (``dynamics.band_space_along``): its verdict equals ``robot.check`` of the
+    samples bit for bit, unreachable samples included; a sample at ``condition_max`` takes the
+    reference SVD's value of its twist Jacobian (from a cold solve of its band model)."""
+    from hexaband.motion.plan import stream_feasibility
+    from hexaband.robot.model import conditioning_of
+    from hexaband.robot.reachability import twist_jacobians
+
+    t = np.linspace(0.0, 1.0, 400)[:, None]
+    poses = robot.home_pose + np.sin(np.pi * t) * [0.25, 0.1, 0.05, 0.6, 0.3, 0.2]   # leaves the workspace
+    verdict, alone = stream_feasibility(robot, poses, 1e-3).reachability, robot.check(poses, along=True)
+    assert np.any(verdict.ok) and not np.all(verdict.ok)
+    assert np.array_equal(verdict.ok, alone.ok)
+    for name in alone.violations:
+        assert np.array_equal(verdict.violations[name], alone.violations[name]), name
+    for name in alone.values:
+        assert np.array_equal(verdict.values[name], alone.values[name], equal_nan=True), name
+
+    k = int(np.argmax(np.where(alone.ok, alone.values["condition_number"], 0.0)))
+    at_limit = variant(raw, "limits", condition_max=float(alone.values["condition_number"][k]))
+    got = stream_feasibility(at_limit, poses, 1e-3).reachability.values["condition_number"][k]
+    aux = at_limit.transmission("full").evaluate(poses[k:k + 1], jacobian=False)[2]
+    assert got == conditioning_of(twist_jacobians(poses[k:k + 1], aux), at_limit.characteristic_length).condition_number[0]

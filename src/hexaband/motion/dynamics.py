@@ -24,6 +24,8 @@ from numpy.typing import NDArray
 from ..robot import Robot, kernels, statics
 from ..robot.drive import drive_parameters
 from ..robot.jit import ROUNDING_FASTMATH, njit
+from ..robot.reachability import (CheckResult, check_arrays, check_pose_into, check_result, check_scratch, check_spec,
+                                  twist_jacobians)
 from ..robot.transmission import BandState
 from ..robot.transmission.kernel import along_step
 
@@ -129,20 +131,56 @@ def _band_space_kernel(poses, rates, accelerations, g, platform, values, radius,
 
 
 def band_space_along(robot: Robot, poses: NDArray[np.float64], rates: NDArray[np.float64],
-                     accelerations: NDArray[np.float64]
-                     ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+                     accelerations: NDArray[np.float64], reachability: bool = False
+                     ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
+                                CheckResult | None]:
     """Motor lengths (m), wound radii (m), static and dynamic tensions (N), each (n, 6), of the full
     band model along a sampled trajectory: poses (n, 6) m and rad in order, their rates and
     accelerations (m/s, rad/s; m/s², rad/s²). Equal to ``transmission("full").evaluate(poses,
-    along=True)`` followed by ``tensions_along``, in one pass."""
+    along=True)`` followed by ``tensions_along``, in one pass; with ``reachability`` also
+    ``robot.check(poses, along=True)`` of the samples (else None), from the same solves."""
     poses, rates, accelerations = (np.ascontiguousarray(x, dtype=np.float64) for x in (poses, rates, accelerations))
     n = len(poses)
     values, radius, static, dynamic = (np.empty((n, 6)) for _ in range(4))
-    _band_space_kernel(poses, rates, accelerations, robot.kernel_geometry(), robot.kernel_geometry()[-1], values,
-                       radius, static, dynamic, np.empty((3, 6, kernels.AUX_SIZE)), np.empty((6, 6)),
-                       np.empty((3, 3)), np.empty(6), np.empty(statics.MOTION_SIZE), np.empty((6, 8)),
-                       np.empty((6, 3)), np.empty((6, 3)))
-    return values, radius, static, dynamic
+    scratch = (np.empty((3, 6, kernels.AUX_SIZE)), np.empty((6, 6)), np.empty((3, 3)), np.empty(6),
+               np.empty(statics.MOTION_SIZE), np.empty((6, 8)), np.empty((6, 3)), np.empty((6, 3)))
+    g = robot.kernel_geometry()
+    if not reachability:
+        _band_space_kernel(poses, rates, accelerations, g, g[-1], values, radius, static, dynamic, *scratch)
+        return values, radius, static, dynamic, None
+    out = check_arrays(n)
+    _stream_kernel(poses, rates, accelerations, g, g[-1], values, radius, static, dynamic, *scratch,
+                   check_spec(robot), out, check_scratch())
+
+    def jacobians(rows: NDArray[np.int64]) -> NDArray[np.float64]:
+        """Twist Jacobians of the rare samples the reference decides, from a cold solve of their band model."""
+        return twist_jacobians(poses[rows], robot.transmission("full").evaluate(poses[rows], jacobian=False)[2])
+
+    return values, radius, static, dynamic, check_result(robot, (n,), out, jacobians)
+
+
+# A stream's check reads, per sample, all that the PTP's does and the workspace check of the pose:
+# the same pass with ``reachability.check_pose_into`` on each sample's band details before the
+# next two samples overwrite them.
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=ROUNDING_FASTMATH)
+def _stream_kernel(poses, rates, accelerations, g, platform, values, radius, static, dynamic, aux, J, R, guesses,
+                   motion, work, u, p, spec, out, scratch):
+    """``_band_space_kernel`` and, at each sample, ``check_pose_into`` with the static tensions it
+    solved (into ``out``, ``CheckArrays``; ``spec``: ``CheckSpec``, ``scratch``: ``CheckScratch``)."""
+    warm = False
+    for k in range(poses.shape[0]):
+        row = aux[k % 3]
+        along_step(poses[k], g, R, guesses, k, aux[(k + 2) % 3], aux[(k + 1) % 3], values[k], J, row)
+        for i in range(6):
+            radius[k, i] = row[i, kernels.AUX_RADIUS]
+            for r in range(3):
+                u[i, r] = row[i, kernels.AUX_DIRECTION + r]
+                p[i, r] = row[i, kernels.AUX_JOINT + r]
+        motion_into(poses[k], rates[k], accelerations[k], motion)
+        statics.static_and_dynamic_into(poses[k], u, p, platform, motion, work, static[k], dynamic[k])
+        for i in range(6):
+            out.forces[k, i] = static[k, i]
+        warm = check_pose_into(k, poses[k], row, spec, out, scratch, True, True, warm)
 
 
 def band_tensions(robot: Robot, poses: NDArray[np.float64], rates: NDArray[np.float64],

@@ -291,9 +291,10 @@ def check_motion(robot: Robot, times: NDArray[np.float64], poses: NDArray[np.flo
     bands_txt = [f"band {i + 1}" for i in range(6)]
     violations: list[Violation] = []
 
-    if evaluation is None and level == "full" and not reachability:
-        # Nothing reads the band details beyond the lengths, radii and tensions: one pass.
-        m, radius, static, dynamic = band_space_along(robot, poses, rates, accelerations)
+    verdict = None
+    if evaluation is None and level == "full":
+        # The band model, the tensions and the workspace check in one pass along the samples.
+        m, radius, static, dynamic, verdict = band_space_along(robot, poses, rates, accelerations, reachability)
     else:
         if evaluation is None:   # samples of one trajectory; the lengths and details are all it reads
             evaluation = robot.transmission(level).evaluate(poses, along=True, jacobian=False)
@@ -301,6 +302,10 @@ def check_motion(robot: Robot, times: NDArray[np.float64], poses: NDArray[np.flo
         radius = aux[..., K.AUX_RADIUS]
         static, dynamic = tensions_along(robot, poses, rates, accelerations,
                                          aux[..., K.AUX_DIRECTION:K.AUX_DIRECTION + 3], aux[..., K.AUX_JOINT:K.AUX_JOINT + 3])
+        if reachability:
+            # At the full level the check's static tensions are these (the same solve, bit for bit).
+            verdict = (check(robot, poses, along=True, evaluation=evaluation, static_forces=static) if level == "full"
+                       else check(robot, poses, along=True))
     m_dot = _derivative(m, times)
     m_ddot = _derivative(m_dot, times)
     drive = drive_of(robot)
@@ -309,11 +314,7 @@ def check_motion(robot: Robot, times: NDArray[np.float64], poses: NDArray[np.flo
     torque = drive.torques(m_dot, m_ddot, force, radius)
 
     fixable = True
-    verdict = None
-    if reachability:
-        # At the full level the check's static tensions are these (the same solve, bit for bit).
-        verdict = (check(robot, poses, along=True, evaluation=evaluation, static_forces=static) if level == "full"
-                   else check(robot, poses, along=True))
+    if verdict is not None:
         ok_poses = np.atleast_1d(verdict.ok)
         fixable = bool(np.all(ok_poses))
     if not fixable:

@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from itertools import combinations
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Callable, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -32,7 +32,8 @@ if TYPE_CHECKING:
 
 __all__ = ["CheckResult", "check", "CONSTRAINTS", "condition_numbers", "CONDITION_RECHECK",
            "CONDITION_SINGULAR", "segment_distances", "static_band_forces", "require_reachable",
-           "require_reachable_line", "LINE_SAMPLES"]
+           "require_reachable_line", "LINE_SAMPLES", "CheckSpec", "CheckArrays", "CheckScratch", "check_spec",
+           "check_arrays", "check_scratch", "check_pose_into", "check_result", "twist_jacobians"]
 
 LINE_SAMPLES = 41   # poses checked along a straight move, ends included
 # A condition number within CONDITION_RECHECK (relative) of the robot's limit, above CONDITION_SINGULAR
@@ -306,78 +307,182 @@ BAND_FLAGS = ("geometry", "band_exhausted", "free_length", "hinge_range", "ball_
 POSE_FLAGS = ("band_clearance", "conditioning")
 
 
+class CheckSpec(NamedTuple):
+    """What ``check_pose_into`` checks against: the robot's ball-joint axes (6, 3), the band pairs
+    (15, 2), the packed platform (``statics.pack_platform``), [hinge min, hinge max (rad), cone half
+    angle (rad), band clearance (m), condition max, characteristic length (m)], the free-length and
+    force limits (6, 2) m and N."""
+
+    ball_axes: NDArray[np.float64]
+    pairs: NDArray[np.int64]
+    platform: NDArray[np.float64]
+    limits: NDArray[np.float64]
+    free_limits: NDArray[np.float64]
+    force_limits: NDArray[np.float64]
+
+
+class CheckArrays(NamedTuple):
+    """``check_pose_into``'s results for n poses: static tensions (n, 6) N (an input where the caller
+    solved them), the band details it reports (free length m, hinge angle rad, drum angle rad; (n, 6)
+    each), cone angles (n, 6) rad, the closest pair's clearance (n,) m and index into PAIRS (n,), the
+    condition number (n,), the flags (``BAND_FLAGS`` (6, n, 6), ``POSE_FLAGS`` (2, n)), where the
+    reference must decide the condition number (n,) and ok (n,)."""
+
+    forces: NDArray[np.float64]
+    free: NDArray[np.float64]
+    hinge: NDArray[np.float64]
+    drum: NDArray[np.float64]
+    cone: NDArray[np.float64]
+    clearance: NDArray[np.float64]
+    closest: NDArray[np.int64]
+    cond: NDArray[np.float64]
+    band_flags: NDArray[np.bool_]
+    pose_flags: NDArray[np.bool_]
+    recheck: NDArray[np.bool_]
+    ok: NDArray[np.bool_]
+
+
+class CheckScratch(NamedTuple):
+    """Scratch of ``check_pose_into``: the rotation (3, 3), the Jacobi rotations' Bt, At, V and G
+    (6, 6 each), the statics' system (6, 7) and the bands' directions and joints (6, 3 each)."""
+
+    R: NDArray[np.float64]
+    Bt: NDArray[np.float64]
+    At: NDArray[np.float64]
+    V: NDArray[np.float64]
+    G: NDArray[np.float64]
+    work: NDArray[np.float64]
+    directions: NDArray[np.float64]
+    joints: NDArray[np.float64]
+
+
+def check_spec(robot: "Robot") -> CheckSpec:
+    """The robot's ``CheckSpec``."""
+    limits = np.array([robot.hinge_range[0], robot.hinge_range[1], robot.ball_cone_half_angle, robot.band_clearance,
+                       robot.condition_max, robot.characteristic_length], dtype=np.float64)
+    return CheckSpec(robot.ball_axes, PAIRS, robot.kernel_geometry()[-1], limits, robot.free_length_limits,
+                     robot.force_limits)
+
+
+def check_arrays(n: int, forces: NDArray[np.float64] | None = None) -> CheckArrays:
+    """Empty ``CheckArrays`` for n poses (``forces``: the static tensions (n, 6) already solved)."""
+    def bands() -> NDArray[np.float64]:
+        return np.empty((n, 6))
+
+    return CheckArrays(bands() if forces is None else np.ascontiguousarray(forces, dtype=np.float64).reshape(n, 6),
+                       bands(), bands(), bands(), bands(), np.empty(n), np.empty(n, dtype=np.int64), np.empty(n),
+                       np.empty((len(BAND_FLAGS), n, 6), dtype=bool), np.empty((len(POSE_FLAGS), n), dtype=bool),
+                       np.empty(n, dtype=bool), np.empty(n, dtype=bool))
+
+
+def check_scratch() -> CheckScratch:
+    return CheckScratch(np.empty((3, 3)), *(np.empty((6, 6)) for _ in range(4)), np.empty((6, 7)), np.empty((6, 3)),
+                        np.empty((6, 3)))
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def check_pose_into(k, pose, aux, spec, out, s, forces_given, along, warm):
+    """Every constraint of ``check`` at pose k (6,) with its band details aux (6, AUX_SIZE), into row k
+    of ``out`` (``CheckArrays``; the static tensions solved here unless ``forces_given``): the cone
+    angles, the closest pair of free bands, the condition number of the scaled twist Jacobian
+    (``_jacobi_condition``, warm-started from the sample before if ``warm``, ``along`` a
+    trajectory), the flags and the verdict. ``spec``: ``CheckSpec``; ``s``: ``CheckScratch``.
+    Returns whether the next sample may warm-start."""
+    R, Bt, limits = s.R, s.Bt, spec.limits
+    length = limits[5]
+    K.rotation_into(pose[3], pose[4], pose[5], R)
+    finite = True
+    for i in range(6):
+        u0, u1, u2, m0, m1, m2 = _twist_of_band(pose, aux, i)
+        Bt[0, i], Bt[1, i], Bt[2, i] = u0, u1, u2
+        Bt[3, i], Bt[4, i], Bt[5, i] = m0 / length, m1 / length, m2 / length
+        for r in range(6):
+            finite = finite and math.isfinite(Bt[r, i])
+        b = spec.ball_axes[i]
+        ball0 = R[0, 0] * b[0] + R[0, 1] * b[1] + R[0, 2] * b[2]
+        ball1 = R[1, 0] * b[0] + R[1, 1] * b[1] + R[1, 2] * b[2]
+        ball2 = R[2, 0] * b[0] + R[2, 1] * b[1] + R[2, 2] * b[2]
+        along_axis = -(u0 * ball0 + u1 * ball1 + u2 * ball2)
+        out.cone[k, i] = math.acos(-1.0 if along_axis < -1.0 else (1.0 if along_axis > 1.0 else along_axis))
+    best, index = math.inf, 0
+    for q in range(spec.pairs.shape[0]):
+        i, j = spec.pairs[q, 0], spec.pairs[q, 1]
+        gap = _segment_distance(aux[i, K.AUX_DEPARTURE:K.AUX_DEPARTURE + 3], aux[i, K.AUX_JOINT:K.AUX_JOINT + 3],
+                                aux[j, K.AUX_DEPARTURE:K.AUX_DEPARTURE + 3], aux[j, K.AUX_JOINT:K.AUX_JOINT + 3])
+        if gap < best:
+            best, index = gap, q
+    out.clearance[k], out.closest[k] = best, index
+    if finite:
+        out.cond[k] = _jacobi_condition(Bt, s.At, s.V, s.G, warm and k % WARM_RESTART != 0, along)
+    else:
+        out.cond[k] = math.nan
+    if not forces_given:
+        # Contiguous copies: the statics solved on strided views round differently (1e-15 relative).
+        for i in range(6):
+            for r in range(3):
+                s.directions[i, r] = aux[i, K.AUX_DIRECTION + r]
+                s.joints[i, r] = aux[i, K.AUX_JOINT + r]
+        static_tensions_into(pose, s.directions, s.joints, spec.platform, s.work, out.forces[k])
+    bad = False
+    no_geometry = True
+    flags = out.band_flags
+    for i in range(6):
+        free, hinge, force = aux[i, K.AUX_FREE_LENGTH], aux[i, K.AUX_HINGE_ANGLE], out.forces[k, i]
+        out.free[k, i], out.hinge[k, i], out.drum[k, i] = free, hinge, aux[i, K.AUX_DRUM_ANGLE]
+        geometry = not math.isfinite(free)
+        no_geometry = no_geometry and geometry
+        flags[0, k, i] = geometry
+        flags[1, k, i] = not geometry and aux[i, K.AUX_DRUM_ANGLE] < 0.0
+        flags[2, k, i] = not geometry and (free < spec.free_limits[i, 0] or free > spec.free_limits[i, 1])
+        flags[3, k, i] = not geometry and (hinge < limits[0] or hinge > limits[1])
+        flags[4, k, i] = not geometry and out.cone[k, i] > limits[2]
+        flags[5, k, i] = not geometry and not (force >= spec.force_limits[i, 0] and force <= spec.force_limits[i, 1])
+        for f in range(6):
+            bad = bad or flags[f, k, i]
+    cond, cond_max = out.cond[k], limits[4]
+    out.pose_flags[0, k] = best < limits[3]
+    out.pose_flags[1, k] = not no_geometry and not (cond <= cond_max)
+    out.recheck[k] = not (cond <= CONDITION_SINGULAR) or abs(cond - cond_max) <= CONDITION_RECHECK * cond_max
+    out.ok[k] = not (bad or out.pose_flags[0, k] or out.pose_flags[1, k])
+    return finite and along
+
+
 @njit(cache=True, error_model="numpy", fastmath=ROUNDING_FASTMATH)
-def _check_kernel(poses, aux, ball_axes, pairs, platform, limits, free_limits, force_limits, along, forces_given,
-                  forces, cone, clearance, closest, cond, band_flags, pose_flags, recheck, ok):
-    """Every constraint of ``check`` at each pose (n, 6) with its band details aux (n, 6, AUX_SIZE), in
-    one pass: the cone angles (n, 6), the closest pair of free bands (clearance (n,) m, its index
-    into ``pairs`` (n,)), the condition number of the scaled twist Jacobian (n,;
-    ``_jacobi_condition``, warm-started ``along`` a trajectory), the static band tensions (n, 6) N
-    (solved here unless ``forces_given``), the flags (``BAND_FLAGS`` (6, n, 6), ``POSE_FLAGS``
-    (2, n)), which condition numbers the caller takes from the reference instead (recheck (n,)) and
-    ok (n,). ``limits``: [hinge min, hinge max, cone half angle, band clearance, condition max,
-    characteristic length]."""
-    R = np.empty((3, 3))
-    Bt, At, V, G = np.empty((6, 6)), np.empty((6, 6)), np.empty((6, 6)), np.empty((6, 6))
-    work, directions, joints = np.empty((6, 7)), np.empty((6, 3)), np.empty((6, 3))
-    hinge_lo, hinge_hi, cone_max, clearance_min, cond_max, length = (limits[0], limits[1], limits[2], limits[3],
-                                                                     limits[4], limits[5])
+def _check_kernel(poses, aux, spec, out, s, forces_given, along):
+    """``check_pose_into`` at each pose (n, 6) with its band details aux (n, 6, AUX_SIZE)."""
     warm = False
     for k in range(poses.shape[0]):
-        K.rotation_into(poses[k, 3], poses[k, 4], poses[k, 5], R)
-        no_geometry = True
-        finite = True
-        for i in range(6):
-            u0, u1, u2, m0, m1, m2 = _twist_of_band(poses[k], aux[k], i)
-            Bt[0, i], Bt[1, i], Bt[2, i] = u0, u1, u2
-            Bt[3, i], Bt[4, i], Bt[5, i] = m0 / length, m1 / length, m2 / length
-            for r in range(6):
-                finite = finite and math.isfinite(Bt[r, i])
-            b = ball_axes[i]
-            ball0 = R[0, 0] * b[0] + R[0, 1] * b[1] + R[0, 2] * b[2]
-            ball1 = R[1, 0] * b[0] + R[1, 1] * b[1] + R[1, 2] * b[2]
-            ball2 = R[2, 0] * b[0] + R[2, 1] * b[1] + R[2, 2] * b[2]
-            along_axis = -(u0 * ball0 + u1 * ball1 + u2 * ball2)
-            cone[k, i] = math.acos(-1.0 if along_axis < -1.0 else (1.0 if along_axis > 1.0 else along_axis))
-        best, index = math.inf, 0
-        for q in range(pairs.shape[0]):
-            i, j = pairs[q, 0], pairs[q, 1]
-            gap = _segment_distance(aux[k, i, K.AUX_DEPARTURE:K.AUX_DEPARTURE + 3], aux[k, i, K.AUX_JOINT:K.AUX_JOINT + 3],
-                                    aux[k, j, K.AUX_DEPARTURE:K.AUX_DEPARTURE + 3], aux[k, j, K.AUX_JOINT:K.AUX_JOINT + 3])
-            if gap < best:
-                best, index = gap, q
-        clearance[k], closest[k] = best, index
-        if finite:
-            cond[k] = _jacobi_condition(Bt, At, V, G, warm and k % WARM_RESTART != 0, along)
-            warm = along
-        else:
-            cond[k] = math.nan
-            warm = False
-        if not forces_given:
-            # Contiguous copies: the statics solved on strided views round differently (1e-15 relative).
-            for i in range(6):
-                for r in range(3):
-                    directions[i, r] = aux[k, i, K.AUX_DIRECTION + r]
-                    joints[i, r] = aux[k, i, K.AUX_JOINT + r]
-            static_tensions_into(poses[k], directions, joints, platform, work, forces[k])
-        bad = False
-        for i in range(6):
-            free = aux[k, i, K.AUX_FREE_LENGTH]
-            geometry = not math.isfinite(free)
-            no_geometry = no_geometry and geometry
-            hinge, force = aux[k, i, K.AUX_HINGE_ANGLE], forces[k, i]
-            band_flags[0, k, i] = geometry
-            band_flags[1, k, i] = not geometry and aux[k, i, K.AUX_DRUM_ANGLE] < 0.0
-            band_flags[2, k, i] = not geometry and (free < free_limits[i, 0] or free > free_limits[i, 1])
-            band_flags[3, k, i] = not geometry and (hinge < hinge_lo or hinge > hinge_hi)
-            band_flags[4, k, i] = not geometry and cone[k, i] > cone_max
-            band_flags[5, k, i] = not geometry and not (force >= force_limits[i, 0] and force <= force_limits[i, 1])
-            for f in range(6):
-                bad = bad or band_flags[f, k, i]
-        pose_flags[0, k] = best < clearance_min
-        pose_flags[1, k] = not no_geometry and not (cond[k] <= cond_max)
-        recheck[k] = not (cond[k] <= CONDITION_SINGULAR) or abs(cond[k] - cond_max) <= CONDITION_RECHECK * cond_max
-        ok[k] = not (bad or pose_flags[0, k] or pose_flags[1, k])
+        warm = check_pose_into(k, poses[k], aux[k], spec, out, s, forces_given, along, warm)
+
+
+def check_result(robot: "Robot", shape: tuple[int, ...], out: CheckArrays,
+                 jacobians: Callable[[NDArray[np.int64]], NDArray[np.float64]]) -> CheckResult:
+    """The CheckResult of poses of batch shape ``shape`` from ``check_pose_into``'s ``out``; where the
+    reference must decide a condition number, ``jacobians(rows)`` gives the twist Jacobians
+    (len(rows), 6, 6) of those poses."""
+    if np.any(out.recheck):   # rare: at the limit or near singular
+        rows = np.flatnonzero(out.recheck)
+        values = out.cond[rows]
+        _reference_conditions(robot, jacobians(rows), values)
+        out.cond[rows] = values
+        out.pose_flags[1, rows] = ~np.all(out.band_flags[0, rows], axis=-1) & ~(values <= robot.condition_max)
+        out.ok[rows] = ~(np.any(out.band_flags[:, rows], axis=(0, 2)) | np.any(out.pose_flags[:, rows], axis=0))
+    violations = {name: out.band_flags[f].reshape(shape + (6,)) for f, name in enumerate(BAND_FLAGS)}
+    violations.update({name: out.pose_flags[f].reshape(shape) for f, name in enumerate(POSE_FLAGS)})
+    bands = shape + (6,)
+    values = {"free_length": out.free.reshape(bands), "hinge_angle": out.hinge.reshape(bands),
+              "cone_angle": out.cone.reshape(bands), "drum_angle": out.drum.reshape(bands),
+              "clearance": out.clearance.reshape(shape), "closest_pair": PAIRS[out.closest].reshape(shape + (2,)),
+              "condition_number": out.cond.reshape(shape), "band_force": out.forces.reshape(bands)}
+    ok = bool(out.ok[0]) if shape == () else out.ok.reshape(shape)
+    return CheckResult(ok, {name: violations[name] for name in CONSTRAINTS}, values, robot)
+
+
+def twist_jacobians(poses: NDArray[np.float64], aux: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Geometric twist Jacobians [u, (p − t) × u] (n, 6, 6) of poses (n, 6) with band details aux (n, 6, AUX_SIZE)."""
+    J = np.empty((len(poses), 6, 6))
+    _twist_jacobians(np.ascontiguousarray(poses, dtype=np.float64), np.ascontiguousarray(aux, dtype=np.float64), J)
+    return J
 
 
 def _reference_conditions(robot: "Robot", J: NDArray[np.float64], cond: NDArray[np.float64]) -> NDArray[np.bool_]:
@@ -431,40 +536,16 @@ def check(robot: "Robot", poses: ArrayLike, along: bool = False,
         ``ok`` is a plain bool for a single pose.
     """
     poses = as_batch(poses, "poses", unit="m and rad")
-    _, _, aux = robot.transmission("full").evaluate(poses, along) if evaluation is None else evaluation
+    if evaluation is None:
+        evaluation = robot.transmission("full").evaluate(poses, along, jacobian=False)
+    aux = evaluation[2]
     shape = poses.shape[:-1]
     n = int(np.prod(shape, dtype=np.int64))
     flat_poses = np.ascontiguousarray(poses.reshape(n, 6))
     flat_aux = np.ascontiguousarray(aux.reshape(n, 6, K.AUX_SIZE))
-    forces = np.empty((n, 6)) if static_forces is None else np.ascontiguousarray(static_forces, dtype=np.float64).reshape(n, 6)
-    cone, clearance, closest, cond = np.empty((n, 6)), np.empty(n), np.empty(n, dtype=np.int64), np.empty(n)
-    band_flags, pose_flags = np.empty((len(BAND_FLAGS), n, 6), dtype=bool), np.empty((len(POSE_FLAGS), n), dtype=bool)
-    recheck, ok = np.empty(n, dtype=bool), np.empty(n, dtype=bool)
-    limits = np.array([robot.hinge_range[0], robot.hinge_range[1], robot.ball_cone_half_angle, robot.band_clearance,
-                       robot.condition_max, robot.characteristic_length], dtype=np.float64)
-    _check_kernel(flat_poses, flat_aux, robot.ball_axes, PAIRS, robot.kernel_geometry()[-1], limits,
-                  robot.free_length_limits, robot.force_limits, along, static_forces is not None,
-                  forces, cone, clearance, closest, cond, band_flags, pose_flags, recheck, ok)
-    if np.any(recheck):   # rare: at the limit or near singular
-        rows = np.flatnonzero(recheck)
-        J = np.empty((len(rows), 6, 6))
-        _twist_jacobians(flat_poses[rows], flat_aux[rows], J)
-        values = cond[rows]
-        _reference_conditions(robot, J, values)
-        cond[rows] = values
-        pose_flags[1, rows] = ~np.all(band_flags[0, rows], axis=-1) & ~(values <= robot.condition_max)
-        ok[rows] = ~(np.any(band_flags[:, rows], axis=(0, 2)) | np.any(pose_flags[:, rows], axis=0))
-
-    violations = {name: band_flags[f].reshape(shape + (6,)) for f, name in enumerate(BAND_FLAGS)}
-    violations.update({name: pose_flags[f].reshape(shape) for f, name in enumerate(POSE_FLAGS)})
-    violations = {name: violations[name] for name in CONSTRAINTS}
-    values = {"free_length": aux[..., K.AUX_FREE_LENGTH], "hinge_angle": aux[..., K.AUX_HINGE_ANGLE],
-              "cone_angle": cone.reshape(shape + (6,)), "drum_angle": aux[..., K.AUX_DRUM_ANGLE],
-              "clearance": clearance.reshape(shape), "closest_pair": PAIRS[closest].reshape(shape + (2,)),
-              "condition_number": cond.reshape(shape), "band_force": forces.reshape(shape + (6,))}
-    ok = bool(ok[0]) if shape == () else ok.reshape(shape)
-    return CheckResult(ok, violations, values, robot)
-
+    out = check_arrays(n, static_forces)
+    _check_kernel(flat_poses, flat_aux, check_spec(robot), out, check_scratch(), static_forces is not None, along)
+    return check_result(robot, shape, out, lambda rows: twist_jacobians(flat_poses[rows], flat_aux[rows]))
 
 
 def require_reachable(robot: "Robot", target: ArrayLike, what: str) -> None:

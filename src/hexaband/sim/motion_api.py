@@ -432,11 +432,9 @@ class MotionAPI(TwinBase):
     def _check_stream(self, poses: NDArray[np.float64], drives: bool) -> Feasibility | None:
         """``move_along``'s check of the present command and its samples (m, rad): reachability of each,
         in one pass along the trajectory, and where the pose drives the motors the band space of the
-        stream (returned), both from one solve of the band model and of the statics along it."""
-        evaluation = self.robot.transmission("full").evaluate(poses, along=True, jacobian=False)
-        feasibility = stream_feasibility(self.robot, poses, self.cycle_time, evaluation=evaluation) if drives else None
-        verdict = (check(self.robot, poses, along=True, evaluation=evaluation) if feasibility is None
-                   else feasibility.reachability)
+        stream (returned), both from one pass of the band model and the statics along it."""
+        feasibility = stream_feasibility(self.robot, poses, self.cycle_time) if drives else None
+        verdict = check(self.robot, poses, along=True) if feasibility is None else feasibility.reachability
         if not np.all(verdict.ok):
             k = int(np.flatnonzero(~verdict.ok)[0])
             where = "the present command" if k == 0 else f"sample {k - 1}"
