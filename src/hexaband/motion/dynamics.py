@@ -106,18 +106,22 @@ def tensions_along(robot: Robot, poses: NDArray[np.float64], rates: NDArray[np.f
     return static, dynamic
 
 
-# The band-space check of a trajectory whose geometry is checked otherwise (a PTP's straight line)
-# reads, per sample, the motor lengths, the wound radii and the tensions: solved here in one pass,
-# each sample's band details kept only until the next two have warm-started from them (three rows
-# of them instead of n, 192 bytes per band and sample that never reach the heap).
+# The band-space check of a trajectory reads, per sample, the motor lengths, the wound radii and the
+# tensions, and for a stream also the workspace check of the pose (a PTP's straight line is checked
+# otherwise): solved here in one pass, each sample's band details kept only until the next two
+# have warm-started from them (three rows of them instead of n, 192 bytes per band and sample that
+# never reach the heap).
 @njit(cache=True, error_model="numpy", _nrt=False, fastmath=ROUNDING_FASTMATH)
 def _band_space_kernel(poses, rates, accelerations, g, platform, values, radius, static, dynamic, aux, J, R, guesses,
-                       motion, work, u, p):
+                       motion, work, u, p, reachability, spec, out, scratch):
     """Per sample of (n, 6) poses, rates and accelerations: the full level's motor lengths (values),
     the radii each band leaves its drum at (radius), the static and dynamic tensions (each (n, 6));
     the same solves as ``transmission_kernel_along`` then ``_tensions_along_kernel``, bit for bit.
+    With ``reachability`` also ``check_pose_into`` of each sample with the static tensions solved
+    here, into ``out`` (``CheckArrays``; ``spec``: ``CheckSpec``, ``scratch``: ``CheckScratch``).
     aux (3, 6, AUX_SIZE), J (6, 6), R (3, 3), guesses (6,), motion (MOTION_SIZE,), work (6, 8), u and
     p (6, 3): scratch."""
+    warm = False
     for k in range(poses.shape[0]):
         row = aux[k % 3]
         along_step(poses[k], g, R, guesses, k, aux[(k + 2) % 3], aux[(k + 1) % 3], values[k], J, row)
@@ -128,6 +132,10 @@ def _band_space_kernel(poses, rates, accelerations, g, platform, values, radius,
                 p[i, r] = row[i, kernels.AUX_JOINT + r]
         motion_into(poses[k], rates[k], accelerations[k], motion)
         statics.static_and_dynamic_into(poses[k], u, p, platform, motion, work, static[k], dynamic[k])
+        if reachability:
+            for i in range(6):
+                out.forces[k, i] = static[k, i]
+            warm = check_pose_into(k, poses[k], row, spec, out, scratch, True, True, warm)
 
 
 def band_space_along(robot: Robot, poses: NDArray[np.float64], rates: NDArray[np.float64],
@@ -142,45 +150,20 @@ def band_space_along(robot: Robot, poses: NDArray[np.float64], rates: NDArray[np
     poses, rates, accelerations = (np.ascontiguousarray(x, dtype=np.float64) for x in (poses, rates, accelerations))
     n = len(poses)
     values, radius, static, dynamic = (np.empty((n, 6)) for _ in range(4))
-    scratch = (np.empty((3, 6, kernels.AUX_SIZE)), np.empty((6, 6)), np.empty((3, 3)), np.empty(6),
-               np.empty(statics.MOTION_SIZE), np.empty((6, 8)), np.empty((6, 3)), np.empty((6, 3)))
     g = robot.kernel_geometry()
+    out = check_arrays(n if reachability else 0)
+    _band_space_kernel(poses, rates, accelerations, g, g[-1], values, radius, static, dynamic,
+                       np.empty((3, 6, kernels.AUX_SIZE)), np.empty((6, 6)), np.empty((3, 3)), np.empty(6),
+                       np.empty(statics.MOTION_SIZE), np.empty((6, 8)), np.empty((6, 3)), np.empty((6, 3)),
+                       reachability, check_spec(robot), out, check_scratch())
     if not reachability:
-        _band_space_kernel(poses, rates, accelerations, g, g[-1], values, radius, static, dynamic, *scratch)
         return values, radius, static, dynamic, None
-    out = check_arrays(n)
-    _stream_kernel(poses, rates, accelerations, g, g[-1], values, radius, static, dynamic, *scratch,
-                   check_spec(robot), out, check_scratch())
 
     def jacobians(rows: NDArray[np.int64]) -> NDArray[np.float64]:
         """Twist Jacobians of the rare samples the reference decides, from a cold solve of their band model."""
         return twist_jacobians(poses[rows], robot.transmission("full").evaluate(poses[rows], jacobian=False)[2])
 
     return values, radius, static, dynamic, check_result(robot, (n,), out, jacobians)
-
-
-# A stream's check reads, per sample, all that the PTP's does and the workspace check of the pose:
-# the same pass with ``reachability.check_pose_into`` on each sample's band details before the
-# next two samples overwrite them.
-@njit(cache=True, error_model="numpy", _nrt=False, fastmath=ROUNDING_FASTMATH)
-def _stream_kernel(poses, rates, accelerations, g, platform, values, radius, static, dynamic, aux, J, R, guesses,
-                   motion, work, u, p, spec, out, scratch):
-    """``_band_space_kernel`` and, at each sample, ``check_pose_into`` with the static tensions it
-    solved (into ``out``, ``CheckArrays``; ``spec``: ``CheckSpec``, ``scratch``: ``CheckScratch``)."""
-    warm = False
-    for k in range(poses.shape[0]):
-        row = aux[k % 3]
-        along_step(poses[k], g, R, guesses, k, aux[(k + 2) % 3], aux[(k + 1) % 3], values[k], J, row)
-        for i in range(6):
-            radius[k, i] = row[i, kernels.AUX_RADIUS]
-            for r in range(3):
-                u[i, r] = row[i, kernels.AUX_DIRECTION + r]
-                p[i, r] = row[i, kernels.AUX_JOINT + r]
-        motion_into(poses[k], rates[k], accelerations[k], motion)
-        statics.static_and_dynamic_into(poses[k], u, p, platform, motion, work, static[k], dynamic[k])
-        for i in range(6):
-            out.forces[k, i] = static[k, i]
-        warm = check_pose_into(k, poses[k], row, spec, out, scratch, True, True, warm)
 
 
 def band_tensions(robot: Robot, poses: NDArray[np.float64], rates: NDArray[np.float64],
