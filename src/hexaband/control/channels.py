@@ -8,6 +8,7 @@
 from __future__ import annotations
 
 import re
+from functools import lru_cache
 from typing import NamedTuple
 
 from ..errors import InputError
@@ -42,6 +43,13 @@ def parse_channel(channel: str) -> Channel:
     """What a channel name means; InputError names a name that is not a channel."""
     if not isinstance(channel, str):
         raise InputError(f"channel {channel!r}: give a name such as FPOS(0), X_APOS, band_force(1)")
+    return _parse(channel)
+
+
+# A recording names the same few dozen channels each time it starts: their meanings are kept
+# (a refused name raises each time, lru_cache keeps no exception).
+@lru_cache(maxsize=1024)
+def _parse(channel: str) -> Channel:
     if channel.strip() == "time":
         return Channel("time", 0)
     m = _PREFIXED.match(channel)

@@ -297,9 +297,8 @@ class MotionAPI(TwinBase):
         key = PlanCache.key("ptp", axes, start, goal, vel, acc, jerk, self.axr[self.pose_axes, E.APOS], drives)
         planned = self._plans.get(key)
         if planned is None:
-            profile, feasibility = self._feasible_ptp(axes, start, goal, vel, acc, jerk, what, line_checked)
-            band = None if feasibility is None else self._band_table(
-                self._pose_profile(axes, profile, self.axr[self.pose_axes, E.APOS]), feasibility)
+            profile, feasibility, user = self._feasible_ptp(axes, start, goal, vel, acc, jerk, what, line_checked)
+            band = None if feasibility is None else self._band_table(user, feasibility)
             planned = (profile, band)
             self._plans.put(key, planned, len(profile.times))
         profile, band = planned
@@ -311,9 +310,11 @@ class MotionAPI(TwinBase):
         return bool(np.any(self.axi[self.robot.axes, E.CONNECT_MODE] != E.CONNECT_NONE))
 
     def _feasible_ptp(self, axes: list[int], start: NDArray[np.float64], goal: NDArray[np.float64], vel, acc,
-                      jerk, what: str, line_checked: bool) -> tuple[Samples, Feasibility | None]:
+                      jerk, what: str, line_checked: bool
+                      ) -> tuple[Samples, Feasibility | None, tuple[NDArray[np.float64], ...] | None]:
         """The jerk-limited profile (user units) of ``axes`` from ``start`` to ``goal``, checked in band
-        space, and its check (None where the pose drives no motor).
+        space, its check and the pose axes' motion it commands (``_pose_profile``); both None where
+        the pose drives no motor.
 
         Where pose axes move the platform, the pose trajectory the profile commands is checked at every
         cycle as the planner checks its plans (``motion.plan.resolve``: band forces with acceleration and
@@ -336,13 +337,15 @@ class MotionAPI(TwinBase):
             return profiles[scale]
 
         if not any(a in B.POSE_AXES for a in axes) or not self._pose_drives_motors():
-            return profile(1.0), None
+            return profile(1.0), None, None
         base = self.axr[self.pose_axes, E.APOS].copy()
+        users: dict[float, tuple[NDArray[np.float64], ...]] = {}
 
         def pose_samples(scale: float) -> Samples:
             p = profile(scale)
+            users[scale] = self._pose_profile(axes, p, base)
             # The user → SI map is linear: rates and accelerations convert as positions do.
-            return Samples(p.times, *(pose_from_user(x) for x in self._pose_profile(axes, p, base)))
+            return Samples(p.times, *(pose_from_user(x) for x in users[scale]))
 
         # The profile is phase-synchronised: a straight line in pose space, whose geometry is checked
         # once along the line rather than at every cycle (a long jog has tens of thousands of samples).
@@ -353,7 +356,7 @@ class MotionAPI(TwinBase):
                     end[B.POSE_AXES.index(a)] = goal[k]
             require_reachable_line(self.robot, pose_from_user(base), pose_from_user(end), what)
         plan = resolve("ptp", self.robot, pose_samples, dt, None, None, "scale", reachability=False).require(what)
-        return profile(plan.scale), plan.feasibility
+        return profile(plan.scale), plan.feasibility, users[plan.scale]
 
     @staticmethod
     def _pose_profile(axes: list[int], profile: Samples, base: NDArray[np.float64]
