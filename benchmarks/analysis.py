@@ -53,6 +53,7 @@ from hexaband.analysis.stiffness import OUTPUTS, run_twin_modal  # noqa: E402
 from hexaband.analysis.workspace import centred_axis, constant_orientation_workspace, position_grid  # noqa: E402
 from hexaband.control.codes import POSE_AXES  # noqa: E402
 from hexaband.sim.recording import read_recording  # noqa: E402
+from hexaband.units import pose_from_user  # noqa: E402
 
 REPEATS = 3
 GRID = 31                     # points per axis of the workspace grid
@@ -116,14 +117,17 @@ def twin_recording(path: Path) -> None:
     def formula(apos: np.ndarray) -> float:
         k = state["k"]
         state["k"] += 1
-        return float(tx.motor_lengths(ctl.pose_from_user(apos[list(POSE_AXES)]))[0] * 1e3 + (w[k] * 1e3 if k < n else 0.0))
+        return float(tx.motor_lengths(pose_from_user(apos[list(POSE_AXES)]))[0] * 1e3 + (w[k] * 1e3 if k < n else 0.0))
 
     ctl.set_connect(int(robot.axes[0]), formula)
     ctl.enable()
     rec = ctl.record(["time", f"RPOS({int(robot.axes[0])})", *OUTPUTS], path=str(path))
     ctl.sleep(RECORD_S)
     rec.stop()
+    faults = ctl.state().faults
     ctl.close()
+    if faults:   # a faulted twin records a robot at rest, whose identification means nothing
+        raise RuntimeError(f"the twin faulted during the recording: {faults}; {dict(ctl.connect_errors)}")
 
 
 def modal_cases() -> dict[str, Any]:
