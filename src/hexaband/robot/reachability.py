@@ -233,7 +233,7 @@ def _jacobi_condition(Bt, At, V, G, warm, along):
                 return math.sqrt(largest) / math.sqrt(smallest) if smallest > 0.0 else math.inf
         for p in range(5):
             for q in range(p + 1, 6):
-                if p == 0 and q == 1:
+                if p == 0 and q == 1:   # the sweep's first pair: its columns are still the Gram matrix's
                     gamma, alpha, beta = G[0, 1], G[0, 0], G[1, 1]
                 else:
                     alpha = At[p, 0] ** 2 + At[p, 1] ** 2 + At[p, 2] ** 2 + At[p, 3] ** 2 + At[p, 4] ** 2 + At[p, 5] ** 2
