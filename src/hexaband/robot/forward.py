@@ -68,7 +68,7 @@ def _evaluate(pose, R, g, level, values, J, aux):
         level_into(pose, R, g, level, values, J, aux, False)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=False)
 def forward_into(target, guess, g, level, settings, work, pose_out):
     """Pose (m, rad) into pose_out (6,) whose motor lengths under ``level`` are target (6,) (m).
 
@@ -212,7 +212,7 @@ def forward_single(target, guess, level, state, pose_out):
     return (1 if ok else 0), it, worst
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=False)
 def forward_range(targets, guesses, g, level, settings, poses_out, converged, iterations, residuals, start, stop):
     """``forward_into`` for rows start … stop − 1 of targets (n, 6) from guesses (n, 6), in this thread."""
     work = np.empty(WORK_SIZE)

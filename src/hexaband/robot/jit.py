@@ -20,6 +20,11 @@ __all__ = ["jit_disabled", "njit", "prange", "ROUNDING_FASTMATH"]
 # their written order, which holds the small stretch of a band apart from its free length of about
 # a metre).
 ROUNDING_FASTMATH = {"contract", "arcp", "nsz"}
+# numba hands a caller's fastmath (and error model, and reference counting) on to a callee that it
+# compiles from inside the caller and that sets none itself, and keeps that compilation for every
+# later call: the solves shared by kernels with and without these freedoms (statics, the 6×6
+# eliminations, the band levels' entry points, forward kinematics) say ``fastmath=False``, so that
+# they give the same bits whichever kernel happens to compile them first.
 
 
 def jit_disabled() -> bool:

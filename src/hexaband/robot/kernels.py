@@ -75,7 +75,7 @@ def _nearest_turn(angle, near):
     return near + ((angle - near + math.pi) % TWO_PI) - math.pi
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=False)
 def angles_into(R, near_a, near_c, out):
     """Fill out (3,) with (a, b, c) of R, a and c within π of near_a, near_c; gimbal lock keeps c = near_c."""
     sb = min(1.0, max(-1.0, -R[2, 0]))
@@ -386,7 +386,7 @@ def _solve6_columns(M, columns):
     return pmin / pmax
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=False)
 def solve6_inplace(M):
     """Solve the 6×6 system held augmented in M (6, 7) = [A | b] in place, by LU with partial pivoting.
 
@@ -396,14 +396,14 @@ def solve6_inplace(M):
     return _solve6_columns(M, 7)
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=False)
 def solve6_pair_inplace(M):
     """``solve6_inplace`` with two right-hand sides, M (6, 8) = [A | b₁ b₂]: one factorisation, the
     solutions in columns 6 and 7, each equal to its own ``solve6_inplace`` bit for bit."""
     return _solve6_columns(M, 8)
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=False)
 def _solve6(A, b, x):
     """Solve A x = b (6×6) into x, A and b kept; returns the pivot ratio of ``solve6_inplace``."""
     M = np.empty((6, 7))
@@ -446,7 +446,7 @@ def rotate_into(R, step, alpha, out):
         out[2, q] = d20 * x0 + d21 * x1 + d22 * x2
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=False)
 def move_pose_into(pose, step, alpha, out, R, Rn):
     """out = pose moved by alpha·step, step = [δt (m), δφ (rad, base-frame rotation vector)]:
     t + α·δt and R ← exp([α·δφ]×)·R, angles kept within π of the old ones; R, Rn (3, 3) scratch."""

@@ -116,7 +116,7 @@ def pack_platform(robot, payload_mass: float = 0.0, payload_centre: ArrayLike | 
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=False)
 def _rotation(a, b, c):
     """The nine entries of Rz(a)·Ry(b)·Rx(c), row-major."""
     ca, sa = math.cos(a), math.sin(a)
@@ -127,7 +127,7 @@ def _rotation(a, b, c):
             -sb, cb * sc, cb * cc)
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=False)
 def tensions_into(pose, directions, joints, platform, motion, gravity_scale, work, f):
     """Band tensions (N) that give the platform its motion at a pose, into f (6,).
 
@@ -158,7 +158,7 @@ def tensions_into(pose, directions, joints, platform, motion, gravity_scale, wor
                   motion[5], motion[6], motion[7], motion[8], gravity_scale, work, f)
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=False)
 def static_tensions_into(pose, directions, joints, platform, work, f):
     """``tensions_into`` at rest with the weight: the tensions that hold the platform still (N, into f)."""
     return _solve(pose, directions, joints, platform, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, work, f)
@@ -230,7 +230,7 @@ def _load_into(rot, platform, a0, a1, a2, al0, al1, al2, w0, w1, w2, s, inv_len,
     work[5, column] = (rc0 * l1 - rc1 * l0 - sp2) * inv_len
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=False)
 def _solve(pose, directions, joints, platform, a0, a1, a2, al0, al1, al2, w0, w1, w2, s, work, f):
     """``tensions_into`` with the motion as scalars: a (a0–a2), α (al0–al2), ω (w0–w2), gravity scale s."""
     inv_len = 1.0 / platform[PLATFORM_LENGTH]
@@ -246,7 +246,7 @@ def _solve(pose, directions, joints, platform, a0, a1, a2, al0, al1, al2, w0, w1
     return False
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=False)
 def static_and_dynamic_into(pose, directions, joints, platform, motion, work, static, dynamic):
     """``static_tensions_into`` into static and ``tensions_into(..., motion, 0.0, ...)`` into dynamic
     (N, (6,) each) from one factorisation of the system; work (6, 8) scratch. Each equals its own

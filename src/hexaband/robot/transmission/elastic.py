@@ -46,7 +46,7 @@ __all__ = ["Elastic", "evaluate_into", "jacobian_kernel", "TENSION_STEP"]
 TENSION_STEP = 1e-5   # m and rad: central-difference step of the tension gradient in ``jacobian_kernel``
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=False)
 def _stretched_band(pose, R, g, i, grad, aux):
     """Band i of a full-level evaluation in aux, re-solved with the stretch of the tension in
     aux[AUX_TENSION]; returns the motor length (m), the first Jacobian term into grad."""
@@ -78,14 +78,14 @@ def _stretched_band(pose, R, g, i, grad, aux):
     return M - r_nom * theta
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=False)
 def _tensions(pose, g, aux):
     """Static tensions at the pose from the full-level band state in aux, into aux[:, AUX_TENSION]."""
     return static_tensions_into(pose, aux[:, K.AUX_DIRECTION:K.AUX_DIRECTION + 3], aux[:, K.AUX_JOINT:K.AUX_JOINT + 3],
                                 g[11], aux[:, K.AUX_WORK:K.AUX_WORK + 7], aux[:, K.AUX_TENSION])
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=False)
 def evaluate_into(pose, R, g, values, J, aux, details):
     """All six bands at a pose whose rotation R (3, 3) is filled: values (6,), J (6, 6) (first term),
     aux (6, AUX_SIZE) with the tensions and stretches. NaN where the statics is singular."""

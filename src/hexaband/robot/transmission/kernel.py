@@ -42,7 +42,7 @@ def level_into(pose, R, g, level, values, J, aux, details):
         elastic.evaluate_into(pose, R, g, values, J, aux, details)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=False)
 def evaluate_into(pose, R, g, level, values, J, aux):
     """All six bands at one pose under a level, every detail: R (3, 3) out, values (6,), J (6, 6), aux."""
     K.rotation_into(pose[3], pose[4], pose[5], R)
@@ -54,7 +54,7 @@ def evaluate_into(pose, R, g, level, values, J, aux):
 PARALLEL_MIN_POSES = 256
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=False)
 def evaluate_range(poses, g, level, values, J, aux, start, stop):
     """``evaluate_into`` for poses[start:stop], in this thread (one rotation matrix for the range)."""
     R = np.empty((3, 3))
