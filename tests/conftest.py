@@ -2,7 +2,8 @@
 
 On a fresh clone the kernels are compiled on first use (tens of seconds on a small machine) and
 cached; tests that run the twin against the wall clock (the link server, the watchdog) would
-otherwise pay that inside their timeouts.
+otherwise pay that inside their timeouts. A run whose every test is marked ``no_kernels`` (the
+source-only tests, such as the layer test) skips the compile.
 """
 
 from __future__ import annotations
@@ -34,7 +35,9 @@ def raw(_default_raw) -> dict:
 
 
 @pytest.fixture(scope="session", autouse=True)
-def compiled_kernels() -> None:
+def compiled_kernels(request) -> None:
+    if all(item.get_closest_marker("no_kernels") for item in request.session.items):
+        return
     robot = hexaband.load_robot()
     robot.forward(robot.inverse(robot.home_pose))
     robot.transmission("full").pose_from_counts(robot.transmission("full").counts(robot.home_pose))

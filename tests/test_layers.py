@@ -1,7 +1,8 @@
 """The package's layers: which subpackage may import which.
 
-The robot model, the ACSPL+ language and motion planning stand below the back ends; the link client
-never borrows the twin; io stays below analysis; and no two subpackages import each other.
+The robot model, the ACSPL+ language and motion planning stand below the back ends; the Controller
+contract (control/) knows no back end, planner or face; the link client never borrows the twin; io
+stays below analysis; and no two subpackages import each other. Source only: no kernel is compiled.
 """
 
 from __future__ import annotations
@@ -11,6 +12,8 @@ from pathlib import Path
 
 import pytest
 
+pytestmark = pytest.mark.no_kernels
+
 ROOT = Path(__file__).resolve().parents[1] / "src" / "hexaband"
 
 #: subpackage -> subpackages (or top-level modules) it must not import
@@ -18,6 +21,7 @@ FORBIDDEN = {
     "acspl": {"sim", "link", "console", "cli", "motion", "analysis"},
     "motion": {"sim", "link", "console", "cli", "analysis"},
     "io": {"analysis"},
+    "control": {"sim", "link", "console", "cli", "analysis", "motion", "ioc"},
 }
 #: the robot model imports nothing of hexaband but these
 ROBOT_ALLOWED = {"robot", "errors", "units"}

@@ -1,4 +1,4 @@
-"""Referencing on the twin (hexaband.sim.homing): index pulses from the encoder position, the search,
+"""Referencing on the twin (hexaband.motion.homing): index pulses from the encoder position, the search,
 the latch and the zero offsets written to a copy of the robot file."""
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ import pytest
 
 import hexaband
 from hexaband.errors import HexabandError
-from hexaband.sim.homing import IndexEncoders, ReferencingError, reference, write_zero_offsets
+from hexaband.motion.homing import IndexEncoders, ReferencingError, reference, write_zero_offsets
 
 
 @pytest.fixture(scope="module")

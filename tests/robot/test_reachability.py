@@ -288,7 +288,7 @@ def test_check_geometry_equals_the_vectorised_formulas(robot):
     from itertools import combinations
 
     from hexaband.robot import kernels as K
-    from hexaband.robot.model import conditioning_of
+    from hexaband.robot.conditioning import conditioning_of
     from hexaband.robot.rotation import matrix_from_angles
 
     rng = np.random.default_rng(8)
@@ -314,7 +314,7 @@ def test_condition_numbers_take_the_reference_at_the_limit(robot, raw):
     """The check's condition numbers equal ``conditioning_of``'s SVD to 1e-13; within CONDITION_RECHECK
     of the limit they are the SVD's own values (so the verdict is the reference's), and so are those
     of a singular Jacobian (a vanishing column); a non-finite entry reads NaN."""
-    from hexaband.robot.model import conditioning_of
+    from hexaband.robot.conditioning import conditioning_of
     from hexaband.robot.reachability import condition_numbers
 
     poses = robot.home_pose + np.random.default_rng(9).uniform(-1, 1, (50, 6)) * [0.1, 0.1, 0.1, 0.3, 0.3, 0.3]
@@ -338,7 +338,7 @@ def test_stream_check_reports_the_check_of_its_samples(robot, raw):
     samples bit for bit, unreachable samples included; a sample at ``condition_max`` takes the
     reference SVD's value of its twist Jacobian (from a cold solve of its band model)."""
     from hexaband.motion.plan import stream_feasibility
-    from hexaband.robot.model import conditioning_of
+    from hexaband.robot.conditioning import conditioning_of
     from hexaband.robot.reachability import twist_jacobians
 
     t = np.linspace(0.0, 1.0, 400)[:, None]

@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from ..robot import Robot
-from ..sim.homing import IndexEncoders, reference, write_zero_offsets
+from ..motion.homing import IndexEncoders, reference, write_zero_offsets
 from .commands import CommandRefusedError
 from .host import ControllerHost, LockedController
 

@@ -11,6 +11,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .model import Robot
+from .rotation import matrix_from_angles
 
 __all__ = ["DriveParameters", "drive_parameters", "motor_space_mass", "VELOCITY_BANDWIDTH_HZ"]
 
@@ -56,8 +57,6 @@ def motor_space_mass(robot: Robot, pose: NDArray[np.float64]) -> NDArray[np.floa
     transmission Jacobian; a band robot's bands share the platform unevenly, so a motor carries
     far more than a sixth of the mass in some directions (the diagonal is what one axis sees).
     """
-    from ..robot.rotation import matrix_from_angles
-
     R = matrix_from_angles(pose[3:])
     # Twist of the centre of mass from the platform origin's twist: v_c = v + ω × (R·c).
     arm = R @ robot.centre_of_mass

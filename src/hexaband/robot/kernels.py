@@ -456,8 +456,3 @@ def move_pose_into(pose, step, alpha, out, R, Rn):
     rotate_into(R, step, alpha, Rn)
     angles_into(Rn, pose[3], pose[5], out[3:6])
 
-
-# The level kernels live in ``hexaband.robot.transmission`` (one module each); numba code that
-# evaluates a level by id (the twin's engine) reaches them through this name. Imported last: the
-# level modules build on everything above.
-from .transmission.kernel import evaluate_into as _evaluate  # noqa: E402

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from typing import TYPE_CHECKING, NamedTuple
@@ -13,15 +12,16 @@ from numpy.typing import ArrayLike, NDArray
 from ..errors import ConfigError, InputError
 from . import kernels
 from .arrays import as_batch
+from .conditioning import Conditioning, conditioning_of
 from .config import RobotConfig, load_config, parse_config
 from .forward import forward_kernel, forward_range, forward_single, pack_state
+from .reachability import CheckResult, check as check_poses
 from .rotation import matrix_from_angles, rate_map
 from .statics import pack_platform
 from .transmission import transmission_of
 from .transmission.kernel import PARALLEL_MIN_POSES, evaluate
 
 if TYPE_CHECKING:
-    from .reachability import CheckResult
     from .transmission import Transmission
 
 __all__ = ["Robot", "ForwardResult", "Conditioning", "load_robot", "robot_from_dict", "default_robot_path", "conditioning_of"]
@@ -58,22 +58,6 @@ class ForwardResult(NamedTuple):
     converged: NDArray[np.bool_] | bool
     iterations: NDArray[np.int64] | int
     residual: NDArray[np.float64] | float
-
-
-@dataclass(frozen=True)
-class Conditioning:
-    """Conditioning of the Jacobian with angular columns divided by a characteristic length.
-
-    Attributes
-    ----------
-    smallest_singular_value : ndarray, shape (...)
-        Smallest singular value of the scaled Jacobian (dimensionless).
-    condition_number : ndarray, shape (...)
-        Largest over smallest singular value; inf at a singularity.
-    """
-
-    smallest_singular_value: NDArray[np.float64]
-    condition_number: NDArray[np.float64]
 
 
 # Looked up once for the single-pose path of ``Robot.solve_forward``, where each global and attribute
@@ -360,24 +344,10 @@ class Robot:
         See ``hexaband.robot.reachability.check``; ``along``: the poses are consecutive samples of a
         trajectory (``Transmission.evaluate``).
         """
-        from .reachability import check
-
-        return check(self, poses, along)
+        return check_poses(self, poses, along)
 
     def __repr__(self) -> str:
         return f"Robot({self.config.name!r}, source={self.source!r})"
-
-
-def conditioning_of(J: NDArray[np.float64], length_scale: float) -> Conditioning:
-    """Conditioning of twist Jacobians (..., 6, 6) with angular columns divided by ``length_scale`` (m)."""
-    J = np.array(J, dtype=np.float64)
-    J[..., 3:] /= length_scale
-    finite = np.all(np.isfinite(J), axis=(-2, -1))
-    sv = np.linalg.svd(np.where(finite[..., None, None], J, 0.0), compute_uv=False)
-    smallest = np.where(finite, sv[..., -1], np.nan)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        cond = np.where(finite, np.where(sv[..., -1] > 0, sv[..., 0] / sv[..., -1], np.inf), np.nan)
-    return Conditioning(smallest, cond)
 
 
 def load_robot(path: str | Path | None = None) -> Robot:

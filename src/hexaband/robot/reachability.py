@@ -22,8 +22,10 @@ from typing import TYPE_CHECKING, Callable, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..errors import UnreachablePoseError
 from . import kernels as K
 from .arrays import as_batch
+from .conditioning import conditioning_of
 from .jit import ROUNDING_FASTMATH, njit
 from .statics import band_tensions, static_tensions_into
 
@@ -37,7 +39,7 @@ __all__ = ["CheckResult", "check", "CONSTRAINTS", "condition_numbers", "CONDITIO
 
 LINE_SAMPLES = 41   # poses checked along a straight move, ends included
 # A condition number within CONDITION_RECHECK (relative) of the robot's limit, above CONDITION_SINGULAR
-# or not finite is taken from numpy's SVD (``model.conditioning_of``, the reference) rather than the
+# or not finite is taken from numpy's SVD (``conditioning.conditioning_of``, the reference) rather than the
 # check's Jacobi rotations, which agree with it to about 1e-16·cond relative: the verdict is then the
 # reference's, and so are the values of near-singular poses (inf where the reference finds a zero).
 CONDITION_RECHECK = 1e-9
@@ -488,9 +490,7 @@ def twist_jacobians(poses: NDArray[np.float64], aux: NDArray[np.float64]) -> NDA
 def _reference_conditions(robot: "Robot", J: NDArray[np.float64], cond: NDArray[np.float64]) -> NDArray[np.bool_]:
     """Where the Jacobi condition numbers cond (n,) of twist Jacobians J (n, 6, 6) decide a verdict or are
     near singular (``CONDITION_RECHECK``, ``CONDITION_SINGULAR``), replace them by the reference's
-    (``model.conditioning_of``); returns where."""
-    from .model import conditioning_of
-
+    (``conditioning.conditioning_of``); returns where."""
     near = (~(cond <= CONDITION_SINGULAR)
             | (np.abs(cond - robot.condition_max) <= CONDITION_RECHECK * robot.condition_max))
     if np.any(near):
@@ -500,7 +500,7 @@ def _reference_conditions(robot: "Robot", J: NDArray[np.float64], cond: NDArray[
 
 def condition_numbers(robot: "Robot", J: NDArray[np.float64], along: bool = False) -> NDArray[np.float64]:
     """Condition numbers (...) of twist Jacobians J (..., 6, 6) scaled by ``robot.characteristic_length``,
-    as ``model.conditioning_of`` gives them: by Jacobi rotations, and from the reference's SVD where
+    as ``conditioning.conditioning_of`` gives them: by Jacobi rotations, and from the reference's SVD where
     that decides the verdict or the pose is near singular (``CONDITION_RECHECK``, ``CONDITION_SINGULAR``).
     ``along``: the Jacobians, in C order, are consecutive samples of a trajectory (warm-started)."""
     flat = np.ascontiguousarray(J.reshape(-1, 6, 6))
@@ -553,8 +553,6 @@ def require_reachable(robot: "Robot", target: ArrayLike, what: str) -> None:
 
     ``what`` names the refused command for the message (``"move_to"``).
     """
-    from ..errors import UnreachablePoseError
-
     target = np.asarray(target, dtype=np.float64)
     verdict = check(robot, target)
     if not verdict.ok:
@@ -570,8 +568,6 @@ def require_reachable_line(robot: "Robot", start: ArrayLike, target: ArrayLike, 
     equal to rounding). A line whose end fails is then refused as ``require_reachable`` refuses that
     target, so one check of the line stands for both.
     """
-    from ..errors import UnreachablePoseError
-
     start, target = np.asarray(start, dtype=np.float64), np.asarray(target, dtype=np.float64)
     steps = LINE_SAMPLES - 1
     line = start + np.linspace(0.0, 1.0, LINE_SAMPLES)[:, None] * (target - start)

@@ -24,7 +24,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ...errors import InputError
-from ...robot.model import conditioning_of
+from ...robot.conditioning import conditioning_of
 from ...robot.reachability import CONSTRAINTS
 from ...robot.statics import band_tensions
 from ..stiffness.matrices import linearise_bands

@@ -1,4 +1,4 @@
-"""Referencing (homing) on the twin: encoders with index pulses, a slow search, latching, zero offsets.
+"""Referencing (homing) over the Controller API: encoders with index pulses, a slow search, latching, zero offsets.
 
 Each motor's encoder gives one index pulse per motor turn, at a settable shaft angle φ (rad). The
 shaft angle is modelled from the encoder position, the motor length m (band at the nominal drum
