@@ -79,7 +79,9 @@ class Console:
         self.url = url
         # The in-process twin: its motion tables can be re-timed (feed override) and it models the
         # encoders' index pulses (referencing); over a link neither can be reached.
-        self.twin = host.controller.capabilities.backend == "sim"
+        capabilities = host.controller.capabilities
+        self.twin = capabilities.motion_tables
+        self.referencing = Referencing(host, robot, Path(record_dir)) if capabilities.index_pulses else None
         self.scope = Scope(record_dir)
         self.runner = ProgramRunner(host, robot)
         self.estop_latched = False     # the console's latch: set by its E-stop, cleared by clear faults
@@ -95,7 +97,6 @@ class Console:
         self._limits = LimitView(robot)
         self._boundary: tuple[float, np.ndarray, list[list[float]]] = (-np.inf, np.zeros(6), [])
         self._time = 0.0
-        self.referencing = Referencing(host, robot, Path(record_dir)) if self.twin else None
         with host.locked():
             ctl = host.controller
             self.scope.choose(ctl, ctl.state(), list(DEFAULT_CHANNELS))

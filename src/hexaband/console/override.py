@@ -34,7 +34,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..control import codes as B
-from ..sim import engine as E
 
 __all__ = ["FeedOverride", "RAMP_S", "MAX_SAMPLES"]
 
@@ -109,22 +108,23 @@ class FeedOverride:
         """Pick up a newly started table, extend a cut one, or re-time after a change (``changed``).
 
         Call under the controller's lock, between cycles (the console does at every state frame).
+        ``ctl`` must advertise ``capabilities.motion_tables``.
         """
-        active = np.flatnonzero(ctl.axi[:, E.ACTIVE] != 0)
-        if ctl.glob[E.STOPPING] != 0.0 or len(active) == 0:
+        tables = ctl.motion_tables
+        active = tables.playing()
+        if len(active) == 0:
             self._move = None              # ended, or a halt, kill or fault stops it along the path
             self.effective = self.factor
             return
-        cursor = float(ctl.axr[active[0], E.CURSOR])
+        cursor = tables.cursor(active[0])
         move = self._move
         ours = (move is not None and np.array_equal(active, move.axes) and cursor >= move.cursor
-                and int(ctl.axi[active[0], E.TABLE_LEN]) == move.written_len)
+                and tables.length(active[0]) == move.written_len)
         if not ours:
             if self.factor == 1.0:
                 self._move = None          # nothing to re-time
                 return
-            n = int(ctl.axi[active[0], E.TABLE_LEN])
-            move = self._move = _Move(active, ctl.tables[active, :, :n].copy())
+            move = self._move = _Move(active, tables.read(active, tables.length(active[0])))
         move.cursor = cursor
         if changed or not ours or (move.cut and len(move.sigma) - cursor < EXTEND_MARGIN):
             k = np.arange(len(move.sigma))
@@ -133,7 +133,7 @@ class FeedOverride:
     def _play(self, ctl: Any, move: _Move, sigma0: float, rho0: float) -> None:
         """Write and start the table that plays the original from sample ``sigma0`` at speed ratio
         ``rho0``, ramping to the override (at 0 %: to a standstill held on the path)."""
-        cycle, target = float(ctl.cycle_time), self.factor
+        cycle, target = ctl.motion_tables.cycle_time, self.factor
         if target > 1.0:
             target = min(target, self._speed_cap(ctl, move, sigma0))
         self.effective = target
@@ -168,8 +168,9 @@ class FeedOverride:
         rest = move.table[:, :, int(sigma0):]
         vel = np.max(np.abs(rest[:, 1]), axis=1, initial=0.0)
         acc = np.max(np.abs(rest[:, 2]), axis=1, initial=0.0)
+        vel_limit, acc_limit = ctl.motion_tables.profile_limits(move.axes)
         with np.errstate(divide="ignore"):
-            cap = np.minimum(ctl.axr[move.axes, E.VEL] / vel, np.sqrt(ctl.axr[move.axes, E.ACC] / acc))
+            cap = np.minimum(vel_limit / vel, np.sqrt(acc_limit / acc))
         ratio = float(min(max(np.min(cap), 1.0), self.factor))
         if ratio > 1.0 and self.robot is not None and set(move.axes.tolist()) <= set(B.POSE_AXES):
             ratio = max(ratio * self._band_scale(ctl, move, rest, ratio), 1.0)
@@ -180,28 +181,19 @@ class FeedOverride:
         from ..motion.feasibility import check_motion
 
         n = rest.shape[2]
-        user = np.tile(ctl.axr[list(B.POSE_AXES), E.APOS], (3, n, 1))     # pos, vel, acc per pose axis
+        user = np.tile(ctl.motion_tables.pose_positions(), (3, n, 1))     # pos, vel, acc per pose axis
         user[1:] = 0.0
         for j, axis in enumerate(move.axes):
             k = B.POSE_AXES.index(int(axis))
             user[:, :, k] = rest[j]
         si = np.array([1e-3, 1e-3, 1e-3, np.pi / 180, np.pi / 180, np.pi / 180])
-        times = np.arange(n) * float(ctl.cycle_time) / ratio
+        times = np.arange(n) * ctl.motion_tables.cycle_time / ratio
         verdict = check_motion(self.robot, times, user[0] * si, user[1] * si * ratio, user[2] * si * ratio ** 2,
                                reachability=False)
         return 1.0 if verdict.ok else float(verdict.max_scale)
 
     @staticmethod
     def _load(ctl: Any, move: _Move, played: NDArray[np.float64]) -> None:
-        """The played table into the engine, as the controller loads one (cursor at its start)."""
-        axes, n = move.axes, played.shape[2]
-        if n > ctl.tables.shape[2]:
-            grown = np.zeros((8, 3, n))
-            grown[:, :, :ctl.tables.shape[2]] = ctl.tables
-            ctl.tables = grown
-        ctl.tables[axes, :, :n] = played
-        ctl.tables[axes, :, n:] = played[:, :, -1:]
-        ctl.axi[axes, E.TABLE_LEN] = n
-        ctl.axr[axes, E.CURSOR] = 0.0
-        ctl.axi[axes, E.MST] |= B.MST_MOVE
-        move.written_len = n
+        """The played table into the controller, as it loads one (cursor at its start)."""
+        ctl.motion_tables.load(move.axes, played)
+        move.written_len = played.shape[2]

@@ -54,12 +54,9 @@ def _axis(token: str) -> int | None:
 
 def _twin_accel(k: int) -> Sampler:
     def sample(ctl: Any, state: ControllerState) -> float:
-        from ..sim import engine as E
-
-        sensors = getattr(ctl, "sensors", None)
-        if sensors is None:
+        if not ctl.capabilities.motion_tables:
             raise CommandRefusedError("accel(...) needs the twin's accelerometer; this controller has none")
-        return float(sensors[E.SENSOR_ACCEL + k])
+        return float(ctl.accelerometer()[k])
     return sample
 
 

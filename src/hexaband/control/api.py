@@ -52,6 +52,12 @@ class Capabilities:
         Motion commands return the planned duration in s (otherwise NaN).
     simulated_time : bool
         ``sleep``/``wait`` advance simulated time as fast as the machine allows (otherwise wall time).
+    motion_tables : bool
+        The motion tables the controller plays can be read and re-timed in this process
+        (``controller.motion_tables``, the twin's ``sim.tables.MotionTables``; the console's feed
+        override), and ``controller.accelerometer()`` reads the platform's accelerometer.
+    index_pulses : bool
+        The encoders' index pulses are modelled, so the console's referencing procedure can latch them.
     """
 
     backend: str
@@ -62,6 +68,8 @@ class Capabilities:
     true_pose: bool
     planned_duration: bool
     simulated_time: bool
+    motion_tables: bool = False
+    index_pulses: bool = False
 
     def channel_problem(self, channel: str) -> str | None:
         """Why ``channel`` cannot be recorded here (a sentence), or None if it can."""

@@ -37,6 +37,7 @@ from .programs.api import ProgramAPI
 from .recording_api import RecordingAPI
 from .refusal import ControllerError
 from .safety_api import SafetyAPI
+from .tables import MotionTables
 # The twin's settings stay importable from here, where they were defined before the split.
 from .settings import (CHUNK_CYCLES, FAST_CHUNK_CYCLES, JOG_LIMIT_S, PATH_MAX_POINTS,  # noqa: F401
                        ROTATION_PROFILE, TRANSLATION_PROFILE)
@@ -50,7 +51,7 @@ __all__ = ["SimController", "ControllerError"]
 
 CAPABILITIES = Capabilities(backend="sim", channels=ALL_CHANNELS, max_channels=None,
                             fault_injection=FAULT_KIND_NAMES, band_forces=True, true_pose=True,
-                            planned_duration=True, simulated_time=True)
+                            planned_duration=True, simulated_time=True, motion_tables=True, index_pulses=True)
 
 
 class SimController(MotionAPI, SafetyAPI, RecordingAPI, VariablesAPI, ProgramAPI):
@@ -384,6 +385,15 @@ class SimController(MotionAPI, SafetyAPI, RecordingAPI, VariablesAPI, ProgramAPI
             faults=self.faults,
             pose_true=self.sensors[E.SENSOR_POSE:E.SENSOR_POSE + 6].copy(),
         )
+
+    @property
+    def motion_tables(self) -> MotionTables:
+        """The motion tables the engine plays, by name (``Capabilities.motion_tables``)."""
+        return MotionTables(self)
+
+    def accelerometer(self) -> NDArray[np.float64]:
+        """The platform accelerometer's specific force (3,), m/s², platform frame."""
+        return self.sensors[E.SENSOR_ACCEL:E.SENSOR_ACCEL + 3].copy()
 
     def close(self, disable: bool = True) -> None:
         """Stop recordings, and motion and motors unless ``disable`` is False (the twin holds no other
