@@ -13,7 +13,8 @@ from numpy.typing import NDArray
 from ..errors import UnreachablePoseError
 from ..robot import Robot
 from ..motion import PoseLimits, circle, plan_curve
-from ..sim.controller import TRANSLATION_PROFILE, SimController
+from ..sim.controller import SimController
+from ..sim.settings import TRANSLATION_PROFILE
 
 __all__ = ["CIRCLE_RADIUS", "SessionResult", "circle_path", "demo_channels", "demo_moves", "run_session"]
 

@@ -38,9 +38,7 @@ from .recording_api import RecordingAPI
 from .refusal import ControllerError
 from .safety_api import SafetyAPI
 from .tables import MotionTables
-# The twin's settings stay importable from here, where they were defined before the split.
-from .settings import (CHUNK_CYCLES, FAST_CHUNK_CYCLES, JOG_LIMIT_S, PATH_MAX_POINTS,  # noqa: F401
-                       ROTATION_PROFILE, TRANSLATION_PROFILE)
+from .settings import CHUNK_CYCLES, FAST_CHUNK_CYCLES, ROTATION_PROFILE, TRANSLATION_PROFILE
 from .variables_api import VariablesAPI
 
 if TYPE_CHECKING:
