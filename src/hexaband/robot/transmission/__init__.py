@@ -1,6 +1,8 @@
 """Band transmission: pose → hinge, wrap and free length → drum angle → motor angle → encoder counts.
 
-Four model levels implement one contract (``Transmission``), one module each with its own kernel:
+Four model levels implement one contract (``Transmission``), one module each for its name, kernel id
+and ACSPL+ text; their numba kernels lie below them in ``band_models/`` (one module each), and
+``kernel`` evaluates a level by id:
 
 ``ideal``
     The paper's listing: the band runs straight from the base joint b_i and the drum radius is

@@ -26,6 +26,7 @@ from ...errors import InputError
 from ...units import counts_from_lengths, lengths_from_counts
 from .. import kernels
 from ..arrays import as_batch
+from .kernel import evaluate
 
 if TYPE_CHECKING:
     from ..model import ForwardResult, Robot
@@ -109,8 +110,6 @@ class Transmission:
         the full level's per-band Newton starts from the samples before (same results to rounding,
         about half the work; ``kernel.transmission_kernel_along``). ``jacobian=False``: None in
         place of the Jacobians, for a caller that reads only the lengths and details."""
-        from .kernel import evaluate   # the kernel module imports every level, which import this one
-
         return evaluate(self.robot.kernel_geometry(), self.level_id, as_batch(poses, "poses", unit="m and rad"),
                         along, jacobian)
 

@@ -22,7 +22,7 @@ from ..jit import ROUNDING_FASTMATH, njit, prange
 from numpy.typing import NDArray
 
 from .. import kernels as K
-from . import elastic, full, ideal, winding
+from .band_models import elastic, full, ideal, winding
 
 __all__ = ["evaluate_into", "level_into", "transmission_kernel", "transmission_kernel_along", "along_step",
            "evaluate"]
