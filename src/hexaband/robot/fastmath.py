@@ -1,22 +1,12 @@
 """sin and cos together, in arithmetic that numba (LLVM) can vectorise across a loop.
 
 ``math.sin`` and ``math.cos`` are calls into the C library, one value at a time: in a loop over poses
-they stop LLVM from vectorising, and the six of them per pose cost more than the rest of the inverse
-kinematics. ``sincos`` is branch-free arithmetic (selects only), so the pose loop of
-``kernels.lengths_kernel`` runs four poses per AVX2 instruction:
-
-1. Cody–Waite range reduction: k = round(x·2/π), r = x − k·π/2 with π/2 split into three parts, the
-   first two of 33 significant bits, so that k·part is exact for |k| < 2²⁰ and r is accurate to a
-   rounding of |r| ≤ π/4 (plus ~|k|·10⁻³⁷ from the split's tail).
-2. sin r = r + r³·S(r²), cos r = 1 − r²/2 + r⁴·C(r²) with degree-6 minimax polynomials on
-   |r| ≤ π/4 (the published fdlibm coefficients; polynomial error below 2⁻⁵⁸), the cos sum
-   compensated for the rounding of 1 − r²/2.
-3. The quadrant k mod 4 swaps and negates the pair.
-
-The result is within ~1 ulp of the correctly rounded value (absolute error ≤ 2.3e-16 over
-|x| ≤ ``SINCOS_MAX``; ``tests/robot/test_fastmath.py`` checks it against numpy). Beyond ``SINCOS_MAX``
-(2¹⁹ rad) the reduction loses its exactness: callers check ``abs(x) <= SINCOS_MAX`` and use
-``math.sin``/``math.cos`` there. Signed zeros come back with their sign; NaN and ±inf give NaN.
+they stop LLVM from vectorising. ``sincos`` is branch-free arithmetic (selects only): Cody–Waite range
+reduction with π/2 in three parts, degree-6 minimax polynomials on |r| ≤ π/4 (the published fdlibm
+coefficients), the quadrant swapping and negating the pair. The result is within ~1 ulp of the
+correctly rounded value (absolute error ≤ 2.3e-16 over |x| ≤ ``SINCOS_MAX``, 2¹⁹ rad; callers use
+``math.sin``/``math.cos`` beyond it). Signed zeros keep their sign; NaN and ±inf give NaN. Why the
+reduction is exact and what the tests check: docs/model.md, "Kinematics".
 """
 
 from __future__ import annotations

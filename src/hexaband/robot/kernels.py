@@ -1,21 +1,14 @@
-"""Numba kernels for the kinematics hot loops: rotations, band transmission, Jacobians, Newton FK.
+"""Numba kernels for the kinematics hot loops: rotations, point-to-point lengths, the winding spiral,
+the seat plane, the tangent departure, Jacobian rows and 6×6 solves, shared by the band models.
 
-Everything here works on flat float64 arrays, one pose per row, SI units (m, rad). The plain
-Python API around it (``rotation``, ``model``, ``transmission``) handles shapes and checks.
-
-The band geometry ``g`` is a tuple of arrays, one row per band:
-``(base (6,3), platform (6,3), hinge (6,3), swivel_ref (6,3), drum_centre (6,2),
-core_radius (6,), thickness (6,), total_length (6,), nominal_radius (6,), motor_reference (6,),
-stiffness_ea (6,), platform_load (PLATFORM_SIZE,))``: ``stiffness_ea`` is E·A of each band (N; its
-axial stiffness is EA over the free length, as in the twin's plant) and ``platform_load`` the packed
-platform of ``statics.pack_platform``; the elastic level needs both.
-
-The level kernels (one module each) live in ``hexaband.robot.transmission``; this module holds
-what they share: rotations, the winding spiral, the seat plane, the tangent departure, a 6×6 solve.
-
-The motor length of band i is ``m = motor_reference_i − nominal_radius_i·θ_i`` with θ_i the drum
-angle; ``motor_reference`` is chosen so that m equals the point-to-point length at the home pose
-under the full model (see ``Robot``), which makes the ideal model exactly m = |t + R·p_i − b_i|.
+Everything here works on flat float64 arrays, one pose per row, SI units (m, rad); the plain Python
+API around it (``rotation``, ``model``, ``transmission``) handles shapes and checks. The band
+geometry ``g`` is a tuple of arrays, one row per band: ``(base (6,3), platform (6,3), hinge (6,3),
+swivel_ref (6,3), drum_centre (6,2), core_radius (6,), thickness (6,), total_length (6,),
+nominal_radius (6,), motor_reference (6,), stiffness_ea (6,) N, platform_load (PLATFORM_SIZE,))``,
+the last the packed platform of ``statics.pack_platform``. Each level's kernel lives in
+``transmission/band_models``; the motor length of band i is m = motor_reference_i −
+nominal_radius_i·θ_i, θ_i the drum angle (docs/model.md, "Band transmission").
 """
 
 from __future__ import annotations

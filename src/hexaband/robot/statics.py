@@ -1,39 +1,14 @@
 """Band tensions from the platform's load: statics and inverse dynamics, the one solver.
 
-The bands hold and accelerate a rigid platform of mass m (with its payload), centre of mass c and
-inertia I_c about it (platform axes). Band i pulls its ball joint towards the drum with tension f_i
-along −u_i, u_i the unit vector from the departure point to the ball joint (base frame); r_i =
-joint_i − t is the joint's arm from the platform origin t. Newton and Euler about the origin give,
-with R the platform's rotation,
-
-    Σ f_i·[u_i; r_i × u_i] = [m(s·g − a_c); R·c × m(s·g − a_c) − I·α − ω × I·ω],
-
-    a_c = a + α × R·c + ω × (ω × R·c),    I = R·I_c·Rᵀ,
-
-a and α the acceleration of the platform origin (m/s²) and the angular acceleration (rad/s²), ω the
-angular velocity (rad/s), all in the base frame, and s the gravity scale (1: the weight is carried;
-0: the inertial part alone, which the twin's stop planner wants). The left side is Aᵀ·f with A the
-twist Jacobian of the free lengths (row i = [u_iᵀ, (r_i × u_i)ᵀ]), so the statics is the transpose
-of the kinematics. The system is linear in the load: tensions add, static + dynamic = total, and a
-path run k times faster has k² times its acceleration part (ω enters squared).
-
-Singular-pose rule (the only one): the moment rows of the system are divided by the robot's
-characteristic length L so that N and N·m compare, and the 6×6 system is solved by LU with partial
-pivoting. Where any entry is not finite (no band geometry) or the smallest pivot is below
-``SINGULAR_PIVOT_RATIO`` times the largest, the bands cannot balance the load: the tensions are NaN
-and the scalar kernel returns False. No least-squares fallback: a near-singular pose has no
-meaningful tensions, and callers (reachability, workspace, the twin) treat NaN as infeasible.
-
-Two interfaces, one arithmetic:
-
-``tensions_into(pose, directions, joints, platform, motion, gravity_scale, work, f)``
-    numba ``njit`` scalar kernel for other numba code (the twin's cycle): plain float64 arrays, no
-    allocation. ``platform`` is ``pack_platform(robot)`` (packed once per robot; also the last item of
-    ``robot.kernel_geometry()``), ``motion`` the (9,) vector [a (3), α (3), ω (3)], ``work`` a (6, 7)
-    scratch array. ``static_tensions_into(pose, directions, joints, platform, work, f)`` is the same at
-    rest with the weight.
-``band_tensions(robot, poses, directions, joints, accelerations=None, velocities=None, ...)``
-    vectorised over (..., 6); ``tensions_at`` also solves the band geometry at the poses.
+Σ f_i·[u_i; r_i × u_i] = [m(s·g − a_c); R·c × m(s·g − a_c) − I·α − ω × I·ω] for the tensions f_i
+(N) of the bands along their directions u_i (base frame), the platform's acceleration a, angular
+acceleration α and velocity ω (base frame) and the gravity scale s. One singular-pose rule: moment
+rows divided by the characteristic length, LU with partial pivoting, NaN tensions (the scalar kernel
+returns False) where an entry is not finite or the smallest pivot is below ``SINGULAR_PIVOT_RATIO``
+of the largest. Two interfaces, one arithmetic: the numba kernels ``tensions_into``,
+``static_tensions_into`` and ``static_and_dynamic_into`` for other numba code (no allocation), and
+``band_tensions`` / ``tensions_at`` vectorised over (..., 6). The derivation, the API in full and
+what the tests check: docs/model.md, "Statics and dynamics".
 """
 
 from __future__ import annotations

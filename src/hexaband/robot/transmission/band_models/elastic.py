@@ -1,28 +1,12 @@
-"""The ``elastic`` level: the full model with each band stretched by its static tension.
+"""The ``elastic`` level's kernel: the full model with each band stretched by its static tension.
 
-A steel band pulls with f = (E·A / l_f)·G while its stretch G > 0, l_f the free length from the
-departure point to the ball joint: the band on the drum is held by friction and does not stretch,
-exactly as the twin's plant (``hexaband.sim.plant.band_forces``) models it. At rest at a pose the
-tensions are the statics of the pose (``hexaband.robot.statics``: weight, payload, centre of mass),
-so the band must be wound until its geometric length exceeds its unstretched length by
-
-    G(θ) = ε_i·l_f(θ),    ε_i = f_i / (E·A)_i,
-
-one more Newton per band on top of the full model (``full.solve_drum_angle`` with ε_i). On the
-packaged robot the stretch is ≈ 10 µm per band and differs from band to band and pose to pose: the
-full level, which takes G = 0, leaves the platform that far off its command.
-
-The tensions come from the full model's band directions at the pose; the elastic drum angles move the
-departure points by nanometres, which changes the tensions by parts in 10⁸ (below 1e-13 m of stretch).
-
-Jacobian. m = M − r_nom·θ with Φ(θ, x) = G − ε·l_f = 0, so dm/dx = r_nom·Φ_x / Φ_θ and
-
-    Φ_x = [v; (R·p) × v] − (l_f / EA)·∂f/∂x,    v = (1 − ε)·u − ε·(T − C)/l_f,
-
-using ∂G/∂p = u and ∂l_f/∂p = (p − C)/l_f = u + (T − C)/l_f (C the drum centre, T the departure
-point). The kernel (and forward kinematics) uses the first term; ``Elastic.jacobian`` adds the
-tension gradient ∂f/∂x, a term of relative size ≈ 1e-4, by central differences of the statics
-(step 1e-5 m or rad: truncation and rounding both below 1e-15 m/m after the factor l_f/EA ≈ 1e-6 m/N).
+A band pulls with f = (E·A / l_f)·G while its stretch G > 0 (the band on the drum held by friction,
+as the twin's plant models it); at rest at a pose the tensions are the statics of the pose, so each
+band is wound until G(θ) = ε_i·l_f(θ), ε_i = f_i / (E·A)_i: one more Newton per band on top of the
+full model (``full.solve_drum_angle`` with ε_i), the tensions from the full model's band directions.
+The kernel's Jacobian is dm/dx = r_nom·Φ_x / Φ_θ without the tension gradient;
+``jacobian_kernel`` adds it by central differences of the statics (step ``TENSION_STEP``). The
+derivation and its figures: docs/model.md, "The elastic level".
 """
 
 from __future__ import annotations
