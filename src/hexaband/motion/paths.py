@@ -1,7 +1,8 @@
 """Geometric paths in pose space: lines, arcs, circles and rotations about a pivot point.
 
 A ``Curve`` is a pose function p(u) of a parameter u ∈ [0, 1] (vectorised); ``plan_curve`` gives it a
-jerk-limited timing, and ``Curve.waypoints(k)`` turns it into poses for ``plan_path``. Rotations are
+time-optimal jerk-limited timing (``hexaband.motion.timing``), and ``Curve.waypoints(k)`` turns it into
+poses for ``plan_path``; ``blended`` is the path ``plan_path`` times through waypoints with blends. Rotations are
 composed on the left, in the base frame: a pose rotated by Q about a pivot q has R' = Q·R and
 t' = q + Q·(t − q), so the point of the platform at the pivot stays where it is.
 """
@@ -18,7 +19,7 @@ from ..errors import InputError
 from ..robot.arrays import as_batch
 from ..robot.rotation import angles_from_matrix, matrix_from_angles
 
-__all__ = ["Curve", "line", "arc", "circle", "pivot_rotation", "axis_rotation"]
+__all__ = ["Curve", "line", "arc", "circle", "pivot_rotation", "axis_rotation", "blended"]
 
 
 @dataclass(frozen=True)
@@ -180,3 +181,63 @@ def pivot_rotation(start: ArrayLike, pivot: ArrayLike, axis: ArrayLike, angle: f
         raise InputError(f"angle: {angle} rad; give a finite angle")
     return Curve(lambda u: _rotated(pose, p, axis_rotation(k, angle * np.asarray(u, dtype=np.float64)), True),
                  "pivot rotation")
+
+
+def _blend_integral(tau: NDArray[np.float64]) -> NDArray[np.float64]:
+    """∫₀^τ β for the quintic smoothstep β = 10τ³ − 15τ⁴ + 6τ⁵ (β', β'' vanish at 0 and 1)."""
+    return tau**4 * (2.5 + tau * (-3.0 + tau))
+
+
+def blended(waypoints: NDArray[np.float64], radius: float, metric: NDArray[np.float64]
+            ) -> tuple[Curve, NDArray[np.float64]]:
+    """Straight lines through poses with each inner corner replaced by a blend, as one ``Curve``.
+
+    The blend at corner w between directions d₁ and d₂ starts ``r`` before it on the incoming line and
+    ends ``r`` after it on the outgoing one (r = min(radius, half of either neighbouring segment));
+    between, the direction turns from d₁ to d₂ with the quintic smoothstep β of the distance along:
+    p'(σ) = (1 − β)·d₁ + β·d₂. Position, tangent and curvature are continuous where a blend meets a
+    line (a curvature step would be a pose acceleration step at speed), and the blend misses the
+    corner by ≈ 0.16·r·|d₂ − d₁|. The parameter u is proportional to σ, the length along the lines
+    in the ``metric`` (6,) (1 for x y z, a length per radian for a b c); the first and last lines run on
+    past u = 0 and 1.
+
+    Returns
+    -------
+    curve : Curve
+    middles : ndarray (k − 2,)
+        u at each blend's middle, nearest its corner.
+    """
+    points = np.asarray(waypoints, dtype=np.float64)
+    steps = np.diff(points, axis=0)
+    lengths = np.linalg.norm(steps * metric, axis=1)
+    directions = steps / lengths[:, None]
+    r = np.minimum(radius, 0.5 * np.minimum(lengths[:-1], lengths[1:]))      # per inner corner
+    before = np.concatenate([[0.0], r])                  # blend length taken off each line's start
+    after = np.concatenate([r, [0.0]])                   # and off its end
+    starts, origins, first, second, spans, blend = [], [], [], [], [], []
+    sigma = 0.0
+    for j in range(len(steps)):
+        line_start = points[j] + before[j] * directions[j]
+        starts.append(sigma), origins.append(line_start), first.append(directions[j]), second.append(directions[j])
+        spans.append(lengths[j] - before[j] - after[j]), blend.append(False)
+        sigma += spans[-1]
+        if j < len(steps) - 1:
+            starts.append(sigma), origins.append(points[j + 1] - r[j] * directions[j])
+            first.append(directions[j]), second.append(directions[j + 1]), spans.append(2.0 * r[j]), blend.append(True)
+            sigma += 2.0 * r[j]
+    total = sigma
+    s0, o, da, db, span, is_blend = (np.array(x, dtype=np.float64) for x in (starts, origins, first, second, spans,
+                                                                              blend))
+
+    def at(u: NDArray[np.float64]) -> NDArray[np.float64]:
+        at_sigma = np.asarray(u, dtype=np.float64) * total
+        k = np.clip(np.searchsorted(s0, at_sigma, side="right") - 1, 0, len(s0) - 1)
+        local = at_sigma - s0[k]
+        tau = np.clip(local / np.where(span[k] > 0, span[k], 1.0), 0.0, 1.0)
+        turned = _blend_integral(tau)[:, None]
+        curved = o[k] + span[k][:, None] * (da[k] * (tau[:, None] - turned) + db[k] * turned)
+        straight = o[k] + local[:, None] * da[k]
+        return np.where(is_blend[k][:, None] > 0, curved, straight)
+
+    middles = (s0[is_blend > 0] + r) / total
+    return Curve(at, "blended path"), middles

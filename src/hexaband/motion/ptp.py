@@ -3,7 +3,8 @@
 ``plan_ptp`` plans all six pose coordinates with ruckig (``Synchronization.Phase``: every coordinate
 runs the same normalised profile, so the pose moves along the straight line from start to target in
 pose space; ``DurationDiscretization.Discrete``: the move ends on a controller cycle), samples it
-every cycle, and checks every sample after inverse kinematics (``check_motion``). ``ruckig_segment``
+every cycle, and checks every sample after inverse kinematics (``check_motion``); where a band limit
+binds along it, the line is re-timed by ``hexaband.motion.timing``, slower only there. ``ruckig_segment``
 is the state-to-state building block the path planner chains. ``plan_pose_ptp`` is the same move under
 per-coordinate limits (a controller's per-axis VEL, ACC, JERK): the check every motion entry point of
 the twin and the link runs before anything moves. The profiles come from ``hexaband.motion.profile``.
@@ -20,8 +21,10 @@ from ..errors import InputError
 from ..robot import Robot
 from ..robot.arrays import as_batch
 from .limits import BandLimits, PoseLimits
+from .paths import line
 from .plan import Plan, Samples, resolve
 from .profile import jerk_limited
+from .timing import plan_timed
 
 __all__ = ["plan_ptp", "plan_pose_ptp", "plan_ptp_lasting", "ruckig_segment", "DEFAULT_CYCLE"]
 
@@ -59,8 +62,10 @@ def plan_ptp(robot: Robot, start: ArrayLike, target: ArrayLike, limits: PoseLimi
     band_limits : BandLimits, optional
         Default ``BandLimits.from_robot(robot)``.
     on_violation : {"scale", "refuse"}
-        ``scale``: slow the move down (all pose limits scaled together, by the largest scaling that passes)
-        until every check passes; ``refuse``: return a plan with ``ok = False`` and the violations.
+        ``scale``: where ruckig's line breaks a limit, time the same line again time-optimally
+        (``hexaband.motion.timing``), slower only around where the limit binds (``scale`` stays 1;
+        only if that still fails is the whole move slowed down, ``scale`` < 1); ``refuse``: return
+        ruckig's plan with ``ok = False`` and the violations.
     cycle_time : float, optional
         s between samples; default the robot file's controller cycle.
 
@@ -72,8 +77,12 @@ def plan_ptp(robot: Robot, start: ArrayLike, target: ArrayLike, limits: PoseLimi
     start, target = _pose(start, "start"), _pose(target, "target")
     limits = limits or PoseLimits()
     dt = float(cycle_time or robot.config.controller.cycle_time)
-    return resolve("ptp", robot, lambda s: ruckig_segment(start, target, limits.scaled(s), dt), dt, limits,
-                   band_limits, on_violation)
+    plan = resolve("ptp", robot, lambda s: ruckig_segment(start, target, limits.scaled(s), dt), dt, limits,
+                   band_limits, "refuse" if on_violation == "scale" else on_violation)
+    if plan.ok or on_violation == "refuse" or plan.feasibility.max_scale <= 0:
+        return plan
+    # A limit binds somewhere along the line: the same line re-timed, slower only around there.
+    return plan_timed("ptp", robot, line(start, target), limits, band_limits, on_violation, dt)
 
 
 def plan_pose_ptp(robot: Robot, start: ArrayLike, target: ArrayLike, velocity: ArrayLike, acceleration: ArrayLike,
