@@ -107,7 +107,7 @@ def path_constraints(robot: Robot, curve: Curve, limits: PoseLimits, band_limits
     m2 = np.gradient(m1, h, axis=0, edge_order=2)
 
     vel, acc, jerk = limits.arrays()
-    tiny = 1e-300
+    tiny = 1e-12          # m or rad per unit u: a coordinate that does not move has no cap
     drive = drive_of(robot)
     lever = robot.nominal_radius / drive.belt           # m of band per rad of motor
     cap = np.min(np.concatenate([
@@ -245,21 +245,22 @@ def _unfiltered(profile: Profile, cycle_time: float, stretch: float
 
 def _window(constraints: PathConstraints, limits: PoseLimits, u: NDArray[np.float64], rate: NDArray[np.float64],
             acc: NDArray[np.float64], cycle_time: float) -> int:
-    """Cycles of the box filter: the smallest window T that keeps p'·Δü/T + |3p''u̇ü + p'''u̇³| within
+    """Cycles of the box filter: the smallest window T that keeps p'·Δü/T + 3p''u̇ü + p'''u̇³ within
     every pose jerk limit (a fixed point in T, since Δü over the window grows with T)."""
     jerk = limits.arrays()[2]
     g = constraints.u
     d = [np.stack([np.interp(u, g, dk[:, j]) for j in range(6)], axis=1) for dk in
          (constraints.d1, constraints.d2, constraints.d3)]
-    geometric = np.abs(3 * d[1] * (rate * acc)[:, None] + d[2] * (rate**3)[:, None])
-    room = np.maximum(jerk - geometric, 0.25 * jerk)
+    geometric = 3 * d[1] * (rate * acc)[:, None] + d[2] * (rate**3)[:, None]
     n = 1
     for _ in range(8):
-        change = np.abs(acc[n:] - acc[:-n]) if n < len(acc) else np.zeros(0)
-        if len(change) == 0:
+        if n >= len(acc):
             break
-        mid = np.minimum(np.arange(len(change)) + n // 2, len(u) - 1)
-        needed = np.max(np.abs(d[0][mid]) * change[:, None] / room[mid]) / cycle_time
+        mid = np.minimum(np.arange(len(acc) - n) + n // 2, len(u) - 1)
+        filtered = d[0][mid] * (acc[n:] - acc[:-n])[:, None]       # × 1/T: the filter's share of the jerk
+        # The geometric part takes room where it has the filtered part's sign and gives room where not.
+        room = np.maximum(jerk - np.sign(filtered) * geometric[mid], 0.25 * jerk)
+        needed = np.max(np.abs(filtered) / room) / cycle_time
         wanted = max(int(math.ceil(needed - 1e-9)), 1)
         if wanted <= n:
             break
