@@ -66,7 +66,10 @@ class PathConstraints:
     a, b, lo, hi : ndarray (N, rows)
         Row k at point i: lo ≤ a·ü + b·x ≤ hi in the row's unit (m/s², rad/s², N, N·m).
     cap : ndarray (N,)
-        1/s²: the largest x the speed limits allow.
+        1/s²: the largest x the speed limits allow (pose, band and motor speed).
+    top : ndarray (N,)
+        1/s²: ``cap`` and the geometric jerk's cap (p'''·u̇³ within ``jerk_room``), the x the timing
+        solves under.
     d1, d2, d3 : ndarray (N, 6)
         p', p'', p''' (m and rad per unit u, u², u³).
     jerk_room : ndarray (6,)
@@ -79,6 +82,7 @@ class PathConstraints:
     lo: NDArray[np.float64]
     hi: NDArray[np.float64]
     cap: NDArray[np.float64]
+    top: NDArray[np.float64]
     d1: NDArray[np.float64]
     d2: NDArray[np.float64]
     d3: NDArray[np.float64]
@@ -113,8 +117,8 @@ def path_constraints(robot: Robot, curve: Curve, limits: PoseLimits, band_limits
     cap = np.min(np.concatenate([
         (vel / np.maximum(np.abs(d1), tiny)) ** 2,
         (band_limits.band_speed / np.maximum(np.abs(m1), tiny)) ** 2,
-        (band_limits.motor_speed * lever / np.maximum(np.abs(m1), tiny)) ** 2,
-        (GEOMETRIC_JERK_SHARE * jerk / np.maximum(np.abs(d3), tiny)) ** (2.0 / 3.0)], axis=1), axis=1)
+        (band_limits.motor_speed * lever / np.maximum(np.abs(m1), tiny)) ** 2], axis=1), axis=1)
+    jerk_cap = np.min((GEOMETRIC_JERK_SHARE * jerk / np.maximum(np.abs(d3), tiny)) ** (2.0 / 3.0), axis=1)
 
     rn, belt = drive.nominal_radius, drive.belt
     # τ·N = −J·m̈/r_n + r·f + friction; m̈ = m'·ü + m''·x, f = f₀ + A·ü + B·x.
@@ -133,7 +137,8 @@ def path_constraints(robot: Robot, curve: Curve, limits: PoseLimits, band_limits
     broken = ~(np.isfinite(a) & np.isfinite(b) & np.isfinite(lo) & np.isfinite(hi) & (lo <= 0) & (hi >= 0))
     a[broken], b[broken], lo[broken], hi[broken] = 0.0, 0.0, -1.0, 1.0
     cap = np.where(np.isfinite(cap), cap, 0.0)
-    return PathConstraints(h * np.arange(grid), a, b, lo, hi, cap, d1, d2, d3, GEOMETRIC_JERK_SHARE * jerk)
+    return PathConstraints(h * np.arange(grid), a, b, lo, hi, cap, np.minimum(cap, jerk_cap), d1, d2, d3,
+                           GEOMETRIC_JERK_SHARE * jerk)
 
 
 @njit(cache=True)
@@ -210,7 +215,7 @@ def optimal_profile(constraints: PathConstraints, cap: NDArray[np.float64] | Non
     c = constraints
     n = len(c.u)
     x, acc, controllable = np.empty(n), np.empty(n), np.empty(n)
-    top = c.cap if cap is None else np.minimum(cap, c.cap)
+    top = c.top if cap is None else np.minimum(cap, c.top)
     delta = float(c.u[1] - c.u[0])
     _topp_kernel(c.a, c.b, c.lo, c.hi, top, delta, x, acc, controllable)
     # The pose jerk's geometric part 3p''·u̇·ü + p'''·u̇³ (braking into a bend) bounded too: linear in
@@ -348,7 +353,7 @@ def time_curve(robot: Robot, curve: Curve, limits: PoseLimits, band_limits: Band
         workspace) or the local slow-downs did not converge (then the caller may scale).
     """
     c = constraints or path_constraints(robot, curve, limits, band_limits)
-    lowered = c.cap.copy() if cap is None else np.minimum(c.cap, cap)
+    lowered = c.top.copy() if cap is None else np.minimum(c.top, cap)
     for rounds in range(_RETRIES + 1):
         profile = optimal_profile(c, lowered)
         u, raw, n = sample_profile(c, profile, limits, cycle_time)
