@@ -12,6 +12,7 @@ from typer.testing import CliRunner
 
 from hexaband import ConfigError
 from hexaband.cli import app
+from hexaband.motion import plan_ptp
 from hexaband.motion.program import ProgramRefusedError, check_program, load_program, parse_program, run_program
 
 from .conftest import enabled
@@ -87,9 +88,13 @@ def test_refuse_mode_names_the_limit_and_time(robot):
     labels = [label for label, _ in info.value.failures]
     assert labels == ["steps[0] (move)", "steps[1] (dash)"]
     assert "band_force" in str(info.value) and "t = " in str(info.value) and "limit" in str(info.value)
-    # The same program with scaling passes, slowed down.
+    # The same program with scaling passes: each line re-timed, slower only where a band limit binds
+    # (at the asked limits, scale 1), so it lasts longer than ruckig's refused profile.
     checked = check_program(robot, program(MOVE, {"type": "move", "pose_mm_deg": [-30, 20, 20, 0, 0, 0]}, limits=fast))
-    assert all(0 < s.plans[0].scale < 1 for s in checked.steps)
+    for s in checked.steps:
+        plan = s.plans[0]
+        refused = plan_ptp(robot, plan.start, plan.end, plan.limits, on_violation="refuse")
+        assert plan.ok and plan.scale == 1.0 and not refused.ok and plan.duration > refused.duration
 
 
 def test_the_dry_run_refuses_what_the_controller_cannot_measure(robot):

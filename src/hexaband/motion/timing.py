@@ -46,11 +46,16 @@ from .limits import BandLimits, PoseLimits
 from .paths import Curve
 from .plan import Plan, Samples, check_on_violation, resolve
 
-__all__ = ["GRID", "GEOMETRIC_JERK_SHARE", "PathConstraints", "path_constraints", "optimal_profile", "Profile",
+__all__ = ["GRID", "GEOMETRIC_JERK_SHARE", "SETTLE_WINDOW", "PathConstraints", "path_constraints", "optimal_profile", "Profile",
            "sample_profile", "time_curve", "Timing", "plan_timed"]
 
 GRID = 501                    # points on u at which the constraints are evaluated
 GEOMETRIC_JERK_SHARE = 0.5    # share of each pose jerk limit the geometric term p'''·u̇³ may use
+# s: the shortest filter window. A box of this width has a zero at 1/SETTLE_WINDOW Hz, here the
+# platform's first mode on the twin of the packaged robot (31.4 Hz, the bands' sway; docs/motion.md),
+# so the optimum's acceleration steps do not ring it even where the jerk limits would allow a
+# shorter window (hexaband's choice; a setting).
+SETTLE_WINDOW = 1.0 / 31.4
 _RETRIES = 6                  # local slow-downs tried after a failed check
 _LOWER = 0.99                 # the extra factor on the speed scaling a local slow-down applies
 
@@ -251,13 +256,14 @@ def _unfiltered(profile: Profile, cycle_time: float, stretch: float
 def _window(constraints: PathConstraints, limits: PoseLimits, u: NDArray[np.float64], rate: NDArray[np.float64],
             acc: NDArray[np.float64], cycle_time: float) -> int:
     """Cycles of the box filter: the smallest window T that keeps p'·Δü/T + 3p''u̇ü + p'''u̇³ within
-    every pose jerk limit (a fixed point in T, since Δü over the window grows with T)."""
+    every pose jerk limit (a fixed point in T, since Δü over the window grows with T), and at least
+    ``SETTLE_WINDOW``."""
     jerk = limits.arrays()[2]
     g = constraints.u
     d = [np.stack([np.interp(u, g, dk[:, j]) for j in range(6)], axis=1) for dk in
          (constraints.d1, constraints.d2, constraints.d3)]
     geometric = 3 * d[1] * (rate * acc)[:, None] + d[2] * (rate**3)[:, None]
-    n = 1
+    n = max(int(round(SETTLE_WINDOW / cycle_time)), 1)
     for _ in range(8):
         if n >= len(acc):
             break
