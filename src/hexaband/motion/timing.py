@@ -46,7 +46,7 @@ from .limits import BandLimits, PoseLimits
 from .paths import Curve
 from .plan import Plan, Samples, check_on_violation, resolve
 
-__all__ = ["GRID", "GEOMETRIC_JERK_SHARE", "SETTLE_WINDOW", "PathConstraints", "path_constraints", "optimal_profile", "Profile",
+__all__ = ["GRID", "GEOMETRIC_JERK_SHARE", "SETTLE_WINDOW", "TENSION_LAG", "TENSION_ALLOWANCE", "PathConstraints", "path_constraints", "optimal_profile", "Profile",
            "sample_profile", "time_curve", "Timing", "plan_timed"]
 
 GRID = 501                    # points on u at which the constraints are evaluated
@@ -56,6 +56,16 @@ GEOMETRIC_JERK_SHARE = 0.5    # share of each pose jerk limit the geometric term
 # so the optimum's acceleration steps do not ring it even where the jerk limits would allow a
 # shorter window (hexaband's choice; a setting).
 SETTLE_WINDOW = 1.0 / 31.4
+# The twin's tensions follow a fast change of the planned ones late: a brisk circle (0.3 m/s, 3 m/s²,
+# 60 m/s³) whose tension falls 7 N within 50 ms of the start to 0.2 N above the margin undershot by
+# 1.5 N without the model feed-forward (measured), slackening a band. So the window is also long
+# enough that TENSION_LAG s times the rate of a tension moving towards a force limit stays within
+# the clearance it ends with plus TENSION_ALLOWANCE N of the planner's margin; with these values that
+# circle keeps every band ≥ 1.2 N on the twin in both execution modes, with and without the model
+# feed-forward (hexaband's choices; settings).
+TENSION_LAG = 0.005
+TENSION_ALLOWANCE = 0.5
+_TENSIONS = slice(12, 18)     # the tension rows of PathConstraints
 _RETRIES = 6                  # local slow-downs tried after a failed check
 _LOWER = 0.99                 # the extra factor on the speed scaling a local slow-down applies
 
@@ -256,13 +266,17 @@ def _unfiltered(profile: Profile, cycle_time: float, stretch: float
 def _window(constraints: PathConstraints, limits: PoseLimits, u: NDArray[np.float64], rate: NDArray[np.float64],
             acc: NDArray[np.float64], cycle_time: float) -> int:
     """Cycles of the box filter: the smallest window T that keeps p'·Δü/T + 3p''u̇ü + p'''u̇³ within
-    every pose jerk limit (a fixed point in T, since Δü over the window grows with T), and at least
-    ``SETTLE_WINDOW``."""
+    every pose jerk limit (a fixed point in T, since Δü over the window grows with T), keeps the
+    tensions' rate within what ``TENSION_LAG`` allows, and is at least ``SETTLE_WINDOW``."""
     jerk = limits.arrays()[2]
     g = constraints.u
     d = [np.stack([np.interp(u, g, dk[:, j]) for j in range(6)], axis=1) for dk in
          (constraints.d1, constraints.d2, constraints.d3)]
     geometric = 3 * d[1] * (rate * acc)[:, None] + d[2] * (rate**3)[:, None]
+    rows = [np.stack([np.interp(u, g, r[:, j]) for j in range(_TENSIONS.start, _TENSIONS.stop)], axis=1)
+            for r in (constraints.a, constraints.b, constraints.lo, constraints.hi)]
+    tension = rows[0] * acc[:, None] + rows[1] * (rate**2)[:, None]     # N, the motion's part
+    above, below = tension - rows[2] + TENSION_ALLOWANCE, rows[3] - tension + TENSION_ALLOWANCE
     n = max(int(round(SETTLE_WINDOW / cycle_time)), 1)
     for _ in range(8):
         if n >= len(acc):
@@ -271,7 +285,12 @@ def _window(constraints: PathConstraints, limits: PoseLimits, u: NDArray[np.floa
         filtered = d[0][mid] * (acc[n:] - acc[:-n])[:, None]       # × 1/T: the filter's share of the jerk
         # The geometric part takes room where it has the filtered part's sign and gives room where not.
         room = np.maximum(jerk - np.sign(filtered) * geometric[mid], 0.25 * jerk)
-        needed = np.max(np.abs(filtered) / room) / cycle_time
+        # A tension moving by Δf towards a force limit over the window, followed TENSION_LAG late,
+        # may overshoot by only the clearance it ends with plus TENSION_ALLOWANCE of the margin.
+        change = tension[n:] - tension[:-n]
+        lagging = TENSION_LAG * np.maximum(np.maximum(-change, 0.0) / np.maximum(above[n:], 1e-9),
+                                           np.maximum(change, 0.0) / np.maximum(below[n:], 1e-9))
+        needed = max(np.max(np.abs(filtered) / room), np.max(lagging)) / cycle_time
         wanted = max(int(math.ceil(needed - 1e-9)), 1)
         if wanted <= n:
             break
