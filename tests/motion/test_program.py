@@ -88,13 +88,13 @@ def test_refuse_mode_names_the_limit_and_time(robot):
     labels = [label for label, _ in info.value.failures]
     assert labels == ["steps[0] (move)", "steps[1] (dash)"]
     assert "band_force" in str(info.value) and "t = " in str(info.value) and "limit" in str(info.value)
-    # The same program with scaling passes: each line re-timed, slower only where a band limit binds
-    # (at the asked limits, scale 1), so it lasts longer than ruckig's refused profile.
+    # The same program with scaling passes: each line re-timed where a band limit binds or slowed
+    # down as a whole, whichever is faster; either lasts longer than ruckig's refused profile.
     checked = check_program(robot, program(MOVE, {"type": "move", "pose_mm_deg": [-30, 20, 20, 0, 0, 0]}, limits=fast))
     for s in checked.steps:
         plan = s.plans[0]
         refused = plan_ptp(robot, plan.start, plan.end, plan.limits, on_violation="refuse")
-        assert plan.ok and plan.scale == 1.0 and not refused.ok and plan.duration > refused.duration
+        assert plan.ok and 0 < plan.scale <= 1 and not refused.ok and plan.duration > refused.duration
 
 
 def test_the_dry_run_refuses_what_the_controller_cannot_measure(robot):

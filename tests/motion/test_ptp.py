@@ -71,15 +71,21 @@ def test_refuse_reports_reason_limit_and_time(robot):
 
 
 def test_scale_slows_down_until_every_check_passes(robot):
+    """Where ruckig's line breaks a band limit, the plan passes, slower than the refused line and no
+    slower than the line slowed down as a whole (the line re-timed or scaled, whichever is faster)."""
     refused = plan_ptp(robot, robot.home_pose, robot.home_pose + OFFSETS[1], FAST, on_violation="refuse")
     plan = plan_ptp(robot, robot.home_pose, robot.home_pose + OFFSETS[1], FAST, on_violation="scale")
-    assert plan.ok and 0.05 < plan.scale < 1.0
-    assert plan.duration > refused.duration
+    assert plan.ok and plan.duration > refused.duration
     assert_within_limits(robot, plan)
-    # Bisection finds the edge: 10 % faster breaks a limit again.
-    faster = plan_ptp(robot, robot.home_pose, robot.home_pose + OFFSETS[1], FAST.scaled(plan.scale * 1.1),
-                      on_violation="refuse")
-    assert not faster.ok
+    lo, hi = 0.0, 1.0          # bisection: the largest scale at which the whole line passes
+    for _ in range(30):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if plan_ptp(robot, robot.home_pose, robot.home_pose + OFFSETS[1], FAST.scaled(mid),
+                                       on_violation="refuse").ok else (lo, mid)
+    together = plan_ptp(robot, robot.home_pose, robot.home_pose + OFFSETS[1], FAST.scaled(lo), on_violation="refuse")
+    # (the planner's own scaling steps down from the check's root, a little below the bisection's edge)
+    assert together.ok and 0.05 < lo < 1.0 and plan.duration <= together.duration * 1.03
+    assert 0.05 < plan.scale <= 1.0
 
 
 def test_band_limits_are_planner_settings(robot):

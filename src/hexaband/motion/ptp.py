@@ -63,9 +63,10 @@ def plan_ptp(robot: Robot, start: ArrayLike, target: ArrayLike, limits: PoseLimi
         Default ``BandLimits.from_robot(robot)``.
     on_violation : {"scale", "refuse"}
         ``scale``: where ruckig's line breaks a limit, time the same line again time-optimally
-        (``hexaband.motion.timing``), slower only around where the limit binds (``scale`` stays 1;
-        only if that still fails is the whole move slowed down, ``scale`` < 1); ``refuse``: return
-        ruckig's plan with ``ok = False`` and the violations.
+        (``hexaband.motion.timing``), slower only around where the limit binds (``scale`` stays 1),
+        or slow ruckig's line down as a whole (all pose limits scaled together, by the largest
+        scaling that passes; ``scale`` < 1), whichever is faster; ``refuse``: return ruckig's plan
+        with ``ok = False`` and the violations.
     cycle_time : float, optional
         s between samples; default the robot file's controller cycle.
 
@@ -77,12 +78,18 @@ def plan_ptp(robot: Robot, start: ArrayLike, target: ArrayLike, limits: PoseLimi
     start, target = _pose(start, "start"), _pose(target, "target")
     limits = limits or PoseLimits()
     dt = float(cycle_time or robot.config.controller.cycle_time)
-    plan = resolve("ptp", robot, lambda s: ruckig_segment(start, target, limits.scaled(s), dt), dt, limits,
-                   band_limits, "refuse" if on_violation == "scale" else on_violation)
+    def generate(scale: float) -> Samples:
+        return ruckig_segment(start, target, limits.scaled(scale), dt)
+
+    plan = resolve("ptp", robot, generate, dt, limits, band_limits, "refuse" if on_violation == "scale" else on_violation)
     if plan.ok or on_violation == "refuse" or plan.feasibility.max_scale <= 0:
         return plan
-    # A limit binds somewhere along the line: the same line re-timed, slower only around there.
-    return plan_timed("ptp", robot, line(start, target), limits, band_limits, on_violation, dt)
+    # A limit binds somewhere along the line: the same line re-timed, slower only around there —
+    # or, where the optimum's tensions swing from limit to limit so fast that its filter window
+    # (``timing.TENSION_LAG``) costs more than it saves, ruckig's line slowed down as a whole.
+    timed = plan_timed("ptp", robot, line(start, target), limits, band_limits, on_violation, dt)
+    scaled = resolve("ptp", robot, generate, dt, limits, band_limits, on_violation)
+    return timed if timed.ok and (not scaled.ok or timed.duration <= scaled.duration) else scaled
 
 
 def plan_pose_ptp(robot: Robot, start: ArrayLike, target: ArrayLike, velocity: ArrayLike, acceleration: ArrayLike,
