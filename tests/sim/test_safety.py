@@ -50,10 +50,10 @@ def test_move_to_slows_down_as_the_planner_does_and_no_band_goes_slack(asymmetri
     ctl = _at_first(asymmetric)
     start = ctl.state().pose_command
     target = asymmetric.home_pose + SECOND
-    planned = plan_ptp(asymmetric, start, target)
-    assert planned.ok and planned.scale < 0.9, planned.scale
+    planned = plan_ptp(asymmetric, start, target)     # re-timed where band 6 binds, or slowed as a whole
     unscaled = plan_ptp(asymmetric, start, target, on_violation="refuse")
     assert not unscaled.ok and any(v.constraint == "band_force" for v in unscaled.violations)
+    assert planned.ok and planned.duration > unscaled.duration, (planned.duration, unscaled.duration)
     run = record_run(ctl, lambda c: c.move_to(target) and c.wait(), 0.3)
     duration = run.time[-1] - run.time[0] - 0.3
     assert duration > unscaled.duration * 1.1
