@@ -38,6 +38,10 @@ import sys
 for _var in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
+import argparse  # noqa: E402
+import json  # noqa: E402
+import math  # noqa: E402
+import subprocess  # noqa: E402
 import time  # noqa: E402
 import tomllib  # noqa: E402
 from pathlib import Path  # noqa: E402
@@ -49,7 +53,8 @@ sys.path.insert(0, str(Path(__file__).parent))
 from common import json_ready, machine_info, pin_one_core  # noqa: E402
 
 import hexaband  # noqa: E402
-from hexaband.motion import (PoseLimits, circle, execute, plan_curve, plan_path, plan_ptp)  # noqa: E402
+from hexaband.motion import (BandLimits, PoseLimits, check_motion, circle, execute, plan_curve, plan_path,  # noqa: E402
+                             plan_ptp, pivot_rotation)
 from hexaband.motion.ptp import ruckig_segment  # noqa: E402
 from hexaband.robot import default_robot_path  # noqa: E402
 from hexaband.robot.model import robot_from_dict  # noqa: E402
@@ -60,6 +65,7 @@ REPEATS = 3                  # tracking runs per mode
 FAST = PoseLimits(1.0, 30.0, 2000.0, 5.0, 100.0, 5000.0)
 CIRCLE_RADIUS = 0.03         # m
 CIRCLE_LIMITS = PoseLimits(0.3, 3.0, 60.0, 1.0, 10.0, 200.0)
+TOPPRA_GRID = 2001           # grid points of the toppra reference
 
 
 def targets(robot) -> np.ndarray:
@@ -167,10 +173,153 @@ def tracking(robot, mode: str) -> dict[str, Any]:
             "end_pose": np.median(ends, axis=0)}
 
 
+# --- Time-optimal motion along the four paths -------------------------------------------------------
+
+SETTLE_S = 0.5               # s recorded after each path's end for its residual vibration
+COST_REPEATS = 5
+
+
+def four_paths(robot) -> dict[str, Callable[[], Any]]:
+    """The four paths of the time-optimal figures (default limits, default band limits, from home)."""
+    home = np.asarray(robot.home_pose, dtype=float)
+    waypoints = home + np.array([[0, 0, 0, 0, 0, 0], [0.03, 0, 0, 0, 0, 0], [0.03, 0.03, 0.01, 0.1, 0, 0],
+                                 [0.0, 0.03, 0.02, 0.1, 0.05, 0], [-0.01, 0, 0, 0, 0, 0]])
+    return {
+        "circle": lambda: plan_curve(robot, circle(home - [0.02, 0, 0, 0, 0, 0], 0.02)),
+        "pivot": lambda: plan_curve(robot, pivot_rotation(home, [0, 0, -0.10], [1, 0, 0], math.radians(10))),
+        "path": lambda: plan_path(robot, waypoints, blend=0.005),
+        "ptp": lambda: plan_ptp(robot, home, home + [0.06, 0, 0, 0, 0, 0.2]),
+    }
+
+
+def residual_after(robot, plan) -> dict[str, Any]:
+    """Run a plan on a fresh twin (controller-side), recording the accelerometer and the band forces, and
+    report the smallest band force during the run and the vibration in the SETTLE_S after the end."""
+    ctl = hexaband.connect("sim", robot=robot)
+    ctl.enable()
+    channels = ["time", "accel(x)", "accel(y)", "accel(z)"] + [f"band_force({i})" for i in range(1, 7)]
+    recording = ctl.record(channels)
+    error = ""
+    try:
+        execute(ctl, plan, "controller")
+        ctl.sleep(SETTLE_S)
+    except hexaband.HexabandError as exc:
+        error = str(exc)[:120]
+    recording.stop()
+    faults = [str(f) for f in (ctl.state().faults or [])]
+    ctl.close()
+    d = recording.data
+    t = d["time"] - d["time"][0]
+    after = t > plan.duration + 0.002
+    accel = np.stack([d[f"accel({c})"][after] for c in "xyz"], axis=1)
+    forces = np.stack([d[f"band_force({i})"] for i in range(1, 7)], axis=1)
+    settled = forces[after]
+    return {"twin_min_band_force_N": float(forces.min()), "faults": faults, "error": error,
+            "residual_accel_rms_m_s2": float(np.sqrt(np.mean(np.sum((accel - accel.mean(axis=0)) ** 2, axis=1)))),
+            "residual_accel_peak_m_s2": float(np.abs(accel - accel.mean(axis=0)).max()),
+            "residual_band_force_peak_N": float(np.abs(settled - settled[-1]).max())}
+
+
+def measure_paths(robot) -> dict[str, Any]:
+    """Per path: duration, planning CPU cost (median of COST_REPEATS, ``time.process_time``), the check
+    with pose jerk, and the twin run (``residual_after``). Uses only the planners' public API, so the
+    same function measures an older tree (``--paths-only``)."""
+    out = {}
+    for name, make in four_paths(robot).items():
+        make()                                           # warm (first-call allocations)
+        costs = []
+        for _ in range(COST_REPEATS):
+            t0 = time.process_time()
+            plan = make()
+            costs.append(time.process_time() - t0)
+        verdict = check_motion(robot, plan.times, plan.poses, plan.rates, plan.accelerations, PoseLimits(),
+                               BandLimits.from_robot(robot))
+        cost = float(np.median(costs))
+        out[name] = {"duration_s": plan.duration, "scale": plan.scale, "check_ok": bool(verdict.ok),
+                     "planning_cpu_ms": cost * 1e3, "planning_cost_share": cost / plan.duration,
+                     **residual_after(robot, plan)}
+    return out
+
+
+def toppra_times(robot) -> dict[str, float]:
+    """The acceleration-level optimum of each path by toppra (seidel, the same grid), its constraints
+    the planner's own rows (``timing.path_constraints``: pose and band accelerations, tensions with
+    inertial and velocity terms, motor torques; pose, band and motor speed caps — no jerk)."""
+    import toppra
+    from toppra.constraint import DiscretizationType, LinearConstraint
+
+    from hexaband.motion.pathplan import _metric
+    from hexaband.motion.paths import blended, line
+    from hexaband.motion.timing import path_constraints
+
+    home = np.asarray(robot.home_pose, dtype=float)
+    waypoints = home + np.array([[0, 0, 0, 0, 0, 0], [0.03, 0, 0, 0, 0, 0], [0.03, 0.03, 0.01, 0.1, 0, 0],
+                                 [0.0, 0.03, 0.02, 0.1, 0.05, 0], [-0.01, 0, 0, 0, 0, 0]])
+    curves = {"circle": circle(home - [0.02, 0, 0, 0, 0, 0], 0.02),
+              "pivot": pivot_rotation(home, [0, 0, -0.10], [1, 0, 0], math.radians(10)),
+              "path": blended(waypoints, 0.005, _metric(robot))[0],
+              "ptp": line(home, home + [0.06, 0, 0, 0, 0, 0.2])}
+    out = {}
+    for name, curve in curves.items():
+        c = path_constraints(robot, curve, PoseLimits(), BandLimits.from_robot(robot), grid=TOPPRA_GRID)
+
+        class Rows(LinearConstraint):
+            def __init__(self) -> None:
+                super().__init__()
+                self.discretization_type = DiscretizationType.Collocation
+
+            def compute_constraint_params(self, path, gridpoints, *args, **kwargs):
+                k = c.a.shape[1]
+                F = np.broadcast_to(np.vstack([np.eye(k), -np.eye(k)]), (len(c.u), 2 * k, k))
+                return (c.a, c.b, np.zeros_like(c.a), F, np.hstack([c.hi, -c.lo]), None,
+                        np.stack([np.zeros_like(c.cap), c.cap], axis=1))
+
+        algorithm = toppra.algorithm.TOPPRA([Rows()], toppra.SplineInterpolator(c.u, curve.at(c.u)),
+                                            gridpoints=c.u, solver_wrapper="seidel")
+        sd = algorithm.compute_parameterization(0, 0)[1]
+        out[name] = float(np.sum(2 * (c.u[1] - c.u[0]) / (sd[1:] + sd[:-1])))
+    return out
+
+
+def time_optimal(robot, before: str | None) -> dict[str, Any]:
+    """The four paths now, against toppra in the same run, and (``before``: a source tree) the same
+    paths planned by that tree in a subprocess."""
+    now = measure_paths(robot)
+    reference = toppra_times(robot)
+    for name, row in now.items():
+        row["toppra_s"] = reference[name]
+        row["ratio_to_toppra"] = row["duration_s"] / reference[name]
+    out: dict[str, Any] = {"now": now, "toppra_grid": TOPPRA_GRID}
+    if before:
+        env = {**os.environ, "PYTHONPATH": before}
+        done = subprocess.run([sys.executable, __file__, "--paths-only"], env=env, capture_output=True, text=True,
+                              check=True)
+        then = json.loads(done.stdout)
+        for name, row in then.items():
+            row["ratio_to_toppra"] = row["duration_s"] / reference[name]
+        out["before"] = then
+    return out
+
+
 def main() -> None:
+    parser = argparse.ArgumentParser(description="hexaband motion benchmark (JSON on stdout)")
+    parser.add_argument("--time-optimal", action="store_true", help="only the four paths against toppra")
+    parser.add_argument("--before", metavar="SRC", help="also plan the four paths with the hexaband in SRC")
+    parser.add_argument("--paths-only", action="store_true", help=argparse.SUPPRESS)
+    args = parser.parse_args()
     t_start = time.perf_counter()
     affinity = pin_one_core()
     robot = hexaband.load_robot()
+    if args.paths_only:                      # the subprocess of --before: this tree's plans alone
+        print(json.dumps(json_ready(measure_paths(robot)), allow_nan=False))
+        return
+    if args.time_optimal:
+        out = {"benchmark": "hexaband time-optimal motion along four paths", "robot": robot.config.name,
+               "time_optimal": time_optimal(robot, args.before), "machine": machine_info(affinity),
+               "settings": {"cost_repeats": COST_REPEATS, "settle_s": SETTLE_S, "timer": "time.process_time",
+                            "total_runtime_s": time.perf_counter() - t_start}}
+        print(json.dumps(json_ready(out), indent=2, allow_nan=False))
+        return
     no_ff = robot_without_feedforward()
     plan_ptp(robot, robot.home_pose, robot.home_pose + [0.01, 0, 0, 0, 0, 0])        # warm-up
     tracking(robot, "controller")
@@ -195,9 +344,8 @@ def main() -> None:
         "settings": {"targets": TARGETS, "tracking_repeats": REPEATS, "fast_limits_mm_deg": FAST.user_units(),
                      "timer": "time.perf_counter", "threads": "NUMBA/OMP/OPENBLAS/MKL_NUM_THREADS=1 unless set"},
     }
+    out["time_optimal"] = time_optimal(robot, args.before)
     out["settings"]["total_runtime_s"] = time.perf_counter() - t_start
-    import json
-
     print(json.dumps(json_ready(out), indent=2, allow_nan=False))
 
 
