@@ -28,6 +28,18 @@ run on the twin controller-side on the packaged robot (model feed-forward on) an
 ``model_feedforward = false`` (host-side streaming needs it, see ``execute``), controller-side and
 host-side: the largest distance between the platform's true position and the planned one (mm),
 the end-pose difference between the two modes, and the real-time factor.
+
+Time-optimal motion (``time_optimal``; alone with ``--time-optimal``): the four paths of the default
+robot from home at the default limits — a 20 mm circle and a 10° pivot rotation (``plan_curve``), five
+waypoints with 5 mm blends (``plan_path``), a PTP of +60 mm x, +0.2 rad c (``plan_ptp``) — each
+planned ``COST_REPEATS`` times (CPU time, median; ``planning_cost_share`` = cost / duration), checked
+with the pose jerk, and run on the twin controller-side: the smallest band force during the run, any
+fault, and the residual vibration in the ``SETTLE_S`` after the end (RMS of the accelerometer band-
+passed around the platform's first mode, 0.6–1.6 × 31.4 Hz, and unfiltered). The reference is toppra
+(seidel, ``TOPPRA_GRID`` points) solved in the same run on the same geometry with the planner's own
+acceleration-level constraint rows (``timing.path_constraints``, no jerk): ``ratio_to_toppra``. With
+``--before SRC`` the same four paths are planned and run by the hexaband in source tree SRC in a
+subprocess (``before``), their durations compared with the same toppra times.
 """
 
 from __future__ import annotations
@@ -48,6 +60,7 @@ from pathlib import Path  # noqa: E402
 from typing import Any, Callable  # noqa: E402
 
 import numpy as np  # noqa: E402
+from scipy.signal import butter, sosfiltfilt  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).parent))
 from common import json_ready, machine_info, pin_one_core  # noqa: E402
@@ -176,6 +189,7 @@ def tracking(robot, mode: str) -> dict[str, Any]:
 # --- Time-optimal motion along the four paths -------------------------------------------------------
 
 SETTLE_S = 0.5               # s recorded after each path's end for its residual vibration
+MODE_HZ = 31.4               # the platform's first mode on the twin (docs/motion.md)
 COST_REPEATS = 5
 
 
@@ -211,13 +225,15 @@ def residual_after(robot, plan) -> dict[str, Any]:
     d = recording.data
     t = d["time"] - d["time"][0]
     after = t > plan.duration + 0.002
-    accel = np.stack([d[f"accel({c})"][after] for c in "xyz"], axis=1)
+    accel = np.stack([d[f"accel({c})"] for c in "xyz"], axis=1)
+    # Around the platform's first mode (31.4 Hz on the twin), as tests/motion/test_vibration.py does.
+    band = butter(2, [0.6 * MODE_HZ, 1.6 * MODE_HZ], btype="band", fs=1.0 / plan.cycle_time, output="sos")
+    mode = sosfiltfilt(band, accel, axis=0)[after]
+    rest = accel[after] - accel[after].mean(axis=0)
     forces = np.stack([d[f"band_force({i})"] for i in range(1, 7)], axis=1)
-    settled = forces[after]
     return {"twin_min_band_force_N": float(forces.min()), "faults": faults, "error": error,
-            "residual_accel_rms_m_s2": float(np.sqrt(np.mean(np.sum((accel - accel.mean(axis=0)) ** 2, axis=1)))),
-            "residual_accel_peak_m_s2": float(np.abs(accel - accel.mean(axis=0)).max()),
-            "residual_band_force_peak_N": float(np.abs(settled - settled[-1]).max())}
+            "residual_mode_accel_rms_m_s2": float(np.sqrt(np.mean(np.sum(mode**2, axis=1)))),
+            "residual_accel_rms_m_s2": float(np.sqrt(np.mean(np.sum(rest**2, axis=1))))}
 
 
 def measure_paths(robot) -> dict[str, Any]:
