@@ -81,7 +81,8 @@ def plan_ptp(robot: Robot, start: ArrayLike, target: ArrayLike, limits: PoseLimi
     def generate(scale: float) -> Samples:
         return ruckig_segment(start, target, limits.scaled(scale), dt)
 
-    plan = resolve("ptp", robot, generate, dt, limits, band_limits, "refuse" if on_violation == "scale" else on_violation)
+    first = "refuse" if on_violation == "scale" else on_violation      # ruckig's line at the asked limits
+    plan = resolve("ptp", robot, generate, dt, limits, band_limits, first)
     if plan.ok or on_violation == "refuse" or plan.feasibility.max_scale <= 0:
         return plan
     # A limit binds somewhere along the line: the same line re-timed, slower only around there —

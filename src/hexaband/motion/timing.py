@@ -14,12 +14,15 @@ A path p(u), u ∈ [0, 1] (a ``Curve``), is given a timing u(t) from rest to res
    closed form per stage since every bound is linear in x: ``_topp_kernel``): backward, the largest
    x at each point from which the end can still be reached at rest; forward, the largest
    acceleration that stays inside those sets. The result is the fastest x(u) with ü piecewise
-   constant, exact for the acceleration-level problem on the grid.
+   constant, exact for the acceleration-level problem on the grid. It is solved twice, the second
+   time with the pose jerk's geometric part 3p''·u̇·ü + p'''·u̇³ bounded too (braking into a bend),
+   linear in (ü, x) with u̇ taken from the first solution, which the second can only lower.
 3. **Jerk.** The profile u(t) is averaged over a moving window of T seconds (a box filter): its
    velocity and acceleration are averages of the optimum's, its jerk is the acceleration's change
    over the window divided by T. T is the smallest window that keeps every pose axis's jerk — the
    filtered part p'·Δü/T plus the geometric part 3p''u̇ü + p'''u̇³ — within its limit; rest to rest
-   along a straight line this is exactly the jerk-limited optimum (ruckig's profile). Averaging can
+   along a straight line this is exactly the jerk-limited optimum (ruckig's profile). T is also at
+   least ``SETTLE_WINDOW`` and long enough for the tensions (``TENSION_LAG``). Averaging can
    let a sample sit a little above a limit where the optimum runs along it; ``time_curve`` checks
    every cycle (``check_motion``) and lowers the speed cap only around the samples that fail, then
    solves again.
@@ -46,8 +49,8 @@ from .limits import BandLimits, PoseLimits
 from .paths import Curve
 from .plan import Plan, Samples, check_on_violation, resolve
 
-__all__ = ["GRID", "GEOMETRIC_JERK_SHARE", "SETTLE_WINDOW", "TENSION_LAG", "TENSION_ALLOWANCE", "PathConstraints", "path_constraints", "optimal_profile", "Profile",
-           "sample_profile", "time_curve", "Timing", "plan_timed"]
+__all__ = ["GRID", "GEOMETRIC_JERK_SHARE", "SETTLE_WINDOW", "TENSION_LAG", "TENSION_ALLOWANCE", "PathConstraints",
+           "path_constraints", "optimal_profile", "Profile", "sample_profile", "time_curve", "Timing", "plan_timed"]
 
 GRID = 501                    # points on u at which the constraints are evaluated
 GEOMETRIC_JERK_SHARE = 0.5    # share of each pose jerk limit the geometric term p'''·u̇³ may use
