@@ -4,8 +4,9 @@
 checked at every sample after inverse kinematics (band speed and acceleration, motor speed and
 torque, band forces under the motion's accelerations, reachability); curves and blended paths are
 timed time-optimally under every limit, jerk-limited (``hexaband.motion.timing``), a PTP is ruckig's
-line, re-timed where a band limit binds, and a violation left is time-scaled or refused; ``shaper`` / ``residual_vibration`` / ``shape_plan`` shape it; ``execute`` runs it on a
-controller, controller-side or host-side. ``jerk_limited`` (``hexaband.motion.profile``) is the one ruckig
+line, re-timed where a band limit binds, and a violation left is time-scaled or refused;
+``shaper`` / ``residual_vibration`` / ``shape_plan`` shape it; ``execute`` runs it on a controller,
+controller-side or host-side. ``jerk_limited`` (``hexaband.motion.profile``) is the one ruckig
 wrapper the planner and the twin share; ``quintic`` the rest-to-rest time scaling. Programs of steps
 (TOML) are in ``hexaband.motion.program``.
 """
