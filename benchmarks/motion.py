@@ -39,7 +39,8 @@ passed around the platform's first mode, 0.6–1.6 × 31.4 Hz, and unfiltered). 
 (seidel, ``TOPPRA_GRID`` points) solved in the same run on the same geometry with the planner's own
 acceleration-level constraint rows (``timing.path_constraints``, no jerk): ``ratio_to_toppra``. With
 ``--before SRC`` the same four paths are planned and run by the hexaband in source tree SRC in a
-subprocess (``before``), their durations compared with the same toppra times.
+subprocess (``before``), their durations compared with the same toppra times. ``now_shaped``: the
+same time-optimal plans convolved with a ZV and a ZVD shaper at the twin's mode (``shape_plan``).
 """
 
 from __future__ import annotations
@@ -67,7 +68,7 @@ from common import json_ready, machine_info, pin_one_core  # noqa: E402
 
 import hexaband  # noqa: E402
 from hexaband.motion import (BandLimits, PoseLimits, check_motion, circle, execute, plan_curve, plan_path,  # noqa: E402
-                             plan_ptp, pivot_rotation)
+                             plan_ptp, pivot_rotation, shape_plan, shaper)
 from hexaband.motion.ptp import ruckig_segment  # noqa: E402
 from hexaband.robot import default_robot_path  # noqa: E402
 from hexaband.robot.model import robot_from_dict  # noqa: E402
@@ -190,6 +191,7 @@ def tracking(robot, mode: str) -> dict[str, Any]:
 
 SETTLE_S = 0.5               # s recorded after each path's end for its residual vibration
 MODE_HZ = 31.4               # the platform's first mode on the twin (docs/motion.md)
+MODE_DAMPING = 0.12
 COST_REPEATS = 5
 
 
@@ -305,7 +307,15 @@ def time_optimal(robot, before: str | None) -> dict[str, Any]:
     for name, row in now.items():
         row["toppra_s"] = reference[name]
         row["ratio_to_toppra"] = row["duration_s"] / reference[name]
-    out: dict[str, Any] = {"now": now, "toppra_grid": TOPPRA_GRID}
+    shaped = {}
+    for name, make in four_paths(robot).items():
+        # The time-optimal plan convolved with a ZV / ZVD shaper at the twin's mode (shape_plan).
+        for kind in ("zv", "zvd"):
+            plan = shape_plan(robot, make(), *shaper(kind, MODE_HZ, MODE_DAMPING))
+            shaped[f"{name}_{kind}"] = {"duration_s": plan.duration, "check_ok": bool(plan.ok),
+                                        "ratio_to_toppra": plan.duration / reference[name],
+                                        **residual_after(robot, plan)}
+    out: dict[str, Any] = {"now": now, "now_shaped": shaped, "toppra_grid": TOPPRA_GRID}
     if before:
         env = {**os.environ, "PYTHONPATH": before}
         done = subprocess.run([sys.executable, __file__, "--paths-only"], env=env, capture_output=True, text=True,
