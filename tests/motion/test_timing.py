@@ -112,3 +112,19 @@ def test_blends_are_curvature_continuous_and_taken_as_fast_as_allowed(robot):
     assert free.duration < capped.duration
     corner = int(np.argmin(np.linalg.norm(free.poses[:, :3] - wp[1, :3], axis=1)))
     assert np.linalg.norm(free.rates[corner, :3]) > 0.3 * LIMITS.translation_velocity
+
+
+def test_without_local_slow_downs_the_whole_timing_is_stretched(robot, monkeypatch):
+    """The circle's optimum, averaged, sits 1.6 % above the axis speed limit where it runs along it:
+    one local slow-down fixes it; with none allowed the planner stretches the whole timing instead
+    (scale < 1), which passes too, and refusing refuses the averaged optimum naming the limit."""
+    import hexaband.motion.timing as timing
+
+    local = plan_curve(robot, ring(robot), LIMITS)
+    monkeypatch.setattr(timing, "_RETRIES", 0)
+    stretched = plan_curve(robot, ring(robot), LIMITS)
+    refused = plan_curve(robot, ring(robot), LIMITS, on_violation="refuse")
+    assert local.ok and local.scale == 1.0
+    assert stretched.ok and 0.9 < stretched.scale < 1.0
+    assert_within_limits(robot, stretched)
+    assert not refused.ok and {v.constraint for v in refused.violations} >= {"pose_velocity"}

@@ -70,7 +70,6 @@ TENSION_LAG = 0.005
 TENSION_ALLOWANCE = 0.5
 _TENSIONS = slice(12, 18)     # the tension rows of PathConstraints
 _RETRIES = 6                  # local slow-downs tried after a failed check
-_LOWER = 0.99                 # the extra factor on the speed scaling a local slow-down applies
 
 
 @dataclass(frozen=True)
@@ -402,7 +401,7 @@ def time_curve(robot: Robot, curve: Curve, limits: PoseLimits, band_limits: Band
         np.add.at(region, np.clip(lows, 0, len(c.u)), 1)
         np.add.at(region, np.clip(highs, 0, len(c.u)), -1)
         inside = np.cumsum(region)[:-1] > 0
-        factor = (checked.max_scale * _LOWER) ** 2
+        factor = checked.max_scale**2          # u̇ by the check's scale, u̇² by its square
         lowered = np.where(inside, np.minimum(lowered, profile.x * factor), lowered)
     raise AssertionError("unreachable")
 
