@@ -322,22 +322,28 @@ def _samples(curve: Curve, u: NDArray[np.float64], cycle_time: float) -> Samples
     return samples
 
 
-def _failing(feasibility: Feasibility, samples: Samples, limits: PoseLimits, band_limits: BandLimits
-             ) -> NDArray[np.bool_]:
-    """Samples (n,) at which some constraint of ``check_motion`` breaks (its arrays re-read)."""
-    f = feasibility
+def _pose_failing(samples: Samples, limits: PoseLimits) -> tuple[NDArray[np.bool_], float]:
+    """Samples (n,) breaking a pose limit as ``check_motion`` reads them, and the largest scale that
+    would mend them all (velocity as s, acceleration as s², jerk as s³; 1 if none breaks)."""
     vel, acc, jerk = limits.arrays()
     jerks = np.gradient(samples.accelerations, samples.times, axis=0)
-    bad = (np.any(np.abs(samples.rates) > vel * (1 + 1e-6), axis=1)
-           | np.any(np.abs(samples.accelerations) > acc * (1 + 1e-6), axis=1)
-           | np.any(np.abs(jerks) > jerk * 1.02, axis=1)
-           | np.any(np.abs(f.band_speed) > band_limits.band_speed * (1 + 1e-6), axis=1)
-           | np.any(np.abs(f.band_acceleration) > band_limits.band_acceleration * (1 + 1e-6), axis=1)
-           | np.any(np.abs(f.motor_speed) > band_limits.motor_speed * (1 + 1e-6), axis=1)
-           | np.any(np.abs(f.motor_torque) > band_limits.motor_torque + 1e-9, axis=1)
-           | np.any((f.band_force < band_limits.force_min - 1e-9) | (f.band_force > band_limits.force_max + 1e-9),
-                    axis=1))
-    return bad
+    ratios = np.stack([np.max(np.abs(samples.rates) / vel, axis=1),
+                       np.sqrt(np.max(np.abs(samples.accelerations) / acc, axis=1)),
+                       np.cbrt(np.max(np.abs(jerks) / (jerk * 1.02), axis=1))], axis=1)
+    worst = ratios.max(axis=1)
+    bad = worst > 1.0 + 1e-6
+    return bad, float(1.0 / worst.max()) * (1.0 - 1e-9) if bad.any() else 1.0
+
+
+def _band_failing(feasibility: Feasibility, band_limits: BandLimits) -> NDArray[np.bool_]:
+    """Samples (n,) at which a band-space constraint of ``check_motion`` breaks (its arrays re-read)."""
+    f = feasibility
+    return (np.any(np.abs(f.band_speed) > band_limits.band_speed * (1 + 1e-6), axis=1)
+            | np.any(np.abs(f.band_acceleration) > band_limits.band_acceleration * (1 + 1e-6), axis=1)
+            | np.any(np.abs(f.motor_speed) > band_limits.motor_speed * (1 + 1e-6), axis=1)
+            | np.any(np.abs(f.motor_torque) > band_limits.motor_torque + 1e-9, axis=1)
+            | np.any((f.band_force < band_limits.force_min - 1e-9) | (f.band_force > band_limits.force_max + 1e-9),
+                     axis=1))
 
 
 @dataclass(frozen=True)
@@ -385,25 +391,33 @@ def time_curve(robot: Robot, curve: Curve, limits: PoseLimits, band_limits: Band
         profile = optimal_profile(c, lowered)
         u, raw, n = sample_profile(c, profile, limits, cycle_time)
         samples = _samples(curve, u, cycle_time)
-        checked = check_motion(robot, samples.times, samples.poses, samples.rates, samples.accelerations, limits,
-                               band_limits, reachability=reachability)
-        if checked.ok or checked.max_scale <= 0 or rounds == _RETRIES:
-            return Timing(samples, checked, rounds, lowered)
-        # Slow down around each failing sample: over the stretch of path its filter window reads.
-        bad = np.flatnonzero(_failing(checked, samples, limits, band_limits))
-        if len(bad) == 0:
-            bad = np.arange(len(u))
-        first = np.clip(bad - n - n // 2, 0, len(raw) - 1)
-        last = np.clip(bad + n // 2, 0, len(raw) - 1)
-        lows = np.searchsorted(c.u, raw[first], side="left") - 1
-        highs = np.searchsorted(c.u, raw[last], side="right") + 1
-        region = np.zeros(len(c.u) + 1, dtype=np.int64)
-        np.add.at(region, np.clip(lows, 0, len(c.u)), 1)
-        np.add.at(region, np.clip(highs, 0, len(c.u)), -1)
-        inside = np.cumsum(region)[:-1] > 0
-        factor = checked.max_scale**2          # u̇ by the check's scale, u̇² by its square
-        lowered = np.where(inside, np.minimum(lowered, profile.x * factor), lowered)
+        # The pose limits first, from the samples alone: a round that breaks one is mended without
+        # the band model's check (the costly part of a round).
+        bad, scale = _pose_failing(samples, limits)
+        if not bad.any() or rounds == _RETRIES:
+            checked = check_motion(robot, samples.times, samples.poses, samples.rates, samples.accelerations,
+                                   limits, band_limits, reachability=reachability)
+            if checked.ok or checked.max_scale <= 0 or rounds == _RETRIES:
+                return Timing(samples, checked, rounds, lowered)
+            bad, scale = bad | _band_failing(checked, band_limits), checked.max_scale
+        where = np.flatnonzero(bad) if bad.any() else np.arange(len(bad))     # none flagged: all of it
+        lowered = _slowed(c, lowered, profile, where, raw, n, scale)
     raise AssertionError("unreachable")
+
+
+def _slowed(c: PathConstraints, cap: NDArray[np.float64], profile: Profile, bad: NDArray[np.int64],
+            raw: NDArray[np.float64], n: int, scale: float) -> NDArray[np.float64]:
+    """The speed cap lowered to the optimum's u̇ times ``scale`` (u̇² by its square) over the stretch
+    of path the filter window of each failing sample reads (``raw``: the unfiltered u per cycle)."""
+    first = np.clip(bad - n - n // 2, 0, len(raw) - 1)
+    last = np.clip(bad + n // 2, 0, len(raw) - 1)
+    lows = np.searchsorted(c.u, raw[first], side="left") - 1
+    highs = np.searchsorted(c.u, raw[last], side="right") + 1
+    region = np.zeros(len(c.u) + 1, dtype=np.int64)
+    np.add.at(region, np.clip(lows, 0, len(c.u)), 1)
+    np.add.at(region, np.clip(highs, 0, len(c.u)), -1)
+    inside = np.cumsum(region)[:-1] > 0
+    return np.where(inside, np.minimum(cap, profile.x * scale**2), cap)
 
 
 def plan_timed(kind: str, robot: Robot, curve: Curve, limits: PoseLimits, band_limits: BandLimits | None,
