@@ -70,6 +70,7 @@ TENSION_LAG = 0.005
 TENSION_ALLOWANCE = 0.5
 _TENSIONS = slice(12, 18)     # the tension rows of PathConstraints
 _RETRIES = 6                  # local slow-downs tried after a failed check
+_INSIDE = 1e-4                # a local slow-down lands this share inside the limit (re-sampling moves peaks)
 
 
 @dataclass(frozen=True)
@@ -417,7 +418,7 @@ def _slowed(c: PathConstraints, cap: NDArray[np.float64], profile: Profile, bad:
     np.add.at(region, np.clip(lows, 0, len(c.u)), 1)
     np.add.at(region, np.clip(highs, 0, len(c.u)), -1)
     inside = np.cumsum(region)[:-1] > 0
-    return np.where(inside, np.minimum(cap, profile.x * scale**2), cap)
+    return np.where(inside, np.minimum(cap, profile.x * (scale * (1.0 - _INSIDE))**2), cap)
 
 
 def plan_timed(kind: str, robot: Robot, curve: Curve, limits: PoseLimits, band_limits: BandLimits | None,
