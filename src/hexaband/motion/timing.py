@@ -48,9 +48,11 @@ from .feasibility import Feasibility, check_motion
 from .limits import BandLimits, PoseLimits
 from .paths import Curve
 from .plan import Plan, Samples, check_on_violation, resolve
+from .sway import sway_modes
 
-__all__ = ["GRID", "GEOMETRIC_JERK_SHARE", "SETTLE_WINDOW", "TENSION_LAG", "TENSION_ALLOWANCE", "PathConstraints",
-           "path_constraints", "optimal_profile", "Profile", "sample_profile", "time_curve", "Timing", "plan_timed"]
+__all__ = ["GRID", "GEOMETRIC_JERK_SHARE", "SETTLE_WINDOW", "TENSION_LAG", "TENSION_ALLOWANCE",
+           "PathConstraints", "path_constraints", "optimal_profile", "Profile", "shaped_stop", "sample_profile",
+           "time_curve", "Timing", "plan_timed"]
 
 GRID = 501                    # points on u at which the constraints are evaluated
 GEOMETRIC_JERK_SHARE = 0.5    # share of each pose jerk limit the geometric term p'''·u̇³ may use
@@ -252,6 +254,46 @@ def optimal_profile(constraints: PathConstraints, cap: NDArray[np.float64] | Non
     return Profile(c.u, x, acc, times)
 
 
+def shaped_stop(profile: Profile, freq_hz: float) -> Profile:
+    """The optimum with its final stop shaped for a mode of ``freq_hz`` (Hz).
+
+    The last acceleration step of the stop, from the deceleration d (1/s², the optimum's last grid
+    step) to rest, is taken as three: to 0 (a coast) 2τ before the end, back to −d τ before it, to 0
+    at it, τ = 1/(6f) — the unity-magnitude zero-vibration shaper (+1, −1, +1 at 0, T/6, T/3 of the
+    mode's period T) on that step alone, so that their ringing at f cancels; undamped, as the platform
+    rings on its held drums after a stop (ζ ≈ 0.005 on the twin). It costs τ of time (5.3 ms at
+    31.4 Hz; a ZV shaper on the stop costs about T/4 and on the whole plan T/2), and the jerk stays
+    within the filter's d/T (the steps of step 3's box overlap with alternating signs). In the phase
+    plane (u, x = u̇²) the stop becomes the envelope E(u): x = 2d(1 − u) over the last d·τ²/2 of u, x
+    = (dτ)² (the coast) over the d·τ² before, then x = (dτ)² + 2d·(u₂ − u) back to where it meets the
+    optimum; the result is min(optimum, E).
+    """
+    d = -float(profile.acc[-2])
+    if not (d > 0 and freq_hz > 0):                         # also a NaN mode: nothing to shape for
+        return profile
+    tau = 1.0 / (6.0 * freq_hz)
+    coast = (d * tau) ** 2                                 # x of the coast
+    u1 = 1.0 - 0.5 * d * tau**2                            # the coast's end
+    u2 = u1 - d * tau**2                                   # its start
+
+    def envelope(w: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.where(w >= u1, 2.0 * d * (1.0 - w), np.where(w >= u2, coast, coast + 2.0 * d * (u2 - w)))
+
+    u = np.union1d(profile.u, [u2, u1])
+    gap = np.interp(u, profile.u, profile.x) - envelope(u)
+    # Both are linear in u between these points (ü constant there): add where they cross.
+    cross = np.flatnonzero(np.sign(gap[:-1]) * np.sign(gap[1:]) < 0)
+    u = np.union1d(u, u[cross] + (u[cross + 1] - u[cross]) * gap[cross] / (gap[cross] - gap[cross + 1]))
+    u = u[np.concatenate([[True], np.diff(u) > 1e-14])]
+    x = np.maximum(np.minimum(np.interp(u, profile.u, profile.x), envelope(u)), 0.0)
+    x[-1] = 0.0
+    acc = np.append(np.diff(x) / (2.0 * np.diff(u)), 0.0)
+    acc[-1] = acc[-2]
+    speed = np.sqrt(x)
+    times = np.concatenate([[0.0], np.cumsum(2.0 * np.diff(u) / (speed[1:] + speed[:-1]))])
+    return Profile(u, x, acc, times)
+
+
 def _unfiltered(profile: Profile, cycle_time: float, stretch: float
                 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """u, u̇, ü of the optimum (run ``stretch`` times slower) at every cycle, the last sample at u = 1."""
@@ -302,11 +344,17 @@ def _window(constraints: PathConstraints, limits: PoseLimits, u: NDArray[np.floa
 
 
 def sample_profile(constraints: PathConstraints, profile: Profile, limits: PoseLimits, cycle_time: float,
-                   stretch: float = 1.0) -> tuple[NDArray[np.float64], NDArray[np.float64], int]:
+                   stretch: float = 1.0, zero_hz: float | None = None
+                   ) -> tuple[NDArray[np.float64], NDArray[np.float64], int]:
     """Step 3: u(t) at every cycle after the box filter (ends at rest, 0 and 1), the unfiltered u at
-    every cycle, and the window in cycles."""
+    every cycle, and the window in cycles. With ``zero_hz`` (Hz) the window is lengthened to the
+    box's next zero at that frequency (k/f, the whole cycles at or below it; at most one period of it
+    longer), so that no step of the profile rings a mode there."""
     u, rate, acc = _unfiltered(profile, cycle_time, stretch)
     n = _window(constraints, limits, u, rate, acc, cycle_time)
+    if zero_hz is not None and zero_hz > 0:
+        zeros = math.ceil(n * cycle_time * zero_hz - 1e-9)
+        n = max(n, int(math.floor(zeros / (zero_hz * cycle_time) + 1e-9)))
     # The window's integral by the trapezoidal rule (a plain running mean of n samples would start
     # with an acceleration step of ü/2n, a jerk spike at the first cycle).
     padded = np.concatenate([np.zeros(n), u, np.ones(n)])
@@ -314,6 +362,15 @@ def sample_profile(constraints: PathConstraints, profile: Profile, limits: PoseL
     filtered = (running[n + 1:] - running[:-n - 1] - 0.5 * (padded[n:] + padded[:-n])) / n
     filtered[0], filtered[-1] = 0.0, 1.0
     return np.clip(filtered, 0.0, 1.0), u, n
+
+
+def _sampled(c: PathConstraints, profile: Profile, limits: PoseLimits, cycle_time: float, stretch: float,
+             stop: NDArray[np.float64] | None) -> tuple[NDArray[np.float64], NDArray[np.float64], int]:
+    """``sample_profile`` of the optimum with its stop shaped for the sway modes ``stop`` (Hz, the two
+    lowest; None: as it is)."""
+    if stop is None:
+        return sample_profile(c, profile, limits, cycle_time, stretch)
+    return sample_profile(c, shaped_stop(profile, float(stop[0])), limits, cycle_time, stretch, float(stop[1]))
 
 
 def _samples(curve: Curve, u: NDArray[np.float64], cycle_time: float) -> Samples:
@@ -349,18 +406,20 @@ def _band_failing(feasibility: Feasibility, band_limits: BandLimits) -> NDArray[
 
 @dataclass(frozen=True)
 class Timing:
-    """The result of ``time_curve``: the samples, their check, the rounds of local slowing it took and
-    the speed cap (GRID,) 1/s² on u̇² that the last round solved under."""
+    """The result of ``time_curve``: the samples, their check, the rounds of local slowing it took, the
+    speed cap (GRID,) 1/s² on u̇² that the last round solved under, and the platform's two lowest sway
+    modes at the end (Hz) the final stop was shaped for (None: not shaped)."""
 
     samples: Samples
     feasibility: Feasibility
     rounds: int
     cap: NDArray[np.float64]
+    stop: NDArray[np.float64] | None
 
 
 def time_curve(robot: Robot, curve: Curve, limits: PoseLimits, band_limits: BandLimits, cycle_time: float,
                cap: NDArray[np.float64] | None = None, reachability: bool = True,
-               constraints: PathConstraints | None = None) -> Timing:
+               constraints: PathConstraints | None = None, shape_stop: bool = True) -> Timing:
     """The time-optimal jerk-limited timing of ``curve`` from rest to rest, sampled every cycle and
     checked (``check_motion``) at every sample; see the module docstring.
 
@@ -379,6 +438,10 @@ def time_curve(robot: Robot, curve: Curve, limits: PoseLimits, band_limits: Band
         As for ``check_motion``.
     constraints : PathConstraints, optional
         ``path_constraints`` of the curve when the caller has them.
+    shape_stop : bool
+        Shape the final stop for the platform's two lowest sway modes at the end pose (``sway``):
+        the stop's last step for the first (``shaped_stop``), the filter window to a zero at the
+        second (``sample_profile``), so that the end leaves little ringing; False: the plain optimum.
 
     Returns
     -------
@@ -388,9 +451,10 @@ def time_curve(robot: Robot, curve: Curve, limits: PoseLimits, band_limits: Band
     """
     c = constraints or path_constraints(robot, curve, limits, band_limits)
     lowered = c.top.copy() if cap is None else np.minimum(c.top, cap)
+    stop = sway_modes(robot, curve.at(np.ones(1))[0])[:2] if shape_stop else None
     for rounds in range(_RETRIES + 1):
         profile = optimal_profile(c, lowered)
-        u, raw, n = sample_profile(c, profile, limits, cycle_time)
+        u, raw, n = _sampled(c, profile, limits, cycle_time, 1.0, stop)
         samples = _samples(curve, u, cycle_time)
         # The pose limits first, from the samples alone: a round that breaks one is mended without
         # the band model's check (the costly part of a round).
@@ -399,7 +463,7 @@ def time_curve(robot: Robot, curve: Curve, limits: PoseLimits, band_limits: Band
             checked = check_motion(robot, samples.times, samples.poses, samples.rates, samples.accelerations,
                                    limits, band_limits, reachability=reachability)
             if checked.ok or checked.max_scale <= 0 or rounds == _RETRIES:
-                return Timing(samples, checked, rounds, lowered)
+                return Timing(samples, checked, rounds, lowered, stop)
             bad, scale = bad | _band_failing(checked, band_limits), checked.max_scale
         where = np.flatnonzero(bad) if bad.any() else np.arange(len(bad))     # none flagged: all of it
         lowered = _slowed(c, lowered, profile, where, raw, n, scale)
@@ -437,6 +501,6 @@ def plan_timed(kind: str, robot: Robot, curve: Curve, limits: PoseLimits, band_l
     profile = optimal_profile(c, timing.cap)
 
     def generate(scale: float) -> Samples:
-        return _samples(curve, sample_profile(c, profile, limits, cycle_time, 1.0 / scale)[0], cycle_time)
+        return _samples(curve, _sampled(c, profile, limits, cycle_time, 1.0 / scale, timing.stop)[0], cycle_time)
 
     return resolve(kind, robot, generate, cycle_time, limits, band_limits, on_violation)
