@@ -53,14 +53,18 @@ def test_acceleration_level_optimum_equals_toppra_on_the_same_constraints(robot)
 
 
 def test_rest_to_rest_along_a_line_is_the_jerk_limited_optimum(robot):
-    """One pose coordinate moving: the box-filtered optimum is ruckig's profile (to a few cycles)."""
+    """One pose coordinate moving: the box-filtered optimum is ruckig's profile (to a few cycles); the
+    shaped stop adds a sixth of the sway mode's period and the window's lengthening to its next zero."""
     start = robot.home_pose
     target = start + [0.0, 0.0, 0.0, 0.0, 0.0, math.radians(10)]
     vel, acc, jerk = LIMITS.arrays()
     ruckig = jerk_limited(start, target, vel, acc, jerk, 0.001)
-    timed = time_curve(robot, line(start, target), LIMITS, BandLimits.from_robot(robot), 0.001)
-    assert timed.feasibility.ok
+    timed = time_curve(robot, line(start, target), LIMITS, BandLimits.from_robot(robot), 0.001, shape_stop=False)
+    assert timed.feasibility.ok and timed.stop is None
     assert abs(timed.samples.times[-1] - ruckig.times[-1]) <= 0.003
+    shaped = time_curve(robot, line(start, target), LIMITS, BandLimits.from_robot(robot), 0.001)
+    assert shaped.feasibility.ok
+    assert 0 < shaped.samples.times[-1] - timed.samples.times[-1] <= 1.0 / (6 * shaped.stop[0]) + 1.0 / shaped.stop[1]
 
 
 def test_curves_run_as_fast_as_each_point_allows(robot):

@@ -254,7 +254,8 @@ def optimal_profile(constraints: PathConstraints, cap: NDArray[np.float64] | Non
     return Profile(c.u, x, acc, times)
 
 
-def shaped_stop(profile: Profile, freq_hz: float) -> Profile:
+def shaped_stop(constraints: PathConstraints, profile: Profile, freq_hz: float,
+                cap: NDArray[np.float64] | None = None) -> Profile:
     """The optimum with its final stop shaped for a mode of ``freq_hz`` (Hz).
 
     The last acceleration step of the stop, from the deceleration d (1/s², the optimum's last grid
@@ -266,7 +267,9 @@ def shaped_stop(profile: Profile, freq_hz: float) -> Profile:
     within the filter's d/T (the steps of step 3's box overlap with alternating signs). In the phase
     plane (u, x = u̇²) the stop becomes the envelope E(u): x = 2d(1 − u) over the last d·τ²/2 of u, x
     = (dτ)² (the coast) over the d·τ² before, then x = (dτ)² + 2d·(u₂ − u) back to where it meets the
-    optimum; the result is min(optimum, E).
+    optimum. E caps u̇² on the grid and the optimum is solved again under it (``cap`` as for
+    ``optimal_profile``), so that it brakes into E wherever a limit along the path does not allow d;
+    the last grid steps, shorter than the grid resolves, are then min(optimum, E).
     """
     d = -float(profile.acc[-2])
     if not (d > 0 and freq_hz > 0):                         # also a NaN mode: nothing to shape for
@@ -279,6 +282,10 @@ def shaped_stop(profile: Profile, freq_hz: float) -> Profile:
     def envelope(w: NDArray[np.float64]) -> NDArray[np.float64]:
         return np.where(w >= u1, 2.0 * d * (1.0 - w), np.where(w >= u2, coast, coast + 2.0 * d * (u2 - w)))
 
+    # The grid's last steps before the coast are left to the min below (the grid cannot resolve E).
+    grid = constraints.u
+    top = np.where(grid < u2 - (grid[1] - grid[0]), envelope(grid), np.inf)
+    profile = optimal_profile(constraints, top if cap is None else np.minimum(cap, top))
     u = np.union1d(profile.u, [u2, u1])
     gap = np.interp(u, profile.u, profile.x) - envelope(u)
     # Both are linear in u between these points (ü constant there): add where they cross.
@@ -364,13 +371,15 @@ def sample_profile(constraints: PathConstraints, profile: Profile, limits: PoseL
     return np.clip(filtered, 0.0, 1.0), u, n
 
 
-def _sampled(c: PathConstraints, profile: Profile, limits: PoseLimits, cycle_time: float, stretch: float,
-             stop: NDArray[np.float64] | None) -> tuple[NDArray[np.float64], NDArray[np.float64], int]:
-    """``sample_profile`` of the optimum with its stop shaped for the sway modes ``stop`` (Hz, the two
-    lowest; None: as it is)."""
+def _sampled(c: PathConstraints, profile: Profile, cap: NDArray[np.float64], limits: PoseLimits, cycle_time: float,
+             stretch: float, stop: NDArray[np.float64] | None
+             ) -> tuple[NDArray[np.float64], NDArray[np.float64], int]:
+    """``sample_profile`` of the optimum (solved under ``cap``) with its stop shaped for the sway modes
+    ``stop`` (Hz, the two lowest; None: as it is)."""
     if stop is None:
         return sample_profile(c, profile, limits, cycle_time, stretch)
-    return sample_profile(c, shaped_stop(profile, float(stop[0])), limits, cycle_time, stretch, float(stop[1]))
+    return sample_profile(c, shaped_stop(c, profile, float(stop[0]), cap), limits, cycle_time, stretch,
+                          float(stop[1]))
 
 
 def _samples(curve: Curve, u: NDArray[np.float64], cycle_time: float) -> Samples:
@@ -454,7 +463,7 @@ def time_curve(robot: Robot, curve: Curve, limits: PoseLimits, band_limits: Band
     stop = sway_modes(robot, curve.at(np.ones(1))[0])[:2] if shape_stop else None
     for rounds in range(_RETRIES + 1):
         profile = optimal_profile(c, lowered)
-        u, raw, n = _sampled(c, profile, limits, cycle_time, 1.0, stop)
+        u, raw, n = _sampled(c, profile, lowered, limits, cycle_time, 1.0, stop)
         samples = _samples(curve, u, cycle_time)
         # The pose limits first, from the samples alone: a round that breaks one is mended without
         # the band model's check (the costly part of a round).
@@ -501,6 +510,7 @@ def plan_timed(kind: str, robot: Robot, curve: Curve, limits: PoseLimits, band_l
     profile = optimal_profile(c, timing.cap)
 
     def generate(scale: float) -> Samples:
-        return _samples(curve, _sampled(c, profile, limits, cycle_time, 1.0 / scale, timing.stop)[0], cycle_time)
+        return _samples(curve, _sampled(c, profile, timing.cap, limits, cycle_time, 1.0 / scale, timing.stop)[0],
+                        cycle_time)
 
     return resolve(kind, robot, generate, cycle_time, limits, band_limits, on_violation)
