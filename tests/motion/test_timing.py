@@ -132,3 +132,42 @@ def test_without_local_slow_downs_the_whole_timing_is_stretched(robot, monkeypat
     assert stretched.ok and 0.9 < stretched.scale < 1.0
     assert_within_limits(robot, stretched)
     assert not refused.ok and {v.constraint for v in refused.violations} >= {"pose_velocity"}
+
+
+def stop_content(samples, axis, freq_hz):
+    """|∫ jerk·e^{iωt} dt| over the final stop (from the last sample at the full deceleration to rest)
+    of one pose coordinate, over that deceleration: 1 for a step, |sinc(πfT)| for a ramp of T."""
+    acc = samples.accelerations[:, axis]
+    last = int(np.flatnonzero(np.abs(acc) >= 0.999 * np.abs(acc).max())[-1])
+    t = samples.times[last:] - samples.times[-1]
+    jerk = np.diff(acc[last:]) / np.diff(t)
+    mid = 0.5 * (t[1:] + t[:-1])
+    return abs(np.sum(jerk * np.exp(2j * np.pi * freq_hz * mid) * np.diff(t))) / abs(acc[last])
+
+
+@pytest.mark.parametrize("axis, step", [(5, math.radians(10)), (0, 0.03)], ids=["rotation", "translation"])
+def test_the_final_stop_puts_little_energy_at_the_platform_sway_modes(robot, axis, step):
+    """The stop's content at the two lowest sway modes at the end (the platform ringing on held drums
+    after a stop): the plain optimum's last ramp leaves |sinc(πfT)| ≈ 0.07–0.19 of its deceleration
+    there, the shaped stop (UM-ZV on the last step, window at a zero of the second mode) below a
+    tenth of that and 0.5 % of its deceleration; the cost is a sixth of the first mode's period and the window's lengthening."""
+    start = robot.home_pose
+    curve = line(start, start + np.eye(6)[axis] * step)
+    plain = time_curve(robot, curve, LIMITS, BandLimits.from_robot(robot), 0.001, shape_stop=False)
+    shaped = time_curve(robot, curve, LIMITS, BandLimits.from_robot(robot), 0.001)
+    assert plain.feasibility.ok and shaped.feasibility.ok
+    for freq in shaped.stop:
+        before, after = stop_content(plain.samples, axis, freq), stop_content(shaped.samples, axis, freq)
+        assert before > 0.05 and after < 0.1 * before and after < 0.005
+    assert shaped.samples.times[-1] - plain.samples.times[-1] < 0.015
+
+
+def test_sway_modes_are_the_drums_locked_modes_of_the_stiffness_model(robot):
+    from hexaband.analysis.stiffness import modes_at
+    from hexaband.motion.sway import sway_modes
+
+    for pose in (robot.home_pose, robot.home_pose + [0.03, -0.02, 0.01, 0.1, -0.05, 0.15]):
+        ours = sway_modes(robot, pose)
+        theirs = modes_at(robot, pose, drive="brake", geometric=False).frequencies_hz
+        assert ours == pytest.approx(theirs, rel=1e-9)
+    assert 30.0 < sway_modes(robot, robot.home_pose)[0] < 36.0
