@@ -35,7 +35,10 @@ waypoints with 5 mm blends (``plan_path``), a PTP of +60 mm x, +0.2 rad c (``pla
 planned ``COST_REPEATS`` times (CPU time, median; ``planning_cost_share`` = cost / duration), checked
 with the pose jerk, and run on the twin controller-side: the smallest band force during the run, any
 fault, and the residual vibration in the ``SETTLE_S`` after the end (RMS of the accelerometer band-
-passed around the platform's first mode, 0.6–1.6 × 31.4 Hz, and unfiltered). The reference is toppra
+passed around the platform's first mode, 0.6–1.6 × 31.4 Hz, and unfiltered). The timed plans (circle,
+pivot, blended path) end in a stop shaped for the platform's sway modes at the end pose (``timing.
+shaped_stop``); ``unshaped_stop`` runs the same plans with the plain optimum's stop (``time_curve``'s
+``shape_stop=False``) for comparison. The reference is toppra
 (seidel, ``TOPPRA_GRID`` points) solved in the same run on the same geometry with the planner's own
 acceleration-level constraint rows (``timing.path_constraints``, no jerk): ``ratio_to_toppra``. With
 ``--before SRC`` the same four paths are planned and run by the hexaband in source tree SRC in a
@@ -299,6 +302,20 @@ def toppra_times(robot) -> dict[str, float]:
     return out
 
 
+def unshaped_stop(robot, reference: dict[str, float]) -> dict[str, Any]:
+    """The timed paths with the plain optimum's stop: ``time_curve`` called with ``shape_stop=False``."""
+    from hexaband.motion import timing
+
+    plain = timing.time_curve
+    timing.time_curve = lambda *args, **kwargs: plain(*args, **{**kwargs, "shape_stop": False})
+    try:
+        plans = {name: make() for name, make in four_paths(robot).items() if name != "ptp"}
+    finally:
+        timing.time_curve = plain
+    return {name: {"duration_s": plan.duration, "ratio_to_toppra": plan.duration / reference[name],
+                   **residual_after(robot, plan)} for name, plan in plans.items()}
+
+
 def time_optimal(robot, before: str | None) -> dict[str, Any]:
     """The four paths now, against toppra in the same run, and (``before``: a source tree) the same
     paths planned by that tree in a subprocess."""
@@ -315,7 +332,8 @@ def time_optimal(robot, before: str | None) -> dict[str, Any]:
             shaped[f"{name}_{kind}"] = {"duration_s": plan.duration, "check_ok": bool(plan.ok),
                                         "ratio_to_toppra": plan.duration / reference[name],
                                         **residual_after(robot, plan)}
-    out: dict[str, Any] = {"now": now, "now_shaped": shaped, "toppra_grid": TOPPRA_GRID}
+    out: dict[str, Any] = {"now": now, "now_shaped": shaped, "unshaped_stop": unshaped_stop(robot, reference),
+                           "toppra_grid": TOPPRA_GRID}
     if before:
         env = {**os.environ, "PYTHONPATH": before}
         done = subprocess.run([sys.executable, __file__, "--paths-only"], env=env, capture_output=True, text=True,

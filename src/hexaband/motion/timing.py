@@ -26,6 +26,13 @@ A path p(u), u ∈ [0, 1] (a ``Curve``), is given a timing u(t) from rest to res
    let a sample sit a little above a limit where the optimum runs along it; ``time_curve`` checks
    every cycle (``check_motion``) and lowers the speed cap only around the samples that fail, then
    solves again.
+4. **The stop.** After the end the drums are held by their friction and the platform rings, barely
+   damped, on the bands at its sway modes (``sway.sway_modes`` at the end pose). So the optimum's
+   last acceleration step, from its final deceleration to rest, is split in three for the first of
+   them (``shaped_stop``: a unity-magnitude zero-vibration shaper, T/6 of that mode's period in
+   time), and the window of step 3 is lengthened to the box's next zero at the second; the stop
+   then leaves about half the ringing of the plain optimum on the twin, and less than the uniform
+   plans before (docs/benchmarks.md).
 
 Cost: the grid solves are O(GRID · rows²), a fraction of a millisecond; the check of the sampled
 result dominates (see docs/benchmarks.md).
