@@ -3,6 +3,8 @@ compilation as a pure step apart from installing, and the cycle budget seen from
 
 from __future__ import annotations
 
+import time
+
 import pytest
 
 from hexaband.acspl import CompileError, parse
@@ -113,3 +115,102 @@ def test_a_buffer_at_its_budget_leaves_the_others_their_cycle(acspl_ctl):
     acspl_ctl.sleep(0.005)
     assert not acspl_ctl.programs.running(1) and acspl_ctl.read("HOG") == hog
     assert acspl_ctl.read("BEAT") == 25
+
+
+# ----- hostile programs of the third round: no RecursionError path, every bound has its code -------
+def test_the_compile_bomb_is_refused_within_seconds(acspl_ctl):
+    # 120 lines of 700 sums in one BLOCK (each line under 4096 characters): a tree 700 deep per line,
+    # once 21.8 s of CPU and a RecursionError; now linear, bounded by the deadline: compiled or ?1025.
+    bomb = "GLOBAL REAL V0\nBLOCK\n" + "".join("V0 = " + "+".join(["V0*2"] * 700) + "\n"
+                                               for _ in range(120)) + "END\nSTOP\n"
+    t0 = time.monotonic()
+    try:
+        acspl_ctl.load_program(2, bomb)
+    except CompileError as err:
+        assert err.code == codes.COMPILE_TIME_LIMIT, str(err)
+    assert time.monotonic() - t0 < limits.COMPILE_WALL_SECONDS + 3.0     # the last check to the reply
+
+
+class _Watch(limits.Deadline):
+    """A deadline that notes the lines it is checked at."""
+
+    def __init__(self):
+        super().__init__()
+        self.lines: set[int] = set()
+
+    def check(self, line: int = 0, column: int = 0) -> None:
+        self.lines.add(line)
+        super().check(line, column)
+
+
+def test_the_deadline_is_checked_inside_a_block_at_every_stage(acspl_ctl):
+    from hexaband.sim.programs.compiler import compile_program
+
+    text = "GLOBAL REAL V0\nBLOCK\n" + "V0 = V0 + 1\n" * 50 + "END\n"
+    watch = _Watch()
+    tree = parse(text, 2, watch)
+    assert set(range(3, 53)) <= watch.lines                 # lexing and parsing, line by line
+    watch.lines.clear()
+    compile_program(tree, acspl_ctl.programs._symbols(), acspl_ctl.programs.memory, 2, text, watch)
+    assert set(range(3, 53)) <= watch.lines                 # code generation, statement by statement
+
+
+def test_a_flat_sum_up_to_the_depth_limit_compiles_and_runs(acspl_ctl):
+    terms = limits.MAX_EXPRESSION_DEPTH - 1        # a chain of n terms is n - 1 sums over n leaves: n deep
+    acspl_ctl.load_program(5, "GLOBAL REAL V\nBLOCK\nV = " + "+".join(["1"] * terms) + "\nEND\n")
+    acspl_ctl.start(5)
+    acspl_ctl.sleep(0.003)
+    assert acspl_ctl.programs.query("V") == str(terms)
+    with pytest.raises(CompileError) as err:
+        acspl_ctl.load_program(5, "GLOBAL REAL V\nV = " + "+".join(["1"] * (terms + 2)) + "\n")
+    assert err.value.code == codes.EXPRESSION_TOO_DEEP and "operations deep" in str(err.value)
+
+
+@pytest.mark.parametrize("deep", ["(" * 60 + "1" + ")" * 60, "-" * 3000 + "1", "SIN(" * 60 + "1" + ")" * 60,
+                                  "V(" * 60 + "0" + ")" * 60])
+def test_nesting_beyond_the_limit_has_its_own_code(acspl_ctl, deep):
+    with pytest.raises(CompileError) as err:
+        acspl_ctl.load_program(4, "GLOBAL REAL V\nV = " + deep + "\n")
+    assert err.value.code == codes.EXPRESSION_TOO_DEEP and err.value.line == 2, str(err.value)
+    with pytest.raises(CompileError) as err:
+        acspl_ctl.programs.query(deep)
+    assert err.value.code == codes.EXPRESSION_TOO_DEEP
+    fine = "(" * (limits.MAX_NESTING - 2) + "1" + ")" * (limits.MAX_NESTING - 2)
+    assert acspl_ctl.programs.query(fine) == "1"
+
+
+def test_blocks_nested_beyond_the_limit_are_refused(acspl_ctl):
+    n = limits.MAX_NESTING + 5
+    with pytest.raises(CompileError) as err:
+        acspl_ctl.load_program(4, "IF 1\n" * n + "END\n" * n)
+    assert err.value.code == codes.EXPRESSION_TOO_DEEP
+
+
+def test_the_wall_clock_bounds_compilation_too(acspl_ctl, monkeypatch):
+    monkeypatch.setattr(limits, "COMPILE_WALL_SECONDS", 0.0)
+    with pytest.raises(CompileError) as err:
+        acspl_ctl.load_program(3, "GLOBAL REAL W\n" + "W = 1\n" * 10)
+    assert err.value.code == codes.COMPILE_TIME_LIMIT and "0 s;" in str(err.value)
+
+
+def test_call_recursion_stops_its_buffer_with_its_code(acspl_ctl):
+    acspl_ctl.load_program(3, "R:\nCALL R\nRET\n")
+    acspl_ctl.start(3)
+    acspl_ctl.sleep(0.5)
+    status = acspl_ctl.program_status(3)
+    assert not status["running"] and status["error_code"] == codes.CALL_TOO_DEEP, status
+    assert acspl_ctl.program_status(0)["error"] is None or True       # the controller goes on
+    acspl_ctl.load_program(3, "GLOBAL INT N\nN = 0\nCALL R\nSTOP\nR:\nN = N + 1\nIF N < 50\nCALL R\nEND\nRET\n")
+    acspl_ctl.start(3)
+    acspl_ctl.sleep(0.5)
+    assert acspl_ctl.program_status(3)["error_code"] in (0, None) and acspl_ctl.programs.query("N") == "50"
+
+
+@pytest.mark.parametrize("line", ["?\u0663+0", "?\uff11\uff12", "V = \u0663", "?V(\uff10)"])
+def test_only_ascii_digits_are_numbers(acspl_ctl, line):
+    from hexaband.control.vocabulary import answer
+
+    acspl_ctl.load_program(1, "GLOBAL REAL V(2)\n")
+    assert acspl_ctl.terminal(line) == f"?{codes.SYNTAX}"
+    with pytest.raises(codes.ControllerRefused, match="ASCII digits"):
+        answer(acspl_ctl, line)

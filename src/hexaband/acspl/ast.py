@@ -231,12 +231,15 @@ def statements(stmts: "tuple[Stmt, ...] | list[Stmt]") -> "Iterator[Stmt]":
 
 
 def nodes(node: object) -> "Iterator[Node]":
-    """Every node under ``node`` (a node, or a tuple or list of them): statements and expressions."""
-    if isinstance(node, (tuple, list)):
-        for item in node:
-            yield from nodes(item)
-    elif isinstance(node, Node):
-        yield node
-        for name in node.__dataclass_fields__:
-            if name not in ("line", "column"):
-                yield from nodes(getattr(node, name))
+    """Every node under ``node`` (a node, or a tuple or list of them): statements and expressions,
+    depth first in source order. An explicit stack, not recursion: a chain of 900 sums is a tree 900
+    deep, which nested generators would walk in quadratic time."""
+    stack = [node]
+    while stack:
+        item = stack.pop()
+        if isinstance(item, (tuple, list)):
+            stack.extend(reversed(item))
+        elif isinstance(item, Node):
+            yield item
+            stack.extend(getattr(item, name) for name in reversed(item.__dataclass_fields__)
+                         if name not in ("line", "column"))

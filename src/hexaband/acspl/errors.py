@@ -7,7 +7,7 @@ from ..control.codes import (ARGUMENT_MISSING, BAD_ARGUMENT, COMMAND_REFUSED, DI
                              DUPLICATE_NAME, ERROR_TEXT as CODES, INDEX_OUT_OF_RANGE, MATH_DOMAIN, MOTION_IN_PROGRESS,
                              MOTOR_DISABLED, READ_ONLY, RETURN_WITHOUT_CALL, SYNTAX, UNBALANCED_BLOCK,
                              UNDEFINED_VARIABLE, UNKNOWN_LABEL, PROGRAM_TOO_LARGE, COMPILE_TIME_LIMIT,
-                             CYCLE_BUDGET)
+                             CYCLE_BUDGET, EXPRESSION_TOO_DEEP, CALL_TOO_DEEP)
 from ..errors import ControllerRefused, HexabandError
 
 __all__ = ["AcsplError", "CompileError", "RuntimeFault", "CODES"]

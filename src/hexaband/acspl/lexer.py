@@ -41,7 +41,7 @@ _TOKEN = re.compile(r"""
   | (?P<bit>\.\#[A-Za-z_][A-Za-z0-9_]*)
   | (?P<name>[A-Za-z_][A-Za-z0-9_]*)
   | (?P<op><>|<=|>=|[-+*/()=<>,;:&|^~.\[\]])
-""", re.VERBOSE)
+""", re.VERBOSE | re.ASCII)     # ASCII: \d is 0-9 only, so "٣" or "１２" is no number
 _LETTERS = re.compile(r"[A-Za-z]+")
 
 
@@ -67,9 +67,12 @@ def tokenize(text: str, buffer: int | None = None, deadline: "Deadline | None" =
         m = _TOKEN.match(text, pos)
         column = pos - line_start + 1
         if m is None:
-            raise CompileError(codes.SYNTAX, f"unexpected character {text[pos]!r}", buffer, line, column)
+            digit = " (numbers are written with the ASCII digits 0-9)" if text[pos].isdigit() else ""
+            raise CompileError(codes.SYNTAX, f"unexpected character {text[pos]!r}{digit}", buffer, line, column)
         kind = m.lastgroup
         lexeme = m.group()
+        if deadline is not None and not len(tokens) & 1023:
+            deadline.check(line)             # also within one long line
         if kind == "newline":
             tokens.append(Token("NEWLINE", "\n", line, column))
             if deadline is not None:

@@ -12,7 +12,7 @@ from . import errors as codes
 from .commands import COMMANDS
 from .errors import CompileError
 from .lexer import Token, tokenize
-from .limits import Deadline, check_size
+from .limits import MAX_NESTING, Deadline, check_depth, check_size, nesting_error
 
 __all__ = ["parse", "parse_expression", "AXIS_VARIABLES", "SYSTEM_VARIABLES", "AXIS_LETTERS", "FUNCTIONS", "STATEMENTS",
            "RULES", "Statement"]
@@ -33,6 +33,7 @@ class _Parser:
         self.pos = 0
         self.buffer = buffer
         self.deadline = deadline
+        self.nesting = 0          # expressions and signs open (limits.MAX_NESTING)
 
     # ----- token helpers --------------------------------------------------------------------------
     @property
@@ -90,11 +91,12 @@ class _Parser:
             if self.deadline is not None:
                 self.deadline.check(self.tok.line, self.tok.column)
             out.append(self.statement())
+            check_depth(out[-1], self.buffer)
         return tuple(out)
 
     def block_body(self, opener: Token, stop: set[str]) -> tuple[A.Stmt, ...]:
         self.end_of_statement()
-        body = self.statements(stop)
+        body = self.nested(self.statements, stop)
         if self.at("EOF"):
             raise self.error(f"{opener.text} at line {opener.line} has no END", opener, code=codes.UNBALANCED_BLOCK)
         return body
@@ -344,13 +346,16 @@ class _Parser:
         return (self.expression(),)
 
     # ----- expressions ------------------------------------------------------------------------------
-    def expression(self, level: int = 0) -> A.Expr:
+    def expression(self) -> A.Expr:
+        return self.nested(self.binary, 0)
+
+    def binary(self, level: int) -> A.Expr:
         if level == len(PRECEDENCE):
             return self.unary()
-        left = self.expression(level + 1)
+        left = self.binary(level + 1)
         while self.tok.kind == "OP" and self.tok.text in PRECEDENCE[level]:
             op = self.next()
-            right = self.expression(level + 1)
+            right = self.binary(level + 1)
             left = A.Binary(op.line, op.column, op.text, left, right)
         return left
 
@@ -358,8 +363,19 @@ class _Parser:
         tok = self.tok
         if tok.kind == "OP" and tok.text in ("-", "+", "^", "~"):
             self.next()
-            return A.Unary(tok.line, tok.column, tok.text, self.unary())
+            return A.Unary(tok.line, tok.column, tok.text, self.nested(self.unary))
         return self.postfix()
+
+    def nested(self, parse, *args) -> A.Expr:
+        """``parse(*args)`` one level deeper; ``?1026`` beyond ``MAX_NESTING`` levels, long before the
+        parser's own recursion could reach Python's limit."""
+        if self.nesting >= MAX_NESTING:
+            raise nesting_error(self.buffer, self.tok.line, self.tok.column)
+        self.nesting += 1
+        try:
+            return parse(*args)
+        finally:
+            self.nesting -= 1
 
     def postfix(self) -> A.Expr:
         expr = self.atom()
@@ -510,19 +526,14 @@ def parse(text: str, buffer: int | None = None, deadline: Deadline | None = None
     check_size(text, buffer)
     deadline = deadline or Deadline(buffer=buffer)
     parser = _Parser(tokenize(text, buffer, deadline), buffer, deadline)
-    try:
-        return parser.program()
-    except RecursionError:
-        raise parser.error("expression or blocks nested too deeply") from None
+    return parser.program()
 
 
 def parse_expression(text: str) -> A.Expr:
     """Parse one ACSPL+ expression (a terminal query ``?expr`` without its ``?``)."""
     parser = _Parser(tokenize(text, None), None)
-    try:
-        expr = parser.expression()
-    except RecursionError:
-        raise parser.error("expression nested too deeply") from None
+    expr = parser.expression()
+    check_depth(expr)
     if parser.tok.kind not in ("NEWLINE", "EOF"):
         raise parser.error(f"unexpected {parser.tok.text!r} after the expression")
     return expr

@@ -83,7 +83,9 @@ MOTOR_DISABLED = 3254
 # that spends more than its instruction budget in one controller cycle.
 PROGRAM_TOO_LARGE = 1024
 COMPILE_TIME_LIMIT = 1025
+EXPRESSION_TOO_DEEP = 1026      # hexaband: an expression or blocks nested deeper than the compiler takes
 CYCLE_BUDGET = 3045
+CALL_TOO_DEEP = 3046            # hexaband: CALL nested deeper than a buffer's return stack holds
 CONNECT_DEFCON = 3320           # hexaband: CONNECT while #DEFCON is set
 
 ERROR_TEXT = {
@@ -100,6 +102,7 @@ ERROR_TEXT = {
     TOO_MANY_CONNECTIONS: "too many connections", NOT_AVAILABLE: "not available on this back end",
     MOTOR_DISABLED: "motor must be enabled", PROGRAM_TOO_LARGE: "program too large",
     COMPILE_TIME_LIMIT: "program takes too long to compile",
+    EXPRESSION_TOO_DEEP: "expression or blocks nested too deeply", CALL_TOO_DEEP: "CALL nested too deeply",
     CYCLE_BUDGET: "instruction budget of one controller cycle exceeded", CONNECT_DEFCON: "CONNECT refused while MFLAGS.#DEFCON is 1",
 }
 
@@ -163,7 +166,7 @@ def error_of(exc: BaseException) -> tuple[int, str]:
     if isinstance(exc, InputError):
         return BAD_ARGUMENT, one_line(str(exc))
     if isinstance(exc, RecursionError):
-        return SYNTAX, "expression nested too deeply"
+        return EXPRESSION_TOO_DEEP, "expression nested too deeply"
     if isinstance(exc, (ValueError, OverflowError)):
         return MATH_DOMAIN, one_line(str(exc))
     if isinstance(exc, HexabandError):

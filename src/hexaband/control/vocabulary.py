@@ -114,6 +114,9 @@ def _split(text: str) -> list[str]:
 def answer(ctl: Any, line: str) -> Reply:
     """The reply to one terminal line on the twin ``ctl``; a refusal raises (the caller sends ``?NNNN``)."""
     text = line.strip()
+    if not text.isascii() and any(ch.isdigit() for ch in text.split("!", 1)[0] if not ch.isascii()):
+        # The handlers' patterns and int()/float() would read "٣" or "１２" as numbers; the controller does not.
+        raise ControllerRefused(codes.SYNTAX, f"{text[:40]!r}: numbers are written with the ASCII digits 0-9")
     word_match = _WORD.match(text)
     word = word_match.group(1).upper() if word_match else ""
     if word == "VR" and text[:1] == "?" and text[1:].strip().upper() == "VR":

@@ -23,8 +23,11 @@ if TYPE_CHECKING:
 __all__ = ["Session", "error_of"]
 
 _BUFFER_COMMAND = re.compile(r"^#\s*(\d+)\s*([WLS])$", re.IGNORECASE)
-_EXPLAIN = re.compile(r"^\?\?\s*(\d*)$")
+_EXPLAIN = re.compile(r"^\?\?\s*([0-9]*)$")
 MAX_PROGRAM_LINES = 20_000
+# Bytes of a ``??`` reply with its CR and prompt: EPICS motorAcsMotion reads replies into 256 bytes (with
+# its NUL), so a longer explanation is cut (hexaband's choice of where; the limit is the driver's).
+MAX_EXPLAIN_REPLY = 255
 
 
 class Session:
@@ -94,14 +97,14 @@ class Session:
         return reply.text
 
     def _explain(self, digits: str) -> str:
+        """The text of ``??`` / ``??NNNN``, cut to fit ``MAX_EXPLAIN_REPLY`` bytes on the wire."""
         if not digits:
-            if self.last_error is None:
-                return "no error"
-            return self.last_error[1]
-        code = int(digits)
-        if self.last_error is not None and self.last_error[0] == code:
-            return self.last_error[1]
-        return code_text(code)
+            text = "no error" if self.last_error is None else self.last_error[1]
+        elif self.last_error is not None and self.last_error[0] == int(digits):
+            text = self.last_error[1]
+        else:
+            text = code_text(int(digits))
+        return _cut(text, MAX_EXPLAIN_REPLY - len(frame("")))
 
     # ----- program buffers ----------------------------------------------------------------------
     def _buffer_command(self, line: str) -> str:
@@ -158,6 +161,14 @@ class Session:
     def abandon(self) -> None:
         """Drop a buffer write in progress (the connection closed before its ``#``)."""
         self._writing, self._lines, self._write_problem = None, [], None
+
+
+def _cut(text: str, limit: int) -> str:
+    """``text`` in at most ``limit`` UTF-8 bytes, ending in ``...`` when it had to be cut."""
+    raw = text.encode("utf-8")
+    if len(raw) <= limit:
+        return text
+    return raw[:limit - 3].decode("utf-8", errors="ignore") + "..."
 
 
 class _LinkProblem(HexabandError):

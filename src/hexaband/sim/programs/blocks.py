@@ -10,9 +10,13 @@ read, which other statements it has, and what a spent budget does.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from typing import TYPE_CHECKING
 
 from ...acspl import ast as A
 from .costs import body_cost, own_cost
+
+if TYPE_CHECKING:
+    from ...acspl.limits import Deadline
 
 __all__ = ["BodyWriter"]
 
@@ -34,6 +38,7 @@ class BodyWriter(ABC):
 
     def __init__(self) -> None:
         self.loops = 0
+        self.deadline: Deadline | None = None     # checked at every statement of a body (``?1025``)
 
     # ----- what a subclass says ------------------------------------------------------------------
     @abstractmethod
@@ -63,6 +68,8 @@ class BodyWriter(ABC):
     def body(self, statements: tuple[A.Stmt, ...], indent: str = "    ") -> list[str]:
         out: list[str] = []
         for stmt in statements:
+            if self.deadline is not None:
+                self.deadline.check(stmt.line, stmt.column)
             at = self.mark(stmt.line, stmt.column)
             if isinstance(stmt, A.Assign):
                 out.append(indent + self.assign(stmt) + at)

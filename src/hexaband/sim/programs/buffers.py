@@ -11,7 +11,8 @@ per buffer; RET restores what they interrupted, waits included.
 
 Each buffer has an instruction budget per cycle (``compiler.CYCLE_BUDGET`` operations, its lines,
 BLOCK bodies and loop turns together); a buffer that spends it stops with
-``?3045`` and the cycle goes on, so no program can hold the controller: STOP, KILL, queries and the
+``?3045`` and the cycle goes on; a CALL nested deeper than ``MAX_CALL_DEPTH`` stops it with ``?3046``.
+So no program can hold the controller: STOP, KILL, queries and the
 other buffers are served in the same cycle.
 
 Loading is two steps so that the slow one may run outside the twin's lock: :meth:`ProgramManager.compile`
@@ -52,6 +53,7 @@ __all__ = ["ProgramManager", "BufferState", "ImmediateResult", "LoadedProgram"]
 
 
 BUFFERS = 10
+MAX_CALL_DEPTH = 100         # hexaband: CALLs one buffer may nest (its return stack); one more stops it with ?3046
 # A statement's keyword by its node, for the messages (terminal lines may not hold every kind).
 _KEYWORD = {entry.node: word for word, entry in STATEMENTS.items()}
 
@@ -488,6 +490,9 @@ class ProgramManager:
         return False
 
     def _call(self, index: int, buf: BufferState, ins: Instr, now_ms: float) -> bool:
+        if len(buf.stack) >= MAX_CALL_DEPTH:
+            raise RuntimeFault(codes.CALL_TOO_DEEP, f"CALL nested deeper than {MAX_CALL_DEPTH} (a routine that "
+                               "calls itself without returning?)")
         buf.stack.append(buf.pc + 1)
         buf.pc = ins.target
         return True

@@ -365,7 +365,7 @@ def _too_complex(buffer: int | None, node: A.Node) -> Iterator[None]:
     try:
         yield
     except (SyntaxError, RecursionError, MemoryError) as exc:
-        raise CompileError(codes.SYNTAX, f"statement too complex to compile ({type(exc).__name__}: {exc})",
+        raise CompileError(codes.EXPRESSION_TOO_DEEP, f"statement too complex to compile ({type(exc).__name__}: {exc})",
                            buffer, node.line, node.column) from None
 
 
@@ -406,6 +406,7 @@ class _Compiler:
         self.buffer = buffer
         self.deadline = deadline
         self.gen = _Gen(symbols, memory, buffer)
+        self.gen.deadline = deadline
         self.code: list[Instr] = []
         self.labels: dict[str, int] = {}
         self.fixups: list[tuple[Instr, str, A.Node]] = []

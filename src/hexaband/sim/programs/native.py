@@ -211,6 +211,7 @@ def native_source(block: A.Block, gen: Any) -> str:
         When the BLOCK uses something the native code does not do.
     """
     src = _Source(gen)
+    src.deadline = gen.deadline
     lines = src.body(block.body)
     arrays = {("G", "REAL"): "Gr", ("G", "INT"): "Gi", ("L", "REAL"): "Lr", ("L", "INT"): "Li"}
     loads, stores = [], []
