@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import struct
+import time
 
 import numpy as np
 import pytest
 
 from hexaband.control import codes
+from hexaband.errors import InputError
 from hexaband.link import TwinServer
 from hexaband.link.binary import read_request, write_request
 
@@ -129,3 +131,80 @@ def test_log_has_a_line_per_connection_and_command(robot, terminal_at, tmp_path)
     assert any(text.startswith("<frame 0xF0 APOS(0,7)") for text, _ in events)
     assert events[-1] == ("disconnect", "0")
     assert all(r[1].startswith("127.0.0.1:") and r[0].endswith("+00:00") for r in rows)
+
+
+# ----- connections that cannot starve others -------------------------------------------------------
+def _closed(t, wait: float) -> bool:
+    """True once the server has closed ``t``'s connection (within ``wait`` s)."""
+    t.sock.settimeout(wait)
+    try:
+        while True:
+            data = t.sock.recv(4096)
+            if not data:
+                return True
+    except TimeoutError:          # (an OSError too: first)
+        return False
+    except OSError:
+        return True
+
+
+@pytest.mark.parametrize("partial", [b"?FPO", bytes([0xD3, 0xF0, 0xFF, 0x7F]) + b"junk"],
+                         ids=["line", "lying-frame-length"])
+def test_a_partial_line_or_frame_closes_its_connection(robot, terminal_at, partial):
+    with TwinServer(robot, port=0, realtime=False, partial_timeout=0.6) as server:
+        slow, other = terminal_at(server.address), terminal_at(server.address)
+        slow.send(partial)
+        assert other.ask("?1+1") == "2"                     # the others are served meanwhile
+        assert _closed(slow, 5.0)
+        assert other.ask("?2+2") == "4"
+        quiet = terminal_at(server.address)
+        assert not _closed(quiet, 1.2)                      # a complete idle link stays open
+        assert quiet.ask("?VR").startswith("hexaband")
+
+
+def test_a_slow_drip_does_not_keep_a_line_open(robot, terminal_at):
+    with TwinServer(robot, port=0, realtime=False, partial_timeout=0.8) as server:
+        t = terminal_at(server.address)
+        t0 = time.monotonic()
+        with pytest.raises((ConnectionError, OSError)):
+            for ch in b"?FPOS(0)" * 10:                       # a byte every 0.2 s, never a line end
+                t.send(bytes([ch]))
+                time.sleep(0.2)
+                if _closed(t, 0.01):
+                    raise ConnectionError
+        assert time.monotonic() - t0 < 4.0
+
+
+def test_one_peer_cannot_take_every_slot(robot, terminal_at):
+    with TwinServer(robot, port=0, realtime=False, max_connections=4, max_per_peer=2) as server:
+        a, b = terminal_at(server.address), terminal_at(server.address)
+        assert a.ask("?1") == "1" and b.ask("?2") == "2"
+        assert terminal_at(server.address).reply() == f"?{codes.TOO_MANY_CONNECTIONS}"
+    with pytest.raises(InputError):
+        TwinServer(robot, port=0, realtime=False, max_connections=4, max_per_peer=5)
+    assert TwinServer(robot, port=0, realtime=False, max_connections=32).max_per_peer == 28
+
+
+def test_the_idle_timeout_closes_a_silent_connection(robot, terminal_at):
+    with pytest.raises(InputError):
+        TwinServer(robot, port=0, realtime=False, idle_timeout=0)
+    with TwinServer(robot, port=0, realtime=False, idle_timeout=0.8) as server:
+        busy, silent = terminal_at(server.address), terminal_at(server.address)
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < 1.6:
+            assert busy.ask("?1") == "1"
+            time.sleep(0.2)
+        assert _closed(silent, 3.0)
+        assert busy.ask("?1") == "1"
+
+
+def test_explanations_fit_the_drivers_reply_buffer(terminal):
+    t = terminal()
+    assert t.ask("?" + "Q" * 2000).startswith("?")
+    for line in ("??1064", "??"):
+        t.send(line + "\r")
+        raw = b""
+        while not raw.endswith(b"\r:"):
+            raw += t.sock.recv(65536)
+        assert len(raw) <= 255 and raw.decode().endswith("...\r:"), raw
+    assert t.ask("??1001") == codes.code_text(1001)

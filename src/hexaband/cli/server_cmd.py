@@ -22,6 +22,13 @@ MaxConnectionsOption = Annotated[int, typer.Option("--max-connections", help="Cl
                                                   "refused with ?3104 and disconnected.")]
 ProtectOption = Annotated[bool, typer.Option("--protect", help="Refuse network writes to safety masks and "
                                             "configuration (FMASK, FDEF, limits) with ?3103.")]
+MaxPerPeerOption = Annotated[int | None, typer.Option("--max-per-peer", help="Connections one peer address may "
+                                                    "hold at once (default: 7/8 of --max-connections); one "
+                                                    "more is refused with ?3104.")]
+IdleTimeoutOption = Annotated[float | None, typer.Option("--idle-timeout", help="Close a connection that has sent "
+                                                        "nothing for this many s (default: never; EPICS keeps "
+                                                        "an idle link open). A line begun and not ended "
+                                                        "within 10 s always closes its connection.")]
 LogOption = Annotated[Path | None, typer.Option("--log", help="Append one line per connection and per command "
                                                "(time, peer, line, reply code) to this file.")]
 
@@ -32,7 +39,8 @@ def register(app: typer.Typer) -> None:
 
 def sim_server(host: HostOption = "127.0.0.1", port: PortOption = 701, robot_file: RobotOption = None,
                realtime: RealtimeOption = True, max_connections: MaxConnectionsOption = 32,
-               protect: ProtectOption = False, log: LogOption = None) -> None:
+               protect: ProtectOption = False, log: LogOption = None, max_per_peer: MaxPerPeerOption = None,
+               idle_timeout: IdleTimeoutOption = None) -> None:
     """Serve the digital twin over TCP: ACSPL+ lines ended by CR, replies ended by CR and ':'.
 
     Connect with hexaband.connect("acs://HOST:PORT") or any terminal (e.g. `nc HOST PORT`, then
@@ -42,7 +50,8 @@ def sim_server(host: HostOption = "127.0.0.1", port: PortOption = 701, robot_fil
 
     robot = robot_from_option(robot_file)
     server = TwinServer(robot, host=host, port=port, realtime=realtime, max_connections=max_connections,
-                        protect=protect, log=str(log) if log is not None else None)
+                        protect=protect, log=str(log) if log is not None else None, max_per_peer=max_per_peer,
+                        idle_timeout=idle_timeout)
     if server.warning:
         err_console.print(f"[bold yellow]{server.warning}[/]", highlight=False)
     bound_host, bound_port = server.address

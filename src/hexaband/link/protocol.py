@@ -158,6 +158,11 @@ class LineSplitter:
         del buf[:pos]
         return out
 
+    @property
+    def partial(self) -> bool:
+        """True while a line or a binary frame has begun and not ended (bytes wait for their end)."""
+        return bool(self._buffer or self._pending or self._overlong)
+
     def _take(self, chunk) -> None:
         if self._overlong:
             return

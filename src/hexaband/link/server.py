@@ -6,6 +6,11 @@ in fast mode it runs as fast as the machine allows. The twin and every client co
 and the twin advances in short chunks of cycles, so commands execute between controller cycles.
 Each client has its own thread and :class:`~.session.Session`; a client that goes away mid-command
 leaves the twin as the last complete command left it.
+
+No client can starve the others of connections: a line or binary frame begun and not ended within
+``PARTIAL_TIMEOUT_S`` (a lying frame length included) closes its connection, one peer address holds
+at most ``max_per_peer`` of the ``max_connections``, and ``idle_timeout`` (off by default: an EPICS
+IOC keeps an idle link open) closes a connection that has sent nothing for that long.
 """
 
 from __future__ import annotations
@@ -13,6 +18,7 @@ from __future__ import annotations
 import contextlib
 import datetime
 import ipaddress
+import math
 import re
 import socket
 import sys
@@ -32,6 +38,9 @@ REALTIME_CHUNK_CYCLES = 5     # cycles per wake-up of the stepper in real time (
 FAST_CHUNK_CYCLES = 20        # cycles per wake-up in fast mode
 # The lock is held for one cycle at a time, so a command waits at most one cycle's work.
 MAX_CONNECTIONS = 32          # clients served at once by default; more are refused with ?3104
+PEER_RESERVE = 8              # one peer address may hold all but 1/PEER_RESERVE of the slots by default
+PARTIAL_TIMEOUT_S = 10.0      # s a begun line or frame may wait for its end before its connection closes
+RECV_POLL_S = 0.5             # s between a client thread's looks at its timeouts while nothing arrives
 MAX_LAG_S = 0.25              # s: a real-time twin further behind the wall clock drops the backlog
 GIL_HANDOFF_S = 0.0001        # s the stepper sleeps after each chunk so client threads get the GIL
 YIELD_S = 0.001               # s the stepper leaves the lock free at most when commands wait
@@ -182,6 +191,14 @@ class TwinServer:
         :data:`~hexaband.control.codes.PROTECTED_VARIABLES`).
     log : str, optional
         File that gets one line per connection and per command (see :class:`CommandLog`).
+    max_per_peer : int, optional
+        Connections one peer address may hold at once; default ``max_connections`` less one in
+        ``PEER_RESERVE`` (28 of 32), so other peers keep slots. One more gets ``?3104`` and is disconnected.
+    idle_timeout : float, optional
+        s after which a connection that has sent nothing is closed; None (default) keeps idle
+        connections open.
+    partial_timeout : float
+        s a begun line or binary frame may wait for its end; then the connection closes.
 
     Examples
     --------
@@ -191,7 +208,8 @@ class TwinServer:
 
     def __init__(self, robot: Robot | None = None, host: str = "127.0.0.1", port: int = DEFAULT_PORT,
                  realtime: bool = True, controller=None, max_connections: int = MAX_CONNECTIONS,
-                 protect: bool = False, log: str | None = None):
+                 protect: bool = False, log: str | None = None, max_per_peer: int | None = None,
+                 idle_timeout: float | None = None, partial_timeout: float = PARTIAL_TIMEOUT_S):
         from ..sim.controller import SimController
 
         if controller is None:
@@ -205,6 +223,17 @@ class TwinServer:
         if isinstance(max_connections, bool) or not 1 <= int(max_connections) <= 1024:
             raise InputError(f"max_connections {max_connections}: give 1..1024")
         self.max_connections = int(max_connections)
+        if max_per_peer is None:
+            max_per_peer = self.max_connections - self.max_connections // PEER_RESERVE
+        if isinstance(max_per_peer, bool) or not 1 <= int(max_per_peer) <= self.max_connections:
+            raise InputError(f"max_per_peer {max_per_peer}: give 1..max_connections ({self.max_connections})")
+        self.max_per_peer = int(max_per_peer)
+        for what, value in (("idle_timeout", idle_timeout), ("partial_timeout", partial_timeout)):
+            if value is not None and not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise InputError(f"{what} {value!r} s: give a finite time > 0" + (" or None" if what == "idle_timeout"
+                                                                                else ""))
+        self.idle_timeout = None if idle_timeout is None else float(idle_timeout)
+        self.partial_timeout = float(partial_timeout)
         self.twin = TwinHost(controller, realtime, protect)
         self.log = CommandLog(log) if log is not None else None
         self.warning = bind_warning(host)
@@ -215,7 +244,7 @@ class TwinServer:
             hint = "; ports below 1024 need privileges: try --port 0 (a free port)" if 0 < int(port) < 1024 else ""
             raise LinkError(f"cannot listen on {host}:{port}: {exc}{hint}") from exc
         self._listener.settimeout(0.2)      # the accept loop looks for close() this often
-        self._clients: set[socket.socket] = set()
+        self._clients: dict[socket.socket, str] = {}       # socket → peer address (without port)
         self._clients_lock = threading.Lock()
         self._accepting: threading.Thread | None = None
 
@@ -285,16 +314,21 @@ class TwinServer:
             sock.settimeout(None)
             sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
             peer = _peer(sock)
+            address = peer.rsplit(":", 1)[0]
             with self._clients_lock:
-                full = len(self._clients) >= self.max_connections
-                if not full:
-                    self._clients.add(sock)
+                if len(self._clients) >= self.max_connections:
+                    full = f"{self.max_connections} connections open"
+                elif sum(a == address for a in self._clients.values()) >= self.max_per_peer:
+                    full = f"{self.max_per_peer} connections open from {address}"
+                else:
+                    full = ""
+                    self._clients[sock] = address
             if full:
                 # A clear refusal a terminal shows: the code, then the connection closes.
                 with contextlib.suppress(OSError):
                     sock.sendall(frame_error(TOO_MANY_CONNECTIONS))
                 if self.log is not None:
-                    self.log.write(peer, "refused", TOO_MANY_CONNECTIONS, f"{self.max_connections} connections open")
+                    self.log.write(peer, "refused", TOO_MANY_CONNECTIONS, full)
                 _shut(sock)
                 continue
             if self.log is not None:
@@ -303,26 +337,55 @@ class TwinServer:
 
     def _serve(self, sock: socket.socket, peer: str) -> None:
         session, splitter = Session(self.twin), LineSplitter()
+        heard = time.monotonic()           # the last complete line or frame (or the connection)
+        begun: float | None = None         # when the line or frame now partial began
+        why = ""
         try:
             # OSError: the client went away; the twin holds its last complete command.
             with contextlib.suppress(OSError):
                 while not self.twin.stopped:
-                    data = sock.recv(65536)
+                    now = time.monotonic()
+                    why = self._overdue(now, heard, begun)
+                    if why:
+                        break
+                    sock.settimeout(RECV_POLL_S)
+                    try:
+                        data = sock.recv(65536)
+                    except TimeoutError:
+                        continue
                     if not data:
                         break
-                    for item in splitter.feed(data):
+                    items = splitter.feed(data)
+                    now = time.monotonic()
+                    if not splitter.partial:
+                        begun = None
+                    elif items or begun is None:
+                        begun = now               # a new line or frame began with these bytes
+                    sock.settimeout(self.partial_timeout)     # a reply not taken in that time closes too
+                    for item in items:
                         reply = session.handle_frame(item) if isinstance(item, Frame) else session.handle(item)
                         if self.log is not None:
                             self.log.command(peer, item, session.last_code)
                         if reply is not None:
                             sock.sendall(reply)
+                    if items:
+                        heard = time.monotonic()      # after the replies: a long PTP/e is no idleness
         finally:
             if self.log is not None:
-                self.log.write(peer, "disconnect", 0)
+                self.log.write(peer, "disconnect", 0, why)
             session.abandon()
             with self._clients_lock:
-                self._clients.discard(sock)
+                self._clients.pop(sock, None)
             _shut(sock)
+
+    def _overdue(self, now: float, heard: float, begun: float | None) -> str:
+        """Why a connection is closed now ("" while it may stay): a partial line or frame too old, or
+        nothing heard for the idle timeout."""
+        if begun is not None and now - begun > self.partial_timeout:
+            return f"a line or binary frame begun {now - begun:.0f} s ago did not end"
+        if self.idle_timeout is not None and now - heard > self.idle_timeout:
+            return f"idle for {now - heard:.0f} s"
+        return ""
 
 
 class CommandLog:

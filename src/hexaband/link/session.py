@@ -90,6 +90,8 @@ class Session:
         if line.startswith("#") and not line[1:].lstrip().upper().startswith("VGV"):
             return self._buffer_command(line)
         self.host.protect_text(line)
+        # Compiling is pure and a 4 kB line takes tens of ms: outside the lock, so the twin goes on.
+        self.host.controller.programs.prepare(line)
         with self.host.locked():
             reply = answer(self.host.controller, line)
         if reply.wait_axes:

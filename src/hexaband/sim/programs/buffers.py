@@ -274,25 +274,46 @@ class ProgramManager:
     def read(self, text: str) -> "float | np.ndarray":
         """The value of an ACSPL+ expression: a variable (``RPOS(0)``, ``X_APOS``, ``MST(0).#MOVE``,
         a global or one of its elements) in user units; a bare array name gives a copy of the array."""
-        cached = self._compiled.get(text)
-        if cached is not None and cached[0] == self.global_symbols:
-            fn = cached[1]
-        else:
-            expr = parse_expression(text)
-            if isinstance(expr, A.Name) and not expr.indices:
-                kind_dims = self.global_symbols.get(expr.name)
-                if kind_dims is not None and kind_dims[1]:
-                    return self.globals[expr.name].copy()
-            fn = compile_expression(expr, self._symbols(), self.memory)
-            # Compiled queries are kept by their text (a poll repeats the same few), valid while the
-            # declared globals stay as they were.
-            if len(self._compiled) >= QUERY_CACHE_SIZE:
-                self._compiled.clear()
-            self._compiled[text] = (dict(self.global_symbols), fn)
+        fn = self._query_function(text)
+        if fn is None:
+            return self.globals[text.strip().upper()].copy()
         try:
             return float(fn(self.globals, {}))
         except _RUNTIME_ERRORS as exc:
             raise _runtime_error(exc) from exc
+
+    def _query_function(self, text: str) -> Any:
+        """The compiled function of a query's expression (None for a bare array name: its copy is the
+        value). Compiled queries are kept by their text (a poll repeats the same few), valid while the
+        declared globals stay as they were."""
+        cached = self._compiled.get(text)
+        if cached is not None and cached[0] == self.global_symbols:
+            return cached[1]
+        symbols = dict(self.global_symbols)
+        expr = parse_expression(text)
+        if isinstance(expr, A.Name) and not expr.indices:
+            kind_dims = symbols.get(expr.name)
+            if kind_dims is not None and kind_dims[1]:
+                return None
+        fn = compile_expression(expr, self._symbols(), self.memory)
+        if len(self._compiled) >= QUERY_CACHE_SIZE:
+            self._compiled.clear()
+        self._compiled[text] = (symbols, fn)
+        return fn
+
+    def prepare(self, line: str) -> None:
+        """Compile a terminal line (``?expr`` or a command) into the caches without running it, so that
+        its run under the twin's lock finds it compiled: the server calls this outside the lock. Pure
+        apart from the caches; a line that declares globals is left to its run, and one that does
+        not compile is kept with its error, which the run raises without compiling it again."""
+        text = line.strip()
+        try:
+            if text.startswith("?"):
+                self._query_function(text[1:])
+            elif text and text not in self._immediate:
+                self._compile_line(text, declare=False)
+        except HexabandError:
+            return       # a query's error (not kept: queries are short) comes again from its run
 
     def write(self, name: str, value: float) -> None:
         """Assign a finite number to a writable variable or element (``VEL(0)``, ``G``, ``G(3)``), as
@@ -313,6 +334,8 @@ class ProgramManager:
         """
         cached = self._immediate.get(text)
         program = cached[1] if cached is not None and cached[0] == self.global_symbols else self._compile_line(text)
+        if isinstance(program, AcsplError):
+            raise program.located()         # a fresh copy: the kept one gathers no tracebacks
         buf = BufferState(text=text, program=program, running=True, locals_=_locals(program))
         now_ms = self.memory.now_ms()
         self.memory.budget[0] = CYCLE_BUDGET
@@ -324,9 +347,21 @@ class ProgramManager:
             raise _runtime_error(exc) from exc
         return ImmediateResult(buf.waiting_motion or [])
 
-    def _compile_line(self, text: str) -> Any:
+    def _compile_line(self, text: str, declare: bool = True) -> Any:
         """Compile and check a terminal line, declare its globals; a line that declares nothing is
-        kept by its text (a client repeats the same few commands), valid while the globals stay."""
+        kept by its text (a client repeats the same few commands), valid while the globals stay, and
+        so is a line that does not compile, with its error. ``declare=False`` (:meth:`prepare`) leaves
+        a line that declares globals uncompiled."""
+        symbols = dict(self.global_symbols)
+        try:
+            return self._checked_line(text, declare)
+        except AcsplError as exc:
+            if len(self._immediate) >= QUERY_CACHE_SIZE:
+                self._immediate.clear()
+            self._immediate[text] = (symbols, exc)
+            raise
+
+    def _checked_line(self, text: str, declare: bool) -> Any:
         tree = parse(text, None)
         refused = _first_refused(tree)
         if refused is not None:
@@ -342,6 +377,8 @@ class ProgramManager:
             if waits and any(later.kind not in ("NOP", "STOP") for later in program.instructions[k + 1:]):
                 raise AcsplError(codes.COMMAND_REFUSED, "PTP/e waits for the motion end: it must end a terminal "
                                  "line", None, ins.line, ins.column)
+        if not declare and program.new_globals:
+            return None
         self._declare(program.new_globals)
         if not program.new_globals:
             if len(self._immediate) >= QUERY_CACHE_SIZE:
