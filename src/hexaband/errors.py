@@ -68,3 +68,24 @@ class ArgumentRefused(ControllerRefused, InputError):
 
     def __init__(self, reason: str, code: int = 2034):
         ControllerRefused.__init__(self, code, reason)
+
+
+class RecordingError(HexabandError):
+    """A recording could not be written to its file (a full disk, an I/O error, a removed file): the
+    recording has stopped, what was flushed before stays in the file, and the controller goes on.
+
+    Attributes
+    ----------
+    path : str
+        The file.
+    cause : str
+        What the operating system or HDF5 said.
+    """
+
+    def __init__(self, path: str, cause: str):
+        self.path, self.cause = str(path), str(cause)
+        super().__init__(f"recording to {self.path} stopped: the file cannot be written ({self.cause}); what was "
+                         "flushed before stays in it, the controller goes on")
+
+    def __reduce__(self):
+        return type(self), (self.path, self.cause)

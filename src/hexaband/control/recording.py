@@ -4,18 +4,26 @@ end collected them.
 An HDF5 recording has one resizable dataset per channel (float64, unit in its ``unit`` attribute)
 and the period in the file's ``period_s`` attribute; it is written and flushed every ``flush_every``
 samples (default 1000: one second at the 1 ms cycle), so a run that is interrupted keeps what was
-recorded up to the last flush.
+recorded up to the last flush. A recording into a file keeps only the samples not yet written in
+memory (at most ``flush_every``), so its memory stays bounded however long it runs; ``data`` reads
+the file back.
+
+A write that fails (a full disk, an I/O error, a removed file) stops the recording and raises
+:class:`~hexaband.errors.RecordingError` naming the file and the cause, once, from the call that
+brought the samples (``ctl.sleep()``, a wait); the controller goes on, what was flushed before stays
+in the file, and ``stop()`` afterwards does nothing more.
 """
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Callable
 
 import numpy as np
 from numpy.typing import NDArray
 
-from ..errors import InputError
+from ..errors import InputError, RecordingError
 from .channels import SENSOR_CHANNELS, parse_channel
 
 __all__ = ["Recording", "read_recording", "channel_unit"]
@@ -68,23 +76,31 @@ class Recording:
         self.period = period
         self.path = Path(path) if path is not None else None
         self.flush_every = int(flush_every)
-        self._blocks: list[NDArray[np.float64]] = []
+        self._blocks: list[NDArray[np.float64]] = []    # with a file: only the samples not yet written
         self._unwritten = 0     # samples at the end of _blocks not yet in the file
+        self._written = 0       # samples in the file
+        self.error: RecordingError | None = None
         self._on_stop = on_stop
         self._file = None
         self.active = True
         if self.path is not None:
             import h5py
 
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-            self._file = h5py.File(self.path, "w")
-            self._file.attrs["period_s"] = period
-            self._file.attrs["channels"] = list(channels)
-            self._datasets = _create_channels(self._file, channels)
-            self._file.flush()
+            try:
+                self.path.parent.mkdir(parents=True, exist_ok=True)
+                self._file = h5py.File(self.path, "w")
+                self._file.attrs["period_s"] = period
+                self._file.attrs["channels"] = list(channels)
+                self._datasets = _create_channels(self._file, channels)
+                self._file.flush()
+            except (OSError, RuntimeError) as exc:       # h5py raises either for a failed write
+                self._close_quietly()
+                raise RecordingError(str(self.path), _cause(exc)) from None
 
     def append(self, block: NDArray[np.float64]) -> None:
         """Add samples (n_channels, n); write and flush them once ``flush_every`` are waiting."""
+        if not self.active:
+            return
         block = np.array(block, dtype=np.float64)
         if self.capacity is not None:
             block = block[:, :max(self.capacity - len(self), 0)]
@@ -111,15 +127,55 @@ class Recording:
 
         # h5py's low-level calls: the high-level resize and slice assignment build their selections
         # in Python, about 0.15 ms per channel and write, four times the whole write here.
-        n, m = self._datasets[0].shape[0], pending.shape[1]
-        memory = h5py.h5s.create_simple((m,))
-        for k, ds in enumerate(self._datasets):
-            ds.id.set_extent((n + m,))
-            space = ds.id.get_space()
-            space.select_hyperslab((n,), (m,))
-            ds.id.write(memory, space, np.ascontiguousarray(pending[k]))
-        self._file.flush()
+        n, m = self._written, pending.shape[1]
+        failure = None
+        try:
+            memory = h5py.h5s.create_simple((m,))
+            for k, ds in enumerate(self._datasets):
+                ds.id.set_extent((n + m,))
+                space = ds.id.get_space()
+                space.select_hyperslab((n,), (m,))
+                ds.id.write(memory, space, np.ascontiguousarray(pending[k]))
+            self._file.flush()
+        except (OSError, RuntimeError) as exc:           # h5py raises either for a failed write
+            failure = _cause(exc)
+        if failure is not None:
+            # Outside the handler, with no HDF5 object left in this frame: an exception that kept one
+            # alive (through its traceback) would have it freed after HDF5 has shut down, a crash.
+            del memory, space, ds
+            self._fail(failure)
+        self._written += m
         self._unwritten = 0
+        self._blocks = []       # in the file now: memory holds only what waits for the next write
+
+    def _fail(self, cause: str) -> None:
+        """Stop after a failed write: close the file as far as it can be, raise RecordingError."""
+        self.error = RecordingError(str(self.path), cause)
+        self.active = False                  # the controller's last samples no longer come here
+        self._on_stop(self)
+        self._blocks, self._unwritten = [], 0
+        self._close_quietly(failed=True)
+        raise RecordingError(str(self.path), cause)     # not self.error: its traceback would hold frames
+
+    def _close_quietly(self, failed: bool = False) -> None:
+        """Close the datasets and the file now, whatever their errors. After a failed write HDF5 cannot
+        flush them, keeps them open and tries again at interpreter exit, which crashes the process: so
+        its file descriptor is first pointed at a scratch file in memory, where the last flushes go
+        (the file on disk keeps what its last good flush wrote)."""
+        file, self._file = self._file, None
+        if file is None:
+            return
+        try:
+            if failed:
+                scratch = os.memfd_create("hexaband-failed-recording") if hasattr(os, "memfd_create") \
+                    else os.open(os.devnull, os.O_RDWR)
+                os.dup2(scratch, file.id.get_vfd_handle())
+                os.close(scratch)
+            self._datasets = []              # their close flushes too: after the descriptor moved
+            file.close()
+        except Exception:   # noqa: BLE001 - the write error is the one reported; closing is best effort
+            pass
+        self._datasets = []
 
     def stop(self) -> None:
         """End data collection and close the file."""
@@ -129,25 +185,56 @@ class Recording:
         self.active = False
         self._write()
         if self._file is not None:
-            self._file.close()
+            failure = None
+            try:
+                self._file.close()
+            except (OSError, RuntimeError) as exc:
+                failure = _cause(exc)
             self._file = None
+            if failure is not None:
+                self._fail(failure)
 
     @property
     def data(self) -> dict[str, NDArray[np.float64]]:
-        """Channel name → samples."""
-        if not self._blocks:
+        """Channel name → samples (of a recording into a file: read back from it, with the samples
+        not yet written; after a failed write, what the file holds)."""
+        blocks = self._blocks
+        if self.path is not None and self._written:
+            blocks = [self._read_file()] + blocks
+        if not blocks:
             return {name: np.zeros(0) for name in self.channels}
-        joined = np.concatenate(self._blocks, axis=1)
+        joined = np.concatenate(blocks, axis=1)
         return {name: joined[k] for k, name in enumerate(self.channels)}
 
+    def _read_file(self) -> NDArray[np.float64]:
+        if self._file is not None:
+            return np.stack([ds[:self._written] for ds in self._datasets])
+        try:
+            data, _, _ = read_recording(self.path)
+        except (OSError, RuntimeError, KeyError):       # a file its failure left unreadable
+            return np.zeros((len(self.channels), 0))
+        n = min(len(data[c]) for c in self.channels)
+        return np.stack([data[c][:n] for c in self.channels])
+
     def __len__(self) -> int:
-        return sum(b.shape[1] for b in self._blocks)
+        if self.error is not None:
+            return len(next(iter(self.data.values())))
+        return self._written + sum(b.shape[1] for b in self._blocks)
 
     def __enter__(self) -> "Recording":
         return self
 
     def __exit__(self, *exc) -> None:
         self.stop()
+
+
+def _cause(exc: BaseException) -> str:
+    """The operating system's words for a failed write (HDF5's long message cut to its errno text)."""
+    text = str(exc)
+    for key in ("error message = '", "errmsg = '"):
+        if key in text:
+            return text.split(key, 1)[1].split("'", 1)[0]
+    return text.split("\n", 1)[0][:200] or type(exc).__name__
 
 
 def _create_channels(file, channels: list[str]) -> list:
