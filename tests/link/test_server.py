@@ -122,7 +122,7 @@ def test_bad_buffer_commands_are_errors(terminal, line):
     (b"x" * (MAX_LINE + 1) + b"\r", LINE_TOO_LONG),
     (b"?\xff\xfe\x80\r", NOT_TEXT),
     (b"\x00\x01\x02\r", 1001),
-    (b"?" + b"(" * 4000 + b"\r", 1001),
+    (b"?" + b"(" * 4000 + b"\r", 1026),
     (b"))))))\r", 1001),
     (b"?1/0\r", 3042),
     (b"?1e999\r", None),

@@ -208,3 +208,37 @@ def test_explanations_fit_the_drivers_reply_buffer(terminal):
             raw += t.sock.recv(65536)
         assert len(raw) <= 255 and raw.decode().endswith("...\r:"), raw
     assert t.ask("??1001") == codes.code_text(1001)
+
+
+def test_a_compile_bomb_upload_leaves_the_other_clients_served(robot, terminal_at):
+    import gc
+    import threading
+
+    from hexaband.acspl import limits
+
+    with TwinServer(robot, port=0, realtime=True) as server:
+        bomber, other = terminal_at(server.address), terminal_at(server.address)
+        served, stop = [], threading.Event()
+
+        def poll():
+            while not stop.is_set():
+                t = time.perf_counter()
+                assert other.ask("?1+1") == "2"
+                served.append(time.perf_counter() - t)
+                time.sleep(0.01)
+
+        poller = threading.Thread(target=poll)
+        poller.start()
+        bomb = "BLOCK\r" + "".join("V0 = " + "+".join(["V0*2"] * 700) + "\r" for _ in range(120)) + "END\rSTOP\r"
+        t0 = time.monotonic()
+        bomber.send("#2W\r" + bomb + "#\r")
+        bomber.sock.settimeout(60)
+        reply = bomber.reply()
+        elapsed = time.monotonic() - t0
+        stop.set()
+        poller.join()
+        assert reply in ("", f"?{codes.COMPILE_TIME_LIMIT}") and elapsed < limits.COMPILE_WALL_SECONDS + 4
+        # Served all along (no collector pause or long hold of the interpreter; the figure is the
+        # benchmark's, this only sees that the other client was not stopped).
+        assert len(served) > elapsed * 10 and max(served) < 1.0
+        assert gc.isenabled()

@@ -13,21 +13,26 @@ recursion limit.
 
 from __future__ import annotations
 
+import gc
 import sys
+import threading
 import time
+from contextlib import contextmanager
+from typing import Iterator
 
 from . import ast as A
 from . import errors as codes
 from .errors import CompileError
 
 __all__ = ["MAX_PROGRAM_CHARS", "MAX_PROGRAM_LINES", "COMPILE_SECONDS", "MAX_NESTING", "MAX_EXPRESSION_DEPTH",
-           "Deadline", "check_size", "check_depth", "nesting_error"]
+           "Deadline", "check_size", "check_depth", "nesting_error", "no_collection"]
 
 MAX_PROGRAM_CHARS = 500_000     # characters of one program (a controller buffer holds less)
 MAX_PROGRAM_LINES = 20_000      # lines of one program
 MAX_NESTING = 50               # levels of blocks, parentheses, calls, indices and signs, together
 MAX_EXPRESSION_DEPTH = 1000    # operations from an expression's top to its deepest leaf (a sum of 1000 terms)
-COMPILE_WALL_SECONDS = 7.5     # s of wall time, however busy the machine (a server answers within it)
+COMPILE_WALL_SECONDS = 6.0     # s of wall time however busy the machine: a server's reply within 8 s
+YIELD_EVERY_S = 0.001          # s of CPU time between two hand-overs of the interpreter while compiling
 COMPILE_SECONDS = 5.0           # s of CPU time to lex, parse and compile one program (20 000 short lines: ≈ 3 s)
 
 # The code generation walks an expression recursively, about two frames per level: the interpreter's
@@ -67,11 +72,17 @@ class Deadline:
         self.wall_seconds = COMPILE_WALL_SECONDS if wall_seconds is None else wall_seconds
         self.buffer = buffer
         self.end = time.thread_time() + self.seconds
+        self.next_yield = time.thread_time() + YIELD_EVERY_S
         self.wall_end = time.monotonic() + self.wall_seconds
 
     def check(self, line: int = 0, column: int = 0) -> None:
-        """Raise ``?1025`` at (line, column) once the time is spent."""
-        if time.thread_time() > self.end:
+        """Raise ``?1025`` at (line, column) once the time is spent; hand the interpreter to the other
+        threads now and then (a server's clients and its twin go on while a program compiles)."""
+        now = time.thread_time()
+        if now > self.next_yield:
+            self.next_yield = now + YIELD_EVERY_S
+            time.sleep(0)
+        if now > self.end:
             spent = f"{self.seconds:g} s of CPU time"
         elif time.monotonic() > self.wall_end:
             spent = f"{self.wall_seconds:g} s"
@@ -113,3 +124,30 @@ def check_depth(stmt: A.Node, buffer: int | None = None) -> None:
                                    node.column)
         stack.extend((getattr(node, name), depth) for name in node.__dataclass_fields__
                      if name not in ("line", "column"))
+
+
+_collection_lock = threading.Lock()
+_collection = {"compiling": 0, "was_enabled": True}    # compilations running (any thread); the state before
+
+
+@contextmanager
+def no_collection() -> Iterator[None]:
+    """Hold Python's cyclic garbage collector off while a program compiles.
+
+    A large program makes hundreds of thousands of tokens and nodes, and each full collection walks
+    them all with the interpreter held — up to a second at a time, during which no other thread (a
+    server's other clients, its twin) runs. Compiling makes no reference cycles that need the
+    collector; it runs again as before once the last compilation ends.
+    """
+    with _collection_lock:
+        if _collection["compiling"] == 0:
+            _collection["was_enabled"] = gc.isenabled()
+            gc.disable()
+        _collection["compiling"] += 1
+    try:
+        yield
+    finally:
+        with _collection_lock:
+            _collection["compiling"] -= 1
+            if _collection["compiling"] == 0 and _collection["was_enabled"]:
+                gc.enable()

@@ -44,6 +44,7 @@ RECV_POLL_S = 0.5             # s between a client thread's looks at its timeout
 MAX_LAG_S = 0.25              # s: a real-time twin further behind the wall clock drops the backlog
 GIL_HANDOFF_S = 0.0001        # s the stepper sleeps after each chunk so client threads get the GIL
 YIELD_S = 0.001               # s the stepper leaves the lock free at most when commands wait
+SWITCH_INTERVAL_S = 0.0005    # s a thread holds the interpreter while others wait (Python's default: 5 ms)
 MOTION_POLL_S = 0.001         # s between checks while a PTP/e waits for its axes
 # ``NAME(…)… =`` or ``X_NAME… =`` (not ``==``-style comparisons inside IF: those have no bare = before them)
 _PROTECTED_ASSIGNMENT = re.compile(r"(?:^|[\s;])(?:SET\s+)?(?:[XYZTABCD]_)?(" + "|".join(sorted(PROTECTED_VARIABLES))
@@ -267,6 +268,9 @@ class TwinServer:
 
     def start(self) -> "TwinServer":
         """Start the twin and accept clients in background threads; returns self."""
+        # A thread that computes (a compile, a long reply) hands the interpreter over after this long,
+        # not Python's default 5 ms: a waiting client's query then runs within a fraction of a ms.
+        sys.setswitchinterval(min(sys.getswitchinterval(), SWITCH_INTERVAL_S))
         self.twin.start()
         self._accepting = threading.Thread(target=self._accept, name="hexaband-accept", daemon=True)
         self._accepting.start()

@@ -38,7 +38,7 @@ from ...acspl import errors as codes
 from ...acspl.commands import COMMANDS
 from ...acspl.errors import AcsplError, CompileError, RuntimeFault
 from ...acspl.format import format_value
-from ...acspl.limits import Deadline
+from ...acspl.limits import Deadline, no_collection
 from ...acspl.parser import RULES, STATEMENTS, parse, parse_expression
 from ...errors import HexabandError, InputError, UnreachablePoseError
 from .compiler import CYCLE_BUDGET, CompiledProgram, Instr, Symbols, _over_budget, compile_expression, compile_program
@@ -163,8 +163,16 @@ class ProgramManager:
         """
         self._buffer(index)
         deadline = Deadline(buffer=index)
-        tree = parse(text, index, deadline)
-        program = compile_program(tree, self._symbols(), self.memory, index, text, deadline)
+        failure = None
+        with no_collection():
+            try:
+                program = compile_program(parse(text, index, deadline), self._symbols(), self.memory, index,
+                                          text, deadline)
+            except AcsplError as exc:
+                # A copy without the traceback, so the tokens and the tree go now, still uncollected.
+                failure = exc.located()
+        if failure is not None:
+            raise failure
         return LoadedProgram(int(index), program)
 
     def install(self, loaded: LoadedProgram) -> None:
@@ -354,7 +362,8 @@ class ProgramManager:
         a line that declares globals uncompiled."""
         symbols = dict(self.global_symbols)
         try:
-            return self._checked_line(text, declare)
+            with no_collection():
+                return self._checked_line(text, declare)
         except AcsplError as exc:
             if len(self._immediate) >= QUERY_CACHE_SIZE:
                 self._immediate.clear()
