@@ -145,11 +145,11 @@ def test_the_triggered_scope_captures_a_moves_start_and_exports_it(server, clien
     assert t[0] <= fired - 0.2 and t[-1] >= fired + 0.45             # pre- and post-trigger kept
     assert x[t < fired].max() < 0.5 <= x[t > fired].min()               # the move's start is in the window
     assert x[0] == pytest.approx(0.0, abs=1e-4)
-    base = server.url.rstrip("/")
-    with urllib.request.urlopen(base + "/scope/capture.csv", timeout=5) as r:
+    base, query = f"http://127.0.0.1:{server.port}", f"?token={server.policy.token}"
+    with urllib.request.urlopen(base + "/scope/capture.csv" + query, timeout=5) as r:
         lines = r.read().decode().splitlines()
     assert lines[0] == "time_s,APOS(0) [mm],band_force(1) [N]" and len(lines) == len(t) + 1
-    with urllib.request.urlopen(base + "/scope/capture.h5", timeout=5) as r:
+    with urllib.request.urlopen(base + "/scope/capture.h5" + query, timeout=5) as r:
         with h5py.File(io.BytesIO(r.read()), "r") as f:
             assert np.allclose(f["time"][:], t) and f["APOS(0)"].attrs["unit"] == "mm"
 
@@ -199,7 +199,7 @@ def test_event_log_keeps_commands_refusals_faults_and_clears_across_a_restart(ma
     assert any("ES" in e["text"] for e in kinds["fault"]) and any("ES" in e["text"] for e in kinds["clear"])
     assert [e["seq"] for e in again.command("events")["result"]] == sorted(e["seq"] for e in
                                                                           again.command("events")["result"])
-    with urllib.request.urlopen(restarted.url.rstrip("/") + "/events.jsonl", timeout=5) as r:
+    with urllib.request.urlopen(restarted.policy.url("/events.jsonl"), timeout=5) as r:
         assert len(r.read().decode().splitlines()) >= len(lines)
     again.close()
 

@@ -52,9 +52,35 @@ def test_bound_off_loopback_a_token_is_required(make_server, open_client):
     assert open_client(server).model["token_required"] is True
 
 
-def test_policy_generates_a_token_off_loopback_and_none_on_it():
-    assert AccessPolicy("127.0.0.1", 8765).token is None
+def test_policy_generates_a_token_on_every_address_and_none_only_when_asked_on_loopback():
+    local = AccessPolicy("127.0.0.1", 8765)
+    assert local.token and len(local.token) >= 16 and "?token=" in local.url()     # any local user reaches it
+    assert AccessPolicy("127.0.0.1", 8765, no_token=True).token is None
+    with pytest.raises(InputError, match="loopback"):
+        AccessPolicy("0.0.0.0", 8765, no_token=True)
     remote = AccessPolicy("0.0.0.0", 8765)
     assert remote.token and len(remote.token) >= 16 and "?token=" in remote.url()
     with pytest.raises(InputError):
         AccessPolicy("0.0.0.0", 8765, token="short")
+
+
+def test_loopback_asks_for_the_token_by_default_in_any_of_its_forms(server, open_client):
+    base, token = f"http://127.0.0.1:{server.port}/", server.policy.token
+    assert token and _get(base) == 403                      # a local user without the token: refused
+    assert _get(base + f"?token={token}") == 200
+    request = urllib.request.Request(base, headers={"Host": f"127.0.0.1:{server.port}",
+                                                    "Authorization": f"token {token}"})
+    with urllib.request.urlopen(request, timeout=5) as response:
+        assert response.status == 200
+    with pytest.raises(InvalidStatus):
+        open_client(server, token="wrong-token-wrong-token")
+    with pytest.raises(InvalidStatus):                      # a forged Origin with no token does not pass
+        open_client(server, origin=server.origin, token="")
+    assert open_client(server).model["token_required"] is True
+
+
+def test_no_token_opts_out_on_loopback_only(make_server):
+    server = make_server(no_token=True)
+    assert server.policy.token is None and _get(f"http://127.0.0.1:{server.port}/") == 200
+    with pytest.raises(InputError):
+        make_server(host="0.0.0.0", no_token=True)

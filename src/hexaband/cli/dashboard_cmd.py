@@ -16,10 +16,13 @@ ControllerOption = Annotated[str, typer.Option("--controller", "-c",
                                                     "'acs://host[:port]'.")]
 PortOption = Annotated[int, typer.Option("--port", help="TCP port of the console; 0 picks a free port.")]
 HostOption = Annotated[str, typer.Option("--host", help="Address to listen on. Anything but loopback is "
-                                                      "reachable from other machines and requires a token.")]
+                                                      "reachable from other machines.")]
 TokenOption = Annotated[str | None, typer.Option("--token", envvar="HEXABAND_CONSOLE_TOKEN",
-                                                 help="Token required off loopback (≥ 16 characters); "
-                                                      "generated when not given.")]
+                                                 help="Token every request must bring (≥ 16 characters; "
+                                                      "generated when not given): ?token= in the URL or "
+                                                      "'Authorization: token ...'.")]
+NoTokenOption = Annotated[bool, typer.Option("--no-token", help="Require no token (loopback only: any user of "
+                                                               "this machine can then drive the console).")]
 RateOption = Annotated[float, typer.Option("--rate", help="State frames per second to each page.")]
 RecordOption = Annotated[Path, typer.Option("--record-dir", help="Folder for scope recordings (HDF5).",
                                             file_okay=False)]
@@ -31,7 +34,7 @@ def register(app: typer.Typer) -> None:
 
 def dashboard(controller: ControllerOption = "sim", port: PortOption = 8765, host: HostOption = "127.0.0.1",
               token: TokenOption = None, rate: RateOption = 30.0, record_dir: RecordOption = Path("out/console"),
-              robot_file: RobotOption = None) -> None:
+              robot_file: RobotOption = None, no_token: NoTokenOption = False) -> None:
     """Serve the operator console: 3D view, status lamps, jog, move-to with a reachability preview,
     E-stop, scope with HDF5 recording and the program runner. Open the printed URL; Ctrl-C stops it.
     """
@@ -46,7 +49,7 @@ def dashboard(controller: ControllerOption = "sim", port: PortOption = 8765, hos
                             "pip install 'fastapi>=0.110,<1' 'uvicorn[standard]>=0.29,<1'") from None
 
     server = ConsoleServer(robot_from_option(robot_file), controller=controller, host=host, port=port,
-                           token=token, rate_hz=rate, record_dir=record_dir)
+                           token=token, rate_hz=rate, record_dir=record_dir, no_token=no_token)
     if not is_loopback(host):
         err_console.print(f"[bold yellow]warning: the console listens on {host}, reachable from other machines; "
                           "it requires the token in the URL below.[/]", highlight=False)

@@ -34,7 +34,7 @@ from fastapi.staticfiles import StaticFiles
 from .commands import CommandRefusedError
 from .core import Console
 from .frames import model_message
-from .security import AccessPolicy
+from .security import AccessPolicy, given_token
 
 __all__ = ["create_app", "DEFAULT_RATE_HZ", "QUEUE_LIMIT", "COMMAND_RATE", "COMMAND_BURST", "TOKEN_COOKIE"]
 
@@ -198,7 +198,7 @@ def create_app(console: Console, policy: AccessPolicy, rate_hz: float = DEFAULT_
             return PlainTextResponse(problem, status_code=421)
         if request.url.path != "/favicon.ico":
             # Every path (the page, its scripts, the downloads) needs the token when one is required.
-            given = request.query_params.get("token") or request.cookies.get(TOKEN_COOKIE)
+            given = given_token(request.query_params, request.headers, request.cookies, TOKEN_COOKIE)
             problem = policy.token_problem(given)
             if problem:
                 return PlainTextResponse(problem, status_code=403)
@@ -250,7 +250,7 @@ def create_app(console: Console, policy: AccessPolicy, rate_hz: float = DEFAULT_
     async def websocket(socket: WebSocket) -> None:
         problem = (policy.host_problem(socket.headers.get("host"))
                    or policy.origin_problem(socket.headers.get("origin"))
-                   or policy.token_problem(socket.query_params.get("token")))
+                   or policy.token_problem(given_token(socket.query_params, socket.headers)))
         if problem:
             await socket.close(code=POLICY_VIOLATION, reason=problem[:120])
             return

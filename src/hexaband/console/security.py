@@ -1,11 +1,13 @@
-"""Who may talk to the console: the Host and Origin it accepts, and the token off loopback.
+"""Who may talk to the console: the Host and Origin it accepts, and its token.
 
 A browser attaches ``Origin`` to every websocket handshake; a page from another site that opens a
 websocket to the console carries its own origin and is refused, so no other web page can send
 commands. The accepted origins are a fixed list built from the bound address and port (not the
 request's ``Host`` header), and plain HTTP requests must name one of those hosts too, so a DNS-
-rebinding page (a foreign name resolving to 127.0.0.1) is refused as well. Off loopback a random
-token (or the one given) must come with every request: ``?token=`` on the page and the websocket.
+rebinding page (a foreign name resolving to 127.0.0.1) is refused as well. A random token (or the
+one given) must come with every request, on every address as Jupyter asks for one, since any local
+user can reach a loopback port: ``?token=`` on the page and the websocket URL, the cookie the page
+sets, or an ``Authorization: token …`` header. ``no_token`` opts out, on loopback only.
 """
 
 from __future__ import annotations
@@ -14,12 +16,13 @@ import ipaddress
 import secrets
 import socket
 from dataclasses import dataclass, field
+from typing import Mapping
 from urllib.parse import urlsplit
 
 from ..errors import InputError
 from ..link.server import bind_warning
 
-__all__ = ["AccessPolicy", "is_loopback"]
+__all__ = ["AccessPolicy", "is_loopback", "given_token"]
 
 _LOOPBACK_NAMES = ("127.0.0.1", "localhost", "[::1]")
 _WILDCARDS = ("", "0.0.0.0", "::")
@@ -58,20 +61,30 @@ class AccessPolicy:
     port : int
         The port it is bound to (the real one, after binding port 0).
     token : str, optional
-        Required token; None on loopback means no token. Off loopback one is generated when not given.
+        Required token; generated when not given.
     extra_hosts : tuple of str
         More host names under which the console is served (a DNS name of this machine).
+    no_token : bool
+        Require no token (loopback only: refused with InputError on any other address).
     """
 
     host: str
     port: int
     token: str | None = None
     extra_hosts: tuple[str, ...] = ()
+    no_token: bool = False
     loopback: bool = field(init=False)
 
     def __post_init__(self) -> None:
         self.loopback = is_loopback(self.host)
-        if not self.loopback and not self.token:
+        if self.no_token:
+            if not self.loopback:
+                raise InputError(f"no token on {self.host}: the console is reachable from other machines there; "
+                                 "--no-token is for loopback (127.0.0.1) only")
+            if self.token:
+                raise InputError("a token and no token at once: give --token or --no-token")
+            return
+        if not self.token:
             self.token = secrets.token_urlsafe(24)
         if self.token is not None and len(self.token) < 16:
             raise InputError(f"token of {len(self.token)} characters: give at least 16")
@@ -112,7 +125,8 @@ class AccessPolicy:
         if self.token is None:
             return None
         if not given or not secrets.compare_digest(given.encode(), self.token.encode()):
-            return "missing or wrong token: open the URL with ?token=... that the console printed"
+            return ("missing or wrong token: open the URL with ?token=... that the console printed, or send "
+                    "'Authorization: token ...'")
         return None
 
     def url(self, path: str = "/") -> str:
@@ -120,3 +134,14 @@ class AccessPolicy:
         name = _host_literal(self.host) if self.host not in _WILDCARDS else socket.gethostname()
         query = f"?token={self.token}" if self.token else ""
         return f"http://{name}:{self.port}{path}{query}"
+
+
+def given_token(query: Mapping[str, str], headers: Mapping[str, str], cookies: Mapping[str, str] | None = None,
+                cookie: str = "") -> str | None:
+    """The token a request brings: ``?token=``, an ``Authorization: token …`` header, or the page's cookie."""
+    if query.get("token"):
+        return query["token"]
+    scheme, _, value = (headers.get("authorization") or "").partition(" ")
+    if scheme.lower() == "token" and value.strip():
+        return value.strip()
+    return (cookies or {}).get(cookie) if cookie else None

@@ -48,27 +48,33 @@ class ConsoleServer:
     controller : str
         Controller URL: ``"sim"`` (the twin, paced to the wall clock) or ``"acs://host[:port]"``.
     host : str
-        Address to bind; loopback unless told otherwise. Anything else requires a token.
+        Address to bind; loopback unless told otherwise.
     port : int
         TCP port; 0 picks a free one (see :attr:`url`).
     token : str, optional
-        Token required off loopback (generated when not given); ignored on loopback unless given.
+        Token every request must bring (generated when not given; :attr:`url` carries it).
     rate_hz : float
         State frames per second to each page.
     record_dir : Path
         Folder for scope recordings (HDF5).
     realtime : bool
         Pace the twin to the wall clock (False: as fast as possible, for tests).
+    no_token : bool
+        Require no token (loopback only).
     """
 
     def __init__(self, robot: Robot, controller: str = "sim", host: str = "127.0.0.1", port: int = DEFAULT_PORT,
                  token: str | None = None, rate_hz: float = DEFAULT_RATE_HZ, record_dir: Path = Path("out/console"),
-                 realtime: bool = True):
+                 realtime: bool = True, no_token: bool = False):
         import uvicorn
 
         self._socket = _bind(host, port)
         bound_port = self._socket.getsockname()[1]
-        self.policy = AccessPolicy(host, bound_port, token)
+        try:
+            self.policy = AccessPolicy(host, bound_port, token, no_token=no_token)
+        except InputError:
+            self._socket.close()
+            raise
         self.host = open_host(controller, robot, realtime=realtime)
         self.console = Console(self.host, robot, controller, Path(record_dir))
         self.app = create_app(self.console, self.policy, rate_hz)
