@@ -862,8 +862,9 @@ def run_cycles(n_cycles, until_idle, profiles_done, axr, axi, tables, mot, glob,
         _in_position(axr, axi, work)
         if sensors_every_cycle:
             _sensors(body, plant, work, sensors)
-        # 7. data collection
-        glob[TIME] += cycle
+        # 7. data collection. The clock is a whole number of cycles times the cycle, the count recovered
+        # from the time itself: a float sum of 1 ms steps would drift (2.7e-7 s after an hour).
+        glob[TIME] = (math.floor(glob[TIME] / cycle + 0.5) + 1.0) * cycle
         _collect(axr, axi, glob, sensors, dc_spec, dc_buf)
         # 8. fault reaction
         _fault_reaction(axr, axi, tables, glob, geo, pose_axes, mot, plant, work)
