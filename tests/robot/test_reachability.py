@@ -356,3 +356,21 @@ def test_stream_check_reports_the_check_of_its_samples(robot, raw):
     got = stream_feasibility(at_limit, poses, 1e-3).reachability.values["condition_number"][k]
     aux = at_limit.transmission("full").evaluate(poses[k:k + 1], jacobian=False)[2]
     assert got == conditioning_of(twist_jacobians(poses[k:k + 1], aux), at_limit.characteristic_length).condition_number[0]
+
+
+@pytest.mark.parametrize("along", [False, True])
+def test_a_large_batch_is_checked_in_chunks_with_the_same_verdicts(monkeypatch, along):
+    from hexaband.robot import reachability
+
+    robot = hexaband.load_robot()
+    rng = np.random.default_rng(7)
+    poses = robot.home_pose + rng.normal(0.0, 1.0, (1000, 6)) * [0.05, 0.05, 0.05, 0.1, 0.1, 0.1]
+    whole = robot.check(poses, along=along)
+    monkeypatch.setattr(reachability, "CHECK_CHUNK", 128)         # 8 chunks (a multiple of WARM_RESTART)
+    chunked = robot.check(poses.reshape(10, 100, 6), along=along)
+    assert chunked.ok.shape == (10, 100) and np.array_equal(chunked.ok.ravel(), whole.ok)
+    assert 0 < whole.ok.sum() < len(poses)                        # both verdicts occur
+    for name in CONSTRAINTS:
+        assert np.array_equal(chunked.violations[name].reshape(whole.violations[name].shape), whole.violations[name])
+    for name, value in whole.values.items():
+        assert_allclose(chunked.values[name].reshape(value.shape), value, rtol=1e-9, atol=1e-12)

@@ -174,6 +174,7 @@ def static_band_forces(robot: "Robot", poses: NDArray, directions: NDArray, join
 # 1.6 µs per pose on the demo circle, equal to the cold values to 1e-14). V starts afresh every
 # WARM_RESTART samples, so that its rounding cannot build up.
 WARM_RESTART = 64
+CHECK_CHUNK = 1 << 16     # poses ``check`` takes at a time (a multiple of WARM_RESTART)
 JACOBI_MAX_SWEEPS = 60
 
 
@@ -536,16 +537,45 @@ def check(robot: "Robot", poses: ArrayLike, along: bool = False,
         ``ok`` is a plain bool for a single pose.
     """
     poses = as_batch(poses, "poses", unit="m and rad")
-    if evaluation is None:
-        evaluation = robot.transmission("full").evaluate(poses, along, jacobian=False)
-    aux = evaluation[2]
     shape = poses.shape[:-1]
     n = int(np.prod(shape, dtype=np.int64))
     flat_poses = np.ascontiguousarray(poses.reshape(n, 6))
-    flat_aux = np.ascontiguousarray(aux.reshape(n, 6, K.AUX_SIZE))
+    if evaluation is None and n > CHECK_CHUNK:
+        return _check_in_chunks(robot, shape, flat_poses, along, static_forces)
+    if evaluation is None:
+        evaluation = robot.transmission("full").evaluate(poses, along, jacobian=False)
+    flat_aux = np.ascontiguousarray(evaluation[2].reshape(n, 6, K.AUX_SIZE))
     out = check_arrays(n, static_forces)
     _check_kernel(flat_poses, flat_aux, check_spec(robot), out, check_scratch(), static_forces is not None, along)
     return check_result(robot, shape, out, lambda rows: twist_jacobians(flat_poses[rows], flat_aux[rows]))
+
+
+def _check_in_chunks(robot: "Robot", shape: tuple[int, ...], flat_poses: NDArray[np.float64], along: bool,
+                     static_forces: NDArray[np.float64] | None) -> CheckResult:
+    """``check`` of many poses, CHECK_CHUNK at a time: the band details of a chunk (about 1 kB a pose)
+    are dropped once its row of the results is filled, so memory holds the results and one chunk.
+    A chunk starts at a multiple of WARM_RESTART, so the condition numbers warm-start as unchunked;
+    ``along``, the band model restarts at each chunk (same results to rounding)."""
+    n = flat_poses.shape[0]
+    forces = None if static_forces is None else np.ascontiguousarray(static_forces, dtype=np.float64).reshape(n, 6)
+    out = check_arrays(n, forces)
+    spec, scratch, full = check_spec(robot), check_scratch(), robot.transmission("full")
+    for lo in range(0, n, CHECK_CHUNK):
+        hi = min(lo + CHECK_CHUNK, n)
+        aux = np.ascontiguousarray(full.evaluate(flat_poses[lo:hi], along, jacobian=False)[2])
+        part = check_arrays(hi - lo, None if forces is None else forces[lo:hi])
+        _check_kernel(flat_poses[lo:hi], aux, spec, part, scratch, forces is not None, along)
+        for whole, piece in zip(out, part):
+            if whole.ndim and whole.shape[0] == n:
+                whole[lo:hi] = piece
+            else:                              # the flags: (kinds, n, ...)
+                whole[:, lo:hi] = piece
+
+    def jacobians(rows: NDArray[np.int64]) -> NDArray[np.float64]:
+        return twist_jacobians(flat_poses[rows], np.ascontiguousarray(full.evaluate(flat_poses[rows], False,
+                                                                                      jacobian=False)[2]))
+
+    return check_result(robot, shape, out, jacobians)
 
 
 def require_reachable(robot: "Robot", target: ArrayLike, what: str) -> None:
