@@ -111,3 +111,23 @@ def test_a_full_filesystem_is_reported_and_the_process_exits_cleanly():
     finally:
         subprocess.run(["umount", where], capture_output=True, timeout=10)
         os.rmdir(where)
+
+
+def test_a_long_file_recording_does_not_grow_the_process(tmp_path):
+    from hexaband.control.recording import Recording
+
+    def rss_mib() -> float:
+        with open("/proc/self/statm") as f:
+            return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
+
+    channels = [f"{family}({axis})" for family in ("FPOS", "PE", "RPOS", "APOS") for axis in range(7)]
+    rec = Recording(channels, 1e-3, tmp_path / "long.h5", lambda r: None)
+    block = np.random.default_rng(0).random((len(channels), 20))
+    for _ in range(2000):                                   # 40 s at 1 kHz: 9 MiB of samples
+        rec.append(block)
+    before = rss_mib()
+    for _ in range(10000):                                  # 200 s more: 45 MiB of samples
+        rec.append(block)
+    assert rss_mib() - before < 10 and len(rec) == 240_000
+    rec.stop()
+    assert len(read_recording(tmp_path / "long.h5")[0]["FPOS(0)"]) == 240_000

@@ -28,6 +28,9 @@ from .channels import SENSOR_CHANNELS, parse_channel
 
 __all__ = ["Recording", "read_recording", "channel_unit"]
 
+CHUNK_SAMPLES = 4096               # samples per HDF5 chunk of a channel
+CHUNK_CACHE_BYTES = 1 << 16        # HDF5 chunk cache of each dataset: two chunks of float64
+
 _SENSOR_UNITS = {"band_force": ("N", "N"), "accel": ("m/s^2", "m/s^2"), "pose": ("m", "rad"),
                  "velocity": ("m/s", "rad/s")}
 
@@ -88,7 +91,9 @@ class Recording:
 
             try:
                 self.path.parent.mkdir(parents=True, exist_ok=True)
-                self._file = h5py.File(self.path, "w")
+                # A small chunk cache (the chunk being filled, per dataset): with HDF5's default the
+                # process grew by the whole recording's size however often it was flushed.
+                self._file = h5py.File(self.path, "w", rdcc_nbytes=CHUNK_CACHE_BYTES)
                 self._file.attrs["period_s"] = period
                 self._file.attrs["channels"] = list(channels)
                 self._datasets = _create_channels(self._file, channels)
@@ -244,7 +249,7 @@ def _create_channels(file, channels: list[str]) -> list:
     import h5py
 
     chunked = h5py.h5p.create(h5py.h5p.DATASET_CREATE)
-    chunked.set_chunk((4096,))
+    chunked.set_chunk((CHUNK_SAMPLES,))
     growing = h5py.h5s.create_simple((0,), (h5py.h5s.UNLIMITED,))
     text = h5py.string_dtype("utf-8")
     text_type, scalar = h5py.h5t.py_create(text, logical=True), h5py.h5s.create(h5py.h5s.SCALAR)
