@@ -229,7 +229,7 @@ def test_a_compile_bomb_upload_leaves_the_other_clients_served(robot, terminal_a
 
         poller = threading.Thread(target=poll)
         poller.start()
-        bomb = "BLOCK\r" + "".join("V0 = " + "+".join(["V0*2"] * 700) + "\r" for _ in range(120)) + "END\rSTOP\r"
+        bomb = "GLOBAL REAL V0\rBLOCK\r" + "".join("V0 = " + "+".join(["V0*2"] * 700) + "\r" for _ in range(120)) + "END\rSTOP\r"
         t0 = time.monotonic()
         bomber.send("#2W\r" + bomb + "#\r")
         bomber.sock.settimeout(60)
@@ -242,3 +242,23 @@ def test_a_compile_bomb_upload_leaves_the_other_clients_served(robot, terminal_a
         # benchmark's, this only sees that the other client was not stopped).
         assert len(served) > elapsed * 10 and max(served) < 1.0
         assert gc.isenabled()
+
+
+def test_terminal_lines_compile_outside_the_twins_lock(robot, terminal_at, monkeypatch):
+    from hexaband.sim.programs import buffers
+
+    with TwinServer(robot, port=0, realtime=False) as server:
+        held = []                                             # was the twin's lock held at each compile?
+        for name in ("compile_program", "compile_expression"):
+            def compiling(*args, _real=getattr(buffers, name), **kwargs):
+                held.append(server.twin._lock.locked())
+                return _real(*args, **kwargs)
+
+            monkeypatch.setattr(buffers, name, compiling)
+        t = terminal_at(server.address)
+        long_sum = "+".join(["1"] * 900)
+        assert t.ask("GLOBAL REAL W") == ""                 # a declaration compiles in its run, locked
+        assert held == [True]
+        assert t.ask(f"W = {long_sum}") == "" and t.ask("?W") == "900" and t.ask(f"?{long_sum}") == "900"
+        assert t.ask(f"W = {long_sum} + NOPE") == f"?{codes.UNDEFINED_VARIABLE}"
+        assert held == [True, False, False, False, False]    # each compiled once, before the lock was taken

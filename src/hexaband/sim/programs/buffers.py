@@ -372,6 +372,8 @@ class ProgramManager:
 
     def _checked_line(self, text: str, declare: bool) -> Any:
         tree = parse(text, None)
+        if not declare and any(isinstance(stmt, A.Declare) for stmt in A.statements(tree.statements)):
+            return None                      # declarations take effect when the line runs, under the lock
         refused = _first_refused(tree)
         if refused is not None:
             what, node = refused
@@ -386,8 +388,6 @@ class ProgramManager:
             if waits and any(later.kind not in ("NOP", "STOP") for later in program.instructions[k + 1:]):
                 raise AcsplError(codes.COMMAND_REFUSED, "PTP/e waits for the motion end: it must end a terminal "
                                  "line", None, ins.line, ins.column)
-        if not declare and program.new_globals:
-            return None
         self._declare(program.new_globals)
         if not program.new_globals:
             if len(self._immediate) >= QUERY_CACHE_SIZE:
