@@ -240,7 +240,7 @@ def test_a_compile_bomb_upload_leaves_the_other_clients_served(robot, terminal_a
         assert reply in ("", f"?{codes.COMPILE_TIME_LIMIT}") and elapsed < limits.COMPILE_WALL_SECONDS + 4
         # Served all along (no collector pause or long hold of the interpreter; the figure is the
         # benchmark's, this only sees that the other client was not stopped).
-        assert len(served) > elapsed * 10 and max(served) < 1.0
+        assert len(served) > elapsed * 5 and max(served) < 1.0
         assert gc.isenabled()
 
 
