@@ -4,8 +4,9 @@ One twin (a :class:`~hexaband.sim.controller.SimController`) runs in a backgroun
 time it is paced to the wall clock (a client's one-second sleep is one second of controller time),
 in fast mode it runs as fast as the machine allows. The twin and every client command share one lock
 and the twin advances in short chunks of cycles, so commands execute between controller cycles.
-Each client has its own thread and :class:`~.session.Session`; a client that goes away mid-command
-leaves the twin as the last complete command left it.
+The clients are served by one event loop (:mod:`.serving`), each with its own
+:class:`~.session.Session`; a client that goes away mid-command leaves the twin as the last complete
+command left it.
 
 No client can starve the others of connections: a line or binary frame begun and not ended within
 ``PARTIAL_TIMEOUT_S`` (a lying frame length included) closes its connection, one peer address holds
@@ -25,12 +26,12 @@ import sys
 import threading
 import time
 
-from ..control.codes import PROTECTED, PROTECTED_VARIABLES, TOO_MANY_CONNECTIONS
+from ..control.codes import PROTECTED, PROTECTED_VARIABLES
 from ..errors import ControllerRefused, InputError
 from ..robot import Robot
 from .binary import Frame
-from .protocol import DEFAULT_PORT, LineSplitter, LinkError, frame_error
-from .session import Session
+from .protocol import DEFAULT_PORT, LinkError
+from .serving import ConnectionLoop
 
 __all__ = ["TwinHost", "TwinServer", "bind_warning"]
 
@@ -40,7 +41,6 @@ FAST_CHUNK_CYCLES = 20        # cycles per wake-up in fast mode
 MAX_CONNECTIONS = 32          # clients served at once by default; more are refused with ?3104
 PEER_RESERVE = 8              # one peer address may hold all but 1/PEER_RESERVE of the slots by default
 PARTIAL_TIMEOUT_S = 10.0      # s a begun line or frame may wait for its end before its connection closes
-RECV_POLL_S = 0.5             # s between a client thread's looks at its timeouts while nothing arrives
 MAX_LAG_S = 0.25              # s: a real-time twin further behind the wall clock drops the backlog
 GIL_HANDOFF_S = 0.0001        # s the stepper sleeps after each chunk so client threads get the GIL
 YIELD_S = 0.001               # s the stepper leaves the lock free at most when commands wait
@@ -171,7 +171,7 @@ class TwinHost:
 
 
 class TwinServer:
-    """The twin behind a TCP listener; one thread per client.
+    """The twin behind a TCP listener; its clients served by one event loop (:mod:`.serving`).
 
     Parameters
     ----------
@@ -244,10 +244,7 @@ class TwinServer:
         except OSError as exc:
             hint = "; ports below 1024 need privileges: try --port 0 (a free port)" if 0 < int(port) < 1024 else ""
             raise LinkError(f"cannot listen on {host}:{port}: {exc}{hint}") from exc
-        self._listener.settimeout(0.2)      # the accept loop looks for close() this often
-        self._clients: dict[socket.socket, str] = {}       # socket → peer address (without port)
-        self._clients_lock = threading.Lock()
-        self._accepting: threading.Thread | None = None
+        self._loop: ConnectionLoop | None = None
 
     @property
     def controller(self):
@@ -272,13 +269,13 @@ class TwinServer:
         # not Python's default 5 ms: a waiting client's query then runs within a fraction of a ms.
         sys.setswitchinterval(min(sys.getswitchinterval(), SWITCH_INTERVAL_S))
         self.twin.start()
-        self._accepting = threading.Thread(target=self._accept, name="hexaband-accept", daemon=True)
-        self._accepting.start()
+        self._loop = ConnectionLoop(self)
+        self._loop.start()
         return self
 
     def serve_forever(self) -> None:
         """Serve until interrupted (Ctrl-C) or closed from another thread."""
-        if self._accepting is None:
+        if self._loop is None:
             self.start()
         try:
             with contextlib.suppress(KeyboardInterrupt):     # Ctrl-C is the normal way to stop a server
@@ -290,97 +287,18 @@ class TwinServer:
     def close(self) -> None:
         """Stop accepting, disconnect the clients, stop the twin."""
         self.twin.stop()
+        if self._loop is not None:
+            self._loop.stop()
         with contextlib.suppress(OSError):                   # already closed
             self._listener.close()
-        with self._clients_lock:
-            clients = list(self._clients)
-        for sock in clients:
-            _shut(sock)
-        if self._accepting is not None:
-            self._accepting.join(timeout=2.0)
         if self.log is not None:
             self.log.close()
 
     def __enter__(self) -> "TwinServer":
-        return self.start() if self._accepting is None else self
+        return self.start() if self._loop is None else self
 
     def __exit__(self, *exc) -> None:
         self.close()
-
-    def _accept(self) -> None:
-        while not self.twin.stopped:
-            try:
-                sock, _ = self._listener.accept()
-            except TimeoutError:
-                continue
-            except OSError:
-                return
-            sock.settimeout(None)
-            sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-            peer = _peer(sock)
-            address = peer.rsplit(":", 1)[0]
-            with self._clients_lock:
-                if len(self._clients) >= self.max_connections:
-                    full = f"{self.max_connections} connections open"
-                elif sum(a == address for a in self._clients.values()) >= self.max_per_peer:
-                    full = f"{self.max_per_peer} connections open from {address}"
-                else:
-                    full = ""
-                    self._clients[sock] = address
-            if full:
-                # A clear refusal a terminal shows: the code, then the connection closes.
-                with contextlib.suppress(OSError):
-                    sock.sendall(frame_error(TOO_MANY_CONNECTIONS))
-                if self.log is not None:
-                    self.log.write(peer, "refused", TOO_MANY_CONNECTIONS, full)
-                _shut(sock)
-                continue
-            if self.log is not None:
-                self.log.write(peer, "connect", 0)
-            threading.Thread(target=self._serve, args=(sock, peer), name="hexaband-client", daemon=True).start()
-
-    def _serve(self, sock: socket.socket, peer: str) -> None:
-        session, splitter = Session(self.twin), LineSplitter()
-        heard = time.monotonic()           # the last complete line or frame (or the connection)
-        begun: float | None = None         # when the line or frame now partial began
-        why = ""
-        try:
-            # OSError: the client went away; the twin holds its last complete command.
-            with contextlib.suppress(OSError):
-                while not self.twin.stopped:
-                    now = time.monotonic()
-                    why = self._overdue(now, heard, begun)
-                    if why:
-                        break
-                    sock.settimeout(RECV_POLL_S)
-                    try:
-                        data = sock.recv(65536)
-                    except TimeoutError:
-                        continue
-                    if not data:
-                        break
-                    items = splitter.feed(data)
-                    now = time.monotonic()
-                    if not splitter.partial:
-                        begun = None
-                    elif items or begun is None:
-                        begun = now               # a new line or frame began with these bytes
-                    sock.settimeout(self.partial_timeout)     # a reply not taken in that time closes too
-                    for item in items:
-                        reply = session.handle_frame(item) if isinstance(item, Frame) else session.handle(item)
-                        if self.log is not None:
-                            self.log.command(peer, item, session.last_code)
-                        if reply is not None:
-                            sock.sendall(reply)
-                    if items:
-                        heard = time.monotonic()      # after the replies: a long PTP/e is no idleness
-        finally:
-            if self.log is not None:
-                self.log.write(peer, "disconnect", 0, why)
-            session.abandon()
-            with self._clients_lock:
-                self._clients.pop(sock, None)
-            _shut(sock)
 
     def _overdue(self, now: float, heard: float, begun: float | None) -> str:
         """Why a connection is closed now ("" while it may stay): a partial line or frame too old, or
@@ -444,18 +362,3 @@ class _Held:
 
     def __exit__(self, *exc: object) -> None:
         self._host._lock.release()
-
-
-def _peer(sock: socket.socket) -> str:
-    try:
-        host, port = sock.getpeername()[:2]
-    except OSError:
-        return "?"
-    return f"{host}:{port}"
-
-
-def _shut(sock: socket.socket) -> None:
-    """Shut a client socket down both ways and close it (it may already be disconnected)."""
-    with contextlib.suppress(OSError):
-        sock.shutdown(socket.SHUT_RDWR)
-    sock.close()
