@@ -262,3 +262,33 @@ def test_terminal_lines_compile_outside_the_twins_lock(robot, terminal_at, monke
         assert t.ask(f"W = {long_sum}") == "" and t.ask("?W") == "900" and t.ask(f"?{long_sum}") == "900"
         assert t.ask(f"W = {long_sum} + NOPE") == f"?{codes.UNDEFINED_VARIABLE}"
         assert held == [True, False, False, False, False]    # each compiled once, before the lock was taken
+
+
+def test_many_pollers_are_served_by_one_loop_and_the_twin_keeps_real_time(robot, terminal_at):
+    import threading
+
+    with TwinServer(robot, port=0, realtime=True) as server:
+        terms = [terminal_at(server.address) for _ in range(16)]
+        mover = terminal_at(server.address)
+        assert mover.ask("ENABLE (0,1,2,4,5,6)") == ""
+        mover.send("PTP/e X, 5\r")                           # its reply waits for the motion end
+        counts, stop = [0] * len(terms), threading.Event()
+
+        def poll(k: int) -> None:
+            while not stop.is_set():
+                assert terms[k].ask("?FPOS(0)") != "" and terms[k].ask("?1+1") == "2"
+                counts[k] += 1
+
+        t0, wall0 = float(terms[0].ask("?TIME")), time.perf_counter()
+        pollers = [threading.Thread(target=poll, args=(k,)) for k in range(len(terms))]
+        for p in pollers:
+            p.start()
+        time.sleep(1.5)
+        clients = [t.name for t in threading.enumerate() if t.name == "hexaband-client"]
+        stop.set()
+        for p in pollers:
+            p.join()
+        rate = (float(terms[0].ask("?TIME")) - t0) / 1000.0 / (time.perf_counter() - wall0)
+        assert min(counts) > 10 and rate > 0.9, (counts, rate)
+        assert len(clients) <= 1                              # the mover's helper at most: no thread per poller
+        assert mover.reply() == ""                            # the PTP/e ended meanwhile
