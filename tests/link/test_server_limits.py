@@ -292,3 +292,21 @@ def test_many_pollers_are_served_by_one_loop_and_the_twin_keeps_real_time(robot,
         assert min(counts) > 10 and rate > 0.9, (counts, rate)
         assert len(clients) <= 1                              # the mover's helper at most: no thread per poller
         assert mover.reply() == ""                            # the PTP/e ended meanwhile
+
+
+def test_a_large_upload_that_fails_is_refused_by_the_trial_child_alone(robot, terminal_at):
+    from hexaband.link.trial import TRIAL_CHARS
+
+    with TwinServer(robot, port=0, realtime=False) as server:
+        programs, compiled = server.controller.programs, []
+        real = programs.compile
+        programs.compile = lambda *args, **kwargs: compiled.append(args[0]) or real(*args, **kwargs)
+        t = terminal_at(server.address)
+        lines = ["GLOBAL REAL W"] + ["W = W + 1"] * (TRIAL_CHARS // 10)
+        t.send("#3W\r" + "\r".join(lines + ["W = NOPE"]) + "\r#\r")
+        t.sock.settimeout(60)
+        assert t.reply() == f"?{codes.UNDEFINED_VARIABLE}" and t.ask("??").endswith("NOPE is not declared")
+        assert compiled == []                                 # the server's interpreter never compiled it
+        t.send("#3W\r" + "\r".join(lines) + "\r#\r")
+        assert t.reply() == "" and compiled == [3]            # a good one: compiled by the server once
+        assert t.ask("START 3") == ""

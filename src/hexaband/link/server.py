@@ -32,6 +32,7 @@ from ..robot import Robot
 from .binary import Frame
 from .protocol import DEFAULT_PORT, LinkError
 from .serving import ConnectionLoop
+from .trial import TrialCompiler
 
 __all__ = ["TwinHost", "TwinServer", "bind_warning"]
 
@@ -82,6 +83,7 @@ class TwinHost:
         self.realtime = realtime
         self.protect = protect
         controller.programs        # create the program buffers now, not lazily from a client thread
+        self.trial = TrialCompiler(controller.robot)     # large uploads compile in a child process first
         self._lock = threading.Lock()
         self._waiting = 0
         self._stop = threading.Event()
@@ -117,6 +119,7 @@ class TwinHost:
         self._stop.set()
         if self._thread is not None:
             self._thread.join(timeout=5.0)
+        self.trial.close()
 
     @property
     def stopped(self) -> bool:

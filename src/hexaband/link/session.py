@@ -16,6 +16,7 @@ from ..control.vocabulary import answer
 from ..errors import HexabandError, InputError
 from .binary import Frame, handle_frame
 from .protocol import frame, frame_error
+from .trial import TRIAL_CHARS
 
 if TYPE_CHECKING:
     from .server import TwinHost
@@ -46,6 +47,7 @@ class Session:
         self._writing: int | None = None         # buffer being written
         self._lines: list[str] = []
         self._write_problem: tuple[int, str] | None = None
+        self._chars = 0                          # characters of the buffer written so far
 
     @property
     def writing(self) -> bool:
@@ -118,7 +120,7 @@ class Session:
         buffer, what = int(m.group(1)), m.group(2).upper()
         programs = self.host.controller.programs
         if what == "W":
-            self._writing, self._lines, self._write_problem = buffer, [], None
+            self._writing, self._lines, self._write_problem, self._chars = buffer, [], None, 0
             return ""
         with self.host.locked():
             if what == "L":
@@ -141,6 +143,9 @@ class Session:
                                                           f"{MAX_PROGRAM_LINES} lines")
         else:
             self._lines.append(line)
+            self._chars += len(line) + 1
+            if self._chars >= TRIAL_CHARS > self._chars - len(line) - 1:
+                self.host.trial.warm()        # a large upload: its trial compiler starts meanwhile
         return None
 
     def _finish_write(self) -> bytes:
@@ -152,6 +157,11 @@ class Session:
             self.host.protect_text(text)
             with self.host.locked():
                 programs = self.host.controller.programs
+                declared = dict(programs.global_symbols)
+            # A large program is compiled by a child process first: one that fails costs the server nothing.
+            problem = self.host.trial.check(buffer, text, declared)
+            if problem is not None:
+                raise problem
             # Compiling is pure and may be slow: outside the lock, so the twin and the other clients go on.
             loaded = programs.compile(buffer, text)
             with self.host.locked():

@@ -143,7 +143,7 @@ class ProgramManager:
             raise InputError(f"buffer {index!r} not known; buffers are 0..{len(self.buffers) - 1}")
         return self.buffers[int(index)]
 
-    def compile(self, index: int, text: str) -> LoadedProgram:
+    def compile(self, index: int, text: str, deadline: Deadline | None = None) -> LoadedProgram:
         """Compile a program for a buffer without touching the controller: a pure, bounded step.
 
         It reads a copy of the declared globals and nothing else that changes, so a server calls it
@@ -162,7 +162,7 @@ class ProgramManager:
             (``hexaband.acspl.limits``).
         """
         self._buffer(index)
-        deadline = Deadline(buffer=index)
+        deadline = deadline or Deadline(buffer=index)
         failure = None
         with no_collection():
             try:
