@@ -327,7 +327,7 @@ def test_dc_fills_an_array_at_its_period(acspl_ctl):
     assert np.array_equal(np.diff(data[0]), np.full(9, 5.0))
     assert np.array_equal(np.diff(data[1]), np.full(9, 5.0))
     assert data[0, 0] == 0.0
-    assert acspl_ctl.programs.dc is None         # it ended after 10 samples
+    assert not acspl_ctl.programs.dcs         # it ended after 10 samples
 
 
 def test_stopdc(acspl_ctl):
@@ -485,7 +485,7 @@ def test_failing_dc_variable_stops_its_buffer(acspl_ctl):
     run(acspl_ctl, "GLOBAL REAL DATA(1)(50), W\nW = 1\nDC DATA, 50, 1, 1 / W\nWAIT 5\nW = 0\nWAIT 1000", 0.05)
     status = acspl_ctl.program_status(0)
     assert (status["running"], status["error_code"], status["line"]) == (False, codes.DIVISION_BY_ZERO, 3)
-    assert acspl_ctl.programs.dc is None
+    assert not acspl_ctl.programs.dcs
     acspl_ctl.sleep(0.01)
 
 

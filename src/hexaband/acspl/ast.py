@@ -191,19 +191,31 @@ class SetVariable(Node):
 
 @dataclass(frozen=True)
 class DataCollection(Node):
+    """DC array, n, period, vars; DC/s axis, array, ... (``axis``): one collection per axis."""
+
     array: str
     samples: Expr
     period: Expr
     variables: tuple[Expr, ...]
+    axis: Expr | None = None
 
 
 @dataclass(frozen=True)
 class StopDataCollection(Node):
-    """STOPDC: end the running data collection."""
+    """STOPDC: end every data collection; STOPDC/s axis (``axis``): that axis's."""
+
+    axis: Expr | None = None
+
+
+@dataclass(frozen=True)
+class Disp(Node):
+    """DISP "text", value, ...: a line of text and values on the controller's display channel."""
+
+    items: tuple["str | Expr", ...]
 
 
 Stmt = (Declare | Assign | While | Loop | If | Block | Till | Wait | Label | Goto | CallLabel | Ret | On | Start | Stop
-        | Connect | Depends | Motion | SetVariable | DataCollection | StopDataCollection)
+        | Connect | Depends | Motion | SetVariable | DataCollection | StopDataCollection | Disp)
 
 
 @dataclass(frozen=True)

@@ -19,12 +19,13 @@ __all__ = ["Token", "tokenize", "SWITCH_COMMANDS"]
 # Statements that take switches (PTP/rv): a "/" right after one of these, at the start of a
 # statement, begins switches; everywhere else "/" divides. Every command statement of the table
 # takes them, and these others.
-SWITCH_COMMANDS = {"DC", "MPTP", "TRACK"}
+SWITCH_COMMANDS = {"DC", "STOPDC", "MPTP", "TRACK"}
 
 
 @dataclass(frozen=True)
 class Token:
-    """kind: NUMBER, NAME, BIT (.#NAME), SWITCH (/letters after a command), OP, NEWLINE, EOF."""
+    """kind: NUMBER, NAME, BIT (.#NAME, or .N after a closing parenthesis), STRING ("text", the text
+    without its quotes), SWITCH (/letters after a command), OP, NEWLINE, EOF."""
 
     kind: str
     text: str
@@ -35,6 +36,7 @@ class Token:
 
 _TOKEN = re.compile(r"""
     (?P<space>[ \t\r]+)
+  | (?P<string>"[^"\n]*")
   | (?P<comment>!.*)
   | (?P<newline>\n)
   | (?P<number>0[xX][0-9A-Fa-f]+|(?:\d+\.\d*|\.\d+|\d+)(?:[eE][+-]?\d+)?)
@@ -76,6 +78,12 @@ def tokenize(text: str, buffer: int | None = None, deadline: "Deadline | None" =
                 deadline.check(line)
             line += 1
             line_start = m.end()
+        elif kind == "number" and lexeme.startswith(".") and tokens and tokens[-1].text == ")" \
+                and lexeme[1:].isdigit():
+            # MFLAGS(0).30: a numbered bit of the variable before it, not the number .30
+            tokens.append(Token("BIT", lexeme[1:], line, column))
+        elif kind == "string":
+            tokens.append(Token("STRING", lexeme[1:-1], line, column))
         elif kind == "number":
             value = float(int(lexeme, 16)) if lexeme.lower().startswith("0x") else float(lexeme)
             if not math.isfinite(value):

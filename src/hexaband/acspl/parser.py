@@ -134,7 +134,7 @@ class _Parser:
     def declaration(self, tok: Token, scope: str) -> A.Declare:
         kind_tok = self.expect("NAME", what="REAL or INT")
         if kind_tok.text not in ("REAL", "INT"):
-            raise self.error(f"type {kind_tok.text!r} not known; allowed: REAL, INT", kind_tok)
+            kind_tok = self.untyped_declaration(kind_tok)
         names = []
         while True:
             name = self.expect("NAME", what="a variable name")
@@ -157,6 +157,23 @@ class _Parser:
                 break
         self.end_of_statement()
         return A.Declare(tok.line, tok.column, scope, kind_tok.text, tuple(names))
+
+    def untyped_declaration(self, name: Token) -> Token:
+        """``GLOBAL name`` / ``LOCAL name`` without a type declares a REAL (as older programs write):
+        step back to the name and give the type."""
+        self.pos -= 1
+        return Token("NAME", "REAL", name.line, name.column)
+
+    def stmt_disp(self, tok: Token) -> A.Stmt:
+        """DISP items: strings and expressions, separated by commas."""
+        items: list[str | A.Expr] = []
+        while True:
+            text = self.accept("STRING")
+            items.append(text.text if text is not None else self.expression())
+            if not self.accept("OP", ","):
+                break
+        self.end_of_statement()
+        return A.Disp(tok.line, tok.column, tuple(items))
 
     def stmt_while(self, tok: Token) -> A.Stmt:
         cond = self.expression()
@@ -245,7 +262,8 @@ class _Parser:
         buffer = self.expression()
         label = None
         if self.accept("OP", ","):
-            label = self.expect("NAME", what="a label").text
+            line = self.accept("NUMBER")         # START buffer, line: a source line number
+            label = str(int(line.value)) if line is not None else self.expect("NAME", what="a label or line").text
         self.end_of_statement()
         return A.Start(tok.line, tok.column, buffer, label)
 
@@ -282,7 +300,11 @@ class _Parser:
         return A.SetVariable(tok.line, tok.column, target, value)
 
     def stmt_dc(self, tok: Token) -> A.Stmt:
-        self.accept("SWITCH")
+        switches = self.accept("SWITCH")
+        axis = None
+        if switches is not None and "S" in switches.text:       # DC/s axis, array, ...: per axis
+            axis = self.expression()
+            self.expect("OP", ",")
         array = self.expect("NAME", what="the array to fill").text
         self.expect("OP", ",")
         samples = self.expression()
@@ -294,11 +316,13 @@ class _Parser:
         if not variables:
             raise self.error("DC needs at least one variable to collect", tok, code=codes.ARGUMENT_MISSING)
         self.end_of_statement()
-        return A.DataCollection(tok.line, tok.column, array, samples, period, tuple(variables))
+        return A.DataCollection(tok.line, tok.column, array, samples, period, tuple(variables), axis)
 
     def stmt_stopdc(self, tok: Token) -> A.Stmt:
+        switches = self.accept("SWITCH")
+        axis = self.expression() if switches is not None and "S" in switches.text else None
         self.end_of_statement()
-        return A.StopDataCollection(tok.line, tok.column)
+        return A.StopDataCollection(tok.line, tok.column, axis)
 
     def motion(self, tok: Token) -> A.Stmt:
         """A command statement of ``commands.COMMANDS``: switches, axes, values, then its entry's check."""
@@ -402,6 +426,9 @@ class _Parser:
         if len(name) > 2 and name[1] == "_" and name[0] in AXIS_LETTERS and name[2:] in AXIS_VARIABLES:
             return A.AxisVariable(tok.line, tok.column, name[2:],
                                   A.Number(tok.line, tok.column, float(AXIS_LETTERS.index(name[0]))))
+        suffixed = _suffixed(name)
+        if suffixed is not None and not followed_by_paren:
+            return A.AxisVariable(tok.line, tok.column, suffixed[0], A.Number(tok.line, tok.column, suffixed[1]))
         if name in AXIS_VARIABLES:
             if not followed_by_paren:
                 raise self.error(f"{name} needs an axis: {name}(0) or {name}(X)", tok, codes.ARGUMENT_MISSING)
@@ -429,10 +456,21 @@ class _Parser:
 
 def _reserved(name: str) -> bool:
     """Names a declaration may not take: keywords, standard variables and functions, axis letters
-    and the X_APOS form."""
+    and the X_APOS, VEL0 and FPOSX forms."""
     return (name in AXIS_VARIABLES or name in SYSTEM_VARIABLES or name in FUNCTIONS or name in KEYWORDS
-            or (len(name) == 1 and name in AXIS_LETTERS)
+            or (len(name) == 1 and name in AXIS_LETTERS) or _suffixed(name) is not None
             or (len(name) > 2 and name[1] == "_" and name[0] in AXIS_LETTERS and name[2:] in AXIS_VARIABLES))
+
+
+def _suffixed(name: str) -> tuple[str, float] | None:
+    """An axis-suffixed standard variable, as drivers write them: ``VEL0`` (axis 0), ``FPOSX`` (axis
+    X): (variable, axis); None for any other name."""
+    base, last = name[:-1], name[-1:]
+    if name in AXIS_VARIABLES or base not in AXIS_VARIABLES or not last:
+        return None
+    if last.isdigit():
+        return base, float(last)
+    return (base, float(AXIS_LETTERS.index(last))) if last in AXIS_LETTERS else None
 
 
 def A_token(stmt: A.Node) -> Token:
@@ -482,6 +520,7 @@ STATEMENTS: dict[str, Statement] = {
     "SET": Statement(A.SetVariable, _Parser.stmt_set, True, True),
     "DC": Statement(A.DataCollection, _Parser.stmt_dc, True, True),
     "STOPDC": Statement(A.StopDataCollection, _Parser.stmt_stopdc, True, True),
+    "DISP": Statement(A.Disp, _Parser.stmt_disp, False, True),
 }
 # Node type → its statement kind, for the checks (BLOCK contents, terminal lines).
 RULES: dict[type, Statement] = {entry.node: entry for entry in STATEMENTS.values()} | {

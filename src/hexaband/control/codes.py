@@ -39,10 +39,18 @@ FAULT_BITS = {name: bit.bit_length() - 1 for bit, name in FAULT_NAMES.items()}
 
 # ----- MFLAGS bits: #DEFCON is bit 17 (public, ACSPL+ reference); others are not modelled ----------
 MFLAGS_DEFCON = 1 << 17
-MFLAGS_BITS = {"DEFCON": 17}
+MFLAGS_BITS = {"DUMMY": 0, "OPEN": 1, "MICRO": 2, "HOME": 3, "STEPPER": 4, "DEFCON": 17}   # motorAcsMotion Driver.h
+
+# ----- PST (program state of a buffer) bits: ACSC.h ACSC_PST_* -------------------------------------
+PST_COMPILED, PST_RUN, PST_AUTO = 0x1, 0x2, 0x80
+PST_BITS = {"COMPILED": 0, "RUN": 1, "SUSPEND": 2, "DEBUG": 5, "AUTO": 7}
+
+# ----- IST (index and mark state) bits: ACSC.h ACSC_IST_*; the band axes have no index or mark -----
+IST_BITS = {"IND": 0, "IND2": 1, "MARK": 2, "MARK2": 3}
 
 # Bit names per variable, for ``VAR(a).#NAME`` in ACSPL+.
-BITS = {"MST": MST_BITS, "AST": MST_BITS, "FAULT": FAULT_BITS, "FMASK": FAULT_BITS, "MFLAGS": MFLAGS_BITS}
+BITS = {"MST": MST_BITS, "AST": MST_BITS, "FAULT": FAULT_BITS, "FMASK": FAULT_BITS, "FDEF": FAULT_BITS,
+        "MFLAGS": MFLAGS_BITS, "PST": PST_BITS, "IST": IST_BITS}
 
 # ----- MERR codes and their texts: from the one fault table (control/faults.py) ------------------
 MERR_KILLED = _faults.MERR_KILLED
@@ -109,10 +117,17 @@ ERROR_TEXT = {
 REAL_AXIS_VARIABLES = ("APOS", "RPOS", "FPOS", "FVEL", "PE", "VEL", "ACC", "DEC", "JERK", "KDEC", "SLLIMIT",
                        "SRLIMIT", "CERRV", "TARGRAD", "EFAC", "E2FAC", "STEPF", "EPOS", "F2POS", "ROFFS", "EOFFS",
                        "E2OFFS", "E_AOFFS", "XVEL", "XACC", "RVEL", "RACC")
-INT_AXIS_VARIABLES = ("MST", "AST", "FAULT", "FMASK", "FDEF", "MERR", "MFLAGS", "MFLAGSX", "E_TYPE", "E2_TYPE")
-AXIS_VARIABLES = frozenset(REAL_AXIS_VARIABLES + INT_AXIS_VARIABLES)
+INT_AXIS_VARIABLES = ("MST", "AST", "FAULT", "FMASK", "FDEF", "MERR", "MFLAGS", "MFLAGSX", "E_TYPE", "E2_TYPE",
+                      "PST")
+# Servo tuning, drive and index settings that controller programs write (the older EPICS driver's
+# SPiiPlus_EPICS.prg sets all of these): public names; the twin stores them per axis and reads them
+# back, and its servo does not use them (hexaband). IST/IND: no index on a band axis.
+TUNING_AXIS_VARIABLES = ("SLPKP", "SLVKP", "SLVKI", "SLVLI", "SLVSOF", "SLVSOFD", "SLAFF", "SLFRC", "SLFRCD",
+                         "SLIOFFS", "SLZFF", "SLDZMAX", "SLDZMIN", "SLCPRD", "DCOM", "XCURV", "XCURI", "XRMS",
+                         "XRMST", "CERRI", "CERRA", "SETTLE", "IST", "IND")
+AXIS_VARIABLES = frozenset(REAL_AXIS_VARIABLES + INT_AXIS_VARIABLES + TUNING_AXIS_VARIABLES)
 WRITABLE_AXIS_VARIABLES = frozenset({"VEL", "ACC", "DEC", "JERK", "KDEC", "SLLIMIT", "SRLIMIT", "CERRV", "TARGRAD",
-                                     "FMASK", "FDEF", "XVEL", "XACC"})
+                                     "FMASK", "FDEF", "XVEL", "XACC", *TUNING_AXIS_VARIABLES})
 # What ``sim-server --protect`` refuses from the network: safety masks and configuration.
 PROTECTED_VARIABLES = frozenset({"FMASK", "FDEF", "SLLIMIT", "SRLIMIT", "CERRV", "XVEL", "XACC", "EFAC", "E2FAC",
                                  "MFLAGS", "MFLAGSX"})

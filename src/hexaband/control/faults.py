@@ -6,7 +6,10 @@ detectors (``hexaband.sim.engine`` compiles each ``detect`` rule into its per-cy
 module is pure data: the link client and the controller codes read it without importing the twin.
 
 Bit values are those of the SPiiPlus C library header (ACSC.h); the band bits, the CONNECT bit and
-the codes marked "hexaband" have no controller counterpart and are this project's own.
+the codes marked "hexaband" have no controller counterpart and are this project's own. Each fault's
+default response (``response``, run while its FDEF bit is set) is hexaband's reading of the
+controller's: limit faults (switches, software limits, velocity and acceleration limits) kill the
+motion and keep the motors enabled, the others disable them (docs/protocol.md).
 
 A detection rule is ``"<value> <op> <limit>"`` evaluated for each motor axis every cycle, ``op`` one
 of ``>``, ``<``; ``value`` is an axis variable (``RPOS``, ``FPOS``, ``|PE|``) or ``band_force``,
@@ -48,6 +51,10 @@ class FaultClass:
         ``reference`` or ``feedback``.
     enabled_only : bool
         Detected only while the axis's motor is enabled.
+    response : str
+        Default response while the axis's FDEF bit is set: ``"kill"`` kills the motion and keeps the
+        motors enabled, ``"disable"`` kills it and disables the motors once they are still. With the
+        FDEF bit clear the fault latches and nothing else happens.
     """
 
     name: str
@@ -58,24 +65,27 @@ class FaultClass:
     detect: str | None = None
     phase: str = "feedback"
     enabled_only: bool = False
+    response: str = "disable"
 
 
 # Detection order within a phase is table order; the first fault of an axis stores its MERR.
 FAULTS: tuple[FaultClass, ...] = (
-    FaultClass("RL", 0x1, 5010, "right limit switch", inject="right_limit", detect="FPOS > RIGHT_SWITCH"),
-    FaultClass("LL", 0x2, 5011, "left limit switch", inject="left_limit", detect="FPOS < LEFT_SWITCH"),
+    FaultClass("RL", 0x1, 5010, "right limit switch", inject="right_limit", detect="FPOS > RIGHT_SWITCH",
+               response="kill"),
+    FaultClass("LL", 0x2, 5011, "left limit switch", inject="left_limit", detect="FPOS < LEFT_SWITCH",
+               response="kill"),
     FaultClass("HOT", 0x10, 0, "motor overheat"),
     FaultClass("SRL", 0x20, 5015, "software right limit", detect="RPOS > SRLIMIT", phase="reference",
-               enabled_only=True),
+               enabled_only=True, response="kill"),
     FaultClass("SLL", 0x40, 5016, "software left limit", detect="RPOS < SLLIMIT", phase="reference",
-               enabled_only=True),
+               enabled_only=True, response="kill"),
     FaultClass("ENCNC", 0x80, 0, "encoder not connected"),
     FaultClass("DRIVE", 0x200, 5019, "drive fault", inject="drive", detect="injected"),          # hexaband code
     FaultClass("ENC", 0x400, 5018, "encoder fault", inject="encoder", detect="injected"),        # hexaband code
     FaultClass("PE", 0x1000, 0, "position error"),
     FaultClass("CPE", 0x2000, 5023, "critical position error", detect="|PE| > CERRV", enabled_only=True),
-    FaultClass("VL", 0x4000, 0, "velocity limit"),
-    FaultClass("AL", 0x8000, 0, "acceleration limit"),
+    FaultClass("VL", 0x4000, 0, "velocity limit", response="kill"),
+    FaultClass("AL", 0x8000, 0, "acceleration limit", response="kill"),
     FaultClass("CL", 0x10000, 0, "current limit"),
     FaultClass("ES", 0x10000000, 5017, "emergency stop", inject="estop", detect="estop"),        # hexaband code
     # Slack is never silent: a band below f_min latches, drives enabled or not.

@@ -42,8 +42,6 @@ _POINT = re.compile(rf"^POINT\s+({_AXES})\s*,\s*(.+)$", re.IGNORECASE)
 _ENDS = re.compile(rf"^ENDS\s+({_AXES})$", re.IGNORECASE)
 _GO = re.compile(rf"^GO\s+({_AXES})$", re.IGNORECASE)
 _GSFREE = re.compile(r"^\?\s*GSFREE\s*\(\s*(\d+)\s*\)$", re.IGNORECASE)
-_DC = re.compile(r"^DC\s*/\s*([A-Za-z]+)\s+(\d+)\s*,\s*(.+)$", re.IGNORECASE)
-_STOPDC = re.compile(r"^STOPDC\s*/\s*[A-Za-z]+\s+\d+$", re.IGNORECASE)
 _FILL = re.compile(rf"^FILL\s*\(\s*({_NUM})\s*,\s*([A-Za-z_]\w*)\s*\)$", re.IGNORECASE)
 _DECIMAL = re.compile(r"^\?\s*D\s*/\s*(.+)$", re.IGNORECASE)
 
@@ -322,19 +320,6 @@ def _gsfree(ctl: Any, m: re.Match) -> Reply:
     return Reply(str(POINT_BUFFER - min(POINT_BUFFER, remaining)))
 
 
-def _dc(ctl: Any, m: re.Match) -> Reply:
-    """``DC/s[w] axis, array, n, period_ms, vars``: data collection, started at once (hexaband: the
-    collection is not held until the axis's motion starts)."""
-    ctl.programs.immediate(f"DC {m.group(3)}")
-    return Reply("")
-
-
-def _stopdc(ctl: Any, m: re.Match) -> Reply:
-    """``STOPDC/s axis``: stop the data collection."""
-    ctl.programs.immediate("STOPDC")
-    return Reply("")
-
-
 def _fill(ctl: Any, m: re.Match) -> Reply:
     """``FILL(value, array)``: every element of a global array."""
     name = m.group(2)
@@ -353,4 +338,4 @@ _WORD = re.compile(r"^[?#]?\s*([A-Za-z_]\w*)")
 _HANDLERS = {"D": (_DECIMAL, _decimal), "JOG": (_JOG, _jog), "HOME": (_HOME, _home), "SET": (_SET, _set),
              "VGV": (_VGV, _vgv), "GETVAR": (_GETVAR, _getvar), "SETVAR": (_SETVAR, _setvar), "PTP": (_PTP, _ptp),
              "PATH": (_PATH, _path), "POINT": (_POINT, _point), "ENDS": (_ENDS, _ends), "GO": (_GO, _go),
-             "GSFREE": (_GSFREE, _gsfree), "DC": (_DC, _dc), "STOPDC": (_STOPDC, _stopdc), "FILL": (_FILL, _fill)}
+             "GSFREE": (_GSFREE, _gsfree), "FILL": (_FILL, _fill)}

@@ -106,6 +106,7 @@ class SimController(MotionAPI, SafetyAPI, RecordingAPI, VariablesAPI, ProgramAPI
         self.axi = np.zeros((8, E.AXI_SIZE), dtype=np.int64)
         self.axi[:, E.MOTOR] = -1
         self.axi[:, E.FMASK] = -1   # every fault enabled
+        self.axi[:, E.FDEF] = -1    # every fault's default response on
         self.pose_axes = np.array(B.POSE_AXES, dtype=np.int64)
         for k, a in enumerate(B.POSE_AXES):
             profile = TRANSLATION_PROFILE if k < 3 else ROTATION_PROFILE

@@ -50,8 +50,8 @@ APOS, RPOS, FPOS, FVEL, PE, VEL, ACC, DEC, JERK, KDEC = range(10)
 SLLIMIT, SRLIMIT, CERRV, RVEL, RACC, TARGRAD, LEFT_SWITCH, RIGHT_SWITCH, CURSOR, EXT_RPOS = range(10, 20)
 AXR_SIZE = 20
 # axi columns
-MST, FAULT, FMASK, MERR, MOTOR, CONNECT_MODE, ACTIVE, TABLE_LEN, INJECT = range(9)
-AXI_SIZE = 9
+MST, FAULT, FMASK, MERR, MOTOR, CONNECT_MODE, ACTIVE, TABLE_LEN, INJECT, FDEF = range(10)
+AXI_SIZE = 10
 CONNECT_NONE, CONNECT_TRANSMISSION, CONNECT_EXTERNAL = 0, 1, 2
 # mot columns
 (KP, KV, KI, KA, TORQUE_LIMIT, MPC, ZERO, DIRECTION, MREF, RNOM, INTEG, VFILT, FPOS_PREV, REF_PREV, VFF_PREV,
@@ -60,8 +60,8 @@ MOT_SIZE = 20
 # glob entries
 (TIME, CYCLE, TICKS, STOPPING, STOP_KIND, STOP_ELAPSED, STOP_DURATION, ESTOP, VEL_ALPHA, NEW_FAULT,
  MOTION_ENDED, CYCLES_DONE, SLACK_BITS, DC_PERIOD, DC_COUNT, DC_PHASE, MODEL_FF, SETTLE_ELAPSED,
- LEVEL, BAND_ROWS) = range(20)
-GLOB_SIZE = 20
+ LEVEL, BAND_ROWS, FAULT_DISABLE) = range(21)
+GLOB_SIZE = 21
 # Band table (Work.band_table, glob[BAND_ROWS] rows): the band model along the running motion as its
 # check solved it, one row per table sample: the pose axes' APOS, RVEL, RACC (user units) it holds
 # for, the motor lengths (m) and the model feed-forward torques (N·m). A cycle whose pose axes hold
@@ -215,15 +215,25 @@ def new_work() -> Work:
 
 
 # ----- faults and the stop planner ------------------------------------------------------------
+# FAULT bits whose default response (FDEF bit set) kills the motion and keeps the motors enabled;
+# every other fault's default response kills the motion and then disables the motors
+# (control/faults.py, ``response``).
+KILL_RESPONSE_BITS = sum(f.bit for f in F.FAULTS if f.response == "kill")
+
+
 @njit(cache=True, error_model="numpy", fastmath=ROUNDING_FASTMATH)
 def _fault(axi, glob, axis, bit, code):
+    """Latch a fault (FMASK bit set) and, with its FDEF bit set, start its default response."""
     if axi[axis, FMASK] & bit == 0:
         return
     if axi[axis, FAULT] & bit == 0:
         axi[axis, FAULT] |= bit
         if axi[axis, MERR] == 0:
             axi[axis, MERR] = code
-        glob[NEW_FAULT] = 1.0
+        if axi[axis, FDEF] & bit != 0:
+            glob[NEW_FAULT] = 1.0
+            if bit & KILL_RESPONSE_BITS == 0:
+                glob[FAULT_DISABLE] = 1.0
 
 
 @njit(cache=True, error_model="numpy", fastmath=ROUNDING_FASTMATH, inline="always")
@@ -756,8 +766,9 @@ def _collect(axr, axi, glob, sensors, dc_spec, dc_buf):
 
 @njit(cache=True, error_model="numpy", fastmath=ROUNDING_FASTMATH, inline="always")
 def _fault_reaction(axr, axi, tables, glob, geo, pose_axes, mot, plant, work):
-    """A new fault starts a coordinated stop along the path; once it has ended and the motors are
-    still (or SETTLE_MAX has passed), every motor is disabled."""
+    """A new fault starts a coordinated stop along the path; once it has ended, a fault whose default
+    response disables (glob[FAULT_DISABLE]) disables every motor when they are still (or SETTLE_MAX
+    has passed); a limit fault's response ends with the stop, the motors enabled."""
     if glob[NEW_FAULT] != 0.0:
         start_stop(axr, axi, tables, glob, STOP_FAULT, geo, pose_axes, mot, plant, work)
     if glob[STOPPING] == 0.0:
@@ -765,7 +776,7 @@ def _fault_reaction(axr, axi, tables, glob, geo, pose_axes, mot, plant, work):
     for a in range(8):
         if axi[a, ACTIVE] != 0:
             return
-    if glob[STOP_KIND] != STOP_FAULT:
+    if glob[STOP_KIND] != STOP_FAULT or glob[FAULT_DISABLE] == 0.0:
         glob[STOPPING] = 0.0
         return
     still = True
@@ -780,6 +791,7 @@ def _fault_reaction(axr, axi, tables, glob, geo, pose_axes, mot, plant, work):
             axi[a, MST] &= ~B.MST_ENABLE
         glob[STOPPING] = 0.0
         glob[SETTLE_ELAPSED] = 0.0
+        glob[FAULT_DISABLE] = 0.0
 
 
 # ----- the cycle --------------------------------------------------------------------------------

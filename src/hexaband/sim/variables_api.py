@@ -26,11 +26,12 @@ __all__ = ["VariablesAPI"]
 _REAL_VARIABLES = {name: getattr(E, name) for name in
                    ("APOS", "RPOS", "FPOS", "FVEL", "PE", "VEL", "ACC", "DEC", "JERK", "KDEC", "SLLIMIT", "SRLIMIT",
                     "CERRV", "TARGRAD", "RVEL", "RACC")}
-_INT_VARIABLES = {"MST": E.MST, "AST": E.MST, "FAULT": E.FAULT, "FMASK": E.FMASK, "MERR": E.MERR}
+_INT_VARIABLES = {"MST": E.MST, "AST": E.MST, "FAULT": E.FAULT, "FMASK": E.FMASK, "FDEF": E.FDEF, "MERR": E.MERR}
 _WRITABLE = B.WRITABLE_AXIS_VARIABLES
 # Settings the engine does not use, kept per axis: maximum velocity and acceleration (user units; not
-# enforced on VEL and ACC by the twin) and the default fault responses.
-_SETTINGS = {"XVEL": 1e4, "XACC": 1e6, "FDEF": -1.0}
+# enforced on VEL and ACC by the twin) and the servo tuning and drive settings a controller's
+# programs write (B.TUNING_AXIS_VARIABLES: stored and read back, no effect on the twin's servo).
+_SETTINGS = {"XVEL": 1e4, "XACC": 1e6, **{name: 0.0 for name in B.TUNING_AXIS_VARIABLES}}
 
 
 class VariablesAPI(TwinBase):
@@ -60,6 +61,8 @@ class VariablesAPI(TwinBase):
             # mm per encoder count of a motor axis; 1 on an axis without encoder. STEPF: the same
             # (a client that scales by STEPF then counts encoder steps).
             return float(self.mot[motor, E.MPC] * 1e3) if motor >= 0 else 1.0
+        if key == "PST":
+            return float(self.programs.state_bits(axis))
         if key == "MFLAGS":
             # Bit 17 (#DEFCON) is 1 while RPOS simply follows APOS; bit 3 (#HOME) once homed.
             defcon = (1 << 17) if self.axi[axis, E.CONNECT_MODE] == E.CONNECT_NONE else 0
@@ -86,13 +89,16 @@ class VariablesAPI(TwinBase):
         value = float(value)
         if not np.isfinite(value):
             raise ArgumentRefused(f"{key}({axis}) = {value}: give a finite value")
-        if key == "FMASK":
-            self.axi[axis, E.FMASK] = int(value)
+        if key in ("FMASK", "FDEF"):
+            self.axi[axis, _INT_VARIABLES[key]] = int(value)
+            return
+        if key in B.TUNING_AXIS_VARIABLES:
+            self._settings[(key, axis)] = value
             return
         if key in _SETTINGS:
-            if key != "FDEF" and value <= 0:
+            if value <= 0:
                 raise ArgumentRefused(f"{key}({axis}) = {value}: must be > 0")
-            self._settings[(key, axis)] = int(value) if key == "FDEF" else value
+            self._settings[(key, axis)] = value
             return
         if key in ("VEL", "ACC", "DEC", "JERK", "KDEC", "CERRV", "TARGRAD") and value <= 0:
             raise ArgumentRefused(f"{key}({axis}) = {value}: must be > 0")
@@ -145,6 +151,18 @@ class VariablesAPI(TwinBase):
         ``MST.#MOVE`` and ``PTP/e`` waits include them)."""
         axis = self._axis_number(axis, "DEPENDS axis")
         self._depends[axis] = [self._axis_number(a, "DEPENDS axis") for a in axes]
+
+    def set_mflags_bit(self, axis: int, bit: int, value: float) -> None:
+        """Write one MFLAGS bit: #DEFCON (17) as ``set_defcon``; any other bit only to the value it has
+        (the twin models none of them: #HOME is set by homing), else ?3100."""
+        axis = self._axis_number(axis, "MFLAGS axis")
+        if bit == 17:
+            self.set_defcon(axis, value)
+            return
+        present = (int(self.variable("MFLAGS", axis)) >> bit) & 1
+        if int(bool(value)) != present:
+            raise ControllerError(B.ERR_COMMAND_REFUSED, f"MFLAGS({axis}).{bit} = {int(bool(value))} refused: the twin "
+                                  f"models MFLAGS bit {bit} as {present} (only #DEFCON, bit 17, can change)")
 
     def set_defcon(self, axis: int, value: float) -> None:
         """Write MFLAGS(axis).#DEFCON: 1 makes RPOS follow APOS, 0 lets CONNECT drive RPOS.

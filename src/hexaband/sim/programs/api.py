@@ -40,6 +40,27 @@ class ProgramAPI:
         """Compile ACSPL+ ``text`` into a program buffer (0..9); a CompileError names buffer, line, column."""
         self.programs.load(buffer, text)
 
+    def load_program_file(self, text: str, autoexec: bool = True) -> list[int]:
+        """Load an exported program file (``#/`` header lines, ``#N`` buffer separators; see
+        :mod:`.files`) into the buffers it names and return their numbers.
+
+        Every buffer compiles before any is replaced, so a file with an error changes nothing (the
+        CompileError names the buffer and its line). With ``autoexec`` each buffer with an
+        ``AUTOEXEC`` label then starts there, as a controller starts them at power-up.
+        """
+        from .files import AUTOEXEC, split_program_file
+
+        sections = split_program_file(text, len(self.programs.buffers))
+        loaded = [self.programs.compile(index, source) for index, source in sections.items()]
+        for item in loaded:
+            self.programs.install(item)
+        if autoexec:
+            for index in sections:
+                program = self.programs.buffers[index].program
+                if program is not None and AUTOEXEC in program.labels:
+                    self.programs.start(index, AUTOEXEC)
+        return list(sections)
+
     def read(self, name: str) -> "float | NDArray[np.float64]":
         """A controller variable by its ACSPL+ name, user units: ``"RPOS(0)"``, ``"X_APOS"``,
         ``"MST(0).#MOVE"``, a program's global or one element of it; a bare array name gives the array."""

@@ -27,6 +27,7 @@ fault on its axis (RPOS holds, the robot stops), as any fault does.
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -39,6 +40,7 @@ from ...acspl.errors import AcsplError, CompileError, RuntimeFault
 from ...acspl.format import format_value
 from ...acspl.limits import Deadline
 from ...acspl.parser import RULES, STATEMENTS, parse, parse_expression
+from ...control import codes as B
 from ...errors import HexabandError, InputError, UnreachablePoseError
 from .compiler import CYCLE_BUDGET, CompiledProgram, Instr, Symbols, _over_budget, compile_expression, compile_program
 from .memory import TwinMemory
@@ -56,6 +58,7 @@ BUFFERS = 10
 _KEYWORD = {entry.node: word for word, entry in STATEMENTS.items()}
 
 QUERY_CACHE_SIZE = 1024      # compiled terminal queries (and lines) kept by their text
+DISPLAY_LINES = 1000         # DISP lines kept (hexaband)
 
 
 @dataclass
@@ -131,7 +134,11 @@ class ProgramManager:
         self._loaded: list[tuple[int, BufferState]] = []     # (index, buffer) of those holding a program
         self.global_symbols: dict[str, tuple[str, tuple[int, ...]]] = {}
         self.globals = Variables(Slots())
-        self.dc: dict[str, Any] | None = None
+        # Running data collections by key: the axis of a DC/s, -1 for a plain DC (several at once,
+        # each with its own array, as the controller runs one per axis).
+        self.dcs: dict[int, dict[str, Any]] = {}
+        # Lines of DISP, oldest first (the controller's display channel; the last DISPLAY_LINES kept).
+        self.display: deque[str] = deque(maxlen=DISPLAY_LINES)
         self._compiled: dict[str, tuple[dict, Any]] = {}       # queries by their text
         self._immediate: dict[str, tuple[dict, Any]] = {}      # terminal lines by their text
 
@@ -222,7 +229,9 @@ class ProgramManager:
         if buf.program is None:
             raise AcsplError(codes.COMMAND_REFUSED, "buffer holds no compiled program", index)
         pc = 0
-        if label is not None:
+        if label is not None and label.isdigit():
+            pc = self._line_start(buf.program, int(label), index)
+        elif label is not None:
             label = label.upper()
             if label not in buf.program.labels:
                 raise AcsplError(codes.UNKNOWN_LABEL, f"label {label} is not defined", index)
@@ -230,6 +239,14 @@ class ProgramManager:
         buf.running, buf.pc, buf.stack, buf.error = True, pc, [], None
         buf.wake_ms, buf.till_deadline_ms, buf.tilling, buf.waiting_motion = -math.inf, None, False, None
         buf.in_routine = []
+
+    @staticmethod
+    def _line_start(program: CompiledProgram, line: int, index: int) -> int:
+        """The first instruction at or after source line ``line`` (``START buffer, line``)."""
+        for pc, ins in enumerate(program.instructions):
+            if ins.line >= line:
+                return pc
+        raise AcsplError(codes.UNKNOWN_LABEL, f"line {line} is beyond the program's last line", index)
 
     def stop(self, index: int) -> None:
         """Stop a buffer (its autoroutines stay armed while it is compiled)."""
@@ -239,6 +256,13 @@ class ProgramManager:
 
     def running(self, index: int) -> bool:
         return self._buffer(index).running
+
+    def state_bits(self, index: int) -> int:
+        """PST(index): #COMPILED while the buffer holds a program, #RUN while it runs, #AUTO while one
+        of its autoroutines runs (bits of ACSC.h)."""
+        buf = self._buffer(index)
+        return ((B.PST_COMPILED if buf.program is not None else 0) | (B.PST_RUN if buf.running else 0)
+                | (B.PST_AUTO if buf.in_routine else 0))
 
     def status(self, index: int) -> dict[str, Any]:
         """``running``, ``line`` (last executed, 1-based), ``error`` (text or None), ``error_code``."""
@@ -254,7 +278,7 @@ class ProgramManager:
     def active(self) -> bool:
         """True while any buffer runs, has armed autoroutines, or a DC from a program runs (asked every
         cycle: a plain loop, quicker than a generator)."""
-        if self.dc is not None:
+        if self.dcs:
             return True
         for b in self.buffers:
             if b.running or (b.program is not None and b.program.autoroutines):
@@ -361,7 +385,7 @@ class ProgramManager:
                     self._line(index, buf, now_ms)
             except _RUNTIME_ERRORS as exc:
                 self._fail(index, buf, _runtime_error(exc), *_where_in_block(buf, exc))
-        if self.dc is not None:
+        if self.dcs:
             self._sample_dc(now_ms)
 
     def _fail(self, index: int, buf: BufferState, exc: AcsplError, line: int | None = None,
@@ -541,18 +565,29 @@ class ProgramManager:
 
     def _dc(self, index: int, buf: BufferState, ins: Instr, now_ms: float) -> bool:
         G, L = self.globals, buf.locals_
-        where, array, variables = ins.data
+        where, array, variables, axis_fn = ins.data
         store = G if where == "G" else L
         n, period = int(ins.fn(G, L)), float(ins.fn2(G, L))
         if n < 1 or not period >= 1.0:
             raise RuntimeFault(codes.BAD_ARGUMENT, f"DC needs n ≥ 1 samples and a period ≥ 1 ms, got {n} and {period:g}")
-        self.dc = {"array": store[array], "n": n, "period_ms": period, "variables": variables, "count": 0,
-                   "next_ms": now_ms, "L": L, "buffer": (index, buf, ins.line)}
+        key = -1 if axis_fn is None else _dc_axis(axis_fn(G, L))
+        self.dcs[key] = {"array": store[array], "n": n, "period_ms": period, "variables": variables, "count": 0,
+                         "next_ms": now_ms, "L": L, "buffer": (index, buf, ins.line)}
         buf.pc += 1
         return False
 
     def _stop_dc(self, index: int, buf: BufferState, ins: Instr, now_ms: float) -> bool:
-        self.dc = None
+        if ins.fn is None:
+            self.dcs.clear()
+        else:
+            self.dcs.pop(_dc_axis(ins.fn(self.globals, buf.locals_)), None)
+        buf.pc += 1
+        return False
+
+    def _disp(self, index: int, buf: BufferState, ins: Instr, now_ms: float) -> bool:
+        G, L = self.globals, buf.locals_
+        self.display.append(" ".join(item if isinstance(item, str) else format_value(float(item(G, L)))
+                                     for item in ins.data))
         buf.pc += 1
         return False
 
@@ -580,22 +615,22 @@ class ProgramManager:
         return COMMANDS[command].execute(self.controller, axes, args, switches)
 
     def _sample_dc(self, now_ms: float) -> None:
-        dc = self.dc
-        if dc is None or now_ms + _TIME_EPS_MS < dc["next_ms"]:
-            return
-        k = dc["count"]
-        try:
-            for row, f in enumerate(dc["variables"]):
-                dc["array"][row, k] = f(self.globals, dc["L"])
-        except _RUNTIME_ERRORS as exc:
-            self.dc = None
-            index, buf, line = dc["buffer"]
-            self._fail(index, buf, _runtime_error(exc), line)
-            return
-        dc["count"] = k + 1
-        dc["next_ms"] = dc["next_ms"] + dc["period_ms"]
-        if dc["count"] >= min(dc["n"], dc["array"].shape[1]):
-            self.dc = None
+        for key, dc in list(self.dcs.items()):
+            if now_ms + _TIME_EPS_MS < dc["next_ms"]:
+                continue
+            k = dc["count"]
+            try:
+                for row, f in enumerate(dc["variables"]):
+                    dc["array"][row, k] = f(self.globals, dc["L"])
+            except _RUNTIME_ERRORS as exc:
+                del self.dcs[key]
+                index, buf, line = dc["buffer"]
+                self._fail(index, buf, _runtime_error(exc), line)
+                continue
+            dc["count"] = k + 1
+            dc["next_ms"] = dc["next_ms"] + dc["period_ms"]
+            if dc["count"] >= min(dc["n"], dc["array"].shape[1]):
+                del self.dcs[key]
 
 
 # Instruction kind → its step, beside the core kinds that ``_line`` runs inline (EXEC, JUMPF, JUMP,
@@ -604,7 +639,7 @@ _STEP = {"NOP": ProgramManager._nop, "WAIT": ProgramManager._wait, "TILL": Progr
          "RET": ProgramManager._ret, "STOP": ProgramManager._end, "STOPBUFFER": ProgramManager._stop_buffer,
          "START": ProgramManager._start_buffer, "CONNECT": ProgramManager._connect,
          "DEPENDS": ProgramManager._depends, "MOTION": ProgramManager._motion_step, "DC": ProgramManager._dc,
-         "STOPDC": ProgramManager._stop_dc}
+         "STOPDC": ProgramManager._stop_dc, "DISP": ProgramManager._disp}
 
 
 @dataclass
@@ -612,6 +647,13 @@ class ImmediateResult:
     """What an immediate command left running: axes whose motion end a ``/e`` asks to wait for."""
 
     wait_axes: list[int]
+
+
+def _dc_axis(value: float) -> int:
+    axis = int(value)
+    if not 0 <= axis <= 7:
+        raise RuntimeFault(codes.BAD_ARGUMENT, f"DC/s axis {value:g}: give an axis 0..7")
+    return axis
 
 
 def _first_refused(program: A.Program) -> tuple[str, A.Node] | None:

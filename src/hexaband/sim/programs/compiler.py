@@ -275,6 +275,10 @@ class _Gen(BodyWriter):
         return f"(int({left}) {py} int({right}))", _ATOM, "i"
 
     def bit_number(self, node: A.Bit) -> int:
+        if node.bit.isdigit():          # a numbered bit: MFLAGS(0).30, FLAGS.3
+            if int(node.bit) > 63:
+                raise self.error(node, f"bit {node.bit}: bits are 0..63", codes.BAD_ARGUMENT)
+            return int(node.bit)
         base = node.target.name if isinstance(node.target, A.AxisVariable) else None
         table = self.memory.bits(base) if base else None
         if table is None:
@@ -621,10 +625,13 @@ class _Compiler:
                                f"is {dims}", self.buffer, s.line, s.column)
         self.emit("DC", s, fn=self.expr_fn(s.samples), fn2=self.expr_fn(s.period),
                   data=(where, s.array, [compile_expression(v, self.symbols, self.memory, self.buffer)
-                                         for v in s.variables]))
+                                         for v in s.variables], None if s.axis is None else self.expr_fn(s.axis)))
 
     def stop_data_collection(self, s: A.StopDataCollection) -> None:
-        self.emit("STOPDC", s)
+        self.emit("STOPDC", s, fn=None if s.axis is None else self.expr_fn(s.axis))
+
+    def disp(self, s: A.Disp) -> None:
+        self.emit("DISP", s, data=[item if isinstance(item, str) else self.expr_fn(item) for item in s.items])
 
 
 # Statement kind → its lowering to instructions (ON bodies are lowered after the program).
@@ -635,6 +642,7 @@ _LOWER: dict[type, Callable[[_Compiler, Any], None]] = {
     A.CallLabel: _Compiler.call, A.Ret: _Compiler.ret, A.Start: _Compiler.start, A.Stop: _Compiler.stop,
     A.Connect: _Compiler.connect, A.Depends: _Compiler.depends, A.Motion: _Compiler.motion,
     A.DataCollection: _Compiler.data_collection, A.StopDataCollection: _Compiler.stop_data_collection,
+    A.Disp: _Compiler.disp,
 }
 
 

@@ -24,7 +24,7 @@ BITS = B.BITS
 _REAL_COLUMNS = {name: getattr(E, name) for name in
                  ("APOS", "RPOS", "FPOS", "FVEL", "PE", "VEL", "ACC", "DEC", "JERK", "KDEC", "SLLIMIT", "SRLIMIT",
                   "CERRV", "TARGRAD", "RVEL", "RACC")}
-_INT_COLUMNS = {"MST": E.MST, "AST": E.MST, "FAULT": E.FAULT, "FMASK": E.FMASK, "MERR": E.MERR}
+_INT_COLUMNS = {"MST": E.MST, "AST": E.MST, "FAULT": E.FAULT, "FMASK": E.FMASK, "FDEF": E.FDEF, "MERR": E.MERR}
 WRITABLE = B.WRITABLE_AXIS_VARIABLES
 
 
@@ -89,9 +89,12 @@ class TwinMemory:
     def write_bit(name: str, axis: str, bit: int, value: str) -> str | None:
         """Source of a write of one bit (MFLAGS.#DEFCON, FMASK bits); None for read-only bits."""
         if name == "MFLAGS":
-            return f"M.set_defcon({axis}, {value})"
-        if name == "FMASK":
-            return f"M.set_variable('FMASK', {axis}, _setbit(AXI[{axis}, {E.FMASK}], {bit}, {value}))"
+            return f"M.set_mflags_bit({axis}, {bit}, {value})"
+        if name in ("FMASK", "FDEF"):
+            column = _INT_COLUMNS[name]
+            return f"M.set_variable({name!r}, {axis}, _setbit(AXI[{axis}, {column}], {bit}, {value}))"
+        if name in B.TUNING_AXIS_VARIABLES:
+            return f"M.set_variable({name!r}, {axis}, _setbit(M.variable({name!r}, {axis}), {bit}, {value}))"
         return None
 
     @staticmethod
