@@ -55,8 +55,11 @@ def test_lexer_switches_only_after_commands():
 
 def test_lexer_rejects_bad_characters_and_huge_numbers():
     with pytest.raises(CompileError) as err:
-        tokenize('V = "text"', buffer=3)
+        tokenize('V = $', buffer=3)
     assert (err.value.code, err.value.buffer, err.value.line, err.value.column) == (codes.SYNTAX, 3, 1, 5)
+    with pytest.raises(CompileError) as err:       # a string is a token, but only DISP takes one
+        parse('V = "text"', buffer=3)
+    assert (err.value.code, err.value.line, err.value.column) == (codes.SYNTAX, 1, 5)
     with pytest.raises(CompileError) as err:
         tokenize("V = 1e999")
     assert err.value.code == codes.BAD_ARGUMENT and err.value.column == 5

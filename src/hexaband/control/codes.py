@@ -139,8 +139,9 @@ def code_text(code: int) -> str:
 
 
 def merr_text(code: int) -> str:
-    """What a MERR code means ("" for 0, ``MERR NNNN`` for one the twin never stores)."""
-    return MERR_TEXT.get(int(code), "" if not code else f"MERR {code}")
+    """What a MERR code means ("" for 0; a refused command's code, which the twin stores in MERR, has
+    its error text; ``MERR NNNN`` for one the twin never stores)."""
+    return MERR_TEXT.get(int(code)) or ERROR_TEXT.get(int(code)) or ("" if not code else f"MERR {code}")
 
 
 fault_names = _faults.fault_names

@@ -56,14 +56,21 @@ class Reply:
 
 @dataclass
 class _Path:
+    """A timed PATH as the controller runs it: a queue of POINT_BUFFER places; motion starts at GO
+    (/w) or at the first POINT, takes the queued points as they arrive, and ENDS closes it."""
+
     axes: list[int]
     interval_ms: float | None          # PATH/t with an interval; None: each POINT carries its time
-    points: list[list[float]] = field(default_factory=list)
-    times_ms: list[float] = field(default_factory=list)
+    wait: bool                         # /w: held until GO
+    queued: list[tuple[list[float], float]] = field(default_factory=list)   # (point, ms) not yet handed on
+    ends_at: list[float] = field(default_factory=list)   # controller time (s) each handed-on point is reached
+    knot: list[float] | None = None    # the last point handed on (user units)
     ended: bool = False
     go: bool = False
-    started_at: float | None = None    # controller time (s) the path began to run
-    duration: float = 0.0
+
+    def occupied(self, now: float) -> int:
+        """Places taken: points queued and points handed on that the motion has not reached."""
+        return len(self.queued) + sum(1 for t in self.ends_at if t > now + 1e-9)
 
 
 @dataclass
@@ -225,7 +232,7 @@ def _ptp(ctl: Any, m: re.Match) -> Reply:
 
 def _path(ctl: Any, m: re.Match) -> Reply | None:
     """``PATH/tw[r] axes[, interval_ms]`` or ``PATH/t axes`` (no interval): a path whose POINTs carry
-    their own time in ms (or the interval); with w it starts at ``GO``, otherwise at ``ENDS``.
+    their own time in ms (or the interval); with w it starts at ``GO``, otherwise at its first POINT.
     ``PATH/t axes, interval`` is the interpreter's own (points one interval apart)."""
     switches = set(m.group(1).upper())
     interval = float(m.group(3)) if m.group(3) else None
@@ -235,7 +242,7 @@ def _path(ctl: Any, m: re.Match) -> Reply | None:
         raise ControllerRefused(codes.NOT_SUPPORTED, "PATH/r (relative points) is not modelled by the twin")
     if "T" not in switches:
         raise ControllerRefused(codes.BAD_ARGUMENT, f"PATH/{m.group(1)}: the twin takes timed paths (PATH/t, PATH/tw)")
-    _held(ctl).path = _Path(_axes(m.group(2)), interval, go="W" not in switches)
+    _held(ctl).path = _Path(_axes(m.group(2)), interval, wait="W" in switches, go="W" not in switches)
     return Reply("")
 
 
@@ -260,19 +267,24 @@ def _point(ctl: Any, m: re.Match) -> Reply | None:
                                 + (" and a time in ms" if path.interval_ms is None else ""))
     if not dt > 0:
         raise ControllerRefused(codes.BAD_ARGUMENT, f"POINT time {dt} ms: give a time > 0")
-    path.points.append(values)
-    path.times_ms.append(dt)
+    if path.occupied(ctl.time) >= POINT_BUFFER:
+        raise ControllerRefused(codes.BAD_ARGUMENT, f"POINT refused: the path's {POINT_BUFFER} places are "
+                                "full (?GSFREE gives the free places)")
+    path.queued.append((values, dt))
+    if path.go:
+        _feed(ctl, path)
     return Reply("")
 
 
 def _ends(ctl: Any, m: re.Match) -> Reply | None:
-    """``ENDS axes`` of a timed path: complete; it runs now if ``GO`` came already (or without /w)."""
+    """``ENDS axes`` of a timed path: no more points; the motion ends at the last one."""
     path = _open_path(ctl, m.group(1))
     if path is None:
         return None
+    if not path.queued and not path.ends_at:
+        _held(ctl).path = None
+        raise ControllerRefused(codes.ARGUMENT_MISSING, "ENDS: the path has no POINT")
     path.ended = True
-    if path.go:
-        _run_path(ctl, path)
     return Reply("")
 
 
@@ -286,38 +298,48 @@ def _go(ctl: Any, m: re.Match) -> Reply:
     path = held.path
     if path is not None and set(path.axes) <= set(axes) and not path.go:
         path.go = True
-        if path.ended:
-            _run_path(ctl, path)
+        _feed(ctl, path)
     # A GO that starts nothing (the driver's GO after DC/sw) is accepted: data collection runs already.
     return Reply("")
 
 
-def _run_path(ctl: Any, path: _Path) -> None:
-    """Resample the timed points at the controller cycle (linear between points, from the present
-    command) and stream them."""
-    if not path.points:
-        raise ControllerRefused(codes.ARGUMENT_MISSING, "ENDS: the path has no POINT")
-    start = [float(ctl.variable("APOS", a)) for a in path.axes]
-    knots_t = np.concatenate([[0.0], np.cumsum(path.times_ms) / 1000.0])
-    knots = np.vstack([start, np.array(path.points, dtype=float)])
+def _feed(ctl: Any, path: _Path) -> None:
+    """Hand the queued points to the motion: linear between points at the controller cycle, appended
+    to the running path, or a new one from the present command when the axes stand (the first
+    points, or a stream that ran dry). A refusal drops the path and leaves the axes where they are."""
+    if not path.queued:
+        return
+    points = np.array([p for p, _ in path.queued], dtype=float)
+    times = np.cumsum([dt for _, dt in path.queued]) / 1000.0
+    running = bool(path.ends_at) and all(ctl.axis_moving(a) for a in path.axes)
+    start = path.knot if running else [float(ctl.variable("APOS", a)) for a in path.axes]
     cycle = ctl.cycle_time
-    t = np.arange(1, int(round(knots_t[-1] / cycle)) + 1) * cycle
+    knots = np.vstack([start, points])
+    knots_t = np.concatenate([[0.0], times])
+    t = np.arange(1, max(int(round(knots_t[-1] / cycle)), 1) + 1) * cycle
     samples = np.column_stack([np.interp(t, knots_t, knots[:, k]) for k in range(len(path.axes))])
-    path.duration = ctl.move_axes_along(path.axes, samples)
-    path.started_at = ctl.time
+    try:
+        if running:
+            base = max(path.ends_at[-1], ctl.time)
+            ctl.extend_axes_along(path.axes, samples)
+        else:
+            base = ctl.time
+            ctl.move_axes_along(path.axes, samples if len(samples) > 1 else np.vstack([samples, samples]))
+    except Exception:
+        _held(ctl).path = None
+        raise
+    path.ends_at = [e for e in path.ends_at if e > ctl.time + 1e-9] + list(base + times)
+    path.knot = list(points[-1])
+    path.queued = []
 
 
 def _gsfree(ctl: Any, m: re.Match) -> Reply:
-    """``?GSFREE(axis)``: free slots of the 50-point buffer; points still to run occupy slots."""
+    """``?GSFREE(axis)``: free places of the path's POINT_BUFFER: points queued or not yet reached
+    by the motion occupy one each."""
     path = _held(ctl).path
     if path is None or int(m.group(1)) not in path.axes:
         return Reply(str(POINT_BUFFER))
-    if path.started_at is None:
-        waiting = 0 if path.go else len(path.points)
-        return Reply(str(max(POINT_BUFFER - waiting, 0)))
-    elapsed_ms = (ctl.time - path.started_at) * 1000.0
-    remaining = int(np.sum(np.cumsum(path.times_ms) > elapsed_ms + 1e-9))
-    return Reply(str(POINT_BUFFER - min(POINT_BUFFER, remaining)))
+    return Reply(str(max(POINT_BUFFER - path.occupied(ctl.time), 0)))
 
 
 def _fill(ctl: Any, m: re.Match) -> Reply:

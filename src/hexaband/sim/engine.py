@@ -227,9 +227,10 @@ def _fault(axi, glob, axis, bit, code):
     if axi[axis, FMASK] & bit == 0:
         return
     if axi[axis, FAULT] & bit == 0:
-        axi[axis, FAULT] |= bit
-        if axi[axis, MERR] == 0:
+        # The axis's first fault stores its code, also over a refused command's (sim/refusal.py).
+        if axi[axis, MERR] == 0 or axi[axis, FAULT] == 0:
             axi[axis, MERR] = code
+        axi[axis, FAULT] |= bit
         if axi[axis, FDEF] & bit != 0:
             glob[NEW_FAULT] = 1.0
             if bit & KILL_RESPONSE_BITS == 0:
@@ -241,7 +242,8 @@ def _detect(phase, axr, axi, mot, glob, work):
     """The fault table's detectors of one phase, for every motor axis (rows of ``work.detect``).
 
     Row by row, each row's rule read once and applied to the six motors; an axis meets its rows in
-    table order, so of two faults raised in one cycle MERR keeps the first row's code. The band-slack
+    table order, so of two faults raised in one cycle MERR keeps the first row's code. A limit fault
+    (KILL_RESPONSE_BITS) clears when its rule no longer fires; the others latch. The band-slack
     detector is the row whose value is VALUE_BAND_FORCE and limit FORCE_MIN.
     """
     rows = work.detect
@@ -268,6 +270,10 @@ def _detect(phase, axr, axi, mot, glob, work):
                 fire = fire or (value > limit if rule == RULE_GREATER else value < limit)
             if fire:
                 _fault(axi, glob, a, rows[r, D_BIT], rows[r, D_CODE])
+            elif rows[r, D_BIT] & KILL_RESPONSE_BITS != 0:
+                # A limit fault shows the present state: its bit clears once the axis is back
+                # inside (its MERR stays until FCLEAR or the next accepted command).
+                axi[a, FAULT] &= ~rows[r, D_BIT]
 
 
 @njit(cache=True, error_model="numpy", fastmath=ROUNDING_FASTMATH)

@@ -26,7 +26,7 @@ from ..units import pose_from_user, user_from_pose
 from . import bits as B
 from . import engine as E
 from .plan_cache import PlanCache
-from .refusal import ControllerError
+from .refusal import POSE, ControllerError, records_refusal
 from .settings import JOG_LIMIT_S, PATH_MAX_POINTS
 from .twin_base import TwinBase
 
@@ -64,6 +64,7 @@ class MotionAPI(TwinBase):
         if off:
             raise ControllerError(B.ERR_MOTOR_DISABLED, f"{what} refused: motor must be enabled on axes {off}")
 
+    @records_refusal(lambda self, *a, **k: POSE)
     def move_to(self, pose: ArrayLike, limits: dict[str, float] | None = None) -> float:
         """Start a synchronised jerk-limited PTP of the pose axes to ``pose`` and return its duration (s).
 
@@ -123,6 +124,7 @@ class MotionAPI(TwinBase):
             require_reachable_line(self.robot, start, end, what, asked=target)
             self._plans.put(key, True)
 
+    @records_refusal(lambda self, axes, *a, **k: axes)
     def move_axes(self, axes: Sequence[int], positions: Sequence[float], relative: bool = False,
                   velocity: float | None = None) -> float:
         """PTP of any axes to positions in their user units (mm or deg), synchronised; returns the duration (s).
@@ -154,6 +156,7 @@ class MotionAPI(TwinBase):
             vel[:] = velocity
         return self._start_ptp(axes, goal, vel, acc, jerk, "move_axes")
 
+    @records_refusal(lambda self, axes, *a, **k: axes)
     def jog(self, axes: Sequence[int], velocity: float | None = None) -> float:
         """Move axes at constant velocity until HALT or KILL (ACSPL+ ``JOG``); returns the time (s) it may run.
 
@@ -224,6 +227,7 @@ class MotionAPI(TwinBase):
             raise InputError(f"POINT: more than {PATH_MAX_POINTS} points in one path")
         path["points"].append(point)
 
+    @records_refusal(lambda self, axes, *a, **k: axes)
     def path_end(self, axes: Sequence[int]) -> float:
         """ACSPL+ ``ENDS axes``: close the path and start it; returns its duration (s).
 
@@ -387,6 +391,7 @@ class MotionAPI(TwinBase):
         table[:, E.BT_FF:E.BT_FF + 6] = -feasibility.band_force * feasibility.wound_radius / self._plant.belt
         return table
 
+    @records_refusal(lambda self, *a, **k: POSE)
     def move_along(self, poses: ArrayLike) -> float:
         """Follow a pose trajectory sampled at the controller cycle; returns its duration (s).
 
@@ -444,6 +449,7 @@ class MotionAPI(TwinBase):
             raise UnreachablePoseError(f"move_along refused: {where} is not reachable", verdict.reasons(k))
         return None if feasibility is None else require_feasible(feasibility, "move_along")
 
+    @records_refusal(lambda self, axes, *a, **k: axes)
     def move_axes_along(self, axes: Sequence[int], positions: ArrayLike) -> float:
         """Follow a path of any axes sampled at the controller cycle, in user units; returns its duration (s).
 
@@ -504,6 +510,66 @@ class MotionAPI(TwinBase):
         self._load_tables(axes, samples.T, vel.T, acc.T)
         return float((len(samples) - 1) * self.cycle_time)
 
+    @records_refusal(lambda self, axes, *a, **k: axes)
+    def extend_axes_along(self, axes: Sequence[int], positions: ArrayLike) -> float:
+        """Append samples (one per controller cycle, user units) to the path the axes follow now, as
+        a controller consumes the POINTs of a running PATH; returns the duration added (s).
+
+        The axes must be running one ``move_axes_along`` path together (else ``?3100``: start a new
+        one). The new samples are checked as ``move_axes_along`` checks its own, from the path's last
+        sample on (a jump, VEL, software limits, the band space of the pose axes); nothing changes
+        on a refusal.
+        """
+        axes = [self._axis_number(a, "extend_axes_along axis") for a in axes]
+        path = np.asarray(positions, dtype=np.float64)
+        if path.ndim != 2 or path.shape[1] != len(axes) or len(path) < 1 or not np.all(np.isfinite(path)):
+            raise InputError(f"extend_axes_along: positions of shape {path.shape}; give (n ≥ 1, {len(axes)}) "
+                             "finite samples")
+        lengths = self.axi[axes, E.TABLE_LEN]
+        if not np.all(self.axi[axes, E.ACTIVE]) or self.glob[E.STOPPING] or np.any(lengths != lengths[0]):
+            raise ControllerError(B.ERR_COMMAND_REFUSED, f"extend_axes_along refused: axes {axes} do not run one "
+                                  "path together")
+        n = int(lengths[0])
+        last = self.tables[axes, 0, n - 1]
+        samples = np.vstack([last, path])
+        steps = np.abs(np.diff(samples, axis=0))
+        limit = self.axr[axes, E.VEL] * self.cycle_time * 1.000001
+        if np.any(steps > limit):
+            k, j = np.argwhere(steps > limit)[0]
+            raise InputError(f"positions[{k}]: axis {B.AXIS_LETTERS[axes[j]]} moves {steps[k, j]:.4g} in one cycle, "
+                             f"above VEL·CTIME = {limit[j]:.4g}")
+        defcon = (self.axi[axes, E.CONNECT_MODE] == E.CONNECT_NONE) & (self.axi[axes, E.MOTOR] >= 0)
+        low, high = self.axr[axes, E.SLLIMIT], self.axr[axes, E.SRLIMIT]
+        outside = defcon & ((path < low) | (path > high))
+        if np.any(outside):
+            k, j = np.argwhere(outside)[0]
+            raise InputError(f"positions[{k}]: axis {B.AXIS_LETTERS[axes[j]]} at {path[k, j]:.4f} is outside its "
+                             f"software limits [{low[j]:.4f}, {high[j]:.4f}]")
+        columns = [(k, B.POSE_AXES.index(a)) for k, a in enumerate(axes) if a in B.POSE_AXES]
+        if columns and self._pose_drives_motors():
+            user = np.tile(self.axr[self.pose_axes, E.APOS], (len(samples), 1))
+            for k, j in columns:
+                user[:, j] = samples[:, k]
+            require_feasible_poses(self.robot, pose_from_user(user), self.cycle_time, "extend_axes_along")
+        # Velocity and acceleration across the joint from the path's last samples on.
+        head = self.tables[axes, 0, max(n - 2, 0):n].T
+        whole = np.vstack([head[:-1], samples])
+        vel = np.gradient(whole, self.cycle_time, axis=0)
+        acc = np.gradient(vel, self.cycle_time, axis=0)
+        vel, acc = vel[len(head) - 1:], acc[len(head) - 1:]
+        total = n + len(path)
+        if total > self.tables.shape[2]:
+            grown = np.zeros((8, 3, max(total, 2 * self.tables.shape[2])))
+            grown[:, :, :self.tables.shape[2]] = self.tables
+            self.tables = grown
+        self.tables[axes, 0, n - 1:total] = samples.T
+        self.tables[axes, 1, n - 1:total] = vel.T
+        self.tables[axes, 2, n - 1:total] = acc.T
+        self.tables[axes, :, total:] = self.tables[axes, :, total - 1:total]
+        self.axi[axes, E.TABLE_LEN] = total
+        self.glob[E.BAND_ROWS] = 0          # the band table no longer covers the whole path
+        return float(len(path) * self.cycle_time)
+
     def _load_tables(self, axes: list[int], pos: NDArray, vel: NDArray, acc: NDArray,
                      band: NDArray[np.float64] | None = None) -> None:
         """Profiles (len(axes), n) per cycle into the engine's tables and start them, with the band
@@ -532,6 +598,7 @@ class MotionAPI(TwinBase):
         self.wait()
         self._homed = True
 
+    @records_refusal(lambda self: POSE)
     def start_home(self) -> None:
         """Start the move to the home pose without waiting (the terminal's ``HOME``); ``homed`` turns
         True once it has ended."""

@@ -26,7 +26,9 @@ class SafetyAPI(TwinBase):
 
 
     def _refuse_if_faulted(self, what: str) -> None:
-        faults = self.faults
+        """Refuse motion while a fault whose default response disables is latched; a limit fault
+        (its response keeps the motors enabled) lets the axes move back inside."""
+        faults = [f for f in self.faults if self.axi[f.axis, E.FAULT] & ~E.KILL_RESPONSE_BITS]
         if faults:
             raise ControllerError(B.ERR_MOTOR_DISABLED, f"{what} refused: faults latched, clear them first: "
                                   + "; ".join(str(f) for f in faults))
