@@ -8,6 +8,7 @@ an error when byte 4 is ``?`` and byte 9 is CR, bit 7 of byte 3 meaning another 
 
 from __future__ import annotations
 
+import math
 import socket
 import struct
 import time
@@ -232,3 +233,73 @@ def test_unknown_variable_gets_the_error_frame(driver):
     with pytest.raises(AssertionError, match=f"binary error {codes.UNDEFINED_VARIABLE}"):
         driver.array("NO_SUCH", True)
     assert driver.text("?VR") == codes.FIRMWARE_VERSION
+
+
+def _profile(x0: float, y0: float, n: int) -> list[tuple[float, float]]:
+    """n points of a smooth two-axis profile (mm) from (x0, y0), 10 ms apart."""
+    return [(x0 + 2.0 * (1 - math.cos(math.pi * k / n)), y0 + 0.5 * math.sin(math.pi * k / n)) for k in range(1, n + 1)]
+
+
+def test_profile_points_stream_as_the_controller_consumes_them(paced_driver):
+    """runProfile with more points than the controller's 50 places: 50 POINTs, GO (motion starts),
+    then ?GSFREE every 0.1 s and as many POINTs as it reports free, ENDS, and the wait for the last
+    points. One deviation from the driver: it sends GSFREE points even past the profile's end (from
+    its zeroed array); the replay stops at the profile's end."""
+    driver, server = paced_driver
+    connect(driver)
+    for axis in range(AXES):
+        driver.ack(f"ENABLE {axis}")
+    x0, y0 = poll(driver)["APOS"][:2]
+    points = _profile(x0, y0, 160)
+    for i, axis in enumerate((0, 1)):                 # one data collection per profile axis
+        driver.ack(f"FILL(0,DC_DATA_{i + 1})")
+        driver.ack(f"DC/sw {axis},DC_DATA_{i + 1},2000,1,FPOS({axis}),PE({axis}),TIME")
+    driver.ack("GO (0,1)")
+    driver.ack("PATH/tw (0,1)")
+    for k in range(50):
+        driver.ack(f"POINT (0,1), {points[k][0]:g},{points[k][1]:g}, 10")
+        assert driver.number("?GSFREE(0)") == 49 - k     # each POINT takes a place
+    assert driver.text(f"POINT (0,1), {points[50][0]:g},{points[50][1]:g}, 10") == f"?{codes.BAD_ARGUMENT}"
+    assert not moving(poll(driver), 0)                # held by /w until GO
+    driver.ack("GO (0,1)")
+    assert moving(poll(driver), 0)                    # the motion starts at GO
+    loaded, seen_free = 50, []
+    while loaded < len(points):
+        time.sleep(0.1)
+        free = int(driver.number("?GSFREE(0)"))
+        seen_free.append(free)
+        for k in range(loaded, min(loaded + free, len(points))):
+            driver.ack(f"POINT (0,1), {points[k][0]:g},{points[k][1]:g}, 10")
+        loaded = min(loaded + free, len(points))
+    driver.ack("ENDS (0,1)")
+    assert any(0 < f < 50 for f in seen_free)         # places free up as the points run, not all at once
+    deadline = time.monotonic() + 10
+    while driver.number("?GSFREE(0)") < 50:
+        assert time.monotonic() < deadline
+        time.sleep(0.1)
+    state = wait_done(driver, 0)
+    assert state["APOS"][0] == pytest.approx(points[-1][0], abs=1e-3)
+    assert state["APOS"][1] == pytest.approx(points[-1][1], abs=1e-3)
+    for axis in (0, 1):
+        driver.ack(f"STOPDC/s {axis}")
+    # Both collections ran side by side, each with its own samples.
+    for i, axis in enumerate((0, 1)):
+        times = [float(driver.text(f"?DC_DATA_{i + 1}(2)({k})")) for k in (0, 1000)]
+        assert times[1] > times[0] > 0, f"DC_DATA_{i + 1} of axis {axis} holds no samples"
+    mid = [float(driver.text(f"?DC_DATA_{i + 1}(0)(1000)")) for i in (0, 1)]
+    assert mid[0] != mid[1]                           # FPOS(0) and FPOS(1), not one copied
+
+
+def test_a_refused_move_leaves_its_code_in_merr(driver):
+    connect(driver)
+    for axis in range(AXES):
+        driver.ack(f"DISABLE {axis}")
+    assert driver.text("PTP/r 0, 1") == f"?{codes.MOTOR_DISABLED}"
+    state = poll(driver)
+    merr = driver.array("MERR", False)
+    assert merr[0] == codes.MOTOR_DISABLED and merr[1] == 0
+    assert state["FAULT"][0] == 0                     # a refusal is not a fault
+    for axis in range(AXES):
+        driver.ack(f"ENABLE {axis}")
+    driver.ack("PTP/r 0, 1")                          # the next accepted move clears it
+    assert driver.array("MERR", False)[0] == 0
