@@ -33,7 +33,7 @@ WHILE 1; BLOCK
   IV = XV * 7
   JV = IV * 3 - 2 + IV / 4
   KV = (IV & 255) | (JV ~ 15) + ^(XV > 0) - (TV <= 0)
-  BV = MST(0).#ENABLED + (XV = 0.5) + (XV <> 0.5)
+  BV = MST(0).#ENABLED + (XV = 0.5) + (XV <> 0.5) + FDEF(0).#SRL + TRUNC(VEL0 * 0)
   IF XV > 1; NV = 3; ELSEIF XV < -1; NV = 1; ELSE; NV = 2; END
   LOOP NV; KV = KV + 1; YV = YV + 0.25; END
   WHILE (JV > 0) & (JV < 1000); JV = JV * 2; END

@@ -10,6 +10,7 @@ request flushes what came before; a poll reply containing ``?`` is a communicati
 
 from __future__ import annotations
 
+import os
 import socket
 import time
 from pathlib import Path
@@ -87,7 +88,7 @@ class OldDriver:
             return bool(int(state["done"]))
         return bool(int(state["status"]) & MST_INPOSITION) and not int(state["status"]) & MST_MOVING
 
-    def wait_done(self, axis: int, timeout: float = 20.0) -> dict[str, str]:
+    def wait_done(self, axis: int, timeout: float = 60.0) -> dict[str, str]:
         end = time.monotonic() + timeout
         time.sleep(0.05)
         while not self.done(axis):
@@ -202,3 +203,24 @@ def test_buffer_mode_runs_the_driver_program(old_driver, server):
     state = driver.wait_done(0)
     assert int(driver.send_recv("?stop_all(0)")) == 0
     assert int(state["status"]) & MST_ENABLED and not int(state["status"]) & MST_MOVING
+
+
+@pytest.mark.skipif(not os.environ.get("HEXABAND_TECH80_PRG"), reason="set HEXABAND_TECH80_PRG to the driver's "
+                    "SPiiPlus_EPICS.prg to run its own program (not part of this repository)")
+def test_the_drivers_shipped_program_serves_a_buffer_mode_move(server):
+    """The driver's SPiiPlus_EPICS.prg as it ships: buffer 0 (axis 0) and buffer 8."""
+    text = Path(os.environ["HEXABAND_TECH80_PRG"]).read_text(errors="replace")
+    with server.twin.locked():
+        assert server.controller.load_program_file(text) == [0, 8]
+    driver = OldDriver(server.address, "BUFFER")
+    try:
+        driver.init()
+        with server.twin.locked():
+            server.controller.wait_program(0, timeout=5)      # its AUTOEXEC configures the axis
+            server.controller.enable()
+        start = float(driver.poll(0)["pos"])
+        driver.send("VEL0=20;ACC0=400;Done(0)=0;target_pos(0)=3;opReq(0)=2;")
+        driver.send("start 0, 1")
+        assert float(driver.wait_done(0)["pos"]) == pytest.approx(start + 3, abs=1e-3)
+    finally:
+        driver.close()

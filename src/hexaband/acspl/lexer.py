@@ -78,9 +78,9 @@ def tokenize(text: str, buffer: int | None = None, deadline: "Deadline | None" =
                 deadline.check(line)
             line += 1
             line_start = m.end()
-        elif kind == "number" and lexeme.startswith(".") and tokens and tokens[-1].text == ")" \
-                and lexeme[1:].isdigit():
-            # MFLAGS(0).30: a numbered bit of the variable before it, not the number .30
+        elif kind == "number" and lexeme.startswith(".") and tokens and lexeme[1:].isdigit() \
+                and (tokens[-1].text == ")" or tokens[-1].kind == "NAME") and text[pos - 1] not in " \t":
+            # MFLAGS(0).30, FLAGS.3: a numbered bit of the variable before it, not the number .30
             tokens.append(Token("BIT", lexeme[1:], line, column))
         elif kind == "string":
             tokens.append(Token("STRING", lexeme[1:-1], line, column))

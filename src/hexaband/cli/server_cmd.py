@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from .common import RobotOption, console, err_console, robot_from_option
+from .common import RobotOption, console, err_console, readable_file, robot_from_option
 
 HostOption = Annotated[str, typer.Option("--host", help="Address to listen on; anything but loopback is "
                                                       "reachable from other machines.")]
@@ -24,6 +24,10 @@ ProtectOption = Annotated[bool, typer.Option("--protect", help="Refuse network w
                                             "configuration (FMASK, FDEF, limits) with ?3103.")]
 LogOption = Annotated[Path | None, typer.Option("--log", help="Append one line per connection and per command "
                                                "(time, peer, line, reply code) to this file.")]
+ProgramOption = Annotated[list[Path] | None, typer.Option("--program", help="An exported ACSPL+ program file "
+                                                      "(#/ header, #N buffer separators) to load into the buffers "
+                                                      "it names before serving; each AUTOEXEC label starts. "
+                                                      "Repeatable.")]
 
 
 def register(app: typer.Typer) -> None:
@@ -32,7 +36,7 @@ def register(app: typer.Typer) -> None:
 
 def sim_server(host: HostOption = "127.0.0.1", port: PortOption = 701, robot_file: RobotOption = None,
                realtime: RealtimeOption = True, max_connections: MaxConnectionsOption = 32,
-               protect: ProtectOption = False, log: LogOption = None) -> None:
+               protect: ProtectOption = False, log: LogOption = None, program: ProgramOption = None) -> None:
     """Serve the digital twin over TCP: ACSPL+ lines ended by CR, replies ended by CR and ':'.
 
     Connect with hexaband.connect("acs://HOST:PORT") or any terminal (e.g. `nc HOST PORT`, then
@@ -45,6 +49,10 @@ def sim_server(host: HostOption = "127.0.0.1", port: PortOption = 701, robot_fil
                         protect=protect, log=str(log) if log is not None else None)
     if server.warning:
         err_console.print(f"[bold yellow]{server.warning}[/]", highlight=False)
+    for path in program or []:
+        with server.twin.locked():
+            buffers = server.controller.load_program_file(readable_file("--program", path).read_text(encoding="utf-8", errors="replace"))
+        console.print(f"{path}: loaded into buffers {', '.join(map(str, buffers))}", highlight=False)
     bound_host, bound_port = server.address
     mode = "real time" if realtime else "fast (not paced to the wall clock)"
     console.print(f"hexaband twin server on {bound_host}:{bound_port} ({server.url}), {mode}; robot: "

@@ -310,6 +310,10 @@ class _Gen(BodyWriter):
             if source is None:
                 raise self.error(stmt, f"{base} bits are read-only", codes.READ_ONLY)
             return source
+        if isinstance(target, A.Bit) and isinstance(target.target, A.Name):     # FLAGS.3 = 1
+            ref, want = self.name_ref(target.target)
+            bit = self.bit_number(target)
+            return f"{ref} = {'' if want == 'i' else 'float'}(_setbit({ref}, {bit}, {value}))"
         raise self.error(stmt, "this cannot be assigned to", codes.READ_ONLY)
 
     # ----- a BLOCK body (``BodyWriter.body``): its LOOP counts and other statements -------------------
