@@ -115,9 +115,16 @@ class Snapshot:
     arrays: dict
 
     def changed(self, controller) -> list[str]:
-        """Names of the arrays of ``controller`` that differ from the snapshot (NaN equals NaN)."""
+        """Names of the arrays of ``controller`` that differ from the snapshot (NaN equals NaN), MERR
+        aside: a refused motion command leaves its code there on purpose (sim/refusal.py)."""
+        def state(name, array):
+            if name != "axi":
+                return array
+            array = array.copy()
+            array[:, E.MERR] = 0
+            return array
         return [name for name, before in self.arrays.items()
-                if not np.array_equal(before, getattr(controller, name), equal_nan=True)]
+                if not np.array_equal(state(name, before), state(name, getattr(controller, name)), equal_nan=True)]
 
     def assert_nothing_moves(self, controller, seconds: float = 0.05) -> None:
         """Nothing changed since the snapshot, and ``seconds`` later APOS and RPOS of every axis are

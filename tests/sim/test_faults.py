@@ -132,6 +132,11 @@ def faulted(request, robot, record_run):
     fault = np.any(run.motors("FAULT") != 0, axis=0)
     enabled = (run.motors("MST").astype(np.int64) & B.MST_ENABLE) != 0
     off = ~np.any(enabled, axis=0)
+    if case.bit & E.KILL_RESPONSE_BITS:
+        # A limit fault's default response kills the motion and keeps the motors enabled.
+        assert fault.any() and np.all(enabled[:, -1]), f"{case}: no fault was raised or the motors were disabled"
+        off = np.zeros_like(fault)
+        off[-1] = True            # "off_at": the end of the run, the motors still enabled
     assert fault.any() and off.any(), f"{case}: no fault was raised or the motors stayed enabled"
     outcome = Outcome(case, ctl, run, start, user_from_pose(target), int(np.argmax(fault)), int(np.argmax(off)),
                       list(ctl.faults), restore)
@@ -175,9 +180,14 @@ def test_all_motors_stop_together_along_the_path(faulted):
     assert len(set(last_move)) == 1, f"last cycle with MOVE per motor axis: {last_move}"
     enabled = (run.motors("MST").astype(np.int64) & B.MST_ENABLE) != 0
     first_off = [int(np.argmax(~e)) for e in enabled]
-    assert len(set(first_off)) == 1 and not enabled[:, k_off:].any(), f"disabled at samples {first_off}"
+    if faulted.case.bit & E.KILL_RESPONSE_BITS:
+        assert enabled.all(), "a limit fault's response keeps the motors enabled"
+    else:
+        assert len(set(first_off)) == 1 and not enabled[:, k_off:].any(), f"disabled at samples {first_off}"
     settle = int(round(E.SETTLE_MAX / faulted.ctl.cycle_time))
-    assert k_fault <= last_move[0] < k_off <= last_move[0] + settle + 3, (k_fault, last_move[0], k_off)
+    assert k_fault <= last_move[0] < k_off, (k_fault, last_move[0], k_off)
+    if not faulted.case.bit & E.KILL_RESPONSE_BITS:       # disabled within the settling time
+        assert k_off <= last_move[0] + settle + 3, (k_fault, last_move[0], k_off)
 
     step = np.abs(np.diff(run.motors("RPOS"), axis=1))
     still_after = [int(np.flatnonzero(s > 1e-3 * s.max())[-1]) for s in step]
@@ -238,6 +248,8 @@ def test_motors_end_disabled_on_their_brakes_and_the_platform_holds(faulted):
     short stops from the acceleration phase (CPE, slack, overload), whose motors are still moving at
     ≤ 1.6 mm/s when the brakes close, ≤ 30.6 µm in x, 0.43 µm in z and 67.4 µrad in pitch.
     """
+    if faulted.case.bit & E.KILL_RESPONSE_BITS:
+        pytest.skip("a limit fault keeps the motors enabled and lets them move back (test_replay_tech80.py)")
     ctl, run, k_off = faulted.ctl, faulted.run, faulted.off_at
     assert not ctl.enabled.any() and ctl.brake.all()
     assert run.time[-1] - run.time[k_off] >= HOLD_S - 0.01
@@ -251,6 +263,8 @@ def test_latched_fault_refuses_motion_until_cleared(faulted, snapshot):
     """While the fault is latched move_to and enable() raise ControllerError ?3254 and change nothing;
     after restoring the provoking setting, clear_faults() and enable(), a gentle move home completes
     without a fault and ends on home (measured 13.6 µm from it: the bands' sag in z)."""
+    if faulted.case.bit & E.KILL_RESPONSE_BITS:
+        pytest.skip("a limit fault keeps the motors enabled and lets them move back (test_replay_tech80.py)")
     ctl = faulted.ctl
     robot = ctl.robot
     before = snapshot(ctl)

@@ -225,6 +225,7 @@ class VariablesAPI(TwinBase):
                     self.axi[axis, E.FAULT] |= B.FAULT_CONNECT
                     if self.axi[axis, E.MERR] == 0:
                         self.axi[axis, E.MERR] = B.MERR_CONNECT_FORMULA
+                    self.glob[E.FAULT_DISABLE] = 1.0      # its default response disables the motors
                     self._stop(E.STOP_FAULT)
                 continue
             rpos[axis] = value
