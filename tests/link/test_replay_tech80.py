@@ -53,10 +53,14 @@ class OldDriver:
         return reply[:-1].decode().lstrip(":")
 
     def send(self, line: str) -> None:
-        """send_mess: flush and write; the reply is never read (the next request flushes it)."""
+        """send_mess: flush and write; the reply is never read (the next request flushes it). The
+        replay lets the reply arrive before the next request, as a poll period (≥ 1/60 s) does for
+        the driver against a controller that replies within it."""
         self._flush()
         self.sock.sendall(line.encode() + b"\r")
-        time.sleep(0.02)
+        pending = b""
+        while not pending.endswith(b":"):
+            pending += self.sock.recv(1)
 
     def init(self) -> int:
         """motor_init: ?VR, halt all, ?VR, then ?APOS(n) until an error gives the axis count."""
@@ -126,8 +130,16 @@ def test_direct_mode_moves_stops_and_reads_back(old_driver, server):
     driver.send("VEL0=20;ptp/r (0), -3;")                      # MOVE_REL
     state = driver.wait_done(0)
     assert float(state["pos"]) == pytest.approx(round(start) + 2, abs=1e-3)
+    driver.send("VEL0=20;jog/v (0), 5;")                       # JOG: runs until the STOP_AXIS
+    time.sleep(0.05)
+    assert int(driver.poll(0)["status"]) & MST_MOVING
     driver.send("halt (0);")                                   # STOP_AXIS
-    assert driver.send_recv("?VEL(0)") == "20"
+    state = driver.wait_done(0)
+    assert float(state["pos"]) > round(start) + 2 and driver.send_recv("?VEL(0)") == "20"
+    driver.send("disable(1);")                                 # DISABL_TORQUE, ENABLE_TORQUE (CNEN)
+    assert not int(driver.poll(1)["status"]) & MST_ENABLED
+    driver.send("enable(1);")
+    assert int(driver.poll(1)["status"]) & MST_ENABLED
 
 
 def test_connect_mode_polls_the_axis_letter_names(old_driver, server):
