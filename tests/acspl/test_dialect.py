@@ -80,3 +80,11 @@ def test_data_collections_of_two_axes_run_side_by_side(acspl_ctl):
     assert sorted(acspl_ctl.programs.dcs) == [1]
     d1, d2 = acspl_ctl.read("D1"), acspl_ctl.read("D2")
     assert d1[1, 9] - d1[1, 0] == pytest.approx(9) and d2[1, 4] - d2[1, 0] == pytest.approx(8)
+    acspl_ctl.terminal("GLOBAL REAL D3(2)(20)")
+    acspl_ctl.terminal("DC/sw 2, D3, 20, 1, APOS(2), TIME")     # /w: held until the axis's GO
+    acspl_ctl.sleep(0.005)
+    assert acspl_ctl.read("D3(1)(0)") == 0
+    acspl_ctl.terminal("GO 2")
+    go_ms = acspl_ctl.read("TIME")
+    acspl_ctl.sleep(0.005)
+    assert acspl_ctl.read("D3(1)(0)") >= go_ms

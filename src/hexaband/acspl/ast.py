@@ -191,13 +191,15 @@ class SetVariable(Node):
 
 @dataclass(frozen=True)
 class DataCollection(Node):
-    """DC array, n, period, vars; DC/s axis, array, ... (``axis``): one collection per axis."""
+    """DC array, n, period, vars; DC/s axis, array, ... (``axis``): one collection per axis; with
+    /w (``held``) it starts at the axis's GO."""
 
     array: str
     samples: Expr
     period: Expr
     variables: tuple[Expr, ...]
     axis: Expr | None = None
+    held: bool = False
 
 
 @dataclass(frozen=True)

@@ -316,7 +316,8 @@ class _Parser:
         if not variables:
             raise self.error("DC needs at least one variable to collect", tok, code=codes.ARGUMENT_MISSING)
         self.end_of_statement()
-        return A.DataCollection(tok.line, tok.column, array, samples, period, tuple(variables), axis)
+        held = axis is not None and "W" in switches.text
+        return A.DataCollection(tok.line, tok.column, array, samples, period, tuple(variables), axis, held)
 
     def stmt_stopdc(self, tok: Token) -> A.Stmt:
         switches = self.accept("SWITCH")

@@ -299,7 +299,7 @@ def _go(ctl: Any, m: re.Match) -> Reply:
     if path is not None and set(path.axes) <= set(axes) and not path.go:
         path.go = True
         _feed(ctl, path)
-    # A GO that starts nothing (the driver's GO after DC/sw) is accepted: data collection runs already.
+    ctl.programs.release_dcs(axes)        # DC/sw of these axes starts at their GO
     return Reply("")
 
 

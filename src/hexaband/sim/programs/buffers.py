@@ -565,14 +565,14 @@ class ProgramManager:
 
     def _dc(self, index: int, buf: BufferState, ins: Instr, now_ms: float) -> bool:
         G, L = self.globals, buf.locals_
-        where, array, variables, axis_fn = ins.data
+        where, array, variables, axis_fn, held = ins.data
         store = G if where == "G" else L
         n, period = int(ins.fn(G, L)), float(ins.fn2(G, L))
         if n < 1 or not period >= 1.0:
             raise RuntimeFault(codes.BAD_ARGUMENT, f"DC needs n ≥ 1 samples and a period ≥ 1 ms, got {n} and {period:g}")
         key = -1 if axis_fn is None else _dc_axis(axis_fn(G, L))
         self.dcs[key] = {"array": store[array], "n": n, "period_ms": period, "variables": variables, "count": 0,
-                         "next_ms": now_ms, "L": L, "buffer": (index, buf, ins.line)}
+                         "next_ms": math.inf if held else now_ms, "L": L, "buffer": (index, buf, ins.line)}
         buf.pc += 1
         return False
 
@@ -583,6 +583,14 @@ class ProgramManager:
             self.dcs.pop(_dc_axis(ins.fn(self.globals, buf.locals_)), None)
         buf.pc += 1
         return False
+
+    def release_dcs(self, axes: list[int]) -> None:
+        """``GO axes``: the held (DC/sw) data collections of these axes start now."""
+        now_ms = self.memory.now_ms()
+        for axis in axes:
+            dc = self.dcs.get(axis)
+            if dc is not None and dc["next_ms"] == math.inf:
+                dc["next_ms"] = now_ms
 
     def _disp(self, index: int, buf: BufferState, ins: Instr, now_ms: float) -> bool:
         G, L = self.globals, buf.locals_

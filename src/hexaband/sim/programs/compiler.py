@@ -629,7 +629,8 @@ class _Compiler:
                                f"is {dims}", self.buffer, s.line, s.column)
         self.emit("DC", s, fn=self.expr_fn(s.samples), fn2=self.expr_fn(s.period),
                   data=(where, s.array, [compile_expression(v, self.symbols, self.memory, self.buffer)
-                                         for v in s.variables], None if s.axis is None else self.expr_fn(s.axis)))
+                                         for v in s.variables], None if s.axis is None else self.expr_fn(s.axis),
+                        s.held))
 
     def stop_data_collection(self, s: A.StopDataCollection) -> None:
         self.emit("STOPDC", s, fn=None if s.axis is None else self.expr_fn(s.axis))
