@@ -88,3 +88,19 @@ def test_data_collections_of_two_axes_run_side_by_side(acspl_ctl):
     go_ms = acspl_ctl.read("TIME")
     acspl_ctl.sleep(0.005)
     assert acspl_ctl.read("D3(1)(0)") >= go_ms
+
+
+def test_numbered_bits_in_a_block_and_suffixed_names_compile_natively(acspl_robot):
+    """A user variable's bit written inside a BLOCK is stored back (that BLOCK stays Python); a BLOCK
+    reading VEL0 and FDEF(1).#SLL has its native function and gives the Python values."""
+    ctl = hexaband.connect("sim", robot=acspl_robot)
+    ctl.load_program(0, "GLOBAL INT FL\nGLOBAL REAL R\nWHILE 1; BLOCK\n FL.3 = 1\nEND\n"
+                        "BLOCK\n R = VEL0 * 2 + FDEF(1).#SLL + ACCX\nEND; END\n")
+    blocks = ctl.programs.native_blocks(0)
+    assert len(blocks) == 1
+    assert ctl.programs.compile_native(0, timeout=120)
+    ctl.start(0)
+    ctl.sleep(0.01)
+    assert ctl.read("FL") == 8
+    assert ctl.read("R") == ctl.read("VEL(0)") * 2 + 1 + ctl.read("ACC(0)")
+    assert blocks[0].native and blocks[0].declined == [0]

@@ -443,6 +443,9 @@ class _Compiler:
         body = block.body
         assigned = {s.target.name for s in A.statements(body)
                     if isinstance(s, A.Assign) and isinstance(s.target, A.Name) and not s.target.indices}
+        assigned |= {s.target.target.name for s in A.statements(body)        # FLAGS.3 = 1
+                     if isinstance(s, A.Assign) and isinstance(s.target, A.Bit) and isinstance(s.target.target, A.Name)
+                     and not s.target.target.indices}
         cached, homes, binds = g.bind(body, "    ")
         at = f"  # @{block.line}:{block.column}"
         prologue = [f"    _b = _B[0] - {body_cost(body) + 1}", f"    if _b < 0: _over_budget(){at}"] + binds
