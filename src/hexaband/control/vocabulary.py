@@ -2,8 +2,9 @@
 
 Plain ACSPL+ (queries ``?expr``, immediate commands) goes to the twin's interpreter; the forms an
 outside SPiiPlus client sends (EPICS motorAcsMotion: ``?VR``, ``JOG/v``, ``HOME``, ``SET RPOS``,
-``#VGV``, ``GETVAR``/``SETVAR``, the ``/w`` switch with ``GO``, timed ``POINT``\\ s, ``DC/sw``,
-``STOPDC/s``, ``FILL``, ``GSFREE``) are understood here, each as docs/protocol.md describes it.
+``#VGV``, ``GETVAR``/``SETVAR``, the ``/w`` switch with ``GO``, timed ``POINT``\\ s streamed into
+a PATH's 50 places, ``FILL``, ``GSFREE``) are understood here, each as docs/protocol.md describes it;
+``DC/sw`` and ``STOPDC/s`` are the interpreter's (its ``GO`` here starts a held ``DC/sw``).
 The twin's own terminal (``SimController.terminal``) and ``hexaband sim-server`` both use this one
 vocabulary. The controller is duck-typed (the twin's API), so this module imports nothing of it.
 """
@@ -61,12 +62,11 @@ class _Path:
 
     axes: list[int]
     interval_ms: float | None          # PATH/t with an interval; None: each POINT carries its time
-    wait: bool                         # /w: held until GO
     queued: list[tuple[list[float], float]] = field(default_factory=list)   # (point, ms) not yet handed on
     ends_at: list[float] = field(default_factory=list)   # controller time (s) each handed-on point is reached
     knot: list[float] | None = None    # the last point handed on (user units)
     ended: bool = False
-    go: bool = False
+    go: bool = False                   # the motion may run: GO came (/w) or no /w
 
     def occupied(self, now: float) -> int:
         """Places taken: points queued and points handed on that the motion has not reached."""
@@ -242,7 +242,7 @@ def _path(ctl: Any, m: re.Match) -> Reply | None:
         raise ControllerRefused(codes.NOT_SUPPORTED, "PATH/r (relative points) is not modelled by the twin")
     if "T" not in switches:
         raise ControllerRefused(codes.BAD_ARGUMENT, f"PATH/{m.group(1)}: the twin takes timed paths (PATH/t, PATH/tw)")
-    _held(ctl).path = _Path(_axes(m.group(2)), interval, wait="W" in switches, go="W" not in switches)
+    _held(ctl).path = _Path(_axes(m.group(2)), interval, go="W" not in switches)
     return Reply("")
 
 
@@ -289,7 +289,8 @@ def _ends(ctl: Any, m: re.Match) -> Reply | None:
 
 
 def _go(ctl: Any, m: re.Match) -> Reply:
-    """``GO axes``: start what /w held for these axes (a PTP, or a path: at once if ENDS came)."""
+    """``GO axes``: start what /w held for these axes: a PTP, a path (its queued points run and the
+    points that follow join them), the DC/sw collections."""
     axes = _axes(m.group(1))
     held = _held(ctl)
     for key in [k for k in held.ptp if set(k) <= set(axes)]:
