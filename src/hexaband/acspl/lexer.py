@@ -24,8 +24,8 @@ SWITCH_COMMANDS = {"DC", "STOPDC", "MPTP", "TRACK"}
 
 @dataclass(frozen=True)
 class Token:
-    """kind: NUMBER, NAME, BIT (.#NAME, or .N after a closing parenthesis), STRING ("text", the text
-    without its quotes), SWITCH (/letters after a command), OP, NEWLINE, EOF."""
+    """kind: NUMBER, NAME, BIT (.#NAME, or .N right after a name or a closing parenthesis), STRING
+    ("text": the text without its quotes), SWITCH (/letters after a command), OP, NEWLINE, EOF."""
 
     kind: str
     text: str
