@@ -88,6 +88,22 @@ class Driver:
         assert not more
         return list(struct.unpack(f"<{AXES}{'d' if real else 'i'}", data))
 
+    def global_array(self, var: str, rows: int, cols: int) -> list[list[float]]:
+        """getDoubleArray(var, 0, rows-1, 0, cols-1) of a 2-D global (readbackProfile): a sliced
+        read, 41 then 42 with %N for slice N while bit 7 of the reply's length says more follow."""
+        text = f"{var}(0,{rows - 1})(0,{cols - 1})".encode()
+        total = rows * cols * 8
+        data, more, n = b"", True, 0
+        while more:
+            body = (f"%{n}".encode() if n else b"") + b"%??" + bytes([8]) + text
+            cmd = (0x42 if n else 0x41) if total > 1400 else 0xF0
+            part, more = self._binary(bytes([0xD3, cmd, len(body) & 0xFF, len(body) >> 8]) + body + b"\xd6",
+                                      min(total - len(data), 1400) + 5)
+            data += part
+            n += 1
+        values = struct.unpack(f"<{rows * cols}d", data)
+        return [list(values[r * cols:(r + 1) * cols]) for r in range(rows)]
+
     def close(self) -> None:
         self.sock.close()
 
@@ -282,12 +298,16 @@ def test_profile_points_stream_as_the_controller_consumes_them(paced_driver):
     assert state["APOS"][1] == pytest.approx(points[-1][1], abs=1e-3)
     for axis in (0, 1):
         driver.ack(f"STOPDC/s {axis}")
-    # Both collections ran side by side, each with its own samples.
-    for i, axis in enumerate((0, 1)):
-        times = [float(driver.text(f"?DC_DATA_{i + 1}(2)({k})")) for k in (0, 1000)]
-        assert times[1] > times[0] > 0, f"DC_DATA_{i + 1} of axis {axis} holds no samples"
-    mid = [float(driver.text(f"?DC_DATA_{i + 1}(0)(1000)")) for i in (0, 1)]
-    assert mid[0] != mid[1]                           # FPOS(0) and FPOS(1), not one copied
+    # readbackProfile: both collections ran side by side, each into its own array.
+    data = [driver.global_array(f"DC_DATA_{i + 1}", 3, 2000) for i in (0, 1)]
+    for i, (fpos, pe, times) in enumerate(data):
+        n = sum(1 for t in times if t > 0)
+        assert n > 1000, f"DC_DATA_{i + 1} holds {n} samples"
+        assert all(b - a == pytest.approx(1.0) for a, b in zip(times[:n - 1], times[1:n]))   # 1 ms apart
+        # each its own axis: the last sample is that axis's motor feedback now, at rest
+        assert fpos[n - 1] == pytest.approx(state["FPOS"][i], abs=1e-9)
+    assert state["FPOS"][0] != state["FPOS"][1]
+    assert data[0][2][:100] == data[1][2][:100]       # started together, at the GO
 
 
 def test_a_refused_move_leaves_its_code_in_merr(driver):
