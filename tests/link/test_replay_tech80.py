@@ -236,3 +236,19 @@ def test_the_drivers_shipped_program_serves_a_buffer_mode_move(server):
         assert float(driver.wait_done(0)["pos"]) == pytest.approx(start + 3, abs=1e-3)
     finally:
         driver.close()
+
+
+def test_protect_mode_covers_the_axis_suffixed_names(robot):
+    """--protect refuses SRLIMIT0= and FDEF0= as it refuses SRLIMIT(0)=; VEL0= stays allowed."""
+    from hexaband.link.server import TwinServer
+
+    with TwinServer(robot, port=0, realtime=False, protect=True) as srv:
+        driver = OldDriver(srv.address, "DIRECT")
+        try:
+            before = driver.send_recv("?SRLIMIT(0)")
+            for line in ("SRLIMIT0=1", "fdef0=0", "FDEF(0).#SRL = 0", "VEL0=20;SRLIMITX=1"):
+                assert driver.send_recv(line) == f"?{codes.PROTECTED}", line
+            assert driver.send_recv("?SRLIMIT(0)") == before and driver.send_recv("?FDEF(0)") == "-1"
+            assert driver.send_recv("VEL0=20") == "" and driver.send_recv("?VEL0") == "20"
+        finally:
+            driver.close()

@@ -36,9 +36,10 @@ MAX_LAG_S = 0.25              # s: a real-time twin further behind the wall cloc
 GIL_HANDOFF_S = 0.0001        # s the stepper sleeps after each chunk so client threads get the GIL
 YIELD_S = 0.001               # s the stepper leaves the lock free at most when commands wait
 MOTION_POLL_S = 0.001         # s between checks while a PTP/e waits for its axes
-# ``NAME(…)… =`` or ``X_NAME… =`` (not ``==``-style comparisons inside IF: those have no bare = before them)
+# ``NAME(…)… =``, ``X_NAME… =`` or ``NAME0… =`` / ``NAMEX… =`` (the axis-suffixed form), not ``==``-style
+# comparisons inside IF: those have no bare = before them
 _PROTECTED_ASSIGNMENT = re.compile(r"(?:^|[\s;])(?:SET\s+)?(?:[XYZTABCD]_)?(" + "|".join(sorted(PROTECTED_VARIABLES))
-                                   + r")\b[^=<>]*=(?!=)", re.IGNORECASE)
+                                   + r")[0-7XYZTABCD]?\b[^=<>]*=(?!=)", re.IGNORECASE)
 _WARNING = ("warning: listening on {where}, reachable from other machines; anyone who can connect can move "
             "the (simulated) robot. Use 127.0.0.1 unless you need remote access.")
 
