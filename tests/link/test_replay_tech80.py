@@ -164,10 +164,7 @@ def test_a_software_limit_kills_the_motion_and_keeps_the_motors_enabled(old_driv
         state = driver.poll(0)
         if int(state["fault"]) & FAULT_SRL:
             break
-    deadline = time.monotonic() + 10
-    while int(driver.poll(0)["status"]) & MST_MOVING:
-        assert time.monotonic() < deadline
-    state = driver.poll(0)
+    state = driver.wait_done(0)                         # in position once killed: the record's DMOV
     assert int(state["fault"]) & FAULT_SRL, state      # the driver's RA_PLUS_LS
     assert int(driver.send_recv("?MERR(0)")) == codes.MERR_SOFT_RIGHT_LIMIT
     for axis in (0, 1, 2, 4, 5, 6):                     # killed, not disabled
