@@ -251,9 +251,9 @@ def test_unknown_variable_gets_the_error_frame(driver):
     assert driver.text("?VR") == codes.FIRMWARE_VERSION
 
 
-def _profile(x0: float, y0: float, n: int) -> list[tuple[float, float]]:
-    """n points of a smooth two-axis profile (mm) from (x0, y0), 10 ms apart."""
-    return [(x0 + 2.0 * (1 - math.cos(math.pi * k / n)), y0 + 0.5 * math.sin(math.pi * k / n)) for k in range(1, n + 1)]
+def _profile(x0: float, c0: float, n: int) -> list[tuple[float, float]]:
+    """n points of a smooth profile of X (mm) and C (deg) from (x0, c0), 10 ms apart."""
+    return [(x0 + 2.0 * (1 - math.cos(math.pi * k / n)), c0 + 1.0 * math.sin(math.pi * k / n)) for k in range(1, n + 1)]
 
 
 def test_profile_points_stream_as_the_controller_consumes_them(paced_driver):
@@ -265,19 +265,19 @@ def test_profile_points_stream_as_the_controller_consumes_them(paced_driver):
     connect(driver)
     for axis in range(AXES):
         driver.ack(f"ENABLE {axis}")
-    x0, y0 = poll(driver)["APOS"][:2]
-    points = _profile(x0, y0, 160)
-    for i, axis in enumerate((0, 1)):                 # one data collection per profile axis
+    x0, c0 = poll(driver)["APOS"][0], poll(driver)["APOS"][6]
+    points = _profile(x0, c0, 160)
+    for i, axis in enumerate((0, 6)):                 # one data collection per profile axis
         driver.ack(f"FILL(0,DC_DATA_{i + 1})")
         driver.ack(f"DC/sw {axis},DC_DATA_{i + 1},2000,1,FPOS({axis}),PE({axis}),TIME")
-    driver.ack("GO (0,1)")
-    driver.ack("PATH/tw (0,1)")
+    driver.ack("GO (0,6)")
+    driver.ack("PATH/tw (0,6)")
     for k in range(50):
-        driver.ack(f"POINT (0,1), {points[k][0]:g},{points[k][1]:g}, 10")
+        driver.ack(f"POINT (0,6), {points[k][0]:g},{points[k][1]:g}, 10")
         assert driver.number("?GSFREE(0)") == 49 - k     # each POINT takes a place
-    assert driver.text(f"POINT (0,1), {points[50][0]:g},{points[50][1]:g}, 10") == f"?{codes.BAD_ARGUMENT}"
+    assert driver.text(f"POINT (0,6), {points[50][0]:g},{points[50][1]:g}, 10") == f"?{codes.BAD_ARGUMENT}"
     assert not moving(poll(driver), 0)                # held by /w until GO
-    driver.ack("GO (0,1)")
+    driver.ack("GO (0,6)")
     assert moving(poll(driver), 0)                    # the motion starts at GO
     loaded, seen_free = 50, []
     while loaded < len(points):
@@ -285,9 +285,9 @@ def test_profile_points_stream_as_the_controller_consumes_them(paced_driver):
         free = int(driver.number("?GSFREE(0)"))
         seen_free.append(free)
         for k in range(loaded, min(loaded + free, len(points))):
-            driver.ack(f"POINT (0,1), {points[k][0]:g},{points[k][1]:g}, 10")
+            driver.ack(f"POINT (0,6), {points[k][0]:g},{points[k][1]:g}, 10")
         loaded = min(loaded + free, len(points))
-    driver.ack("ENDS (0,1)")
+    driver.ack("ENDS (0,6)")
     assert any(0 < f < 50 for f in seen_free)         # places free up as the points run, not all at once
     deadline = time.monotonic() + 10
     while driver.number("?GSFREE(0)") < 50:
@@ -295,8 +295,8 @@ def test_profile_points_stream_as_the_controller_consumes_them(paced_driver):
         time.sleep(0.1)
     state = wait_done(driver, 0)
     assert state["APOS"][0] == pytest.approx(points[-1][0], abs=1e-3)
-    assert state["APOS"][1] == pytest.approx(points[-1][1], abs=1e-3)
-    for axis in (0, 1):
+    assert state["APOS"][6] == pytest.approx(points[-1][1], abs=1e-3)
+    for axis in (0, 6):
         driver.ack(f"STOPDC/s {axis}")
     # readbackProfile: both collections ran side by side, each into its own array.
     data = [driver.global_array(f"DC_DATA_{i + 1}", 3, 2000) for i in (0, 1)]
@@ -304,10 +304,12 @@ def test_profile_points_stream_as_the_controller_consumes_them(paced_driver):
         n = sum(1 for t in times if t > 0)
         assert n > 1000, f"DC_DATA_{i + 1} holds {n} samples"
         assert all(b - a == pytest.approx(1.0) for a, b in zip(times[:n - 1], times[1:n]))   # 1 ms apart
-        # each its own axis: the last sample is that axis's motor feedback now, at rest
-        assert fpos[n - 1] == pytest.approx(state["FPOS"][i], abs=1e-9)
-    assert state["FPOS"][0] != state["FPOS"][1]
+        # each its own axis: the last sample is that axis's motor feedback now (settling: 1 µm)
+        assert fpos[n - 1] == pytest.approx(state["FPOS"][(0, 6)[i]], abs=1e-3)
     assert data[0][2][:100] == data[1][2][:100]       # started together, at the GO
+    # The twist about z winds bands 1 and 6 differently: not one array copied.
+    spread = max(abs((a - data[0][0][0]) - (b - data[1][0][0])) for a, b in zip(data[0][0][:1500], data[1][0][:1500]))
+    assert spread > 0.5, f"FPOS(0) and FPOS(6) change alike within {spread:.3g} mm"
 
 
 def test_a_refused_move_leaves_its_code_in_merr(driver):
