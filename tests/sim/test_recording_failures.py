@@ -131,3 +131,19 @@ def test_a_long_file_recording_does_not_grow_the_process(tmp_path):
     assert rss_mib() - before < 10 and len(rec) == 240_000
     rec.stop()
     assert len(read_recording(tmp_path / "long.h5")[0]["FPOS(0)"]) == 240_000
+
+
+def test_a_write_failure_at_stop_is_reported_once_by_stop(tmp_path):
+    ctl = hexaband.connect("sim")
+    rec = ctl.record(CHANNELS, path=str(tmp_path / "r.h5"), flush_every=100)
+    ctl.sleep(0.2)                                          # 200 samples written
+    rec.flush_every = 10**6
+    ctl.sleep(0.05)                                         # 50 waiting for the last write, at stop
+    _fail_flushes_after(rec, 0)
+    with pytest.raises(RecordingError, match="No space left"):
+        rec.stop()
+    rec.stop()                                              # nothing more
+    assert not rec.active and len(read_recording(tmp_path / "r.h5")[0]["time"]) == 200
+    ctl.sleep(0.1)
+    assert ctl.record(["time"]).active                      # the controller records again
+    ctl.close()

@@ -83,6 +83,7 @@ class Recording:
         self._unwritten = 0     # samples at the end of _blocks not yet in the file
         self._written = 0       # samples in the file
         self.error: RecordingError | None = None
+        self._stopping = False  # stop() has called on_stop: a failure then must not call it again
         self._on_stop = on_stop
         self._file = None
         self.active = True
@@ -157,7 +158,9 @@ class Recording:
         """Stop after a failed write: close the file as far as it can be, raise RecordingError."""
         self.error = RecordingError(str(self.path), cause)
         self.active = False                  # the controller's last samples no longer come here
-        self._on_stop(self)
+        if not self._stopping:
+            self._stopping = True
+            self._on_stop(self)
         self._blocks, self._unwritten = [], 0
         self._close_quietly(failed=True)
         raise RecordingError(str(self.path), cause)     # not self.error: its traceback would hold frames
@@ -186,7 +189,10 @@ class Recording:
         """End data collection and close the file."""
         if not self.active:
             return
+        self._stopping = True
         self._on_stop(self)
+        if not self.active:                  # the last samples' write failed (and raised) already
+            return
         self.active = False
         self._write()
         if self._file is not None:
