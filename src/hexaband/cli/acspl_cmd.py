@@ -12,20 +12,28 @@ from .common import COMMAND, LevelOption, RobotOption, err_console, level_option
 
 OutOption = Annotated[Path | None, typer.Option("--out", "-o", help="File to write; default: standard output.",
                                                 dir_okay=False)]
+SupervisorOption = Annotated[bool, typer.Option("--supervisor", help="Write the safety supervisor (its own buffer, "
+                                                "AUTOEXEC) instead of the CONNECT program.")]
 
 
 def register(app: typer.Typer) -> None:
     app.command(**COMMAND)(acspl)
 
 
-def acspl(robot_file: RobotOption = None, level: LevelOption = "full", out: OutOption = None) -> None:
-    """ACSPL+ program: CONNECT each motor to its band's motor length (mm) from the pose axes (mm, deg)."""
-    from ..acspl.generator import generate_connect_program
+def acspl(robot_file: RobotOption = None, level: LevelOption = "full", out: OutOption = None,
+          supervisor: SupervisorOption = False) -> None:
+    """ACSPL+ program: CONNECT each motor to its band's motor length (mm) from the pose axes (mm, deg),
+    with the safety envelope the controller enforces (XVEL, XACC, software limits, CERRV, FMASK, FDEF)."""
+    from ..acspl.generator import generate_connect_program, generate_supervisor_program
+    from ..motion.envelope import safety_envelope
 
     level_option(level)
     if out is not None:
         output_file("--out", out)
-    text = generate_connect_program(robot_from_option(robot_file), level)
+    robot = robot_from_option(robot_file)
+    envelope = safety_envelope(robot)
+    text = (generate_supervisor_program(robot, envelope) if supervisor
+            else generate_connect_program(robot, level, envelope))
     if out is None:
         typer.echo(text, nl=False)
         return
