@@ -13,14 +13,13 @@ from __future__ import annotations
 import contextlib
 import datetime
 import ipaddress
-import re
 import socket
 import sys
 import threading
 import time
 
-from ..control.codes import PROTECTED, PROTECTED_VARIABLES, TOO_MANY_CONNECTIONS
-from ..errors import ControllerRefused, InputError
+from ..control.codes import PROTECTED_VARIABLES, TOO_MANY_CONNECTIONS
+from ..errors import InputError
 from ..robot import Robot
 from .binary import Frame
 from .protocol import DEFAULT_PORT, LineSplitter, LinkError, frame_error
@@ -36,9 +35,6 @@ MAX_LAG_S = 0.25              # s: a real-time twin further behind the wall cloc
 GIL_HANDOFF_S = 0.0001        # s the stepper sleeps after each chunk so client threads get the GIL
 YIELD_S = 0.001               # s the stepper leaves the lock free at most when commands wait
 MOTION_POLL_S = 0.001         # s between checks while a PTP/e waits for its axes
-# ``NAME(…)… =`` or ``X_NAME… =`` (not ``==``-style comparisons inside IF: those have no bare = before them)
-_PROTECTED_ASSIGNMENT = re.compile(r"(?:^|[\s;])(?:SET\s+)?(?:[XYZTABCD]_)?(" + "|".join(sorted(PROTECTED_VARIABLES))
-                                   + r")\b[^=<>]*=(?!=)", re.IGNORECASE)
 _WARNING = ("warning: listening on {where}, reachable from other machines; anyone who can connect can move "
             "the (simulated) robot. Use 127.0.0.1 unless you need remote access.")
 
@@ -71,6 +67,10 @@ class TwinHost:
         self.controller = controller
         self.realtime = realtime
         self.protect = protect
+        # Protect mode is checked where variables are written (the twin's WriteGuard): whatever
+        # expression, label or program names the variable, and for programs loaded from the network
+        # whenever they run. Every command held under this host's lock is a network command.
+        controller.write_guard.protected = PROTECTED_VARIABLES if protect else frozenset()
         controller.programs        # create the program buffers now, not lazily from a client thread
         self._lock = threading.Lock()
         self._waiting = 0
@@ -80,20 +80,8 @@ class TwinHost:
         self.error: str | None = None
 
     def protect_write(self, name: str) -> None:
-        """Refuse (?3103) a network write to a safety mask or configuration variable in protect mode."""
-        if self.protect and name.upper() in PROTECTED_VARIABLES:
-            raise ControllerRefused(PROTECTED, f"{name.upper()} is protected: the server runs with --protect and "
-                                    "refuses network writes to safety masks and configuration "
-                                    f"({', '.join(sorted(PROTECTED_VARIABLES))})")
-
-    def protect_text(self, text: str) -> None:
-        """Refuse (?3103) a line or program text that assigns a protected variable, in protect mode."""
-        if not self.protect:
-            return
-        for line in text.splitlines():
-            m = _PROTECTED_ASSIGNMENT.search(line)
-            if m:
-                self.protect_write(m.group(1))
+        """Refuse (?3103) a network write to a protected variable before a binary write begins."""
+        self.controller.write_guard.check(name.upper())
 
     def locked(self) -> "_Held":
         """Hold the twin between two controller cycles (``with host.locked(): ...``)."""
@@ -374,8 +362,10 @@ class _Held:
         host._waiting += 1
         host._lock.acquire()
         host._waiting -= 1
+        host.controller.write_guard.network = True      # what runs under it came from a client
 
     def __exit__(self, *exc: object) -> None:
+        self._host.controller.write_guard.network = False
         self._host._lock.release()
 
 

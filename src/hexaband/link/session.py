@@ -86,7 +86,6 @@ class Session:
             return self._explain(explain.group(1))
         if line.startswith("#") and not line[1:].lstrip().upper().startswith("VGV"):
             return self._buffer_command(line)
-        self.host.protect_text(line)
         with self.host.locked():
             reply = answer(self.host.controller, line)
         if reply.wait_axes:
@@ -144,7 +143,6 @@ class Session:
         if problem is not None:
             return self._error_reply(*problem)
         try:
-            self.host.protect_text(text)
             with self.host.locked():
                 programs = self.host.controller.programs
             # Compiling is pure and may be slow: outside the lock, so the twin and the other clients go on.

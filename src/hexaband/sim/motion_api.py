@@ -27,7 +27,7 @@ from . import bits as B
 from . import engine as E
 from .plan_cache import PlanCache
 from .refusal import ControllerError
-from .settings import JOG_LIMIT_S, PATH_MAX_POINTS
+from .settings import JOG_LIMIT_S, MAX_PTP_S, PATH_MAX_POINTS
 from .twin_base import TwinBase
 
 if TYPE_CHECKING:
@@ -45,9 +45,16 @@ class MotionAPI(TwinBase):
     _plans: PlanCache
     moving: bool
     faults: list[Fault]
+    #: False: a bare controller, as a SPiiPlus is: moves run as profiled, with no reachability check,
+    #: band-space check or time scaling of hexaband's; only the controller's own variables (XVEL,
+    #: XACC, software limits, FMASK) and its programs bound them. For showing what a generated
+    #: program's envelope holds on its own.
+    checked: bool = True
 
     if TYPE_CHECKING:
         def wait(self, timeout: float = 60.0) -> None: ...
+
+        def profile_limit(self, name: str, axis: int) -> float: ...
 
         @staticmethod
         def _axis_number(axis: int | str, what: str) -> int: ...
@@ -114,6 +121,8 @@ class MotionAPI(TwinBase):
         """Refuse a move of the pose to ``target`` (m, rad, as asked; ``end`` the pose it commands)
         unless the target, and where the pose drives the motors the straight line to it from the
         present command, pass ``check``; a line that passed is remembered (``PlanCache``)."""
+        if not self.checked:
+            return
         if not self._pose_drives_motors():
             require_reachable(self.robot, target, what)
             return
@@ -142,8 +151,8 @@ class MotionAPI(TwinBase):
             for a, v in zip(axes, goal):
                 if a in B.POSE_AXES:
                     user[B.POSE_AXES.index(a)] = v
-            target = pose_from_user(user)
-            require_reachable(self.robot, target, "move_axes")
+            if self.checked:
+                require_reachable(self.robot, pose_from_user(user), "move_axes")
         self._require_enabled(axes, "move_axes")
         if np.any(self.axi[axes, E.ACTIVE]) or self.glob[E.STOPPING]:
             raise ControllerError(B.ERR_MOTION_IN_PROGRESS, f"move_axes refused: motion in progress on {axes}")
@@ -171,12 +180,13 @@ class MotionAPI(TwinBase):
             if not np.isfinite(velocity) or velocity == 0:
                 raise InputError(f"jog: velocity {velocity}; give a finite, non-zero velocity")
             speeds[:] = abs(velocity)
+        speeds = np.minimum(speeds, [self.profile_limit("VEL", a) for a in axes])      # at most XVEL
         sign = -1.0 if velocity is not None and velocity < 0 else 1.0
         direction = np.full(len(axes), sign)
         start = self.axr[axes, E.APOS].copy()
         reach = float(speeds.max()) * JOG_LIMIT_S
         pose_axes = [k for k, a in enumerate(axes) if a in B.POSE_AXES]
-        if pose_axes:
+        if pose_axes and self.checked:
             reach = self._jog_reach(axes, start, direction * speeds / speeds.max(), reach)
             if reach <= 0:
                 raise UnreachablePoseError("jog refused: the first step leaves the workspace",
@@ -293,6 +303,7 @@ class MotionAPI(TwinBase):
         (``_require_reachable_move``). A plan asked for again comes from ``_plans``.
         """
         start = self.axr[axes, E.APOS].copy()
+        vel, acc, jerk = self._inside_envelope(axes, start, goal, vel, acc, jerk, what)
         drives = self._pose_drives_motors()
         key = PlanCache.key("ptp", axes, start, goal, vel, acc, jerk, self.axr[self.pose_axes, E.APOS], drives)
         planned = self._plans.get(key)
@@ -304,6 +315,32 @@ class MotionAPI(TwinBase):
         profile, band = planned
         self._load_tables(axes, profile.poses.T, profile.rates.T, profile.accelerations.T, band)
         return float(profile.times[-1])
+
+    def _inside_envelope(self, axes: list[int], start: NDArray[np.float64], goal: NDArray[np.float64], vel, acc,
+                         jerk, what: str):
+        """A PTP's velocity, acceleration and jerk (user units) at most each axis's maxima in force
+        (XVEL, XACC, XACC / JERK_RAMP_S: ``profile_limit``), whatever VEL, ACC, JERK or ``PTP/v``
+        asked.
+
+        Raises
+        ------
+        ControllerError
+            ``?3100`` when even the fastest profile these values allow would take longer than
+            ``MAX_PTP_S`` (a tiny VEL, ACC or JERK): nothing is planned, nothing moves.
+        """
+        top = np.array([[self.profile_limit(name, a) for a in axes] for name in ("VEL", "ACC", "JERK")])
+        vel, acc, jerk = np.minimum(vel, top[0]), np.minimum(acc, top[1]), np.minimum(jerk, top[2])
+        travel = np.abs(np.asarray(goal, dtype=np.float64) - start)
+        with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
+            # The shortest time any jerk-limited profile within these limits needs for each travel.
+            shortest = np.maximum.reduce([travel / vel, 2.0 * np.sqrt(travel / acc), np.cbrt(32.0 * travel / jerk)])
+        shortest = np.where(travel > 0, shortest, 0.0)
+        if not np.all(shortest <= MAX_PTP_S):
+            k = int(np.argmax(np.where(np.isfinite(shortest), shortest, np.inf)))
+            raise ControllerError(B.ERR_COMMAND_REFUSED, f"{what} refused: axis {axes[k]} would take at least "
+                                  f"{shortest[k]:.3g} s with VEL {vel[k]:.3g}, ACC {acc[k]:.3g}, JERK {jerk[k]:.3g}; "
+                                  f"a PTP may take at most {MAX_PTP_S:g} s")
+        return vel, acc, jerk
 
     def _pose_drives_motors(self) -> bool:
         """True if a motor follows the pose axes (not every motor axis has #DEFCON set)."""
@@ -336,7 +373,7 @@ class MotionAPI(TwinBase):
                 profiles[scale] = jerk_limited(start, goal, vel * scale, acc * scale**2, jerk * scale**3, dt)
             return profiles[scale]
 
-        if not any(a in B.POSE_AXES for a in axes) or not self._pose_drives_motors():
+        if not any(a in B.POSE_AXES for a in axes) or not self._pose_drives_motors() or not self.checked:
             return profile(1.0), None, None
         base = self.axr[self.pose_axes, E.APOS].copy()
         users: dict[float, tuple[NDArray[np.float64], ...]] = {}

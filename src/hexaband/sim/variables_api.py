@@ -15,7 +15,9 @@ from typing import TYPE_CHECKING, Callable, Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from ..errors import ArgumentRefused, InputError
+from ..acspl.envelope import JERK_RAMP_S, jerk_bound
+from ..control.codes import PROTECTED
+from ..errors import ArgumentRefused, ControllerRefused, InputError
 from . import bits as B
 from . import engine as E
 from .refusal import ControllerError
@@ -28,9 +30,32 @@ _REAL_VARIABLES = {name: getattr(E, name) for name in
                     "CERRV", "TARGRAD", "RVEL", "RACC")}
 _INT_VARIABLES = {"MST": E.MST, "AST": E.MST, "FAULT": E.FAULT, "FMASK": E.FMASK, "MERR": E.MERR}
 _WRITABLE = B.WRITABLE_AXIS_VARIABLES
-# Settings the engine does not use, kept per axis: maximum velocity and acceleration (user units; not
-# enforced on VEL and ACC by the twin) and the default fault responses.
+# Settings the engine does not use, kept per axis: maximum velocity and acceleration (user units; the
+# factory values of a card before its program writes the envelope) and the default fault responses.
 _SETTINGS = {"XVEL": 1e4, "XACC": 1e6, "FDEF": -1.0}
+# Profile variables and the maximum that bounds each (JERK: XACC / JERK_RAMP_S, hexaband's choice).
+_BOUNDED_BY = {"VEL": "XVEL", "ACC": "XACC", "DEC": "XACC", "KDEC": "XACC", "JERK": "XACC"}
+PROFILE_POLICIES = ("refuse", "clip")
+
+
+class WriteGuard:
+    """Where variables are written, the twin refuses (?3103) what the network may not write.
+
+    ``protected`` is empty unless a server runs with ``--protect``; ``network`` is true while a write
+    arrives from the network: a terminal line or binary write of a network client (the server sets
+    it around the command) or a line of a program loaded from the network (the program buffers set
+    it for that buffer's turn). Every write to a controller variable passes :meth:`check`,
+    whatever expression named it.
+    """
+
+    def __init__(self) -> None:
+        self.protected: frozenset[str] = frozenset()
+        self.network = False
+
+    def check(self, name: str) -> None:
+        if self.network and name in self.protected:
+            raise ControllerRefused(PROTECTED, f"{name} is protected: the server runs with --protect and refuses "
+                                    f"network writes to {', '.join(sorted(self.protected))}")
 
 
 class VariablesAPI(TwinBase):
@@ -39,6 +64,25 @@ class VariablesAPI(TwinBase):
     _settings: dict[tuple[str, int], float]
     enabled: NDArray[np.bool_]
     homed: bool
+    #: A profile value above its maximum (VEL > XVEL; ACC, DEC, KDEC > XACC; JERK > XACC/JERK_RAMP_S):
+    #: ``"refuse"`` the write (?2034, the default) or ``"clip"`` it to the maximum. Public sources do not
+    #: settle which a SPiiPlus does: hexaband's choice, a setting. Either way a motion runs with
+    #: at most the maxima in force when it starts.
+    profile_policy: str = "refuse"
+
+    @property
+    def write_guard(self) -> WriteGuard:
+        """The :class:`WriteGuard` every variable write of this twin passes."""
+        guard = self.__dict__.get("_write_guard")
+        if guard is None:
+            guard = self.__dict__["_write_guard"] = WriteGuard()
+        return guard
+
+    def profile_limit(self, name: str, axis: int) -> float:
+        """The largest value profile variable ``name`` (VEL, ACC, DEC, KDEC, JERK) of ``axis`` may
+        take now, user units: XVEL, XACC or XACC / JERK_RAMP_S."""
+        maximum = self._settings.get((_BOUNDED_BY[name], axis), _SETTINGS[_BOUNDED_BY[name]])
+        return float(jerk_bound(maximum)) if name == "JERK" else float(maximum)
 
     if TYPE_CHECKING:
         def axis_moving(self, axis: int) -> bool: ...
@@ -83,10 +127,18 @@ class VariablesAPI(TwinBase):
         if key not in _WRITABLE:
             raise ArgumentRefused(f"{key}({axis}) is read-only here; writable: {', '.join(sorted(_WRITABLE))}",
                                   B.READ_ONLY)
+        self.write_guard.check(key)
         value = float(value)
         if not np.isfinite(value):
             raise ArgumentRefused(f"{key}({axis}) = {value}: give a finite value")
+        if key in _BOUNDED_BY and value > (limit := self.profile_limit(key, axis)):
+            if self.profile_policy != "clip":
+                bound = f"XACC({axis}) / {JERK_RAMP_S:g} s" if key == "JERK" else f"{_BOUNDED_BY[key]}({axis})"
+                raise ArgumentRefused(f"{key}({axis}) = {value:g}: above its maximum {bound} = {limit:g}")
+            value = limit
         if key == "FMASK":
+            if not -2**63 <= value < 2**63:
+                raise ArgumentRefused(f"FMASK({axis}) = {value:g}: give a 64-bit integer")
             self.axi[axis, E.FMASK] = int(value)
             return
         if key in _SETTINGS:
@@ -153,6 +205,7 @@ class VariablesAPI(TwinBase):
         keeps the default band-transmission connect and other axes hold their RPOS.
         """
         axis = self._axis_number(axis, "MFLAGS axis")
+        self.write_guard.check("MFLAGS")
         if self.axi[axis, E.MST] & B.MST_ENABLE:
             raise ControllerError(B.ERR_MFLAGS_WHILE_ENABLED, f"MFLAGS({axis}) cannot change while the motor is enabled")
         if value:

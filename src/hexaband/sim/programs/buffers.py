@@ -72,6 +72,7 @@ class BufferState:
     till_deadline_ms: float | None = None
     tilling: bool = False                 # a TILL is waiting (it was false at least once)
     waiting_motion: list[int] | None = None
+    network: bool = False                 # loaded from the network: its writes pass the WriteGuard as such
     in_routine: list["_Interrupted"] = field(default_factory=list)   # the autoroutine running, if any
     edges: list[bool] = field(default_factory=list)
     error: AcsplError | None = None
@@ -181,8 +182,10 @@ class ProgramManager:
                 raise CompileError(codes.DUPLICATE_NAME, f"{name} was declared meanwhile as {known[0]}"
                                    f"{''.join(f'({d})' for d in known[1])}; load the program again", index)
         self._declare(program.new_globals)
+        # A program installed while a network command runs came from the network (``WriteGuard``).
         self.buffers[index] = BufferState(text=program.text, program=program, locals_=_locals(program),
-                                          edges=[False] * len(program.autoroutines))
+                                          edges=[False] * len(program.autoroutines),
+                                          network=self.controller.write_guard.network)
         self._loaded = [(k, b) for k, b in enumerate(self.buffers) if b.program is not None]
 
     def load(self, index: int, text: str) -> None:
@@ -352,8 +355,11 @@ class ProgramManager:
         """Run one line of every running buffer, fire autoroutines, sample program DC."""
         now_ms = self.memory.now_ms()
         budget = self.memory.budget
+        guard = self.controller.write_guard
+        outer = guard.network               # a network command may run cycles (it stays one)
         for index, buf in self._loaded:
             budget[0] = CYCLE_BUDGET        # each buffer its own budget, spent by all it runs this cycle
+            guard.network = buf.network     # its writes are checked as their origin's
             try:
                 if buf.program.autoroutines:
                     self._autoroutines(index, buf)
@@ -361,6 +367,7 @@ class ProgramManager:
                     self._line(index, buf, now_ms)
             except _RUNTIME_ERRORS as exc:
                 self._fail(index, buf, _runtime_error(exc), *_where_in_block(buf, exc))
+        guard.network = outer
         if self.dc is not None:
             self._sample_dc(now_ms)
 
