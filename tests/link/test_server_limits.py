@@ -101,7 +101,12 @@ def test_protect_refuses_programs_and_binary_writes_too(robot, terminal_at):
     with TwinServer(robot, port=0, realtime=False, protect=True) as server:
         t = terminal_at(server.address)
         t.send("#1W\rFMASK(0) = 0\rSTOP\r#\r")
-        assert t.reply() == f"?{codes.PROTECTED}"
+        assert t.reply() == ""                       # loaded; its write is refused where it runs
+        assert t.ask("START 1") == ""
+        for _ in range(200):
+            if t.ask("#1S").startswith("0 "):
+                break
+        assert t.ask("#1S").split()[2] == str(codes.PROTECTED)
         t.send(write_request("FMASK", 0, np.array([0]), real=False))
         head, data = frame_reply(t)
         assert data == f"?{codes.PROTECTED}\r".encode()
