@@ -18,6 +18,7 @@ import hexaband
 from hexaband.acspl import errors as codes
 from hexaband.acspl import parse
 from hexaband.acspl.generator import NEWTON_MAX_ITERATIONS, generate_connect_program
+from hexaband.motion.envelope import safety_envelope
 from hexaband.cli import app, main
 from hexaband.errors import InputError
 from hexaband.robot import default_robot_path, robot_from_dict, sample_poses
@@ -241,7 +242,8 @@ def test_cli_writes_the_program_file(gen_cli, gen_robots, tmp_path, level):
     result = gen_cli("acspl", "--level", level, "--out", out)
     assert result.exit_code == 0, result.output
     text = out.read_text(encoding="utf-8")
-    assert text == generate_connect_program(gen_robots["default"], level)
+    robot = gen_robots["default"]
+    assert text == generate_connect_program(robot, level, safety_envelope(robot))
     hexaband.connect("sim", robot=gen_robots["default"]).load_program(0, text)
 
 
@@ -251,7 +253,8 @@ def test_cli_prints_to_stdout_and_reads_the_robot_file(gen_cli, tmp_path):
                     encoding="utf-8")
     result = gen_cli("acspl", "--robot", path, "--level", "winding")
     assert result.exit_code == 0, result.output
-    assert result.stdout == generate_connect_program(hexaband.load_robot(path), "winding")
+    robot = hexaband.load_robot(path)
+    assert result.stdout == generate_connect_program(robot, "winding", safety_envelope(robot))
     assert "CONNECT RPOS(7) = 1000 * ML7" in result.stdout and f"robot file: {path}" in result.stdout
 
 

@@ -89,6 +89,8 @@ def _positive_range(v: tuple[float, float]) -> tuple[float, float]:
 
 
 PI = math.pi
+ELASTIC_STRESS = 3e9    # Pa: bending stress E·t/(2·r0) a band may take on its core (spring steel's order)
+SCALE_FACTOR = 20.0     # joints further out than this many longest free lengths: the file is not in m
 
 
 class _Strict(BaseModel):
@@ -181,6 +183,16 @@ class BandConfig(_Strict):
         if not 1e-9 <= per_count <= 1e-4:
             raise ValueError(f"belt_ratio {self.belt_ratio:g} and counts_per_rev {self.counts_per_rev} give "
                              f"{per_count:.3g} m of band per encoder count; a servo works with 1e-09 … 0.0001 m")
+        return self
+
+    @model_validator(mode="after")
+    def _bending_elastic(self) -> "BandConfig":
+        # Wound on its core the band bends to strain t/(2·r0); past the elastic limit it stays bent.
+        strain, limit = self.thickness / (2 * self.core_radius), ELASTIC_STRESS / self.youngs_modulus
+        if strain > limit:
+            raise ValueError(f"thickness {self.thickness:g} m on core_radius {self.core_radius:g} m bends the band to "
+                             f"{strain:.3g} strain (t/(2·r0)); its elastic limit is {limit:.3g} "
+                             f"({ELASTIC_STRESS / 1e9:g} GPa / youngs_modulus): a larger core or a thinner band")
         return self
 
 
@@ -276,6 +288,35 @@ class RobotConfig(_Strict):
                         raise ValueError(
                             f"bands[{i}].{key} and bands[{j}].{key} coincide at {points[i].tolist()} m; "
                             "joints must be at least 1e-6 m apart")
+        return self
+
+    @model_validator(mode="after")
+    def _wound_drums_apart(self) -> "RobotConfig":
+        # Each drum, its whole band wound, reaches r = sqrt(r0² + t·L/π) from its axis; the drums sit at
+        # their base joints (within a core radius), so two of them must stand further apart than their
+        # two full radii.
+        points = np.array([b.base_joint for b in self.bands])
+        full = [math.sqrt(b.core_radius ** 2 + b.thickness * b.total_length / PI) for b in self.bands]
+        for i in range(6):
+            for j in range(i + 1, 6):
+                gap = float(np.linalg.norm(points[i] - points[j]))
+                if gap < full[i] + full[j]:
+                    raise ValueError(f"bands[{i}] and bands[{j}]: fully wound drums of radius {full[i]:.3g} m and "
+                                     f"{full[j]:.3g} m (sqrt(r0² + t·total_length/π)) overlap, their base joints "
+                                     f"{gap:.3g} m apart; shorten the bands or move the drums apart")
+        return self
+
+    @model_validator(mode="after")
+    def _metre_scale(self) -> "RobotConfig":
+        # A file written in mm has joints a thousand times further out than its bands are long.
+        reach = max(float(np.abs(np.array(getattr(b, key))).max()) for b in self.bands
+                    for key in ("base_joint", "platform_joint"))
+        reach = max(reach, float(np.abs(np.array(self.home_pose[:3])).max()))
+        longest = max(b.free_length[1] for b in self.bands)
+        if reach > SCALE_FACTOR * longest:
+            raise ValueError(f"positions look like millimetres: a joint or the home position lies {reach:g} m out, "
+                             f"{reach / longest:.0f} times the longest free_length {longest:g} m; robot files "
+                             "are in m")
         return self
 
 
