@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 import hexaband
@@ -30,7 +30,7 @@ def envelope(robot):
 
 
 def _slack(ctl) -> bool:
-    return any(f.name in ("BAND_SLACK",) or "BAND_SLACK" in str(f) for f in ctl.faults)
+    return any("BAND_SLACK" in f.names for f in ctl.faults)
 
 
 def _terminal(ctl, line: str) -> str:
@@ -111,19 +111,21 @@ def test_a_ptp_that_would_take_too_long_is_refused(robot):
     assert not ctl.moving
 
 
+_NAMES = ("VEL", "ACC", "DEC", "JERK", "KDEC")
+# Any float (NaN, ±inf, subnormal, negative), the extremes of the probes, and any magnitude in between.
 _VALUES = st.one_of(st.floats(allow_nan=True, allow_infinity=True),
                     st.sampled_from([0.0, -1.0, 1e-300, 1e-9, 1e9, 1e12, 1e15, 1e300, 5e-324]),
-                    st.floats(min_value=1e-3, max_value=1e7))
+                    st.integers(-3, 18).map(lambda k: 10.0 ** k))
 
 
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(values=st.lists(st.tuples(st.sampled_from(["VEL", "ACC", "DEC", "JERK", "KDEC"]), _VALUES), max_size=6),
-       axis=st.sampled_from(["X", "Y", "Z", "A", "B", "C"]), target=st.floats(-1000, 1000),
-       halt=st.booleans())
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(values=st.tuples(*[_VALUES] * len(_NAMES)), axis=st.sampled_from(["X", "Y", "Z", "A", "B", "C"]),
+       target=st.floats(-1000, 1000), halt=st.booleans())
+@example(values=(1e9, 1e12, 1e12, 1e15, 3000.0), axis="Z", target=-300.0, halt=False)      # the probe
 def test_any_profile_values_through_the_terminal_never_slacken_a_band(robot, values, axis, target, halt):
     ctl = hexaband.connect("sim", robot=robot)
     ctl.enable()
-    for name, value in values:
+    for name, value in zip(_NAMES, values):
         _terminal(ctl, f"{name}({axis}) = {value!r}")
         assert math.isfinite(ctl.variable(name, axis)) and 0 < ctl.variable(name, axis)
     origin = ctl.variable("APOS", axis)
@@ -139,3 +141,16 @@ def test_any_profile_values_through_the_terminal_never_slacken_a_band(robot, val
         ctl.kill()
         ctl.sleep(1.0)
     assert not _slack(ctl), (reply, [str(f) for f in ctl.faults])
+
+
+def test_a_lower_xvel_bounds_the_next_move_and_clip_stores_the_maximum(robot):
+    ctl = hexaband.connect("sim", robot=robot)
+    ctl.enable()
+    ctl.terminal("VEL(Z) = 100")
+    ctl.terminal("XVEL(Z) = 10")
+    assert ctl.move_axes([2], [ctl.variable("APOS", 2) - 5.0]) >= 0.5        # 5 mm at ≤ 10 mm/s
+    ctl.wait()
+    assert ctl.terminal("VEL(Z) = 50") == "?2034" and ctl.variable("VEL", "Z") == 100
+    ctl.profile_policy = "clip"
+    assert ctl.terminal("VEL(Z) = 50") == "" and ctl.variable("VEL", "Z") == 10
+    assert ctl.terminal("JERK(Z) = 1e300") == "" and ctl.variable("JERK", "Z") == pytest.approx(1e6 / JERK_RAMP_S)

@@ -10,6 +10,7 @@
 from __future__ import annotations
 
 import math
+from functools import cached_property
 from typing import TYPE_CHECKING, Callable, Sequence
 
 import numpy as np
@@ -70,13 +71,10 @@ class VariablesAPI(TwinBase):
     #: at most the maxima in force when it starts.
     profile_policy: str = "refuse"
 
-    @property
+    @cached_property
     def write_guard(self) -> WriteGuard:
         """The :class:`WriteGuard` every variable write of this twin passes."""
-        guard = self.__dict__.get("_write_guard")
-        if guard is None:
-            guard = self.__dict__["_write_guard"] = WriteGuard()
-        return guard
+        return WriteGuard()
 
     def profile_limit(self, name: str, axis: int) -> float:
         """The largest value profile variable ``name`` (VEL, ACC, DEC, KDEC, JERK) of ``axis`` may
