@@ -89,7 +89,8 @@ def _positive_range(v: tuple[float, float]) -> tuple[float, float]:
 
 
 PI = math.pi
-ELASTIC_STRESS = 3e9    # Pa: bending stress E·t/(2·r0) a band may take on its core (spring steel's order)
+ELASTIC_STRAIN = 0.01   # bending strain t/(2·r0) a band takes elastically: spring steel's order (hexaband's bound)
+ELASTIC_STRESS = 3e9    # Pa: or this stress (E·strain), for soft materials that stay elastic further
 SCALE_FACTOR = 20.0     # joints further out than this many longest free lengths: the file is not in m
 
 
@@ -188,11 +189,13 @@ class BandConfig(_Strict):
     @model_validator(mode="after")
     def _bending_elastic(self) -> "BandConfig":
         # Wound on its core the band bends to strain t/(2·r0); past the elastic limit it stays bent.
-        strain, limit = self.thickness / (2 * self.core_radius), ELASTIC_STRESS / self.youngs_modulus
+        strain = self.thickness / (2 * self.core_radius)
+        limit = max(ELASTIC_STRAIN, ELASTIC_STRESS / self.youngs_modulus)
         if strain > limit:
             raise ValueError(f"thickness {self.thickness:g} m on core_radius {self.core_radius:g} m bends the band to "
-                             f"{strain:.3g} strain (t/(2·r0)); its elastic limit is {limit:.3g} "
-                             f"({ELASTIC_STRESS / 1e9:g} GPa / youngs_modulus): a larger core or a thinner band")
+                             f"{strain:.3g} strain (t/(2·r0)); its elastic limit is {limit:.3g} (the larger of "
+                             f"{ELASTIC_STRAIN:g} and {ELASTIC_STRESS / 1e9:g} GPa / youngs_modulus): a larger core "
+                             "or a thinner band")
         return self
 
 
