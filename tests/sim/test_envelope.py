@@ -154,3 +154,17 @@ def test_a_lower_xvel_bounds_the_next_move_and_clip_stores_the_maximum(robot):
     ctl.profile_policy = "clip"
     assert ctl.terminal("VEL(Z) = 50") == "" and ctl.variable("VEL", "Z") == 10
     assert ctl.terminal("JERK(Z) = 1e300") == "" and ctl.variable("JERK", "Z") == pytest.approx(1e6 / JERK_RAMP_S)
+
+
+def test_supervisor_kills_once_at_the_workspace_box_and_lets_the_robot_move_back(robot, envelope):
+    ctl = _bare_with_programs(robot, envelope)
+    home_z = ctl.variable("APOS", "Z")
+    ctl.terminal("PTP Z, -900")
+    ctl.sleep(6.0)
+    stopped = ctl.variable("APOS", "Z")
+    assert envelope.box_low[2] - 20.0 < stopped < envelope.box_low[2] and not ctl.moving
+    assert ctl.read("HXSTOP") == 3
+    ctl.terminal(f"PTP Z, {home_z!r}")
+    ctl.sleep(6.0)
+    assert ctl.variable("APOS", "Z") == pytest.approx(home_z, abs=1e-6) and ctl.read("HXSTOP") == 0
+    assert not _slack(ctl) and ctl.faults == []

@@ -102,6 +102,12 @@ def _n(value: float) -> str:
     return f"{float(value):.9g}"
 
 
+def _jerk_clip(axis: int) -> str:
+    """The line that brings JERK(axis) back to at most XACC(axis) / JERK_RAMP_S."""
+    bound = f"XACC({axis}) / {_n(JERK_RAMP_S)}"
+    return f"IF JERK({axis}) > {bound}; JERK({axis}) = {bound}; END"
+
+
 def envelope_lines(robot: "Robot", envelope: Envelope) -> list[str]:
     """Program lines that write ``envelope`` into the controller (user units: mm, deg).
 
@@ -124,8 +130,7 @@ def envelope_lines(robot: "Robot", envelope: Envelope) -> list[str]:
     for a in B.POSE_AXES:
         out.append(f"IF VEL({a}) > XVEL({a}); VEL({a}) = XVEL({a}); END; "
                    + "; ".join(f"IF {v}({a}) > XACC({a}); {v}({a}) = XACC({a}); END" for v in ("ACC", "DEC", "KDEC"))
-                   + f"; IF JERK({a}) > XACC({a}) / {_n(JERK_RAMP_S)}; JERK({a}) = XACC({a}) / {_n(JERK_RAMP_S)}; END"
-                   + f"  ! {letters[a]}")
+                   + f"; {_jerk_clip(a)}  ! {letters[a]}")
     for i in range(6):
         a = int(robot.axes[i])
         out.append(f"SLLIMIT({a}) = {_n(envelope.sllimit[a])}; SRLIMIT({a}) = {_n(envelope.srlimit[a])}; "
@@ -142,8 +147,7 @@ def supervisor_lines(robot: "Robot", envelope: Envelope) -> list[str]:
     workspace box. HXSTOP holds the reason: 1 position error, 2 speed, 3 workspace box."""
     motors = [int(a) for a in robot.axes]
     all_axes = ", ".join(str(a) for a in sorted(set(motors) | set(B.POSE_AXES)))
-    jerk = [f"IF JERK({a}) > XACC({a}) / {_n(JERK_RAMP_S)}; JERK({a}) = XACC({a}) / {_n(JERK_RAMP_S)}; END"
-            for a in B.POSE_AXES]
+    jerk = [_jerk_clip(a) for a in B.POSE_AXES]
     pe = " | ".join(f"(ABS(PE({a})) > {_n(PE_SHARE)} * CERRV({a}))" for a in motors)
     speed = " | ".join(f"(ABS(FVEL({a})) > {_n(SPEED_SHARE * envelope.band_speed[i])})" for i, a in enumerate(motors))
     box = " | ".join(f"({B.AXIS_LETTERS[a]}_APOS < {_n(envelope.box_low[a])}) | "

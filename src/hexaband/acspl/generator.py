@@ -21,6 +21,11 @@ formulas in the same order as its numba kernel in ``hexaband.robot.transmission`
 program's RPOS equal ``robot.transmission(level).motor_lengths(pose)·1000`` to rounding. Poses
 are read from the pose axes in mm and degrees; the program computes in m and rad, as the robot
 file is written, and hands each motor its motor length in mm of band.
+
+Given the robot's safety envelope (``hexaband.motion.envelope.safety_envelope``) the program first
+writes the limits the controller then enforces on its own (:mod:`.envelope`: XVEL, XACC, the
+profiles inside them, software limits, CERRV, FMASK/FDEF); ``generate_supervisor_program`` writes
+the AUTOEXEC supervisor for a buffer of its own.
 """
 
 from __future__ import annotations
