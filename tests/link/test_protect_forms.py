@@ -77,3 +77,17 @@ def test_a_program_loaded_locally_still_writes_under_protect(robot, terminal_at)
                 break
         assert t.ask("#3S").split()[2] == "0" and float(t.ask("?CERRV(0)")) == 1.5
 
+
+
+def test_a_protected_server_with_the_envelope_keeps_it_against_its_clients(robot, terminal_at):
+    from hexaband.motion.envelope import install_envelope
+    from hexaband.sim.controller import SimController
+
+    ctl = SimController(robot, realtime=False)
+    envelope = install_envelope(ctl, robot)
+    with TwinServer(robot, port=0, realtime=False, protect=True, controller=ctl) as server:
+        t = terminal_at(server.address)
+        assert float(t.ask("?XVEL(2)")) == pytest.approx(envelope.xvel[2], rel=1e-8)
+        assert t.ask("XVEL(2*(1>0)) = 1e12") == f"?{codes.PROTECTED}"
+        assert t.ask("VEL(Z) = 1e9") == "?2034"
+        assert t.ask("#9S").split()[0] == "1"               # the supervisor runs

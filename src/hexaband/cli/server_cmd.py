@@ -22,6 +22,9 @@ MaxConnectionsOption = Annotated[int, typer.Option("--max-connections", help="Cl
                                                   "refused with ?3104 and disconnected.")]
 ProtectOption = Annotated[bool, typer.Option("--protect", help="Refuse network writes to safety masks and "
                                             "configuration (FMASK, FDEF, limits) with ?3103.")]
+EnvelopeOption = Annotated[bool, typer.Option("--envelope", help="Run the generated safety envelope and its "
+                                              "supervisor in buffers 8 and 9, loaded by the server itself "
+                                              "(with --protect no client can change them).")]
 LogOption = Annotated[Path | None, typer.Option("--log", help="Append one line per connection and per command "
                                                "(time, peer, line, reply code) to this file.")]
 
@@ -32,17 +35,22 @@ def register(app: typer.Typer) -> None:
 
 def sim_server(host: HostOption = "127.0.0.1", port: PortOption = 701, robot_file: RobotOption = None,
                realtime: RealtimeOption = True, max_connections: MaxConnectionsOption = 32,
-               protect: ProtectOption = False, log: LogOption = None) -> None:
+               protect: ProtectOption = False, log: LogOption = None, envelope: EnvelopeOption = False) -> None:
     """Serve the digital twin over TCP: ACSPL+ lines ended by CR, replies ended by CR and ':'.
 
     Connect with hexaband.connect("acs://HOST:PORT") or any terminal (e.g. `nc HOST PORT`, then
     ?FPOS(0)). Stop with Ctrl-C.
     """
     from ..link.server import TwinServer
+    from ..sim.controller import SimController
 
     robot = robot_from_option(robot_file)
-    server = TwinServer(robot, host=host, port=port, realtime=realtime, max_connections=max_connections,
-                        protect=protect, log=str(log) if log is not None else None)
+    controller = SimController(robot, realtime=False)
+    if envelope:
+        from ..motion.envelope import install_envelope
+        install_envelope(controller, robot)          # before serving: the server's own programs
+    server = TwinServer(robot, host=host, port=port, realtime=realtime, controller=controller,
+                        max_connections=max_connections, protect=protect, log=str(log) if log is not None else None)
     if server.warning:
         err_console.print(f"[bold yellow]{server.warning}[/]", highlight=False)
     bound_host, bound_port = server.address

@@ -14,14 +14,18 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..acspl.envelope import BOX_MARGIN, ENVELOPE_SAMPLES, LIMIT_MARGIN, Envelope
+from ..acspl.generator import generate_envelope_program, generate_supervisor_program
 from ..control import codes as B
+from ..errors import ControllerRefused
 from ..robot import Robot
 from ..robot.rotation import rate_map
 from ..robot.sampling import sample_poses
 from ..robot.statics import tensions_at
 from .limits import BandLimits, PoseLimits
 
-__all__ = ["safety_envelope"]
+__all__ = ["safety_envelope", "install_envelope", "ENVELOPE_BUFFERS"]
+
+ENVELOPE_BUFFERS = (8, 9)      # buffers of the envelope program and of the supervisor
 
 _USER = np.array([1e3, 1e3, 1e3, 180 / math.pi, 180 / math.pi, 180 / math.pi])   # m, rad → mm, deg
 
@@ -78,6 +82,38 @@ def _envelope(robot: Robot, samples: int, seed: int) -> Envelope:
     box_high[pose] = (poses.max(axis=0) + BOX_MARGIN) * _USER
     return Envelope(xvel=xvel, xacc=xacc, sllimit=sllimit, srlimit=srlimit, cerrv=cerrv, box_low=box_low,
                     box_high=box_high, band_speed=speed * 1e3, home_force_share=share)
+
+
+def install_envelope(ctl, robot: Robot, buffers: tuple[int, int] = ENVELOPE_BUFFERS) -> Envelope:
+    """Load and start, on any back end with programs, the envelope program (it writes the limits and
+    stops) and the supervisor (started at its AUTOEXEC label); returns the envelope written.
+
+    Raises
+    ------
+    ControllerRefused
+        If the envelope program stopped with an error (its code and message); the supervisor is
+        then not started.
+
+    Parameters
+    ----------
+    ctl : Controller
+        The twin or a controller over the link (``load_program``, ``start``, ``wait_program``).
+    robot : Robot
+    buffers : (int, int)
+        Buffer of the envelope program, buffer of the supervisor.
+    """
+    envelope = safety_envelope(robot)
+    first, second = buffers
+    ctl.load_program(first, generate_envelope_program(robot, envelope))
+    ctl.start(first)
+    ctl.wait_program(first)
+    error = ctl.program_status(first)["error"]
+    if error is not None:
+        raise ControllerRefused(int(ctl.program_status(first)["error_code"] or 3100),
+                                f"the envelope program in buffer {first} stopped: {error}")
+    ctl.load_program(second, generate_supervisor_program(robot, envelope))
+    ctl.start(second, "AUTOEXEC")
+    return envelope
 
 
 def _home_force_share(robot: Robot, band: BandLimits, acc: NDArray[np.float64]) -> float:
