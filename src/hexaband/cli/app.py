@@ -41,7 +41,7 @@ dashboard_cmd.register(app)
 # Commands that evaluate the model at a pose or two: microseconds of kernel work, against about a
 # second of numba start-up (typing context, loading the cached machine code) on the first jitted call.
 # For them the kernels run interpreted (NUMBA_DISABLE_JIT), with the same code and results.
-SINGLE_POSE_COMMANDS = ("ik", "fk", "check", "robot", "acspl")
+SINGLE_POSE_COMMANDS = ("ik", "fk", "check", "robot")   # acspl sweeps the workspace for its envelope
 
 
 def main() -> None:
