@@ -10,7 +10,8 @@ from hexaband.control import codes
 from hexaband.link import TwinServer
 
 # Index expressions that all name axis 0 (comparisons, sums, products, nested parentheses).
-INDICES = ["0", "(0)", "0*(1>2)", "(1>2)*0", "0+(1<2)*0", "0*(2>1)", "(0<1)-1", "1-(0<1)", "(0=0)-1", "((0))", "2-2"]
+INDICES = ["0", "(0)", "0*(1>2)", "(1>2)*0", "0+(1<2)*0", "0*(2>1)", "0*(1>0)", "0+(0<1)-1", "1-(0<1)", "(0=0)-1",
+           "((0))", "2-2", "V9*0", "ABS(0)", " 0 "]
 # What stands before the write on its line.
 PREFIXES = ["", "L1: ", "V9 = 1; ", "IF 1; ", "!x\r"]
 TARGETS = {"FMASK": "0", "SRLIMIT": "1e9", "SLLIMIT": "-1e9", "CERRV": "1e9", "XVEL": "1e12", "XACC": "1e12",
@@ -24,6 +25,8 @@ def _forms():
     yield "FMASK(0).#CPE = 0"
     yield "X_SRLIMIT = 1e9"
     yield "MFLAGS(0).#DEFCON = 1"
+    yield "fmask(0)=0"
+    yield "V9 = 0; FMASK(V9) = 0"
 
 
 FORMS = list(_forms())

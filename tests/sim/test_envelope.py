@@ -151,6 +151,7 @@ def test_a_lower_xvel_bounds_the_next_move_and_clip_stores_the_maximum(robot):
     assert ctl.move_axes([2], [ctl.variable("APOS", 2) - 5.0]) >= 0.5        # 5 mm at ≤ 10 mm/s
     ctl.wait()
     assert ctl.terminal("VEL(Z) = 50") == "?2034" and ctl.variable("VEL", "Z") == 100
+    assert ctl.terminal("VEL(0) = 1e300") == "?2034" and ctl.variable("VEL", 0) == 100     # factory XVEL 1e4
     ctl.profile_policy = "clip"
     assert ctl.terminal("VEL(Z) = 50") == "" and ctl.variable("VEL", "Z") == 10
     assert ctl.terminal("JERK(Z) = 1e300") == "" and ctl.variable("JERK", "Z") == pytest.approx(1e6 / JERK_RAMP_S)
