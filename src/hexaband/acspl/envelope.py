@@ -40,7 +40,7 @@ from ..control import codes as B
 if TYPE_CHECKING:
     from ..robot import Robot
 
-__all__ = ["Envelope", "jerk_bound", "JERK_RAMP_S", "SAFETY_FAULTS", "LIMIT_MARGIN",
+__all__ = ["Envelope", "envelope_lines", "supervisor_lines", "jerk_bound", "JERK_RAMP_S", "SAFETY_FAULTS", "LIMIT_MARGIN", "BOX_MARGIN",
            "PE_SHARE", "SPEED_SHARE", "ENVELOPE_SAMPLES"]
 
 JERK_RAMP_S = 0.002        # s: shortest ramp of the acceleration from 0 to XACC (two 1 ms cycles)
