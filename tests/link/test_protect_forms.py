@@ -26,6 +26,9 @@ def _forms():
     yield "X_SRLIMIT = 1e9"
     yield "MFLAGS(0).#DEFCON = 1"
     yield "fmask(0)=0"
+    yield "SRLIMIT0 = 1e9"
+    yield "FDEFX = 0"
+    yield "FDEF(0).#SRL = 0"
     yield "V9 = 0; FMASK(V9) = 0"
 
 

@@ -69,7 +69,7 @@ class TwinHost:
         self.protect = protect
         # Protect mode is checked where variables are written (the twin's WriteGuard): whatever
         # expression, label or program names the variable, and for programs loaded from the network
-        # whenever they run. Every command held under this host's lock is a network command.
+        # whenever they run. Sessions hold the twin with ``for_client``.
         controller.write_guard.protected = PROTECTED_VARIABLES if protect else frozenset()
         controller.programs        # create the program buffers now, not lazily from a client thread
         self._lock = threading.Lock()
@@ -86,6 +86,11 @@ class TwinHost:
     def locked(self) -> "_Held":
         """Hold the twin between two controller cycles (``with host.locked(): ...``)."""
         return _Held(self)
+
+    def for_client(self) -> "_Held":
+        """Hold the twin for a network client's command: its writes, and the programs it installs,
+        are the network's (checked by the twin's ``WriteGuard`` in protect mode)."""
+        return _Held(self, client=True)
 
     def start(self) -> None:
         self._thread = threading.Thread(target=self._advance, name="hexaband-twin", daemon=True)
@@ -350,22 +355,26 @@ class CommandLog:
 
 
 class _Held:
-    """The twin's lock as a context manager that counts who waits for it (the stepper steps aside for them)."""
+    """The twin's lock as a context manager that counts who waits for it (the stepper steps aside for
+    them); held for a client, it marks what runs meanwhile as a network command (``WriteGuard``)."""
 
-    __slots__ = ("_host",)
+    __slots__ = ("_host", "_client")
 
-    def __init__(self, host: TwinHost):
+    def __init__(self, host: TwinHost, client: bool = False):
         self._host = host
+        self._client = client
 
     def __enter__(self) -> None:
         host = self._host
         host._waiting += 1
         host._lock.acquire()
         host._waiting -= 1
-        host.controller.write_guard.network = True      # what runs under it came from a client
+        if self._client:
+            host.controller.write_guard.network = True
 
     def __exit__(self, *exc: object) -> None:
-        self._host.controller.write_guard.network = False
+        if self._client:
+            self._host.controller.write_guard.network = False
         self._host._lock.release()
 
 
