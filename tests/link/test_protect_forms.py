@@ -75,7 +75,8 @@ def test_a_program_from_the_network_stops_at_its_protected_write(protected, term
 def test_a_program_loaded_locally_still_writes_under_protect(robot, terminal_at):
     with TwinServer(robot, port=0, realtime=False, protect=True) as server:
         ctl = server.twin.controller
-        ctl.load_program(3, "CERRV(0) = 1.5\nSTOP\n")          # the server's own program, not the network's
+        with server.twin.locked():                              # as sim-server --program loads its files
+            ctl.load_program(3, "CERRV(0) = 1.5\nSTOP\n")      # the server's own program, not the network's
         t = terminal_at(server.address)
         assert t.ask("START 3") == ""
         for _ in range(200):
