@@ -25,7 +25,9 @@ def connect(url: str = "sim", robot: "Robot | None" = None, **settings: Any) -> 
         The robot; default the packaged robot.
     **settings
         Back-end settings; for ``sim``: ``realtime`` (bool, pace simulated time to the wall clock),
-        ``servo_rate`` (Hz), ``cycle_time`` (s); for ``acs://``: ``timeout`` (s per reply), ``poll``
+        ``servo_rate`` (Hz), ``cycle_time`` (s), ``compensation`` (CONNECT level), ``plant`` (the
+        machine as built: a Robot or a robot file; default ``robot``), ``temperature`` (the plant's,
+        °C: a number, a function of controller time or a CSV schedule); for ``acs://``: ``timeout`` (s per reply), ``poll``
         (s between status polls).
 
     Returns

@@ -8,7 +8,7 @@ from typing import Annotated
 import typer
 from rich.table import Table
 
-from .common import COMMAND, JsonOption, RobotOption, console, print_json, robot_from_option
+from .common import COMMAND, JsonOption, PlantOption, RobotOption, console, plant_from_option, print_json, robot_from_option
 from .sweep_options import SchedulerOption, WorkersOption, executor_from_options
 
 
@@ -27,20 +27,26 @@ def accuracy(
                                                  "from beyond it (what drum friction leaves).")] = True,
         plots: Annotated[Path | None, typer.Option("--plots", help="Directory for PNG plots (one per level).",
                                                    file_okay=False)] = None,
-        workers: WorkersOption = None, scheduler: SchedulerOption = None,
+        workers: WorkersOption = None, scheduler: SchedulerOption = None, plant_file: PlantOption = None,
         robot_file: RobotOption = None, json: JsonOption = False) -> None:
     """Move the twin through a grid of the workspace, let it settle, and compare its true pose (displacement
-    sensors) with the command for each compensation level: max and rms position and angle error."""
+    sensors) with the command for each compensation level: max and rms position and angle error.
+
+    With --plant the twin's machine is built as that file while its controller knows only --robot: the
+    error an as-built robot really has with that robot file (before or after calibrating it)."""
     import numpy as np
 
     from ..analysis.accuracy import accuracy_map, accuracy_poses
 
     robot = robot_from_option(robot_file)
+    plant = plant_from_option(plant_file)
     poses = accuracy_poses(robot, position_range / 1e3, float(np.radians(angle_range)), points)
     chosen = None if levels is None else tuple(v.strip() for v in levels.split(",") if v.strip())
     with executor_from_options(workers, scheduler) as executor:
-        result = accuracy_map(robot, poses, chosen, settle, hysteresis, executor)
+        result = accuracy_map(robot, poses, chosen, settle, hysteresis, executor, plant=plant)
     data = result.as_dict()
+    data["plant"] = plant.source if plant is not None else robot.source
+    data["robot"] = robot.source
     if plots is not None:
         from ..analysis.accuracy.plots import plot_accuracy_map
 

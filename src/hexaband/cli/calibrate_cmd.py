@@ -14,8 +14,9 @@ from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 from ..errors import InputError
-from .common import (COMMAND, POSE_HELP, JsonOption, RobotOption, console, err_console, number, output_dir,
-                     output_file, pose_option, print_json, readable_file, robot_from_option)
+from .common import (COMMAND, POSE_HELP, JsonOption, PlantOption, RobotOption, console, err_console, number,
+                     output_dir, output_file, plant_from_option, pose_option, print_json, readable_file,
+                     robot_from_option)
 from .sweep_options import SchedulerOption, WorkersOption, executor_from_options
 
 PlotsOption = Annotated[Path | None, typer.Option("--plots", help="Directory for PNG plots.", show_default=False)]
@@ -67,7 +68,7 @@ def _calibration_data(result, data, groups) -> dict[str, Any]:
         "residual_max_after_um": result.residual_max_after * 1e6,
         "pose_error_before": pose_error(result.pose_error_before),
         "pose_error_after": pose_error(result.pose_error_after),
-        "elastic": result.elastic,
+        "elastic": result.elastic, "level": result.level, "solver": result.message, "warnings": result.warnings,
         "estimates": [{"name": band_name(n), "nominal_mm": a * 1e3, "estimate_mm": b * 1e3, "std_um": s * 1e6}
                       for n, a, b, s in zip(result.names, result.nominal, result.estimate, result.std)
                       if not n.endswith("youngs_modulus")],
@@ -93,8 +94,17 @@ def calibrate(
                                                  dir_okay=False)] = None,
         poses: Annotated[int, typer.Option(help="--synthetic: measured poses.")] = 40,
         seed: Annotated[int, typer.Option(help="--synthetic: seed of the perturbation, poses and noise.")] = 0,
-        sigma_position: Annotated[float, typer.Option(help="Pose measurement noise per position coordinate, mm.")] = 0.01,
-        sigma_angle: Annotated[float, typer.Option(help="Pose measurement noise per angle, deg.")] = 0.00115,
+        sigma_position: Annotated[float | None, typer.Option(
+            help="Pose measurement noise per position coordinate, mm; default: the CSV's note, else 0.01.",
+            show_default=False)] = None,
+        sigma_angle: Annotated[float | None, typer.Option(
+            help="Pose measurement noise per angle, deg; default: the CSV's note, else 0.00115.",
+            show_default=False)] = None,
+        level: Annotated[str, typer.Option(help="Compensation level the corrected file will run at, whose band "
+                                           "model the fit uses: full, elastic or thermal (elastic at each "
+                                           "pose's temperature).")] = "elastic",
+        folds: Annotated[int, typer.Option(help="Cross-validation folds for the held-out accuracy (0: none).")] = 5,
+        plant_file: PlantOption = None,
         groups: Annotated[str, typer.Option(help="Parameter groups, comma-separated: base_joint, platform_joint, "
                                             "zero_offset, core_radius, thickness, total_length, youngs_modulus "
                                             "(band stiffness, with the elastic model).")] =
@@ -115,13 +125,29 @@ def calibrate(
     import numpy as np
 
     from ..analysis.calibration import Measurements, calibrate as run_calibration, recovery, synthetic_case
-    from ..analysis.calibration import read_measurements, write_measurements, write_robot_file
+    from ..analysis.calibration import write_measurements, write_robot_file
     from ..robot import load_robot
+
+    from ..analysis.calibration.files import read_campaign
+    from ..analysis.calibration.fit import FIT_LEVELS, cross_validate
 
     if (measurements is not None) + synthetic + twin != 1:
         raise InputError("calibrate: give one of a MEASUREMENTS.csv file, --synthetic or --twin")
+    if level not in FIT_LEVELS:
+        raise InputError(f"--level {level!r}: allowed {', '.join(FIT_LEVELS)}")
+    if plant_file is not None and not twin:
+        raise InputError("--plant: only with --twin (a measurement file already comes from its machine)")
+    number("--folds", folds, "", 0, 100)
+    notes: dict[str, float] = {}
     if measurements is not None:
         readable_file("MEASUREMENTS", measurements)
+        try:
+            counts, measured, temperatures, notes = read_campaign(measurements)
+        except UnicodeDecodeError as exc:
+            raise InputError(f"MEASUREMENTS {measurements}: not UTF-8 text (byte {exc.object[exc.start]:#04x} at "
+                             f"offset {exc.start}); give the measurement CSV") from None
+    sigma_position = notes.get("sigma_position_mm", 0.01) if sigma_position is None else sigma_position
+    sigma_angle = notes.get("sigma_angle_deg", 0.00115) if sigma_angle is None else sigma_angle
     number("--poses", poses, "", 1, 100_000)
     number("--sigma-position", sigma_position, "mm", 0.0, 100.0, low_open=True)
     number("--sigma-angle", sigma_angle, "deg", 0.0, 10.0, low_open=True)
@@ -151,18 +177,20 @@ def calibrate(
         chosen_poses = box[twin_can_rest(robot, box)][:poses]
         with executor_from_options(workers, scheduler) as executor:
             data = twin_measurements(robot, chosen_poses, sigma_position / 1e3, float(np.radians(sigma_angle)),
-                                     executor=executor)
+                                     executor=executor, plant=plant_from_option(plant_file))
     else:
-        try:
-            counts, measured = read_measurements(measurements)
-        except UnicodeDecodeError as exc:
-            raise InputError(f"MEASUREMENTS {measurements}: not UTF-8 text (byte {exc.object[exc.start]:#04x} at "
-                             f"offset {exc.start}); give the measurement CSV") from None
-        data = Measurements(counts, measured, sigma_position / 1e3, float(np.radians(sigma_angle)))
+        data = Measurements(counts, measured, sigma_position / 1e3, float(np.radians(sigma_angle)), temperatures)
     if save_measurements is not None and measurements is None:
         write_measurements(save_measurements, data.counts, data.poses)
-    result = run_calibration(robot, data, chosen)
+    result = run_calibration(robot, data, chosen, level=level)
     summary = _calibration_data(result, data, chosen)
+    if folds >= 2:
+        validated = cross_validate(robot, data, chosen, level, folds)
+        summary["cross_validation"] = {
+            "folds": validated["folds"], "heldout_position_rms_um": validated["heldout_position_rms_m"] * 1e6,
+            "predicted_position_rms_um": validated["predicted_position_rms_m"] * 1e6,
+            "heldout_angle_rms_urad": validated["heldout_angle_rms_rad"] * 1e6,
+            "predicted_angle_rms_urad": validated["predicted_angle_rms_rad"] * 1e6}
     failed = not result.converged
     if truth is not None:
         rec = recovery(result, truth, bound_sigmas)
@@ -173,9 +201,11 @@ def calibrate(
     if out is not None:
         source = "synthetic data" if synthetic else "the digital twin" if twin else str(measurements)
         header = (f"{result.robot.config.name}: calibrated by hexaband from {len(data.counts)} measured poses "
-                  f"({source}).\nResidual rms {result.residual_rms_after * 1e6:.3g} µm of motor length; "
-                  f"datum: {summary['datum']}.")
-        write_robot_file(out, result.raw, header)
+                  f"({source}) for the {level} level.\nResidual rms {result.residual_rms_after * 1e6:.3g} µm of "
+                  f"motor length; datum: {summary['datum']}.")
+        # The file records the level it was fitted for: the twin, demo and acspl take it as the default.
+        raw = {**result.raw, "controller": {**result.raw["controller"], "compensation": level}}
+        write_robot_file(out, raw, header)
         load_robot(out)   # the written file must load and validate
         summary["corrected_file"] = str(out)
     if plots is not None:
@@ -215,6 +245,7 @@ def _monte_carlo(robot, runs: int, seed: int, poses: int, sigma_position: float,
 def _print_calibration(s: dict[str, Any]) -> None:
     console.print(f"{s['poses']} poses, {s['parameters']} parameters ({', '.join(s['groups'])}); "
                   f"rank {s['rank']}, condition {s['condition_number']:.3g}; χ²/dof {s['chi2_per_dof']:.3g}")
+    console.print(f"fitted for the {s['level']} level; solver: {escape(s['solver'])}")
     console.print(f"motor-length residual rms {s['residual_rms_before_um']:.4g} µm → "
                   f"{s['residual_rms_after_um']:.4g} µm (max {s['residual_max_after_um']:.4g} µm); pose error rms "
                   f"{s['pose_error_before']['position_rms_mm']:.4g} mm → {s['pose_error_after']['position_rms_mm']:.4g} mm")
@@ -237,6 +268,13 @@ def _print_calibration(s: dict[str, Any]) -> None:
                       f"{s['noise_bound'] * 1e6:.3g} µm; worst error/bound {s['error_ratio_max']:.3g} "
                       f"({escape(s['worst_parameter'])}): {'within' if s['within_bound'] else 'OUTSIDE'} the "
                       f"{s['bound_sigmas']:g}σ bounds")
+    if "cross_validation" in s:
+        cv = s["cross_validation"]
+        console.print(f"held out ({cv['folds']}-fold): pose error rms {cv['heldout_position_rms_um']:.3g} µm, "
+                      f"{cv['heldout_angle_rms_urad']:.3g} µrad against the noisy poses; predicted accuracy "
+                      f"{cv['predicted_position_rms_um']:.3g} µm, {cv['predicted_angle_rms_urad']:.3g} µrad rms")
+    for note in s["warnings"]:
+        err_console.print(f"warning: {escape(band_name(note))}")
     if "corrected_file" in s:
         console.print(f"corrected robot file: {s['corrected_file']}")
 

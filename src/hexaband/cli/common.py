@@ -35,6 +35,13 @@ RobotOption = Annotated[
     Path | None, typer.Option("--robot", "-r", help="Robot file (TOML); default: the packaged robot.",
                               show_default=False)]
 JsonOption = Annotated[bool, typer.Option("--json", help="Print JSON (units in the key names).")]
+PlantOption = Annotated[
+    Path | None, typer.Option("--plant", help="Robot file (TOML) of the machine as built: the twin's plant, while "
+                              "the controller knows only --robot; default: the robot itself.", show_default=False)]
+TemperatureOption = Annotated[
+    str | None, typer.Option("--temperature", help="The plant's temperature: °C, or a CSV schedule "
+                             "(time_s,temperature_c); default: the robot file's reference temperature.",
+                             show_default=False)]
 LevelOption = Annotated[str, typer.Option("--level", help="Transmission model: ideal, winding, full or elastic.")]
 LEVELS = ("ideal", "winding", "full", "elastic")
 POSE_HELP = "'X,Y,Z,A,B,C': X Y Z in mm and A B C in degrees"
@@ -216,3 +223,19 @@ def progress_bar(label: str, enabled: bool) -> Iterator[Callable[[int, int], Non
                   console=err_console, transient=True) as bar:
         task = bar.add_task(label, total=None)
         yield lambda done, total: bar.update(task, completed=done, total=total)
+
+
+def plant_from_option(path: Path | None) -> "Robot | None":
+    """The robot of --plant (None when not given), after checking the path is a readable file."""
+    return None if path is None else robot_from_option(path)
+
+
+def temperature_from_option(text: str | None) -> "float | Path | None":
+    """--temperature as a number (°C) or the path of a readable CSV schedule; None when not given."""
+    if text is None:
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        return readable_file("--temperature", Path(text))
+    return number("--temperature", value, "°C", -100.0, 200.0)

@@ -1,4 +1,4 @@
-"""`hexaband robot show|validate`: inspect and validate robot files."""
+"""`hexaband robot show|validate|perturb`: inspect and validate robot files, draw as-built ones."""
 
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ from .common import COMMAND, JsonOption, RobotOption, console, pose_to_user, pri
 if TYPE_CHECKING:
     from ..robot import Robot
 
-app = typer.Typer(help="Show or validate a robot file.", no_args_is_help=True)
+app = typer.Typer(help="Show, validate or perturb a robot file.", no_args_is_help=True)
 
 
 def summary(robot: "Robot") -> dict:
@@ -102,3 +102,59 @@ def validate(robot_file: Annotated[Path, typer.Argument(help="Robot file (TOML) 
         print_json({"valid": True, "source": robot.source, "name": robot.config.name})
     else:
         console.print(f"[green]valid[/]: {robot.source} ({robot.config.name})")
+
+
+@app.command(**COMMAND)
+def perturb(
+        robot_file: Annotated[Path | None, typer.Argument(help="Nominal robot file (TOML); default: the packaged "
+                                                          "robot.", show_default=False)] = None,
+        tolerances: Annotated[Path | None, typer.Option("--tolerances", help="Tolerance file (TOML); default: the "
+                                                        "packaged ordinary machining tolerances.",
+                                                        show_default=False)] = None,
+        seed: Annotated[int, typer.Option(help="Seed of the draw: one seed, one machine.")] = 0,
+        out: Annotated[Path, typer.Option("--out", help="Write the as-built robot file (TOML) here.",
+                                          dir_okay=False, show_default=False)] = ...,
+        json: JsonOption = False) -> None:
+    """Draw an as-built robot from a nominal one: each toleranced field (joints, core radius, thickness, zero
+    offset, modulus, mass, centre of mass) moved by its distribution, seeded.
+
+    The written file is the machine a build to the nominal file could give; use it as the twin's plant
+    (--plant) while the controller knows only the nominal file.
+    """
+    import numpy as np
+
+    from ..analysis.calibration.files import write_robot_file
+    from ..analysis.calibration.params import pinned_dict
+    from ..robot import load_robot
+    from ..robot.tolerances import default_tolerances_path, load_tolerances, perturb_raw
+    from .common import number, output_file, readable_file
+
+    number("--seed", seed, "", 0, 2 ** 63 - 1)
+    output_file("--out", out)
+    if tolerances is not None:
+        readable_file("--tolerances", tolerances)
+    nominal = robot_from_option(robot_file)
+    table = load_tolerances(tolerances)
+    raw = perturb_raw(pinned_dict(nominal), table, seed)
+    source = tolerances or default_tolerances_path()
+    header = (f"{nominal.config.name}: as built, drawn by hexaband robot perturb (seed {seed}) from\n"
+              f"{nominal.source} with the tolerances of {source.name}.")
+    write_robot_file(out, raw, header)
+    built = load_robot(out)   # the written file must load and validate
+    moved = {
+        "joint_max_mm": float(max(np.abs(built.base_joints - nominal.base_joints).max(),
+                                  np.abs(built.platform_joints - nominal.platform_joints).max()) * 1e3),
+        "core_radius_max_um": float(np.abs(built.core_radius - nominal.core_radius).max() * 1e6),
+        "thickness_max_percent": float(np.abs(built.thickness / nominal.thickness - 1).max() * 100),
+        "zero_offset_max_mm": float(np.abs(built.zero_offset - nominal.zero_offset).max() * 1e3),
+        "youngs_modulus_max_percent": float(np.abs(built.youngs_modulus / nominal.youngs_modulus - 1).max() * 100),
+    }
+    data = {"out": str(out), "nominal": nominal.source, "tolerances": str(source), "seed": seed,
+            "fields": sorted(table), **moved}
+    if json:
+        print_json(data)
+        return
+    console.print(f"as-built robot: {out} (seed {seed}, tolerances {source.name}); largest deviations: joints "
+                  f"{moved['joint_max_mm']:.3f} mm, core radius {moved['core_radius_max_um']:.1f} µm, thickness "
+                  f"{moved['thickness_max_percent']:.2f} %, zero offset {moved['zero_offset_max_mm']:.3f} mm, "
+                  f"modulus {moved['youngs_modulus_max_percent']:.2f} %")

@@ -69,6 +69,9 @@ class ControllerState:
         Latched faults; empty when none.
     pose_true : ndarray (6,) or None
         The twin's true platform pose (its displacement sensors), m and rad; None on hardware.
+    temperature : float or None
+        °C, what the controller's temperature channel reads (the twin's sensor, with its noise and
+        lag); None where the robot has no temperature channel.
     """
 
     time: float
@@ -84,3 +87,4 @@ class ControllerState:
     moving: bool
     faults: list[Fault] = field(default_factory=list)
     pose_true: NDArray[np.float64] | None = None
+    temperature: float | None = None

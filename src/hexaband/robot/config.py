@@ -154,6 +154,13 @@ class BandConfig(_Strict):
         None, description="N·m per m/s²: torque per commanded acceleration")
     critical_position_error: PositiveFloat = Field(
         0.002, description="m: |PE| above this is a critical position error fault (CERRV)")
+    # Thermal expansion (optional: a file without them has no thermal model).
+    thermal_expansion: Annotated[float, Field(ge=0.0, le=1e-4)] | None = Field(
+        None, description="1/K: linear expansion coefficient of the band (steel ≈ 11.5e-6), 0 … 1e-4; "
+        "None: the band does not expand")
+    drum_thermal_expansion: Annotated[float, Field(ge=0.0, le=1e-4)] | None = Field(
+        None, description="1/K: linear expansion coefficient of the drum core (aluminium ≈ 23e-6), 0 … 1e-4; "
+        "None: the drum does not expand")
 
     @model_validator(mode="after")
     def _lengths_fit(self) -> "BandConfig":
@@ -238,6 +245,16 @@ class ControllerConfig(_Strict):
     model_feedforward: bool = Field(
         True, description="add inverse-dynamics torque feed-forward through the bands to each servo "
         "(hexaband's choice; off: per-axis acceleration feed-forward only)")
+    compensation: Literal["ideal", "winding", "full", "elastic", "thermal"] | None = Field(
+        None, description="compensation level of the built-in CONNECT this file is meant for (a calibration "
+        "writes the level it was fitted at); None: the twin's default, full")
+    reference_temperature: Annotated[float, Field(ge=-100.0, le=200.0)] = Field(
+        20.0, description="°C: temperature at which the file's lengths and radii hold, -100 … 200")
+    temperature_noise: Annotated[float, Field(ge=0.0, le=10.0)] = Field(
+        0.005, description="K: standard deviation of the temperature channel's reading (the twin's sensor; "
+        "hexaband's choice)")
+    temperature_lag: Annotated[float, Field(ge=0.0, le=3600.0)] = Field(
+        2.0, description="s: time constant of the temperature sensor's first-order lag (hexaband's choice)")
 
     @model_validator(mode="after")
     def _whole_ticks(self) -> "ControllerConfig":

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -217,6 +218,40 @@ class Robot:
         return (self.base_joints, self.platform_joints, self.hinge_axes, self.swivel_references,
                 self.drum_centres, self.core_radius, self.thickness, self.total_length, nominal_radius,
                 motor_reference, self.stiffness_ea, pack_platform(self))
+
+    # ----- temperature ----------------------------------------------------------------------------
+    @property
+    def band_expansion(self) -> NDArray[np.float64]:
+        """1/K per band (6,): the band's linear expansion coefficient; 0 where the file gives none."""
+        return np.array([b.thermal_expansion or 0.0 for b in self.config.bands])
+
+    @property
+    def drum_expansion(self) -> NDArray[np.float64]:
+        """1/K per band (6,): the drum core's linear expansion coefficient; 0 where the file gives none."""
+        return np.array([b.drum_thermal_expansion or 0.0 for b in self.config.bands])
+
+    def at_temperature(self, temperature: float) -> "Robot":
+        """This robot with its bands and drums at ``temperature`` (°C).
+
+        Each band's total length and thickness grow by α_band·ΔT and each drum's core radius by
+        α_drum·ΔT, ΔT from ``[controller] reference_temperature``; so the free and wound lengths and
+        the winding radius follow. The joints (the frame), the drum axles' positions and the count
+        scale (nominal radius and motor reference, the controller's settings) stay. Returns ``self``
+        at the reference temperature or where the file gives no coefficients.
+        """
+        if not np.isfinite(temperature):
+            raise InputError(f"temperature {temperature!r} °C: give a finite number")
+        delta = float(temperature) - self.config.controller.reference_temperature
+        band, drum = self.band_expansion, self.drum_expansion
+        if delta == 0.0 or not (band.any() or drum.any()):
+            return self
+        out = copy.copy(self)
+        out.core_radius = self.core_radius * (1.0 + drum * delta)
+        out.thickness = self.thickness * (1.0 + band * delta)
+        out.total_length = self.total_length * (1.0 + band * delta)
+        out._geometry = out._pack_geometry(self.nominal_radius, self.motor_reference)
+        out._forward_state = pack_state(out._geometry, out._forward_settings)
+        return out
 
     # ----- geometry tuple for the kernels -------------------------------------------------------
     def kernel_geometry(self) -> tuple[NDArray[np.float64], ...]:

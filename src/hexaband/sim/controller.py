@@ -12,7 +12,10 @@ snapshot, the terminal and close.
 
 from __future__ import annotations
 
+import math
 import time as wallclock
+import warnings
+from pathlib import Path
 from typing import TYPE_CHECKING, Callable, Sequence
 
 import numpy as np
@@ -31,12 +34,13 @@ from . import engine as E
 from ..robot.drive import drive_parameters
 from .motion_api import MotionAPI
 from .plan_cache import PlanCache
-from .plant import initial_body, pack_geometry, plant_of
+from .plant import GEO_CORE, GEO_THICK, initial_body, pack_geometry, plant_of
 from ..units import counts_from_lengths, pose_from_user, user_from_pose
 from .programs.api import ProgramAPI
 from .recording_api import RecordingAPI
 from .refusal import ControllerError
 from .safety_api import SafetyAPI
+from .thermal import Temperature, TemperatureChannel, expand_geometry, temperature_schedule
 # The twin's settings stay importable from here, where they were defined before the split.
 from .settings import (CHUNK_CYCLES, FAST_CHUNK_CYCLES, JOG_LIMIT_S, PATH_MAX_POINTS,  # noqa: F401
                        ROTATION_PROFILE, TRANSLATION_PROFILE)
@@ -46,6 +50,23 @@ if TYPE_CHECKING:
     from .programs import ProgramManager
 
 __all__ = ["SimController", "ControllerError"]
+
+
+def _plant_robot(robot: Robot, plant: Robot | str | Path | None) -> Robot:
+    """The machine as built: ``robot`` itself, a Robot, or a robot file loaded; its bands must drive
+    the same controller axes."""
+    if plant is None or plant is robot:
+        return robot
+    if isinstance(plant, (str, Path)):
+        from ..robot import load_robot
+
+        plant = load_robot(plant)
+    if not isinstance(plant, Robot):
+        raise InputError(f"plant {plant!r}: give a Robot or a robot file's path")
+    if not np.array_equal(plant.axes, robot.axes):
+        raise InputError(f"plant {plant.source!r}: its bands drive axes {plant.axes.tolist()}, the robot file's "
+                         f"{robot.axes.tolist()}; an as-built machine keeps its wiring")
+    return plant
 
 
 CAPABILITIES = Capabilities(backend="sim", channels=ALL_CHANNELS, max_channels=None,
@@ -65,18 +86,36 @@ class SimController(MotionAPI, SafetyAPI, RecordingAPI, VariablesAPI, ProgramAPI
         Hz; default the robot file's ``[controller] servo_rate``.
     cycle_time : float, optional
         s; default the robot file's ``[controller] cycle_time``.
-    compensation : str
+    compensation : str, optional
         Transmission level of the built-in CONNECT (and of the feedback pose): ``ideal``,
-        ``winding``, ``full`` (the default) or ``elastic`` (full, with each band's stretch under
-        the static tensions of the pose wound in).
+        ``winding``, ``full``, ``elastic`` (full, with each band's stretch under the static tensions
+        of the pose wound in) or ``thermal`` (elastic on the bands and drums expanded to the
+        temperature channel's reading); default the robot file's ``[controller] compensation``, else
+        ``full``. A level other than the one the file was calibrated for warns.
+    plant : Robot or path, optional
+        The machine as built: mechanics, bands, drums, friction, encoders and displacement sensors
+        (``state().pose_true``) come from it, everything the controller knows from ``robot``; the two
+        meet only in encoder counts and sensor channels. Default ``robot`` (a twin that is its file).
+    temperature : float, callable or path, optional
+        The plant's temperature, °C: a number, a function of controller time (s) or a CSV schedule
+        (``time_s,temperature_c``); default the plant file's reference temperature. The controller
+        reads it from its temperature channel (``state().temperature``).
     """
 
     def __init__(self, robot: Robot, realtime: bool = False, servo_rate: float | None = None,
-                 cycle_time: float | None = None, compensation: str = E.DEFAULT_COMPENSATION):
+                 cycle_time: float | None = None, compensation: str | None = None,
+                 plant: Robot | str | Path | None = None, temperature: Temperature | None = None):
+        fitted = robot.config.controller.compensation
+        if compensation is None:
+            compensation = fitted or E.DEFAULT_COMPENSATION
         if compensation not in E.COMPENSATION:
             raise InputError(f"compensation {compensation!r} not known; allowed: {', '.join(E.COMPENSATION)}")
+        if fitted is not None and compensation != fitted:
+            warnings.warn(f"robot file {robot.source or robot.config.name!r} was calibrated for the {fitted} level; "
+                          f"running it at {compensation} leaves the error its fit did not see", stacklevel=2)
         self.compensation = compensation
         self.robot = robot
+        self.plant = _plant_robot(robot, plant)
         self.realtime = realtime
         cfg = robot.config.controller
         self.cycle_time = float(cycle_time or cfg.cycle_time)
@@ -86,6 +125,16 @@ class SimController(MotionAPI, SafetyAPI, RecordingAPI, VariablesAPI, ProgramAPI
             raise InputError(f"cycle_time {self.cycle_time} s × servo_rate {self.servo_rate} Hz = {ticks:g} ticks; "
                              "it must be a whole number ≥ 1")
         self.drive = drive_parameters(robot)
+        self._plant_drive = self.drive if self.plant is robot else drive_parameters(self.plant)
+        reference = self.plant.config.controller.reference_temperature
+        self._temperature = temperature_schedule(reference if temperature is None else temperature)
+        start = float(self._temperature(0.0))
+        cfg_t = robot.config.controller
+        self._channel = TemperatureChannel(cfg_t.temperature_lag, cfg_t.temperature_noise, start)
+        self._thermal_time = 0.0
+        self._thermal_model = self.compensation == "thermal"
+        self._transmission_level = "elastic" if self._thermal_model else self.compensation
+        self._believed: tuple[float, Robot] | None = None
         self._formulas: dict[int, Callable[[NDArray[np.float64]], float]] = {}
         self._depends: dict[int, list[int]] = {}
         self.connect_errors: dict[int, str] = {}
@@ -101,7 +150,7 @@ class SimController(MotionAPI, SafetyAPI, RecordingAPI, VariablesAPI, ProgramAPI
 
     # ----- set-up -------------------------------------------------------------------------------
     def _build_arrays(self, ticks: int) -> None:
-        robot, drive = self.robot, self.drive
+        robot, drive, plant = self.robot, self.drive, self.plant
         self.axr = np.zeros((8, E.AXR_SIZE))
         self.axi = np.zeros((8, E.AXI_SIZE), dtype=np.int64)
         self.axi[:, E.MOTOR] = -1
@@ -119,7 +168,9 @@ class SimController(MotionAPI, SafetyAPI, RecordingAPI, VariablesAPI, ProgramAPI
         self.tables = np.zeros((8, 3, 2))
         self.mot = np.zeros((6, E.MOT_SIZE))
         tx = robot.transmission("full")
-        state = tx.bands(robot.home_pose)
+        # The platform hangs at the home pose of the machine as built, at the plant's temperature.
+        warm = plant.at_temperature(float(self._temperature(0.0)))
+        state = warm.transmission("full").bands(plant.home_pose)
         for i in range(6):
             a = int(robot.axes[i])
             self.axi[a, E.MOTOR] = i
@@ -139,14 +190,17 @@ class SimController(MotionAPI, SafetyAPI, RecordingAPI, VariablesAPI, ProgramAPI
         m[:, E.FORCE_MIN], m[:, E.FORCE_MAX] = robot.force_limits[:, 0], robot.force_limits[:, 1]
         # The platform starts at home, at rest and in equilibrium: each drum wound past taut by the
         # stretch that carries the static tension. Brakes hold the drums.
-        f0 = static_band_forces(robot, robot.home_pose, state.direction, state.joint)
-        slope = state.radius + robot.thickness * state.wrap_angle / (2 * np.pi)
-        self.theta = state.drum_angle + f0 * state.free_length / drive.band_stiffness_ea / slope
+        f0 = static_band_forces(plant, plant.home_pose, state.direction, state.joint)
+        slope = state.radius + warm.thickness * state.wrap_angle / (2 * np.pi)
+        self.theta = state.drum_angle + f0 * state.free_length / self._plant_drive.band_stiffness_ea / slope
         self.theta_dot = np.zeros(6)
         self.brake = np.ones(6, dtype=np.bool_)
-        self.body = initial_body(robot, robot.home_pose)
-        fpos = (robot.motor_reference - robot.nominal_radius * self.theta)
-        counts = counts_from_lengths(fpos, robot.zero_offset, robot.direction, tx.metres_per_count)
+        self.body = initial_body(plant, plant.home_pose)
+        # Counts from the plant's encoders, read with the controller's count scale.
+        self._plant = plant_of(plant, self._plant_drive)
+        self._model = self._plant if plant is robot else plant_of(robot, drive)
+        counts = np.rint(self._plant.enc_direction * (self._plant.enc_reference - self._plant.enc_radius * self.theta
+                                                      - self._plant.enc_zero) * self._plant.enc_per_metre)
         fpos_q = robot.zero_offset + robot.direction * counts * tx.metres_per_count
         m[:, E.FPOS_PREV] = fpos_q
         m[:, E.EST_POS] = fpos_q
@@ -161,16 +215,56 @@ class SimController(MotionAPI, SafetyAPI, RecordingAPI, VariablesAPI, ProgramAPI
         self.glob[E.MODEL_FF] = float(robot.config.controller.model_feedforward)
         self.sensors = np.zeros(E.SENSOR_SIZE)
         self.sensors[E.SENSOR_FORCE:E.SENSOR_FORCE + 6] = f0
-        self.sensors[E.SENSOR_POSE:E.SENSOR_POSE + 6] = robot.home_pose
+        self.sensors[E.SENSOR_POSE:E.SENSOR_POSE + 6] = plant.home_pose
         self.dc_spec = np.zeros((1, 3), dtype=np.int64)
         self.dc_buf = np.zeros((1, 1))
-        self._plant = plant_of(robot, drive)
-        self._geo = pack_geometry(robot.kernel_geometry())
+        # The geometry at the reference temperature, and the one the engine runs (expanded).
+        self._plant_geo_ref = pack_geometry(plant.kernel_geometry())
+        self._geo = self._plant_geo_ref.copy()
+        self._model_geo_ref = self._plant_geo_ref if plant is robot else pack_geometry(robot.kernel_geometry())
+        self._model_geo = self._model_geo_ref.copy()
         self._work = E.new_work()
+        self._plant_temperature = math.nan
+        self._model_temperature = math.nan
+        self._follow_temperature()
         self.glob[E.LEVEL] = E.COMPENSATION[self.compensation]
         references = self.motor_references(robot.home_pose)
         self.axr[motor_axes, E.RPOS] = references * 1e3
         m[:, E.REF_PREV] = references
+
+    # ----- temperature --------------------------------------------------------------------------
+    def _follow_temperature(self) -> None:
+        """The plant's geometry at its temperature now and the temperature channel one step on; at the
+        ``thermal`` level also the model's geometry at the channel's reading (between engine calls:
+        a temperature changes over seconds, a call spans at most one)."""
+        now = self.time
+        true = float(self._temperature(now))
+        if not math.isfinite(true):
+            raise InputError(f"temperature at t = {now:g} s is {true!r} °C; the schedule must give finite values")
+        self._channel.update(true, now - self._thermal_time)
+        self._thermal_time = now
+        if true != self._plant_temperature:
+            expand_geometry(self._plant_geo_ref, self.plant, true, self._geo)
+            self._work.lin[:] = np.nan          # the plant's bands are solved afresh on the new geometry
+            self._plant_temperature = true
+        if self._thermal_model and self._channel.value != self._model_temperature:
+            expand_geometry(self._model_geo_ref, self.robot, self._channel.value, self._model_geo)
+            self._work.conn_pose[:] = np.nan    # CONNECT solves again on the new geometry
+            self._model_temperature = self._channel.value
+
+    def _believed_robot(self) -> Robot:
+        """The robot file as the controller uses it: at the channel's temperature for ``thermal``."""
+        if not self._thermal_model:
+            return self.robot
+        reading = self._channel.value
+        if self._believed is None or self._believed[0] != reading:
+            self._believed = (reading, self.robot.at_temperature(reading))
+        return self._believed[1]
+
+    @property
+    def temperature(self) -> float:
+        """°C, the plant's true temperature now (the twin's; the controller reads ``state().temperature``)."""
+        return float(self._temperature(self.time))
 
     @property
     def capabilities(self) -> Capabilities:
@@ -199,8 +293,10 @@ class SimController(MotionAPI, SafetyAPI, RecordingAPI, VariablesAPI, ProgramAPI
             started = wallclock.perf_counter()
             done = E.run_cycles(chunk, until_idle, per_cycle, self.axr, self.axi, self.tables, self.mot,
                                 self.glob, self.theta, self.theta_dot, self.brake, self.body, self._geo,
-                                self.pose_axes, self._plant, self._work, self.sensors, self.dc_spec, self.dc_buf)
+                                self.pose_axes, self._plant, self._work, self.sensors, self.dc_spec, self.dc_buf,
+                                self._model_geo, self._model)
             remaining -= done
+            self._follow_temperature()
             self._after_chunk()
             if self.realtime:
                 lag = done * self.cycle_time - (wallclock.perf_counter() - started)
@@ -252,8 +348,9 @@ class SimController(MotionAPI, SafetyAPI, RecordingAPI, VariablesAPI, ProgramAPI
             return
         if not np.any(self.enabled):
             self._sync_references()
-        radius = self.robot.core_radius + self.robot.thickness * self.theta / (2 * np.pi)
-        holding = -self.sensors[E.SENSOR_FORCE:E.SENSOR_FORCE + 6] * radius / self.drive.belt
+        # The drive's current loop takes over what holds the drum (the plant's winding radius).
+        radius = self._geo[:, GEO_CORE] + self._geo[:, GEO_THICK] * self.theta / (2 * np.pi)
+        holding = -self.sensors[E.SENSOR_FORCE:E.SENSOR_FORCE + 6] * radius / self._plant_drive.belt
         # With model feed-forward the feed-forward carries the load; otherwise the integrator does.
         m = self.mot
         m[fresh, E.INTEG] = 0.0 if self.glob[E.MODEL_FF] else holding[fresh] / self.drive.velocity_gain
@@ -346,16 +443,18 @@ class SimController(MotionAPI, SafetyAPI, RecordingAPI, VariablesAPI, ProgramAPI
         """
         values = np.empty(6)
         aux = np.full((6, AUX_SIZE), np.nan)
-        if not E.band_lengths(np.asarray(pose, dtype=np.float64), self._geo, int(self.glob[E.LEVEL]), self._plant,
+        if not E.band_lengths(np.asarray(pose, dtype=np.float64), self._model_geo, int(self.glob[E.LEVEL]), self._model,
                               np.empty((3, 3)), values, aux):
             raise UnreachablePoseError(f"pose {np.asarray(pose).tolist()}: the band model has no solution",
                                        ["geometry"])
         return values
 
     def _feedback_pose(self) -> NDArray[np.float64]:
-        """Forward kinematics of the encoders at the compensation level."""
+        """Forward kinematics of the encoders at the compensation level, with the robot file's model (at
+        the temperature channel's reading for ``thermal``)."""
         counts = self._counts()
-        result = self.robot.transmission(self.compensation).pose_from_counts(counts, guess=self._last_feedback)
+        result = self._believed_robot().transmission(self._transmission_level).pose_from_counts(
+            counts, guess=self._last_feedback)
         if result.converged:
             self._last_feedback = result.pose
         return self._last_feedback
@@ -383,6 +482,7 @@ class SimController(MotionAPI, SafetyAPI, RecordingAPI, VariablesAPI, ProgramAPI
             moving=self.moving,
             faults=self.faults,
             pose_true=self.sensors[E.SENSOR_POSE:E.SENSOR_POSE + 6].copy(),
+            temperature=self._channel.value,
         )
 
     def close(self, disable: bool = True) -> None:

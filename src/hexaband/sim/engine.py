@@ -22,7 +22,9 @@ Arrays (all float64 unless noted; user units: mm for X Y Z and motor axes, degre
 ``tables`` (8, 3, K) motion profile samples per cycle [position, velocity, acceleration];
 ``mot`` (6, MOT_SIZE) per-motor servo gains and state; ``glob`` (GLOB_SIZE,) engine state;
 plant state ``theta, theta_dot, brake, body``, constants ``plant`` (a ``plant.Plant``) and the
-packed band geometry ``geo`` (``plant.pack_geometry``).
+packed band geometry ``geo`` (``plant.pack_geometry``) of the machine as built; ``model`` and
+``model_geo``, the same records made from the controller's robot file, are what the controller
+believes (phases 2 and 8). The two meet only in encoder counts and sensor channels.
 """
 
 from __future__ import annotations
@@ -77,8 +79,12 @@ STOP_HALT, STOP_KILL, STOP_FAULT = 0, 1, 2
 # Compensation levels of the built-in CONNECT (glob[LEVEL]): the robot's transmission levels, and
 # elastic = full with each band's free length shortened by its stretch f/k under the static
 # tensions of the pose (k = E·A/l_f, the plant's stiffness).
-COMPENSATION = {"ideal": K.LEVEL_IDEAL, "winding": K.LEVEL_WINDING, "full": K.LEVEL_FULL, "elastic": 3}
+COMPENSATION = {"ideal": K.LEVEL_IDEAL, "winding": K.LEVEL_WINDING, "full": K.LEVEL_FULL, "elastic": 3, "thermal": 4}
 LEVEL_ELASTIC = COMPENSATION["elastic"]
+# thermal = elastic on the band geometry expanded to the temperature the controller reads: the engine
+# runs it as elastic, and the controller rewrites its model geometry from its temperature channel
+# (``SimController._follow_temperature``).
+LEVEL_THERMAL = COMPENSATION["thermal"]
 DEFAULT_COMPENSATION = "full"
 # sensors
 SENSOR_FORCE = 0        # 6 band tensions, N
@@ -156,7 +162,7 @@ class Work(NamedTuple):
 
     ``pose``, ``values``, ``aux``, ``R``: the last CONNECT evaluation (pose m and rad, motor lengths m,
     band details, rotation); ``conn_pose`` the pose it was made at (NaN: none, evaluate afresh);
-    ``inv_mpc``: encoder counts per metre; ``band_aux`` and ``lin``: the plant's band details and
+    ``band_aux`` and ``lin``: the plant's band details and
     linearisation; ``tension``, ``swork``, ``motion``, ``rest`` (zeros: at rest): the statics solve
     (robot.statics); ``ff_rates``: the pose axes' RVEL and RACC of the last model feed-forward (NaN:
     solve again), ``rate`` and ``acc`` the same in SI; ``detect``: ``detector_rows()``;
@@ -166,7 +172,6 @@ class Work(NamedTuple):
 
     motor_axis: NDArray[np.int64]
     enabled: NDArray[np.bool_]
-    inv_mpc: NDArray[np.float64]
     pose: NDArray[np.float64]
     values: NDArray[np.float64]
     aux: NDArray[np.float64]
@@ -201,7 +206,7 @@ class Work(NamedTuple):
 
 def new_work() -> Work:
     """Fresh scratch arrays; every cached evaluation marked stale (NaN)."""
-    return Work(motor_axis=np.full(6, -1, dtype=np.int64), enabled=np.zeros(6, dtype=np.bool_), inv_mpc=np.ones(6),
+    return Work(motor_axis=np.full(6, -1, dtype=np.int64), enabled=np.zeros(6, dtype=np.bool_),
                 pose=np.zeros(6), values=np.zeros(6), aux=np.full((6, K.AUX_SIZE), np.nan), R=np.eye(3),
                 conn_pose=np.full(6, np.nan), band_aux=np.full((6, K.AUX_SIZE), np.nan),
                 lin=np.full((6, LIN_SIZE), np.nan), torque=np.zeros(6), forces=np.zeros(6), accel=np.zeros(6),
@@ -420,7 +425,7 @@ def _band_length(pose, R, geo, i, level, warm, aux):
     r0, t, L, r_nom, M = geo[i, GEO_CORE], geo[i, GEO_THICK], geo[i, GEO_TOTAL], geo[i, GEO_RNOM], geo[i, GEO_MREF]
     d0, d1, d2 = p0 - geo[i, GEO_BASE], p1 - geo[i, GEO_BASE + 1], p2 - geo[i, GEO_BASE + 2]
     dist = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
-    if level != K.LEVEL_FULL and level != LEVEL_ELASTIC:
+    if level < K.LEVEL_FULL:
         aux[K.AUX_JOINT], aux[K.AUX_JOINT + 1], aux[K.AUX_JOINT + 2] = p0, p1, p2
         aux[K.AUX_DIRECTION], aux[K.AUX_DIRECTION + 1], aux[K.AUX_DIRECTION + 2] = d0 / dist, d1 / dist, d2 / dist
         aux[K.AUX_DEPARTURE] = geo[i, GEO_BASE]
@@ -483,7 +488,7 @@ def band_lengths(pose, geo, level, plant, R, values, aux):
         if not math.isfinite(values[i]):
             aux[i, K.AUX_DRUM_ANGLE] = math.nan
             ok = False
-    if level == LEVEL_ELASTIC and ok:
+    if level >= LEVEL_ELASTIC and ok:
         tension = np.empty(6)
         dirs, joints = aux[:, K.AUX_DIRECTION:K.AUX_DIRECTION + 3], aux[:, K.AUX_JOINT:K.AUX_JOINT + 3]
         if S.tensions_into(pose, dirs, joints, plant.platform, np.zeros(S.MOTION_SIZE), 1.0, np.empty((6, 7)), tension):
@@ -563,7 +568,7 @@ def _connect(axr, axi, geo, pose_axes, level, plant, work, need_model, row):
                 work.values[i] = _band_length(pose, work.R, geo, i, level, warm, work.aux[i])
                 if not math.isfinite(work.values[i]):
                     work.aux[i, K.AUX_DRUM_ANGLE] = math.nan
-            if level == LEVEL_ELASTIC and S.tensions_into(
+            if level >= LEVEL_ELASTIC and S.tensions_into(
                     pose, work.aux[:, K.AUX_DIRECTION:K.AUX_DIRECTION + 3], work.aux[:, K.AUX_JOINT:K.AUX_JOINT + 3],
                     plant.platform, work.rest, 1.0, work.swork, work.tension):
                 _stretch_out(work.values, work.aux, work.tension, geo, plant)
@@ -635,17 +640,19 @@ def _model_feedforward(axr, pose_axes, plant, work, mot, fresh, row):
 
 # ----- phase 4: servo ticks -------------------------------------------------------------------
 @njit(cache=True, error_model="numpy", fastmath=ROUNDING_FASTMATH, inline="always")
-def _servo_tick(mot, theta, work, frac, dt, alpha):
+def _servo_tick(mot, theta, work, frac, dt, alpha, plant):
     """One servo tick of every drive: encoder, velocity observer, position and velocity loops → torque.
 
     The reference is interpolated linearly within the cycle (REF_PREV → ref_end) with velocity and
-    acceleration feed-forward; the velocity comes from a second-order tracking observer on the
+    acceleration feed-forward; the encoder is the plant's (``plant.Plant`` enc_*), the count scale
+    the controller's (mot ZERO, DIRECTION, MPC); the velocity comes from a second-order tracking observer on the
     quantised position (type 2: no lag at constant velocity; a plain difference would turn each
     count into a spike).
     """
     for i in range(6):
-        m = mot[i, MREF] - mot[i, RNOM] * theta[i]
-        counts = np.rint(mot[i, DIRECTION] * (m - mot[i, ZERO]) * work.inv_mpc[i])
+        # The encoder as built gives counts; the controller reads them with its robot file's scale.
+        m = plant.enc_reference[i] - plant.enc_radius[i] * theta[i]
+        counts = np.rint(plant.enc_direction[i] * (m - plant.enc_zero[i]) * plant.enc_per_metre[i])
         fpos = mot[i, ZERO] + mot[i, DIRECTION] * counts * mot[i, MPC]
         err = fpos - mot[i, EST_POS]
         mot[i, EST_POS] += (mot[i, VFILT] + 2.0 * alpha * err) * dt
@@ -789,13 +796,15 @@ def _fault_reaction(axr, axi, tables, glob, geo, pose_axes, mot, plant, work):
 # 4.6 µs at rest, 6.6 → 5.2 µs moving). Any allocation added to the cycle fails to compile here.
 @njit(cache=True, error_model="numpy", fastmath=ROUNDING_FASTMATH, _nrt=False)
 def run_cycles(n_cycles, until_idle, profiles_done, axr, axi, tables, mot, glob, theta, theta_dot, brake, body, geo,
-               pose_axes, plant, work, sensors, dc_spec, dc_buf):
+               pose_axes, plant, work, sensors, dc_spec, dc_buf, model_geo, model):
     """Advance the twin by at most n_cycles controller cycles; returns the number run.
 
     Stops early after a cycle in which a fault was raised or a motion ended; with until_idle, also
     once nothing moves. With profiles_done the first cycle's motion phase has already run (a caller
-    evaluating CONNECT formulas in Python runs ``advance_profiles`` first). ``plant``: plant.Plant;
-    ``geo``: plant.pack_geometry; ``work``: new_work().
+    evaluating CONNECT formulas in Python runs ``advance_profiles`` first). ``plant``: plant.Plant and
+    ``geo``: plant.pack_geometry of the machine as built (mechanics, encoders, sensors); ``model`` and
+    ``model_geo`` the same records of the controller's robot file (CONNECT, model feed-forward, the
+    stop planner); ``work``: new_work().
     """
     ticks = int(glob[TICKS])
     cycle = glob[CYCLE]
@@ -805,8 +814,6 @@ def run_cycles(n_cycles, until_idle, profiles_done, axr, axi, tables, mot, glob,
     for a in range(8):
         if axi[a, MOTOR] >= 0:
             work.motor_axis[axi[a, MOTOR]] = a
-    for i in range(6):
-        work.inv_mpc[i] = 1.0 / mot[i, MPC]    # encoder counts per metre of motor length
     done = 0
     glob[NEW_FAULT] = 0.0
     glob[MOTION_ENDED] = 0.0
@@ -836,9 +843,9 @@ def run_cycles(n_cycles, until_idle, profiles_done, axr, axi, tables, mot, glob,
         if c > 0 or not profiles_done:
             _profiles(axr, axi, tables, glob)
         row = _band_row(axr, axi, pose_axes, glob, work)
-        fresh = _connect(axr, axi, geo, pose_axes, level, plant, work, model_ff, row)
+        fresh = _connect(axr, axi, model_geo, pose_axes, level, model, work, model_ff, row)
         if model_ff:
-            _model_feedforward(axr, pose_axes, plant, work, mot, fresh, row)
+            _model_feedforward(axr, pose_axes, model, work, mot, fresh, row)
         # 3. software limits on the motor references
         _detect(PHASE_REFERENCE, axr, axi, mot, glob, work)
         # 4. servo ticks with the plant
@@ -848,7 +855,7 @@ def run_cycles(n_cycles, until_idle, profiles_done, axr, axi, tables, mot, glob,
             work.vff[i] = (ref_end - mot[i, REF_PREV]) / cycle
             work.aff[i] = (work.vff[i] - mot[i, VFF_PREV]) / cycle
         for s in range(ticks):
-            _servo_tick(mot, theta, work, (s + 1.0) / ticks, dt, alpha)
+            _servo_tick(mot, theta, work, (s + 1.0) / ticks, dt, alpha, plant)
             slack = plant_step(theta, theta_dot, brake, body, work.torque, dt, geo, plant, work.forces,
                                work.band_aux, work.accel, work.lin)
         for i in range(6):
@@ -866,7 +873,7 @@ def run_cycles(n_cycles, until_idle, profiles_done, axr, axi, tables, mot, glob,
         glob[TIME] += cycle
         _collect(axr, axi, glob, sensors, dc_spec, dc_buf)
         # 8. fault reaction
-        _fault_reaction(axr, axi, tables, glob, geo, pose_axes, mot, plant, work)
+        _fault_reaction(axr, axi, tables, glob, model_geo, pose_axes, mot, model, work)
         done += 1
         if glob[NEW_FAULT] != 0.0 or glob[MOTION_ENDED] != 0.0:
             break

@@ -66,6 +66,11 @@ class Plant(NamedTuple):
     com : (3,) centre of mass, platform frame, m.
     accelerometer : (3,) accelerometer point, platform frame, m.
     platform : the platform's load packed for the statics solver (``robot.statics.pack_platform``).
+    enc_reference, enc_radius, enc_zero, enc_direction, enc_per_metre : (6,) the encoders as built:
+        a drum at angle θ reads counts = rint(direction·(reference − radius·θ − zero)·per_metre), with
+        reference and radius in m, zero in m and per_metre in counts/m. The controller turns counts
+        back into motor length with its own robot file's numbers (``mot`` ZERO, DIRECTION, MPC), so
+        counts are all that pass from the plant to the controller.
     """
 
     plat_rel: NDArray[np.float64]
@@ -83,11 +88,21 @@ class Plant(NamedTuple):
     com: NDArray[np.float64]
     accelerometer: NDArray[np.float64]
     platform: NDArray[np.float64]
+    enc_reference: NDArray[np.float64]
+    enc_radius: NDArray[np.float64]
+    enc_zero: NDArray[np.float64]
+    enc_direction: NDArray[np.float64]
+    enc_per_metre: NDArray[np.float64]
 
 
 def plant_of(robot, drive) -> Plant:
-    """The plant record of a robot and its drive parameters (``params.drive_parameters``)."""
+    """The plant record of a robot and its drive parameters (``params.drive_parameters``).
+
+    The same record describes the machine as built (the twin's plant) and the controller's model of
+    it (what CONNECT, the model feed-forward and the stop planner use), each from its own robot.
+    """
     f64 = np.float64
+    metres_per_count = 2 * np.pi * robot.nominal_radius / (robot.belt_ratio * robot.counts_per_rev)
     return Plant(
         plat_rel=np.ascontiguousarray(robot.platform_joints - robot.centre_of_mass, dtype=f64),
         ea=np.array(drive.band_stiffness_ea, dtype=f64), damping=np.array(drive.band_damping, dtype=f64),
@@ -97,7 +112,10 @@ def plant_of(robot, drive) -> Plant:
         mass=float(robot.mass), inertia_body=np.array(robot.inertia, dtype=f64),
         inertia_inv=np.linalg.inv(np.asarray(robot.inertia, dtype=f64)), gravity=np.array(robot.gravity, dtype=f64),
         com=np.array(robot.centre_of_mass, dtype=f64),
-        accelerometer=np.array(robot.config.controller.accelerometer, dtype=f64), platform=pack_platform(robot))
+        accelerometer=np.array(robot.config.controller.accelerometer, dtype=f64), platform=pack_platform(robot),
+        enc_reference=np.array(robot.motor_reference, dtype=f64), enc_radius=np.array(robot.nominal_radius, dtype=f64),
+        enc_zero=np.array(robot.zero_offset, dtype=f64), enc_direction=np.array(robot.direction, dtype=f64),
+        enc_per_metre=1.0 / metres_per_count)
 
 
 def pack_geometry(g: tuple) -> NDArray[np.float64]:

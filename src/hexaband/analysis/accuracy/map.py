@@ -50,10 +50,10 @@ def twin_levels() -> tuple[str, ...]:
     return tuple(COMPENSATION)
 
 
-def _connect(robot: Robot, level: str):
+def _connect(robot: Robot, level: str, plant: Robot | None = None):
     from ...backends import connect
 
-    return connect("sim", robot=robot, compensation=level)
+    return connect("sim", robot=robot, compensation=level, plant=plant)
 
 
 def pose_error(command: ArrayLike, true: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -124,10 +124,12 @@ class TwinReading:
     faults: tuple[str, ...]
 
 
-def measure_pose(robot: Robot, settle: float, item: tuple[str, NDArray[np.float64], float]) -> TwinReading:
+def measure_pose(robot: Robot, settle: float, item: tuple[str, NDArray[np.float64], float],
+                 plant: Robot | None = None) -> TwinReading:
     """One run of the map, ``item`` = (level, pose, overshoot): a fresh twin at ``level`` moves home → pose
     (from beyond it by ``overshoot`` of its offset from home when > 0), settles ``settle`` s, and reports the
-    true pose (m, rad)."""
+    true pose (m, rad). ``plant``: the machine as built (default ``robot`` itself); the controller
+    knows only ``robot``."""
     level, pose, overshoot = item
     targets = [pose]
     if overshoot > 0:
@@ -135,7 +137,7 @@ def measure_pose(robot: Robot, settle: float, item: tuple[str, NDArray[np.float6
         if not bool(twin_can_rest(robot, beyond)):       # no room to come from the other side: no figure
             return TwinReading(np.full(6, np.nan), np.zeros(6, dtype=np.int64), ("no room beyond the pose",))
         targets = [beyond, pose]
-    with _connect(robot, level) as ctl:
+    with _connect(robot, level, plant) as ctl:
         ctl.enable()
         try:
             for target in targets:
@@ -229,12 +231,14 @@ class AccuracyMap:
 
 
 def accuracy_map(robot: Robot, poses: ArrayLike | None = None, levels: tuple[str, ...] | None = None,
-                 settle: float = SETTLE_S, hysteresis: bool = True, executor: Executor | None = None) -> AccuracyMap:
+                 settle: float = SETTLE_S, hysteresis: bool = True, executor: Executor | None = None,
+                 plant: Robot | None = None) -> AccuracyMap:
     """Run the accuracy map on the twin.
 
     Parameters
     ----------
     robot : Robot
+        What the controller knows (its robot file).
     poses : array-like (n, 6), optional
         Commanded poses (m, rad); default ``accuracy_poses(robot)``. Each must be reachable.
     levels : tuple of str, optional
@@ -245,6 +249,8 @@ def accuracy_map(robot: Robot, poses: ArrayLike | None = None, levels: tuple[str
         Also approach every pose from beyond it with the last level (see ``AccuracyMap.hysteresis``).
     executor : Executor, optional
         Where the runs execute; default serially in this process.
+    plant : Robot, optional
+        The machine as built, whose true pose is read (default ``robot``: a twin that is its file).
     """
     poses = accuracy_poses(robot) if poses is None else np.atleast_2d(np.asarray(poses, dtype=np.float64))
     if poses.ndim != 2 or poses.shape[-1] != 6 or len(poses) == 0 or not np.all(np.isfinite(poses)):
@@ -264,7 +270,7 @@ def accuracy_map(robot: Robot, poses: ArrayLike | None = None, levels: tuple[str
     n = len(poses)
     items = [(lv, p, 0.0) for lv in levels for p in poses]
     items += [(levels[-1], p, OVERSHOOT) for p in poses] if hysteresis else []
-    runs = run_map(executor, partial(measure_pose, robot, float(settle)), items)
+    runs = run_map(executor, partial(measure_pose, robot, float(settle), plant=plant), items)
     extra = runs[len(levels) * n:]
     out = {}
     for j, lv in enumerate(levels):

@@ -10,7 +10,10 @@ One header line, then one row per measured pose; lines starting with ``#`` are c
 ``counts_k`` are band k's encoder counts (integers) read when the platform stood at the pose; the pose
 is the measured position of the platform frame's origin in the base frame (mm) and its orientation
 R = Rz(a)·Ry(b)·Rx(c) (degrees), from an external instrument (laser tracker, CMM). Columns may come
-in any order; other columns are ignored.
+in any order; other columns are ignored. An optional ``temperature_c`` column holds the temperature
+channel's reading (°C) at each pose, and comment lines ``# sigma_position_mm = 0.005`` and
+``# sigma_angle_deg = 0.00057`` the instrument's noise (``hexaband measure`` writes both), which
+``hexaband calibrate`` takes unless told otherwise.
 """
 
 from __future__ import annotations
@@ -26,11 +29,13 @@ from numpy.typing import NDArray
 
 from ...errors import InputError
 
-__all__ = ["CSV_COLUMNS", "read_measurements", "write_measurements", "toml_text", "write_robot_file"]
+__all__ = ["CSV_COLUMNS", "read_measurements", "read_campaign", "write_measurements", "toml_text", "write_robot_file"]
 
 COUNT_COLUMNS = tuple(f"counts_{k}" for k in range(1, 7))
 POSE_COLUMNS = ("x_mm", "y_mm", "z_mm", "a_deg", "b_deg", "c_deg")
 CSV_COLUMNS = COUNT_COLUMNS + POSE_COLUMNS
+TEMPERATURE_COLUMN = "temperature_c"
+NOTE_KEYS = ("sigma_position_mm", "sigma_angle_deg")
 
 
 def read_measurements(path: str | Path) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
@@ -47,12 +52,34 @@ def read_measurements(path: str | Path) -> tuple[NDArray[np.int64], NDArray[np.f
     InputError
         If the file cannot be read, a column is missing, or a value is not a number (naming the line).
     """
+    counts, poses, _, _ = read_campaign(path)
+    return counts, poses
+
+
+def read_campaign(path: str | Path) -> tuple[NDArray[np.int64], NDArray[np.float64], NDArray[np.float64] | None,
+                                             dict[str, float]]:
+    """Read a measurement CSV with what a campaign adds: counts (n, 6), poses (n, 6) in m and rad,
+    the temperatures (n,) in °C or None, and the noise notes (``NOTE_KEYS`` found in its comments).
+
+    Raises
+    ------
+    InputError
+        As ``read_measurements``; also for a temperature or a note that is not a number.
+    """
     path = Path(path)
     try:
-        lines = [line for line in path.read_text(encoding="utf-8").splitlines()
-                 if line.strip() and not line.lstrip().startswith("#")]
+        text = path.read_text(encoding="utf-8").splitlines()
     except OSError as exc:
         raise InputError(f"measurements {path}: cannot read the file ({exc.strerror})") from None
+    notes: dict[str, float] = {}
+    for line in text:
+        key, _, value = line.lstrip().lstrip("#").partition("=")
+        if line.lstrip().startswith("#") and key.strip() in NOTE_KEYS:
+            try:
+                notes[key.strip()] = float(value)
+            except ValueError:
+                raise InputError(f"measurements {path}: {line.strip()!r}: the value must be a number") from None
+    lines = [line for line in text if line.strip() and not line.lstrip().startswith("#")]
     rows = list(csv.reader(lines))
     if not rows:
         raise InputError(f"measurements {path}: empty; give a header line {','.join(CSV_COLUMNS)} and rows")
@@ -74,19 +101,37 @@ def read_measurements(path: str | Path) -> tuple[NDArray[np.int64], NDArray[np.f
     if np.any(counts != np.rint(counts)):
         raise InputError(f"measurements {path}: counts must be whole numbers")
     poses = np.concatenate([values[:, 6:9] / 1e3, np.radians(values[:, 9:])], axis=1)
-    return counts.astype(np.int64), poses
+    temperatures = None
+    if TEMPERATURE_COLUMN in header:
+        j = header.index(TEMPERATURE_COLUMN)
+        try:
+            temperatures = np.array([float(row[j]) for row in rows[1:]])
+        except (ValueError, IndexError):
+            raise InputError(f"measurements {path}: column {TEMPERATURE_COLUMN} must hold a number (°C) in every "
+                             "row") from None
+        if not np.all(np.isfinite(temperatures)):
+            raise InputError(f"measurements {path}: {TEMPERATURE_COLUMN} values must be finite")
+    return counts.astype(np.int64), poses, temperatures, notes
 
 
-def write_measurements(path: str | Path, counts: NDArray[np.int64], poses: NDArray[np.float64]) -> None:
-    """Write counts (n, 6) and SI poses (n, 6) as a measurement CSV (see the module docstring)."""
+def write_measurements(path: str | Path, counts: NDArray[np.int64], poses: NDArray[np.float64],
+                       temperatures: NDArray[np.float64] | None = None, notes: dict[str, float] | None = None,
+                       header: str = "") -> None:
+    """Write counts (n, 6) and SI poses (n, 6) as a measurement CSV (see the module docstring), with the
+    temperatures (°C) as a column and ``notes`` (``NOTE_KEYS``) and ``header`` as comments when given."""
     counts = np.asarray(counts)
     poses = np.asarray(poses, dtype=np.float64)
     user = np.concatenate([poses[:, :3] * 1e3, np.degrees(poses[:, 3:])], axis=1)
     with open(path, "w", newline="", encoding="utf-8") as fh:
+        for line in header.splitlines():
+            fh.write(f"# {line}\n")
+        for key, value in (notes or {}).items():
+            fh.write(f"# {key} = {float(value)!r}\n")
         writer = csv.writer(fh)
-        writer.writerow(CSV_COLUMNS)
-        for c, p in zip(counts, user):
-            writer.writerow([int(v) for v in c] + [repr(float(v)) for v in p])
+        writer.writerow(CSV_COLUMNS + ((TEMPERATURE_COLUMN,) if temperatures is not None else ()))
+        for k, (c, p) in enumerate(zip(counts, user)):
+            extra = [repr(float(temperatures[k]))] if temperatures is not None else []
+            writer.writerow([int(v) for v in c] + [repr(float(v)) for v in p] + extra)
 
 
 def _value(v: Any) -> str:

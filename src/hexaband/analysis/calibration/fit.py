@@ -60,8 +60,8 @@ from ...robot.rotation import rate_map
 from ...robot.sampling import sample_poses
 from .params import DEFAULT_GROUPS, POSITIVE, ParameterSet, pinned_dict
 
-__all__ = ["Measurements", "Identifiability", "CalibrationResult", "SyntheticCase", "calibrate",
-           "measure", "perturb", "recovery", "synthetic_case"]
+__all__ = ["Measurements", "Identifiability", "CalibrationResult", "SyntheticCase", "calibrate", "cross_validate",
+           "level_transmission", "measure", "perturb", "recovery", "synthetic_case", "FIT_LEVELS"]
 
 FD_STEP = 1e-3          # central-difference step in units of each parameter's scale (GROUP_SCALES)
 RANK_TOLERANCE = 1e-6   # singular values below this fraction of the largest count as zero
@@ -81,12 +81,16 @@ class Measurements:
         m, standard deviation of each measured position coordinate.
     sigma_angle : float
         rad, standard deviation of each measured angle.
+    temperatures : ndarray (n,), optional
+        °C, the temperature channel at each pose (used by the ``thermal`` level); None: the robot
+        file's reference temperature.
     """
 
     counts: NDArray[np.int64]
     poses: NDArray[np.float64]
     sigma_position: float
     sigma_angle: float
+    temperatures: NDArray[np.float64] | None = None
 
     def __post_init__(self) -> None:
         c, p = np.asarray(self.counts), np.asarray(self.poses)
@@ -96,6 +100,15 @@ class Measurements:
                 and np.isfinite(self.sigma_angle) and self.sigma_angle >= 0):
             raise InputError(f"sigma_position {self.sigma_position} m and sigma_angle {self.sigma_angle} rad "
                              "must be finite and ≥ 0")
+        if self.temperatures is not None:
+            t = np.asarray(self.temperatures)
+            if t.shape != (len(c),) or not np.all(np.isfinite(t)):
+                raise InputError(f"measurements: temperatures {t.shape} must be {len(c)} finite values (°C)")
+
+    def subset(self, rows: NDArray[np.int64]) -> "Measurements":
+        """The measurements of the given rows."""
+        return Measurements(self.counts[rows], self.poses[rows], self.sigma_position, self.sigma_angle,
+                            None if self.temperatures is None else np.asarray(self.temperatures)[rows])
 
 
 @dataclass(frozen=True)
@@ -160,6 +173,12 @@ class CalibrationResult:
     evaluations : int
     elastic : bool
         Whether the model carried the bands' static stretch.
+    level : str
+        The compensation level the fit used (and the corrected file is for).
+    message : str
+        The solver's reason for stopping.
+    warnings : list of str
+        Parameters that ended at a bound of their physical range, and the like.
     """
 
     names: list[str]
@@ -180,10 +199,21 @@ class CalibrationResult:
     converged: bool = True
     evaluations: int = 0
     elastic: bool = False
+    level: str = "full"
+    message: str = ""
+    warnings: list[str] = field(default_factory=list)
 
     def bound(self, sigmas: float = 4.0) -> NDArray[np.float64]:
         """Per-parameter bound set by the noise: ``sigmas``·std (m)."""
         return sigmas * self.std
+
+
+# The levels a calibration fits with, and the transmission model of each (thermal: elastic on the
+# robot expanded to each pose's temperature).
+FIT_LEVELS = ("full", "elastic", "thermal")
+# A band's Young's modulus is kept within this fraction of its file's value: the spread of one
+# material (spring steel 190–210 GPa) with room, far from the thousands of GPa noise alone would fit.
+MODULUS_RANGE = 0.2
 
 
 def _level(elastic: bool) -> str:
@@ -191,11 +221,25 @@ def _level(elastic: bool) -> str:
     return "elastic" if elastic else "full"
 
 
-def _motor_residuals(robot: Robot, data: Measurements, elastic: bool = False) -> NDArray[np.float64]:
-    """direction·counts·metres_per_count − (m(pose) − zero_offset), m, shape (n, 6)."""
-    tx = robot.transmission(_level(elastic))
+def level_transmission(robot: Robot, level: str):
+    """The robot's transmission for a compensation level (``thermal``: its elastic one)."""
+    return robot.transmission("elastic" if level == "thermal" else level)
+
+
+def _motor_residuals(robot: Robot, data: Measurements, elastic: bool | str = False) -> NDArray[np.float64]:
+    """direction·counts·metres_per_count − (m(pose) − zero_offset), m, shape (n, 6); ``elastic`` a bool
+    or a level name (``thermal``: each pose at its temperature)."""
+    level = elastic if isinstance(elastic, str) else _level(elastic)
+    tx = level_transmission(robot, level)
     measured = robot.direction * data.counts * tx.metres_per_count
-    return measured - (tx.motor_lengths(data.poses) - robot.zero_offset)
+    if level != "thermal" or data.temperatures is None:
+        return measured - (tx.motor_lengths(data.poses) - robot.zero_offset)
+    model = np.empty_like(measured)
+    temperatures = np.asarray(data.temperatures)
+    for t in np.unique(temperatures):
+        rows = temperatures == t
+        model[rows] = level_transmission(robot.at_temperature(float(t)), level).motor_lengths(data.poses[rows])
+    return measured - (model - robot.zero_offset)
 
 
 def _whitening(robot: Robot, data: Measurements) -> NDArray[np.float64]:
@@ -212,8 +256,9 @@ def _whitening(robot: Robot, data: Measurements) -> NDArray[np.float64]:
     return np.linalg.inv(L)
 
 
-def _pose_errors(robot: Robot, data: Measurements, elastic: bool = False) -> dict[str, float]:
-    result = robot.transmission(_level(elastic)).pose_from_counts(data.counts, guess=data.poses)
+def _pose_errors(robot: Robot, data: Measurements, elastic: bool | str = False) -> dict[str, float]:
+    level = elastic if isinstance(elastic, str) else _level(elastic)
+    result = level_transmission(robot, level).pose_from_counts(data.counts, guess=data.poses)
     ok = np.asarray(result.converged)
     d = result.pose[ok] - data.poses[ok]
     position = np.linalg.norm(d[:, :3], axis=1)
@@ -258,8 +303,8 @@ def _identifiability(J: NDArray[np.float64], names: list[str], tolerance: float)
 
 
 def calibrate(robot: Robot, data: Measurements, groups: tuple[str, ...] = DEFAULT_GROUPS,
-              rank_tolerance: float = RANK_TOLERANCE, max_evaluations: int = 50,
-              elastic: bool | None = None) -> CalibrationResult:
+              rank_tolerance: float = RANK_TOLERANCE, max_evaluations: int = 200,
+              elastic: bool | None = None, level: str | None = None) -> CalibrationResult:
     """Identify band parameters from measured (counts, pose) pairs by weighted least squares.
 
     Parameters
@@ -276,6 +321,10 @@ def calibrate(robot: Robot, data: Measurements, groups: tuple[str, ...] = DEFAUL
     elastic : bool, optional
         Explain the counts with the bands' static stretch (see "Band stiffness" above); default: when
         the ``youngs_modulus`` group is identified.
+    level : str, optional
+        The compensation level the corrected file will run at, whose band model the fit uses so that no
+        effect is counted twice: ``full``, ``elastic`` or ``thermal`` (elastic at each pose's
+        temperature); overrides ``elastic``.
 
     Returns
     -------
@@ -287,7 +336,12 @@ def calibrate(robot: Robot, data: Measurements, groups: tuple[str, ...] = DEFAUL
         For fewer measured poses than needed (6n must be at least the number of parameters).
     """
     params = ParameterSet(tuple(groups))
-    elastic = "youngs_modulus" in params.groups if elastic is None else bool(elastic)
+    if level is None:
+        elastic = "youngs_modulus" in params.groups if elastic is None else bool(elastic)
+        level = _level(elastic)
+    if level not in FIT_LEVELS:
+        raise InputError(f"calibration level {level!r}; allowed: {', '.join(FIT_LEVELS)}")
+    elastic = level != "full"
     if 6 * len(data.counts) < len(params):
         raise InputError(f"measurements: {len(data.counts)} poses give {6 * len(data.counts)} equations for "
                          f"{len(params)} parameters; measure at least {-(-len(params) // 6)} poses")
@@ -301,7 +355,7 @@ def calibrate(robot: Robot, data: Measurements, groups: tuple[str, ...] = DEFAUL
             candidate = params.robot(raw, x0 + z * scale)
         except ConfigError:
             return np.full(6 * len(data.counts), 1e6)
-        return np.einsum("nij,nj->ni", W, _motor_residuals(candidate, data, elastic)).ravel()
+        return np.einsum("nij,nj->ni", W, _motor_residuals(candidate, data, level)).ravel()
 
     def jacobian(z: NDArray[np.float64]) -> NDArray[np.float64]:
         cols = []
@@ -312,18 +366,28 @@ def calibrate(robot: Robot, data: Measurements, groups: tuple[str, ...] = DEFAUL
         return np.stack(cols, axis=1)
 
     # Radii, thicknesses, lengths and moduli stay positive; everything else is free.
-    lower = np.full(len(params), -np.inf)
+    lower, upper = np.full(len(params), -np.inf), np.full(len(params), np.inf)
     positive = np.array([g in POSITIVE for g, _, _ in params.entries])
     lower[positive] = (0.2 * x0[positive] - x0[positive]) / scale[positive]
-    fit = least_squares(residual, np.zeros(len(params)), jac=jacobian, bounds=(lower, np.inf), method="trf",
-                        x_scale=1.0, xtol=1e-12, ftol=1e-12, gtol=1e-10, max_nfev=max_evaluations)
+    # The modulus stays in its material's range (MODULUS_RANGE): with little excitation noise alone
+    # would move it without limit.
+    modulus = np.array([g == "youngs_modulus" for g, _, _ in params.entries])
+    lower[modulus] = -MODULUS_RANGE * x0[modulus] / scale[modulus]
+    upper[modulus] = MODULUS_RANGE * x0[modulus] / scale[modulus]
+    fit = least_squares(residual, np.zeros(len(params)), jac=jacobian, bounds=(lower, upper), method="trf",
+                        x_scale=1.0, xtol=1e-10, ftol=1e-10, gtol=1e-10, max_nfev=max_evaluations)
     estimate = x0 + fit.x * scale
+    notes = [f"{params.names[j]} ended at the bound of its physical range ({estimate[j]:.6g}); the poses do "
+             "not determine it" for j in np.flatnonzero(np.isfinite(upper) & (
+                 np.isclose(fit.x, lower) | np.isclose(fit.x, upper)))]
+    if fit.status <= 0:
+        notes.append(f"the solver stopped before converging after {fit.nfev} evaluations: {fit.message}")
     J = jacobian(fit.x) / scale                     # whitened residual per m of each parameter
     report, std = _identifiability(J, params.names, rank_tolerance)
     calibrated_raw = params.apply(raw, estimate)
     calibrated = params.robot(raw, estimate, robot.source)
-    before = _motor_residuals(robot, data, elastic)
-    after = _motor_residuals(calibrated, data, elastic)
+    before = _motor_residuals(robot, data, level)
+    after = _motor_residuals(calibrated, data, level)
     dof = max(6 * len(data.counts) - report.rank, 1)
     return CalibrationResult(
         names=params.names, nominal=x0, estimate=estimate, std=std, identifiability=report,
@@ -331,9 +395,48 @@ def calibrate(robot: Robot, data: Measurements, groups: tuple[str, ...] = DEFAUL
         residual_rms_after=float(np.sqrt(np.mean(after ** 2))),
         residual_max_after=float(np.abs(after).max()),
         chi2_per_dof=float(np.sum(fit.fun ** 2) / dof),
-        pose_error_before=_pose_errors(robot, data, elastic), pose_error_after=_pose_errors(calibrated, data, elastic),
+        pose_error_before=_pose_errors(robot, data, level), pose_error_after=_pose_errors(calibrated, data, level),
         residuals_before=before, residuals_after=after, raw=calibrated_raw, robot=calibrated,
-        converged=bool(fit.status > 0), evaluations=int(fit.nfev), elastic=elastic)
+        converged=bool(fit.status > 0), evaluations=int(fit.nfev), elastic=elastic, level=level,
+        message=str(fit.message), warnings=notes)
+
+
+def cross_validate(robot: Robot, data: Measurements, groups: tuple[str, ...] = DEFAULT_GROUPS, level: str = "elastic",
+                   folds: int = 5, max_evaluations: int = 200) -> dict[str, float]:
+    """Held-out prediction of the calibrated accuracy: ``folds``-fold cross-validation.
+
+    Each fold is fitted without its poses, and forward kinematics of its counts with that fit is
+    compared with their measured poses. The measured poses carry the tracker's noise, so the
+    accuracy predicted is the held-out rms with the noise's share (3σ² per position) taken out.
+
+    Returns
+    -------
+    dict
+        ``heldout_position_rms_m`` (as compared), ``predicted_position_rms_m`` (noise removed),
+        ``heldout_angle_rms_rad``, ``folds``.
+    """
+    n = len(data.counts)
+    folds = int(min(max(folds, 2), n))
+    order = np.arange(n)
+    position, angle = [], []
+    for k in range(folds):
+        test = order[k::folds]
+        train = np.setdiff1d(order, test)
+        if 6 * len(train) < len(ParameterSet(tuple(groups))):
+            raise InputError(f"cross-validation: {len(train)} training poses are too few for the parameters")
+        fitted = calibrate(robot, data.subset(train), groups, level=level, max_evaluations=max_evaluations)
+        held = data.subset(test)
+        result = level_transmission(fitted.robot if level != "thermal" or held.temperatures is None
+                                    else fitted.robot.at_temperature(float(np.mean(held.temperatures))),
+                                    level).pose_from_counts(held.counts, guess=held.poses)
+        d = result.pose - held.poses
+        position += list(np.linalg.norm(d[:, :3], axis=1))
+        angle += list(np.linalg.norm(d[:, 3:], axis=1))
+    rms = float(np.sqrt(np.mean(np.square(position))))
+    rms_angle = float(np.sqrt(np.mean(np.square(angle))))
+    return {"folds": folds, "heldout_position_rms_m": rms, "heldout_angle_rms_rad": rms_angle,
+            "predicted_position_rms_m": float(np.sqrt(max(rms ** 2 - 3 * data.sigma_position ** 2, 0.0))),
+            "predicted_angle_rms_rad": float(np.sqrt(max(rms_angle ** 2 - 3 * data.sigma_angle ** 2, 0.0)))}
 
 
 def recovery(result: CalibrationResult, truth: NDArray[np.float64], sigmas: float = 4.0) -> dict[str, Any]:

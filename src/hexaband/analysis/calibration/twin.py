@@ -23,7 +23,7 @@ __all__ = ["twin_measurements"]
 
 def twin_measurements(robot: Robot, poses: ArrayLike, sigma_position: float = 1e-7, sigma_angle: float = 1e-7,
                       settle: float = SETTLE_S, level: str = "full",
-                      executor: Executor | None = None) -> Measurements:
+                      executor: Executor | None = None, plant: Robot | None = None) -> Measurements:
     """Move a fresh twin to each pose (m, rad), let it settle, and read (counts, true pose).
 
     Parameters
@@ -40,6 +40,8 @@ def twin_measurements(robot: Robot, poses: ArrayLike, sigma_position: float = 1e
         The twin's compensation level (which pose the counts come from does not matter: they are read).
     executor : Executor, optional
         Where the runs execute; default serially in this process.
+    plant : Robot, optional
+        The machine as built (default ``robot``: then the measurement is the twin of its own file).
 
     Raises
     ------
@@ -49,7 +51,7 @@ def twin_measurements(robot: Robot, poses: ArrayLike, sigma_position: float = 1e
     poses = np.atleast_2d(np.asarray(poses, dtype=np.float64))
     if poses.ndim != 2 or poses.shape[-1] != 6 or not np.all(np.isfinite(poses)):
         raise InputError(f"poses: shape {poses.shape}; give finite (n, 6) poses in m and rad")
-    readings = run_map(executor, partial(measure_pose, robot, float(settle)), [(level, p, 0.0) for p in poses])
+    readings = run_map(executor, partial(measure_pose, robot, float(settle), plant=plant), [(level, p, 0.0) for p in poses])
     for k, r in enumerate(readings):
         if r.faults:
             raise HexabandError(f"twin measurement at pose {k} {poses[k].tolist()}: {'; '.join(r.faults)}")
