@@ -15,6 +15,10 @@ transmission levels of ``hexaband.robot.transmission``:
     the full level, then the statics of the pose (the 6×6 system of the band tensions under the
     weight, Gaussian elimination with partial pivoting written out) and per band a second bounded
     Newton that winds the band in by its stretch f·l_f/(E·A).
+``thermal``
+    the elastic level on bands and drums expanded to the temperature in the global ``HXTEMP`` (°C),
+    which the program sets to the robot file's reference temperature at its start and a buffer
+    reading the temperature input (an analog input, ``AIN``) keeps current.
 
 Each level writes its own per-band text (``Transmission.acspl_band`` and its declarations), the same
 formulas in the same order as its numba kernel in ``hexaband.robot.transmission``, so the
@@ -30,6 +34,7 @@ from typing import TYPE_CHECKING, Sequence
 from .. import __version__
 from ..robot.transmission import Transmission
 from ..robot.transmission.full import NEWTON_MAX_ITERATIONS, NEWTON_TOLERANCE
+from ..robot.transmission.thermal import Thermal
 from ..robot.transmission.text import dot as _dot
 from ..robot.transmission.text import minus as _minus
 from ..robot.transmission.text import num as _num
@@ -180,8 +185,8 @@ def generate_connect_program(robot: "Robot", level: str = "full") -> str:
     robot : Robot
         The robot file's geometry, transmission, encoder scaling and axis mapping (``robot.axes``).
     level : str
-        Band transmission model by name, as in ``robot.transmission(level)``; the level writes its
-        own per-band text (``Transmission.acspl_band``).
+        Band transmission model by name, as in ``robot.transmission(level)``, or ``thermal``; the level
+        writes its own per-band text (``Transmission.acspl_band``).
 
     Returns
     -------
@@ -197,13 +202,13 @@ def generate_connect_program(robot: "Robot", level: str = "full") -> str:
     InputError
         If the level is not known, has no ACSPL+ text, or a robot constant is not finite.
     """
-    model = robot.transmission(level)
+    model = Thermal(robot) if level == "thermal" else robot.transmission(level)
     body = _pose_and_rotation()
     for i in range(6):
         body += _joint(robot, i) + model.acspl_band(i)
     body += model.acspl_after_bands()
     lines = (_header(robot, model) + _band_table(robot) + _declarations(robot, model) + _efac_check(robot)
-             + _connects(robot)
+             + model.acspl_setup() + _connects(robot)
              + ["!", "! ----- Every controller cycle: pose -> motor lengths, all in one BLOCK -----",
                 "WHILE 1; BLOCK"] + body + ["END; END"])
     return "\n".join(lines) + "\n"

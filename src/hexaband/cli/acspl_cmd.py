@@ -8,7 +8,7 @@ from typing import Annotated
 import typer
 
 from ..errors import InputError
-from .common import COMMAND, LevelOption, RobotOption, err_console, level_option, output_file, robot_from_option
+from .common import COMMAND, RobotOption, err_console, level_option, output_file, robot_from_option
 
 OutOption = Annotated[Path | None, typer.Option("--out", "-o", help="File to write; default: standard output.",
                                                 dir_okay=False)]
@@ -18,14 +18,28 @@ def register(app: typer.Typer) -> None:
     app.command(**COMMAND)(acspl)
 
 
-def acspl(robot_file: RobotOption = None, level: LevelOption = "full", out: OutOption = None) -> None:
+def acspl(robot_file: RobotOption = None,
+          level: Annotated[str | None, typer.Option(
+              "--level", help="Transmission model: ideal, winding, full, elastic or thermal (elastic at the "
+              "temperature in HXTEMP); default: the level the robot file was calibrated for, else full.",
+              show_default=False)] = None,
+          out: OutOption = None) -> None:
     """ACSPL+ program: CONNECT each motor to its band's motor length (mm) from the pose axes (mm, deg)."""
+    import warnings
+
     from ..acspl.generator import generate_connect_program
 
-    level_option(level)
+    robot = robot_from_option(robot_file)
+    fitted = robot.config.controller.compensation
+    level = level or fitted or "full"
+    if level != "thermal":
+        level_option(level)
+    if fitted is not None and level != fitted:
+        warnings.warn(f"robot file {robot.source} was calibrated for the {fitted} level; the program at {level} "
+                      "leaves the error its fit did not see", stacklevel=1)
     if out is not None:
         output_file("--out", out)
-    text = generate_connect_program(robot_from_option(robot_file), level)
+    text = generate_connect_program(robot, level)
     if out is None:
         typer.echo(text, nl=False)
         return

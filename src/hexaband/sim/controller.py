@@ -145,6 +145,7 @@ class SimController(MotionAPI, SafetyAPI, RecordingAPI, VariablesAPI, ProgramAPI
         self._homing = False
         self._settings: dict[tuple[str, int], float] = {}
         self._last_feedback = robot.home_pose.copy()
+        self._feedback_solved = True
         self._plans = PlanCache()
         self._build_arrays(int(round(ticks)))
 
@@ -331,7 +332,11 @@ class SimController(MotionAPI, SafetyAPI, RecordingAPI, VariablesAPI, ProgramAPI
         """Enable motors (default all six) and release their brakes.
 
         The drives take over the load they find: each velocity integrator starts at the torque that
-        holds the band's present tension, so releasing the brakes does not drop the platform.
+        holds the band's present tension, so releasing the brakes does not drop the platform. Enabling
+        never steps a reference: each motor's reference starts at its feedback, and what CONNECT
+        commands differently (an as-built plant against its robot file, a motor enabled after the
+        others) is ramped in at ``engine.ENABLE_RAMP_RATE``. Refused, with the reason, where no ramp
+        exists: the counts have no pose in the robot file's band model.
 
         Parameters
         ----------
@@ -348,6 +353,7 @@ class SimController(MotionAPI, SafetyAPI, RecordingAPI, VariablesAPI, ProgramAPI
             return
         if not np.any(self.enabled):
             self._sync_references()
+        self._ramp_in(fresh)
         # The drive's current loop takes over what holds the drum (the plant's winding radius).
         radius = self._geo[:, GEO_CORE] + self._geo[:, GEO_THICK] * self.theta / (2 * np.pi)
         holding = -self.sensors[E.SENSOR_FORCE:E.SENSOR_FORCE + 6] * radius / self._plant_drive.belt
@@ -421,9 +427,33 @@ class SimController(MotionAPI, SafetyAPI, RecordingAPI, VariablesAPI, ProgramAPI
         """Per band: motor enabled."""
         return (self.axi[self._motor_axes(), E.MST] & B.MST_ENABLE) != 0
 
+    def _ramp_in(self, fresh: NDArray[np.int64]) -> None:
+        """Start each fresh motor's reference at its feedback; the rest of its CONNECT value ramps in."""
+        axes = self.robot.axes[fresh]
+        connected = self.axi[axes, E.CONNECT_MODE] == E.CONNECT_TRANSMISSION
+        fpos = self.mot[fresh, E.FPOS_PREV]
+        model = self.axr[axes, E.RPOS] * 1e-3 - self.mot[fresh, E.RAMP]
+        self.mot[fresh, E.RAMP] = np.where(connected, fpos - model, 0.0)
+        joined = fresh[connected]
+        self.axr[self.robot.axes[joined], E.RPOS] = self.mot[joined, E.FPOS_PREV] * 1e3
+        self.mot[joined, E.REF_PREV] = self.mot[joined, E.FPOS_PREV]
+        self.mot[joined, E.VFF_PREV] = 0.0
+
     def _sync_references(self) -> None:
-        """Set APOS of the pose axes to the feedback pose so that enabling makes no jump."""
+        """Set APOS of the pose axes to the feedback pose so that enabling makes no jump.
+
+        Raises ControllerError when the counts have no pose in the robot file's model (forward
+        kinematics does not converge from the last pose nor from home): then no ramp exists.
+        """
         fb = self._feedback_pose()
+        if not self._feedback_solved:
+            self._last_feedback = self.robot.home_pose.copy()
+            fb = self._feedback_pose()
+        if not self._feedback_solved:
+            raise ControllerError(B.ERR_COMMAND_REFUSED, "enable refused: the encoder counts have no pose in the "
+                                  "robot file's band model (forward kinematics does not converge), so no ramp "
+                                  "from the feedback to a commanded pose exists; check the robot file against "
+                                  "the machine")
         self.axr[self.pose_axes, E.APOS] = user_from_pose(fb)
         self.axi[:, E.ACTIVE] = 0
         motor_lengths = self.motor_references(fb)
@@ -455,6 +485,7 @@ class SimController(MotionAPI, SafetyAPI, RecordingAPI, VariablesAPI, ProgramAPI
         counts = self._counts()
         result = self._believed_robot().transmission(self._transmission_level).pose_from_counts(
             counts, guess=self._last_feedback)
+        self._feedback_solved = bool(result.converged)
         if result.converged:
             self._last_feedback = result.pose
         return self._last_feedback

@@ -57,8 +57,12 @@ AXI_SIZE = 9
 CONNECT_NONE, CONNECT_TRANSMISSION, CONNECT_EXTERNAL = 0, 1, 2
 # mot columns
 (KP, KV, KI, KA, TORQUE_LIMIT, MPC, ZERO, DIRECTION, MREF, RNOM, INTEG, VFILT, FPOS_PREV, REF_PREV, VFF_PREV,
- TORQUE, FORCE_MIN, FORCE_MAX, EST_POS, TORQUE_FF) = range(20)
-MOT_SIZE = 20
+ TORQUE, FORCE_MIN, FORCE_MAX, EST_POS, TORQUE_FF, RAMP) = range(21)
+MOT_SIZE = 21
+# RAMP (m): what a motor's reference still lies off its CONNECT value since ENABLE took it over at its
+# feedback; it runs to zero at ENABLE_RAMP_RATE, so enabling never steps a reference (hexaband's
+# choice of rate: 0.2 mm/s changes a packaged band's tension by about 160 N/s, which the drives follow).
+ENABLE_RAMP_RATE = 0.2e-3    # m/s
 # glob entries
 (TIME, CYCLE, TICKS, STOPPING, STOP_KIND, STOP_ELAPSED, STOP_DURATION, ESTOP, VEL_ALPHA, NEW_FAULT,
  MOTION_ENDED, CYCLES_DONE, SLACK_BITS, DC_PERIOD, DC_COUNT, DC_PHASE, MODEL_FF, SETTLE_ELAPSED,
@@ -531,14 +535,15 @@ def _band_row(axr, axi, pose_axes, glob, work):
 
 
 @njit(cache=True, error_model="numpy", fastmath=ROUNDING_FASTMATH, inline="always")
-def _connect(axr, axi, geo, pose_axes, level, plant, work, need_model, row):
+def _connect(axr, axi, geo, pose_axes, level, plant, work, need_model, row, mot):
     """RPOS of every axis: its APOS (no connect), the band model of the pose axes or a formula's value.
 
     The band model runs when an axis uses the default connect, or when the model feed-forward needs
     the pose, tensions and Jacobian it leaves in work.aux; it is solved again only when the pose
     axes' APOS changed since the last solve (work.conn_pose), and not at all in a cycle that has a
     band-table row (``row`` ≥ 0, ``_band_row``): its lengths are taken, and the next solve starts
-    cold. Returns True when it solved afresh.
+    cold. A motor still ramping in from ENABLE (mot RAMP ≠ 0) gets its model length plus the ramp.
+    Returns True when it solved afresh.
     """
     need = need_model
     fresh = False
@@ -577,7 +582,7 @@ def _connect(axr, axi, geo, pose_axes, level, plant, work, need_model, row):
         if mode == CONNECT_NONE:
             axr[a, RPOS] = axr[a, APOS]
         elif mode == CONNECT_TRANSMISSION:
-            axr[a, RPOS] = work.values[axi[a, MOTOR]] * 1e3
+            axr[a, RPOS] = (work.values[axi[a, MOTOR]] + mot[axi[a, MOTOR], RAMP]) * 1e3
         else:
             axr[a, RPOS] = axr[a, EXT_RPOS]
     return fresh
@@ -843,7 +848,11 @@ def run_cycles(n_cycles, until_idle, profiles_done, axr, axi, tables, mot, glob,
         if c > 0 or not profiles_done:
             _profiles(axr, axi, tables, glob)
         row = _band_row(axr, axi, pose_axes, glob, work)
-        fresh = _connect(axr, axi, model_geo, pose_axes, level, model, work, model_ff, row)
+        for i in range(6):
+            if mot[i, RAMP] != 0.0:
+                left = abs(mot[i, RAMP]) - ENABLE_RAMP_RATE * cycle
+                mot[i, RAMP] = 0.0 if left <= 0.0 else math.copysign(left, mot[i, RAMP])
+        fresh = _connect(axr, axi, model_geo, pose_axes, level, model, work, model_ff, row, mot)
         if model_ff:
             _model_feedforward(axr, pose_axes, model, work, mot, fresh, row)
         # 3. software limits on the motor references

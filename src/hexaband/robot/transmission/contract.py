@@ -197,6 +197,10 @@ class Transmission:
         """Local REAL names the level's per-band text uses besides the common ones."""
         return []
 
+    def acspl_setup(self) -> list[str]:
+        """Program lines run once before the motors are connected (initial values of the level's globals)."""
+        return []
+
     def acspl_after_bands(self) -> list[str]:
         """Program lines run after all six bands' text in the cycle (levels that couple the bands)."""
         return []

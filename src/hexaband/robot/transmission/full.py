@@ -151,6 +151,11 @@ class Full(Transmission):
     def acspl_band(self, i: int) -> list[str]:
         return self.acspl_geometry(i) + self.acspl_motor_length(i)
 
+    def acspl_constants(self, i: int) -> tuple[str, str, str]:
+        """Band i's core radius, thickness and total length (m) as the program text writes them."""
+        robot = self.robot
+        return num(robot.core_radius[i]), num(robot.thickness[i]), num(robot.total_length[i])
+
     def acspl_geometry(self, i: int) -> list[str]:
         """Band i's seat plane, winding guess, Newton on G(θ) = 0 and departure at the solution."""
         robot = self.robot
@@ -158,7 +163,7 @@ class Full(Transmission):
         h, e = robot.hinge_axes[i], robot.swivel_references[i]
         n = (h[1] * e[2] - h[2] * e[1], h[2] * e[0] - h[0] * e[2], h[0] * e[1] - h[1] * e[0])   # hinge x reference
         cu0, cv0 = robot.drum_centres[i]
-        r0, t, L = num(robot.core_radius[i]), num(robot.thickness[i]), num(robot.total_length[i])
+        r0, t, L = self.acspl_constants(i)
         return [
             "  ! Seat swivel plane: joint along the hinge axis HU and across it HV (m); hinge angle HA (rad)",
             f"  HU{a} = {dot((f'D{a}X', f'D{a}Y', f'D{a}Z'), h)}",
@@ -180,7 +185,7 @@ class Full(Transmission):
         robot = self.robot
         a = int(robot.axes[i])
         cu, cv = num(robot.drum_centres[i][0]), num(robot.drum_centres[i][1])
-        r0, t, L = num(robot.core_radius[i]), num(robot.thickness[i]), num(robot.total_length[i])
+        r0, t, L = self.acspl_constants(i)
         pi2, pi4 = num(PI2), num(PI4)
         radius = f"RD{a} = {r0} + {t} * TH{a} / {pi2}"
         departure = f"WR{a} = AQ - ACOS(RD{a} / DQ); FL{a} = SQRT(DQ * DQ - RD{a} * RD{a})"
