@@ -166,7 +166,7 @@ def calibrate(
     truth = None
     if synthetic:
         case = synthetic_case(robot, n_poses=poses, seed=seed, sigma_position=sigma_position / 1e3,
-                              sigma_angle=float(np.radians(sigma_angle)), groups=chosen)
+                              sigma_angle=float(np.radians(sigma_angle)), groups=chosen, elastic=level != "full")
         data, truth = case.measurements, case.truth
     elif twin:
         from ..analysis.accuracy.map import twin_can_rest
@@ -185,7 +185,7 @@ def calibrate(
     result = run_calibration(robot, data, chosen, level=level)
     summary = _calibration_data(result, data, chosen)
     if folds >= 2:
-        validated = cross_validate(robot, data, chosen, level, folds)
+        validated = cross_validate(result.robot, data, chosen, level, folds)
         summary["cross_validation"] = {
             "folds": validated["folds"], "heldout_position_rms_um": validated["heldout_position_rms_m"] * 1e6,
             "predicted_position_rms_um": validated["predicted_position_rms_m"] * 1e6,

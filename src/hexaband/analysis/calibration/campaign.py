@@ -32,17 +32,21 @@ ANGLE_RANGE = float(np.radians(8.0))   # rad, half-width of their angles
 
 
 def _sensitivity(robot: Robot, poses: NDArray[np.float64], groups: tuple[str, ...], level: str) -> NDArray[np.float64]:
-    """(n, 6, p): motor lengths' change per scaled parameter step (central differences), m."""
+    """(n, 6, p): change of the modelled counts' motor length m(pose) − zero_offset (what the fit's
+    residuals compare) per scaled parameter step, by central differences, m."""
     params = ParameterSet(tuple(groups))
     raw = pinned_dict(robot)
     x0, scale = params.vector(raw), params.scales
+
+    def model(values: NDArray[np.float64]) -> NDArray[np.float64]:
+        candidate = params.robot(raw, values)
+        return level_transmission(candidate, level).motor_lengths(poses) - candidate.zero_offset
+
     cols = []
     for j in range(len(params)):
         step = np.zeros(len(params))
         step[j] = FD_STEP * scale[j]
-        plus = level_transmission(params.robot(raw, x0 + step), level).motor_lengths(poses)
-        minus = level_transmission(params.robot(raw, x0 - step), level).motor_lengths(poses)
-        cols.append((plus - minus) / (2 * FD_STEP))
+        cols.append((model(x0 + step) - model(x0 - step)) / (2 * FD_STEP))
     return np.stack(cols, axis=-1)
 
 

@@ -406,7 +406,8 @@ def cross_validate(robot: Robot, data: Measurements, groups: tuple[str, ...] = D
     """Held-out prediction of the calibrated accuracy: ``folds``-fold cross-validation.
 
     Each fold is fitted without its poses, and forward kinematics of its counts with that fit is
-    compared with their measured poses. The measured poses carry the tracker's noise, so the
+    compared with their measured poses. ``robot`` is where each fold's fit starts: the nominal robot,
+    or (fewer solver steps, the same optimum) the robot a fit of all the data gave. The measured poses carry the tracker's noise, so the
     accuracy predicted is the held-out rms with the noise's share (3σ² per position) taken out.
 
     Returns
