@@ -10,7 +10,8 @@ from typing import TYPE_CHECKING, Annotated, Any
 import typer
 from rich.table import Table
 
-from .common import COMMAND, JsonOption, RobotOption, console, err_console, output_dir, print_json, robot_from_option
+from .common import (COMMAND, JsonOption, PlantOption, RobotOption, TemperatureOption, console, err_console, output_dir,
+                     plant_from_option, print_json, robot_from_option, temperature_from_option)
 
 if TYPE_CHECKING:
     from .demo_session import SessionResult
@@ -21,8 +22,9 @@ KERNEL_MODULES = ("hexaband.robot.kernels", "hexaband.sim.engine", "hexaband.sim
 OutOption = Annotated[Path, typer.Option("--out", help="Directory for recording.h5 and the plots.",
                                          file_okay=False)]
 PlotsOption = Annotated[bool, typer.Option("--plots/--no-plots", help="Write PNG plots of the recording.")]
-CompensationOption = Annotated[str, typer.Option("--compensation", help="The twin's built-in CONNECT level: "
-                                                 "ideal, winding, full or elastic.")]
+CompensationOption = Annotated[str | None, typer.Option(
+    "--compensation", help="The twin's built-in CONNECT level: ideal, winding, full, elastic or thermal; default: "
+    "the level the robot file was calibrated for, else full.", show_default=False)]
 
 
 def register(app: typer.Typer) -> None:
@@ -71,7 +73,8 @@ def session_summary(result: "SessionResult", robot_name: str, motor_axes, force_
 
 
 def demo(out: OutOption = Path("out/demo"), robot_file: RobotOption = None, plots: PlotsOption = True,
-         json: JsonOption = False, compensation: CompensationOption = "full") -> None:
+         json: JsonOption = False, compensation: CompensationOption = None, plant_file: PlantOption = None,
+         temperature: TemperatureOption = None) -> None:
     """A recorded session on the digital twin, summarised. Exit code 1 if a fault latched.
 
     Enable, home, ±40 mm in x and y, z +60 mm, ±20° about each axis, a 35 mm circle with
@@ -85,7 +88,8 @@ def demo(out: OutOption = Path("out/demo"), robot_file: RobotOption = None, plot
     if kernel_cache_cold():
         err_console.print("first run: compiling the twin's numba kernels (a minute or so; cached for the next "
                           "runs, which start at once and run faster than real time)", highlight=False)
-    ctl = connect("sim", robot=robot, compensation=compensation)
+    ctl = connect("sim", robot=robot, compensation=compensation, plant=plant_from_option(plant_file),
+                  temperature=temperature_from_option(temperature))
     try:
         result = run_session(ctl, out / "recording.h5")
     finally:

@@ -7,7 +7,8 @@ from typing import Annotated
 
 import typer
 
-from .common import RobotOption, console, err_console, robot_from_option
+from .common import (PlantOption, RobotOption, TemperatureOption, console, err_console, plant_from_option,
+                     robot_from_option, temperature_from_option)
 
 HostOption = Annotated[str, typer.Option("--host", help="Address to listen on; anything but loopback is "
                                                       "reachable from other machines.")]
@@ -32,7 +33,8 @@ def register(app: typer.Typer) -> None:
 
 def sim_server(host: HostOption = "127.0.0.1", port: PortOption = 701, robot_file: RobotOption = None,
                realtime: RealtimeOption = True, max_connections: MaxConnectionsOption = 32,
-               protect: ProtectOption = False, log: LogOption = None) -> None:
+               protect: ProtectOption = False, log: LogOption = None, plant_file: PlantOption = None,
+               temperature: TemperatureOption = None) -> None:
     """Serve the digital twin over TCP: ACSPL+ lines ended by CR, replies ended by CR and ':'.
 
     Connect with hexaband.connect("acs://HOST:PORT") or any terminal (e.g. `nc HOST PORT`, then
@@ -40,9 +42,13 @@ def sim_server(host: HostOption = "127.0.0.1", port: PortOption = 701, robot_fil
     """
     from ..link.server import TwinServer
 
+    from ..sim.controller import SimController
+
     robot = robot_from_option(robot_file)
+    twin = SimController(robot, realtime=False, plant=plant_from_option(plant_file),
+                         temperature=temperature_from_option(temperature))
     server = TwinServer(robot, host=host, port=port, realtime=realtime, max_connections=max_connections,
-                        protect=protect, log=str(log) if log is not None else None)
+                        protect=protect, log=str(log) if log is not None else None, controller=twin)
     if server.warning:
         err_console.print(f"[bold yellow]{server.warning}[/]", highlight=False)
     bound_host, bound_port = server.address
