@@ -171,8 +171,8 @@ def kernel_us_per_cycle(ctl, cycles: int, moving: bool) -> float:
             k += 1
         t0 = time.process_time()
         done += E.run_cycles(100, False, False, ctl.axr, ctl.axi, ctl.tables, ctl.mot, ctl.glob, ctl.theta,
-                             ctl.theta_dot, ctl.brake, ctl.body, ctl._geo, ctl.pose_axes, ctl._plant, ctl._work,
-                             ctl.sensors, ctl.dc_spec, ctl.dc_buf, ctl._model_geo, ctl._model)
+                             ctl.theta_dot, ctl.brake, ctl.body, ctl.machine.geo, ctl.pose_axes, ctl.machine.record,
+                             ctl._work, ctl.sensors, ctl.dc_spec, ctl.dc_buf, ctl.belief.geo, ctl.belief.record)
         spent += time.process_time() - t0
     return spent / done * 1e6
 

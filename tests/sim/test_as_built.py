@@ -20,7 +20,7 @@ def as_built(robot):
 
 def test_default_plant_is_the_robot(robot):
     ctl = hexaband.connect("sim", robot=robot)
-    assert ctl.plant is robot and ctl._model is ctl._plant
+    assert ctl.plant is robot and ctl.belief.record is ctl.machine.record
 
 
 def test_controller_knows_only_its_file(robot, as_built):

@@ -22,7 +22,7 @@ POSES = np.array([[0.03, -0.02, 0.01, 0.10, 0.05, -0.08], [-0.05, 0.04, -0.02, -
 @pytest.fixture(scope="module")
 def twin_parts(robot):
     ctl = hexaband.connect("sim", robot=robot)
-    return ctl._geo, ctl._plant
+    return ctl.machine.geo, ctl.machine.record
 
 
 def test_packed_departure_is_the_robot_kernels_departure(robot, twin_parts):
@@ -147,9 +147,9 @@ def test_elastic_stretch_is_the_plants_stretch(robot):
     for i in range(6):
         aux = np.full(K.AUX_SIZE, np.nan)
         p = ctl._work.band_aux[i, K.AUX_JOINT:K.AUX_JOINT + 3].copy()
-        plant_stretch[i] = P.departure(ctl._geo, i, p[0], p[1], p[2], ctl.theta[i], aux)
+        plant_stretch[i] = P.departure(ctl.machine.geo, i, p[0], p[1], p[2], ctl.theta[i], aux)
     assert np.allclose(plant_stretch, model_band, rtol=0.01), (plant_stretch, model_band)
-    tension = model_band * ctl._plant.ea / bands.free_length
+    tension = model_band * ctl.machine.record.ea / bands.free_length
     assert np.allclose(ctl.state().band_force, tension, rtol=0, atol=0.02)
 
 

@@ -12,7 +12,6 @@ snapshot, the terminal and close.
 
 from __future__ import annotations
 
-import math
 import time as wallclock
 import warnings
 from pathlib import Path
@@ -31,16 +30,16 @@ from ..robot.kernels import AUX_SIZE
 from ..robot.reachability import static_band_forces
 from . import bits as B
 from . import engine as E
-from ..robot.drive import drive_parameters
 from .motion_api import MotionAPI
 from .plan_cache import PlanCache
-from .plant import GEO_CORE, GEO_THICK, initial_body, pack_geometry, plant_of
+from .plant import GEO_CORE, GEO_THICK, initial_body
 from ..units import counts_from_lengths, pose_from_user, user_from_pose
 from .programs.api import ProgramAPI
 from .recording_api import RecordingAPI
 from .refusal import ControllerError
 from .safety_api import SafetyAPI
-from .thermal import Temperature, TemperatureChannel, expand_geometry, temperature_schedule
+from .sides import Belief, Machine
+from .thermal import Temperature
 # The twin's settings stay importable from here, where they were defined before the split.
 from .settings import (CHUNK_CYCLES, FAST_CHUNK_CYCLES, JOG_LIMIT_S, PATH_MAX_POINTS,  # noqa: F401
                        ROTATION_PROFILE, TRANSLATION_PROFILE)
@@ -115,7 +114,9 @@ class SimController(MotionAPI, SafetyAPI, RecordingAPI, VariablesAPI, ProgramAPI
                           f"running it at {compensation} leaves the error its fit did not see", stacklevel=2)
         self.compensation = compensation
         self.robot = robot
-        self.plant = _plant_robot(robot, plant)
+        self.machine = Machine(_plant_robot(robot, plant), temperature)
+        self.belief = Belief(robot, compensation, self.machine.temperature_at(0.0), self.machine)
+        self.drive = self.belief.drive
         self.realtime = realtime
         cfg = robot.config.controller
         self.cycle_time = float(cycle_time or cfg.cycle_time)
@@ -124,17 +125,7 @@ class SimController(MotionAPI, SafetyAPI, RecordingAPI, VariablesAPI, ProgramAPI
         if abs(ticks - round(ticks)) > 1e-9 or round(ticks) < 1:
             raise InputError(f"cycle_time {self.cycle_time} s × servo_rate {self.servo_rate} Hz = {ticks:g} ticks; "
                              "it must be a whole number ≥ 1")
-        self.drive = drive_parameters(robot)
-        self._plant_drive = self.drive if self.plant is robot else drive_parameters(self.plant)
-        reference = self.plant.config.controller.reference_temperature
-        self._temperature = temperature_schedule(reference if temperature is None else temperature)
-        start = float(self._temperature(0.0))
-        cfg_t = robot.config.controller
-        self._channel = TemperatureChannel(cfg_t.temperature_lag, cfg_t.temperature_noise, start)
         self._thermal_time = 0.0
-        self._thermal_model = self.compensation == "thermal"
-        self._transmission_level = "elastic" if self._thermal_model else self.compensation
-        self._believed: tuple[float, Robot] | None = None
         self._formulas: dict[int, Callable[[NDArray[np.float64]], float]] = {}
         self._depends: dict[int, list[int]] = {}
         self.connect_errors: dict[int, str] = {}
@@ -151,7 +142,8 @@ class SimController(MotionAPI, SafetyAPI, RecordingAPI, VariablesAPI, ProgramAPI
 
     # ----- set-up -------------------------------------------------------------------------------
     def _build_arrays(self, ticks: int) -> None:
-        robot, drive, plant = self.robot, self.drive, self.plant
+        robot, drive, machine = self.robot, self.drive, self.machine
+        plant = machine.robot
         self.axr = np.zeros((8, E.AXR_SIZE))
         self.axi = np.zeros((8, E.AXI_SIZE), dtype=np.int64)
         self.axi[:, E.MOTOR] = -1
@@ -170,7 +162,7 @@ class SimController(MotionAPI, SafetyAPI, RecordingAPI, VariablesAPI, ProgramAPI
         self.mot = np.zeros((6, E.MOT_SIZE))
         tx = robot.transmission("full")
         # The platform hangs at the home pose of the machine as built, at the plant's temperature.
-        warm = plant.at_temperature(float(self._temperature(0.0)))
+        warm = plant.at_temperature(machine.temperature_at(0.0))
         state = warm.transmission("full").bands(plant.home_pose)
         for i in range(6):
             a = int(robot.axes[i])
@@ -193,15 +185,12 @@ class SimController(MotionAPI, SafetyAPI, RecordingAPI, VariablesAPI, ProgramAPI
         # stretch that carries the static tension. Brakes hold the drums.
         f0 = static_band_forces(plant, plant.home_pose, state.direction, state.joint)
         slope = state.radius + warm.thickness * state.wrap_angle / (2 * np.pi)
-        self.theta = state.drum_angle + f0 * state.free_length / self._plant_drive.band_stiffness_ea / slope
+        self.theta = state.drum_angle + f0 * state.free_length / machine.drive.band_stiffness_ea / slope
         self.theta_dot = np.zeros(6)
         self.brake = np.ones(6, dtype=np.bool_)
         self.body = initial_body(plant, plant.home_pose)
         # Counts from the plant's encoders, read with the controller's count scale.
-        self._plant = plant_of(plant, self._plant_drive)
-        self._model = self._plant if plant is robot else plant_of(robot, drive)
-        counts = np.rint(self._plant.enc_direction * (self._plant.enc_reference - self._plant.enc_radius * self.theta
-                                                      - self._plant.enc_zero) * self._plant.enc_per_metre)
+        counts = machine.counts(self.theta)
         fpos_q = robot.zero_offset + robot.direction * counts * tx.metres_per_count
         m[:, E.FPOS_PREV] = fpos_q
         m[:, E.EST_POS] = fpos_q
@@ -219,14 +208,7 @@ class SimController(MotionAPI, SafetyAPI, RecordingAPI, VariablesAPI, ProgramAPI
         self.sensors[E.SENSOR_POSE:E.SENSOR_POSE + 6] = plant.home_pose
         self.dc_spec = np.zeros((1, 3), dtype=np.int64)
         self.dc_buf = np.zeros((1, 1))
-        # The geometry at the reference temperature, and the one the engine runs (expanded).
-        self._plant_geo_ref = pack_geometry(plant.kernel_geometry())
-        self._geo = self._plant_geo_ref.copy()
-        self._model_geo_ref = self._plant_geo_ref if plant is robot else pack_geometry(robot.kernel_geometry())
-        self._model_geo = self._model_geo_ref.copy()
         self._work = E.new_work()
-        self._plant_temperature = math.nan
-        self._model_temperature = math.nan
         self._follow_temperature()
         self.glob[E.LEVEL] = E.COMPENSATION[self.compensation]
         references = self.motor_references(robot.home_pose)
@@ -239,33 +221,23 @@ class SimController(MotionAPI, SafetyAPI, RecordingAPI, VariablesAPI, ProgramAPI
         ``thermal`` level also the model's geometry at the channel's reading (between engine calls:
         a temperature changes over seconds, a call spans at most one)."""
         now = self.time
-        true = float(self._temperature(now))
-        if not math.isfinite(true):
-            raise InputError(f"temperature at t = {now:g} s is {true!r} °C; the schedule must give finite values")
-        self._channel.update(true, now - self._thermal_time)
+        true = self.machine.temperature_at(now)
+        self.belief.channel.update(true, now - self._thermal_time)
         self._thermal_time = now
-        if true != self._plant_temperature:
-            expand_geometry(self._plant_geo_ref, self.plant, true, self._geo)
+        if self.machine.warm_to(true):
             self._work.lin[:] = np.nan          # the plant's bands are solved afresh on the new geometry
-            self._plant_temperature = true
-        if self._thermal_model and self._channel.value != self._model_temperature:
-            expand_geometry(self._model_geo_ref, self.robot, self._channel.value, self._model_geo)
+        if self.belief.follow():
             self._work.conn_pose[:] = np.nan    # CONNECT solves again on the new geometry
-            self._model_temperature = self._channel.value
 
-    def _believed_robot(self) -> Robot:
-        """The robot file as the controller uses it: at the channel's temperature for ``thermal``."""
-        if not self._thermal_model:
-            return self.robot
-        reading = self._channel.value
-        if self._believed is None or self._believed[0] != reading:
-            self._believed = (reading, self.robot.at_temperature(reading))
-        return self._believed[1]
+    @property
+    def plant(self) -> Robot:
+        """The robot file of the machine as built (``robot`` unless the twin was given another)."""
+        return self.machine.robot
 
     @property
     def temperature(self) -> float:
         """°C, the plant's true temperature now (the twin's; the controller reads ``state().temperature``)."""
-        return float(self._temperature(self.time))
+        return self.machine.temperature_at(self.time)
 
     @property
     def capabilities(self) -> Capabilities:
@@ -293,9 +265,9 @@ class SimController(MotionAPI, SafetyAPI, RecordingAPI, VariablesAPI, ProgramAPI
                 self._evaluate_formulas()
             started = wallclock.perf_counter()
             done = E.run_cycles(chunk, until_idle, per_cycle, self.axr, self.axi, self.tables, self.mot,
-                                self.glob, self.theta, self.theta_dot, self.brake, self.body, self._geo,
-                                self.pose_axes, self._plant, self._work, self.sensors, self.dc_spec, self.dc_buf,
-                                self._model_geo, self._model)
+                                self.glob, self.theta, self.theta_dot, self.brake, self.body, self.machine.geo,
+                                self.pose_axes, self.machine.record, self._work, self.sensors, self.dc_spec,
+                                self.dc_buf, self.belief.geo, self.belief.record)
             remaining -= done
             self._follow_temperature()
             self._after_chunk()
@@ -355,8 +327,9 @@ class SimController(MotionAPI, SafetyAPI, RecordingAPI, VariablesAPI, ProgramAPI
             self._sync_references()
         self._ramp_in(fresh)
         # The drive's current loop takes over what holds the drum (the plant's winding radius).
-        radius = self._geo[:, GEO_CORE] + self._geo[:, GEO_THICK] * self.theta / (2 * np.pi)
-        holding = -self.sensors[E.SENSOR_FORCE:E.SENSOR_FORCE + 6] * radius / self._plant_drive.belt
+        geo = self.machine.geo
+        radius = geo[:, GEO_CORE] + geo[:, GEO_THICK] * self.theta / (2 * np.pi)
+        holding = -self.sensors[E.SENSOR_FORCE:E.SENSOR_FORCE + 6] * radius / self.machine.drive.belt
         # With model feed-forward the feed-forward carries the load; otherwise the integrator does.
         m = self.mot
         m[fresh, E.INTEG] = 0.0 if self.glob[E.MODEL_FF] else holding[fresh] / self.drive.velocity_gain
@@ -473,7 +446,7 @@ class SimController(MotionAPI, SafetyAPI, RecordingAPI, VariablesAPI, ProgramAPI
         """
         values = np.empty(6)
         aux = np.full((6, AUX_SIZE), np.nan)
-        if not E.band_lengths(np.asarray(pose, dtype=np.float64), self._model_geo, int(self.glob[E.LEVEL]), self._model,
+        if not E.band_lengths(np.asarray(pose, dtype=np.float64), self.belief.geo, int(self.glob[E.LEVEL]), self.belief.record,
                               np.empty((3, 3)), values, aux):
             raise UnreachablePoseError(f"pose {np.asarray(pose).tolist()}: the band model has no solution",
                                        ["geometry"])
@@ -483,7 +456,7 @@ class SimController(MotionAPI, SafetyAPI, RecordingAPI, VariablesAPI, ProgramAPI
         """Forward kinematics of the encoders at the compensation level, with the robot file's model (at
         the temperature channel's reading for ``thermal``)."""
         counts = self._counts()
-        result = self._believed_robot().transmission(self._transmission_level).pose_from_counts(
+        result = self.belief.robot_now().transmission(self.belief.transmission_level).pose_from_counts(
             counts, guess=self._last_feedback)
         self._feedback_solved = bool(result.converged)
         if result.converged:
@@ -513,7 +486,7 @@ class SimController(MotionAPI, SafetyAPI, RecordingAPI, VariablesAPI, ProgramAPI
             moving=self.moving,
             faults=self.faults,
             pose_true=self.sensors[E.SENSOR_POSE:E.SENSOR_POSE + 6].copy(),
-            temperature=self._channel.value,
+            temperature=self.belief.channel.value,
         )
 
     def close(self, disable: bool = True) -> None:

@@ -384,7 +384,7 @@ class MotionAPI(TwinBase):
         for column, values in zip((E.BT_APOS, E.BT_RVEL, E.BT_RACC), user):
             table[:, column:column + 6] = values
         table[:, E.BT_LENGTH:E.BT_LENGTH + 6] = feasibility.motor_lengths
-        table[:, E.BT_FF:E.BT_FF + 6] = -feasibility.band_force * feasibility.wound_radius / self._model.belt
+        table[:, E.BT_FF:E.BT_FF + 6] = -feasibility.band_force * feasibility.wound_radius / self.belief.record.belt
         return table
 
     def move_along(self, poses: ArrayLike) -> float:

@@ -2,7 +2,7 @@
 
 :class:`SafetyAPI` is a base of ``SimController``. It needs from the controller the engine's arrays
 (``axr``, ``axi``, ``glob``, ``tables``, ``mot``, ``sensors``), the plant and geometry records the stop
-planner takes (``_model``, ``_model_geo``: the controller's robot file), ``pose_axes``, ``robot``, the CONNECT formulas (``_formulas``)
+planner takes (``belief``: the controller's robot file), ``pose_axes``, ``robot``, the CONNECT formulas (``_formulas``)
 and their messages (``connect_errors``).
 """
 
@@ -40,8 +40,8 @@ class SafetyAPI(TwinBase):
         self._stop(E.STOP_KILL)
 
     def _stop(self, kind: int) -> None:
-        E.start_stop(self.axr, self.axi, self.tables, self.glob, kind, self._model_geo, self.pose_axes, self.mot,
-                     self._model, self._work)
+        E.start_stop(self.axr, self.axi, self.tables, self.glob, kind, self.belief.geo, self.pose_axes, self.mot,
+                     self.belief.record, self._work)
 
     # ----- faults -------------------------------------------------------------------------------
     def inject_fault(self, kind: str, band: int | None = None) -> None:

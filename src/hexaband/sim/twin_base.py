@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 
 if TYPE_CHECKING:
     from ..robot import Robot
-    from .plant import Plant
+    from .sides import Belief, Machine
 
 __all__ = ["TwinBase"]
 
@@ -41,12 +41,10 @@ class TwinBase:
         s, the controller cycle.
     pose_axes : ndarray (6,)
         The axes of x, y, z (mm), a, b, c (deg).
-    plant : Robot
-        The machine as built (``robot`` unless the twin was given another).
-    _plant, _geo
-        The plant record and the band geometry of the machine as built (the engine's mechanics).
-    _model, _model_geo
-        The same records of the controller's robot file: CONNECT, model feed-forward, stop planner.
+    machine, belief : sides.Machine, sides.Belief
+        The machine as built (its robot file, drive, the engine's plant record and geometry, its
+        temperature) and the controller's model of it (robot file, servo tuning, the records CONNECT,
+        the model feed-forward and the stop planner use, the temperature channel).
     _formulas : dict
         CONNECT formulas by axis: APOS of every axis (user units) → RPOS.
     connect_errors : dict
@@ -66,11 +64,8 @@ class TwinBase:
     robot: "Robot"
     cycle_time: float
     pose_axes: NDArray[np.int64]
-    plant: "Robot"
-    _plant: "Plant"
-    _geo: NDArray[np.float64]
-    _model: "Plant"
-    _model_geo: NDArray[np.float64]
+    machine: "Machine"
+    belief: "Belief"
     _formulas: dict[int, Callable[[NDArray[np.float64]], float]]
     connect_errors: dict[int, str]
     _depends: dict[int, list[int]]
