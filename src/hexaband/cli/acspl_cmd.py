@@ -25,8 +25,6 @@ def acspl(robot_file: RobotOption = None,
               show_default=False)] = None,
           out: OutOption = None) -> None:
     """ACSPL+ program: CONNECT each motor to its band's motor length (mm) from the pose axes (mm, deg)."""
-    import warnings
-
     from ..acspl.generator import generate_connect_program
 
     robot = robot_from_option(robot_file)
@@ -35,8 +33,8 @@ def acspl(robot_file: RobotOption = None,
     if level != "thermal":
         level_option(level)
     if fitted is not None and level != fitted:
-        warnings.warn(f"robot file {robot.source} was calibrated for the {fitted} level; the program at {level} "
-                      "leaves the error its fit did not see", stacklevel=1)
+        err_console.print(f"warning: robot file {robot.source} was calibrated for the {fitted} level; the program "
+                          f"at {level} leaves the error its fit did not see", highlight=False)
     if out is not None:
         output_file("--out", out)
     text = generate_connect_program(robot, level)

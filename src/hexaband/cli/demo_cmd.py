@@ -4,14 +4,15 @@ from __future__ import annotations
 
 import os
 import time
+import warnings
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 from rich.table import Table
 
-from .common import (COMMAND, JsonOption, PlantOption, RobotOption, TemperatureOption, console, err_console, output_dir,
-                     plant_from_option, print_json, robot_from_option, temperature_from_option)
+from .common import (COMMAND, JsonOption, PlantOption, RobotOption, TemperatureOption, console, err_console,
+                     output_dir, plant_from_option, print_json, robot_from_option, temperature_from_option)
 
 if TYPE_CHECKING:
     from .demo_session import SessionResult
@@ -88,8 +89,12 @@ def demo(out: OutOption = Path("out/demo"), robot_file: RobotOption = None, plot
     if kernel_cache_cold():
         err_console.print("first run: compiling the twin's numba kernels (a minute or so; cached for the next "
                           "runs, which start at once and run faster than real time)", highlight=False)
-    ctl = connect("sim", robot=robot, compensation=compensation, plant=plant_from_option(plant_file),
-                  temperature=temperature_from_option(temperature))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        ctl = connect("sim", robot=robot, compensation=compensation, plant=plant_from_option(plant_file),
+                      temperature=temperature_from_option(temperature))
+    for warning in caught:
+        err_console.print(f"warning: {warning.message}", highlight=False)
     try:
         result = run_session(ctl, out / "recording.h5")
     finally:

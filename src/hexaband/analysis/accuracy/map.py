@@ -20,6 +20,7 @@ processes or a cluster with results equal to the serial run.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 from functools import partial
 from typing import Any
@@ -53,7 +54,11 @@ def twin_levels() -> tuple[str, ...]:
 def _connect(robot: Robot, level: str, plant: Robot | None = None):
     from ...backends import connect
 
-    return connect("sim", robot=robot, compensation=level, plant=plant)
+    # The map runs a calibrated file at every level on purpose: the twin's warning that it was fitted
+    # for another one would only repeat what the map's rows show.
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return connect("sim", robot=robot, compensation=level, plant=plant)
 
 
 def pose_error(command: ArrayLike, true: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:

@@ -96,7 +96,7 @@ def campaign_poses(robot: Robot, n: int, seed: int = 0, groups: tuple[str, ...] 
     return pool[chosen]
 
 
-def _reading(robot: Robot, plant: Robot, settle: float, level: str, temperature, pose: NDArray[np.float64]):
+def _reading(robot: Robot, plant: Robot, settle: float, level: str | None, temperature, pose: NDArray[np.float64]):
     """Counts, true pose and temperature reading of one fresh twin moved home → pose and settled."""
     from ...backends import connect
 
@@ -114,7 +114,7 @@ def _reading(robot: Robot, plant: Robot, settle: float, level: str, temperature,
 
 
 def campaign(robot: Robot, plant: Robot, poses: NDArray[np.float64], sigma_position: float, sigma_angle: float,
-             seed: int = 0, settle: float = SETTLE_S, level: str = "full", temperature=None,
+             seed: int = 0, settle: float = SETTLE_S, level: str | None = None, temperature=None,
              executor: Executor | None = None) -> Measurements:
     """Measure poses on a twin built as ``plant`` whose controller knows ``robot``, as a laser tracker would.
 
@@ -129,8 +129,9 @@ def campaign(robot: Robot, plant: Robot, poses: NDArray[np.float64], sigma_posit
     seed : int
     settle : float
         s of rest before each reading.
-    level : str
-        The twin's compensation level while measuring (the counts are read, so any level will do).
+    level : str, optional
+        The twin's compensation level while measuring (the counts are read, so any level will do);
+        default the robot file's.
     temperature : float, callable or path, optional
         The plant's temperature (see ``SimController``); its channel's reading goes with each row.
     executor : Executor, optional
