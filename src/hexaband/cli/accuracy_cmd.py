@@ -8,7 +8,8 @@ from typing import Annotated
 import typer
 from rich.table import Table
 
-from .common import COMMAND, JsonOption, PlantOption, RobotOption, console, plant_from_option, print_json, robot_from_option
+from .common import (COMMAND, JsonOption, PlantOption, RobotOption, TemperatureOption, console, plant_from_option,
+                     print_json, robot_from_option, temperature_from_option)
 from .sweep_options import SchedulerOption, WorkersOption, executor_from_options
 
 
@@ -28,7 +29,7 @@ def accuracy(
         plots: Annotated[Path | None, typer.Option("--plots", help="Directory for PNG plots (one per level).",
                                                    file_okay=False)] = None,
         workers: WorkersOption = None, scheduler: SchedulerOption = None, plant_file: PlantOption = None,
-        robot_file: RobotOption = None, json: JsonOption = False) -> None:
+        temperature: TemperatureOption = None, robot_file: RobotOption = None, json: JsonOption = False) -> None:
     """Move the twin through a grid of the workspace, let it settle, and compare its true pose (displacement
     sensors) with the command for each compensation level: max and rms position and angle error.
 
@@ -43,7 +44,8 @@ def accuracy(
     poses = accuracy_poses(robot, position_range / 1e3, float(np.radians(angle_range)), points)
     chosen = None if levels is None else tuple(v.strip() for v in levels.split(",") if v.strip())
     with executor_from_options(workers, scheduler) as executor:
-        result = accuracy_map(robot, poses, chosen, settle, hysteresis, executor, plant=plant)
+        result = accuracy_map(robot, poses, chosen, settle, hysteresis, executor, plant=plant,
+                              temperature=temperature_from_option(temperature))
     data = result.as_dict()
     data["plant"] = plant.source if plant is not None else robot.source
     data["robot"] = robot.source

@@ -51,14 +51,14 @@ def twin_levels() -> tuple[str, ...]:
     return tuple(COMPENSATION)
 
 
-def _connect(robot: Robot, level: str, plant: Robot | None = None):
+def _connect(robot: Robot, level: str, plant: Robot | None = None, temperature=None):
     from ...backends import connect
 
     # The map runs a calibrated file at every level on purpose: the twin's warning that it was fitted
     # for another one would only repeat what the map's rows show.
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        return connect("sim", robot=robot, compensation=level, plant=plant)
+        return connect("sim", robot=robot, compensation=level, plant=plant, temperature=temperature)
 
 
 def pose_error(command: ArrayLike, true: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -130,11 +130,11 @@ class TwinReading:
 
 
 def measure_pose(robot: Robot, settle: float, item: tuple[str, NDArray[np.float64], float],
-                 plant: Robot | None = None) -> TwinReading:
+                 plant: Robot | None = None, temperature=None) -> TwinReading:
     """One run of the map, ``item`` = (level, pose, overshoot): a fresh twin at ``level`` moves home → pose
     (from beyond it by ``overshoot`` of its offset from home when > 0), settles ``settle`` s, and reports the
     true pose (m, rad). ``plant``: the machine as built (default ``robot`` itself); the controller
-    knows only ``robot``."""
+    knows only ``robot``; ``temperature``: the plant's (``SimController``), default its reference."""
     level, pose, overshoot = item
     targets = [pose]
     if overshoot > 0:
@@ -142,7 +142,7 @@ def measure_pose(robot: Robot, settle: float, item: tuple[str, NDArray[np.float6
         if not bool(twin_can_rest(robot, beyond)):       # no room to come from the other side: no figure
             return TwinReading(np.full(6, np.nan), np.zeros(6, dtype=np.int64), ("no room beyond the pose",))
         targets = [beyond, pose]
-    with _connect(robot, level, plant) as ctl:
+    with _connect(robot, level, plant, temperature) as ctl:
         ctl.enable()
         try:
             for target in targets:
@@ -237,7 +237,7 @@ class AccuracyMap:
 
 def accuracy_map(robot: Robot, poses: ArrayLike | None = None, levels: tuple[str, ...] | None = None,
                  settle: float = SETTLE_S, hysteresis: bool = True, executor: Executor | None = None,
-                 plant: Robot | None = None) -> AccuracyMap:
+                 plant: Robot | None = None, temperature=None) -> AccuracyMap:
     """Run the accuracy map on the twin.
 
     Parameters
@@ -256,6 +256,8 @@ def accuracy_map(robot: Robot, poses: ArrayLike | None = None, levels: tuple[str
         Where the runs execute; default serially in this process.
     plant : Robot, optional
         The machine as built, whose true pose is read (default ``robot``: a twin that is its file).
+    temperature : float, callable or path, optional
+        The plant's temperature, °C (``SimController``); default its reference temperature.
     """
     poses = accuracy_poses(robot) if poses is None else np.atleast_2d(np.asarray(poses, dtype=np.float64))
     if poses.ndim != 2 or poses.shape[-1] != 6 or len(poses) == 0 or not np.all(np.isfinite(poses)):
@@ -275,7 +277,7 @@ def accuracy_map(robot: Robot, poses: ArrayLike | None = None, levels: tuple[str
     n = len(poses)
     items = [(lv, p, 0.0) for lv in levels for p in poses]
     items += [(levels[-1], p, OVERSHOOT) for p in poses] if hysteresis else []
-    runs = run_map(executor, partial(measure_pose, robot, float(settle), plant=plant), items)
+    runs = run_map(executor, partial(measure_pose, robot, float(settle), plant=plant, temperature=temperature), items)
     extra = runs[len(levels) * n:]
     out = {}
     for j, lv in enumerate(levels):
