@@ -7,9 +7,10 @@ from typing import Annotated
 
 import typer
 
-from ..errors import HexabandError
+from ..errors import HexabandError, InputError
 
-from .common import COMMAND, RobotOption, console, err_console, number, output_dir, robot_from_option
+from .common import (COMMAND, PlantOption, RobotOption, TemperatureOption, console, err_console, number, output_dir,
+                     plant_from_option, robot_from_option, temperature_from_option)
 
 ControllerOption = Annotated[str, typer.Option("--controller", "-c",
                                                help="Controller URL: 'sim' (the twin, real time) or "
@@ -31,11 +32,15 @@ def register(app: typer.Typer) -> None:
 
 def dashboard(controller: ControllerOption = "sim", port: PortOption = 8765, host: HostOption = "127.0.0.1",
               token: TokenOption = None, rate: RateOption = 30.0, record_dir: RecordOption = Path("out/console"),
-              robot_file: RobotOption = None) -> None:
+              robot_file: RobotOption = None, plant_file: PlantOption = None,
+              temperature: TemperatureOption = None) -> None:
     """Serve the operator console: 3D view, status lamps, jog, move-to with a reachability preview,
     E-stop, scope with HDF5 recording and the program runner. Open the printed URL; Ctrl-C stops it.
     """
     output_dir("--record-dir", record_dir)
+    if controller != "sim" and (plant_file is not None or temperature is not None):
+        raise InputError("--plant and --temperature: the twin's settings; give them with --controller sim")
+    twin = {"plant": plant_from_option(plant_file), "temperature": temperature_from_option(temperature)}
     number("--port", port, "", 0, 65535)
     number("--rate", rate, "frames/s", 0.0, 240.0, low_open=True)
     try:
@@ -46,7 +51,7 @@ def dashboard(controller: ControllerOption = "sim", port: PortOption = 8765, hos
                             "pip install 'fastapi>=0.110,<1' 'uvicorn[standard]>=0.29,<1'") from None
 
     server = ConsoleServer(robot_from_option(robot_file), controller=controller, host=host, port=port,
-                           token=token, rate_hz=rate, record_dir=record_dir)
+                           token=token, rate_hz=rate, record_dir=record_dir, twin=twin if controller == "sim" else None)
     if not is_loopback(host):
         err_console.print(f"[bold yellow]warning: the console listens on {host}, reachable from other machines; "
                           "it requires the token in the URL below.[/]", highlight=False)

@@ -59,7 +59,7 @@ class LinkHost:
         self.controller.close()
 
 
-def open_host(url: str, robot: Robot, realtime: bool = True) -> ControllerHost:
+def open_host(url: str, robot: Robot, realtime: bool = True, twin: dict | None = None) -> ControllerHost:
     """The host for a controller URL: ``"sim"`` (a twin paced to the wall clock, or as fast as
     possible with ``realtime=False``) or ``"acs://host[:port]"``.
 
@@ -70,13 +70,15 @@ def open_host(url: str, robot: Robot, realtime: bool = True) -> ControllerHost:
     robot : Robot
     realtime : bool
         For the twin: pace it to the wall clock (True, what an operator expects).
+    twin : dict, optional
+        For the twin: its settings (``plant``, ``temperature``, as ``connect("sim", ...)`` takes them).
     """
     from ..backends import connect
     from ..link.server import TwinHost
 
     if url == "sim":
         # The host paces the twin; the twin itself must not sleep inside the lock.
-        return TwinHost(connect("sim", robot=robot, realtime=False), realtime=realtime)
+        return TwinHost(connect("sim", robot=robot, realtime=False, **(twin or {})), realtime=realtime)
     return LinkHost(connect(url, robot=robot))
 
 

@@ -59,17 +59,19 @@ class ConsoleServer:
         Folder for scope recordings (HDF5).
     realtime : bool
         Pace the twin to the wall clock (False: as fast as possible, for tests).
+    twin : dict, optional
+        The twin's settings (``plant``, ``temperature``; see ``connect("sim", ...)``).
     """
 
     def __init__(self, robot: Robot, controller: str = "sim", host: str = "127.0.0.1", port: int = DEFAULT_PORT,
                  token: str | None = None, rate_hz: float = DEFAULT_RATE_HZ, record_dir: Path = Path("out/console"),
-                 realtime: bool = True):
+                 realtime: bool = True, twin: dict | None = None):
         import uvicorn
 
         self._socket = _bind(host, port)
         bound_port = self._socket.getsockname()[1]
         self.policy = AccessPolicy(host, bound_port, token)
-        self.host = open_host(controller, robot, realtime=realtime)
+        self.host = open_host(controller, robot, realtime=realtime, twin=twin)
         self.console = Console(self.host, robot, controller, Path(record_dir))
         self.app = create_app(self.console, self.policy, rate_hz)
         config = uvicorn.Config(self.app, log_level="warning", lifespan="on", ws="websockets-sansio",
