@@ -50,17 +50,19 @@ def test_inextensible_model_cannot_explain_the_twin(robot, twin_data):
     assert rigid.residual_rms_after > 1e-6 > 20 * elastic.residual_rms_after
 
 
-def test_unexcited_stiffness_is_reported(robot):
-    # Every pose at home: the tensions never change, so E trades exactly with the zero offset.
+def test_unexcited_stiffness_is_kept_and_reported(robot):
+    # Every pose at home: the tensions never change, so E trades exactly with the zero offset. The fit
+    # keeps each modulus as in the file, says why, and identifies the zero offsets alone.
     poses = np.repeat(robot.home_pose[None], 4, axis=0)
     data = measure(robot, poses, 1e-7, 1e-7, seed=0, elastic=True)
     result = calibrate(robot, data, ("zero_offset", "youngs_modulus"))
-    combos = [set(c["combination"]) for c in result.identifiability.unidentifiable]
-    assert result.identifiability.rank < 12
-    for i in range(6):
-        assert any({f"bands[{i}].youngs_modulus", f"bands[{i}].zero_offset"} <= c for c in combos)
-    stiff = [k for k, n in enumerate(result.names) if n.endswith("youngs_modulus")]
-    assert np.all(np.isinf(result.std[stiff]))
+    assert result.elastic and not any(n.endswith("youngs_modulus") for n in result.names)
+    assert result.identifiability.rank == 6 and result.converged
+    assert any("youngs_modulus kept as in the file" in w and "bands[5].youngs_modulus" in w
+               for w in result.warnings)
+    assert result.residual_rms_after < 1e-7
+    moduli = [b["youngs_modulus"] for b in result.raw["bands"]]
+    assert moduli == list(robot.youngs_modulus)
 
 
 def test_synthetic_stiffness_recovery(robot):

@@ -46,7 +46,7 @@ vary (e.g. translations at one height) leave E unidentifiable, and the report na
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -214,6 +214,8 @@ FIT_LEVELS = ("full", "elastic", "thermal")
 # A band's Young's modulus is kept within this fraction of its file's value: the spread of one
 # material (spring steel 190–210 GPa) with room, far from the thousands of GPa noise alone would fit.
 MODULUS_RANGE = 0.2
+# A modulus whose σ from the fit exceeds this fraction of its value counts as not excited by the poses.
+MODULUS_EXCITATION = 0.05
 
 
 def _level(elastic: bool) -> str:
@@ -384,6 +386,15 @@ def calibrate(robot: Robot, data: Measurements, groups: tuple[str, ...] = DEFAUL
         notes.append(f"the solver stopped before converging after {fit.nfev} evaluations: {fit.message}")
     J = jacobian(fit.x) / scale                     # whitened residual per m of each parameter
     report, std = _identifiability(J, params.names, rank_tolerance)
+    # The modulus is identified only where the poses excite it: otherwise the fit is made again with
+    # each band's modulus kept as in the file, and the report says so.
+    weak = [params.names[j] for j in np.flatnonzero(modulus) if not std[j] <= MODULUS_EXCITATION * x0[j]]
+    if weak:
+        kept = tuple(g for g in params.groups if g != "youngs_modulus")
+        again = calibrate(robot, data, kept, rank_tolerance, max_evaluations, level=level)
+        note = (f"youngs_modulus kept as in the file: the poses do not excite {', '.join(weak)} (σ above "
+                f"{MODULUS_EXCITATION:.0%} of the value); tilt the platform and span the workspace to identify it")
+        return replace(again, warnings=[note] + again.warnings)
     calibrated_raw = params.apply(raw, estimate)
     calibrated = params.robot(raw, estimate, robot.source)
     before = _motor_residuals(robot, data, level)
