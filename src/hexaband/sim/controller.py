@@ -400,16 +400,17 @@ class SimController(MotionAPI, SafetyAPI, RecordingAPI, VariablesAPI, ProgramAPI
         return (self.axi[self._motor_axes(), E.MST] & B.MST_ENABLE) != 0
 
     def _ramp_in(self, fresh: NDArray[np.int64]) -> None:
-        """Start each fresh motor's reference at its feedback; the rest of its CONNECT value ramps in."""
+        """Start each fresh motor's reference at its feedback: a connected motor's CONNECT value ramps in
+        (``engine.RAMP``); a motor following its own APOS (#DEFCON) starts there, as on enabling an axis."""
         axes = self.robot.axes[fresh]
-        connected = self.axi[axes, E.CONNECT_MODE] == E.CONNECT_TRANSMISSION
         fpos = self.mot[fresh, E.FPOS_PREV]
+        connected = self.axi[axes, E.CONNECT_MODE] != E.CONNECT_NONE
         model = self.axr[axes, E.RPOS] * 1e-3 - self.mot[fresh, E.RAMP]
         self.mot[fresh, E.RAMP] = np.where(connected, fpos - model, 0.0)
-        joined = fresh[connected]
-        self.axr[self.robot.axes[joined], E.RPOS] = self.mot[joined, E.FPOS_PREV] * 1e3
-        self.mot[joined, E.REF_PREV] = self.mot[joined, E.FPOS_PREV]
-        self.mot[joined, E.VFF_PREV] = 0.0
+        self.axr[axes[~connected], E.APOS] = fpos[~connected] * 1e3
+        self.axr[axes, E.RPOS] = fpos * 1e3
+        self.mot[fresh, E.REF_PREV] = fpos
+        self.mot[fresh, E.VFF_PREV] = 0.0
 
     def _sync_references(self) -> None:
         """Set APOS of the pose axes to the feedback pose so that enabling makes no jump.

@@ -542,7 +542,8 @@ def _connect(axr, axi, geo, pose_axes, level, plant, work, need_model, row, mot)
     the pose, tensions and Jacobian it leaves in work.aux; it is solved again only when the pose
     axes' APOS changed since the last solve (work.conn_pose), and not at all in a cycle that has a
     band-table row (``row`` ≥ 0, ``_band_row``): its lengths are taken, and the next solve starts
-    cold. A motor still ramping in from ENABLE (mot RAMP ≠ 0) gets its model length plus the ramp.
+    cold. A connected motor still ramping in from ENABLE (mot RAMP ≠ 0) gets its CONNECT value plus
+    the ramp.
     Returns True when it solved afresh.
     """
     need = need_model
@@ -583,6 +584,8 @@ def _connect(axr, axi, geo, pose_axes, level, plant, work, need_model, row, mot)
             axr[a, RPOS] = axr[a, APOS]
         elif mode == CONNECT_TRANSMISSION:
             axr[a, RPOS] = (work.values[axi[a, MOTOR]] + mot[axi[a, MOTOR], RAMP]) * 1e3
+        elif axi[a, MOTOR] >= 0:
+            axr[a, RPOS] = axr[a, EXT_RPOS] + mot[axi[a, MOTOR], RAMP] * 1e3
         else:
             axr[a, RPOS] = axr[a, EXT_RPOS]
     return fresh
