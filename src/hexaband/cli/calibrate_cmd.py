@@ -85,7 +85,9 @@ def calibrate(
         synthetic: Annotated[bool, typer.Option("--synthetic", help="Perturb the robot (seeded), measure it with "
                                                 "noise and recover the perturbation.")] = False,
         twin: Annotated[bool, typer.Option("--twin", help="Measure --poses sampled poses on the digital twin "
-                                           "(counts and its displacement sensors after settling).")] = False,
+                                           "(counts and its displacement sensors after settling); with --plant "
+                                           "on a twin built as that file, and report the accuracy map before "
+                                           "and after.")] = False,
         runs: Annotated[int, typer.Option(help="--synthetic: Monte-Carlo of this many seeded perturbed robots "
                                           "(seeds SEED, SEED+10, ...), each measured and recovered.")] = 1,
         on_twin: Annotated[bool, typer.Option("--on-twin", help="--synthetic: measure each perturbed robot on "
@@ -191,6 +193,8 @@ def calibrate(
             "predicted_position_rms_um": validated["predicted_position_rms_m"] * 1e6,
             "heldout_angle_rms_urad": validated["heldout_angle_rms_rad"] * 1e6,
             "predicted_angle_rms_urad": validated["predicted_angle_rms_rad"] * 1e6}
+    if twin and plant_file is not None:
+        summary["accuracy"] = _accuracy_on_plant(robot, result.robot, plant_from_option(plant_file), level)
     failed = not result.converged
     if truth is not None:
         rec = recovery(result, truth, bound_sigmas)
@@ -218,6 +222,18 @@ def calibrate(
         _print_calibration(summary)
     if failed:
         raise typer.Exit(1)
+
+
+def _accuracy_on_plant(nominal, calibrated, plant, level: str) -> dict[str, Any]:
+    """How close the plant goes to its command at ``level`` with the nominal and the calibrated file
+    (the accuracy map's grid, no hysteresis run): what a calibration is for, not parameter recovery."""
+    from ..analysis.accuracy import accuracy_map, accuracy_poses
+
+    poses = accuracy_poses(nominal)
+    runs = {name: accuracy_map(robot, poses, (level,), hysteresis=False, plant=plant).levels[level].figures()
+            for name, robot in (("before", nominal), ("after", calibrated))}
+    keys = ("rms_position_um", "max_position_um", "rms_angle_urad", "max_angle_urad")
+    return {"level": level, "poses": len(poses), **{name: {k: f[k] for k in keys} for name, f in runs.items()}}
 
 
 def _monte_carlo(robot, runs: int, seed: int, poses: int, sigma_position: float, sigma_angle: float,
@@ -268,6 +284,12 @@ def _print_calibration(s: dict[str, Any]) -> None:
                       f"{s['noise_bound'] * 1e6:.3g} µm; worst error/bound {s['error_ratio_max']:.3g} "
                       f"({escape(s['worst_parameter'])}): {'within' if s['within_bound'] else 'OUTSIDE'} the "
                       f"{s['bound_sigmas']:g}σ bounds")
+    if "accuracy" in s:
+        acc = s["accuracy"]
+        console.print(f"on the plant, {acc['poses']} poses at {acc['level']}: position error rms "
+                      f"{acc['before']['rms_position_um']:.4g} µm → {acc['after']['rms_position_um']:.4g} µm (max "
+                      f"{acc['after']['max_position_um']:.4g} µm), angle rms {acc['before']['rms_angle_urad']:.4g} → "
+                      f"{acc['after']['rms_angle_urad']:.4g} µrad")
     if "cross_validation" in s:
         cv = s["cross_validation"]
         console.print(f"held out ({cv['folds']}-fold): pose error rms {cv['heldout_position_rms_um']:.3g} µm, "
