@@ -3,7 +3,8 @@
 ``plan_ptp`` plans all six pose coordinates with ruckig (``Synchronization.Phase``: every coordinate
 runs the same normalised profile, so the pose moves along the straight line from start to target in
 pose space; ``DurationDiscretization.Discrete``: the move ends on a controller cycle), samples it
-every cycle, and checks every sample after inverse kinematics (``check_motion``). ``ruckig_segment``
+every cycle, and checks every sample after inverse kinematics (``check_motion``); where a band limit
+binds along it, the line is re-timed by ``hexaband.motion.timing``, slower only there. ``ruckig_segment``
 is the state-to-state building block the path planner chains. ``plan_pose_ptp`` is the same move under
 per-coordinate limits (a controller's per-axis VEL, ACC, JERK): the check every motion entry point of
 the twin and the link runs before anything moves. The profiles come from ``hexaband.motion.profile``.
@@ -20,8 +21,10 @@ from ..errors import InputError
 from ..robot import Robot
 from ..robot.arrays import as_batch
 from .limits import BandLimits, PoseLimits
+from .paths import line
 from .plan import Plan, Samples, resolve
 from .profile import jerk_limited
+from .timing import plan_timed
 
 __all__ = ["plan_ptp", "plan_pose_ptp", "plan_ptp_lasting", "ruckig_segment", "DEFAULT_CYCLE"]
 
@@ -59,8 +62,11 @@ def plan_ptp(robot: Robot, start: ArrayLike, target: ArrayLike, limits: PoseLimi
     band_limits : BandLimits, optional
         Default ``BandLimits.from_robot(robot)``.
     on_violation : {"scale", "refuse"}
-        ``scale``: slow the move down (all pose limits scaled together, by the largest scaling that passes)
-        until every check passes; ``refuse``: return a plan with ``ok = False`` and the violations.
+        ``scale``: where ruckig's line breaks a limit, time the same line again time-optimally
+        (``hexaband.motion.timing``), slower only around where the limit binds (``scale`` stays 1),
+        or slow ruckig's line down as a whole (all pose limits scaled together, by the largest
+        scaling that passes; ``scale`` < 1), whichever is faster; ``refuse``: return ruckig's plan
+        with ``ok = False`` and the violations.
     cycle_time : float, optional
         s between samples; default the robot file's controller cycle.
 
@@ -72,8 +78,19 @@ def plan_ptp(robot: Robot, start: ArrayLike, target: ArrayLike, limits: PoseLimi
     start, target = _pose(start, "start"), _pose(target, "target")
     limits = limits or PoseLimits()
     dt = float(cycle_time or robot.config.controller.cycle_time)
-    return resolve("ptp", robot, lambda s: ruckig_segment(start, target, limits.scaled(s), dt), dt, limits,
-                   band_limits, on_violation)
+    def generate(scale: float) -> Samples:
+        return ruckig_segment(start, target, limits.scaled(scale), dt)
+
+    first = "refuse" if on_violation == "scale" else on_violation      # ruckig's line at the asked limits
+    plan = resolve("ptp", robot, generate, dt, limits, band_limits, first)
+    if plan.ok or on_violation == "refuse" or plan.feasibility.max_scale <= 0:
+        return plan
+    # A limit binds somewhere along the line: the same line re-timed, slower only around there —
+    # or, where the optimum's tensions swing from limit to limit so fast that its filter window
+    # (``timing.TENSION_LAG``) costs more than it saves, ruckig's line slowed down as a whole.
+    timed = plan_timed("ptp", robot, line(start, target), limits, band_limits, on_violation, dt)
+    scaled = resolve("ptp", robot, generate, dt, limits, band_limits, on_violation)
+    return timed if timed.ok and (not scaled.ok or timed.duration <= scaled.duration) else scaled
 
 
 def plan_pose_ptp(robot: Robot, start: ArrayLike, target: ArrayLike, velocity: ArrayLike, acceleration: ArrayLike,
