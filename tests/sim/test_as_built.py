@@ -7,6 +7,7 @@ import pytest
 
 import hexaband
 from hexaband.analysis.calibration.params import pinned_dict
+from hexaband.control.recording import channel_unit
 from hexaband.errors import InputError
 from hexaband.robot import robot_from_dict
 from hexaband.robot.tolerances import load_tolerances, perturb_raw
@@ -112,3 +113,17 @@ def test_temperature_channel_lags_and_schedules_are_checked(robot, tmp_path):
         hexaband.connect("sim", robot=robot, temperature=schedule)
     with pytest.raises(InputError, match="temperature"):
         hexaband.connect("sim", robot=robot, temperature="warm")
+
+
+def test_temperature_channel_is_recorded(robot):
+    ctl = hexaband.connect("sim", robot=robot, temperature=lambda t: 20.0 + 0.1 * t)
+    rec = ctl.record(["time", "temperature(1)"])
+    ctl.sleep(15.0)
+    rec.stop()
+    data = rec.data
+    assert channel_unit("temperature(1)") == "degC"
+    t, reading = np.asarray(data["time"]), np.asarray(data["temperature(1)"])
+    # The reading trails the ramp by its lag (2 s: 0.2 K) and carries 5 mK of noise.
+    lag = robot.config.controller.temperature_lag
+    late = t > 10.0
+    assert np.abs(reading[late] - (20.0 + 0.1 * (t[late] - lag))).max() < 0.2

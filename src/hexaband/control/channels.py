@@ -2,7 +2,8 @@
 
 ``time``; axis variables ``APOS(i)``, ``RPOS(i)``, ``FPOS(i)``, ``FVEL(i)``, ``PE(i)``, ``MST(i)``,
 ``FAULT(i)`` for axes i = 0..7 (or a letter: ``FPOS(X)``, ``X_FPOS``); the twin's sensors
-``band_force(1..6)``, ``accel(x|y|z)``, ``pose(x|y|z|a|b|c)``, ``velocity(vx|…|wz)``.
+``band_force(1..6)``, ``accel(x|y|z)``, ``pose(x|y|z|a|b|c)``, ``velocity(vx|…|wz)`` and the
+temperature channel ``temperature(1)`` (°C, the sensor an analog input carries).
 """
 
 from __future__ import annotations
@@ -18,7 +19,8 @@ __all__ = ["Channel", "parse_channel", "AXIS_CHANNELS", "SENSOR_CHANNELS"]
 
 AXIS_CHANNELS = ("APOS", "RPOS", "FPOS", "FVEL", "PE", "MST", "FAULT")
 SENSOR_CHANNELS = {"band_force": ("1", "2", "3", "4", "5", "6"), "accel": ("x", "y", "z"),
-                   "pose": ("x", "y", "z", "a", "b", "c"), "velocity": ("vx", "vy", "vz", "wx", "wy", "wz")}
+                   "pose": ("x", "y", "z", "a", "b", "c"), "velocity": ("vx", "vy", "vz", "wx", "wy", "wz"),
+                   "temperature": ("1",)}
 _CALL = re.compile(r"^\s*([A-Za-z_]+)\s*\(\s*([A-Za-z0-9]+)\s*\)\s*$")
 _PREFIXED = re.compile(r"^\s*([XYZTABCD])_([A-Z]+)\s*$")
 

@@ -21,7 +21,7 @@ from .channels import SENSOR_CHANNELS, parse_channel
 __all__ = ["Recording", "read_recording", "channel_unit"]
 
 _SENSOR_UNITS = {"band_force": ("N", "N"), "accel": ("m/s^2", "m/s^2"), "pose": ("m", "rad"),
-                 "velocity": ("m/s", "rad/s")}
+                 "velocity": ("m/s", "rad/s"), "temperature": ("degC", "degC")}
 
 
 def channel_unit(channel: str, rotation_axes: tuple[int, ...] = (4, 5, 6)) -> str:
@@ -33,7 +33,7 @@ def channel_unit(channel: str, rotation_axes: tuple[int, ...] = (4, 5, 6)) -> st
         return "bits"
     if family in SENSOR_CHANNELS:
         translation, rotation = _SENSOR_UNITS[family]
-        return translation if family == "band_force" or index < 3 else rotation
+        return translation if family in ("band_force", "temperature") or index < 3 else rotation
     rate = "/s" if family == "FVEL" else ""
     return ("deg" if family == "APOS" and index in rotation_axes else "mm") + rate
 

@@ -221,7 +221,7 @@ class SimController(MotionAPI, SafetyAPI, RecordingAPI, VariablesAPI, ProgramAPI
         a temperature changes over seconds, a call spans at most one)."""
         now = self.time
         true = self.machine.temperature_at(now)
-        self.belief.channel.update(true, now - self._thermal_time)
+        self.sensors[E.SENSOR_TEMPERATURE] = self.belief.channel.update(true, now - self._thermal_time)
         self._thermal_time = now
         if self.machine.warm_to(true):
             self._work.lin[:] = np.nan          # the plant's bands are solved afresh on the new geometry
@@ -486,7 +486,7 @@ class SimController(MotionAPI, SafetyAPI, RecordingAPI, VariablesAPI, ProgramAPI
             moving=self.moving,
             faults=self.faults,
             pose_true=self.sensors[E.SENSOR_POSE:E.SENSOR_POSE + 6].copy(),
-            temperature=self.belief.channel.value,
+            temperature=float(self.sensors[E.SENSOR_TEMPERATURE]),
         )
 
     @property

@@ -95,7 +95,8 @@ SENSOR_FORCE = 0        # 6 band tensions, N
 SENSOR_ACCEL = 6        # 3 accelerometer specific force, m/s², platform frame
 SENSOR_POSE = 9         # 6 true platform pose, m and rad (displacement channels)
 SENSOR_VEL = 15         # 6 platform velocity [v (m/s), ω (rad/s)], base frame
-SENSOR_SIZE = 21
+SENSOR_TEMPERATURE = 21  # 1 the temperature channel's reading, °C (written between engine calls)
+SENSOR_SIZE = 22
 # data-collection sources
 DC_TIME, DC_AXR, DC_AXI, DC_SENSOR = 0, 1, 2, 3
 

@@ -23,7 +23,7 @@ AXIS_VARIABLES = {"APOS": (E.DC_AXR, E.APOS), "RPOS": (E.DC_AXR, E.RPOS), "FPOS"
                   "FVEL": (E.DC_AXR, E.FVEL), "PE": (E.DC_AXR, E.PE), "MST": (E.DC_AXI, E.MST),
                   "FAULT": (E.DC_AXI, E.FAULT)}
 SENSOR_OFFSETS = {"band_force": E.SENSOR_FORCE, "accel": E.SENSOR_ACCEL, "pose": E.SENSOR_POSE,
-                  "velocity": E.SENSOR_VEL}
+                  "velocity": E.SENSOR_VEL, "temperature": E.SENSOR_TEMPERATURE}
 
 
 def resolve_channels(channels: Sequence[str]) -> NDArray[np.int64]:
