@@ -89,7 +89,7 @@ class SimController(MotionAPI, SafetyAPI, RecordingAPI, VariablesAPI, ProgramAPI
         ``winding``, ``full``, ``elastic`` (full, with each band's stretch under the static tensions
         of the pose wound in) or ``thermal`` (elastic on the bands and drums expanded to the
         temperature channel's reading); default the robot file's ``[controller] compensation``, else
-        ``full``. A level other than the one the file was calibrated for warns.
+        ``full`` (``compensation_levels``). A level other than the one the file was calibrated for warns.
     plant : Robot or path, optional
         The machine as built: mechanics, bands, drums, friction, encoders and displacement sensors
         (``state().pose_true``) come from it, everything the controller knows from ``robot``; the two
@@ -99,6 +99,8 @@ class SimController(MotionAPI, SafetyAPI, RecordingAPI, VariablesAPI, ProgramAPI
         (``time_s,temperature_c``); default the plant file's reference temperature. The controller
         reads it from its temperature channel (``state().temperature``).
     """
+
+    compensation_levels: tuple[str, ...] = tuple(E.COMPENSATION)
 
     def __init__(self, robot: Robot, realtime: bool = False, servo_rate: float | None = None,
                  cycle_time: float | None = None, compensation: str | None = None,

@@ -46,9 +46,9 @@ MOVE_LIMITS = {"translation_velocity": 50.0, "translation_acceleration": 100.0, 
 
 def twin_levels() -> tuple[str, ...]:
     """Compensation levels the twin's built-in CONNECT accepts (``connect("sim", compensation=...)``)."""
-    from ...sim.engine import COMPENSATION
+    from ...sim.controller import SimController
 
-    return tuple(COMPENSATION)
+    return SimController.compensation_levels
 
 
 def _connect(robot: Robot, level: str, plant: Robot | None = None, temperature=None):
