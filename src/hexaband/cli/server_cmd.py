@@ -7,7 +7,8 @@ from typing import Annotated
 
 import typer
 
-from .common import RobotOption, console, err_console, readable_file, robot_from_option
+from .common import (PlantOption, RobotOption, TemperatureOption, console, err_console, plant_from_option,
+                     readable_file, robot_from_option, temperature_from_option)
 
 HostOption = Annotated[str, typer.Option("--host", help="Address to listen on; anything but loopback is "
                                                       "reachable from other machines.")]
@@ -40,6 +41,7 @@ def register(app: typer.Typer) -> None:
 def sim_server(host: HostOption = "127.0.0.1", port: PortOption = 701, robot_file: RobotOption = None,
                realtime: RealtimeOption = True, max_connections: MaxConnectionsOption = 32,
                protect: ProtectOption = False, log: LogOption = None, program: ProgramOption = None,
+               plant_file: PlantOption = None, temperature: TemperatureOption = None,
                envelope: EnvelopeOption = False) -> None:
     """Serve the digital twin over TCP: ACSPL+ lines ended by CR, replies ended by CR and ':'.
 
@@ -50,12 +52,13 @@ def sim_server(host: HostOption = "127.0.0.1", port: PortOption = 701, robot_fil
     from ..sim.controller import SimController
 
     robot = robot_from_option(robot_file)
-    controller = SimController(robot, realtime=False)
+    twin = SimController(robot, realtime=False, plant=plant_from_option(plant_file),
+                         temperature=temperature_from_option(temperature))
     if envelope:
         from ..motion.envelope import install_envelope
-        install_envelope(controller, robot)          # before serving: the server's own programs
-    server = TwinServer(robot, host=host, port=port, realtime=realtime, controller=controller,
-                        max_connections=max_connections, protect=protect, log=str(log) if log is not None else None)
+        install_envelope(twin, robot)          # before serving: the server's own programs
+    server = TwinServer(robot, host=host, port=port, realtime=realtime, max_connections=max_connections,
+                        protect=protect, log=str(log) if log is not None else None, controller=twin)
     if server.warning:
         err_console.print(f"[bold yellow]{server.warning}[/]", highlight=False)
     for path in program or []:
