@@ -12,6 +12,8 @@ from .common import COMMAND, RobotOption, err_console, level_option, output_file
 
 OutOption = Annotated[Path | None, typer.Option("--out", "-o", help="File to write; default: standard output.",
                                                 dir_okay=False)]
+SupervisorOption = Annotated[bool, typer.Option("--supervisor", help="Write the safety supervisor (its own buffer, "
+                                                "AUTOEXEC) instead of the CONNECT program.")]
 
 
 def register(app: typer.Typer) -> None:
@@ -23,9 +25,11 @@ def acspl(robot_file: RobotOption = None,
               "--level", help="Transmission model: ideal, winding, full, elastic or thermal (elastic at the "
               "temperature in HXTEMP); default: the level the robot file was calibrated for, else full.",
               show_default=False)] = None,
-          out: OutOption = None) -> None:
-    """ACSPL+ program: CONNECT each motor to its band's motor length (mm) from the pose axes (mm, deg)."""
-    from ..acspl.generator import generate_connect_program
+          out: OutOption = None, supervisor: SupervisorOption = False) -> None:
+    """ACSPL+ program: CONNECT each motor to its band's motor length (mm) from the pose axes (mm, deg),
+    with the safety envelope the controller enforces (XVEL, XACC, software limits, CERRV, FMASK, FDEF)."""
+    from ..acspl.generator import generate_connect_program, generate_supervisor_program
+    from ..motion.envelope import safety_envelope
 
     robot = robot_from_option(robot_file)
     fitted = robot.config.controller.compensation
@@ -37,7 +41,9 @@ def acspl(robot_file: RobotOption = None,
                           f"at {level} leaves the error its fit did not see", highlight=False)
     if out is not None:
         output_file("--out", out)
-    text = generate_connect_program(robot, level)
+    envelope = safety_envelope(robot)
+    text = (generate_supervisor_program(robot, envelope) if supervisor
+            else generate_connect_program(robot, level, envelope))
     if out is None:
         typer.echo(text, nl=False)
         return

@@ -23,6 +23,9 @@ MaxConnectionsOption = Annotated[int, typer.Option("--max-connections", help="Cl
                                                   "refused with ?3104 and disconnected.")]
 ProtectOption = Annotated[bool, typer.Option("--protect", help="Refuse network writes to safety masks and "
                                             "configuration (FMASK, FDEF, limits) with ?3103.")]
+EnvelopeOption = Annotated[bool, typer.Option("--envelope", help="Run the generated safety envelope and its "
+                                              "supervisor in buffers 8 and 9, loaded by the server itself "
+                                              "(with --protect no client can change them).")]
 LogOption = Annotated[Path | None, typer.Option("--log", help="Append one line per connection and per command "
                                                "(time, peer, line, reply code) to this file.")]
 ProgramOption = Annotated[list[Path] | None, typer.Option("--program", help="An exported ACSPL+ program file "
@@ -38,7 +41,8 @@ def register(app: typer.Typer) -> None:
 def sim_server(host: HostOption = "127.0.0.1", port: PortOption = 701, robot_file: RobotOption = None,
                realtime: RealtimeOption = True, max_connections: MaxConnectionsOption = 32,
                protect: ProtectOption = False, log: LogOption = None, program: ProgramOption = None,
-               plant_file: PlantOption = None, temperature: TemperatureOption = None) -> None:
+               plant_file: PlantOption = None, temperature: TemperatureOption = None,
+               envelope: EnvelopeOption = False) -> None:
     """Serve the digital twin over TCP: ACSPL+ lines ended by CR, replies ended by CR and ':'.
 
     Connect with hexaband.connect("acs://HOST:PORT") or any terminal (e.g. `nc HOST PORT`, then
@@ -50,6 +54,9 @@ def sim_server(host: HostOption = "127.0.0.1", port: PortOption = 701, robot_fil
     robot = robot_from_option(robot_file)
     twin = SimController(robot, realtime=False, plant=plant_from_option(plant_file),
                          temperature=temperature_from_option(temperature))
+    if envelope:
+        from ..motion.envelope import install_envelope
+        install_envelope(twin, robot)          # before serving: the server's own programs
     server = TwinServer(robot, host=host, port=port, realtime=realtime, max_connections=max_connections,
                         protect=protect, log=str(log) if log is not None else None, controller=twin)
     if server.warning:
