@@ -20,14 +20,13 @@ import contextlib
 import datetime
 import ipaddress
 import math
-import re
 import socket
 import sys
 import threading
 import time
 
-from ..control.codes import PROTECTED, PROTECTED_VARIABLES
-from ..errors import ControllerRefused, InputError
+from ..control.codes import PROTECTED_VARIABLES
+from ..errors import InputError
 from ..robot import Robot
 from .binary import Frame
 from .protocol import DEFAULT_PORT, LinkError
@@ -47,10 +46,6 @@ GIL_HANDOFF_S = 0.0001        # s the stepper sleeps after each chunk so client 
 YIELD_S = 0.001               # s the stepper leaves the lock free at most when commands wait
 SWITCH_INTERVAL_S = 0.0005    # s a thread holds the interpreter while others wait (Python's default: 5 ms)
 MOTION_POLL_S = 0.001         # s between checks while a PTP/e waits for its axes
-# ``NAME(…)… =``, ``X_NAME… =`` or ``NAME0… =`` / ``NAMEX… =`` (the axis-suffixed form), not ``==``-style
-# comparisons inside IF: those have no bare = before them
-_PROTECTED_ASSIGNMENT = re.compile(r"(?:^|[\s;])(?:SET\s+)?(?:[XYZTABCD]_)?(" + "|".join(sorted(PROTECTED_VARIABLES))
-                                   + r")[0-7XYZTABCD]?\b[^=<>]*=(?!=)", re.IGNORECASE)
 _WARNING = ("warning: listening on {where}, reachable from other machines; anyone who can connect can move "
             "the (simulated) robot. Use 127.0.0.1 unless you need remote access.")
 
@@ -83,6 +78,10 @@ class TwinHost:
         self.controller = controller
         self.realtime = realtime
         self.protect = protect
+        # Protect mode is checked where variables are written (the twin's WriteGuard): whatever
+        # expression, label or program names the variable, and for programs loaded from the network
+        # whenever they run. Sessions hold the twin with ``for_client``.
+        controller.write_guard.protected = PROTECTED_VARIABLES if protect else frozenset()
         controller.programs        # create the program buffers now, not lazily from a client thread
         self.trial = TrialCompiler(controller.robot)     # large uploads compile in a child process first
         self._lock = threading.Lock()
@@ -93,24 +92,17 @@ class TwinHost:
         self.error: str | None = None
 
     def protect_write(self, name: str) -> None:
-        """Refuse (?3103) a network write to a safety mask or configuration variable in protect mode."""
-        if self.protect and name.upper() in PROTECTED_VARIABLES:
-            raise ControllerRefused(PROTECTED, f"{name.upper()} is protected: the server runs with --protect and "
-                                    "refuses network writes to safety masks and configuration "
-                                    f"({', '.join(sorted(PROTECTED_VARIABLES))})")
-
-    def protect_text(self, text: str) -> None:
-        """Refuse (?3103) a line or program text that assigns a protected variable, in protect mode."""
-        if not self.protect:
-            return
-        for line in text.splitlines():
-            m = _PROTECTED_ASSIGNMENT.search(line)
-            if m:
-                self.protect_write(m.group(1))
+        """Refuse (?3103) a network write to a protected variable before a binary write begins."""
+        self.controller.write_guard.check(name.upper())
 
     def locked(self) -> "_Held":
         """Hold the twin between two controller cycles (``with host.locked(): ...``)."""
         return _Held(self)
+
+    def for_client(self) -> "_Held":
+        """Hold the twin for a network client's command: its writes, and the programs it installs,
+        are the network's (checked by the twin's ``WriteGuard`` in protect mode)."""
+        return _Held(self, client=True)
 
     def start(self) -> None:
         self._thread = threading.Thread(target=self._advance, name="hexaband-twin", daemon=True)
@@ -351,18 +343,24 @@ class CommandLog:
 
 
 class _Held:
-    """The twin's lock as a context manager that counts who waits for it (the stepper steps aside for them)."""
+    """The twin's lock as a context manager that counts who waits for it (the stepper steps aside for
+    them); held for a client, it marks what runs meanwhile as a network command (``WriteGuard``)."""
 
-    __slots__ = ("_host",)
+    __slots__ = ("_host", "_client")
 
-    def __init__(self, host: TwinHost):
+    def __init__(self, host: TwinHost, client: bool = False):
         self._host = host
+        self._client = client
 
     def __enter__(self) -> None:
         host = self._host
         host._waiting += 1
         host._lock.acquire()
         host._waiting -= 1
+        if self._client:
+            host.controller.write_guard.network = True
 
     def __exit__(self, *exc: object) -> None:
+        if self._client:
+            self._host.controller.write_guard.network = False
         self._host._lock.release()

@@ -56,7 +56,7 @@ class Session:
 
     def handle_frame(self, frame: "Frame") -> bytes:
         """The reply to one binary request (a buffer write in progress is not disturbed by it)."""
-        with self.host.locked():
+        with self.host.for_client():
             reply, code = handle_frame(self.host.controller, frame, self.host.protect_write)
         self.last_code = code
         if code:
@@ -91,10 +91,9 @@ class Session:
             return self._explain(explain.group(1))
         if line.startswith("#") and not line[1:].lstrip().upper().startswith("VGV"):
             return self._buffer_command(line)
-        self.host.protect_text(line)
         # Compiling is pure and a 4 kB line takes tens of ms: outside the lock, so the twin goes on.
         self.host.controller.programs.prepare(line)
-        with self.host.locked():
+        with self.host.for_client():
             reply = answer(self.host.controller, line)
         if reply.wait_axes:
             self.host.wait_motion(reply.wait_axes)
@@ -154,7 +153,6 @@ class Session:
         if problem is not None:
             return self._error_reply(*problem)
         try:
-            self.host.protect_text(text)
             with self.host.locked():
                 programs = self.host.controller.programs
                 declared = dict(programs.global_symbols)
@@ -164,7 +162,7 @@ class Session:
                 raise problem
             # Compiling is pure and may be slow: outside the lock, so the twin and the other clients go on.
             loaded = programs.compile(buffer, text)
-            with self.host.locked():
+            with self.host.for_client():
                 programs.install(loaded)
         except Exception as exc:
             return self._error_reply(*error_of(exc))
