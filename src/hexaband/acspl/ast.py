@@ -191,19 +191,33 @@ class SetVariable(Node):
 
 @dataclass(frozen=True)
 class DataCollection(Node):
+    """DC array, n, period, vars; DC/s axis, array, ... (``axis``): one collection per axis; with
+    /w (``held``) it starts at the axis's GO."""
+
     array: str
     samples: Expr
     period: Expr
     variables: tuple[Expr, ...]
+    axis: Expr | None = None
+    held: bool = False
 
 
 @dataclass(frozen=True)
 class StopDataCollection(Node):
-    """STOPDC: end the running data collection."""
+    """STOPDC: end every data collection; STOPDC/s axis (``axis``): that axis's."""
+
+    axis: Expr | None = None
+
+
+@dataclass(frozen=True)
+class Disp(Node):
+    """DISP "text", value, ...: a line of text and values on the controller's display channel."""
+
+    items: tuple["str | Expr", ...]
 
 
 Stmt = (Declare | Assign | While | Loop | If | Block | Till | Wait | Label | Goto | CallLabel | Ret | On | Start | Stop
-        | Connect | Depends | Motion | SetVariable | DataCollection | StopDataCollection)
+        | Connect | Depends | Motion | SetVariable | DataCollection | StopDataCollection | Disp)
 
 
 @dataclass(frozen=True)
@@ -231,12 +245,15 @@ def statements(stmts: "tuple[Stmt, ...] | list[Stmt]") -> "Iterator[Stmt]":
 
 
 def nodes(node: object) -> "Iterator[Node]":
-    """Every node under ``node`` (a node, or a tuple or list of them): statements and expressions."""
-    if isinstance(node, (tuple, list)):
-        for item in node:
-            yield from nodes(item)
-    elif isinstance(node, Node):
-        yield node
-        for name in node.__dataclass_fields__:
-            if name not in ("line", "column"):
-                yield from nodes(getattr(node, name))
+    """Every node under ``node`` (a node, or a tuple or list of them): statements and expressions,
+    depth first in source order. An explicit stack, not recursion: a chain of 900 sums is a tree 900
+    deep, which nested generators would walk in quadratic time."""
+    stack = [node]
+    while stack:
+        item = stack.pop()
+        if isinstance(item, (tuple, list)):
+            stack.extend(reversed(item))
+        elif isinstance(item, Node):
+            yield item
+            stack.extend(getattr(item, name) for name in reversed(item.__dataclass_fields__)
+                         if name not in ("line", "column"))

@@ -19,12 +19,13 @@ __all__ = ["Token", "tokenize", "SWITCH_COMMANDS"]
 # Statements that take switches (PTP/rv): a "/" right after one of these, at the start of a
 # statement, begins switches; everywhere else "/" divides. Every command statement of the table
 # takes them, and these others.
-SWITCH_COMMANDS = {"DC", "MPTP", "TRACK"}
+SWITCH_COMMANDS = {"DC", "STOPDC", "MPTP", "TRACK"}
 
 
 @dataclass(frozen=True)
 class Token:
-    """kind: NUMBER, NAME, BIT (.#NAME), SWITCH (/letters after a command), OP, NEWLINE, EOF."""
+    """kind: NUMBER, NAME, BIT (.#NAME, or .N right after a name or a closing parenthesis), STRING
+    ("text": the text without its quotes), SWITCH (/letters after a command), OP, NEWLINE, EOF."""
 
     kind: str
     text: str
@@ -35,13 +36,14 @@ class Token:
 
 _TOKEN = re.compile(r"""
     (?P<space>[ \t\r]+)
+  | (?P<string>"[^"\n]*")
   | (?P<comment>!.*)
   | (?P<newline>\n)
   | (?P<number>0[xX][0-9A-Fa-f]+|(?:\d+\.\d*|\.\d+|\d+)(?:[eE][+-]?\d+)?)
   | (?P<bit>\.\#[A-Za-z_][A-Za-z0-9_]*)
   | (?P<name>[A-Za-z_][A-Za-z0-9_]*)
   | (?P<op><>|<=|>=|[-+*/()=<>,;:&|^~.\[\]])
-""", re.VERBOSE)
+""", re.VERBOSE | re.ASCII)     # ASCII: \d is 0-9 only, so "٣" or "１２" is no number
 _LETTERS = re.compile(r"[A-Za-z]+")
 
 
@@ -67,15 +69,24 @@ def tokenize(text: str, buffer: int | None = None, deadline: "Deadline | None" =
         m = _TOKEN.match(text, pos)
         column = pos - line_start + 1
         if m is None:
-            raise CompileError(codes.SYNTAX, f"unexpected character {text[pos]!r}", buffer, line, column)
+            digit = " (numbers are written with the ASCII digits 0-9)" if text[pos].isdigit() else ""
+            raise CompileError(codes.SYNTAX, f"unexpected character {text[pos]!r}{digit}", buffer, line, column)
         kind = m.lastgroup
         lexeme = m.group()
+        if deadline is not None and not len(tokens) & 1023:
+            deadline.check(line)             # also within one long line
         if kind == "newline":
             tokens.append(Token("NEWLINE", "\n", line, column))
             if deadline is not None:
                 deadline.check(line)
             line += 1
             line_start = m.end()
+        elif kind == "number" and lexeme.startswith(".") and tokens and lexeme[1:].isdigit() \
+                and (tokens[-1].text == ")" or tokens[-1].kind == "NAME") and text[pos - 1] not in " \t":
+            # MFLAGS(0).30, FLAGS.3: a numbered bit of the variable before it, not the number .30
+            tokens.append(Token("BIT", lexeme[1:], line, column))
+        elif kind == "string":
+            tokens.append(Token("STRING", lexeme[1:-1], line, column))
         elif kind == "number":
             value = float(int(lexeme, 16)) if lexeme.lower().startswith("0x") else float(lexeme)
             if not math.isfinite(value):

@@ -8,7 +8,7 @@ import sys
 import typer
 
 from . import (accuracy_cmd, acspl_cmd, analysis_cmd, calibrate_cmd, compensation_cmd, dashboard_cmd, demo_cmd,
-               kinematics_cmd, modal_cmd, robot_cmd, run_cmd, server_cmd, tour_cmd)
+               kinematics_cmd, measure_cmd, modal_cmd, robot_cmd, run_cmd, server_cmd, tour_cmd)
 from .errors import HexabandGroup
 
 app = typer.Typer(
@@ -35,13 +35,14 @@ analysis_cmd.register(app)
 modal_cmd.register(app)
 run_cmd.register(app)
 calibrate_cmd.register(app)
+measure_cmd.register(app)
 dashboard_cmd.register(app)
 
 
 # Commands that evaluate the model at a pose or two: microseconds of kernel work, against about a
 # second of numba start-up (typing context, loading the cached machine code) on the first jitted call.
 # For them the kernels run interpreted (NUMBA_DISABLE_JIT), with the same code and results.
-SINGLE_POSE_COMMANDS = ("ik", "fk", "check", "robot", "acspl")
+SINGLE_POSE_COMMANDS = ("ik", "fk", "check", "robot")   # acspl sweeps the workspace for its envelope
 
 
 def main() -> None:

@@ -16,6 +16,7 @@ from ..control.vocabulary import answer
 from ..errors import HexabandError, InputError
 from .binary import Frame, handle_frame
 from .protocol import frame, frame_error
+from .trial import TRIAL_CHARS
 
 if TYPE_CHECKING:
     from .server import TwinHost
@@ -23,8 +24,11 @@ if TYPE_CHECKING:
 __all__ = ["Session", "error_of"]
 
 _BUFFER_COMMAND = re.compile(r"^#\s*(\d+)\s*([WLS])$", re.IGNORECASE)
-_EXPLAIN = re.compile(r"^\?\?\s*(\d*)$")
+_EXPLAIN = re.compile(r"^\?\?\s*([0-9]*)$")
 MAX_PROGRAM_LINES = 20_000
+# Bytes of a ``??`` reply with its CR and prompt: EPICS motorAcsMotion reads replies into 256 bytes (with
+# its NUL), so a longer explanation is cut (hexaband's choice of where; the limit is the driver's).
+MAX_EXPLAIN_REPLY = 255
 
 
 class Session:
@@ -43,6 +47,7 @@ class Session:
         self._writing: int | None = None         # buffer being written
         self._lines: list[str] = []
         self._write_problem: tuple[int, str] | None = None
+        self._chars = 0                          # characters of the buffer written so far
 
     @property
     def writing(self) -> bool:
@@ -51,7 +56,7 @@ class Session:
 
     def handle_frame(self, frame: "Frame") -> bytes:
         """The reply to one binary request (a buffer write in progress is not disturbed by it)."""
-        with self.host.locked():
+        with self.host.for_client():
             reply, code = handle_frame(self.host.controller, frame, self.host.protect_write)
         self.last_code = code
         if code:
@@ -86,22 +91,23 @@ class Session:
             return self._explain(explain.group(1))
         if line.startswith("#") and not line[1:].lstrip().upper().startswith("VGV"):
             return self._buffer_command(line)
-        self.host.protect_text(line)
-        with self.host.locked():
+        # Compiling is pure and a 4 kB line takes tens of ms: outside the lock, so the twin goes on.
+        self.host.controller.programs.prepare(line)
+        with self.host.for_client():
             reply = answer(self.host.controller, line)
         if reply.wait_axes:
             self.host.wait_motion(reply.wait_axes)
         return reply.text
 
     def _explain(self, digits: str) -> str:
+        """The text of ``??`` / ``??NNNN``, cut to fit ``MAX_EXPLAIN_REPLY`` bytes on the wire."""
         if not digits:
-            if self.last_error is None:
-                return "no error"
-            return self.last_error[1]
-        code = int(digits)
-        if self.last_error is not None and self.last_error[0] == code:
-            return self.last_error[1]
-        return code_text(code)
+            text = "no error" if self.last_error is None else self.last_error[1]
+        elif self.last_error is not None and self.last_error[0] == int(digits):
+            text = self.last_error[1]
+        else:
+            text = code_text(int(digits))
+        return _cut(text, MAX_EXPLAIN_REPLY - len(frame("")))
 
     # ----- program buffers ----------------------------------------------------------------------
     def _buffer_command(self, line: str) -> str:
@@ -113,7 +119,7 @@ class Session:
         buffer, what = int(m.group(1)), m.group(2).upper()
         programs = self.host.controller.programs
         if what == "W":
-            self._writing, self._lines, self._write_problem = buffer, [], None
+            self._writing, self._lines, self._write_problem, self._chars = buffer, [], None, 0
             return ""
         with self.host.locked():
             if what == "L":
@@ -136,6 +142,9 @@ class Session:
                                                           f"{MAX_PROGRAM_LINES} lines")
         else:
             self._lines.append(line)
+            self._chars += len(line) + 1
+            if self._chars >= TRIAL_CHARS > self._chars - len(line) - 1:
+                self.host.trial.warm()        # a large upload: its trial compiler starts meanwhile
         return None
 
     def _finish_write(self) -> bytes:
@@ -144,12 +153,16 @@ class Session:
         if problem is not None:
             return self._error_reply(*problem)
         try:
-            self.host.protect_text(text)
             with self.host.locked():
                 programs = self.host.controller.programs
+                declared = dict(programs.global_symbols)
+            # A large program is compiled by a child process first: one that fails costs the server nothing.
+            problem = self.host.trial.check(buffer, text, declared)
+            if problem is not None:
+                raise problem
             # Compiling is pure and may be slow: outside the lock, so the twin and the other clients go on.
             loaded = programs.compile(buffer, text)
-            with self.host.locked():
+            with self.host.for_client():
                 programs.install(loaded)
         except Exception as exc:
             return self._error_reply(*error_of(exc))
@@ -158,6 +171,14 @@ class Session:
     def abandon(self) -> None:
         """Drop a buffer write in progress (the connection closed before its ``#``)."""
         self._writing, self._lines, self._write_problem = None, [], None
+
+
+def _cut(text: str, limit: int) -> str:
+    """``text`` in at most ``limit`` UTF-8 bytes, ending in ``...`` when it had to be cut."""
+    raw = text.encode("utf-8")
+    if len(raw) <= limit:
+        return text
+    return raw[:limit - 3].decode("utf-8", errors="ignore") + "..."
 
 
 class _LinkProblem(HexabandError):

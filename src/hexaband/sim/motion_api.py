@@ -26,8 +26,8 @@ from ..units import pose_from_user, user_from_pose
 from . import bits as B
 from . import engine as E
 from .plan_cache import PlanCache
-from .refusal import ControllerError
-from .settings import JOG_LIMIT_S, PATH_MAX_POINTS
+from .refusal import POSE, ControllerError, records_refusal
+from .settings import JOG_LIMIT_S, MAX_PTP_S, PATH_MAX_POINTS
 from .twin_base import TwinBase
 
 if TYPE_CHECKING:
@@ -45,9 +45,16 @@ class MotionAPI(TwinBase):
     _plans: PlanCache
     moving: bool
     faults: list[Fault]
+    #: False: a bare controller, as a SPiiPlus is: moves run as profiled, with no reachability check,
+    #: band-space check or time scaling of hexaband's; only the controller's own variables (XVEL,
+    #: XACC, software limits, FMASK) and its programs bound them. For showing what a generated
+    #: program's envelope holds on its own.
+    checked: bool = True
 
     if TYPE_CHECKING:
         def wait(self, timeout: float = 60.0) -> None: ...
+
+        def profile_limit(self, name: str, axis: int) -> float: ...
 
         @staticmethod
         def _axis_number(axis: int | str, what: str) -> int: ...
@@ -64,6 +71,7 @@ class MotionAPI(TwinBase):
         if off:
             raise ControllerError(B.ERR_MOTOR_DISABLED, f"{what} refused: motor must be enabled on axes {off}")
 
+    @records_refusal(lambda self, *a, **k: POSE)
     def move_to(self, pose: ArrayLike, limits: dict[str, float] | None = None) -> float:
         """Start a synchronised jerk-limited PTP of the pose axes to ``pose`` and return its duration (s).
 
@@ -114,6 +122,8 @@ class MotionAPI(TwinBase):
         """Refuse a move of the pose to ``target`` (m, rad, as asked; ``end`` the pose it commands)
         unless the target, and where the pose drives the motors the straight line to it from the
         present command, pass ``check``; a line that passed is remembered (``PlanCache``)."""
+        if not self.checked:
+            return
         if not self._pose_drives_motors():
             require_reachable(self.robot, target, what)
             return
@@ -123,6 +133,7 @@ class MotionAPI(TwinBase):
             require_reachable_line(self.robot, start, end, what, asked=target)
             self._plans.put(key, True)
 
+    @records_refusal(lambda self, axes, *a, **k: axes)
     def move_axes(self, axes: Sequence[int], positions: Sequence[float], relative: bool = False,
                   velocity: float | None = None) -> float:
         """PTP of any axes to positions in their user units (mm or deg), synchronised; returns the duration (s).
@@ -142,8 +153,8 @@ class MotionAPI(TwinBase):
             for a, v in zip(axes, goal):
                 if a in B.POSE_AXES:
                     user[B.POSE_AXES.index(a)] = v
-            target = pose_from_user(user)
-            require_reachable(self.robot, target, "move_axes")
+            if self.checked:
+                require_reachable(self.robot, pose_from_user(user), "move_axes")
         self._require_enabled(axes, "move_axes")
         if np.any(self.axi[axes, E.ACTIVE]) or self.glob[E.STOPPING]:
             raise ControllerError(B.ERR_MOTION_IN_PROGRESS, f"move_axes refused: motion in progress on {axes}")
@@ -154,6 +165,7 @@ class MotionAPI(TwinBase):
             vel[:] = velocity
         return self._start_ptp(axes, goal, vel, acc, jerk, "move_axes")
 
+    @records_refusal(lambda self, axes, *a, **k: axes)
     def jog(self, axes: Sequence[int], velocity: float | None = None) -> float:
         """Move axes at constant velocity until HALT or KILL (ACSPL+ ``JOG``); returns the time (s) it may run.
 
@@ -171,12 +183,13 @@ class MotionAPI(TwinBase):
             if not np.isfinite(velocity) or velocity == 0:
                 raise InputError(f"jog: velocity {velocity}; give a finite, non-zero velocity")
             speeds[:] = abs(velocity)
+        speeds = np.minimum(speeds, [self.profile_limit("VEL", a) for a in axes])      # at most XVEL
         sign = -1.0 if velocity is not None and velocity < 0 else 1.0
         direction = np.full(len(axes), sign)
         start = self.axr[axes, E.APOS].copy()
         reach = float(speeds.max()) * JOG_LIMIT_S
         pose_axes = [k for k, a in enumerate(axes) if a in B.POSE_AXES]
-        if pose_axes:
+        if pose_axes and self.checked:
             reach = self._jog_reach(axes, start, direction * speeds / speeds.max(), reach)
             if reach <= 0:
                 raise UnreachablePoseError("jog refused: the first step leaves the workspace",
@@ -224,6 +237,7 @@ class MotionAPI(TwinBase):
             raise InputError(f"POINT: more than {PATH_MAX_POINTS} points in one path")
         path["points"].append(point)
 
+    @records_refusal(lambda self, axes, *a, **k: axes)
     def path_end(self, axes: Sequence[int]) -> float:
         """ACSPL+ ``ENDS axes``: close the path and start it; returns its duration (s).
 
@@ -293,6 +307,7 @@ class MotionAPI(TwinBase):
         (``_require_reachable_move``). A plan asked for again comes from ``_plans``.
         """
         start = self.axr[axes, E.APOS].copy()
+        vel, acc, jerk = self._inside_envelope(axes, start, goal, vel, acc, jerk, what)
         drives = self._pose_drives_motors()
         key = PlanCache.key("ptp", axes, start, goal, vel, acc, jerk, self.axr[self.pose_axes, E.APOS], drives)
         planned = self._plans.get(key)
@@ -304,6 +319,32 @@ class MotionAPI(TwinBase):
         profile, band = planned
         self._load_tables(axes, profile.poses.T, profile.rates.T, profile.accelerations.T, band)
         return float(profile.times[-1])
+
+    def _inside_envelope(self, axes: list[int], start: NDArray[np.float64], goal: NDArray[np.float64], vel, acc,
+                         jerk, what: str):
+        """A PTP's velocity, acceleration and jerk (user units) at most each axis's maxima in force
+        (XVEL, XACC, XACC / JERK_RAMP_S: ``profile_limit``), whatever VEL, ACC, JERK or ``PTP/v``
+        asked.
+
+        Raises
+        ------
+        ControllerError
+            ``?3100`` when even the fastest profile these values allow would take longer than
+            ``MAX_PTP_S`` (a tiny VEL, ACC or JERK): nothing is planned, nothing moves.
+        """
+        top = np.array([[self.profile_limit(name, a) for a in axes] for name in ("VEL", "ACC", "JERK")])
+        vel, acc, jerk = np.minimum(vel, top[0]), np.minimum(acc, top[1]), np.minimum(jerk, top[2])
+        travel = np.abs(np.asarray(goal, dtype=np.float64) - start)
+        with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
+            # The shortest time any jerk-limited profile within these limits needs for each travel.
+            shortest = np.maximum.reduce([travel / vel, 2.0 * np.sqrt(travel / acc), np.cbrt(32.0 * travel / jerk)])
+        shortest = np.where(travel > 0, shortest, 0.0)
+        if not np.all(shortest <= MAX_PTP_S):
+            k = int(np.argmax(np.where(np.isfinite(shortest), shortest, np.inf)))
+            raise ControllerError(B.ERR_COMMAND_REFUSED, f"{what} refused: axis {axes[k]} would take at least "
+                                  f"{shortest[k]:.3g} s with VEL {vel[k]:.3g}, ACC {acc[k]:.3g}, JERK {jerk[k]:.3g}; "
+                                  f"a PTP may take at most {MAX_PTP_S:g} s")
+        return vel, acc, jerk
 
     def _pose_drives_motors(self) -> bool:
         """True if a motor follows the pose axes (not every motor axis has #DEFCON set)."""
@@ -336,7 +377,7 @@ class MotionAPI(TwinBase):
                 profiles[scale] = jerk_limited(start, goal, vel * scale, acc * scale**2, jerk * scale**3, dt)
             return profiles[scale]
 
-        if not any(a in B.POSE_AXES for a in axes) or not self._pose_drives_motors():
+        if not any(a in B.POSE_AXES for a in axes) or not self._pose_drives_motors() or not self.checked:
             return profile(1.0), None, None
         base = self.axr[self.pose_axes, E.APOS].copy()
         users: dict[float, tuple[NDArray[np.float64], ...]] = {}
@@ -384,9 +425,10 @@ class MotionAPI(TwinBase):
         for column, values in zip((E.BT_APOS, E.BT_RVEL, E.BT_RACC), user):
             table[:, column:column + 6] = values
         table[:, E.BT_LENGTH:E.BT_LENGTH + 6] = feasibility.motor_lengths
-        table[:, E.BT_FF:E.BT_FF + 6] = -feasibility.band_force * feasibility.wound_radius / self._plant.belt
+        table[:, E.BT_FF:E.BT_FF + 6] = -feasibility.band_force * feasibility.wound_radius / self.belief.record.belt
         return table
 
+    @records_refusal(lambda self, *a, **k: POSE)
     def move_along(self, poses: ArrayLike) -> float:
         """Follow a pose trajectory sampled at the controller cycle; returns its duration (s).
 
@@ -444,6 +486,7 @@ class MotionAPI(TwinBase):
             raise UnreachablePoseError(f"move_along refused: {where} is not reachable", verdict.reasons(k))
         return None if feasibility is None else require_feasible(feasibility, "move_along")
 
+    @records_refusal(lambda self, axes, *a, **k: axes)
     def move_axes_along(self, axes: Sequence[int], positions: ArrayLike) -> float:
         """Follow a path of any axes sampled at the controller cycle, in user units; returns its duration (s).
 
@@ -504,6 +547,66 @@ class MotionAPI(TwinBase):
         self._load_tables(axes, samples.T, vel.T, acc.T)
         return float((len(samples) - 1) * self.cycle_time)
 
+    @records_refusal(lambda self, axes, *a, **k: axes)
+    def extend_axes_along(self, axes: Sequence[int], positions: ArrayLike) -> float:
+        """Append samples (one per controller cycle, user units) to the path the axes follow now, as
+        a controller consumes the POINTs of a running PATH; returns the duration added (s).
+
+        The axes must be running one ``move_axes_along`` path together (else ``?3100``: start a new
+        one). The new samples are checked as ``move_axes_along`` checks its own, from the path's last
+        sample on (a jump, VEL, software limits, the band space of the pose axes); nothing changes
+        on a refusal.
+        """
+        axes = [self._axis_number(a, "extend_axes_along axis") for a in axes]
+        path = np.asarray(positions, dtype=np.float64)
+        if path.ndim != 2 or path.shape[1] != len(axes) or len(path) < 1 or not np.all(np.isfinite(path)):
+            raise InputError(f"extend_axes_along: positions of shape {path.shape}; give (n ≥ 1, {len(axes)}) "
+                             "finite samples")
+        lengths = self.axi[axes, E.TABLE_LEN]
+        if not np.all(self.axi[axes, E.ACTIVE]) or self.glob[E.STOPPING] or np.any(lengths != lengths[0]):
+            raise ControllerError(B.ERR_COMMAND_REFUSED, f"extend_axes_along refused: axes {axes} do not run one "
+                                  "path together")
+        n = int(lengths[0])
+        last = self.tables[axes, 0, n - 1]
+        samples = np.vstack([last, path])
+        steps = np.abs(np.diff(samples, axis=0))
+        limit = self.axr[axes, E.VEL] * self.cycle_time * 1.000001
+        if np.any(steps > limit):
+            k, j = np.argwhere(steps > limit)[0]
+            raise InputError(f"positions[{k}]: axis {B.AXIS_LETTERS[axes[j]]} moves {steps[k, j]:.4g} in one cycle, "
+                             f"above VEL·CTIME = {limit[j]:.4g}")
+        defcon = (self.axi[axes, E.CONNECT_MODE] == E.CONNECT_NONE) & (self.axi[axes, E.MOTOR] >= 0)
+        low, high = self.axr[axes, E.SLLIMIT], self.axr[axes, E.SRLIMIT]
+        outside = defcon & ((path < low) | (path > high))
+        if np.any(outside):
+            k, j = np.argwhere(outside)[0]
+            raise InputError(f"positions[{k}]: axis {B.AXIS_LETTERS[axes[j]]} at {path[k, j]:.4f} is outside its "
+                             f"software limits [{low[j]:.4f}, {high[j]:.4f}]")
+        columns = [(k, B.POSE_AXES.index(a)) for k, a in enumerate(axes) if a in B.POSE_AXES]
+        if columns and self._pose_drives_motors():
+            user = np.tile(self.axr[self.pose_axes, E.APOS], (len(samples), 1))
+            for k, j in columns:
+                user[:, j] = samples[:, k]
+            require_feasible_poses(self.robot, pose_from_user(user), self.cycle_time, "extend_axes_along")
+        # Velocity and acceleration across the joint from the path's last samples on.
+        head = self.tables[axes, 0, max(n - 2, 0):n].T
+        whole = np.vstack([head[:-1], samples])
+        vel = np.gradient(whole, self.cycle_time, axis=0)
+        acc = np.gradient(vel, self.cycle_time, axis=0)
+        vel, acc = vel[len(head) - 1:], acc[len(head) - 1:]
+        total = n + len(path)
+        if total > self.tables.shape[2]:
+            grown = np.zeros((8, 3, max(total, 2 * self.tables.shape[2])))
+            grown[:, :, :self.tables.shape[2]] = self.tables
+            self.tables = grown
+        self.tables[axes, 0, n - 1:total] = samples.T
+        self.tables[axes, 1, n - 1:total] = vel.T
+        self.tables[axes, 2, n - 1:total] = acc.T
+        self.tables[axes, :, total:] = self.tables[axes, :, total - 1:total]
+        self.axi[axes, E.TABLE_LEN] = total
+        self.glob[E.BAND_ROWS] = 0          # the band table no longer covers the whole path
+        return float(len(path) * self.cycle_time)
+
     def _load_tables(self, axes: list[int], pos: NDArray, vel: NDArray, acc: NDArray,
                      band: NDArray[np.float64] | None = None) -> None:
         """Profiles (len(axes), n) per cycle into the engine's tables and start them, with the band
@@ -532,6 +635,7 @@ class MotionAPI(TwinBase):
         self.wait()
         self._homed = True
 
+    @records_refusal(lambda self: POSE)
     def start_home(self) -> None:
         """Start the move to the home pose without waiting (the terminal's ``HOME``); ``homed`` turns
         True once it has ended."""

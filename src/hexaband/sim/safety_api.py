@@ -2,7 +2,7 @@
 
 :class:`SafetyAPI` is a base of ``SimController``. It needs from the controller the engine's arrays
 (``axr``, ``axi``, ``glob``, ``tables``, ``mot``, ``sensors``), the plant and geometry records the stop
-planner takes (``_plant``, ``_geo``), ``pose_axes``, ``robot``, the CONNECT formulas (``_formulas``)
+planner takes (``belief``: the controller's robot file), ``pose_axes``, ``robot``, the CONNECT formulas (``_formulas``)
 and their messages (``connect_errors``).
 """
 
@@ -26,7 +26,9 @@ class SafetyAPI(TwinBase):
 
 
     def _refuse_if_faulted(self, what: str) -> None:
-        faults = self.faults
+        """Refuse motion while a fault whose default response disables is latched; a limit fault
+        (its response keeps the motors enabled) lets the axes move back inside."""
+        faults = [f for f in self.faults if self.axi[f.axis, E.FAULT] & ~E.KILL_RESPONSE_BITS]
         if faults:
             raise ControllerError(B.ERR_MOTOR_DISABLED, f"{what} refused: faults latched, clear them first: "
                                   + "; ".join(str(f) for f in faults))
@@ -40,8 +42,8 @@ class SafetyAPI(TwinBase):
         self._stop(E.STOP_KILL)
 
     def _stop(self, kind: int) -> None:
-        E.start_stop(self.axr, self.axi, self.tables, self.glob, kind, self._geo, self.pose_axes, self.mot,
-                     self._plant, self._work)
+        E.start_stop(self.axr, self.axi, self.tables, self.glob, kind, self.belief.geo, self.pose_axes, self.mot,
+                     self.belief.record, self._work)
 
     # ----- faults -------------------------------------------------------------------------------
     def inject_fault(self, kind: str, band: int | None = None) -> None:

@@ -10,12 +10,15 @@
 from __future__ import annotations
 
 import math
+from functools import cached_property
 from typing import TYPE_CHECKING, Callable, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
 
-from ..errors import ArgumentRefused, InputError
+from ..acspl.envelope import JERK_RAMP_S, jerk_bound
+from ..control.codes import PROTECTED
+from ..errors import ArgumentRefused, ControllerRefused, InputError
 from . import bits as B
 from . import engine as E
 from .refusal import ControllerError
@@ -26,11 +29,36 @@ __all__ = ["VariablesAPI"]
 _REAL_VARIABLES = {name: getattr(E, name) for name in
                    ("APOS", "RPOS", "FPOS", "FVEL", "PE", "VEL", "ACC", "DEC", "JERK", "KDEC", "SLLIMIT", "SRLIMIT",
                     "CERRV", "TARGRAD", "RVEL", "RACC")}
-_INT_VARIABLES = {"MST": E.MST, "AST": E.MST, "FAULT": E.FAULT, "FMASK": E.FMASK, "MERR": E.MERR}
+_INT_VARIABLES = {"MST": E.MST, "AST": E.MST, "FAULT": E.FAULT, "FMASK": E.FMASK, "FDEF": E.FDEF, "MERR": E.MERR}
 _WRITABLE = B.WRITABLE_AXIS_VARIABLES
-# Settings the engine does not use, kept per axis: maximum velocity and acceleration (user units; not
-# enforced on VEL and ACC by the twin) and the default fault responses.
-_SETTINGS = {"XVEL": 1e4, "XACC": 1e6, "FDEF": -1.0}
+# Settings the engine does not use, kept per axis: maximum velocity and acceleration (user units; the
+# factory values of a card before its program writes the envelope) and the servo tuning and drive
+# settings a controller's programs write (B.TUNING_AXIS_VARIABLES: stored and read back, no effect on
+# the twin's servo).
+_SETTINGS = {"XVEL": 1e4, "XACC": 1e6, **{name: 0.0 for name in B.TUNING_AXIS_VARIABLES}}
+# Profile variables and the maximum that bounds each (JERK: XACC / JERK_RAMP_S, hexaband's choice).
+_BOUNDED_BY = {"VEL": "XVEL", "ACC": "XACC", "DEC": "XACC", "KDEC": "XACC", "JERK": "XACC"}
+PROFILE_POLICIES = ("refuse", "clip")
+
+
+class WriteGuard:
+    """Where variables are written, the twin refuses (?3103) what the network may not write.
+
+    ``protected`` is empty unless a server runs with ``--protect``; ``network`` is true while a write
+    arrives from the network: a terminal line or binary write of a network client (the server sets
+    it around the command) or a line of a program loaded from the network (the program buffers set
+    it for that buffer's turn). Every write to a controller variable passes :meth:`check`,
+    whatever expression named it.
+    """
+
+    def __init__(self) -> None:
+        self.protected: frozenset[str] = frozenset()
+        self.network = False
+
+    def check(self, name: str) -> None:
+        if self.network and name in self.protected:
+            raise ControllerRefused(PROTECTED, f"{name} is protected: the server runs with --protect and refuses "
+                                    f"network writes to {', '.join(sorted(self.protected))}")
 
 
 class VariablesAPI(TwinBase):
@@ -39,6 +67,22 @@ class VariablesAPI(TwinBase):
     _settings: dict[tuple[str, int], float]
     enabled: NDArray[np.bool_]
     homed: bool
+    #: A profile value above its maximum (VEL > XVEL; ACC, DEC, KDEC > XACC; JERK > XACC/JERK_RAMP_S):
+    #: ``"refuse"`` the write (?2034, the default) or ``"clip"`` it to the maximum. Public sources do not
+    #: settle which a SPiiPlus does: hexaband's choice, a setting. Either way a motion runs with
+    #: at most the maxima in force when it starts.
+    profile_policy: str = "refuse"
+
+    @cached_property
+    def write_guard(self) -> WriteGuard:
+        """The :class:`WriteGuard` every variable write of this twin passes."""
+        return WriteGuard()
+
+    def profile_limit(self, name: str, axis: int) -> float:
+        """The largest value profile variable ``name`` (VEL, ACC, DEC, KDEC, JERK) of ``axis`` may
+        take now, user units: XVEL, XACC or XACC / JERK_RAMP_S."""
+        maximum = self._settings.get((_BOUNDED_BY[name], axis), _SETTINGS[_BOUNDED_BY[name]])
+        return float(jerk_bound(maximum)) if name == "JERK" else float(maximum)
 
     if TYPE_CHECKING:
         def axis_moving(self, axis: int) -> bool: ...
@@ -60,6 +104,8 @@ class VariablesAPI(TwinBase):
             # mm per encoder count of a motor axis; 1 on an axis without encoder. STEPF: the same
             # (a client that scales by STEPF then counts encoder steps).
             return float(self.mot[motor, E.MPC] * 1e3) if motor >= 0 else 1.0
+        if key == "PST":
+            return float(self.programs.state_bits(axis))
         if key == "MFLAGS":
             # Bit 17 (#DEFCON) is 1 while RPOS simply follows APOS; bit 3 (#HOME) once homed.
             defcon = (1 << 17) if self.axi[axis, E.CONNECT_MODE] == E.CONNECT_NONE else 0
@@ -83,16 +129,27 @@ class VariablesAPI(TwinBase):
         if key not in _WRITABLE:
             raise ArgumentRefused(f"{key}({axis}) is read-only here; writable: {', '.join(sorted(_WRITABLE))}",
                                   B.READ_ONLY)
+        self.write_guard.check(key)
         value = float(value)
         if not np.isfinite(value):
             raise ArgumentRefused(f"{key}({axis}) = {value}: give a finite value")
-        if key == "FMASK":
-            self.axi[axis, E.FMASK] = int(value)
+        if key in _BOUNDED_BY and value > (limit := self.profile_limit(key, axis)):
+            if self.profile_policy != "clip":
+                bound = f"XACC({axis}) / {JERK_RAMP_S:g} s" if key == "JERK" else f"{_BOUNDED_BY[key]}({axis})"
+                raise ArgumentRefused(f"{key}({axis}) = {value:g}: above its maximum {bound} = {limit:g}")
+            value = limit
+        if key in ("FMASK", "FDEF"):
+            if not -2**63 <= value < 2**63:
+                raise ArgumentRefused(f"{key}({axis}) = {value:g}: give a 64-bit integer")
+            self.axi[axis, _INT_VARIABLES[key]] = int(value)
+            return
+        if key in B.TUNING_AXIS_VARIABLES:
+            self._settings[(key, axis)] = value
             return
         if key in _SETTINGS:
-            if key != "FDEF" and value <= 0:
+            if value <= 0:
                 raise ArgumentRefused(f"{key}({axis}) = {value}: must be > 0")
-            self._settings[(key, axis)] = int(value) if key == "FDEF" else value
+            self._settings[(key, axis)] = value
             return
         if key in ("VEL", "ACC", "DEC", "JERK", "KDEC", "CERRV", "TARGRAD") and value <= 0:
             raise ArgumentRefused(f"{key}({axis}) = {value}: must be > 0")
@@ -146,6 +203,18 @@ class VariablesAPI(TwinBase):
         axis = self._axis_number(axis, "DEPENDS axis")
         self._depends[axis] = [self._axis_number(a, "DEPENDS axis") for a in axes]
 
+    def set_mflags_bit(self, axis: int, bit: int, value: float) -> None:
+        """Write one MFLAGS bit: #DEFCON (17) as ``set_defcon``; any other bit only to the value it has
+        (the twin models none of them: #HOME is set by homing), else ?3100."""
+        axis = self._axis_number(axis, "MFLAGS axis")
+        if bit == 17:
+            self.set_defcon(axis, value)
+            return
+        present = (int(self.variable("MFLAGS", axis)) >> bit) & 1
+        if int(bool(value)) != present:
+            raise ControllerError(B.ERR_COMMAND_REFUSED, f"MFLAGS({axis}).{bit} = {int(bool(value))} refused: the twin "
+                                  f"models MFLAGS bit {bit} as {present} (only #DEFCON, bit 17, can change)")
+
     def set_defcon(self, axis: int, value: float) -> None:
         """Write MFLAGS(axis).#DEFCON: 1 makes RPOS follow APOS, 0 lets CONNECT drive RPOS.
 
@@ -153,6 +222,7 @@ class VariablesAPI(TwinBase):
         keeps the default band-transmission connect and other axes hold their RPOS.
         """
         axis = self._axis_number(axis, "MFLAGS axis")
+        self.write_guard.check("MFLAGS")
         if self.axi[axis, E.MST] & B.MST_ENABLE:
             raise ControllerError(B.ERR_MFLAGS_WHILE_ENABLED, f"MFLAGS({axis}) cannot change while the motor is enabled")
         if value:
@@ -207,6 +277,7 @@ class VariablesAPI(TwinBase):
                     self.axi[axis, E.FAULT] |= B.FAULT_CONNECT
                     if self.axi[axis, E.MERR] == 0:
                         self.axi[axis, E.MERR] = B.MERR_CONNECT_FORMULA
+                    self.glob[E.FAULT_DISABLE] = 1.0      # its default response disables the motors
                     self._stop(E.STOP_FAULT)
                 continue
             rpos[axis] = value

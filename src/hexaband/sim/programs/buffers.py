@@ -11,7 +11,8 @@ per buffer; RET restores what they interrupted, waits included.
 
 Each buffer has an instruction budget per cycle (``compiler.CYCLE_BUDGET`` operations, its lines,
 BLOCK bodies and loop turns together); a buffer that spends it stops with
-``?3045`` and the cycle goes on, so no program can hold the controller: STOP, KILL, queries and the
+``?3045`` and the cycle goes on; a CALL nested deeper than ``MAX_CALL_DEPTH`` stops it with ``?3046``.
+So no program can hold the controller: STOP, KILL, queries and the
 other buffers are served in the same cycle.
 
 Loading is two steps so that the slow one may run outside the twin's lock: :meth:`ProgramManager.compile`
@@ -27,6 +28,7 @@ fault on its axis (RPOS holds, the robot stops), as any fault does.
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -37,8 +39,9 @@ from ...acspl import errors as codes
 from ...acspl.commands import COMMANDS
 from ...acspl.errors import AcsplError, CompileError, RuntimeFault
 from ...acspl.format import format_value
-from ...acspl.limits import Deadline
+from ...acspl.limits import Deadline, no_collection
 from ...acspl.parser import RULES, STATEMENTS, parse, parse_expression
+from ...control import codes as B
 from ...errors import HexabandError, InputError, UnreachablePoseError
 from .compiler import CYCLE_BUDGET, CompiledProgram, Instr, Symbols, _over_budget, compile_expression, compile_program
 from .memory import TwinMemory
@@ -52,10 +55,12 @@ __all__ = ["ProgramManager", "BufferState", "ImmediateResult", "LoadedProgram"]
 
 
 BUFFERS = 10
+MAX_CALL_DEPTH = 100         # hexaband: CALLs one buffer may nest (its return stack); one more stops it with ?3046
 # A statement's keyword by its node, for the messages (terminal lines may not hold every kind).
 _KEYWORD = {entry.node: word for word, entry in STATEMENTS.items()}
 
 QUERY_CACHE_SIZE = 1024      # compiled terminal queries (and lines) kept by their text
+DISPLAY_LINES = 1000         # DISP lines kept (hexaband)
 
 
 @dataclass
@@ -72,6 +77,7 @@ class BufferState:
     till_deadline_ms: float | None = None
     tilling: bool = False                 # a TILL is waiting (it was false at least once)
     waiting_motion: list[int] | None = None
+    network: bool = False                 # loaded from the network: its writes pass the WriteGuard as such
     in_routine: list["_Interrupted"] = field(default_factory=list)   # the autoroutine running, if any
     edges: list[bool] = field(default_factory=list)
     error: AcsplError | None = None
@@ -131,7 +137,11 @@ class ProgramManager:
         self._loaded: list[tuple[int, BufferState]] = []     # (index, buffer) of those holding a program
         self.global_symbols: dict[str, tuple[str, tuple[int, ...]]] = {}
         self.globals = Variables(Slots())
-        self.dc: dict[str, Any] | None = None
+        # Running data collections by key: the axis of a DC/s, -1 for a plain DC (several at once,
+        # each with its own array, as the controller runs one per axis).
+        self.dcs: dict[int, dict[str, Any]] = {}
+        # Lines of DISP, oldest first (the controller's display channel; the last DISPLAY_LINES kept).
+        self.display: deque[str] = deque(maxlen=DISPLAY_LINES)
         self._compiled: dict[str, tuple[dict, Any]] = {}       # queries by their text
         self._immediate: dict[str, tuple[dict, Any]] = {}      # terminal lines by their text
 
@@ -141,7 +151,7 @@ class ProgramManager:
             raise InputError(f"buffer {index!r} not known; buffers are 0..{len(self.buffers) - 1}")
         return self.buffers[int(index)]
 
-    def compile(self, index: int, text: str) -> LoadedProgram:
+    def compile(self, index: int, text: str, deadline: Deadline | None = None) -> LoadedProgram:
         """Compile a program for a buffer without touching the controller: a pure, bounded step.
 
         It reads a copy of the declared globals and nothing else that changes, so a server calls it
@@ -160,9 +170,17 @@ class ProgramManager:
             (``hexaband.acspl.limits``).
         """
         self._buffer(index)
-        deadline = Deadline(buffer=index)
-        tree = parse(text, index, deadline)
-        program = compile_program(tree, self._symbols(), self.memory, index, text, deadline)
+        deadline = deadline or Deadline(buffer=index)
+        failure = None
+        with no_collection():
+            try:
+                program = compile_program(parse(text, index, deadline), self._symbols(), self.memory, index,
+                                          text, deadline)
+            except AcsplError as exc:
+                # A copy without the traceback, so the tokens and the tree go now, still uncollected.
+                failure = exc.located()
+        if failure is not None:
+            raise failure
         return LoadedProgram(int(index), program)
 
     def install(self, loaded: LoadedProgram) -> None:
@@ -181,8 +199,10 @@ class ProgramManager:
                 raise CompileError(codes.DUPLICATE_NAME, f"{name} was declared meanwhile as {known[0]}"
                                    f"{''.join(f'({d})' for d in known[1])}; load the program again", index)
         self._declare(program.new_globals)
+        # A program installed while a network command runs came from the network (``WriteGuard``).
         self.buffers[index] = BufferState(text=program.text, program=program, locals_=_locals(program),
-                                          edges=[False] * len(program.autoroutines))
+                                          edges=[False] * len(program.autoroutines),
+                                          network=self.controller.write_guard.network)
         self._loaded = [(k, b) for k, b in enumerate(self.buffers) if b.program is not None]
 
     def load(self, index: int, text: str) -> None:
@@ -222,7 +242,9 @@ class ProgramManager:
         if buf.program is None:
             raise AcsplError(codes.COMMAND_REFUSED, "buffer holds no compiled program", index)
         pc = 0
-        if label is not None:
+        if label is not None and label.isdigit():
+            pc = self._line_start(buf.program, int(label), index)
+        elif label is not None:
             label = label.upper()
             if label not in buf.program.labels:
                 raise AcsplError(codes.UNKNOWN_LABEL, f"label {label} is not defined", index)
@@ -230,6 +252,14 @@ class ProgramManager:
         buf.running, buf.pc, buf.stack, buf.error = True, pc, [], None
         buf.wake_ms, buf.till_deadline_ms, buf.tilling, buf.waiting_motion = -math.inf, None, False, None
         buf.in_routine = []
+
+    @staticmethod
+    def _line_start(program: CompiledProgram, line: int, index: int) -> int:
+        """The first instruction at or after source line ``line`` (``START buffer, line``)."""
+        for pc, ins in enumerate(program.instructions):
+            if ins.line >= line:
+                return pc
+        raise AcsplError(codes.UNKNOWN_LABEL, f"line {line} is beyond the program's last line", index)
 
     def stop(self, index: int) -> None:
         """Stop a buffer (its autoroutines stay armed while it is compiled)."""
@@ -239,6 +269,13 @@ class ProgramManager:
 
     def running(self, index: int) -> bool:
         return self._buffer(index).running
+
+    def state_bits(self, index: int) -> int:
+        """PST(index): #COMPILED while the buffer holds a program, #RUN while it runs, #AUTO while one
+        of its autoroutines runs (bits of ACSC.h)."""
+        buf = self._buffer(index)
+        return ((B.PST_COMPILED if buf.program is not None else 0) | (B.PST_RUN if buf.running else 0)
+                | (B.PST_AUTO if buf.in_routine else 0))
 
     def status(self, index: int) -> dict[str, Any]:
         """``running``, ``line`` (last executed, 1-based), ``error`` (text or None), ``error_code``."""
@@ -254,7 +291,7 @@ class ProgramManager:
     def active(self) -> bool:
         """True while any buffer runs, has armed autoroutines, or a DC from a program runs (asked every
         cycle: a plain loop, quicker than a generator)."""
-        if self.dc is not None:
+        if self.dcs:
             return True
         for b in self.buffers:
             if b.running or (b.program is not None and b.program.autoroutines):
@@ -272,25 +309,46 @@ class ProgramManager:
     def read(self, text: str) -> "float | np.ndarray":
         """The value of an ACSPL+ expression: a variable (``RPOS(0)``, ``X_APOS``, ``MST(0).#MOVE``,
         a global or one of its elements) in user units; a bare array name gives a copy of the array."""
-        cached = self._compiled.get(text)
-        if cached is not None and cached[0] == self.global_symbols:
-            fn = cached[1]
-        else:
-            expr = parse_expression(text)
-            if isinstance(expr, A.Name) and not expr.indices:
-                kind_dims = self.global_symbols.get(expr.name)
-                if kind_dims is not None and kind_dims[1]:
-                    return self.globals[expr.name].copy()
-            fn = compile_expression(expr, self._symbols(), self.memory)
-            # Compiled queries are kept by their text (a poll repeats the same few), valid while the
-            # declared globals stay as they were.
-            if len(self._compiled) >= QUERY_CACHE_SIZE:
-                self._compiled.clear()
-            self._compiled[text] = (dict(self.global_symbols), fn)
+        fn = self._query_function(text)
+        if fn is None:
+            return self.globals[text.strip().upper()].copy()
         try:
             return float(fn(self.globals, {}))
         except _RUNTIME_ERRORS as exc:
             raise _runtime_error(exc) from exc
+
+    def _query_function(self, text: str) -> Any:
+        """The compiled function of a query's expression (None for a bare array name: its copy is the
+        value). Compiled queries are kept by their text (a poll repeats the same few), valid while the
+        declared globals stay as they were."""
+        cached = self._compiled.get(text)
+        if cached is not None and cached[0] == self.global_symbols:
+            return cached[1]
+        symbols = dict(self.global_symbols)
+        expr = parse_expression(text)
+        if isinstance(expr, A.Name) and not expr.indices:
+            kind_dims = symbols.get(expr.name)
+            if kind_dims is not None and kind_dims[1]:
+                return None
+        fn = compile_expression(expr, self._symbols(), self.memory)
+        if len(self._compiled) >= QUERY_CACHE_SIZE:
+            self._compiled.clear()
+        self._compiled[text] = (symbols, fn)
+        return fn
+
+    def prepare(self, line: str) -> None:
+        """Compile a terminal line (``?expr`` or a command) into the caches without running it, so that
+        its run under the twin's lock finds it compiled: the server calls this outside the lock. Pure
+        apart from the caches; a line that declares globals is left to its run, and one that does
+        not compile is kept with its error, which the run raises without compiling it again."""
+        text = line.strip()
+        try:
+            if text.startswith("?"):
+                self._query_function(text[1:])
+            elif text and text not in self._immediate:
+                self._compile_line(text, declare=False)
+        except HexabandError:
+            return       # a query's error (not kept: queries are short) comes again from its run
 
     def write(self, name: str, value: float) -> None:
         """Assign a finite number to a writable variable or element (``VEL(0)``, ``G``, ``G(3)``), as
@@ -311,6 +369,8 @@ class ProgramManager:
         """
         cached = self._immediate.get(text)
         program = cached[1] if cached is not None and cached[0] == self.global_symbols else self._compile_line(text)
+        if isinstance(program, AcsplError):
+            raise program.located()         # a fresh copy: the kept one gathers no tracebacks
         buf = BufferState(text=text, program=program, running=True, locals_=_locals(program))
         now_ms = self.memory.now_ms()
         self.memory.budget[0] = CYCLE_BUDGET
@@ -322,10 +382,25 @@ class ProgramManager:
             raise _runtime_error(exc) from exc
         return ImmediateResult(buf.waiting_motion or [])
 
-    def _compile_line(self, text: str) -> Any:
+    def _compile_line(self, text: str, declare: bool = True) -> Any:
         """Compile and check a terminal line, declare its globals; a line that declares nothing is
-        kept by its text (a client repeats the same few commands), valid while the globals stay."""
+        kept by its text (a client repeats the same few commands), valid while the globals stay, and
+        so is a line that does not compile, with its error. ``declare=False`` (:meth:`prepare`) leaves
+        a line that declares globals uncompiled."""
+        symbols = dict(self.global_symbols)
+        try:
+            with no_collection():
+                return self._checked_line(text, declare)
+        except AcsplError as exc:
+            if len(self._immediate) >= QUERY_CACHE_SIZE:
+                self._immediate.clear()
+            self._immediate[text] = (symbols, exc)
+            raise
+
+    def _checked_line(self, text: str, declare: bool) -> Any:
         tree = parse(text, None)
+        if not declare and any(isinstance(stmt, A.Declare) for stmt in A.statements(tree.statements)):
+            return None                      # declarations take effect when the line runs, under the lock
         refused = _first_refused(tree)
         if refused is not None:
             what, node = refused
@@ -352,8 +427,11 @@ class ProgramManager:
         """Run one line of every running buffer, fire autoroutines, sample program DC."""
         now_ms = self.memory.now_ms()
         budget = self.memory.budget
+        guard = self.controller.write_guard
+        outer = guard.network               # a network command may run cycles (it stays one)
         for index, buf in self._loaded:
             budget[0] = CYCLE_BUDGET        # each buffer its own budget, spent by all it runs this cycle
+            guard.network = buf.network     # its writes are checked as their origin's
             try:
                 if buf.program.autoroutines:
                     self._autoroutines(index, buf)
@@ -361,7 +439,8 @@ class ProgramManager:
                     self._line(index, buf, now_ms)
             except _RUNTIME_ERRORS as exc:
                 self._fail(index, buf, _runtime_error(exc), *_where_in_block(buf, exc))
-        if self.dc is not None:
+        guard.network = outer
+        if self.dcs:
             self._sample_dc(now_ms)
 
     def _fail(self, index: int, buf: BufferState, exc: AcsplError, line: int | None = None,
@@ -488,6 +567,9 @@ class ProgramManager:
         return False
 
     def _call(self, index: int, buf: BufferState, ins: Instr, now_ms: float) -> bool:
+        if len(buf.stack) >= MAX_CALL_DEPTH:
+            raise RuntimeFault(codes.CALL_TOO_DEEP, f"CALL nested deeper than {MAX_CALL_DEPTH} (a routine that "
+                               "calls itself without returning?)")
         buf.stack.append(buf.pc + 1)
         buf.pc = ins.target
         return True
@@ -541,18 +623,37 @@ class ProgramManager:
 
     def _dc(self, index: int, buf: BufferState, ins: Instr, now_ms: float) -> bool:
         G, L = self.globals, buf.locals_
-        where, array, variables = ins.data
+        where, array, variables, axis_fn, held = ins.data
         store = G if where == "G" else L
         n, period = int(ins.fn(G, L)), float(ins.fn2(G, L))
         if n < 1 or not period >= 1.0:
             raise RuntimeFault(codes.BAD_ARGUMENT, f"DC needs n ≥ 1 samples and a period ≥ 1 ms, got {n} and {period:g}")
-        self.dc = {"array": store[array], "n": n, "period_ms": period, "variables": variables, "count": 0,
-                   "next_ms": now_ms, "L": L, "buffer": (index, buf, ins.line)}
+        key = -1 if axis_fn is None else _dc_axis(axis_fn(G, L))
+        self.dcs[key] = {"array": store[array], "n": n, "period_ms": period, "variables": variables, "count": 0,
+                         "next_ms": math.inf if held else now_ms, "L": L, "buffer": (index, buf, ins.line)}
         buf.pc += 1
         return False
 
     def _stop_dc(self, index: int, buf: BufferState, ins: Instr, now_ms: float) -> bool:
-        self.dc = None
+        if ins.fn is None:
+            self.dcs.clear()
+        else:
+            self.dcs.pop(_dc_axis(ins.fn(self.globals, buf.locals_)), None)
+        buf.pc += 1
+        return False
+
+    def release_dcs(self, axes: list[int]) -> None:
+        """``GO axes``: the held (DC/sw) data collections of these axes start now."""
+        now_ms = self.memory.now_ms()
+        for axis in axes:
+            dc = self.dcs.get(axis)
+            if dc is not None and dc["next_ms"] == math.inf:
+                dc["next_ms"] = now_ms
+
+    def _disp(self, index: int, buf: BufferState, ins: Instr, now_ms: float) -> bool:
+        G, L = self.globals, buf.locals_
+        self.display.append(" ".join(item if isinstance(item, str) else format_value(float(item(G, L)))
+                                     for item in ins.data))
         buf.pc += 1
         return False
 
@@ -580,22 +681,22 @@ class ProgramManager:
         return COMMANDS[command].execute(self.controller, axes, args, switches)
 
     def _sample_dc(self, now_ms: float) -> None:
-        dc = self.dc
-        if dc is None or now_ms + _TIME_EPS_MS < dc["next_ms"]:
-            return
-        k = dc["count"]
-        try:
-            for row, f in enumerate(dc["variables"]):
-                dc["array"][row, k] = f(self.globals, dc["L"])
-        except _RUNTIME_ERRORS as exc:
-            self.dc = None
-            index, buf, line = dc["buffer"]
-            self._fail(index, buf, _runtime_error(exc), line)
-            return
-        dc["count"] = k + 1
-        dc["next_ms"] = dc["next_ms"] + dc["period_ms"]
-        if dc["count"] >= min(dc["n"], dc["array"].shape[1]):
-            self.dc = None
+        for key, dc in list(self.dcs.items()):
+            if now_ms + _TIME_EPS_MS < dc["next_ms"]:
+                continue
+            k = dc["count"]
+            try:
+                for row, f in enumerate(dc["variables"]):
+                    dc["array"][row, k] = f(self.globals, dc["L"])
+            except _RUNTIME_ERRORS as exc:
+                del self.dcs[key]
+                index, buf, line = dc["buffer"]
+                self._fail(index, buf, _runtime_error(exc), line)
+                continue
+            dc["count"] = k + 1
+            dc["next_ms"] = dc["next_ms"] + dc["period_ms"]
+            if dc["count"] >= min(dc["n"], dc["array"].shape[1]):
+                del self.dcs[key]
 
 
 # Instruction kind → its step, beside the core kinds that ``_line`` runs inline (EXEC, JUMPF, JUMP,
@@ -604,7 +705,7 @@ _STEP = {"NOP": ProgramManager._nop, "WAIT": ProgramManager._wait, "TILL": Progr
          "RET": ProgramManager._ret, "STOP": ProgramManager._end, "STOPBUFFER": ProgramManager._stop_buffer,
          "START": ProgramManager._start_buffer, "CONNECT": ProgramManager._connect,
          "DEPENDS": ProgramManager._depends, "MOTION": ProgramManager._motion_step, "DC": ProgramManager._dc,
-         "STOPDC": ProgramManager._stop_dc}
+         "STOPDC": ProgramManager._stop_dc, "DISP": ProgramManager._disp}
 
 
 @dataclass
@@ -612,6 +713,13 @@ class ImmediateResult:
     """What an immediate command left running: axes whose motion end a ``/e`` asks to wait for."""
 
     wait_axes: list[int]
+
+
+def _dc_axis(value: float) -> int:
+    axis = int(value)
+    if not 0 <= axis <= 7:
+        raise RuntimeFault(codes.BAD_ARGUMENT, f"DC/s axis {value:g}: give an axis 0..7")
+    return axis
 
 
 def _first_refused(program: A.Program) -> tuple[str, A.Node] | None:
