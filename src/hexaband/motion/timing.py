@@ -382,10 +382,11 @@ def _sampled(c: PathConstraints, profile: Profile, cap: NDArray[np.float64], lim
              stretch: float, stop: NDArray[np.float64] | None
              ) -> tuple[NDArray[np.float64], NDArray[np.float64], int]:
     """``sample_profile`` of the optimum (solved under ``cap``) with its stop shaped for the sway modes
-    ``stop`` (Hz, the two lowest; None: as it is)."""
+    ``stop`` (Hz, the two lowest; None: as it is). The stop is shaped for f·stretch, so that its
+    coast lasts 1/(6f) once the timing is run ``stretch`` times slower."""
     if stop is None:
         return sample_profile(c, profile, limits, cycle_time, stretch)
-    return sample_profile(c, shaped_stop(c, profile, float(stop[0]), cap), limits, cycle_time, stretch,
+    return sample_profile(c, shaped_stop(c, profile, float(stop[0]) * stretch, cap), limits, cycle_time, stretch,
                           float(stop[1]))
 
 
