@@ -8,7 +8,7 @@ import sys
 import typer
 
 from . import (accuracy_cmd, acspl_cmd, analysis_cmd, calibrate_cmd, compensation_cmd, dashboard_cmd, demo_cmd,
-               kinematics_cmd, modal_cmd, robot_cmd, run_cmd, server_cmd, tour_cmd)
+               ioc_cmd, kinematics_cmd, modal_cmd, robot_cmd, run_cmd, server_cmd, tour_cmd)
 from .errors import HexabandGroup
 
 app = typer.Typer(
@@ -36,6 +36,7 @@ modal_cmd.register(app)
 run_cmd.register(app)
 calibrate_cmd.register(app)
 dashboard_cmd.register(app)
+ioc_cmd.register(app)
 
 
 # Commands that evaluate the model at a pose or two: microseconds of kernel work, against about a
