@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 from caproto import AlarmSeverity, AlarmStatus, ChannelType
-from caproto.server import PVGroup, SubGroup, pvproperty
+from caproto.server import PVGroup, PvpropertyDouble, SubGroup, pvproperty
 
 from .mapping import AXES, UNITS, Refusal, fault_text, msta, settle_error
 from .platform import OVERRIDE_RANGE, Platform, Snapshot
@@ -34,14 +34,22 @@ MSG_LENGTH = 1024    # characters <P>MSG and <P>FAULT:MSG hold
 PRECISION = 5        # digits after the point: 0.01 µm, 1e-5 deg
 
 
-def _text_pv(doc: str) -> pvproperty:
-    return pvproperty(value="", dtype=ChannelType.CHAR, max_length=MSG_LENGTH, read_only=True, doc=doc)
+def _text_pv(name: str, doc: str) -> pvproperty:
+    return pvproperty(name=name, value="", dtype=ChannelType.CHAR, max_length=MSG_LENGTH, read_only=True, doc=doc)
+
+
+class _Setpoint(PvpropertyDouble):
+    """A VAL that reports the workspace range as its control limits (ophyd checks them before a put)
+    and leaves enforcing them to its putter, which refuses with the reason in MSG."""
+
+    async def verify_value(self, value: float) -> float | None:
+        return await self.putter(self, value)
 
 
 class Positioner(PVGroup):
     """One pose coordinate as a motor record (mm or deg)."""
 
-    motor = pvproperty(value=0.0, name="", record="motor", precision=PRECISION)
+    motor = pvproperty(value=0.0, name="", record="motor", dtype=_Setpoint, precision=PRECISION)
 
     def __init__(self, *args: Any, axis: int, **kwargs: Any):
         super().__init__(*args, **kwargs)
@@ -56,37 +64,37 @@ class Positioner(PVGroup):
         return await self.ioc.put_position(self.axis, float(value))
 
     @motor.fields.stop.putter
-    async def motor(fields: Any, instance: Any, value: int) -> int:
+    async def _stop(fields: Any, instance: Any, value: int) -> int:
         if value:
             await fields.parent.group.ioc.stop()
         return 0
 
     @motor.fields.home_forward.putter
-    async def motor(fields: Any, instance: Any, value: int) -> int:
+    async def _home_forward(fields: Any, instance: Any, value: int) -> int:
         if value:
             await fields.parent.group.ioc.home()
         return 0
 
     @motor.fields.home_reverse.putter
-    async def motor(fields: Any, instance: Any, value: int) -> int:
+    async def _home_reverse(fields: Any, instance: Any, value: int) -> int:
         if value:
             await fields.parent.group.ioc.home()
         return 0
 
     @motor.fields.tweak_motor_forward.putter
-    async def motor(fields: Any, instance: Any, value: int) -> int:
+    async def _tweak_forward(fields: Any, instance: Any, value: int) -> int:
         if value:
             await fields.parent.group.tweak(+1)
         return 0
 
     @motor.fields.tweak_motor_reverse.putter
-    async def motor(fields: Any, instance: Any, value: int) -> int:
+    async def _tweak_reverse(fields: Any, instance: Any, value: int) -> int:
         if value:
             await fields.parent.group.tweak(-1)
         return 0
 
     @motor.fields.velocity.putter
-    async def motor(fields: Any, instance: Any, value: float) -> float:
+    async def _velocity(fields: Any, instance: Any, value: float) -> float:
         group = fields.parent.group
         vmax = float(group.ioc.platform.vmax[group.axis])
         if not 0 < value <= vmax:
@@ -95,14 +103,14 @@ class Positioner(PVGroup):
         return value
 
     @motor.fields.seconds_to_velocity.putter
-    async def motor(fields: Any, instance: Any, value: float) -> float:
+    async def _acceleration_time(fields: Any, instance: Any, value: float) -> float:
         group = fields.parent.group
         if not value > 0:
             await group.ioc.refuse_setting(group.axis, f"{AXES[group.axis]}.ACCL {value:g}: give a time > 0 s")
         return value
 
     @motor.fields.set_use_switch.putter
-    async def motor(fields: Any, instance: Any, value: int) -> int:
+    async def _set_use(fields: Any, instance: Any, value: int) -> int:
         if value:
             group = fields.parent.group
             await group.ioc.refuse_setting(group.axis, f"{AXES[group.axis]}.SET: the pose comes from the encoders; "
@@ -142,15 +150,15 @@ class PoseIOC(PVGroup):
     band_force = pvproperty(name="BAND:FORCE", value=[0.0] * 6, max_length=6, precision=2, read_only=True,
                             units="N", doc="Measured band tensions 1..6, N (NaN where not measured)")
     fault = pvproperty(name="FAULT", value=0, read_only=True, doc="Number of axes with latched faults")
-    fault_msg = _text_pv("The latched faults: axis, band, FAULT bits, MERR code and text")
+    fault_msg = _text_pv("FAULT:MSG", "The latched faults: axis, band, FAULT bits, MERR code and text")
     enable = pvproperty(name="ENABLE", value=0, doc="1: the six motors are enabled; put 1/0 to enable/disable")
     estop = pvproperty(name="ESTOP", value=0, doc="Put 1: emergency stop (latched until CLEAR); reads the latch")
     clear = pvproperty(name="CLEAR", value=0, doc="Put 1: clear latched faults whose cause has gone")
     override = pvproperty(name="OVERRIDE", value=100.0, precision=1, units="%",
-                          lower_ctrl_limit=OVERRIDE_RANGE[0], upper_ctrl_limit=OVERRIDE_RANGE[1],
+                          lower_disp_limit=OVERRIDE_RANGE[0], upper_disp_limit=OVERRIDE_RANGE[1],
                           doc="Feed override of the moves started from now on, %")
     homed = pvproperty(name="HOMED", value=0, read_only=True, doc="1 once the controller has homed")
-    msg = _text_pv("The reason of the last refusal ('' after an accepted command)")
+    msg = _text_pv("MSG", "The reason of the last refusal ('' once a move is accepted)")
 
     def __init__(self, platform: Platform, *args: Any, **kwargs: Any):
         super().__init__(*args, **kwargs)
@@ -216,7 +224,7 @@ class PoseIOC(PVGroup):
         for i in axes:
             self._alarm[i] = (AlarmStatus.NO_ALARM, AlarmSeverity.NO_ALARM)
             await self.positioners[i].motor.field_inst.limit_violation.write(0)
-            await self.positioners[i].motor.alarm.write(status=AlarmStatus.NO_ALARM, severity=AlarmSeverity.NO_ALARM)
+            await _set_alarm(self.positioners[i], AlarmStatus.NO_ALARM, AlarmSeverity.NO_ALARM)
 
     async def _finish(self, outcome: Outcome, pose_command: np.ndarray | None) -> None:
         """Positioners whose move ended: alarm and MSG for a refusal, VAL where they stand, DMOV 1."""
@@ -269,10 +277,11 @@ class PoseIOC(PVGroup):
             status, severity = self._alarm[i]
             if faults or snap.estop:
                 status, severity = AlarmStatus.STATE, AlarmSeverity.MAJOR_ALARM
+            await _set_alarm(pos, status, severity)
             waiting = i in tracker.pending
             moving = waiting and tracker.active is not None and i in tracker.active.axes and bool(state.moving)
-            await _put(f.user_readback_value, float(values[i]), status, severity)
-            await _put(f.dial_readback_value, float(values[i]), status, severity)
+            await _put(f.user_readback_value, float(values[i]))
+            await _put(f.dial_readback_value, float(values[i]))
             await _put(f.motor_is_moving, int(moving))
             await _put(f.direction_of_travel, int(self._direction[i]))
             await _put(f.motor_status, msta(not waiting, moving, self._direction[i], enabled, snap.homed,
@@ -283,8 +292,8 @@ class PoseIOC(PVGroup):
         await _put(self.moving, int(bool(state.moving)))
         await _put(self.band_length, [float(v) for v in np.asarray(state.band_lengths) * 1e3])
         await _put(self.band_force, [float(v) for v in state.band_force])
-        await _put(self.fault, len(state.faults), AlarmStatus.STATE if faults else AlarmStatus.NO_ALARM,
-                   AlarmSeverity.MAJOR_ALARM if faults else AlarmSeverity.NO_ALARM)
+        await _put(self.fault, len(state.faults), (AlarmStatus.STATE, AlarmSeverity.MAJOR_ALARM) if faults
+                   else (AlarmStatus.NO_ALARM, AlarmSeverity.NO_ALARM))
         await _put(self.fault_msg, faults)
         await _put(self.enable, int(enabled))
         await _put(self.estop, int(snap.estop))
@@ -344,7 +353,6 @@ class PoseIOC(PVGroup):
         except Refusal as refusal:
             await self.msg.write(refusal.text)
             raise
-        await self.msg.write("")
 
     async def stop(self) -> None:
         self.tracker.stop()
@@ -419,14 +427,24 @@ class PoseIOC(PVGroup):
         return value
 
 
-async def _put(pv: Any, value: Any, status: AlarmStatus = AlarmStatus.NO_ALARM,
-               severity: AlarmSeverity = AlarmSeverity.NO_ALARM) -> None:
-    """Write ``value`` and alarm to ``pv`` unless both are what it holds already."""
-    alarm = pv.alarm
+async def _set_alarm(positioner: Positioner, status: AlarmStatus, severity: AlarmSeverity) -> None:
+    """The record's alarm: caproto keeps one for VAL (and STAT/SEVR) and one shared by the fields
+    (RBV, DMOV, …); both carry it, as every field of an EPICS record does."""
+    for alarm in (positioner.motor.alarm, positioner.motor.field_inst.user_readback_value.alarm):
+        if (alarm.status, alarm.severity) != (status, severity):
+            await alarm.write(status=status, severity=severity)
+
+
+async def _put(pv: Any, value: Any, alarm: tuple[AlarmStatus, AlarmSeverity] | None = None) -> None:
+    """Write ``value`` (and ``alarm``, status and severity, when given) to ``pv`` unless it holds them."""
     if isinstance(value, str):
         same = pv.value == value
     else:
         same = np.array_equal(np.asarray(pv.value, dtype=np.float64), np.asarray(value, dtype=np.float64),
                               equal_nan=True)
-    if not (same and alarm.status == status and alarm.severity == severity):
-        await pv.write(value, status=status, severity=severity, verify_value=False)
+    if alarm is not None:
+        same = same and (pv.alarm.status, pv.alarm.severity) == alarm
+        if not same:
+            await pv.write(value, status=alarm[0], severity=alarm[1], verify_value=False)
+    elif not same:
+        await pv.write(value, verify_value=False)

@@ -1,0 +1,99 @@
+"""The pose IOC in a subprocess on free ports, and Channel Access clients isolated to it.
+
+The EPICS variables are set before pyepics loads libca: the clients search 127.0.0.1 only, on the
+IOC's port, so tests never see (or disturb) another IOC on the network.
+"""
+
+from __future__ import annotations
+
+import os
+import random
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Iterator
+
+import pytest
+
+pytest.importorskip("caproto", reason="the IOC needs caproto (pip install -e '.[ioc]')")
+
+
+def _free_port() -> int:
+    """A port free for both TCP and UDP on loopback (the CA server binds both)."""
+    for _ in range(100):
+        port = random.randint(20000, 60000)
+        with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as tcp, \
+                socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as udp:
+            try:
+                tcp.bind(("127.0.0.1", port))
+                udp.bind(("127.0.0.1", port))
+            except OSError:
+                continue
+            return port
+    raise RuntimeError("no free port for the IOC")
+
+
+SERVER_PORT, REPEATER_PORT = _free_port(), _free_port()
+ENVIRONMENT = {
+    "EPICS_CA_SERVER_PORT": str(SERVER_PORT), "EPICS_CAS_SERVER_PORT": str(SERVER_PORT),
+    "EPICS_CA_REPEATER_PORT": str(REPEATER_PORT), "EPICS_CAS_BEACON_PORT": str(REPEATER_PORT),
+    "EPICS_CA_ADDR_LIST": "127.0.0.1", "EPICS_CA_AUTO_ADDR_LIST": "NO",
+    "EPICS_CAS_INTF_ADDR_LIST": "127.0.0.1",
+}
+os.environ.update(ENVIRONMENT)
+
+epics = pytest.importorskip("epics", reason="the IOC tests need pyepics")
+
+SRC = Path(__file__).resolve().parents[2] / "src"
+PREFIX = f"HBT{random.randint(0, 99999)}:"
+START_TIMEOUT_S = 300.0    # a fresh checkout compiles the planner's kernels before the IOC serves
+
+
+@pytest.fixture(scope="session")
+def ioc(tmp_path_factory) -> Iterator[str]:
+    """`hexaband ioc` on the twin (real time); yields the PV prefix."""
+    env = {**os.environ, **ENVIRONMENT, "PYTHONPATH": os.pathsep.join([str(SRC), os.environ.get("PYTHONPATH", "")])}
+    log = (tmp_path_factory.mktemp("ioc") / "ioc.log").open("w+")
+    proc = subprocess.Popen([sys.executable, "-c", "from hexaband.cli import main; main()", "ioc", "--prefix", PREFIX],
+                            env=env, stdout=log, stderr=subprocess.STDOUT, text=True)
+    try:
+        deadline = time.monotonic() + START_TIMEOUT_S
+        readback = epics.PV(PREFIX + "X.RBV")
+        while time.monotonic() < deadline:
+            if proc.poll() is not None:
+                log.seek(0)
+                pytest.fail(f"hexaband ioc exited: {log.read()}")
+            if readback.wait_for_connection(timeout=1.0):
+                break
+        else:
+            pytest.fail("hexaband ioc did not serve X.RBV")
+        yield PREFIX
+    finally:
+        proc.terminate()
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+        log.close()
+
+
+def caget(name: str, **kwargs):
+    value = epics.caget(name, timeout=5.0, **kwargs)
+    assert value is not None, f"no answer from {name}"
+    return value
+
+
+def message(prefix: str) -> str:
+    """The IOC's last refusal text."""
+    return str(caget(prefix + "MSG", as_string=True, use_monitor=False))
+
+
+def wait_done(prefix: str, timeout: float = 20.0) -> None:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if caget(prefix + "DMOV", use_monitor=False) == 1:
+            return
+        time.sleep(0.05)
+    raise AssertionError(f"{prefix}DMOV stayed 0 for {timeout} s")
