@@ -12,6 +12,7 @@ import socket
 import subprocess
 import sys
 import time
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Iterator
 
@@ -51,16 +52,20 @@ PREFIX = f"HBT{random.randint(0, 99999)}:"
 START_TIMEOUT_S = 300.0    # a fresh checkout compiles the planner's kernels before the IOC serves
 
 
-@pytest.fixture(scope="session")
-def ioc(tmp_path_factory) -> Iterator[str]:
-    """`hexaband ioc` on the twin (real time); yields the PV prefix."""
+def _hexaband(*args: str) -> list[str]:
+    return [sys.executable, "-c", "from hexaband.cli import main; main()", *args]
+
+
+@contextmanager
+def _serving(log_dir: Path, prefix: str, *args: str) -> Iterator[str]:
+    """`hexaband ioc --prefix PREFIX ARGS…` until the block ends; yields the prefix once it serves."""
     env = {**os.environ, **ENVIRONMENT, "PYTHONPATH": os.pathsep.join([str(SRC), os.environ.get("PYTHONPATH", "")])}
-    log = (tmp_path_factory.mktemp("ioc") / "ioc.log").open("w+")
-    proc = subprocess.Popen([sys.executable, "-c", "from hexaband.cli import main; main()", "ioc", "--prefix", PREFIX],
-                            env=env, stdout=log, stderr=subprocess.STDOUT, text=True)
+    log = (log_dir / "ioc.log").open("w+")
+    proc = subprocess.Popen(_hexaband("ioc", "--prefix", prefix, *args), env=env, stdout=log,
+                            stderr=subprocess.STDOUT, text=True)
     try:
         deadline = time.monotonic() + START_TIMEOUT_S
-        readback = epics.PV(PREFIX + "X.RBV")
+        readback = epics.PV(prefix + "X.RBV")
         while time.monotonic() < deadline:
             if proc.poll() is not None:
                 log.seek(0)
@@ -69,7 +74,7 @@ def ioc(tmp_path_factory) -> Iterator[str]:
                 break
         else:
             pytest.fail("hexaband ioc did not serve X.RBV")
-        yield PREFIX
+        yield prefix
     finally:
         proc.terminate()
         try:
@@ -77,6 +82,35 @@ def ioc(tmp_path_factory) -> Iterator[str]:
         except subprocess.TimeoutExpired:
             proc.kill()
         log.close()
+
+
+@pytest.fixture(scope="session")
+def ioc(tmp_path_factory) -> Iterator[str]:
+    """`hexaband ioc` on the twin (real time); yields the PV prefix."""
+    with _serving(tmp_path_factory.mktemp("ioc"), PREFIX) as prefix:
+        yield prefix
+
+
+@pytest.fixture(scope="module")
+def link_ioc(tmp_path_factory) -> Iterator[str]:
+    """`hexaband ioc --controller acs://…` in front of `hexaband sim-server`; yields the PV prefix."""
+    port = _free_port()
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(SRC), os.environ.get("PYTHONPATH", "")])}
+    server = subprocess.Popen(_hexaband("sim-server", "--port", str(port)), env=env, stdout=subprocess.DEVNULL,
+                              stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + START_TIMEOUT_S
+        while time.monotonic() < deadline:
+            with socket.socket() as probe:
+                if probe.connect_ex(("127.0.0.1", port)) == 0:
+                    break
+            time.sleep(0.2)
+        with _serving(tmp_path_factory.mktemp("link-ioc"), "L" + PREFIX, "--controller",
+                      f"acs://127.0.0.1:{port}") as prefix:
+            yield prefix
+    finally:
+        server.terminate()
+        server.wait(timeout=10)
 
 
 def caget(name: str, **kwargs):

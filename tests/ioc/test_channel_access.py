@@ -3,6 +3,8 @@ move, bands, frames and refusals with their alarm and reason."""
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import pytest
 
@@ -94,3 +96,22 @@ def test_pivot_point_moves_the_tool_readback(ioc):
     finally:
         epics.caput(ioc + "PIVOT", [0.0, 0.0, 0.0], wait=True)
     assert caget(ioc + "X.RBV", use_monitor=False) == pytest.approx(x0, abs=0.01)
+
+
+def test_feed_override_slows_the_moves_started_after_it(ioc):
+    start = caget(ioc + "X.RBV")
+
+    def move_time(value: float) -> float:
+        t0 = time.monotonic()
+        assert epics.caput(ioc + "X.VAL", value, wait=True, timeout=30) == 1
+        return time.monotonic() - t0
+
+    fast = move_time(start + 10.0)
+    epics.caput(ioc + "OVERRIDE", 10.0, wait=True)
+    try:
+        slow = move_time(start)
+    finally:
+        epics.caput(ioc + "OVERRIDE", 100.0, wait=True)
+    # 10 mm at VELO 100 mm/s is 0.1 s of motion; at 10 % it is about 1 s more.
+    assert slow > fast + 0.5
+    assert abs(caget(ioc + "X.RBV", use_monitor=False) - start) <= UM
