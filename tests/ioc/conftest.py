@@ -36,11 +36,12 @@ def _free_port() -> int:
     raise RuntimeError("no free port for the IOC")
 
 
-SERVER_PORT, REPEATER_PORT = _free_port(), _free_port()
+SERVER_PORT, LINK_SERVER_PORT, REPEATER_PORT = _free_port(), _free_port(), _free_port()
 ENVIRONMENT = {
     "EPICS_CA_SERVER_PORT": str(SERVER_PORT), "EPICS_CAS_SERVER_PORT": str(SERVER_PORT),
     "EPICS_CA_REPEATER_PORT": str(REPEATER_PORT), "EPICS_CAS_BEACON_PORT": str(REPEATER_PORT),
-    "EPICS_CA_ADDR_LIST": "127.0.0.1", "EPICS_CA_AUTO_ADDR_LIST": "NO",
+    # Each IOC has its own port (two servers cannot share one UDP search port); clients search both.
+    "EPICS_CA_ADDR_LIST": f"127.0.0.1 127.0.0.1:{LINK_SERVER_PORT}", "EPICS_CA_AUTO_ADDR_LIST": "NO",
     "EPICS_CAS_INTF_ADDR_LIST": "127.0.0.1",
 }
 os.environ.update(ENVIRONMENT)
@@ -57,9 +58,11 @@ def _hexaband(*args: str) -> list[str]:
 
 
 @contextmanager
-def _serving(log_dir: Path, prefix: str, *args: str) -> Iterator[str]:
-    """`hexaband ioc --prefix PREFIX ARGS…` until the block ends; yields the prefix once it serves."""
-    env = {**os.environ, **ENVIRONMENT, "PYTHONPATH": os.pathsep.join([str(SRC), os.environ.get("PYTHONPATH", "")])}
+def _serving(log_dir: Path, prefix: str, *args: str, port: int = SERVER_PORT) -> Iterator[str]:
+    """`hexaband ioc --prefix PREFIX ARGS…` on CA ``port`` until the block ends; yields the prefix once
+    it serves."""
+    env = {**os.environ, **ENVIRONMENT, "EPICS_CAS_SERVER_PORT": str(port), "EPICS_CA_SERVER_PORT": str(port),
+           "PYTHONPATH": os.pathsep.join([str(SRC), os.environ.get("PYTHONPATH", "")])}
     log = (log_dir / "ioc.log").open("w+")
     proc = subprocess.Popen(_hexaband("ioc", "--prefix", prefix, *args), env=env, stdout=log,
                             stderr=subprocess.STDOUT, text=True)
@@ -106,7 +109,7 @@ def link_ioc(tmp_path_factory) -> Iterator[str]:
                     break
             time.sleep(0.2)
         with _serving(tmp_path_factory.mktemp("link-ioc"), "L" + PREFIX, "--controller",
-                      f"acs://127.0.0.1:{port}") as prefix:
+                      f"acs://127.0.0.1:{port}", port=LINK_SERVER_PORT) as prefix:
             yield prefix
     finally:
         server.terminate()
