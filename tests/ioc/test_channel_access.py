@@ -115,3 +115,13 @@ def test_feed_override_slows_the_moves_started_after_it(ioc):
     # 10 mm at VELO 100 mm/s is 0.1 s of motion; at 10 % it is about 1 s more.
     assert slow > fast + 0.5
     assert abs(caget(ioc + "X.RBV", use_monitor=False) - start) <= UM
+
+
+def test_tweak_moves_by_the_tweak_step(ioc):
+    start = caget(ioc + "Y.VAL", use_monitor=False)
+    epics.caput(ioc + "Y.TWV", 0.5, wait=True)
+    assert epics.caput(ioc + "Y.TWF", 1, wait=True, timeout=20) == 1
+    assert caget(ioc + "Y.VAL", use_monitor=False) == pytest.approx(start + 0.5)
+    assert abs(caget(ioc + "Y.RBV", use_monitor=False) - (start + 0.5)) <= UM
+    assert epics.caput(ioc + "Y.TWR", 1, wait=True, timeout=20) == 1
+    assert caget(ioc + "Y.VAL", use_monitor=False) == pytest.approx(start)

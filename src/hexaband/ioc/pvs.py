@@ -63,35 +63,18 @@ class Positioner(PVGroup):
     async def motor(self, instance: Any, value: float) -> float:
         return await self.ioc.put_position(self.axis, float(value))
 
-    @motor.fields.stop.putter
-    async def _stop(fields: Any, instance: Any, value: int) -> int:
+    async def _button(fields: Any, instance: Any, value: int) -> int:
+        """STOP, HOMF/HOMR (the robot's home pose) and TWF/TWR (by TWV): a put of 1 runs the command."""
         if value:
-            await fields.parent.group.ioc.stop()
+            group = fields.parent.group
+            commands = {"STOP": group.ioc.stop, "HOMF": group.ioc.home, "HOMR": group.ioc.home,
+                        "TWF": lambda: group.tweak(+1), "TWR": lambda: group.tweak(-1)}
+            await commands[instance.pvname.rpartition(".")[2]]()
         return 0
 
-    @motor.fields.home_forward.putter
-    async def _home_forward(fields: Any, instance: Any, value: int) -> int:
-        if value:
-            await fields.parent.group.ioc.home()
-        return 0
-
-    @motor.fields.home_reverse.putter
-    async def _home_reverse(fields: Any, instance: Any, value: int) -> int:
-        if value:
-            await fields.parent.group.ioc.home()
-        return 0
-
-    @motor.fields.tweak_motor_forward.putter
-    async def _tweak_forward(fields: Any, instance: Any, value: int) -> int:
-        if value:
-            await fields.parent.group.tweak(+1)
-        return 0
-
-    @motor.fields.tweak_motor_reverse.putter
-    async def _tweak_reverse(fields: Any, instance: Any, value: int) -> int:
-        if value:
-            await fields.parent.group.tweak(-1)
-        return 0
+    for _field in ("stop", "home_forward", "home_reverse", "tweak_motor_forward", "tweak_motor_reverse"):
+        getattr(motor.fields, _field).putter(_button)
+    del _field
 
     @motor.fields.velocity.putter
     async def _velocity(fields: Any, instance: Any, value: float) -> float:
