@@ -6,7 +6,7 @@ from typing import Annotated
 
 import typer
 
-from ..errors import InputError
+from ..errors import HexabandError, InputError
 from .common import COMMAND, RobotOption, console, robot_from_option
 
 ControllerOption = Annotated[str, typer.Option("--controller", help="'sim' (the twin) or acs://HOST[:PORT].")]
@@ -28,7 +28,11 @@ def ioc(controller: ControllerOption = "sim", prefix: PrefixOption = "HB:", robo
     E-stop and feed override. Listens on 127.0.0.1 unless EPICS_CAS_INTF_ADDR_LIST says otherwise;
     ports from EPICS_CAS_SERVER_PORT / EPICS_CA_SERVER_PORT. Stop with Ctrl-C.
     """
-    from ..ioc import serve
+    try:
+        from ..ioc import serve
+    except ImportError as exc:     # caproto missing
+        raise HexabandError(f"the IOC needs caproto ({exc}); install it with pip install 'caproto>=1.1,<2' "
+                            "(or the ioc extra: pip install -e '.[ioc]')") from None
 
     if not prefix or any(c.isspace() for c in prefix):
         raise InputError(f"--prefix {prefix!r}: give a PV name prefix without spaces, e.g. HB:")
