@@ -95,12 +95,13 @@ def ioc(tmp_path_factory) -> Iterator[str]:
 
 
 @pytest.fixture(scope="module")
-def link_ioc(tmp_path_factory) -> Iterator[str]:
-    """`hexaband ioc --controller acs://…` in front of `hexaband sim-server`; yields the PV prefix."""
+def sim_server() -> Iterator[subprocess.Popen]:
+    """`hexaband sim-server` on a free port (``.port``)."""
     port = _free_port()
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(SRC), os.environ.get("PYTHONPATH", "")])}
     server = subprocess.Popen(_hexaband("sim-server", "--port", str(port)), env=env, stdout=subprocess.DEVNULL,
                               stderr=subprocess.DEVNULL)
+    server.port = port
     try:
         deadline = time.monotonic() + START_TIMEOUT_S
         while time.monotonic() < deadline:
@@ -108,12 +109,18 @@ def link_ioc(tmp_path_factory) -> Iterator[str]:
                 if probe.connect_ex(("127.0.0.1", port)) == 0:
                     break
             time.sleep(0.2)
-        with _serving(tmp_path_factory.mktemp("link-ioc"), "L" + PREFIX, "--controller",
-                      f"acs://127.0.0.1:{port}", port=LINK_SERVER_PORT) as prefix:
-            yield prefix
+        yield server
     finally:
         server.terminate()
         server.wait(timeout=10)
+
+
+@pytest.fixture(scope="module")
+def link_ioc(tmp_path_factory, sim_server) -> Iterator[str]:
+    """`hexaband ioc --controller acs://…` in front of `hexaband sim-server`; yields the PV prefix."""
+    with _serving(tmp_path_factory.mktemp("link-ioc"), "L" + PREFIX, "--controller",
+                  f"acs://127.0.0.1:{sim_server.port}", port=LINK_SERVER_PORT) as prefix:
+        yield prefix
 
 
 def caget(name: str, **kwargs):

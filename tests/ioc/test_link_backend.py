@@ -27,3 +27,13 @@ def test_a_controller_on_the_link_moves_reads_back_and_latches_the_emergency_sto
     assert caget(p + "ESTOP", use_monitor=False) == 0
     assert epics.caput(p + "X.VAL", start, wait=True, timeout=30) == 1
     assert caget(p + "X.SEVR", use_monitor=False) == 0
+
+
+def test_a_lost_controller_puts_every_positioner_in_comm_alarm(link_ioc, sim_server):
+    sim_server.kill()
+    sim_server.wait(timeout=10)
+    deadline = time.monotonic() + 20
+    while time.monotonic() < deadline and caget(link_ioc + "A.STAT", use_monitor=False) != 9:   # COMM
+        time.sleep(0.2)
+    assert caget(link_ioc + "A.SEVR", use_monitor=False) == 3                                 # INVALID
+    assert "controller poll failed" in message(link_ioc)

@@ -20,9 +20,15 @@ from ophyd.utils.errors import LimitError  # noqa: E402
 UM = 1e-3   # mm
 
 
+# ophyd finishes a move's status before it drops its done-subscription; a plan that moves the same
+# motor again at once can slip in between and lose the next status. A settle time of a few ms
+# (a timer thread finishing the status) closes that window.
+SETTLE_S = 0.02
+
+
 @pytest.fixture(scope="module")
 def motors(ioc):
-    out = {axis: EpicsMotor(ioc + axis, name=axis.lower()) for axis in "XYZABC"}
+    out = {axis: EpicsMotor(ioc + axis, name=axis.lower(), settle_time=SETTLE_S) for axis in "XYZABC"}
     for m in out.values():
         m.wait_for_connection(timeout=10)
     return out

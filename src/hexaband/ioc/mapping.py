@@ -24,8 +24,8 @@ __all__ = ["AXES", "UNITS", "SETTLE_M", "MSTA", "Refusal", "tool_pose", "platfor
 AXES = ("X", "Y", "Z", "A", "B", "C")
 UNITS = ("mm", "mm", "mm", "deg", "deg", "deg")
 SETTLE_M = 1e-6          # m: every platform joint and the reference point this close to the target = settled
-REACH = (400.0, 400.0, 400.0, 90.0, 90.0, 90.0)   # mm, deg: the farthest a workspace range is searched
-BISECTIONS = 22          # halvings of each search: 400 mm / 2**22 ≈ 0.1 µm, 90° / 2**22 ≈ 2e-5°
+REACH = (1000.0, 1000.0, 1000.0, 180.0, 180.0, 180.0)   # mm, deg: the farthest a workspace range is searched
+BISECTIONS = 24          # halvings of each search: 1000 mm / 2**24 ≈ 0.06 µm, 180° / 2**24 ≈ 1e-5°
 
 # Motor record MSTA bits (motor.h of the EPICS motor module).
 MSTA = {"DIRECTION": 0x1, "DONE": 0x2, "PLUS_LS": 0x4, "HOME_LS": 0x8, "POSITION": 0x20, "SLIP_STALL": 0x40,
@@ -42,7 +42,8 @@ class Refusal(HexabandError):
         The reason, one line.
     status : str
         EPICS alarm status name: ``SOFT`` (outside a limit), ``WRITE`` (the controller refused),
-        ``STATE`` (faults or E-stop), ``TIMEOUT`` (did not settle).
+        ``STATE`` (faults or E-stop), ``TIMEOUT`` (did not settle), ``COMM`` (the controller
+        could not be read).
     """
 
     def __init__(self, text: str, status: str = "WRITE"):

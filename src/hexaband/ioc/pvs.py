@@ -15,6 +15,7 @@ goes 1 with the alarm set, which ophyd reports as a failed move) with VAL back a
 from __future__ import annotations
 
 import asyncio
+import sys
 import time
 from typing import Any
 
@@ -153,6 +154,7 @@ class PoseIOC(PVGroup):
         self._ranges = np.zeros((6, 2))
         self._last: Snapshot | None = None
         self._direction = [True] * 6
+        self._comm_lost = False
 
     # ----- start-up and the poll -----------------------------------------------------------------
     async def start(self) -> None:
@@ -175,11 +177,34 @@ class PoseIOC(PVGroup):
         await self._publish(snap)
         while True:
             await asyncio.sleep(POLL_S)
-            await self.poll()
+            try:
+                await self.poll()
+            except Exception as exc:     # noqa: BLE001 - a lost link or a bug must not stop the IOC serving
+                await self._lost(exc)
+
+    async def _lost(self, exc: Exception) -> None:
+        """A poll failed (the controller went away, or an error): every positioner in COMM alarm, the
+        reason in MSG, waiting moves ended; the next poll that works clears the alarm."""
+        if self._comm_lost:
+            return
+        text = f"controller poll failed: {type(exc).__name__}: {' '.join(str(exc).split())}"
+        print(text, file=sys.stderr, flush=True)
+        await self.msg.write(text[:MSG_LENGTH])
+        for i, pos in enumerate(self.positioners):
+            self._alarm[i] = (AlarmStatus.COMM, AlarmSeverity.INVALID_ALARM)
+            await _set_alarm(pos, *self._alarm[i])
+        pending = frozenset(self.tracker.pending)
+        if pending:
+            self.tracker.active = None
+            await self._finish(self.tracker.refused(pending, Refusal(text, "COMM")), None)
+        self._comm_lost = True
 
     async def poll(self) -> None:
         """Read the controller once, publish what changed, end and start moves."""
         snap = await asyncio.to_thread(self.platform.snapshot)
+        if self._comm_lost:
+            self._comm_lost = False
+            self._alarm = [(AlarmStatus.NO_ALARM, AlarmSeverity.NO_ALARM)] * 6
         tracker, state = self.tracker, snap.state
         move = tracker.active
         error = settle_error(self.platform.robot, state.pose_feedback, move.goal) if move is not None else 0.0
