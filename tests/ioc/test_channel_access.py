@@ -29,7 +29,7 @@ def test_positioners_carry_units_limits_and_the_measured_pose(ioc):
 
 
 def test_workspace_limit_is_where_the_pose_stops_being_reachable(ioc, robot):
-    hi = caget(ioc + "X.HLM")
+    hi = caget(ioc + "X.HLM", use_monitor=False)
     pose = robot.home_pose.copy()
     pose[0] = (hi - 0.01) * 1e-3
     assert bool(check(robot, pose).ok)
@@ -68,7 +68,7 @@ def test_coordinated_move_and_bands(ioc, robot):
 
 
 def test_a_put_outside_the_workspace_is_refused_with_alarm_and_reason(ioc):
-    before, hi = caget(ioc + "Z.RBV"), caget(ioc + "Z.HLM")
+    before, hi = caget(ioc + "Z.RBV", use_monitor=False), caget(ioc + "Z.HLM", use_monitor=False)
     epics.caput(ioc + "Z.VAL", hi + 5.0, wait=True, timeout=10)
     assert caget(ioc + "Z.SEVR", use_monitor=False) == 2            # MAJOR
     assert caget(ioc + "Z.LVIO", use_monitor=False) == 1

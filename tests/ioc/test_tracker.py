@@ -8,7 +8,7 @@ import pytest
 
 from hexaband.console.workframes import Session
 from hexaband.ioc.mapping import MSTA, SETTLE_M, Refusal, msta, platform_pose, settle_error, workspace_ranges
-from hexaband.ioc.tracker import MoveTracker
+from hexaband.ioc.tracker import SETTLE_HOLD_S, MoveTracker
 
 HOME_VALUES = np.array([0.0, 0.0, -600.0, 0.0, 0.0, 0.0])
 
@@ -23,7 +23,8 @@ def test_puts_during_a_move_go_together_into_the_next_one():
     t.ask({1: -1.0})
     assert t.next_move() is None                          # one move at a time
     assert t.update(True, 1.0, "", True, 0.0, HOME_VALUES) is None
-    done = t.update(False, 0.1 * SETTLE_M, "", True, 0.1, HOME_VALUES)
+    assert t.update(False, 0.1 * SETTLE_M, "", True, 0.1, HOME_VALUES) is None      # within, not yet held
+    done = t.update(False, 0.1 * SETTLE_M, "", True, 0.1 + SETTLE_HOLD_S, HOME_VALUES)
     assert done.axes == {0} and done.refusal is None and t.pending == {1, 3}
     values, axes = t.next_move()
     assert axes == {1, 3} and list(values[[0, 1, 3]]) == [1.0, -1.0, 0.2]
@@ -34,7 +35,8 @@ def test_done_only_once_settled_and_a_refusal_when_it_never_settles():
     t.ask({2: -599.0})
     t.started(*t.next_move(), np.zeros(6))
     assert t.update(False, 3 * SETTLE_M, "", True, 10.0, HOME_VALUES) is None      # standing, not settled yet
-    assert t.update(False, 3 * SETTLE_M, "", True, 11.5, HOME_VALUES) is None
+    assert t.update(False, 0.5 * SETTLE_M, "", True, 10.5, HOME_VALUES) is None    # within for an instant
+    assert t.update(False, 3 * SETTLE_M, "", True, 11.5, HOME_VALUES) is None      # and out again
     outcome = t.update(False, 3 * SETTLE_M, "", True, 12.5, HOME_VALUES)
     assert outcome.axes == {2} and outcome.refusal.status == "TIMEOUT" and "3.00 um" in outcome.refusal.text
 

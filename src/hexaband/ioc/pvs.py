@@ -245,6 +245,8 @@ class PoseIOC(PVGroup):
             for i in outcome.axes:
                 pos = self.positioners[i].motor
                 await pos.write(float(self.tracker.target[i]), verify_value=False)
+        if pose_command is not None and outcome.refusal is None:
+            await self._update_ranges(pose_command)   # the new target's limits, before DMOV says done
         if self._last is not None:
             await self._publish(self._last)          # RBV carries the alarm before DMOV says done
         if outcome.refusal is not None:
@@ -255,8 +257,6 @@ class PoseIOC(PVGroup):
                 if not future.done():
                     future.set_result(outcome.refusal)
             self._waiters[i].clear()
-        if pose_command is not None and outcome.refusal is None:
-            await self._update_ranges(pose_command)
 
     async def _update_ranges(self, pose_command: np.ndarray) -> None:
         ranges = await asyncio.to_thread(self.platform.ranges, self.tracker.target, pose_command)

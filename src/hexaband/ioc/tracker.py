@@ -4,7 +4,7 @@ A put to a positioner's VAL asks for that coordinate; puts that arrive while a m
 queued and go together into the next move (bluesky's ``mv`` of several axes, a ``grid_scan``
 step). A positioner's DMOV is 0 from its put until a move that includes its value has ended and
 the platform has settled: every platform joint and the reference point within ``SETTLE_M`` of
-the target, measured (forward kinematics of the encoders). A move that does not settle within
+the target, measured (forward kinematics of the encoders), and still there ``SETTLE_HOLD_S`` later. A move that does not settle within
 ``settle_timeout_s`` of ending, that ends with faults latched or the motors disabled, ends with a
 :class:`~.mapping.Refusal`; a stopped move ends where it stopped, without one (as the motor record's
 STOP does).
@@ -19,9 +19,10 @@ from numpy.typing import NDArray
 
 from .mapping import SETTLE_M, Refusal
 
-__all__ = ["MoveTracker", "Outcome", "SETTLE_TIMEOUT_S"]
+__all__ = ["MoveTracker", "Outcome", "SETTLE_TIMEOUT_S", "SETTLE_HOLD_S"]
 
 SETTLE_TIMEOUT_S = 5.0    # s after the motion ends that the platform may take to settle (hexaband's choice)
+SETTLE_HOLD_S = 0.04      # s the platform must stay within SETTLE_M before it counts as settled
 
 
 @dataclass
@@ -29,6 +30,7 @@ class _Move:
     axes: frozenset[int]
     goal: NDArray[np.float64]        # platform pose, m and rad
     ended_at: float | None = None    # s (monotonic) when the axes were first seen standing still
+    within_at: float | None = None   # s (monotonic) since when the platform is within SETTLE_M
     stopped: bool = False
 
 
@@ -120,7 +122,11 @@ class MoveTracker:
             return self._finish(move.axes | frozenset(self.pending), None, here)
         if not enabled:
             return self._finish(move.axes, Refusal("move ended with the motors disabled", "STATE"), here)
-        if error_m <= SETTLE_M:
+        if error_m > SETTLE_M:
+            move.within_at = None
+        elif move.within_at is None:
+            move.within_at = now
+        if move.within_at is not None and now - move.within_at >= SETTLE_HOLD_S:
             return self._finish(move.axes, None, None)
         if now - move.ended_at > self.settle_timeout_s:
             return self._finish(move.axes, Refusal(
