@@ -8,6 +8,7 @@ an error when byte 4 is ``?`` and byte 9 is CR, bit 7 of byte 3 meaning another 
 
 from __future__ import annotations
 
+import math
 import socket
 import struct
 import time
@@ -86,6 +87,22 @@ class Driver:
                                   min(data_bytes, 1400) + 5)
         assert not more
         return list(struct.unpack(f"<{AXES}{'d' if real else 'i'}", data))
+
+    def global_array(self, var: str, rows: int, cols: int) -> list[list[float]]:
+        """getDoubleArray(var, 0, rows-1, 0, cols-1) of a 2-D global (readbackProfile): a sliced
+        read, 41 then 42 with %N for slice N while bit 7 of the reply's length says more follow."""
+        text = f"{var}(0,{rows - 1})(0,{cols - 1})".encode()
+        total = rows * cols * 8
+        data, more, n = b"", True, 0
+        while more:
+            body = (f"%{n}".encode() if n else b"") + b"%??" + bytes([8]) + text
+            cmd = (0x42 if n else 0x41) if total > 1400 else 0xF0
+            part, more = self._binary(bytes([0xD3, cmd, len(body) & 0xFF, len(body) >> 8]) + body + b"\xd6",
+                                      min(total - len(data), 1400) + 5)
+            data += part
+            n += 1
+        values = struct.unpack(f"<{rows * cols}d", data)
+        return [list(values[r * cols:(r + 1) * cols]) for r in range(rows)]
 
     def close(self) -> None:
         self.sock.close()
@@ -232,3 +249,79 @@ def test_unknown_variable_gets_the_error_frame(driver):
     with pytest.raises(AssertionError, match=f"binary error {codes.UNDEFINED_VARIABLE}"):
         driver.array("NO_SUCH", True)
     assert driver.text("?VR") == codes.FIRMWARE_VERSION
+
+
+def _profile(x0: float, c0: float, n: int) -> list[tuple[float, float]]:
+    """n points of a smooth profile of X (mm) and C (deg) from (x0, c0), 10 ms apart."""
+    return [(x0 + 2.0 * (1 - math.cos(math.pi * k / n)), c0 + 1.0 * math.sin(math.pi * k / n)) for k in range(1, n + 1)]
+
+
+def test_profile_points_stream_as_the_controller_consumes_them(paced_driver):
+    """runProfile with more points than the controller's 50 places: 50 POINTs, GO (motion starts),
+    then ?GSFREE every 0.1 s and as many POINTs as it reports free, ENDS, and the wait for the last
+    points. One deviation from the driver: it sends GSFREE points even past the profile's end (from
+    its zeroed array); the replay stops at the profile's end."""
+    driver, server = paced_driver
+    connect(driver)
+    for axis in range(AXES):
+        driver.ack(f"ENABLE {axis}")
+    x0, c0 = poll(driver)["APOS"][0], poll(driver)["APOS"][6]
+    points = _profile(x0, c0, 160)
+    for i, axis in enumerate((0, 6)):                 # one data collection per profile axis
+        driver.ack(f"FILL(0,DC_DATA_{i + 1})")
+        driver.ack(f"DC/sw {axis},DC_DATA_{i + 1},2000,1,FPOS({axis}),PE({axis}),TIME")
+    driver.ack("GO (0,6)")
+    driver.ack("PATH/tw (0,6)")
+    for k in range(50):
+        driver.ack(f"POINT (0,6), {points[k][0]:g},{points[k][1]:g}, 10")
+        assert driver.number("?GSFREE(0)") == 49 - k     # each POINT takes a place
+    assert driver.text(f"POINT (0,6), {points[50][0]:g},{points[50][1]:g}, 10") == f"?{codes.BAD_ARGUMENT}"
+    assert not moving(poll(driver), 0)                # held by /w until GO
+    driver.ack("GO (0,6)")
+    assert moving(poll(driver), 0)                    # the motion starts at GO
+    loaded, seen_free = 50, []
+    while loaded < len(points):
+        time.sleep(0.1)
+        free = int(driver.number("?GSFREE(0)"))
+        seen_free.append(free)
+        for k in range(loaded, min(loaded + free, len(points))):
+            driver.ack(f"POINT (0,6), {points[k][0]:g},{points[k][1]:g}, 10")
+        loaded = min(loaded + free, len(points))
+    driver.ack("ENDS (0,6)")
+    assert any(0 < f < 50 for f in seen_free)         # places free up as the points run, not all at once
+    deadline = time.monotonic() + 10
+    while driver.number("?GSFREE(0)") < 50:
+        assert time.monotonic() < deadline
+        time.sleep(0.1)
+    state = wait_done(driver, 0)
+    assert state["APOS"][0] == pytest.approx(points[-1][0], abs=1e-3)
+    assert state["APOS"][6] == pytest.approx(points[-1][1], abs=1e-3)
+    for axis in (0, 6):
+        driver.ack(f"STOPDC/s {axis}")
+    # readbackProfile: both collections ran side by side, each into its own array.
+    data = [driver.global_array(f"DC_DATA_{i + 1}", 3, 2000) for i in (0, 1)]
+    for i, (fpos, pe, times) in enumerate(data):
+        n = sum(1 for t in times if t > 0)
+        assert n > 1000, f"DC_DATA_{i + 1} holds {n} samples"
+        assert all(b - a == pytest.approx(1.0) for a, b in zip(times[:n - 1], times[1:n]))   # 1 ms apart
+        # each its own axis: the last sample is that axis's motor feedback now (settling: 1 µm)
+        assert fpos[n - 1] == pytest.approx(state["FPOS"][(0, 6)[i]], abs=1e-3)
+    assert data[0][2][:100] == data[1][2][:100]       # started together, at the GO
+    # The twist about z winds bands 1 and 6 differently: not one array copied.
+    spread = max(abs((a - data[0][0][0]) - (b - data[1][0][0])) for a, b in zip(data[0][0][:1500], data[1][0][:1500]))
+    assert spread > 0.5, f"FPOS(0) and FPOS(6) change alike within {spread:.3g} mm"
+
+
+def test_a_refused_move_leaves_its_code_in_merr(driver):
+    connect(driver)
+    for axis in range(AXES):
+        driver.ack(f"DISABLE {axis}")
+    assert driver.text("PTP/r 0, 1") == f"?{codes.MOTOR_DISABLED}"
+    state = poll(driver)
+    merr = driver.array("MERR", False)
+    assert merr[0] == codes.MOTOR_DISABLED and merr[1] == 0
+    assert state["FAULT"][0] == 0                     # a refusal is not a fault
+    for axis in range(AXES):
+        driver.ack(f"ENABLE {axis}")
+    driver.ack("PTP/r 0, 1")                          # the next accepted move clears it
+    assert driver.array("MERR", False)[0] == 0

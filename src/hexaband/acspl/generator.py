@@ -15,12 +15,21 @@ transmission levels of ``hexaband.robot.transmission``:
     the full level, then the statics of the pose (the 6×6 system of the band tensions under the
     weight, Gaussian elimination with partial pivoting written out) and per band a second bounded
     Newton that winds the band in by its stretch f·l_f/(E·A).
+``thermal``
+    the elastic level on bands and drums expanded to the temperature in the global ``HXTEMP`` (°C),
+    which the program sets to the robot file's reference temperature at its start and a buffer
+    reading the temperature input (an analog input, ``AIN``) keeps current.
 
 Each level writes its own per-band text (``Transmission.acspl_band`` and its declarations), the same
 formulas in the same order as its numba kernel in ``hexaband.robot.transmission``, so the
 program's RPOS equal ``robot.transmission(level).motor_lengths(pose)·1000`` to rounding. Poses
 are read from the pose axes in mm and degrees; the program computes in m and rad, as the robot
 file is written, and hands each motor its motor length in mm of band.
+
+Given the robot's safety envelope (``hexaband.motion.envelope.safety_envelope``) the program first
+writes the limits the controller then enforces on its own (:mod:`.envelope`: XVEL, XACC, the
+profiles inside them, software limits, CERRV, FMASK/FDEF); ``generate_supervisor_program`` writes
+the AUTOEXEC supervisor for a buffer of its own.
 """
 
 from __future__ import annotations
@@ -30,15 +39,17 @@ from typing import TYPE_CHECKING, Sequence
 from .. import __version__
 from ..robot.transmission import Transmission
 from ..robot.transmission.full import NEWTON_MAX_ITERATIONS, NEWTON_TOLERANCE
+from ..robot.transmission.thermal import Thermal
 from ..robot.transmission.text import dot as _dot
 from ..robot.transmission.text import minus as _minus
 from ..robot.transmission.text import num as _num
 from ..control.codes import AXIS_LETTERS, POSE_AXES
+from .envelope import Envelope, envelope_lines, supervisor_lines
 
 if TYPE_CHECKING:
     from ..robot import Robot
 
-__all__ = ["generate_connect_program", "NEWTON_TOLERANCE", "NEWTON_MAX_ITERATIONS"]
+__all__ = ["generate_connect_program", "generate_envelope_program", "generate_supervisor_program", "NEWTON_TOLERANCE", "NEWTON_MAX_ITERATIONS"]
 
 EFAC_TOLERANCE = 1e-9           # relative: EFAC mismatch that stops the program before it connects
 _LETTERS = "".join(AXIS_LETTERS[a] for a in POSE_AXES)   # XYZABC
@@ -172,7 +183,7 @@ def _joint(robot: "Robot", i: int) -> list[str]:
     return out
 
 
-def generate_connect_program(robot: "Robot", level: str = "full") -> str:
+def generate_connect_program(robot: "Robot", level: str = "full", envelope: Envelope | None = None) -> str:
     """The ACSPL+ program that connects each motor of ``robot`` to its band's motor length.
 
     Parameters
@@ -180,8 +191,13 @@ def generate_connect_program(robot: "Robot", level: str = "full") -> str:
     robot : Robot
         The robot file's geometry, transmission, encoder scaling and axis mapping (``robot.axes``).
     level : str
-        Band transmission model by name, as in ``robot.transmission(level)``; the level writes its
-        own per-band text (``Transmission.acspl_band``).
+        Band transmission model by name, as in ``robot.transmission(level)``, or ``thermal``; the level
+        writes its own per-band text (``Transmission.acspl_band``).
+    envelope : Envelope, optional
+        The safety envelope (``hexaband.motion.envelope.safety_envelope(robot)``), written after the
+        EFAC check and before anything connects (``acspl.envelope.envelope_lines``): XVEL/XACC,
+        profiles inside them, software limits, CERRV, FMASK/FDEF. Without one the program sets no
+        limit of its own (the CLI always passes one).
 
     Returns
     -------
@@ -197,13 +213,47 @@ def generate_connect_program(robot: "Robot", level: str = "full") -> str:
     InputError
         If the level is not known, has no ACSPL+ text, or a robot constant is not finite.
     """
-    model = robot.transmission(level)
+    model = Thermal(robot) if level == "thermal" else robot.transmission(level)
     body = _pose_and_rotation()
     for i in range(6):
         body += _joint(robot, i) + model.acspl_band(i)
     body += model.acspl_after_bands()
+    safety = envelope_lines(robot, envelope) if envelope is not None else []
     lines = (_header(robot, model) + _band_table(robot) + _declarations(robot, model) + _efac_check(robot)
-             + _connects(robot)
+             + safety + model.acspl_setup() + _connects(robot)
              + ["!", "! ----- Every controller cycle: pose -> motor lengths, all in one BLOCK -----",
                 "WHILE 1; BLOCK"] + body + ["END; END"])
     return "\n".join(lines) + "\n"
+
+
+def generate_envelope_program(robot: "Robot", envelope: Envelope) -> str:
+    """The envelope alone (``acspl.envelope.envelope_lines``), then STOP: for a controller whose
+    CONNECT is configured otherwise (the twin's built-in band model), beside the supervisor."""
+    head = [f"! hexaband {__version__}: safety envelope, ACSPL+",
+            f"! robot: {_one_line(robot.config.name)}",
+            "! generated by hexaband.acspl.generator.generate_envelope_program; regenerate it, do not edit it."]
+    return "\n".join(head + envelope_lines(robot, envelope) + ["STOP"]) + "\n"
+
+
+def generate_supervisor_program(robot: "Robot", envelope: Envelope) -> str:
+    """The supervisor program for a buffer of its own beside the CONNECT program.
+
+    Under its ``AUTOEXEC`` label (a controller starts such a buffer at power-up) it holds the pose
+    axes' JERK inside the envelope and stops the robot coherently — one KILL of every axis — on what
+    the card can see where it cannot see a band's force (``acspl.envelope.supervisor_lines``).
+
+    Parameters
+    ----------
+    robot : Robot
+    envelope : Envelope
+        ``hexaband.motion.envelope.safety_envelope(robot)``; mm and deg.
+
+    Returns
+    -------
+    str
+        Program text; the same robot and envelope always give the same text.
+    """
+    head = [f"! hexaband {__version__}: safety supervisor, ACSPL+",
+            f"! robot: {_one_line(robot.config.name)}",
+            "! generated by hexaband.acspl.generator.generate_supervisor_program; regenerate it, do not edit it."]
+    return "\n".join(head + supervisor_lines(robot, envelope)) + "\n"

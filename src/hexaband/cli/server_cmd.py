@@ -7,7 +7,8 @@ from typing import Annotated
 
 import typer
 
-from .common import RobotOption, console, err_console, robot_from_option
+from .common import (PlantOption, RobotOption, TemperatureOption, console, err_console, plant_from_option,
+                     readable_file, robot_from_option, temperature_from_option)
 
 HostOption = Annotated[str, typer.Option("--host", help="Address to listen on; anything but loopback is "
                                                       "reachable from other machines.")]
@@ -22,8 +23,15 @@ MaxConnectionsOption = Annotated[int, typer.Option("--max-connections", help="Cl
                                                   "refused with ?3104 and disconnected.")]
 ProtectOption = Annotated[bool, typer.Option("--protect", help="Refuse network writes to safety masks and "
                                             "configuration (FMASK, FDEF, limits) with ?3103.")]
+EnvelopeOption = Annotated[bool, typer.Option("--envelope", help="Run the generated safety envelope and its "
+                                              "supervisor in buffers 8 and 9, loaded by the server itself "
+                                              "(with --protect no client can change them).")]
 LogOption = Annotated[Path | None, typer.Option("--log", help="Append one line per connection and per command "
                                                "(time, peer, line, reply code) to this file.")]
+ProgramOption = Annotated[list[Path] | None, typer.Option("--program", help="An exported ACSPL+ program file "
+                                                      "(#/ header, #N buffer separators) to load into the buffers "
+                                                      "it names before serving; each AUTOEXEC label starts. "
+                                                      "Repeatable.")]
 
 
 def register(app: typer.Typer) -> None:
@@ -32,19 +40,31 @@ def register(app: typer.Typer) -> None:
 
 def sim_server(host: HostOption = "127.0.0.1", port: PortOption = 701, robot_file: RobotOption = None,
                realtime: RealtimeOption = True, max_connections: MaxConnectionsOption = 32,
-               protect: ProtectOption = False, log: LogOption = None) -> None:
+               protect: ProtectOption = False, log: LogOption = None, program: ProgramOption = None,
+               plant_file: PlantOption = None, temperature: TemperatureOption = None,
+               envelope: EnvelopeOption = False) -> None:
     """Serve the digital twin over TCP: ACSPL+ lines ended by CR, replies ended by CR and ':'.
 
     Connect with hexaband.connect("acs://HOST:PORT") or any terminal (e.g. `nc HOST PORT`, then
     ?FPOS(0)). Stop with Ctrl-C.
     """
     from ..link.server import TwinServer
+    from ..sim.controller import SimController
 
     robot = robot_from_option(robot_file)
+    twin = SimController(robot, realtime=False, plant=plant_from_option(plant_file),
+                         temperature=temperature_from_option(temperature))
+    if envelope:
+        from ..motion.envelope import install_envelope
+        install_envelope(twin, robot)          # before serving: the server's own programs
     server = TwinServer(robot, host=host, port=port, realtime=realtime, max_connections=max_connections,
-                        protect=protect, log=str(log) if log is not None else None)
+                        protect=protect, log=str(log) if log is not None else None, controller=twin)
     if server.warning:
         err_console.print(f"[bold yellow]{server.warning}[/]", highlight=False)
+    for path in program or []:
+        with server.twin.locked():
+            buffers = server.controller.load_program_file(readable_file("--program", path).read_text(encoding="utf-8", errors="replace"))
+        console.print(f"{path}: loaded into buffers {', '.join(map(str, buffers))}", highlight=False)
     bound_host, bound_port = server.address
     mode = "real time" if realtime else "fast (not paced to the wall clock)"
     console.print(f"hexaband twin server on {bound_host}:{bound_port} ({server.url}), {mode}; robot: "

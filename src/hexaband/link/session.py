@@ -51,7 +51,7 @@ class Session:
 
     def handle_frame(self, frame: "Frame") -> bytes:
         """The reply to one binary request (a buffer write in progress is not disturbed by it)."""
-        with self.host.locked():
+        with self.host.for_client():
             reply, code = handle_frame(self.host.controller, frame, self.host.protect_write)
         self.last_code = code
         if code:
@@ -86,8 +86,7 @@ class Session:
             return self._explain(explain.group(1))
         if line.startswith("#") and not line[1:].lstrip().upper().startswith("VGV"):
             return self._buffer_command(line)
-        self.host.protect_text(line)
-        with self.host.locked():
+        with self.host.for_client():
             reply = answer(self.host.controller, line)
         if reply.wait_axes:
             self.host.wait_motion(reply.wait_axes)
@@ -144,12 +143,11 @@ class Session:
         if problem is not None:
             return self._error_reply(*problem)
         try:
-            self.host.protect_text(text)
             with self.host.locked():
                 programs = self.host.controller.programs
             # Compiling is pure and may be slow: outside the lock, so the twin and the other clients go on.
             loaded = programs.compile(buffer, text)
-            with self.host.locked():
+            with self.host.for_client():
                 programs.install(loaded)
         except Exception as exc:
             return self._error_reply(*error_of(exc))

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import copy
 from importlib import resources
 from pathlib import Path
 from typing import TYPE_CHECKING, NamedTuple
@@ -13,15 +13,16 @@ from numpy.typing import ArrayLike, NDArray
 from ..errors import ConfigError, InputError
 from . import kernels
 from .arrays import as_batch
+from .conditioning import Conditioning, conditioning_of
 from .config import RobotConfig, load_config, parse_config
 from .forward import forward_kernel, forward_range, forward_single, pack_state
+from .reachability import CheckResult, check as check_poses
 from .rotation import matrix_from_angles, rate_map
 from .statics import pack_platform
 from .transmission import transmission_of
 from .transmission.kernel import PARALLEL_MIN_POSES, evaluate
 
 if TYPE_CHECKING:
-    from .reachability import CheckResult
     from .transmission import Transmission
 
 __all__ = ["Robot", "ForwardResult", "Conditioning", "load_robot", "robot_from_dict", "default_robot_path", "conditioning_of"]
@@ -58,22 +59,6 @@ class ForwardResult(NamedTuple):
     converged: NDArray[np.bool_] | bool
     iterations: NDArray[np.int64] | int
     residual: NDArray[np.float64] | float
-
-
-@dataclass(frozen=True)
-class Conditioning:
-    """Conditioning of the Jacobian with angular columns divided by a characteristic length.
-
-    Attributes
-    ----------
-    smallest_singular_value : ndarray, shape (...)
-        Smallest singular value of the scaled Jacobian (dimensionless).
-    condition_number : ndarray, shape (...)
-        Largest over smallest singular value; inf at a singularity.
-    """
-
-    smallest_singular_value: NDArray[np.float64]
-    condition_number: NDArray[np.float64]
 
 
 # Looked up once for the single-pose path of ``Robot.solve_forward``, where each global and attribute
@@ -218,6 +203,40 @@ class Robot:
                 self.drum_centres, self.core_radius, self.thickness, self.total_length, nominal_radius,
                 motor_reference, self.stiffness_ea, pack_platform(self))
 
+    # ----- temperature ----------------------------------------------------------------------------
+    @property
+    def band_expansion(self) -> NDArray[np.float64]:
+        """1/K per band (6,): the band's linear expansion coefficient; 0 where the file gives none."""
+        return np.array([b.thermal_expansion or 0.0 for b in self.config.bands])
+
+    @property
+    def drum_expansion(self) -> NDArray[np.float64]:
+        """1/K per band (6,): the drum core's linear expansion coefficient; 0 where the file gives none."""
+        return np.array([b.drum_thermal_expansion or 0.0 for b in self.config.bands])
+
+    def at_temperature(self, temperature: float) -> "Robot":
+        """This robot with its bands and drums at ``temperature`` (°C).
+
+        Each band's total length and thickness grow by α_band·ΔT and each drum's core radius by
+        α_drum·ΔT, ΔT from ``[controller] reference_temperature``; so the free and wound lengths and
+        the winding radius follow. The joints (the frame), the drum axles' positions and the count
+        scale (nominal radius and motor reference, the controller's settings) stay. Returns ``self``
+        at the reference temperature or where the file gives no coefficients.
+        """
+        if not np.isfinite(temperature):
+            raise InputError(f"temperature {temperature!r} °C: give a finite number")
+        delta = float(temperature) - self.config.controller.reference_temperature
+        band, drum = self.band_expansion, self.drum_expansion
+        if delta == 0.0 or not (band.any() or drum.any()):
+            return self
+        out = copy.copy(self)
+        out.core_radius = self.core_radius * (1.0 + drum * delta)
+        out.thickness = self.thickness * (1.0 + band * delta)
+        out.total_length = self.total_length * (1.0 + band * delta)
+        out._geometry = out._pack_geometry(self.nominal_radius, self.motor_reference)
+        out._forward_state = pack_state(out._geometry, out._forward_settings)
+        return out
+
     # ----- geometry tuple for the kernels -------------------------------------------------------
     def kernel_geometry(self) -> tuple[NDArray[np.float64], ...]:
         """Band geometry as the tuple the numba kernels take (see ``kernels``), packed once per robot."""
@@ -360,24 +379,10 @@ class Robot:
         See ``hexaband.robot.reachability.check``; ``along``: the poses are consecutive samples of a
         trajectory (``Transmission.evaluate``).
         """
-        from .reachability import check
-
-        return check(self, poses, along)
+        return check_poses(self, poses, along)
 
     def __repr__(self) -> str:
         return f"Robot({self.config.name!r}, source={self.source!r})"
-
-
-def conditioning_of(J: NDArray[np.float64], length_scale: float) -> Conditioning:
-    """Conditioning of twist Jacobians (..., 6, 6) with angular columns divided by ``length_scale`` (m)."""
-    J = np.array(J, dtype=np.float64)
-    J[..., 3:] /= length_scale
-    finite = np.all(np.isfinite(J), axis=(-2, -1))
-    sv = np.linalg.svd(np.where(finite[..., None, None], J, 0.0), compute_uv=False)
-    smallest = np.where(finite, sv[..., -1], np.nan)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        cond = np.where(finite, np.where(sv[..., -1] > 0, sv[..., 0] / sv[..., -1], np.inf), np.nan)
-    return Conditioning(smallest, cond)
 
 
 def load_robot(path: str | Path | None = None) -> Robot:
