@@ -84,6 +84,7 @@ def test_settings_out_of_range_are_refused_with_the_reason(ioc):
     vmax = caget(ioc + "X.VMAX")
     epics.caput(ioc + "X.VELO", 2 * vmax, wait=True)
     assert "VMAX" in message(ioc)
+    assert caget(ioc + "X.SEVR", use_monitor=False) == 2
     assert caget(ioc + "X.VELO", use_monitor=False) <= vmax
 
 

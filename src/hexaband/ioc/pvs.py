@@ -349,9 +349,12 @@ class PoseIOC(PVGroup):
         await pos.write(old, verify_value=False)
         raise refusal
 
-    async def refuse_setting(self, axis: int | None, text: str) -> None:
-        """Refuse a put to a setting: MSG and raise (the PV keeps its value and shows a WRITE alarm)."""
+    async def refuse_setting(self, axis: int, text: str) -> None:
+        """Refuse a put to a positioner's setting: the record in WRITE alarm until its next accepted
+        move, the reason in MSG; raises (the field keeps its value)."""
         await self.msg.write(text)
+        self._alarm[axis] = (AlarmStatus.WRITE, AlarmSeverity.MAJOR_ALARM)
+        await _set_alarm(self.positioners[axis], *self._alarm[axis])
         raise Refusal(text, "WRITE")
 
     async def _command(self, call: Any, *args: Any) -> None:
