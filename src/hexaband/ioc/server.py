@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import asyncio
 import ipaddress
+import logging
 import os
 from typing import Callable
 
@@ -35,6 +36,28 @@ def interfaces_from_environment() -> list[str]:
         os.environ["EPICS_CAS_BEACON_ADDR_LIST"] = LOOPBACK
         os.environ["EPICS_CAS_AUTO_BEACON_ADDR_LIST"] = "NO"
     return interfaces
+
+
+class _OneLine(logging.Formatter):
+    """caproto's log records as one line each: a refused put or an unanswered beacon is expected
+    here, and its traceback would bury the IOC's own output."""
+
+    def format(self, record: logging.LogRecord) -> str:
+        text = f"{record.name}: {record.getMessage()}"
+        if record.exc_info and record.exc_info[1] is not None:
+            exc = record.exc_info[1]
+            text += f" ({type(exc).__name__}: {' '.join(str(exc).split())})"
+        return text
+
+
+def quiet_caproto_logs() -> None:
+    """caproto's warnings and errors to stderr, one line each."""
+    handler = logging.StreamHandler()
+    handler.setFormatter(_OneLine())
+    log = logging.getLogger("caproto")
+    log.handlers[:] = [handler]
+    log.setLevel(logging.WARNING)
+    log.propagate = False
 
 
 def server_port() -> int:
@@ -79,6 +102,7 @@ def serve(url: str, prefix: str, robot: Robot, realtime: bool = True, enable: bo
     from caproto.asyncio.server import Context
 
     interfaces = interfaces_from_environment()
+    quiet_caproto_logs()
     host = open_host(url, robot, realtime=realtime)
     try:
         warm_up(host, enable)
