@@ -126,3 +126,32 @@ def test_tweak_moves_by_the_tweak_step(ioc):
     assert abs(caget(ioc + "Y.RBV", use_monitor=False) - (start + 0.5)) <= UM
     assert epics.caput(ioc + "Y.TWR", 1, wait=True, timeout=20) == 1
     assert caget(ioc + "Y.VAL", use_monitor=False) == pytest.approx(start)
+
+
+def test_an_unreachable_coordinated_move_is_refused_for_every_positioner(ioc):
+    before = np.asarray(caget(ioc + "POSE:RBV", use_monitor=False))
+    vals = [caget(f"{ioc}{axis}.VAL", use_monitor=False) for axis in "XYZABC"]
+    target = before.copy()
+    target[0] += 150.0         # out of the workspace: POSE is not held to the ranges, the controller refuses
+    epics.caput(ioc + "POSE", target, wait=True)
+    epics.caput(ioc + "GO", 1, wait=True, timeout=20)
+    assert "move_to" in message(ioc)
+    assert caget(ioc + "DMOV", use_monitor=False) == 1
+    for axis, val in zip("XYZABC", vals):
+        assert caget(f"{ioc}{axis}.SEVR", use_monitor=False) == 2
+        assert caget(f"{ioc}{axis}.VAL", use_monitor=False) == pytest.approx(val)
+    assert np.allclose(caget(ioc + "POSE:RBV", use_monitor=False), before, atol=2 * UM)
+
+
+def test_home_and_the_work_frame(ioc, robot):
+    x0 = caget(ioc + "X.VAL", use_monitor=False)
+    epics.caput(ioc + "X.VAL", x0 + 3.0, wait=True, timeout=20)
+    assert epics.caput(ioc + "X.HOMF", 1, wait=True, timeout=20) == 1
+    assert caget(ioc + "X.RBV", use_monitor=False) == pytest.approx(robot.home_pose[0] * 1e3, abs=UM)
+    assert caget(ioc + "X.ATHM", use_monitor=False) == 1
+    z0 = caget(ioc + "Z.RBV", use_monitor=False)
+    epics.caput(ioc + "WORK", [0.0, 0.0, -600.0, 0.0, 0.0, 0.0], wait=True)
+    try:
+        assert caget(ioc + "Z.RBV", use_monitor=False) == pytest.approx(z0 + 600.0, abs=0.01)
+    finally:
+        epics.caput(ioc + "WORK", [0.0] * 6, wait=True)
