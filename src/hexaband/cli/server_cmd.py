@@ -23,6 +23,13 @@ MaxConnectionsOption = Annotated[int, typer.Option("--max-connections", help="Cl
                                                   "refused with ?3104 and disconnected.")]
 ProtectOption = Annotated[bool, typer.Option("--protect", help="Refuse network writes to safety masks and "
                                             "configuration (FMASK, FDEF, limits) with ?3103.")]
+MaxPerPeerOption = Annotated[int | None, typer.Option("--max-per-peer", help="Connections one peer address may "
+                                                    "hold at once (default: 7/8 of --max-connections); one "
+                                                    "more is refused with ?3104.")]
+IdleTimeoutOption = Annotated[float | None, typer.Option("--idle-timeout", help="Close a connection that has sent "
+                                                        "nothing for this many s (default: never; EPICS keeps "
+                                                        "an idle link open). A line begun and not ended "
+                                                        "within 10 s always closes its connection.")]
 EnvelopeOption = Annotated[bool, typer.Option("--envelope", help="Run the generated safety envelope and its "
                                               "supervisor in buffers 8 and 9, loaded by the server itself "
                                               "(with --protect no client can change them).")]
@@ -40,7 +47,8 @@ def register(app: typer.Typer) -> None:
 
 def sim_server(host: HostOption = "127.0.0.1", port: PortOption = 701, robot_file: RobotOption = None,
                realtime: RealtimeOption = True, max_connections: MaxConnectionsOption = 32,
-               protect: ProtectOption = False, log: LogOption = None, program: ProgramOption = None,
+               protect: ProtectOption = False, log: LogOption = None, max_per_peer: MaxPerPeerOption = None,
+               idle_timeout: IdleTimeoutOption = None, program: ProgramOption = None,
                plant_file: PlantOption = None, temperature: TemperatureOption = None,
                envelope: EnvelopeOption = False) -> None:
     """Serve the digital twin over TCP: ACSPL+ lines ended by CR, replies ended by CR and ':'.
@@ -58,7 +66,8 @@ def sim_server(host: HostOption = "127.0.0.1", port: PortOption = 701, robot_fil
         from ..motion.envelope import install_envelope
         install_envelope(twin, robot)          # before serving: the server's own programs
     server = TwinServer(robot, host=host, port=port, realtime=realtime, max_connections=max_connections,
-                        protect=protect, log=str(log) if log is not None else None, controller=twin)
+                        protect=protect, log=str(log) if log is not None else None, controller=twin,
+                        max_per_peer=max_per_peer, idle_timeout=idle_timeout)
     if server.warning:
         err_console.print(f"[bold yellow]{server.warning}[/]", highlight=False)
     for path in program or []:

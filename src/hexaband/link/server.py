@@ -4,8 +4,14 @@ One twin (a :class:`~hexaband.sim.controller.SimController`) runs in a backgroun
 time it is paced to the wall clock (a client's one-second sleep is one second of controller time),
 in fast mode it runs as fast as the machine allows. The twin and every client command share one lock
 and the twin advances in short chunks of cycles, so commands execute between controller cycles.
-Each client has its own thread and :class:`~.session.Session`; a client that goes away mid-command
-leaves the twin as the last complete command left it.
+The clients are served by one event loop (:mod:`.serving`), each with its own
+:class:`~.session.Session`; a client that goes away mid-command leaves the twin as the last complete
+command left it.
+
+No client can starve the others of connections: a line or binary frame begun and not ended within
+``PARTIAL_TIMEOUT_S`` (a lying frame length included) closes its connection, one peer address holds
+at most ``max_per_peer`` of the ``max_connections``, and ``idle_timeout`` (off by default: an EPICS
+IOC keeps an idle link open) closes a connection that has sent nothing for that long.
 """
 
 from __future__ import annotations
@@ -13,17 +19,19 @@ from __future__ import annotations
 import contextlib
 import datetime
 import ipaddress
+import math
 import socket
 import sys
 import threading
 import time
 
-from ..control.codes import PROTECTED_VARIABLES, TOO_MANY_CONNECTIONS
+from ..control.codes import PROTECTED_VARIABLES
 from ..errors import InputError
 from ..robot import Robot
 from .binary import Frame
-from .protocol import DEFAULT_PORT, LineSplitter, LinkError, frame_error
-from .session import Session
+from .protocol import DEFAULT_PORT, LinkError
+from .serving import ConnectionLoop
+from .trial import TrialCompiler
 
 __all__ = ["TwinHost", "TwinServer", "bind_warning"]
 
@@ -31,9 +39,12 @@ REALTIME_CHUNK_CYCLES = 5     # cycles per wake-up of the stepper in real time (
 FAST_CHUNK_CYCLES = 20        # cycles per wake-up in fast mode
 # The lock is held for one cycle at a time, so a command waits at most one cycle's work.
 MAX_CONNECTIONS = 32          # clients served at once by default; more are refused with ?3104
+PEER_RESERVE = 8              # one peer address may hold all but 1/PEER_RESERVE of the slots by default
+PARTIAL_TIMEOUT_S = 10.0      # s a begun line or frame may wait for its end before its connection closes
 MAX_LAG_S = 0.25              # s: a real-time twin further behind the wall clock drops the backlog
 GIL_HANDOFF_S = 0.0001        # s the stepper sleeps after each chunk so client threads get the GIL
 YIELD_S = 0.001               # s the stepper leaves the lock free at most when commands wait
+SWITCH_INTERVAL_S = 0.0005    # s a thread holds the interpreter while others wait (Python's default: 5 ms)
 MOTION_POLL_S = 0.001         # s between checks while a PTP/e waits for its axes
 _WARNING = ("warning: listening on {where}, reachable from other machines; anyone who can connect can move "
             "the (simulated) robot. Use 127.0.0.1 unless you need remote access.")
@@ -72,6 +83,7 @@ class TwinHost:
         # whenever they run. Sessions hold the twin with ``for_client``.
         controller.write_guard.protected = PROTECTED_VARIABLES if protect else frozenset()
         controller.programs        # create the program buffers now, not lazily from a client thread
+        self.trial = TrialCompiler(controller.robot)     # large uploads compile in a child process first
         self._lock = threading.Lock()
         self._waiting = 0
         self._stop = threading.Event()
@@ -100,6 +112,7 @@ class TwinHost:
         self._stop.set()
         if self._thread is not None:
             self._thread.join(timeout=5.0)
+        self.trial.close()
 
     @property
     def stopped(self) -> bool:
@@ -154,7 +167,7 @@ class TwinHost:
 
 
 class TwinServer:
-    """The twin behind a TCP listener; one thread per client.
+    """The twin behind a TCP listener; its clients served by one event loop (:mod:`.serving`).
 
     Parameters
     ----------
@@ -175,6 +188,14 @@ class TwinServer:
         :data:`~hexaband.control.codes.PROTECTED_VARIABLES`).
     log : str, optional
         File that gets one line per connection and per command (see :class:`CommandLog`).
+    max_per_peer : int, optional
+        Connections one peer address may hold at once; default ``max_connections`` less one in
+        ``PEER_RESERVE`` (28 of 32), so other peers keep slots. One more gets ``?3104`` and is disconnected.
+    idle_timeout : float, optional
+        s after which a connection that has sent nothing is closed; None (default) keeps idle
+        connections open.
+    partial_timeout : float
+        s a begun line or binary frame may wait for its end; then the connection closes.
 
     Examples
     --------
@@ -184,7 +205,8 @@ class TwinServer:
 
     def __init__(self, robot: Robot | None = None, host: str = "127.0.0.1", port: int = DEFAULT_PORT,
                  realtime: bool = True, controller=None, max_connections: int = MAX_CONNECTIONS,
-                 protect: bool = False, log: str | None = None):
+                 protect: bool = False, log: str | None = None, max_per_peer: int | None = None,
+                 idle_timeout: float | None = None, partial_timeout: float = PARTIAL_TIMEOUT_S):
         from ..sim.controller import SimController
 
         if controller is None:
@@ -198,6 +220,17 @@ class TwinServer:
         if isinstance(max_connections, bool) or not 1 <= int(max_connections) <= 1024:
             raise InputError(f"max_connections {max_connections}: give 1..1024")
         self.max_connections = int(max_connections)
+        if max_per_peer is None:
+            max_per_peer = self.max_connections - self.max_connections // PEER_RESERVE
+        if isinstance(max_per_peer, bool) or not 1 <= int(max_per_peer) <= self.max_connections:
+            raise InputError(f"max_per_peer {max_per_peer}: give 1..max_connections ({self.max_connections})")
+        self.max_per_peer = int(max_per_peer)
+        for what, value in (("idle_timeout", idle_timeout), ("partial_timeout", partial_timeout)):
+            if value is not None and not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise InputError(f"{what} {value!r} s: give a finite time > 0" + (" or None" if what == "idle_timeout"
+                                                                                else ""))
+        self.idle_timeout = None if idle_timeout is None else float(idle_timeout)
+        self.partial_timeout = float(partial_timeout)
         self.twin = TwinHost(controller, realtime, protect)
         self.log = CommandLog(log) if log is not None else None
         self.warning = bind_warning(host)
@@ -207,10 +240,7 @@ class TwinServer:
         except OSError as exc:
             hint = "; ports below 1024 need privileges: try --port 0 (a free port)" if 0 < int(port) < 1024 else ""
             raise LinkError(f"cannot listen on {host}:{port}: {exc}{hint}") from exc
-        self._listener.settimeout(0.2)      # the accept loop looks for close() this often
-        self._clients: set[socket.socket] = set()
-        self._clients_lock = threading.Lock()
-        self._accepting: threading.Thread | None = None
+        self._loop: ConnectionLoop | None = None
 
     @property
     def controller(self):
@@ -231,14 +261,17 @@ class TwinServer:
 
     def start(self) -> "TwinServer":
         """Start the twin and accept clients in background threads; returns self."""
+        # A thread that computes (a compile, a long reply) hands the interpreter over after this long,
+        # not Python's default 5 ms: a waiting client's query then runs within a fraction of a ms.
+        sys.setswitchinterval(min(sys.getswitchinterval(), SWITCH_INTERVAL_S))
         self.twin.start()
-        self._accepting = threading.Thread(target=self._accept, name="hexaband-accept", daemon=True)
-        self._accepting.start()
+        self._loop = ConnectionLoop(self)
+        self._loop.start()
         return self
 
     def serve_forever(self) -> None:
         """Serve until interrupted (Ctrl-C) or closed from another thread."""
-        if self._accepting is None:
+        if self._loop is None:
             self.start()
         try:
             with contextlib.suppress(KeyboardInterrupt):     # Ctrl-C is the normal way to stop a server
@@ -250,72 +283,27 @@ class TwinServer:
     def close(self) -> None:
         """Stop accepting, disconnect the clients, stop the twin."""
         self.twin.stop()
+        if self._loop is not None:
+            self._loop.stop()
         with contextlib.suppress(OSError):                   # already closed
             self._listener.close()
-        with self._clients_lock:
-            clients = list(self._clients)
-        for sock in clients:
-            _shut(sock)
-        if self._accepting is not None:
-            self._accepting.join(timeout=2.0)
         if self.log is not None:
             self.log.close()
 
     def __enter__(self) -> "TwinServer":
-        return self.start() if self._accepting is None else self
+        return self.start() if self._loop is None else self
 
     def __exit__(self, *exc) -> None:
         self.close()
 
-    def _accept(self) -> None:
-        while not self.twin.stopped:
-            try:
-                sock, _ = self._listener.accept()
-            except TimeoutError:
-                continue
-            except OSError:
-                return
-            sock.settimeout(None)
-            sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-            peer = _peer(sock)
-            with self._clients_lock:
-                full = len(self._clients) >= self.max_connections
-                if not full:
-                    self._clients.add(sock)
-            if full:
-                # A clear refusal a terminal shows: the code, then the connection closes.
-                with contextlib.suppress(OSError):
-                    sock.sendall(frame_error(TOO_MANY_CONNECTIONS))
-                if self.log is not None:
-                    self.log.write(peer, "refused", TOO_MANY_CONNECTIONS, f"{self.max_connections} connections open")
-                _shut(sock)
-                continue
-            if self.log is not None:
-                self.log.write(peer, "connect", 0)
-            threading.Thread(target=self._serve, args=(sock, peer), name="hexaband-client", daemon=True).start()
-
-    def _serve(self, sock: socket.socket, peer: str) -> None:
-        session, splitter = Session(self.twin), LineSplitter()
-        try:
-            # OSError: the client went away; the twin holds its last complete command.
-            with contextlib.suppress(OSError):
-                while not self.twin.stopped:
-                    data = sock.recv(65536)
-                    if not data:
-                        break
-                    for item in splitter.feed(data):
-                        reply = session.handle_frame(item) if isinstance(item, Frame) else session.handle(item)
-                        if self.log is not None:
-                            self.log.command(peer, item, session.last_code)
-                        if reply is not None:
-                            sock.sendall(reply)
-        finally:
-            if self.log is not None:
-                self.log.write(peer, "disconnect", 0)
-            session.abandon()
-            with self._clients_lock:
-                self._clients.discard(sock)
-            _shut(sock)
+    def _overdue(self, now: float, heard: float, begun: float | None) -> str:
+        """Why a connection is closed now ("" while it may stay): a partial line or frame too old, or
+        nothing heard for the idle timeout."""
+        if begun is not None and now - begun > self.partial_timeout:
+            return f"a line or binary frame begun {now - begun:.0f} s ago did not end"
+        if self.idle_timeout is not None and now - heard > self.idle_timeout:
+            return f"idle for {now - heard:.0f} s"
+        return ""
 
 
 class CommandLog:
@@ -376,18 +364,3 @@ class _Held:
         if self._client:
             self._host.controller.write_guard.network = False
         self._host._lock.release()
-
-
-def _peer(sock: socket.socket) -> str:
-    try:
-        host, port = sock.getpeername()[:2]
-    except OSError:
-        return "?"
-    return f"{host}:{port}"
-
-
-def _shut(sock: socket.socket) -> None:
-    """Shut a client socket down both ways and close it (it may already be disconnected)."""
-    with contextlib.suppress(OSError):
-        sock.shutdown(socket.SHUT_RDWR)
-    sock.close()
