@@ -524,24 +524,8 @@ class MotionAPI(TwinBase):
         defcon = (self.axi[axes, E.CONNECT_MODE] == E.CONNECT_NONE) & (self.axi[axes, E.MOTOR] >= 0)
         current = np.where(defcon, self.axr[axes, E.RPOS], self.axr[axes, E.APOS])
         samples = np.vstack([current, path])
-        steps = np.abs(np.diff(samples, axis=0))
-        limit = self.axr[axes, E.VEL] * self.cycle_time * 1.000001
-        if np.any(steps > limit):
-            k, j = np.argwhere(steps > limit)[0]
-            raise InputError(f"positions[{k}]: axis {B.AXIS_LETTERS[axes[j]]} moves {steps[k, j]:.4g} in one cycle, "
-                             f"above VEL·CTIME = {limit[j]:.4g} (a jump from the present reference or too fast)")
-        low, high = self.axr[axes, E.SLLIMIT], self.axr[axes, E.SRLIMIT]
-        outside = defcon & ((path < low) | (path > high))
-        if np.any(outside):
-            k, j = np.argwhere(outside)[0]
-            raise InputError(f"positions[{k}]: axis {B.AXIS_LETTERS[axes[j]]} at {path[k, j]:.4f} is outside its "
-                             f"software limits [{low[j]:.4f}, {high[j]:.4f}]")
-        columns = [(k, B.POSE_AXES.index(a)) for k, a in enumerate(axes) if a in B.POSE_AXES]
-        if columns and self._pose_drives_motors():
-            user = np.tile(self.axr[self.pose_axes, E.APOS], (len(samples), 1))
-            for k, j in columns:
-                user[:, j] = samples[:, k]
-            require_feasible_poses(self.robot, pose_from_user(user), self.cycle_time, "move_axes_along")
+        self._check_axis_samples(axes, samples, defcon, "move_axes_along",
+                                 " (a jump from the present reference or too fast)")
         vel = np.gradient(samples, self.cycle_time, axis=0)
         acc = np.gradient(vel, self.cycle_time, axis=0)
         self._load_tables(axes, samples.T, vel.T, acc.T)
@@ -569,25 +553,8 @@ class MotionAPI(TwinBase):
         n = int(lengths[0])
         last = self.tables[axes, 0, n - 1]
         samples = np.vstack([last, path])
-        steps = np.abs(np.diff(samples, axis=0))
-        limit = self.axr[axes, E.VEL] * self.cycle_time * 1.000001
-        if np.any(steps > limit):
-            k, j = np.argwhere(steps > limit)[0]
-            raise InputError(f"positions[{k}]: axis {B.AXIS_LETTERS[axes[j]]} moves {steps[k, j]:.4g} in one cycle, "
-                             f"above VEL·CTIME = {limit[j]:.4g}")
         defcon = (self.axi[axes, E.CONNECT_MODE] == E.CONNECT_NONE) & (self.axi[axes, E.MOTOR] >= 0)
-        low, high = self.axr[axes, E.SLLIMIT], self.axr[axes, E.SRLIMIT]
-        outside = defcon & ((path < low) | (path > high))
-        if np.any(outside):
-            k, j = np.argwhere(outside)[0]
-            raise InputError(f"positions[{k}]: axis {B.AXIS_LETTERS[axes[j]]} at {path[k, j]:.4f} is outside its "
-                             f"software limits [{low[j]:.4f}, {high[j]:.4f}]")
-        columns = [(k, B.POSE_AXES.index(a)) for k, a in enumerate(axes) if a in B.POSE_AXES]
-        if columns and self._pose_drives_motors():
-            user = np.tile(self.axr[self.pose_axes, E.APOS], (len(samples), 1))
-            for k, j in columns:
-                user[:, j] = samples[:, k]
-            require_feasible_poses(self.robot, pose_from_user(user), self.cycle_time, "extend_axes_along")
+        self._check_axis_samples(axes, samples, defcon, "extend_axes_along")
         # Velocity and acceleration across the joint from the path's last samples on.
         head = self.tables[axes, 0, max(n - 2, 0):n].T
         whole = np.vstack([head[:-1], samples])
@@ -606,6 +573,31 @@ class MotionAPI(TwinBase):
         self.axi[axes, E.TABLE_LEN] = total
         self.glob[E.BAND_ROWS] = 0          # the band table no longer covers the whole path
         return float(len(path) * self.cycle_time)
+
+    def _check_axis_samples(self, axes: list[int], samples: NDArray[np.float64], defcon: NDArray[np.bool_],
+                            what: str, jump_note: str = "") -> None:
+        """InputError unless the per-cycle samples (n + 1, len(axes)) of the axes (user units; the first
+        row where the axes are now) keep each step within VEL·CTIME, each motor axis with #DEFCON set
+        (``defcon``) within its software limits, and the pose axes' poses in the band space."""
+        steps = np.abs(np.diff(samples, axis=0))
+        limit = self.axr[axes, E.VEL] * self.cycle_time * 1.000001
+        if np.any(steps > limit):
+            k, j = np.argwhere(steps > limit)[0]
+            raise InputError(f"positions[{k}]: axis {B.AXIS_LETTERS[axes[j]]} moves {steps[k, j]:.4g} in one cycle, "
+                             f"above VEL·CTIME = {limit[j]:.4g}{jump_note}")
+        path = samples[1:]
+        low, high = self.axr[axes, E.SLLIMIT], self.axr[axes, E.SRLIMIT]
+        outside = defcon & ((path < low) | (path > high))
+        if np.any(outside):
+            k, j = np.argwhere(outside)[0]
+            raise InputError(f"positions[{k}]: axis {B.AXIS_LETTERS[axes[j]]} at {path[k, j]:.4f} is outside its "
+                             f"software limits [{low[j]:.4f}, {high[j]:.4f}]")
+        columns = [(k, B.POSE_AXES.index(a)) for k, a in enumerate(axes) if a in B.POSE_AXES]
+        if columns and self._pose_drives_motors():
+            user = np.tile(self.axr[self.pose_axes, E.APOS], (len(samples), 1))
+            for k, j in columns:
+                user[:, j] = samples[:, k]
+            require_feasible_poses(self.robot, pose_from_user(user), self.cycle_time, what)
 
     def _load_tables(self, axes: list[int], pos: NDArray, vel: NDArray, acc: NDArray,
                      band: NDArray[np.float64] | None = None) -> None:
