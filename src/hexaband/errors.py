@@ -6,7 +6,26 @@ __all__ = ["HexabandError", "ConfigError", "UnreachablePoseError", "InputError",
 
 
 class HexabandError(Exception):
-    """Root of all hexaband errors."""
+    """Root of all hexaband errors.
+
+    Every subclass survives pickling (a worker process's error reaches the parent intact): the
+    arguments a subclass was built with are kept and rebuild it, whatever its ``__init__`` takes,
+    and the attributes it set are restored on top.
+    """
+
+    def __new__(cls, *args, **kwargs):
+        self = super().__new__(cls, *args)
+        self._init_args = (args, kwargs)
+        return self
+
+    def __reduce__(self):
+        args, kwargs = getattr(self, "_init_args", (self.args, {}))
+        return _rebuild, (type(self), args, kwargs), self.__dict__
+
+
+def _rebuild(cls: type, args: tuple, kwargs: dict) -> HexabandError:
+    """An error built again from the arguments it was made with (the unpickling side of __reduce__)."""
+    return cls(*args, **kwargs)
 
 
 class ConfigError(HexabandError):

@@ -251,14 +251,35 @@ def _axes(text: str) -> tuple[str, ...]:
     return axes
 
 
+# Fields of an axis row in the pose axis's unit (mm or deg) per s^k at the command line.
+_AXIS_FIELDS = {"force_limit_positive": 2, "force_limit_negative": 2, "acceleration": 2, "jerk": 3}
+
+
 def _axis_row(row) -> dict[str, Any]:
-    """One axis of the result with its units."""
+    """One axis of the result in mm or degrees, with its units."""
     from dataclasses import asdict
 
+    from ..analysis.accel.plots import user_unit
+
+    unit, k = user_unit(row.axis)
     d = asdict(row)
-    unit = "m" if row.axis in "xyz" else "rad"
-    d.update(acceleration_unit=f"{unit}/s^2", jerk_unit=f"{unit}/s^3", residual_unit="m/s^2")
+    d.update({name: d[name] * k for name in _AXIS_FIELDS})
+    d.update(unit=unit, acceleration_unit=f"{unit}/s^2", jerk_unit=f"{unit}/s^3", residual_unit="m/s^2",
+             force_limit_unit=f"{unit}/s^2", twin_force_unit="N")
     return d
+
+
+def _settings_row(settings) -> dict[str, Any]:
+    """The reference move and limits in the command line's units (keys carry them)."""
+    import numpy as np
+
+    return {"distance_mm": settings.distance * 1e3, "velocity_mm_s": settings.velocity * 1e3,
+            "rotation_distance_deg": float(np.degrees(settings.rotation_distance)),
+            "rotation_velocity_deg_s": float(np.degrees(settings.rotation_velocity)),
+            "threshold_m_s2": settings.threshold, "force_margin_n": settings.force_margin,
+            "frequency_uncertainty": settings.frequency_uncertainty, "damping": settings.damping,
+            "shapers": list(settings.shapers), "jerk_span": settings.jerk_span,
+            "acceleration_floor": settings.acceleration_floor}
 
 
 def accel_range(
@@ -339,6 +360,7 @@ def accel_range(
                                              progress=progress)
     data = result.as_dict()
     data["axes"] = [_axis_row(r) for r in result.axes]
+    data["settings"] = _settings_row(result.settings)
     data["poses_mm_deg"] = [np.concatenate([p[:3] * 1e3, np.degrees(p[3:])]).tolist() for p in result.poses]
     del data["poses"]
     data["twin_checked"] = twin
@@ -354,14 +376,17 @@ def accel_range(
                   f"{rotation_distance:g}° at {rotation_velocity:g}°/s")
     table = Table("axis", "unit", "F-limit +", "F-limit −", "accel", "jerk", "shaper", "move s", "model",
                   "twin", "ok")
-    for r in result.axes:
-        table.add_row(r.axis, "m" if r.axis in "xyz" else "rad", f"{r.force_limit_positive:.3g}",
-                      f"{r.force_limit_negative:.3g}", f"{r.acceleration:.3g}", f"{r.jerk:.3g}",
-                      r.shaper if r.shaper == "none" else f"{r.shaper} {r.shaper_frequency_hz:.0f}Hz",
-                      f"{r.move_time_s:.3f}", f"{r.residual:.2g}", f"{r.twin_residual:.2g}",
-                      "yes" if r.feasible else "NO")
-    console.print("per axis: force-limited accelerations (unit/s²), the optimum's acceleration (unit/s²), jerk "
-                  "(unit/s³), shaper, move time; residual vibration (m/s²) on the model and on the twin")
+    for r in data["axes"]:
+        twin_figure = f"{r['twin_residual']:.2g}" if twin and np.isfinite(r["twin_residual"]) else \
+            ("refused" if twin else "-")
+        table.add_row(r["axis"], r["unit"], f"{r['force_limit_positive']:.4g}", f"{r['force_limit_negative']:.4g}",
+                      f"{r['acceleration']:.4g}", f"{r['jerk']:.4g}",
+                      r["shaper"] if r["shaper"] == "none" else f"{r['shaper']} {r['shaper_frequency_hz']:.0f}Hz",
+                      f"{r['move_time_s']:.3f}", f"{r['residual']:.2g}", twin_figure,
+                      "yes" if r["feasible"] else "NO")
+    console.print("per axis: force-limited accelerations (unit/s², unit mm or deg), the optimum's acceleration "
+                  "(unit/s²), jerk (unit/s³), shaper, move time; residual vibration (m/s²) on the model"
+                  + (" and on the twin" if twin else " (twin not run: --model-only)"))
     console.print(table)
     for p in data.get("plots", []):
         console.print(f"plot: {p}")

@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import sys
 from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any, Callable, Iterator
@@ -25,8 +26,19 @@ if TYPE_CHECKING:
 
     from ..robot import Robot
 
-console = Console()
-err_console = Console(stderr=True)
+# Off a terminal (a pipe, a file) no width is known and rich would assume 80 columns, cutting table
+# cells to "…"; there the lines are as long as their text (COLUMNS, when set, still rules).
+PIPE_WIDTH = 1000
+
+
+def _console(stderr: bool) -> Console:
+    stream = sys.stderr if stderr else sys.stdout
+    on_terminal = hasattr(stream, "isatty") and stream.isatty()
+    return Console(stderr=stderr, width=None if on_terminal or "COLUMNS" in os.environ else PIPE_WIDTH)
+
+
+console = _console(False)
+err_console = _console(True)
 
 # Every command is registered with these settings: negative numbers as arguments, misspelt options named.
 COMMAND: dict[str, Any] = {"cls": HexabandCommand}

@@ -19,7 +19,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ...backends import connect
 from ...control.codes import POSE_AXES
-from ...errors import InputError
+from ...errors import ControllerRefused, InputError, UnreachablePoseError
 from ...motion import apply_shaper, shaper
 from ...robot.model import Robot
 from ...robot.rotation import matrix_from_angles
@@ -43,7 +43,8 @@ class TwinCheck:
     duration_s : float
         Length of the commanded motion.
     faults : list of str
-        Latched faults, as text.
+        Latched faults, as text; a move the twin's own check refused (a band would leave its force
+        limits) is one entry "refused: …", with NaN figures since nothing ran.
     """
 
     residual: float
@@ -112,8 +113,15 @@ def twin_residual(robot: Robot, axis: str, distance: float, velocity: float, acc
         ctl.sleep(settle)
         recording = ctl.record(channels)
         t0 = ctl.time
-        duration = _command(robot, ctl, start, k, distance, velocity, acceleration, jerk, shaper_kind,
-                            shaper_frequency_hz, shaper_damping)
+        try:
+            duration = _command(robot, ctl, start, k, distance, velocity, acceleration, jerk, shaper_kind,
+                                shaper_frequency_hz, shaper_damping)
+        except (UnreachablePoseError, ControllerRefused) as exc:
+            # The twin checks a move in band space before it runs it; a refusal is a result of the
+            # check (the optimum is too aggressive there), which the search answers with tighter limits.
+            recording.stop()
+            reason = str(exc).splitlines()[0]
+            return TwinCheck(float("nan"), float("nan"), float("nan"), 0.0, [f"refused: {reason}"])
         ctl.wait()
         ctl.sleep(max(window - (ctl.time - t0 - duration), 0.0) + 0.01)
         recording.stop()
@@ -147,8 +155,8 @@ def verified_acceleration_range(robot: Robot, poses: ArrayLike | None = None, ax
 
     Per axis: optimise on the model; run the optimum on the twin from every pose; if the twin's
     residual exceeds the threshold, hold the model to a tighter limit, threshold·(model / twin)·0.9,
-    and if a band left its force limits (or a fault latched), cap the acceleration at 0.85 of the
-    optimum; repeat up to ``rounds`` times. The rows carry the twin's figures and the rounds used;
+    and if a band left its force limits (or a fault latched, or the twin's check refused the move),
+    cap the acceleration at 0.85 of the optimum; repeat up to ``rounds`` times. The rows carry the twin's figures and the rounds used;
     ``feasible`` is True only for a result the twin confirmed.
 
     The axes are independent runs: ``executor`` (see ``hexaband.analysis.executor``) may spread them
@@ -174,9 +182,11 @@ def _verify_axis(problem: AccelProblem, rounds: int, axis: str) -> AxisRange:
         if row.acceleration <= 0:
             break
         checks = check_row(problem, row)
-        residual = max(c.residual for c in checks)
-        f_min, f_max = min(c.force_min for c in checks), max(c.force_max for c in checks)
-        forces_ok = f_min >= lo and f_max <= hi and not any(c.faults for c in checks)
+        ran = [c for c in checks if np.isfinite(c.residual)]        # the twin refused none of these
+        residual = max((c.residual for c in ran), default=float("nan"))
+        f_min = min((c.force_min for c in ran), default=float("nan"))
+        f_max = max((c.force_max for c in ran), default=float("nan"))
+        forces_ok = len(ran) == len(checks) and f_min >= lo and f_max <= hi and not any(c.faults for c in checks)
         confirmed = residual <= settings.threshold and forces_ok
         row = replace(row, twin_residual=residual, twin_force_min=f_min, twin_force_max=f_max,
                       twin_rounds=attempt, feasible=confirmed and row.feasible)
