@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 import typer
 
 from ..errors import InputError
-from .common import (COMMAND, JsonOption, RobotOption, console, number, output_dir, output_file, print_json,
+from .common import (COMMAND, JsonOption, RobotOption, console, err_console, number, output_dir, output_file, print_json,
                      progress_bar, readable_file, robot_from_option)
 
 if TYPE_CHECKING:
@@ -48,7 +48,10 @@ def modal(recording: Annotated[Path | None, typer.Argument(
               help="Highest frequency analysed, Hz (default: 200 Hz for a recording, the data's highest line "
                    "otherwise).", show_default=False)] = None,
           order: Annotated[int, typer.Option(help="LSCF polynomial order.")] = 24,
-          nperseg: Annotated[int, typer.Option(help="Welch segment, samples (resolution = rate / nperseg).")] = 1024,
+          nperseg: Annotated[int | None, typer.Option(
+              help="Welch segment, samples (resolution = rate / nperseg); default: chosen from the record's "
+                   "length and the modes' half-power bandwidths, with a warning where the record is too short "
+                   "to resolve them.", show_default=False)] = None,
           passes: Annotated[int, typer.Option(help="Twin experiment: excitation passes.")] = 40,
           seed: Annotated[int, typer.Option(help="Twin experiment: random seed.")] = 0,
           out: Annotated[Path, typer.Option(
@@ -65,7 +68,8 @@ def modal(recording: Annotated[Path | None, typer.Argument(
     if twin == (recording is not None):
         raise InputError("modal: give a measurement FILE or --twin (one of them)")
     number("--order", order, "", 2, 200)
-    number("--nperseg", nperseg, "samples", 16, 2 ** 24)
+    if nperseg is not None:
+        number("--nperseg", nperseg, "samples", 16, 2 ** 24)
     for name, value in (("--f-min", f_min), ("--f-max", f_max)):
         if value is not None:
             number(name, value, "Hz", 0.0, 1e6, low_open=True)
@@ -95,6 +99,8 @@ def modal(recording: Annotated[Path | None, typer.Argument(
                              "directory for a recording")
         payload = _modal_recording(recording, input_channel, names or HDF5_OUTPUTS.split(","),
                                    (f_min or 4.0, f_max or 200.0), order, nperseg, plot_dir, plots)
+    for warning in payload["resolution"]["warnings"]:
+        err_console.print(f"warning: {warning}", highlight=False)
     if json:
         print_json(payload)
     else:
@@ -164,7 +170,7 @@ def _plots(out: Path, freq, psd, frf, names: list[str], peak, lscf, f_range, frf
 
 
 def _modal_recording(path: Path, input_channel: str | None, names: list[str], f_range: tuple[float, float],
-                     order: int, nperseg: int, out: Path, plots: bool) -> dict[str, Any]:
+                     order: int, nperseg: int | None, out: Path, plots: bool) -> dict[str, Any]:
     from ..analysis.modal import analyse_recording
     from ..sim.recording import read_recording
 
@@ -182,11 +188,11 @@ def _modal_recording(path: Path, input_channel: str | None, names: list[str], f_
     n = min(len(data[c]) for c in names)
     return {"file": str(path), "source": "hdf5", "samples": n, "duration_s": n * period, "rate_hz": result.rate_hz,
             "outputs": names, "input": input_channel, "f_range_hz": list(f_range),
-            **_estimates(result.peak, result.lscf), "plots": written}
+            **_estimates(result.peak, result.lscf), "resolution": result.resolution.as_dict(), "plots": written}
 
 
 def _modal_measured(path: Path, input_channel: str | None, names: list[str] | None,
-                    f_range: tuple[float | None, float | None], order: int, nperseg: int, out: Path, plots: bool,
+                    f_range: tuple[float | None, float | None], order: int, nperseg: int | None, out: Path, plots: bool,
                     modes_file: Path | None) -> dict[str, Any]:
     from ..analysis.modal.measured import analyse_measured
     from ..analysis.modal.uff import write_modes_uff
@@ -195,7 +201,8 @@ def _modal_measured(path: Path, input_channel: str | None, names: list[str] | No
     written = _plots(out, r.psd_freq_hz, r.psd, r.frf, r.outputs, r.peak, r.lscf, r.f_range_hz,
                      "((response unit)/(excitation unit))", "((response unit)²/Hz)", path.name) if plots else []
     payload = {"file": str(path), "source": r.source, "rate_hz": r.rate_hz, "outputs": r.outputs, "input": r.input,
-               "f_range_hz": list(r.f_range_hz), **_estimates(r.peak, r.lscf), "plots": written}
+               "f_range_hz": list(r.f_range_hz), **_estimates(r.peak, r.lscf), "resolution": r.resolution.as_dict(),
+               "plots": written}
     shapes = r.shapes
     if shapes is not None:
         payload["mode_shapes"] = [dict(zip(r.outputs, row.tolist())) for row in shapes]
@@ -217,6 +224,11 @@ def _print_measured(p: dict[str, Any]) -> None:
                   + (f", input {p['input']}" if p["input"] else " (no input: output spectra only)"), highlight=False)
     import numpy as np
 
+    res = p["resolution"]
+    if res["nperseg"]:
+        how = ", chosen from the record and the modes' bandwidths" if res["automatic"] else ""
+        console.print(f"resolution {res['resolution_hz']:.3g} Hz (Welch segment {res['nperseg']} samples{how})",
+                      highlight=False)
     console.print(f"peaks (half power): {_modes_text(np.array(p['peak_hz']), np.array(p['peak_damping_ratio']))}")
     if p["lscf_hz"] is not None:
         console.print(f"LSCF:               {_modes_text(np.array(p['lscf_hz']), np.array(p['lscf_damping_ratio']))}")

@@ -18,7 +18,7 @@ and that the recording is long enough for the requested resolution.
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Mapping, Sequence
 
 import numpy as np
@@ -26,6 +26,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy import signal
 
 from ...errors import InputError
+from .resolution import Resolution, choose_segment
 
 __all__ = ["fit_decay", "FrequencyResponse", "ModalEstimate", "RecordingModal", "psd", "frf_h1", "peak_pick", "lscf",
            "require_channels", "require_duration", "analyse_recording", "quadrature_shapes", "MIN_PERIODS"]
@@ -294,6 +295,7 @@ class RecordingModal:
     frf : FrequencyResponse or None (no input channel).
     peak : ModalEstimate from |H| (or the summed PSD without input).
     lscf : ModalEstimate or None (needs an FRF).
+    resolution : the Welch segment used and any warning about it (``resolution.choose_segment``).
     """
 
     rate_hz: float
@@ -304,11 +306,17 @@ class RecordingModal:
     frf: FrequencyResponse | None
     peak: ModalEstimate
     lscf: ModalEstimate | None = field(default=None)
+    resolution: "Resolution | None" = field(default=None)
+
+    @property
+    def identified(self) -> ModalEstimate:
+        """The LSCF modes when it found any, else the peaks."""
+        return self.lscf if self.lscf is not None and len(self.lscf.natural_hz) else self.peak
 
 
 def analyse_recording(data: Mapping[str, NDArray], period_s: float, outputs: Sequence[str],
                       input_channel: str | None = None, f_range: tuple[float, float] = (4.0, 200.0),
-                      nperseg: int = 1024, order: int = 24, max_damping: float = 0.5,
+                      nperseg: int | None = None, order: int = 24, max_damping: float = 0.5,
                       input_scale: float = 1.0) -> RecordingModal:
     """PSD, FRF (with ``input_channel``), peak picking and LSCF of a recording's channels.
 
@@ -318,7 +326,10 @@ def analyse_recording(data: Mapping[str, NDArray], period_s: float, outputs: Seq
     period_s : s between samples.
     outputs : response channels, e.g. ("accel(x)", "accel(y)", "accel(z)").
     input_channel : excitation channel (e.g. "RPOS(0)"); without it only output spectra are used.
-    f_range : Hz analysed.   nperseg : Welch segment, samples.   order : LSCF order.
+    f_range : Hz analysed.   order : LSCF order.
+    nperseg : Welch segment, samples; None: chosen from the record's length and the modes' half-power
+        bandwidths (``resolution.choose_segment``), with a warning in ``resolution`` where the record
+        cannot resolve a mode's bandwidth.
     input_scale : multiplies the input (e.g. 1e-3 for a channel in mm, to give an FRF per m).
 
     Raises
@@ -335,15 +346,21 @@ def analyse_recording(data: Mapping[str, NDArray], period_s: float, outputs: Seq
         raise InputError(f"f_range {f_range} Hz: the upper end must stay below the Nyquist frequency {rate / 2:g} Hz")
     if f_range[0] <= 0:
         raise InputError(f"f_range {f_range} Hz: the lower end must be > 0")
-    require_duration(n, period_s, f_range[0], nperseg)
     y = np.array([np.asarray(data[c], dtype=np.float64)[:n] for c in outputs])
-    fp, P = psd(y, rate, nperseg)
-    if input_channel is None:
-        return RecordingModal(rate, list(outputs), None, fp, P, None, peak_pick(fp, np.sqrt(P), f_range), None)
-    x = np.asarray(data[input_channel], dtype=np.float64)[:n] * input_scale
-    H = frf_h1(x, y, rate, nperseg)
-    return RecordingModal(rate, list(outputs), input_channel, fp, P, H, peak_pick(H.freq_hz, H.frf, f_range),
-                          lscf(H.freq_hz, H.frf, f_range, order, max_damping))
+    x = None if input_channel is None else np.asarray(data[input_channel], dtype=np.float64)[:n] * input_scale
+
+    def at(segment: int) -> RecordingModal:
+        require_duration(n, period_s, f_range[0], segment)
+        fp, P = psd(y, rate, segment)
+        if x is None:
+            return RecordingModal(rate, list(outputs), None, fp, P, None, peak_pick(fp, np.sqrt(P), f_range), None)
+        H = frf_h1(x, y, rate, segment)
+        return RecordingModal(rate, list(outputs), input_channel, fp, P, H, peak_pick(H.freq_hz, H.frf, f_range),
+                              lscf(H.freq_hz, H.frf, f_range, order, max_damping))
+
+    result, resolution = choose_segment(at, lambda r: (r.identified.natural_hz, r.identified.damping_ratio), n,
+                                        rate, nperseg)
+    return replace(result, resolution=resolution)
 
 
 def quadrature_shapes(freq_hz: ArrayLike, frf: ArrayLike, natural_hz: ArrayLike) -> NDArray[np.float64]:

@@ -16,8 +16,9 @@ from numpy.typing import NDArray
 
 from ...errors import InputError
 from .daq_csv import read_daq_csv
-from .estimation import (MIN_PERIODS, FrequencyResponse, ModalEstimate, analyse_recording, lscf, peak_pick,
-                         quadrature_shapes)
+from .estimation import (MIN_PERIODS, FrequencyResponse, ModalEstimate, RecordingModal, analyse_recording, lscf,
+                         peak_pick, quadrature_shapes)
+from .resolution import Resolution, choose_segment, resolution_warnings
 from .uff import FRF_TYPE, read_uff, frf_set, time_set
 
 __all__ = ["UFF_SUFFIXES", "MeasuredModal", "analyse_measured", "is_measured_file"]
@@ -45,6 +46,7 @@ class MeasuredModal:
     identified : the LSCF modes when it found any, else the peaks.
     shapes : (modes, outputs) real shapes by quadrature picking (None without an FRF).
     f_range_hz : band analysed.
+    resolution : the Welch segment chosen or given (an FRF file's line spacing) and any warning.
     """
 
     source: str
@@ -57,6 +59,7 @@ class MeasuredModal:
     peak: ModalEstimate
     lscf: ModalEstimate | None
     f_range_hz: tuple[float, float]
+    resolution: Resolution | None = None
 
     @property
     def identified(self) -> ModalEstimate:
@@ -89,17 +92,23 @@ def _from_channels(source: str, data: Mapping[str, NDArray[np.float64]], period:
         raise InputError("--outputs: no response channel left besides the excitation")
     rate = 1.0 / period
     n = min(len(data[c]) for c in names + ([input_channel] if input_channel else []))
-    nperseg = max(8, min(nperseg, n // 2))
-    # Defaults: the lowest band the record resolves (MIN_PERIODS periods, one Welch line) up to 0.45 × rate.
-    lo = max(MIN_PERIODS * rate / n, 2 * rate / nperseg) if f_range[0] is None else f_range[0]
-    hi = 0.45 * rate if f_range[1] is None else f_range[1]
-    band = (float(lo), float(hi))
-    r = analyse_recording(data, period, names, input_channel, band, nperseg=nperseg, order=order)
-    return MeasuredModal(source, names, input_channel, rate, r.frf, r.psd_freq_hz, r.psd, r.peak, r.lscf, band)
+
+    def at(segment: int) -> tuple[RecordingModal, tuple[float, float]]:
+        # Defaults: the lowest band the record resolves (MIN_PERIODS periods, one Welch line) up to 0.45 × rate.
+        lo = max(MIN_PERIODS * rate / n, 2 * rate / segment) if f_range[0] is None else f_range[0]
+        hi = 0.45 * rate if f_range[1] is None else f_range[1]
+        band = (float(lo), float(hi))
+        return analyse_recording(data, period, names, input_channel, band, nperseg=segment, order=order), band
+
+    given = None if nperseg is None else max(8, min(nperseg, n // 2))
+    (r, band), resolution = choose_segment(at, lambda rb: (rb[0].identified.natural_hz,
+                                                           rb[0].identified.damping_ratio), n, rate, given)
+    return MeasuredModal(source, names, input_channel, rate, r.frf, r.psd_freq_hz, r.psd, r.peak, r.lscf, band,
+                         resolution)
 
 
 def analyse_measured(path: str | Path, input_channel: str | None = None, outputs: Sequence[str] | None = None,
-                     f_range: tuple[float | None, float | None] = (None, None), nperseg: int = 1024,
+                     f_range: tuple[float | None, float | None] = (None, None), nperseg: int | None = None,
                      order: int = 24) -> MeasuredModal:
     """Identify the modes in a UFF (``.uff``, ``.unv``, ``.uf``) or DAQ CSV (``.csv``) file.
 
@@ -109,7 +118,8 @@ def analyse_measured(path: str | Path, input_channel: str | None = None, outputs
         series: the excitation-force series. Ignored for UFF FRFs (their reference is the input).
     outputs : response channels (default: all but the input).
     f_range : (low, high) Hz; None: the FRF's whole axis above 0, or 4 Hz … 0.45 × rate for time series.
-    nperseg : Welch segment of time series, samples.   order : LSCF polynomial order.
+    nperseg : Welch segment of time series, samples; None: chosen from the record's length and the
+        modes' half-power bandwidths (``resolution.choose_segment``).   order : LSCF polynomial order.
     """
     path = Path(path)
     suffix = path.suffix.lower()
@@ -131,7 +141,11 @@ def analyse_measured(path: str | Path, input_channel: str | None = None, outputs
         positive = freq[freq > 0]
         band = _band(f_range, float(positive[0]), float(freq[-1]))
         frf = FrequencyResponse(freq, H, np.full(H.shape, np.nan))
-        return MeasuredModal("uff-frf", labels, None, None, frf, None, None, peak_pick(freq, H, band),
-                             lscf(freq, H, band, order), band)
+        peak, fitted = peak_pick(freq, H, band), lscf(freq, H, band, order)
+        best = fitted if len(fitted.natural_hz) else peak
+        step = float(np.median(np.diff(freq)))
+        resolution = Resolution(0, step, False, resolution_warnings(best.natural_hz, best.damping_ratio, step,
+                                                                    "the file's FRF lines are too far apart"))
+        return MeasuredModal("uff-frf", labels, None, None, frf, None, None, peak, fitted, band, resolution)
     data, period, input_channel = time_set(functions, input_channel)
     return _from_channels("uff-time", data, period, input_channel, outputs, f_range, nperseg, order)
