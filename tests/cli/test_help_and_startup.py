@@ -63,9 +63,12 @@ def test_demo_says_when_it_compiles(monkeypatch, invoke, tmp_path):
     from hexaband import HexabandError
     from hexaband.cli import demo_cmd, demo_session
 
-    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "empty-cache"))
-    assert demo_cmd.kernel_cache_cold() is True
-    monkeypatch.delenv("NUMBA_CACHE_DIR")
+    # numba fixes a kernel's cache folder when its module is imported: ask a fresh interpreter.
+    code = "from hexaband.cli.warm_cmd import kernel_cache_cold; print(kernel_cache_cold())"
+    env = {**{k: v for k, v in os.environ.items() if k != "NUMBA_DISABLE_JIT"},
+           "NUMBA_CACHE_DIR": str(tmp_path / "empty-cache")}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, env=env)
+    assert out.stdout.strip() == "True", out.stderr
 
     def stop(*args, **kwargs):
         raise HexabandError("stopped by the test after the start-up line")

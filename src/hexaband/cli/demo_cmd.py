@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
@@ -11,12 +10,10 @@ import typer
 from rich.table import Table
 
 from .common import COMMAND, JsonOption, RobotOption, console, err_console, output_dir, print_json, robot_from_option
+from .warm_cmd import kernel_cache_cold
 
 if TYPE_CHECKING:
     from .demo_session import SessionResult
-
-# Modules whose numba kernels the twin compiles on first use (cache=True keeps them for later runs).
-KERNEL_MODULES = ("hexaband.robot.kernels", "hexaband.sim.engine", "hexaband.sim.plant")
 
 OutOption = Annotated[Path, typer.Option("--out", help="Directory for recording.h5 and the plots.",
                                          file_okay=False)]
@@ -27,20 +24,6 @@ CompensationOption = Annotated[str, typer.Option("--compensation", help="The twi
 
 def register(app: typer.Typer) -> None:
     app.command(**COMMAND)(demo)
-
-
-def kernel_cache_cold() -> bool:
-    """True when some twin kernel has no numba cache yet (this run compiles it, slower than real time)."""
-    from importlib.util import find_spec
-
-    for name in KERNEL_MODULES:
-        origin = Path(find_spec(name).origin)
-        root = os.environ.get("NUMBA_CACHE_DIR")
-        index = (Path(root).rglob(f"{origin.stem}.*.nbi") if root
-                 else (origin.parent / "__pycache__").glob(f"{origin.stem}.*.nbi"))
-        if next(iter(index), None) is None:
-            return True
-    return False
 
 
 def session_summary(result: "SessionResult", robot_name: str, motor_axes, force_limits,
@@ -84,7 +67,8 @@ def demo(out: OutOption = Path("out/demo"), robot_file: RobotOption = None, plot
     robot = robot_from_option(robot_file)
     if kernel_cache_cold():
         err_console.print("first run: compiling the twin's numba kernels (a minute or so; cached for the next "
-                          "runs, which start at once and run faster than real time)", highlight=False)
+                          "runs, which start at once and run faster than real time; `hexaband warm` does it "
+                          "ahead)", highlight=False)
     ctl = connect("sim", robot=robot, compensation=compensation)
     try:
         result = run_session(ctl, out / "recording.h5")
