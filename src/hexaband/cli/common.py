@@ -93,13 +93,13 @@ def output_dir(name: str, path: Path) -> Path:
 
 
 def output_file(name: str, path: Path) -> Path:
-    """Check that the file ``path`` can be written (its directory exists and is writable, it is no directory)."""
+    """Check that the file ``path`` can be written, creating its missing parent directories (as
+    ``output_dir`` creates a directory); InputError naming ``name`` if it cannot be."""
     if path.is_dir():
         raise InputError(f"{name} {path}: is a directory; give a file name")
-    parent = path.parent
-    if not parent.is_dir():
-        raise InputError(f"{name} {path}: directory {parent} does not exist")
-    if not os.access(parent, os.W_OK) or (path.exists() and not os.access(path, os.W_OK)):
+    if not path.parent.is_dir():
+        output_dir(f"{name} {path}: its directory", path.parent)
+    if path.exists() and not os.access(path, os.W_OK):
         raise InputError(f"{name} {path}: not writable (permission denied)")
     return path
 
@@ -179,6 +179,30 @@ def pose_from_user(values: list[float] | list[str], robot: "Robot", relative: bo
     pose_values(name, values)
     pose = si_pose(values)
     return robot.home_pose + pose if relative else pose
+
+
+def millimetre_hint(robot: "Robot", pose: "np.ndarray", relative: bool, command: str) -> str | None:
+    """"Did you mean millimetres?" for an unreachable pose whose X Y Z look typed in metres, else None.
+
+    The hint is given when every |X|, |Y|, |Z| as typed is at most 5 (mm), one is not 0, and the same
+    numbers read as metres (times 1000 in mm) give a reachable pose.
+    """
+    import numpy as np
+
+    from ..units import user_from_pose
+
+    base = robot.home_pose if relative else np.zeros(6)
+    typed = user_from_pose(pose - base)
+    xyz = typed[:3]
+    if not (np.any(xyz != 0) and np.all(np.abs(xyz) <= 5.0)):
+        return None
+    scaled = pose.copy()
+    scaled[:3] = base[:3] + (pose[:3] - base[:3]) * 1e3
+    if not bool(robot.check(scaled).ok):
+        return None
+    numbers_mm = " ".join(f"{v:g}" for v in np.r_[xyz * 1e3, typed[3:]])
+    return (f"did you mean millimetres? X Y Z are in mm at the command line, and {', '.join(f'{v:g}' for v in xyz)} "
+            f"look like metres: `hexaband {command} {numbers_mm}{' --relative' if relative else ''}` is reachable")
 
 
 def pose_to_user(pose: "np.ndarray") -> dict[str, list[float]]:

@@ -12,8 +12,8 @@ from typing import Annotated
 import typer
 
 from ..errors import InputError, UnreachablePoseError
-from .common import (COMMAND, JsonOption, LevelOption, RobotOption, console, fmt, level_option, number,
-                     numbers, pose_from_user, pose_to_user, print_json, robot_from_option, tokens_to_numbers)
+from .common import (COMMAND, JsonOption, LevelOption, RobotOption, console, fmt, level_option, millimetre_hint,
+                     number, numbers, pose_from_user, pose_to_user, print_json, robot_from_option, tokens_to_numbers)
 
 PoseArgument = Annotated[list[str], typer.Argument(
     help="X Y Z in mm and A B C in degrees, R = Rz(A)·Ry(B)·Rx(C).", metavar="X Y Z A B C", show_default=False)]
@@ -42,10 +42,13 @@ def ik(pose: PoseArgument, relative: RelativeOption = False, level: LevelOption 
     state = tx.bands(p)
     if not np.all(np.isfinite(state.motor_length)):
         bad = [str(i + 1) for i in np.flatnonzero(~np.isfinite(state.motor_length))]
+        hint = millimetre_hint(robot, p, relative, "ik")
         raise UnreachablePoseError(
             f"pose {fmt(p[:3] * 1e3, 3)} mm, {fmt(np.degrees(p[3:]), 3)} deg: the {level} band model has no "
-            f"solution for band(s) {', '.join(bad)} (the pose is far outside the workspace)", [])
+            f"solution for band(s) {', '.join(bad)} (the pose is far outside the workspace)"
+            + (f"; {hint}" if hint else ""), [])
     verdict = robot.check(p)
+    hint = None if verdict.ok else millimetre_hint(robot, p, relative, "ik")
     data = {
         **pose_to_user(p),
         "level": level,
@@ -58,6 +61,7 @@ def ik(pose: PoseArgument, relative: RelativeOption = False, level: LevelOption 
         "drum_turns": state.drum_angle / (2 * np.pi),
         "reachable": verdict.ok,
         "violations": verdict.reasons(),
+        "hint": hint,
     }
     if json:
         print_json(data)
@@ -73,7 +77,7 @@ def ik(pose: PoseArgument, relative: RelativeOption = False, level: LevelOption 
                           f"{data['wrap_angles_deg'][i]:.3f}")
         console.print(f"pose {fmt(p[:3] * 1e3, 3)} mm, {fmt(np.degrees(p[3:]), 3)} deg")
         console.print(table)
-        _print_verdict(bool(verdict.ok), verdict.reasons())
+        _print_verdict(bool(verdict.ok), verdict.reasons(), hint)
     if not verdict.ok:
         raise typer.Exit(1)
 
@@ -146,9 +150,10 @@ def check(pose: PoseArgument, relative: RelativeOption = False, robot_file: Robo
     robot = robot_from_option(robot_file)
     p = pose_from_user(pose, robot, relative)
     verdict = robot.check(p)
+    hint = None if verdict.ok else millimetre_hint(robot, p, relative, "check")
     v = verdict.values
     data = {**pose_to_user(p), "reachable": verdict.ok, "violated": verdict.violated(),
-            "violations": verdict.reasons(), "band_forces_n": v["band_force"],
+            "violations": verdict.reasons(), "hint": hint, "band_forces_n": v["band_force"],
             "free_lengths_mm": v["free_length"] * 1e3, "hinge_angles_deg": np.degrees(v["hinge_angle"]),
             "cone_angles_deg": np.degrees(v["cone_angle"]), "clearance_mm": v["clearance"] * 1e3,
             "condition_number": v["condition_number"]}
@@ -158,15 +163,17 @@ def check(pose: PoseArgument, relative: RelativeOption = False, robot_file: Robo
         console.print(f"pose {fmt(p[:3] * 1e3, 3)} mm, {fmt(np.degrees(p[3:]), 3)} deg")
         console.print(f"static band forces {fmt(v['band_force'], 2)} N, condition number "
                       f"{v['condition_number']:.2f}, clearance {v['clearance'] * 1e3:.1f} mm")
-        _print_verdict(bool(verdict.ok), verdict.reasons())
+        _print_verdict(bool(verdict.ok), verdict.reasons(), hint)
     if not verdict.ok:
         raise typer.Exit(1)
 
 
-def _print_verdict(ok: bool, reasons: list[str]) -> None:
+def _print_verdict(ok: bool, reasons: list[str], hint: str | None = None) -> None:
     if ok:
         console.print("[green]reachable[/]")
     else:
         console.print("[red]not reachable[/]")
         for reason in reasons:
             console.print(f"  • {reason}", highlight=False)
+        if hint:
+            console.print(f"[yellow]hint:[/] {hint}", highlight=False)
