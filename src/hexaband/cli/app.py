@@ -49,6 +49,7 @@ SINGLE_POSE_COMMANDS = ("ik", "fk", "check", "robot", "acspl")
 
 def main() -> None:
     """Console entry point."""
-    if len(sys.argv) > 1 and sys.argv[1] in SINGLE_POSE_COMMANDS and "numba" not in sys.modules:
+    simulates = sys.argv[1:3] == ["acspl", "run"]          # a program on the twin: compiled kernels
+    if len(sys.argv) > 1 and sys.argv[1] in SINGLE_POSE_COMMANDS and not simulates and "numba" not in sys.modules:
         os.environ.setdefault("NUMBA_DISABLE_JIT", "1")
     app()
