@@ -9,7 +9,7 @@ import typer
 
 from . import (accuracy_cmd, acspl_cmd, analysis_cmd, calibrate_cmd, compensation_cmd, dashboard_cmd, demo_cmd,
                kinematics_cmd, modal_cmd, robot_cmd, run_cmd, server_cmd, tour_cmd)
-from . import plot_cmd, warm_cmd
+from . import data_cmd, plot_cmd, warm_cmd
 from .errors import HexabandGroup
 
 app = typer.Typer(
@@ -32,6 +32,7 @@ tour_cmd.register(app)
 demo_cmd.register(app)
 warm_cmd.register(app)
 plot_cmd.register(app)
+data_cmd.register(app)
 server_cmd.register(app)
 acspl_cmd.register(app)
 analysis_cmd.register(app)

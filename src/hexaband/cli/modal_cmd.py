@@ -221,7 +221,8 @@ def _print_measured(p: dict[str, Any]) -> None:
     if p.get("rate_hz"):
         head += f": sampled at {p['rate_hz']:g} Hz"
     console.print(head + f", outputs {', '.join(p['outputs'])}"
-                  + (f", input {p['input']}" if p["input"] else " (no input: output spectra only)"), highlight=False)
+                  + (f", input {p['input']}" if p["input"] else " (FRFs from the file)" if p["source"] == "uff-frf"
+                     else " (no input: output spectra only)"), highlight=False)
     import numpy as np
 
     res = p["resolution"]

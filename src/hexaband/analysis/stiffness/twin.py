@@ -68,7 +68,8 @@ class TwinModalResult:
 def run_twin_modal(robot=None, passes: int = 40, amplitude: float = 1e-6, band_hz: tuple[float, float] = (2.0, 250.0),
                    drift_speed: float = 0.01, span: float = 0.02, motor: int = 0, seed: int = 0,
                    order: int = 24, max_damping: float = 0.5,
-                   progress: Callable[[int, int], None] | None = None) -> TwinModalResult:
+                   progress: Callable[[int, int], None] | None = None,
+                   record_path: str | None = None) -> TwinModalResult:
     """Run the experiment on a fresh twin (see the module notes) and compare with the model.
 
     Parameters
@@ -81,6 +82,9 @@ def run_twin_modal(robot=None, passes: int = 40, amplitude: float = 1e-6, band_h
     motor : band index 0..5 whose reference is perturbed.   seed : random seed.
     order : LSCF order.   max_damping : largest damping ratio counted as a mode.
     progress : called with (pass done, passes).
+    record_path : HDF5 file to keep the first pass in, as a recording with the perturbed motor's
+        RPOS (mm: its reference, perturbation included) beside the accelerometer and the band forces
+        (what ``hexaband modal FILE --input "RPOS(axis)"`` analyses).
 
     Raises
     ------
@@ -137,7 +141,10 @@ def run_twin_modal(robot=None, passes: int = 40, amplitude: float = 1e-6, band_h
                         limits={"translation_velocity": drift_speed * 1e3})
             ctl.sleep(0.05)
             state["w"], state["k"] = w, 0
-            rec = ctl.record(["time", *OUTPUTS, *(f"band_force({i + 1})" for i in range(6))])
+            kept = record_path is not None and p == 0
+            rec = ctl.record(["time", *OUTPUTS, *(f"band_force({i + 1})" for i in range(6))]
+                             + ([f"RPOS({int(robot.axes[motor])})"] if kept else []),
+                             path=record_path if kept else None)
             ctl.sleep(n * dt)
             rec.stop()
             state["w"] = None
