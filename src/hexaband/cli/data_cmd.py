@@ -23,7 +23,7 @@ def sample_data(out: Annotated[Path, typer.Option("--out", "-o", help="Directory
                                          "tests, seconds) instead of copying the packaged ones.")] = False,
                 json: JsonOption = False) -> None:
     """Sample data for the docs' commands: run.h5 (a twin recording), lab.uff (FRFs, UFF 58), daq.csv (a
-    shaker test) and measured.csv (tracker measurements for `calibrate`)."""
+    shaker test), measured.csv (tracker measurements for `calibrate`) and move.prg (an ACSPL+ program)."""
     from ..data import copy_samples, generate_samples
 
     output_dir("--out", out)

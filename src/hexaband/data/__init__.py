@@ -16,6 +16,8 @@ commands run as written; ``hexaband sample-data --regenerate`` makes them again 
 ``measured.csv``   tracker measurements of a perturbed ("as built") packaged robot: encoder
                    counts and the measured pose of 40 poses (10 µm, 20 µrad noise), the
                    columns of ``analysis.calibration.files``
+``move.prg``       an ACSPL+ program (written, not generated): enable, 20 mm along x and back,
+                   for ``hexaband acspl run``
 =================  ==========================================================================
 """
 
@@ -31,7 +33,8 @@ from ..errors import InputError
 
 __all__ = ["SAMPLES", "sample_path", "copy_samples", "generate_samples"]
 
-SAMPLES = ("run.h5", "lab.uff", "daq.csv", "measured.csv")
+GENERATED = ("run.h5", "lab.uff", "daq.csv", "measured.csv")
+SAMPLES = GENERATED + ("move.prg",)
 DAQ_MODES = ((12.0, 0.05, 1.0), (47.0, 0.03, 0.6))      # (Hz, damping ratio, gain) of the shaker test
 DAQ_RATE, DAQ_SECONDS = 250.0, 32.0                      # 4 ms steps: exact in the CSV's decimal text
 SEED = 0
@@ -91,7 +94,7 @@ def _twin_experiment(directory: Path, robot) -> list[Path]:
 
 
 def _daq_csv(path: Path) -> Path:
-    """A shaker test: white-noise force, the sum of DAQ_MODES' accelerances (bilinear, seeded)."""
+    """A shaker test: white-noise force, the sum of DAQ_MODES' accelerances (seeded)."""
     from scipy import signal
 
     n = int(DAQ_RATE * DAQ_SECONDS)
@@ -99,9 +102,10 @@ def _daq_csv(path: Path) -> Path:
     force = np.random.default_rng(SEED).normal(0.0, 1.0, n)
     acc = np.zeros(n)
     for fn, zeta, gain in DAQ_MODES:
-        w = 2 * DAQ_RATE * np.tan(np.pi * fn / DAQ_RATE)    # prewarped: the discrete resonance lands on fn
-        b, a, _ = signal.cont2discrete(([gain, 0.0, 0.0], [1.0, 2 * zeta * w, w * w]), 1 / DAQ_RATE,
-                                       method="bilinear")
+        w = 2 * np.pi * fn
+        # Zero-order hold maps the poles exactly (z = e^{sT}): the file's modes are DAQ_MODES' frequencies
+        # and damping ratios, where a bilinear map would warp both this close to the Nyquist frequency.
+        b, a, _ = signal.cont2discrete(([gain, 0.0, 0.0], [1.0, 2 * zeta * w, w * w]), 1 / DAQ_RATE, method="zoh")
         acc += signal.lfilter(np.ravel(b), np.ravel(a), force)
     np.savetxt(path, np.c_[t, force, acc], delimiter=",", header="time,force,acc1", comments="", fmt="%.7g")
     return path
@@ -117,7 +121,8 @@ def _measured_csv(path: Path, robot) -> Path:
 
 
 def generate_samples(directory: str | Path, robot=None) -> list[Path]:
-    """Make every sample again into ``directory`` (created) from the packaged robot; the paths written.
+    """Make every sample again into ``directory`` (created) from the packaged robot; the paths written
+    (the program file, being source, is copied).
 
     ``run.h5`` and ``lab.uff`` run the twin (seconds of CPU once the kernels are compiled); the
     two CSV files are computed. Seeded: the same call gives the same files.
@@ -127,5 +132,9 @@ def generate_samples(directory: str | Path, robot=None) -> list[Path]:
     robot = load_robot() if robot is None else robot
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
-    return [*_twin_experiment(directory, robot), _daq_csv(directory / "daq.csv"),
-            _measured_csv(directory / "measured.csv", robot)]
+    written = [*_twin_experiment(directory, robot), _daq_csv(directory / "daq.csv"),
+               _measured_csv(directory / "measured.csv", robot)]
+    programs = [name for name in SAMPLES if name not in GENERATED]
+    if directory.resolve() != sample_path(programs[0]).parent.resolve():
+        written += [Path(shutil.copyfile(sample_path(name), directory / name)) for name in programs]
+    return written

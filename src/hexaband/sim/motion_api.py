@@ -62,7 +62,8 @@ class MotionAPI(TwinBase):
         needed = set(int(x) for x in self._motor_axes()) if any(a in B.POSE_AXES for a in axes) else set(motors)
         off = [a for a in sorted(needed) if not self.axi[a, E.MST] & B.MST_ENABLE]
         if off:
-            raise ControllerError(B.ERR_MOTOR_DISABLED, f"{what} refused: motor must be enabled on axes {off}")
+            raise ControllerError(B.ERR_MOTOR_DISABLED, f"{what} refused: motor must be enabled on axes {off}; "
+                                                           "enable first")
 
     def move_to(self, pose: ArrayLike, limits: dict[str, float] | None = None) -> float:
         """Start a synchronised jerk-limited PTP of the pose axes to ``pose`` and return its duration (s).
@@ -528,6 +529,7 @@ class MotionAPI(TwinBase):
 
     def home(self) -> None:
         """Move to the home pose and wait; the twin's encoders are referenced from the start."""
+        self._free_pose_axes("home")            # refused as home (not as the move_to it makes)
         self.move_to(self.robot.home_pose)
         self.wait()
         self._homed = True
@@ -535,6 +537,7 @@ class MotionAPI(TwinBase):
     def start_home(self) -> None:
         """Start the move to the home pose without waiting (the terminal's ``HOME``); ``homed`` turns
         True once it has ended."""
+        self._free_pose_axes("HOME")
         self.move_to(self.robot.home_pose)
         self._homing = True
 
