@@ -35,7 +35,14 @@ def plot_workspace_slice(ws: WorkspaceMap, across: str, value: float, path: str 
     at, at_label = _user(across, ws.axes[across][index:index + 1])
     fig = new_figure(11, 4.6)
     left, right = fig.subplots(1, 2)
-    left.pcolormesh(uu, vv, ok.T, cmap="Greens", vmin=0, vmax=1, shading="nearest")
+    from matplotlib.colors import ListedColormap
+    from matplotlib.patches import Patch
+
+    # Two colours and a legend: a slice with no reachable pose reads as such, not as a pale green.
+    colours = ("0.85", "tab:green")
+    left.pcolormesh(uu, vv, ok.T.astype(float), cmap=ListedColormap(colours), vmin=0, vmax=1, shading="nearest")
+    left.legend(handles=[Patch(color=colours[1], label="reachable"), Patch(color=colours[0], label="not reachable")],
+                loc="upper right", fontsize="small", framealpha=0.9)
     at_unit = "mm" if across in ("x", "y", "z") else "deg"
     left.set_title(f"reachable: {ok.sum()} of {ok.size} grid poses at {across} = {at[0]:.4g} {at_unit}")
     from matplotlib.colors import LogNorm
@@ -48,7 +55,7 @@ def plot_workspace_slice(ws: WorkspaceMap, across: str, value: float, path: str 
     if ok.any() and not ok.all() and min(ok.shape) > 1:
         right.contour(uu, vv, ok.T.astype(float), levels=[0.5], colors="w", linewidths=1.0)
     right.set_title("conditioning / singularity map (white: reachable edge)")
-    fig.suptitle(f"Workspace slice across {across} (green: reachable)")
+    fig.suptitle(f"Workspace slice across {across} (green: reachable, grey: not)")
     for ax in (left, right):
         ax.set_xlabel(ulabel)
         ax.set_ylabel(vlabel)

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import os
 import re
+import traceback
 
 import typer
 from typer.core import TyperCommand, TyperGroup
@@ -72,8 +73,10 @@ class HexabandGroup(TyperGroup):
         try:
             return super().invoke(ctx)
         except Exception as exc:           # the one place every failure becomes a message
-            if _handled_by_typer(exc) or os.environ.get("HEXABAND_DEBUG"):
+            if _handled_by_typer(exc):
                 raise
+            if os.environ.get("HEXABAND_DEBUG"):     # the traceback too, and still the exit code it means
+                traceback.print_exc()
             raise typer.Exit(report(exc)) from None
 
 

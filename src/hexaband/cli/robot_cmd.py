@@ -10,7 +10,8 @@ from typing import TYPE_CHECKING
 import typer
 from rich.table import Table
 
-from .common import COMMAND, JsonOption, RobotOption, console, pose_to_user, print_json, robot_from_option
+from .common import (COMMAND, JsonOption, RobotOption, console, pose_to_user, print_json, readable_file,
+                     robot_from_option)
 
 if TYPE_CHECKING:
     from ..robot import Robot
@@ -97,6 +98,7 @@ def show(robot_file: RobotOption = None, json: JsonOption = False) -> None:
 def validate(robot_file: Annotated[Path, typer.Argument(help="Robot file (TOML) to check.", show_default=False)],
              json: JsonOption = False) -> None:
     """Validate a robot file: schema, geometry and a reachable home pose. Exit code 2 if invalid."""
+    readable_file("ROBOT_FILE", robot_file)         # named as the argument it is, not as --robot
     robot = robot_from_option(robot_file)
     if json:
         print_json({"valid": True, "source": robot.source, "name": robot.config.name})
