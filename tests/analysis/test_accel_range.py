@@ -166,7 +166,30 @@ def test_cli_accel_range_json(tmp_path):
     assert result.exit_code == 0, result.output
     data = json.loads(result.stdout)
     row = data["axes"][0]
-    assert row["axis"] == "x" and row["acceleration_unit"] == "m/s^2" and row["feasible"]
+    assert row["axis"] == "x" and row["acceleration_unit"] == "mm/s^2" and row["feasible"]
+    assert row["force_limit_positive"] > 100 and data["settings"]["distance_mm"] == 30.0   # mm, not m
     assert data["poses_mm_deg"][0][2] == pytest.approx(-590.0)
     assert len(data["frequencies_hz"]) == 6 and data["twin_checked"] is False
     assert all((tmp_path / name).exists() for name in ("accel_force_limits.png", "accel_residual_x.png"))
+
+
+def test_a_refused_optimum_is_retried_with_tighter_limits(acc_robot, monkeypatch):
+    # The twin checks each move in band space before it runs it; an optimum it refuses is answered
+    # with a lower acceleration cap, round after round, never by an exception (or a broken pool).
+    import hexaband.analysis.accel.twin as twin
+    from hexaband.motion.plan import InfeasibleMotionError
+
+    command, limit, asked = twin._command, 1.1, []
+
+    def refusing(robot, ctl, start, axis, distance, velocity, acceleration, jerk, *rest):
+        asked.append(acceleration)
+        if acceleration > limit:
+            raise InfeasibleMotionError(f"band 6 at 0.99 N along the move (acceleration {acceleration:.3g})", ())
+        return command(robot, ctl, start, axis, distance, velocity, acceleration, jerk, *rest)
+
+    monkeypatch.setattr(twin, "_command", refusing)
+    row = verified_acceleration_range(acc_robot, axes=("x",), maxiter=5).axis("x")
+    assert asked[0] > limit and row.twin_rounds == len(asked) >= 2
+    assert all(b <= 0.85 * a + 1e-12 for a, b in zip(asked, asked[1:]) if a > limit)
+    assert row.acceleration <= limit and np.isfinite(row.twin_residual)
+    assert row.feasible == (row.twin_residual <= AccelSettings().threshold)

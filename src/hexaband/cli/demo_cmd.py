@@ -64,11 +64,11 @@ def demo(out: OutOption = Path("out/demo"), robot_file: RobotOption = None, plot
     from .demo_session import run_session
 
     output_dir("--out", out)
-    robot = robot_from_option(robot_file)
-    if kernel_cache_cold():
+    if kernel_cache_cold():      # asked before the model is imported: importing it starts the compiling
         err_console.print("first run: compiling the twin's numba kernels (a minute or so; cached for the next "
                           "runs, which start at once and run faster than real time; `hexaband warm` does it "
                           "ahead)", highlight=False)
+    robot = robot_from_option(robot_file)
     ctl = connect("sim", robot=robot, compensation=compensation)
     try:
         result = run_session(ctl, out / "recording.h5")

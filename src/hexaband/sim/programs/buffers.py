@@ -269,9 +269,10 @@ class ProgramManager:
         """
         return format_value(self.read(text))
 
-    def read(self, text: str) -> "float | np.ndarray":
+    def read(self, text: str) -> "int | float | np.ndarray":
         """The value of an ACSPL+ expression: a variable (``RPOS(0)``, ``X_APOS``, ``MST(0).#MOVE``,
-        a global or one of its elements) in user units; a bare array name gives a copy of the array."""
+        a global or one of its elements) in user units, an int where the expression is INT; a bare
+        array name gives a copy of the array."""
         cached = self._compiled.get(text)
         if cached is not None and cached[0] == self.global_symbols:
             fn = cached[1]
@@ -288,9 +289,11 @@ class ProgramManager:
                 self._compiled.clear()
             self._compiled[text] = (dict(self.global_symbols), fn)
         try:
-            return float(fn(self.globals, {}))
+            value = fn(self.globals, {})
         except _RUNTIME_ERRORS as exc:
             raise _runtime_error(exc) from exc
+        # An INT (a GLOBAL INT, an integer expression) stays an int, as the terminal shows it.
+        return int(value) if isinstance(value, (int, np.integer)) and not isinstance(value, bool) else float(value)
 
     def write(self, name: str, value: float) -> None:
         """Assign a finite number to a writable variable or element (``VEL(0)``, ``G``, ``G(3)``), as
