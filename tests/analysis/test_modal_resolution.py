@@ -53,7 +53,7 @@ def test_a_coarse_resolution_is_warned_about(tmp_path):
     assert not given.resolution.automatic and given.resolution.nperseg == 2048
     assert [w.split(":")[0] for w in given.resolution.warnings] == ["mode at 12.1 Hz"]
     assert "--nperseg" in given.resolution.warnings[0]
-    short = analyse_measured(two_mode_csv(tmp_path / "short.csv", 16.0), "force")
+    short = analyse_measured(two_mode_csv(tmp_path / "short.csv", 30.0), "force")    # 0.24 Hz at most
     assert any("record longer" in w for w in short.resolution.warnings)
 
 
