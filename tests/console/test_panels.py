@@ -172,6 +172,22 @@ def test_frames_show_each_bands_distance_to_its_limits_and_the_workspace_boundar
     outside = robot.home_pose.copy()
     outside[:2] = 1.05 * boundary[0, :2]
     assert robot.check(inside).ok and not robot.check(outside).ok
+    # At rest every band carries about 9 N, far from both force limits (1 … 300 N): nothing is "near".
+    assert all(band[key]["level"] == "ok" for band in limits for key in band)
+    motors = frame["motors"]
+    assert set(motors) == {"rpos_mm", "fpos_mm", "fvel_mm_s"} and all(len(v) == 6 for v in motors.values())
+    assert all(abs(r - f) < 0.01 for r, f in zip(motors["rpos_mm"], motors["fpos_mm"]))   # mm, at rest
+
+
+def test_limit_colours_mean_near_a_limit_in_the_quantitys_unit():
+    from hexaband.console.limits import NEAR, band_limits
+    from hexaband.console.scope import unit_of
+
+    robot = hexaband.load_robot()
+    forces = np.array([9.0, 4.5, 1.0 + NEAR["force_n"] / 2, 300.0 - NEAR["force_n"] / 2, 0.5, 300.0])
+    levels = [band["force_n"]["level"] for band in band_limits(robot, robot.home_pose, forces)]
+    assert levels == ["ok", "ok", "near", "near", "limit", "limit"]
+    assert unit_of("pose(x)") == "mm" and unit_of("pose(b)") == "deg" and unit_of("FVEL(0)") == "mm/s"
 
 
 def test_event_log_keeps_commands_refusals_faults_and_clears_across_a_restart(make_server, tmp_path):

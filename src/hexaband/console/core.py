@@ -460,6 +460,9 @@ class Console:
             state = ctl.state()
             mst = [int(ctl.variable("MST", int(a))) for a in self.robot.axes]
             faults = [int(ctl.variable("FAULT", int(a))) for a in self.robot.axes]
+            # Each motor's reference, feedback and velocity (mm, mm/s of band), for the per-motor readouts.
+            motors = {key: [float(ctl.variable(name, int(a))) for a in self.robot.axes]
+                      for key, name in (("rpos_mm", "RPOS"), ("fpos_mm", "FPOS"), ("fvel_mm_s", "FVEL"))}
             scope = self.scope.sample(ctl, state)
         self._time = float(state.time)
         self._note_faults(state)
@@ -473,7 +476,7 @@ class Console:
         reference = None if self.referencing is None else self.referencing.status
         homed = self._homed or bool(getattr(ctl, "homed", False)) or bool(reference is not None and reference["ok"])
         pose = np.asarray(state.pose_feedback, dtype=np.float64)
-        extra = {"scope": scope, "program": self.runner.status, "estop": self.estop_latched,
+        extra = {"scope": scope, "motors": motors, "program": self.runner.status, "estop": self.estop_latched,
                  "jogging": bool(self._jogs), "jog_clients": sorted(self._jogs), "homing": self._homing,
                  "override": {"percent": self.override.percent, "effective_percent": 100 * self.override.effective,
                               "held": self.override.held, "running_move": self.twin},

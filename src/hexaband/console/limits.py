@@ -4,7 +4,11 @@ Per band, at the feedback pose: free length (mm) within the robot file's free-le
 measured tension (N) within the force limits, the seat's hinge angle (deg) within the hinge range
 and the band's angle off its ball-joint axis (deg) within the cone. ``margin`` is the distance to
 the nearer limit as a fraction of half the allowed span (1 in the middle, 0 at a limit, negative
-beyond it), what the page draws as bars.
+beyond it), what the page draws as bars. ``level`` is what the bar's colour says: "near" within
+``NEAR`` of a limit in the quantity's own unit, "limit" at or beyond one (or no value), else "ok".
+The distances are absolute because the spans are not alike: the force limits span 1…300 N while a
+band carries 3–15 N in normal motion, so a fraction of the span would call every normal tension
+near a limit (hexaband's choice of figures).
 
 The boundary is the reachable region's edge in the x–y plane at the present z and orientation:
 ``RAYS`` rays from the present position, each bisected to the last reachable radius (every
@@ -22,16 +26,22 @@ from ..robot import Robot
 
 __all__ = ["band_limits", "workspace_boundary", "RAYS", "LimitView"]
 
+# Distance to a limit, in the quantity's unit, under which a bar turns amber.
+NEAR = {"free_length_mm": 20.0, "force_n": 2.0, "hinge_deg": 5.0, "cone_deg": 3.0}
 RAYS = 48
 REACH_M = 0.4          # m: the longest ray searched
 BISECTIONS = 14        # halvings of each ray: 0.4 m / 2**14 ≈ 25 µm
 
 
-def _entry(value: float, lo: float, hi: float) -> dict[str, Any]:
+def _entry(key: str, value: float, lo: float, hi: float, margin: float | None = None) -> dict[str, Any]:
     half = 0.5 * (hi - lo)
-    margin = min(value - lo, hi - value) / half if half > 0 and np.isfinite(value) else None
-    return {"value": float(value) if np.isfinite(value) else None, "lo": float(lo), "hi": float(hi),
-            "margin": None if margin is None else float(margin)}
+    finite = bool(np.isfinite(value))
+    if margin is None:
+        margin = min(value - lo, hi - value) / half if half > 0 and finite else None
+    distance = min(value - lo, hi - value) if finite else -np.inf
+    level = "limit" if distance <= 0 else "near" if distance < NEAR[key] else "ok"
+    return {"value": float(value) if finite else None, "lo": float(lo), "hi": float(hi),
+            "margin": None if margin is None else float(margin), "level": level}
 
 
 def band_limits(robot: Robot, pose: NDArray[np.float64], forces: NDArray[np.float64],
@@ -47,12 +57,12 @@ def band_limits(robot: Robot, pose: NDArray[np.float64], forces: NDArray[np.floa
         f_lo, f_hi = robot.force_limits[i]
         cone = np.degrees(values["cone_angle"][i])
         out.append({
-            "free_length_mm": _entry(values["free_length"][i] * 1e3, lo, hi),
-            "force_n": _entry(float(forces[i]), f_lo, f_hi),
-            "hinge_deg": _entry(np.degrees(values["hinge_angle"][i]), hinge_lo, hinge_hi),
-            # The cone allows 0..max; its margin is what is left of the allowed angle.
-            "cone_deg": {"value": float(cone), "lo": 0.0, "hi": float(cone_max),
-                         "margin": float(1.0 - cone / cone_max) if cone_max > 0 else None},
+            "free_length_mm": _entry("free_length_mm", values["free_length"][i] * 1e3, lo, hi),
+            "force_n": _entry("force_n", float(forces[i]), f_lo, f_hi),
+            "hinge_deg": _entry("hinge_deg", np.degrees(values["hinge_angle"][i]), hinge_lo, hinge_hi),
+            # The cone allows 0..max (0 is no limit); its margin is what is left of the allowed angle.
+            "cone_deg": _entry("cone_deg", float(cone), -np.inf, float(cone_max),
+                               float(1.0 - cone / cone_max) if cone_max > 0 else None) | {"lo": 0.0},
         })
     return out
 

@@ -2,13 +2,13 @@
 
 Channel names are those of the twin's data collection (``ctl.record``) — ``band_force(1..6)`` (N),
 ``PE(i)`` ``FPOS(i)`` ``APOS(i)`` ``RPOS(i)`` ``FVEL(i)`` (or ``X_PE``; user units, mm or deg),
-``accel(x|y|z)`` (m/s², twin only), ``pose(x..c)`` (m, rad: the true pose on the twin, the feedback
+``accel(x|y|z)`` (m/s², twin only), ``pose(x..c)`` (mm, deg: the true pose on the twin, the feedback
 pose elsewhere) — plus any ACSPL+ variable or global the controller can read (``read(name)``).
 Live samples are taken once per frame (the console's frame rate); a recording is the controller's
 own data collection, every controller cycle, into a file in the console's record folder (the
 browser cannot choose a path).
 
-Each channel has a unit (:func:`unit_of`: N, mm, deg, mm/s, m/s², m, rad or none) so the page draws
+Each channel has a unit (:func:`unit_of`: N, mm, deg, mm/s, m/s² or none) so the page draws
 one y-axis per unit. The trigger watches one of the chosen channels in the live samples: armed, it
 fires when the channel crosses ``level`` on the chosen edge (between two samples), keeps ``pre_s``
 of history before the crossing and ``post_s`` after it, and then holds the captured window (time
@@ -78,8 +78,9 @@ def _sampler(channel: str) -> Sampler:
             k = _SENSOR_INDEX[key].index(arg.lower())
             if key == "accel":
                 return _twin_accel(k)
-            return lambda ctl, state: float((state.pose_true if state.pose_true is not None
-                                             else state.pose_feedback)[k])
+            scale = 1e3 if k < 3 else float(np.degrees(1.0))     # user units beside the mm/deg readouts
+            return lambda ctl, state: scale * float((state.pose_true if state.pose_true is not None
+                                                     else state.pose_feedback)[k])
         axis = _axis(arg)
         if key in _AXIS_VARIABLES and axis is not None:
             return lambda ctl, state: float(ctl.variable(key, axis))
@@ -87,7 +88,7 @@ def _sampler(channel: str) -> Sampler:
 
 
 def unit_of(channel: str) -> str:
-    """The unit of a channel, for its y-axis: ``N``, ``mm``, ``deg``, ``mm/s``, ``m/s²``, ``m``, ``rad``
+    """The unit of a channel, for its y-axis: ``N``, ``mm``, ``deg``, ``mm/s``, ``m/s²``
     or ``""`` (a plain variable). APOS of A, B, C is the pose angle in deg; RPOS, FPOS, PE and FVEL
     are of the band (mm, mm/s of band at the nominal drum radius) on every axis."""
     m = _PREFIXED.match(channel)
@@ -102,7 +103,7 @@ def unit_of(channel: str) -> str:
     if key == "accel":
         return "m/s²"
     if key == "pose":
-        return "m" if arg.lower() in ("x", "y", "z") else "rad"
+        return "mm" if arg.lower() in ("x", "y", "z") else "deg"
     axis = _axis(arg)
     if key.upper() == "APOS":
         return "deg" if axis in (4, 5, 6) else "mm"      # A, B, C carry the pose angles

@@ -17,8 +17,14 @@ let jogTimer = null;
 let previewTimer = null;
 let lastFrame = null;
 let captureShown = 0;
-const terminalHistory = [];
-let historyAt = 0;
+// The terminal's lines typed and its transcript survive a reload (this browser's localStorage).
+const HISTORY_KEY = "hexaband.terminal.history", TRANSCRIPT_KEY = "hexaband.terminal.transcript";
+const stored = (key) => { try { return JSON.parse(localStorage.getItem(key) || "[]"); } catch { return []; } };
+const keep = (key, list, n) => { try { localStorage.setItem(key, JSON.stringify(list.slice(-n))); } catch { /* full */ } };
+const terminalHistory = stored(HISTORY_KEY);
+const transcript = stored(TRANSCRIPT_KEY);
+let historyAt = terminalHistory.length;
+let scopeFieldEdited = false;     // the channel field shows what the scope applies until someone types in it
 
 // The log shows the console's event log (every command, refusal, fault and clear, kept by the server
 // in JSON lines, so it survives a reload); page-only notes (not connected) are added in grey.
@@ -141,7 +147,9 @@ function onFrame(f) {
   showTeach(f.teach);
   showTrigger(f.scope);
   const rows = $("bands").tBodies[0].rows;
-  [[f.band_length_mm, 3], [f.band_force_n, 2], [f.following_error_um, 2]].forEach(([values, d], r) => {
+  const m = f.motors || {};
+  [[f.band_length_mm, 3], [f.band_force_n, 2], [f.following_error_um, 2], [m.rpos_mm || [], 4], [m.fpos_mm || [], 4],
+   [m.fvel_mm_s || [], 3]].forEach(([values, d], r) => {
     while (rows[r].cells.length < 7) rows[r].insertCell();
     values.forEach((v, k) => { rows[r].cells[k + 1].textContent = fmt(v, d); });
   });
@@ -156,6 +164,8 @@ function onFrame(f) {
   document.body.dataset.moving = String(f.moving);
   if (view) view.update(f, model);
   if (scope) scope.push(f.scope);
+  const field = $("scope-channels");
+  if (f.scope && !scopeFieldEdited && document.activeElement !== field) field.value = f.scope.channels.join(", ");
   $("record-state").textContent = f.scope.recording ? `recording to ${f.scope.recording}` : "";
   $("btn-record").textContent = f.scope.recording ? "Stop recording" : "Record";
   showProgram(f.program);
@@ -180,7 +190,8 @@ function showLimits(limits) {
       cell.querySelector(".val").textContent = fmt(e.value, 1);
       const bar = cell.querySelector(".bar");
       bar.style.width = `${(100 * m).toFixed(0)}%`;
-      bar.className = "bar" + (e.margin === null || e.margin < 0.05 ? " bad" : e.margin < 0.2 ? " warn" : "");
+      // The colour says "near a limit" in the quantity's own unit (the server's NEAR), not a share of the span.
+      bar.className = "bar" + (e.level === "limit" ? " bad" : e.level === "near" ? " warn" : "");
       cell.title = `${key}: ${fmt(e.value, 3)} in [${fmt(e.lo, 3)}, ${fmt(e.hi, 3)}], margin ${fmt(e.margin, 2)}`;
     });
   });
@@ -322,8 +333,10 @@ function schedulePreview() {
 
 function buildScope() {
   scope = new ScopePlot($("scope-plot"), $("scope-legend"), $("scope-cursors"));
+  $("scope-channels").addEventListener("input", () => { scopeFieldEdited = true; });
   $("btn-scope").addEventListener("click", () => {
     const channels = $("scope-channels").value.split(",").map((s) => s.trim()).filter(Boolean);
+    scopeFieldEdited = false;
     command("scope", { channels });
   });
   $("btn-pause").addEventListener("click", () => {
@@ -353,13 +366,19 @@ function buildProgram() {
 
 function buildTerminal() {
   const out = $("terminal-out");
-  const print = (text, cls) => {
+  const show = (text, cls) => {
     const line = document.createElement("div");
     line.textContent = text;
     line.className = cls;
     out.appendChild(line);
     out.scrollTop = out.scrollHeight;
   };
+  const print = (text, cls) => {
+    show(text, cls);
+    transcript.push([text, cls]);
+    keep(TRANSCRIPT_KEY, transcript, 200);
+  };
+  for (const [text, cls] of transcript.slice(-200)) show(text, cls);
   $("terminal-line").addEventListener("keydown", async (ev) => {
     const input = $("terminal-line");
     if (ev.key === "ArrowUp" || ev.key === "ArrowDown") {
@@ -371,6 +390,7 @@ function buildTerminal() {
     if (ev.key !== "Enter" || !input.value.trim()) return;
     const line = input.value.trim();
     terminalHistory.push(line);
+    keep(HISTORY_KEY, terminalHistory, 100);
     historyAt = terminalHistory.length;
     input.value = "";
     print(`> ${line}`, "cmd");

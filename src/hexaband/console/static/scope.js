@@ -6,7 +6,28 @@ const SPAN_POINTS = 900;          // samples kept: 30 s at 30 frames/s
 const COLOURS = ["#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f",
                  "#bcbd22", "#17becf", "#000000", "#aa0088"];
 
-const fmt = (v) => (v === null || v === undefined || Number.isNaN(v) ? "—" : Number(v).toPrecision(6));
+// Readouts in fixed decimals per unit (0.1 µm, 0.1 mdeg, 1 mN, ...): noise of 1e-13 mm/s reads 0.000.
+const DECIMALS = { mm: 4, deg: 4, "mm/s": 3, "deg/s": 3, N: 3, "m/s²": 4, s: 4 };
+const fmt = (v, unit) => {
+  if (v === null || v === undefined || Number.isNaN(v)) return "—";
+  const text = unit in DECIMALS ? Number(v).toFixed(DECIMALS[unit]) : Number(v).toPrecision(6);
+  return /^-0(\.0*)?$/.test(text) ? text.slice(1) : text;
+};
+
+// Tick labels with as many decimals as the tick step needs (never "0.012 / 0.012" for a narrow range
+// or "-0"): the step's own decimal places, plus one where the ticks are not whole multiples of it.
+export function tickLabels(splits) {
+  const finite = splits.filter((v) => Number.isFinite(v));
+  if (finite.length < 2) return splits.map((v) => fmt(v));
+  const step = Math.min(...finite.slice(1).map((v, i) => Math.abs(v - finite[i])).filter((d) => d > 0));
+  let decimals = Math.max(0, Math.ceil(-Math.log10(step) - 1e-9));
+  const distinct = (d) => new Set(finite.map((v) => v.toFixed(d))).size === finite.length;
+  while (!distinct(decimals) && decimals < 15) decimals += 1;
+  return splits.map((v) => {
+    const text = v.toFixed(decimals);
+    return /^-0(\.0*)?$/.test(text) ? text.slice(1) : text;
+  });
+}
 
 export class ScopePlot {
   constructor(container, legend, cursors) {
@@ -34,8 +55,9 @@ export class ScopePlot {
     const series = [{ label: "t (s)" }, ...channels.map((c, k) => ({
       label: units[k] ? `${c} [${units[k]}]` : c, stroke: COLOURS[k % COLOURS.length], width: 1.2,
       scale: scaleOf(units[k]) }))];
-    const axes = [{ label: "controller time (s)" }, ...distinct.map((u, k) => ({
-      scale: u, label: u, side: k % 2 === 0 ? 3 : 1, grid: { show: k === 0 } }))];
+    const axes = [{ label: "controller time (s)", values: (u, splits) => tickLabels(splits) },
+      ...distinct.map((u, k) => ({ scale: u, label: u, side: k % 2 === 0 ? 3 : 1, grid: { show: k === 0 },
+                                   size: 64, values: (plot, splits) => tickLabels(splits) }))];
     const scales = { x: { time: false } };
     for (const u of distinct) scales[u] = { auto: true };
     this.plot = new uPlot({
@@ -89,7 +111,7 @@ export class ScopePlot {
       item.className = "legend-item";
       item.style.color = COLOURS[k % COLOURS.length];
       item.dataset.channel = c;
-      item.textContent = `${c} = ${fmt(values[k])}${this.units[k] ? " " + this.units[k] : ""}`;
+      item.textContent = `${c} = ${fmt(values[k], this.units[k])}${this.units[k] ? " " + this.units[k] : ""}`;
       this.legend.appendChild(item);
     });
   }
@@ -112,7 +134,7 @@ export class ScopePlot {
       lines.push(`Δt = ${fmt(B - A)} s`);
       this.channels.forEach((c, k) => {
         const dy = a[k] === null || b[k] === null ? null : b[k] - a[k];
-        lines.push(`Δ${c} = ${fmt(dy)}${this.units[k] ? " " + this.units[k] : ""}`);
+        lines.push(`Δ${c} = ${fmt(dy, this.units[k])}${this.units[k] ? " " + this.units[k] : ""}`);
       });
     }
     this.cursorBox.textContent = lines.join(" · ");
