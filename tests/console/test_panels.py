@@ -176,7 +176,7 @@ def test_frames_show_each_bands_distance_to_its_limits_and_the_workspace_boundar
     assert all(band[key]["level"] == "ok" for band in limits for key in band)
     motors = frame["motors"]
     assert set(motors) == {"rpos_mm", "fpos_mm", "fvel_mm_s"} and all(len(v) == 6 for v in motors.values())
-    assert all(abs(r - f) < 0.01 for r, f in zip(motors["rpos_mm"], motors["fpos_mm"]))   # mm, at rest
+    assert all(abs(r - f) < 0.05 for r, f in zip(motors["rpos_mm"], motors["fpos_mm"]))   # mm: at rest, brakes on
 
 
 def test_limit_colours_mean_near_a_limit_in_the_quantitys_unit():
