@@ -257,7 +257,7 @@ def test_cli_prints_to_stdout_and_reads_the_robot_file(gen_cli, tmp_path):
 
 @pytest.mark.parametrize("args, message", [
     (("--level", "exact"), "--level 'exact' is not a transmission model; allowed: ideal, winding, full, elastic"),
-    (("--out", "/nonexistent-dir/ik.prg"), "directory /nonexistent-dir does not exist"),
+    (("--out", "/dev/null/ik.prg"), "its directory /dev/null: is a file"),
     (("--robot", "/nonexistent.toml"), "--robot /nonexistent.toml: no such file"),
 ])
 def test_cli_errors_are_clear(gen_cli, args, message):
@@ -266,12 +266,19 @@ def test_cli_errors_are_clear(gen_cli, args, message):
 
 
 def test_cli_error_through_main_has_no_traceback(monkeypatch, capsys, tmp_path):
-    monkeypatch.setattr(sys, "argv", ["hexaband", "acspl", "--out", str(tmp_path / "missing" / "ik.prg")])
+    (tmp_path / "afile").write_text("not a directory")
+    monkeypatch.setattr(sys, "argv", ["hexaband", "acspl", "--out", str(tmp_path / "afile" / "ik.prg")])
     with pytest.raises(SystemExit) as exit_info:
         main()
     assert exit_info.value.code == 2
     err = " ".join(capsys.readouterr().err.split())
-    assert "error:" in err and "does not exist" in err and "Traceback" not in err
+    assert "error:" in err and "is a file" in err and "Traceback" not in err
+
+
+def test_cli_creates_the_directory_of_its_output(gen_cli, tmp_path):
+    out = tmp_path / "missing" / "sub" / "ik.prg"
+    result = gen_cli("acspl", "--out", out)
+    assert result.exit_code == 0 and out.read_text(encoding="utf-8").startswith("!")
 
 
 def test_cli_refuses_a_directory_as_out(gen_cli, tmp_path):
