@@ -101,3 +101,13 @@ def test_tables_are_whole_when_piped(tmp_path):
     assert out.returncode == 0, out.stderr
     assert "…" not in out.stdout and "motor mm (full)" in out.stdout
     assert max(len(line) for line in out.stdout.splitlines()) > 80
+
+
+def test_acspl_run_loads_an_exported_program_file(invoke, tmp_path):
+    header = "#/ Controller version = 5.00\n#0\nGLOBAL INT K\nK = 2\nSTOP\n#3\nGLOBAL INT K\n"
+    (tmp_path / "good.prg").write_text(header + "K = K + 1\nSTOP\n")
+    result = invoke("acspl", "run", tmp_path / "good.prg", "--buffer", "3", "--json")
+    assert result.exit_code == 0 and json.loads(result.stdout)["globals"] == {"K": 1}
+    (tmp_path / "bad.prg").write_text(header + "K = K +* 1\n")
+    result = invoke("acspl", "run", tmp_path / "bad.prg")
+    assert result.exit_code == 2 and "bad.prg, buffer 3, line 2, column 8" in result.output

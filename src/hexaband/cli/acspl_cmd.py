@@ -9,6 +9,7 @@ run-time errors at the file's line and column.
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -58,10 +59,15 @@ def acspl(ctx: typer.Context, robot_file: RobotOption = None, level: LevelOption
     err_console.print(f"wrote {out} ({len(text.splitlines())} lines, level {level})", highlight=False)
 
 
-def _where(file: Path, error) -> str:
-    """``FILE, line L, column C: message (?code)`` for an ACSPL+ error."""
+_EXPORTED = re.compile(r"^#(/|\s*\d+\s*$)", re.M)     # a controller's exported file: #/ header, #N buffers
+
+
+def _where(file: Path, error, exported: bool = False) -> str:
+    """``FILE, line L, column C: message (?code)`` for an ACSPL+ error (with the buffer for an
+    exported program file, whose line numbers count within each buffer)."""
     at = f", line {error.line}" + (f", column {error.column}" if error.column else "") if error.line else ""
-    return f"{file}{at}: {error.detail} (?{error.code})"
+    buffer = f", buffer {error.buffer}" if exported and error.buffer is not None else ""
+    return f"{file}{buffer}{at}: {error.detail} (?{error.code})"
 
 
 def _globals(ctl) -> dict[str, Any]:
@@ -90,8 +96,9 @@ def run(file: Annotated[Path, typer.Argument(help="ACSPL+ program file (.prg, te
         robot_file: RobotOption = None, json: JsonOption = False) -> None:
     """Run an ACSPL+ program on the digital twin until it ends; errors name the file's line and column.
 
-    Exit code 2 for a program that does not compile, 1 for a run-time error, a program still running
-    at --timeout or a latched fault.
+    A controller's exported program file (#/ header lines, #N before each buffer's text) loads every
+    buffer it holds, and --buffer runs. Exit code 2 for a program that does not compile, 1 for a
+    run-time error, a program still running at --timeout or a latched fault.
     """
     from ..acspl.errors import CompileError
     from ..backends import connect
@@ -107,10 +114,16 @@ def run(file: Annotated[Path, typer.Argument(help="ACSPL+ program file (.prg, te
         raise InputError(f"FILE {file}: not UTF-8 text; give an ACSPL+ program file") from None
     names = [c.strip() for c in channels.split(",") if c.strip()]
     with connect("sim", robot=robot_from_option(robot_file)) as ctl:
+        exported = bool(_EXPORTED.search(text))
         try:
-            ctl.load_program(buffer, text)
+            if exported:
+                loaded = ctl.load_program_file(text, autoexec=False)
+                if buffer not in loaded:
+                    raise InputError(f"--buffer {buffer}: {file} holds buffers {', '.join(map(str, loaded))}")
+            else:
+                ctl.load_program(buffer, text)
         except CompileError as exc:
-            raise InputError(f"does not compile: {_where(file, exc)}") from None
+            raise InputError(f"does not compile: {_where(file, exc, exported)}") from None
         recording = None if record is None else ctl.record(names, path=str(record))
         if enable:
             ctl.enable()
@@ -127,7 +140,7 @@ def run(file: Annotated[Path, typer.Argument(help="ACSPL+ program file (.prg, te
         faults = [str(f) for f in ctl.faults]
         data = {"file": str(file), "buffer": buffer, "simulated_s": ctl.time - start, "line": status["line"],
                 "ended": not still_running and error is None,
-                "error": None if error is None else _where(file, error),
+                "error": None if error is None else _where(file, error, exported),
                 "error_code": None if error is None else error.code, "timed_out": still_running,
                 "faults": faults, "globals": _globals(ctl),
                 "recording": None if record is None else str(record),
