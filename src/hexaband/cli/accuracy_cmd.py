@@ -50,13 +50,15 @@ def accuracy(
         return
     console.print(f"{len(result.poses)} reachable poses within ±{position_range:g} mm (turned ±{angle_range:g}°); "
                   f"true pose read {settle:g} s after each move")
-    table = Table("level", "position max mm", "position rms mm", "angle max deg", "angle rms deg", "faults")
+    table = Table("level", "position max mm", "position rms mm", "angle max deg", "angle rms deg", "faults",
+                  "skipped")
     rows = dict(data["levels"])
     if "hysteresis" in data:
         rows[f"hysteresis ({data['hysteresis']['level']})"] = data["hysteresis"]
     for name, row in rows.items():
         table.add_row(name, f"{row['max_position_mm']:.5f}", f"{row['rms_position_mm']:.5f}",
-                      f"{row['max_angle_deg']:.5f}", f"{row['rms_angle_deg']:.5f}", str(len(row["faults"])))
+                      f"{row['max_angle_deg']:.5f}", f"{row['rms_angle_deg']:.5f}", str(len(row["faults"])),
+                      str(len(row["skipped"])))
     console.print(table)
     for p in data.get("plots", []):
         console.print(f"plot: {p}")

@@ -117,11 +117,15 @@ class TwinReading:
         Encoder counts of the six motors.
     faults : tuple of str
         Faults latched or the refusal that stopped the run; empty when none.
+    skipped : bool
+        True when no fault latched but the pose has no figure: the move there was refused, or there is
+        no room to approach it from beyond (a skipped pose, not a fault).
     """
 
     true: NDArray[np.float64]
     counts: NDArray[np.int64]
     faults: tuple[str, ...]
+    skipped: bool = False
 
 
 def measure_pose(robot: Robot, settle: float, item: tuple[str, NDArray[np.float64], float]) -> TwinReading:
@@ -133,7 +137,7 @@ def measure_pose(robot: Robot, settle: float, item: tuple[str, NDArray[np.float6
     if overshoot > 0:
         beyond = pose + overshoot * (pose - robot.home_pose)
         if not bool(twin_can_rest(robot, beyond)):       # no room to come from the other side: no figure
-            return TwinReading(np.full(6, np.nan), np.zeros(6, dtype=np.int64), ("no room beyond the pose",))
+            return TwinReading(np.full(6, np.nan), np.zeros(6, dtype=np.int64), ("no room beyond the pose",), True)
         targets = [beyond, pose]
     with _connect(robot, level) as ctl:
         ctl.enable()
@@ -143,7 +147,7 @@ def measure_pose(robot: Robot, settle: float, item: tuple[str, NDArray[np.float6
                 ctl.wait()
             ctl.sleep(settle)
         except HexabandError as exc:         # a refused move or latched faults: this pose has no figure
-            return TwinReading(np.full(6, np.nan), np.zeros(6, dtype=np.int64), (str(exc),))
+            return TwinReading(np.full(6, np.nan), np.zeros(6, dtype=np.int64), (str(exc),), not ctl.faults)
         state = ctl.state()
         faults = tuple(str(f) for f in ctl.faults)
     true = np.asarray(state.pose_true, dtype=np.float64) if state.pose_true is not None else np.full(6, np.nan)
@@ -165,6 +169,8 @@ class LevelAccuracy:
         rad, rotation angle from the commanded to the true orientation.
     faults : list of str
         Faults latched on any run (none expected).
+    skipped : list of str
+        Why poses have no figure without a fault (a refused move, no room to approach from beyond).
     """
 
     level: str
@@ -172,6 +178,7 @@ class LevelAccuracy:
     position_error: NDArray[np.float64]
     angle_error: NDArray[np.float64]
     faults: list[str] = field(default_factory=list)
+    skipped: list[str] = field(default_factory=list)
 
     def figures(self) -> dict[str, float]:
         """max and rms of both errors in µm and µrad, and in mm and deg for people."""
@@ -218,7 +225,8 @@ class AccuracyMap:
             measured = int(np.sum(np.isfinite(acc.position_error) & np.isfinite(acc.angle_error)))
             return {**acc.figures(), "poses_measured": measured,
                     "position_error_um": (acc.position_error * 1e6).tolist(),
-                    "angle_error_urad": (acc.angle_error * 1e6).tolist(), "faults": acc.faults}
+                    "angle_error_urad": (acc.angle_error * 1e6).tolist(), "faults": acc.faults,
+                    "skipped": acc.skipped}
 
         out = {"poses_mm_deg": [np.r_[p[:3] * 1e3, np.degrees(p[3:])].tolist() for p in self.poses],
                "settle_s": self.settle_s, "levels": {n: level(a) for n, a in self.levels.items()},
@@ -226,6 +234,12 @@ class AccuracyMap:
         if self.hysteresis is not None:
             out["hysteresis"] = {"level": self.hysteresis.level, **level(self.hysteresis)}
         return out
+
+
+def _faults_and_skips(readings: list[TwinReading]) -> tuple[list[str], list[str]]:
+    """The distinct faults of the runs that faulted, and the reasons of the poses skipped."""
+    return (sorted({f for r in readings if not r.skipped for f in r.faults}),
+            sorted({f for r in readings if r.skipped for f in r.faults}))
 
 
 def accuracy_map(robot: Robot, poses: ArrayLike | None = None, levels: tuple[str, ...] | None = None,
@@ -271,12 +285,12 @@ def accuracy_map(robot: Robot, poses: ArrayLike | None = None, levels: tuple[str
         chunk = runs[j * n:(j + 1) * n]
         true = np.stack([r.true for r in chunk])
         dp, da = pose_error(poses, true)
-        out[lv] = LevelAccuracy(lv, true, dp, da, sorted({f for r in chunk for f in r.faults}))
+        out[lv] = LevelAccuracy(lv, true, dp, da, *_faults_and_skips(chunk))
     loop = None
     if extra:
         first = out[levels[-1]].true_poses
         true = np.stack([r.true for r in extra])
         dp, da = pose_error(first, true)
-        loop = LevelAccuracy(levels[-1], true, dp, da, sorted({f for r in extra for f in r.faults}))
+        loop = LevelAccuracy(levels[-1], true, dp, da, *_faults_and_skips(extra))
     described = executor.describe() if executor is not None else {"kind": "serial", "workers": 1}
     return AccuracyMap(poses, out, float(settle), loop, described)
