@@ -105,3 +105,13 @@ def test_cli_accuracy_json(tmp_path):
     assert full["max_position_um"] > 5 and full["max_angle_urad"] > 5
     assert len(data["poses_mm_deg"]) == full["poses_measured"] >= 4 and "hysteresis" not in data
     assert all((tmp_path / name).exists() for name in ("accuracy_full.png",))
+
+
+def test_a_skipped_pose_is_not_a_fault():
+    from hexaband.analysis.accuracy.map import TwinReading, _faults_and_skips
+
+    nan, zero = np.full(6, np.nan), np.zeros(6, dtype=np.int64)
+    readings = [TwinReading(np.zeros(6), zero, ()), TwinReading(nan, zero, ("no room beyond the pose",), True),
+                TwinReading(nan, zero, ("axis 0 (band 1): BAND_SLACK (MERR 5101: band slack)",))]
+    faults, skipped = _faults_and_skips(readings)
+    assert faults == ["axis 0 (band 1): BAND_SLACK (MERR 5101: band slack)"] and skipped == ["no room beyond the pose"]
