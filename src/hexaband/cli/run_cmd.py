@@ -8,7 +8,7 @@ from typing import Annotated, Any
 
 import typer
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
-from rich.table import Table
+from rich.table import Column, Table
 
 from typing import TYPE_CHECKING
 
@@ -109,7 +109,10 @@ def _print(s: dict[str, Any]) -> None:
     what = "dry run" if s["dry_run"] else "run"
     verdict = "[green]ok[/]" if s["ok"] else "[red]failed[/]"
     console.print(f"[bold]{s['program']}[/] ({s['mode']}-side on {s['controller']}), {what}: {verdict}")
-    table = Table("step", "ok", "duration (s)", "time scale", "tracking error (mm)", "note")
+    # The step names stay on one line; the note (refusals, files written) wraps when the terminal is narrow.
+    # Columns: duration, time scale of the plan, largest tracking error (true pose against the plan).
+    table = Table(Column("step", no_wrap=True), "ok", Column("time s", justify="right"), Column("scale", justify="right"),
+                  Column("track mm", justify="right"), Column("note", ratio=1))
     for step in s["steps"]:
         note = step.get("message") or "\n".join(step.get("problems") or [])
         table.add_row(step["label"], "yes" if step["ok"] else "[red]no[/]", _fmt(step.get("duration_s"), 3),
