@@ -17,6 +17,13 @@ import hexaband
 from hexaband.robot import default_robot_path
 
 
+@pytest.fixture(autouse=True)
+def _scratch_directory(tmp_path, monkeypatch):
+    """Every test runs in a scratch directory: what a command writes by default (out/...) never lands in
+    the checkout (tests name the checkout's files from their own path, never from the working directory)."""
+    monkeypatch.chdir(tmp_path)
+
+
 @pytest.fixture(scope="session")
 def robot() -> hexaband.Robot:
     """The packaged default robot."""

@@ -19,12 +19,6 @@ from hexaband.robot import default_robot_path
 ENTRY_POINT = Path(sys.executable).with_name("hexaband")
 
 
-@pytest.fixture(autouse=True)
-def _scratch_directory(tmp_path, monkeypatch):
-    """Every CLI test runs in a scratch directory: default outputs (out/...) never land in the checkout."""
-    monkeypatch.chdir(tmp_path)
-
-
 @pytest.fixture(scope="session")
 def invoke() -> Callable[..., Result]:
     """``invoke(*args)``: run ``hexaband ARGS`` in-process with typer's CliRunner."""
