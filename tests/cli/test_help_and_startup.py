@@ -12,7 +12,8 @@ import pytest
 from hexaband.cli import app
 
 COMMANDS = ["ik", "fk", "check", "compensation", "tour", "demo", "sim-server", "acspl", "workspace", "modes",
-            "modal", "run", "calibrate", "accel-range", "dashboard", "robot show", "robot validate"]
+            "modal", "run", "calibrate", "accel-range", "dashboard", "robot show", "robot validate",
+            "acspl run", "plot", "warm", "sample-data"]
 
 
 def help_text(*command: str) -> str:
