@@ -8,7 +8,7 @@ import sys
 import typer
 
 from . import (accuracy_cmd, acspl_cmd, analysis_cmd, calibrate_cmd, compensation_cmd, dashboard_cmd, demo_cmd,
-               kinematics_cmd, modal_cmd, robot_cmd, run_cmd, server_cmd, tour_cmd)
+               kinematics_cmd, measure_cmd, modal_cmd, robot_cmd, run_cmd, server_cmd, tour_cmd)
 from . import data_cmd, plot_cmd, warm_cmd
 from .errors import HexabandGroup
 
@@ -39,18 +39,18 @@ analysis_cmd.register(app)
 modal_cmd.register(app)
 run_cmd.register(app)
 calibrate_cmd.register(app)
+measure_cmd.register(app)
 dashboard_cmd.register(app)
 
 
 # Commands that evaluate the model at a pose or two: microseconds of kernel work, against about a
 # second of numba start-up (typing context, loading the cached machine code) on the first jitted call.
 # For them the kernels run interpreted (NUMBA_DISABLE_JIT), with the same code and results.
-SINGLE_POSE_COMMANDS = ("ik", "fk", "check", "robot", "acspl")
+SINGLE_POSE_COMMANDS = ("ik", "fk", "check", "robot")   # acspl sweeps the workspace for its envelope
 
 
 def main() -> None:
     """Console entry point."""
-    simulates = sys.argv[1:3] == ["acspl", "run"]          # a program on the twin: compiled kernels
-    if len(sys.argv) > 1 and sys.argv[1] in SINGLE_POSE_COMMANDS and not simulates and "numba" not in sys.modules:
+    if len(sys.argv) > 1 and sys.argv[1] in SINGLE_POSE_COMMANDS and "numba" not in sys.modules:
         os.environ.setdefault("NUMBA_DISABLE_JIT", "1")
     app()

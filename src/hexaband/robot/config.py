@@ -89,6 +89,9 @@ def _positive_range(v: tuple[float, float]) -> tuple[float, float]:
 
 
 PI = math.pi
+ELASTIC_STRAIN = 0.01   # bending strain t/(2·r0) a band takes elastically: spring steel's order (hexaband's bound)
+ELASTIC_STRESS = 3e9    # Pa: or this stress (E·strain), for soft materials that stay elastic further
+SCALE_FACTOR = 20.0     # joints further out than this many longest free lengths: the file is not in m
 
 
 class _Strict(BaseModel):
@@ -154,6 +157,13 @@ class BandConfig(_Strict):
         None, description="N·m per m/s²: torque per commanded acceleration")
     critical_position_error: PositiveFloat = Field(
         0.002, description="m: |PE| above this is a critical position error fault (CERRV)")
+    # Thermal expansion (optional: a file without them has no thermal model).
+    thermal_expansion: Annotated[float, Field(ge=0.0, le=1e-4)] | None = Field(
+        None, description="1/K: linear expansion coefficient of the band (steel ≈ 11.5e-6), 0 … 1e-4; "
+        "None: the band does not expand")
+    drum_thermal_expansion: Annotated[float, Field(ge=0.0, le=1e-4)] | None = Field(
+        None, description="1/K: linear expansion coefficient of the drum core (aluminium ≈ 23e-6), 0 … 1e-4; "
+        "None: the drum does not expand")
 
     @model_validator(mode="after")
     def _lengths_fit(self) -> "BandConfig":
@@ -181,6 +191,18 @@ class BandConfig(_Strict):
         if not 1e-9 <= per_count <= 1e-4:
             raise ValueError(f"belt_ratio {self.belt_ratio:g} and counts_per_rev {self.counts_per_rev} give "
                              f"{per_count:.3g} m of band per encoder count; a servo works with 1e-09 … 0.0001 m")
+        return self
+
+    @model_validator(mode="after")
+    def _bending_elastic(self) -> "BandConfig":
+        # Wound on its core the band bends to strain t/(2·r0); past the elastic limit it stays bent.
+        strain = self.thickness / (2 * self.core_radius)
+        limit = max(ELASTIC_STRAIN, ELASTIC_STRESS / self.youngs_modulus)
+        if strain > limit:
+            raise ValueError(f"thickness {self.thickness:g} m on core_radius {self.core_radius:g} m bends the band to "
+                             f"{strain:.3g} strain (t/(2·r0)); its elastic limit is {limit:.3g} (the larger of "
+                             f"{ELASTIC_STRAIN:g} and {ELASTIC_STRESS / 1e9:g} GPa / youngs_modulus): a larger core "
+                             "or a thinner band")
         return self
 
 
@@ -238,6 +260,16 @@ class ControllerConfig(_Strict):
     model_feedforward: bool = Field(
         True, description="add inverse-dynamics torque feed-forward through the bands to each servo "
         "(hexaband's choice; off: per-axis acceleration feed-forward only)")
+    compensation: Literal["ideal", "winding", "full", "elastic", "thermal"] | None = Field(
+        None, description="compensation level of the built-in CONNECT this file is meant for (a calibration "
+        "writes the level it was fitted at); None: the twin's default, full")
+    reference_temperature: Annotated[float, Field(ge=-100.0, le=200.0)] = Field(
+        20.0, description="°C: temperature at which the file's lengths and radii hold, -100 … 200")
+    temperature_noise: Annotated[float, Field(ge=0.0, le=10.0)] = Field(
+        0.005, description="K: standard deviation of the temperature channel's reading (the twin's sensor; "
+        "hexaband's choice)")
+    temperature_lag: Annotated[float, Field(ge=0.0, le=3600.0)] = Field(
+        2.0, description="s: time constant of the temperature sensor's first-order lag (hexaband's choice)")
 
     @model_validator(mode="after")
     def _whole_ticks(self) -> "ControllerConfig":
@@ -276,6 +308,35 @@ class RobotConfig(_Strict):
                         raise ValueError(
                             f"bands[{i}].{key} and bands[{j}].{key} coincide at {points[i].tolist()} m; "
                             "joints must be at least 1e-6 m apart")
+        return self
+
+    @model_validator(mode="after")
+    def _wound_drums_apart(self) -> "RobotConfig":
+        # Each drum, its whole band wound, reaches r = sqrt(r0² + t·L/π) from its axis; the drums sit at
+        # their base joints (within a core radius), so two of them must stand further apart than their
+        # two full radii.
+        points = np.array([b.base_joint for b in self.bands])
+        full = [math.sqrt(b.core_radius ** 2 + b.thickness * b.total_length / PI) for b in self.bands]
+        for i in range(6):
+            for j in range(i + 1, 6):
+                gap = float(np.linalg.norm(points[i] - points[j]))
+                if gap < full[i] + full[j]:
+                    raise ValueError(f"bands[{i}] and bands[{j}]: fully wound drums of radius {full[i]:.3g} m and "
+                                     f"{full[j]:.3g} m (sqrt(r0² + t·total_length/π)) overlap, their base joints "
+                                     f"{gap:.3g} m apart; shorten the bands or move the drums apart")
+        return self
+
+    @model_validator(mode="after")
+    def _metre_scale(self) -> "RobotConfig":
+        # A file written in mm has joints a thousand times further out than its bands are long.
+        reach = max(float(np.abs(np.array(getattr(b, key))).max()) for b in self.bands
+                    for key in ("base_joint", "platform_joint"))
+        reach = max(reach, float(np.abs(np.array(self.home_pose[:3])).max()))
+        longest = max(b.free_length[1] for b in self.bands)
+        if reach > SCALE_FACTOR * longest:
+            raise ValueError(f"positions look like millimetres: a joint or the home position lies {reach:g} m out, "
+                             f"{reach / longest:.0f} times the longest free_length {longest:g} m; robot files "
+                             "are in m")
         return self
 
 

@@ -11,7 +11,8 @@ per buffer; RET restores what they interrupted, waits included.
 
 Each buffer has an instruction budget per cycle (``compiler.CYCLE_BUDGET`` operations, its lines,
 BLOCK bodies and loop turns together); a buffer that spends it stops with
-``?3045`` and the cycle goes on, so no program can hold the controller: STOP, KILL, queries and the
+``?3045`` and the cycle goes on; a CALL nested deeper than ``MAX_CALL_DEPTH`` stops it with ``?3046``.
+So no program can hold the controller: STOP, KILL, queries and the
 other buffers are served in the same cycle.
 
 Loading is two steps so that the slow one may run outside the twin's lock: :meth:`ProgramManager.compile`
@@ -38,7 +39,7 @@ from ...acspl import errors as codes
 from ...acspl.commands import COMMANDS
 from ...acspl.errors import AcsplError, CompileError, RuntimeFault
 from ...acspl.format import format_value
-from ...acspl.limits import Deadline
+from ...acspl.limits import Deadline, no_collection
 from ...acspl.parser import RULES, STATEMENTS, parse, parse_expression
 from ...control import codes as B
 from ...errors import HexabandError, InputError, UnreachablePoseError
@@ -54,6 +55,7 @@ __all__ = ["ProgramManager", "BufferState", "ImmediateResult", "LoadedProgram"]
 
 
 BUFFERS = 10
+MAX_CALL_DEPTH = 100         # hexaband: CALLs one buffer may nest (its return stack); one more stops it with ?3046
 # A statement's keyword by its node, for the messages (terminal lines may not hold every kind).
 _KEYWORD = {entry.node: word for word, entry in STATEMENTS.items()}
 
@@ -75,6 +77,7 @@ class BufferState:
     till_deadline_ms: float | None = None
     tilling: bool = False                 # a TILL is waiting (it was false at least once)
     waiting_motion: list[int] | None = None
+    network: bool = False                 # loaded from the network: its writes pass the WriteGuard as such
     in_routine: list["_Interrupted"] = field(default_factory=list)   # the autoroutine running, if any
     edges: list[bool] = field(default_factory=list)
     error: AcsplError | None = None
@@ -148,7 +151,7 @@ class ProgramManager:
             raise InputError(f"buffer {index!r} not known; buffers are 0..{len(self.buffers) - 1}")
         return self.buffers[int(index)]
 
-    def compile(self, index: int, text: str) -> LoadedProgram:
+    def compile(self, index: int, text: str, deadline: Deadline | None = None) -> LoadedProgram:
         """Compile a program for a buffer without touching the controller: a pure, bounded step.
 
         It reads a copy of the declared globals and nothing else that changes, so a server calls it
@@ -167,9 +170,17 @@ class ProgramManager:
             (``hexaband.acspl.limits``).
         """
         self._buffer(index)
-        deadline = Deadline(buffer=index)
-        tree = parse(text, index, deadline)
-        program = compile_program(tree, self._symbols(), self.memory, index, text, deadline)
+        deadline = deadline or Deadline(buffer=index)
+        failure = None
+        with no_collection():
+            try:
+                program = compile_program(parse(text, index, deadline), self._symbols(), self.memory, index,
+                                          text, deadline)
+            except AcsplError as exc:
+                # A copy without the traceback, so the tokens and the tree go now, still uncollected.
+                failure = exc.located()
+        if failure is not None:
+            raise failure
         return LoadedProgram(int(index), program)
 
     def install(self, loaded: LoadedProgram) -> None:
@@ -188,8 +199,10 @@ class ProgramManager:
                 raise CompileError(codes.DUPLICATE_NAME, f"{name} was declared meanwhile as {known[0]}"
                                    f"{''.join(f'({d})' for d in known[1])}; load the program again", index)
         self._declare(program.new_globals)
+        # A program installed while a network command runs came from the network (``WriteGuard``).
         self.buffers[index] = BufferState(text=program.text, program=program, locals_=_locals(program),
-                                          edges=[False] * len(program.autoroutines))
+                                          edges=[False] * len(program.autoroutines),
+                                          network=self.controller.write_guard.network)
         self._loaded = [(k, b) for k, b in enumerate(self.buffers) if b.program is not None]
 
     def load(self, index: int, text: str) -> None:
@@ -297,27 +310,48 @@ class ProgramManager:
         """The value of an ACSPL+ expression: a variable (``RPOS(0)``, ``X_APOS``, ``MST(0).#MOVE``,
         a global or one of its elements) in user units, an int where the expression is INT; a bare
         array name gives a copy of the array."""
-        cached = self._compiled.get(text)
-        if cached is not None and cached[0] == self.global_symbols:
-            fn = cached[1]
-        else:
-            expr = parse_expression(text)
-            if isinstance(expr, A.Name) and not expr.indices:
-                kind_dims = self.global_symbols.get(expr.name)
-                if kind_dims is not None and kind_dims[1]:
-                    return self.globals[expr.name].copy()
-            fn = compile_expression(expr, self._symbols(), self.memory)
-            # Compiled queries are kept by their text (a poll repeats the same few), valid while the
-            # declared globals stay as they were.
-            if len(self._compiled) >= QUERY_CACHE_SIZE:
-                self._compiled.clear()
-            self._compiled[text] = (dict(self.global_symbols), fn)
+        fn = self._query_function(text)
+        if fn is None:
+            return self.globals[text.strip().upper()].copy()
         try:
             value = fn(self.globals, {})
         except _RUNTIME_ERRORS as exc:
             raise _runtime_error(exc) from exc
         # An INT (a GLOBAL INT, an integer expression) stays an int, as the terminal shows it.
         return int(value) if isinstance(value, (int, np.integer)) and not isinstance(value, bool) else float(value)
+
+    def _query_function(self, text: str) -> Any:
+        """The compiled function of a query's expression (None for a bare array name: its copy is the
+        value). Compiled queries are kept by their text (a poll repeats the same few), valid while the
+        declared globals stay as they were."""
+        cached = self._compiled.get(text)
+        if cached is not None and cached[0] == self.global_symbols:
+            return cached[1]
+        symbols = dict(self.global_symbols)
+        expr = parse_expression(text)
+        if isinstance(expr, A.Name) and not expr.indices:
+            kind_dims = symbols.get(expr.name)
+            if kind_dims is not None and kind_dims[1]:
+                return None
+        fn = compile_expression(expr, self._symbols(), self.memory)
+        if len(self._compiled) >= QUERY_CACHE_SIZE:
+            self._compiled.clear()
+        self._compiled[text] = (symbols, fn)
+        return fn
+
+    def prepare(self, line: str) -> None:
+        """Compile a terminal line (``?expr`` or a command) into the caches without running it, so that
+        its run under the twin's lock finds it compiled: the server calls this outside the lock. Pure
+        apart from the caches; a line that declares globals is left to its run, and one that does
+        not compile is kept with its error, which the run raises without compiling it again."""
+        text = line.strip()
+        try:
+            if text.startswith("?"):
+                self._query_function(text[1:])
+            elif text and text not in self._immediate:
+                self._compile_line(text, declare=False)
+        except HexabandError:
+            return       # a query's error (not kept: queries are short) comes again from its run
 
     def write(self, name: str, value: float) -> None:
         """Assign a finite number to a writable variable or element (``VEL(0)``, ``G``, ``G(3)``), as
@@ -338,6 +372,8 @@ class ProgramManager:
         """
         cached = self._immediate.get(text)
         program = cached[1] if cached is not None and cached[0] == self.global_symbols else self._compile_line(text)
+        if isinstance(program, AcsplError):
+            raise program.located()         # a fresh copy: the kept one gathers no tracebacks
         buf = BufferState(text=text, program=program, running=True, locals_=_locals(program))
         now_ms = self.memory.now_ms()
         self.memory.budget[0] = CYCLE_BUDGET
@@ -349,10 +385,25 @@ class ProgramManager:
             raise _runtime_error(exc) from exc
         return ImmediateResult(buf.waiting_motion or [])
 
-    def _compile_line(self, text: str) -> Any:
+    def _compile_line(self, text: str, declare: bool = True) -> Any:
         """Compile and check a terminal line, declare its globals; a line that declares nothing is
-        kept by its text (a client repeats the same few commands), valid while the globals stay."""
+        kept by its text (a client repeats the same few commands), valid while the globals stay, and
+        so is a line that does not compile, with its error. ``declare=False`` (:meth:`prepare`) leaves
+        a line that declares globals uncompiled."""
+        symbols = dict(self.global_symbols)
+        try:
+            with no_collection():
+                return self._checked_line(text, declare)
+        except AcsplError as exc:
+            if len(self._immediate) >= QUERY_CACHE_SIZE:
+                self._immediate.clear()
+            self._immediate[text] = (symbols, exc)
+            raise
+
+    def _checked_line(self, text: str, declare: bool) -> Any:
         tree = parse(text, None)
+        if not declare and any(isinstance(stmt, A.Declare) for stmt in A.statements(tree.statements)):
+            return None                      # declarations take effect when the line runs, under the lock
         refused = _first_refused(tree)
         if refused is not None:
             what, node = refused
@@ -379,8 +430,11 @@ class ProgramManager:
         """Run one line of every running buffer, fire autoroutines, sample program DC."""
         now_ms = self.memory.now_ms()
         budget = self.memory.budget
+        guard = self.controller.write_guard
+        outer = guard.network               # a network command may run cycles (it stays one)
         for index, buf in self._loaded:
             budget[0] = CYCLE_BUDGET        # each buffer its own budget, spent by all it runs this cycle
+            guard.network = buf.network     # its writes are checked as their origin's
             try:
                 if buf.program.autoroutines:
                     self._autoroutines(index, buf)
@@ -388,6 +442,7 @@ class ProgramManager:
                     self._line(index, buf, now_ms)
             except _RUNTIME_ERRORS as exc:
                 self._fail(index, buf, _runtime_error(exc), *_where_in_block(buf, exc))
+        guard.network = outer
         if self.dcs:
             self._sample_dc(now_ms)
 
@@ -515,6 +570,9 @@ class ProgramManager:
         return False
 
     def _call(self, index: int, buf: BufferState, ins: Instr, now_ms: float) -> bool:
+        if len(buf.stack) >= MAX_CALL_DEPTH:
+            raise RuntimeFault(codes.CALL_TOO_DEEP, f"CALL nested deeper than {MAX_CALL_DEPTH} (a routine that "
+                               "calls itself without returning?)")
         buf.stack.append(buf.pc + 1)
         buf.pc = ins.target
         return True
