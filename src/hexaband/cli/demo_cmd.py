@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 import time
 import warnings
 from pathlib import Path
@@ -13,12 +12,10 @@ from rich.table import Table
 
 from .common import (COMMAND, JsonOption, PlantOption, RobotOption, TemperatureOption, console, err_console,
                      output_dir, plant_from_option, print_json, robot_from_option, temperature_from_option)
+from .warm_cmd import kernel_cache_cold
 
 if TYPE_CHECKING:
     from .demo_session import SessionResult
-
-# Modules whose numba kernels the twin compiles on first use (cache=True keeps them for later runs).
-KERNEL_MODULES = ("hexaband.robot.kernels", "hexaband.sim.engine", "hexaband.sim.plant")
 
 OutOption = Annotated[Path, typer.Option("--out", help="Directory for recording.h5 and the plots.",
                                          file_okay=False)]
@@ -30,20 +27,6 @@ CompensationOption = Annotated[str | None, typer.Option(
 
 def register(app: typer.Typer) -> None:
     app.command(**COMMAND)(demo)
-
-
-def kernel_cache_cold() -> bool:
-    """True when some twin kernel has no numba cache yet (this run compiles it, slower than real time)."""
-    from importlib.util import find_spec
-
-    for name in KERNEL_MODULES:
-        origin = Path(find_spec(name).origin)
-        root = os.environ.get("NUMBA_CACHE_DIR")
-        index = (Path(root).rglob(f"{origin.stem}.*.nbi") if root
-                 else (origin.parent / "__pycache__").glob(f"{origin.stem}.*.nbi"))
-        if next(iter(index), None) is None:
-            return True
-    return False
 
 
 def session_summary(result: "SessionResult", robot_name: str, motor_axes, force_limits,
@@ -85,10 +68,11 @@ def demo(out: OutOption = Path("out/demo"), robot_file: RobotOption = None, plot
     from .demo_session import run_session
 
     output_dir("--out", out)
-    robot = robot_from_option(robot_file)
-    if kernel_cache_cold():
+    if kernel_cache_cold():      # asked before the model is imported: importing it starts the compiling
         err_console.print("first run: compiling the twin's numba kernels (a minute or so; cached for the next "
-                          "runs, which start at once and run faster than real time)", highlight=False)
+                          "runs, which start at once and run faster than real time; `hexaband warm` does it "
+                          "ahead)", highlight=False)
+    robot = robot_from_option(robot_file)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         ctl = connect("sim", robot=robot, compensation=compensation, plant=plant_from_option(plant_file),

@@ -306,16 +306,19 @@ class ProgramManager:
         """
         return format_value(self.read(text))
 
-    def read(self, text: str) -> "float | np.ndarray":
+    def read(self, text: str) -> "int | float | np.ndarray":
         """The value of an ACSPL+ expression: a variable (``RPOS(0)``, ``X_APOS``, ``MST(0).#MOVE``,
-        a global or one of its elements) in user units; a bare array name gives a copy of the array."""
+        a global or one of its elements) in user units, an int where the expression is INT; a bare
+        array name gives a copy of the array."""
         fn = self._query_function(text)
         if fn is None:
             return self.globals[text.strip().upper()].copy()
         try:
-            return float(fn(self.globals, {}))
+            value = fn(self.globals, {})
         except _RUNTIME_ERRORS as exc:
             raise _runtime_error(exc) from exc
+        # An INT (a GLOBAL INT, an integer expression) stays an int, as the terminal shows it.
+        return int(value) if isinstance(value, (int, np.integer)) and not isinstance(value, bool) else float(value)
 
     def _query_function(self, text: str) -> Any:
         """The compiled function of a query's expression (None for a bare array name: its copy is the
