@@ -23,7 +23,7 @@ from hexaband.cli import app, main
 from hexaband.errors import InputError
 from hexaband.robot import default_robot_path, robot_from_dict, sample_poses
 from hexaband.sim import engine as E
-from hexaband.sim.bits import POSE_AXES
+from hexaband.control.codes import POSE_AXES
 from hexaband.units import user_from_pose
 
 LEVELS = ("full", "winding", "ideal", "elastic")

@@ -9,7 +9,7 @@ import pytest
 from hexaband.acspl import AcsplError, CompileError, RuntimeFault, format_value
 from hexaband.acspl import errors as codes
 from hexaband.robot.kernels import lengths_kernel
-from hexaband.sim import bits as B
+from hexaband.control import codes as B
 from hexaband.robot.rotation import matrix_from_angles
 
 CYCLE_MS = 1.0

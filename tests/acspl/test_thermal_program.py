@@ -7,7 +7,7 @@ import numpy as np
 import hexaband
 from hexaband.acspl.generator import generate_connect_program
 from hexaband.robot import sample_poses
-from hexaband.sim.bits import POSE_AXES
+from hexaband.control.codes import POSE_AXES
 from hexaband.units import user_from_pose
 
 

@@ -8,7 +8,7 @@ import pytest
 
 from hexaband.errors import InputError
 from hexaband.sim import ControllerError
-from hexaband.sim import bits as B
+from hexaband.control import codes as B
 
 
 def home_with(robot, index: int, value) -> np.ndarray:
@@ -108,7 +108,7 @@ def test_set_connect_while_enabled_is_refused_with_1078(enabled_ctl, snapshot):
     before = snapshot(enabled_ctl)
     with pytest.raises(ControllerError) as refused:
         enabled_ctl.set_connect(4, lambda apos: apos[4])
-    assert refused.value.code == B.ERR_MFLAGS_WHILE_ENABLED and "MFLAGS(4)" in str(refused.value)
+    assert refused.value.code == B.MFLAGS_WHILE_ENABLED and "MFLAGS(4)" in str(refused.value)
     assert str(refused.value).startswith("?1078")
     assert enabled_ctl.variable("MFLAGS", 4) == 0.0
     before.assert_nothing_moves(enabled_ctl)
@@ -122,7 +122,7 @@ def test_motion_on_disabled_motors_is_refused_with_3254(ctl, snapshot):
     for command in (lambda: ctl.move_to(target), lambda: ctl.move_axes([0], [10.0])):
         with pytest.raises(ControllerError) as refused:
             command()
-        assert refused.value.code == B.ERR_MOTOR_DISABLED and "[0, 1, 2, 4, 5, 6]" in str(refused.value)
+        assert refused.value.code == B.MOTOR_DISABLED and "[0, 1, 2, 4, 5, 6]" in str(refused.value)
     before.assert_nothing_moves(ctl)
 
 
@@ -136,7 +136,7 @@ def test_move_during_a_move_is_refused_with_3065(enabled_ctl, snapshot):
     before = snapshot(ctl)
     with pytest.raises(ControllerError) as refused:
         ctl.move_to(ctl.robot.home_pose + np.array([0, 0.01, 0, 0, 0, 0]))
-    assert refused.value.code == B.ERR_MOTION_IN_PROGRESS and "motion in progress" in str(refused.value)
+    assert refused.value.code == B.MOTION_IN_PROGRESS and "motion in progress" in str(refused.value)
     assert before.changed(ctl) == []
     ctl.wait()
     assert np.allclose(ctl.state().pose_command, first, rtol=0, atol=1e-12)

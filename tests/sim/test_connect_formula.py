@@ -7,7 +7,7 @@ import math
 import pytest
 
 from hexaband.sim import ControllerError
-from hexaband.sim import bits as B
+from hexaband.control import codes as B
 from hexaband.sim import engine as E
 
 

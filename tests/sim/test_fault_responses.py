@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import hexaband
-from hexaband.sim import bits as B
+from hexaband.control import codes as B
 from hexaband.sim import engine as E
 
 

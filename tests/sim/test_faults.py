@@ -12,7 +12,7 @@ import pytest
 
 import hexaband
 from hexaband.sim import ControllerError
-from hexaband.sim import bits as B
+from hexaband.control import codes as B
 from hexaband.sim import engine as E
 from hexaband.units import user_from_pose
 
@@ -271,7 +271,7 @@ def test_latched_fault_refuses_motion_until_cleared(faulted, snapshot):
     for command in (lambda: ctl.move_to(robot.home_pose), ctl.enable):
         with pytest.raises(ControllerError) as refused:
             command()
-        assert refused.value.code == B.ERR_MOTOR_DISABLED
+        assert refused.value.code == B.MOTOR_DISABLED
         assert "faults latched" in str(refused.value) and B.FAULT_NAMES[faulted.case.bit] in str(refused.value)
     assert before.changed(ctl) == []
 

@@ -162,7 +162,7 @@ def test_fault_lists_come_from_the_one_table():
     assert set(E.INJECT_BITS) | {"estop"} == {f.inject for f in F.FAULTS if f.inject}
     rows = E.detector_rows()
     assert [int(b) for b in rows[:, E.D_BIT]] == [f.bit for f in F.FAULTS if f.detect]
-    from hexaband.sim import bits as B
+    from hexaband.control import codes as B
 
     assert B.FAULT_CPE == F.bit("CPE") and B.MERR_BAND_SLACK == F.code("BAND_SLACK")
 

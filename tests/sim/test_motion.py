@@ -9,7 +9,7 @@ import pytest
 from hexaband.errors import InputError, UnreachablePoseError
 from hexaband.robot.reachability import static_band_forces
 from hexaband.robot.rotation import rate_map
-from hexaband.sim import bits as B
+from hexaband.control import codes as B
 from hexaband.sim.plan_cache import arrays_in
 from hexaband.units import user_from_pose
 

@@ -18,7 +18,7 @@ import pytest
 import hexaband
 from hexaband.errors import InputError
 from hexaband.sim import ControllerError, read_recording
-from hexaband.sim import bits as B
+from hexaband.control import codes as B
 from hexaband.sim import engine as E
 
 # Every kind of channel with the unit its dataset must carry.
@@ -138,7 +138,7 @@ def test_second_concurrent_recording_is_refused(ctl):
     ctl.sleep(0.01)
     with pytest.raises(ControllerError) as refused:
         ctl.record(["time"])
-    assert refused.value.code == B.ERR_MOTION_IN_PROGRESS and "already running" in str(refused.value)
+    assert refused.value.code == B.MOTION_IN_PROGRESS and "already running" in str(refused.value)
     ctl.sleep(0.01)
     first.stop()
     assert len(first) == 20

@@ -15,7 +15,7 @@ from hexaband.link import TwinServer
 from hexaband.motion import InfeasibleMotionError, plan_ptp, quintic
 from hexaband.robot import robot_from_dict
 from hexaband.sim import ControllerError
-from hexaband.sim import bits as B
+from hexaband.control import codes as B
 from hexaband.sim import engine as E
 from hexaband.units import user_from_pose
 
@@ -188,7 +188,7 @@ def test_fclear_refuses_while_a_band_is_still_slack(robot):
     assert ctl.faults and force.min() < robot.force_limits[:, 0].max()
     with pytest.raises(ControllerError) as refused:
         ctl.clear_faults()
-    assert refused.value.code == B.ERR_COMMAND_REFUSED
+    assert refused.value.code == B.COMMAND_REFUSED
     assert "still present" in str(refused.value) and "below f_min" in str(refused.value)
     assert ctl.faults
     for _ in range(16):

@@ -28,7 +28,7 @@ from ..errors import InputError, UnreachablePoseError
 from ..robot import Robot
 from ..robot.kernels import AUX_SIZE
 from ..robot.reachability import static_band_forces
-from . import bits as B
+from ..control import codes as B
 from . import engine as E
 from .motion_api import MotionAPI
 from .plan_cache import PlanCache
@@ -321,7 +321,7 @@ class SimController(MotionAPI, SafetyAPI, RecordingAPI, VariablesAPI, ProgramAPI
         self._refuse_if_faulted("enable")
         motors = self._motors_of(axes)
         if self.moving and not np.all(self.enabled[motors]):
-            raise ControllerError(B.ERR_MOTION_IN_PROGRESS, "enable refused: motion in progress")
+            raise ControllerError(B.MOTION_IN_PROGRESS, "enable refused: motion in progress")
         fresh = motors[~self.enabled[motors]]
         if len(fresh) == 0:
             return
@@ -426,7 +426,7 @@ class SimController(MotionAPI, SafetyAPI, RecordingAPI, VariablesAPI, ProgramAPI
             self._last_feedback = self.robot.home_pose.copy()
             fb = self._feedback_pose()
         if not self._feedback_solved:
-            raise ControllerError(B.ERR_COMMAND_REFUSED, "enable refused: the encoder counts have no pose in the "
+            raise ControllerError(B.COMMAND_REFUSED, "enable refused: the encoder counts have no pose in the "
                                   "robot file's band model (forward kinematics does not converge), so no ramp "
                                   "from the feedback to a commanded pose exists; check the robot file against "
                                   "the machine")

@@ -42,7 +42,7 @@ from ..motion.dynamics import motion_into
 from ..robot import kernels as K
 from ..robot import statics as S
 from ..robot.jit import ROUNDING_FASTMATH
-from . import bits as B
+from ..control import codes as B
 from .plant import (BODY_OMEGA, BODY_POS, BODY_ROT, BODY_VEL, GEO_BASE, GEO_CORE, GEO_MREF, GEO_PLAT, GEO_RNOM,
                     GEO_THICK, GEO_TOTAL, LIN_SIZE, departure_into, plant_step, seat_frame,
                     stretch_at)

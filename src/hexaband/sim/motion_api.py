@@ -23,7 +23,7 @@ from ..motion.profile import jerk_limited
 from ..robot.arrays import as_batch
 from ..robot.reachability import check, require_reachable, require_reachable_line
 from ..units import pose_from_user, user_from_pose
-from . import bits as B
+from ..control import codes as B
 from . import engine as E
 from .plan_cache import PlanCache
 from .refusal import POSE, ControllerError, records_refusal
@@ -69,7 +69,7 @@ class MotionAPI(TwinBase):
         needed = set(int(x) for x in self._motor_axes()) if any(a in B.POSE_AXES for a in axes) else set(motors)
         off = [a for a in sorted(needed) if not self.axi[a, E.MST] & B.MST_ENABLE]
         if off:
-            raise ControllerError(B.ERR_MOTOR_DISABLED, f"{what} refused: motor must be enabled on axes {off}")
+            raise ControllerError(B.MOTOR_DISABLED, f"{what} refused: motor must be enabled on axes {off}")
 
     @records_refusal(lambda self, *a, **k: POSE)
     def move_to(self, pose: ArrayLike, limits: dict[str, float] | None = None) -> float:
@@ -115,7 +115,7 @@ class MotionAPI(TwinBase):
         axes = list(B.POSE_AXES)
         self._require_enabled(axes, what)
         if self.moving:
-            raise ControllerError(B.ERR_MOTION_IN_PROGRESS, f"{what} refused: motion in progress")
+            raise ControllerError(B.MOTION_IN_PROGRESS, f"{what} refused: motion in progress")
         return axes
 
     def _require_reachable_move(self, end: NDArray[np.float64], target: NDArray[np.float64], what: str) -> None:
@@ -157,7 +157,7 @@ class MotionAPI(TwinBase):
                 require_reachable(self.robot, pose_from_user(user), "move_axes")
         self._require_enabled(axes, "move_axes")
         if np.any(self.axi[axes, E.ACTIVE]) or self.glob[E.STOPPING]:
-            raise ControllerError(B.ERR_MOTION_IN_PROGRESS, f"move_axes refused: motion in progress on {axes}")
+            raise ControllerError(B.MOTION_IN_PROGRESS, f"move_axes refused: motion in progress on {axes}")
         vel, acc, jerk = self._profile(axes, None)
         if velocity is not None:
             if not np.isfinite(velocity) or velocity <= 0:
@@ -271,7 +271,7 @@ class MotionAPI(TwinBase):
 
     def _open_path(self, axes: Sequence[int], what: str) -> dict:
         if self._path is None:
-            raise ControllerError(B.ERR_COMMAND_REFUSED, f"{what} without PATH")
+            raise ControllerError(B.COMMAND_REFUSED, f"{what} without PATH")
         if [self._axis_number(a, f"{what} axis") for a in axes] != self._path["axes"]:
             raise InputError(f"{what}: axes {list(axes)} differ from the PATH's {self._path['axes']}")
         return self._path
@@ -341,7 +341,7 @@ class MotionAPI(TwinBase):
         shortest = np.where(travel > 0, shortest, 0.0)
         if not np.all(shortest <= MAX_PTP_S):
             k = int(np.argmax(np.where(np.isfinite(shortest), shortest, np.inf)))
-            raise ControllerError(B.ERR_COMMAND_REFUSED, f"{what} refused: axis {axes[k]} would take at least "
+            raise ControllerError(B.COMMAND_REFUSED, f"{what} refused: axis {axes[k]} would take at least "
                                   f"{shortest[k]:.3g} s with VEL {vel[k]:.3g}, ACC {acc[k]:.3g}, JERK {jerk[k]:.3g}; "
                                   f"a PTP may take at most {MAX_PTP_S:g} s")
         return vel, acc, jerk
@@ -520,7 +520,7 @@ class MotionAPI(TwinBase):
             raise InputError("move_axes_along: positions must be finite")
         self._require_enabled(axes, "move_axes_along")
         if np.any(self.axi[axes, E.ACTIVE]) or self.glob[E.STOPPING]:
-            raise ControllerError(B.ERR_MOTION_IN_PROGRESS, f"move_axes_along refused: motion in progress on {axes}")
+            raise ControllerError(B.MOTION_IN_PROGRESS, f"move_axes_along refused: motion in progress on {axes}")
         defcon = (self.axi[axes, E.CONNECT_MODE] == E.CONNECT_NONE) & (self.axi[axes, E.MOTOR] >= 0)
         current = np.where(defcon, self.axr[axes, E.RPOS], self.axr[axes, E.APOS])
         samples = np.vstack([current, path])
@@ -548,7 +548,7 @@ class MotionAPI(TwinBase):
                              "finite samples")
         lengths = self.axi[axes, E.TABLE_LEN]
         if not np.all(self.axi[axes, E.ACTIVE]) or self.glob[E.STOPPING] or np.any(lengths != lengths[0]):
-            raise ControllerError(B.ERR_COMMAND_REFUSED, f"extend_axes_along refused: axes {axes} do not run one "
+            raise ControllerError(B.COMMAND_REFUSED, f"extend_axes_along refused: axes {axes} do not run one "
                                   "path together")
         n = int(lengths[0])
         last = self.tables[axes, 0, n - 1]

@@ -14,7 +14,7 @@ import numpy as np
 
 from ..control.recording import Recording
 from ..errors import InputError
-from . import bits as B
+from ..control import codes as B
 from . import engine as E
 from .recording import resolve_channels
 from .refusal import ControllerError
@@ -42,7 +42,7 @@ class RecordingAPI(TwinBase):
         ``recording.stop()``.
         """
         if self._recordings:
-            raise ControllerError(B.ERR_MOTION_IN_PROGRESS, "data collection already running; stop it first")
+            raise ControllerError(B.MOTION_IN_PROGRESS, "data collection already running; stop it first")
         if period is None:
             period = self.cycle_time
         cycles = period / self.cycle_time

@@ -13,7 +13,7 @@ import numpy as np
 from ..control.codes import merr_text
 from ..control.state import Fault
 from ..errors import InputError
-from . import bits as B
+from ..control import codes as B
 from . import engine as E
 from .refusal import ControllerError
 from .twin_base import TwinBase
@@ -30,7 +30,7 @@ class SafetyAPI(TwinBase):
         (its response keeps the motors enabled) lets the axes move back inside."""
         faults = [f for f in self.faults if self.axi[f.axis, E.FAULT] & ~E.KILL_RESPONSE_BITS]
         if faults:
-            raise ControllerError(B.ERR_MOTOR_DISABLED, f"{what} refused: faults latched, clear them first: "
+            raise ControllerError(B.MOTOR_DISABLED, f"{what} refused: faults latched, clear them first: "
                                   + "; ".join(str(f) for f in faults))
 
     def halt(self) -> None:
@@ -72,7 +72,7 @@ class SafetyAPI(TwinBase):
         """
         causes = self._persisting_causes()
         if causes:
-            raise ControllerError(B.ERR_COMMAND_REFUSED, "FCLEAR refused: the cause is still present: "
+            raise ControllerError(B.COMMAND_REFUSED, "FCLEAR refused: the cause is still present: "
                                   + "; ".join(causes))
         self.glob[E.ESTOP] = 0.0
         self.axi[:, E.INJECT] = 0

@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from . import bits as B
+from ..control import codes as B
 from . import engine as E
 
 if TYPE_CHECKING:

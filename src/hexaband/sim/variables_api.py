@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 from ..acspl.envelope import JERK_RAMP_S, jerk_bound
 from ..control.codes import PROTECTED
 from ..errors import ArgumentRefused, ControllerRefused, InputError
-from . import bits as B
+from ..control import codes as B
 from . import engine as E
 from .refusal import ControllerError
 from .twin_base import TwinBase
@@ -179,7 +179,7 @@ class VariablesAPI(TwinBase):
         """
         axis = self._axis_number(axis, "set_connect axis")
         if self.axi[axis, E.MST] & B.MST_ENABLE:
-            raise ControllerError(B.ERR_MFLAGS_WHILE_ENABLED, f"MFLAGS({axis}) cannot change while the motor is enabled")
+            raise ControllerError(B.MFLAGS_WHILE_ENABLED, f"MFLAGS({axis}) cannot change while the motor is enabled")
         if formula is None:
             self._formulas.pop(axis, None)
             self.axi[axis, E.CONNECT_MODE] = E.CONNECT_TRANSMISSION if self.axi[axis, E.MOTOR] >= 0 else E.CONNECT_NONE
@@ -192,7 +192,7 @@ class VariablesAPI(TwinBase):
         enabled (the program's formula replaces the default connect in the next cycle)."""
         axis = self._axis_number(axis, "CONNECT axis")
         if self.axi[axis, E.CONNECT_MODE] == E.CONNECT_NONE:
-            raise ControllerError(B.ERR_CONNECT_DEFCON, f"CONNECT RPOS({axis}) refused: MFLAGS({axis}).#DEFCON is 1; "
+            raise ControllerError(B.CONNECT_DEFCON, f"CONNECT RPOS({axis}) refused: MFLAGS({axis}).#DEFCON is 1; "
                                   "clear it (with the motor disabled) first")
         self._formulas[axis] = formula
         self.axi[axis, E.CONNECT_MODE] = E.CONNECT_EXTERNAL
@@ -212,7 +212,7 @@ class VariablesAPI(TwinBase):
             return
         present = (int(self.variable("MFLAGS", axis)) >> bit) & 1
         if int(bool(value)) != present:
-            raise ControllerError(B.ERR_COMMAND_REFUSED, f"MFLAGS({axis}).{bit} = {int(bool(value))} refused: the twin "
+            raise ControllerError(B.COMMAND_REFUSED, f"MFLAGS({axis}).{bit} = {int(bool(value))} refused: the twin "
                                   f"models MFLAGS bit {bit} as {present} (only #DEFCON, bit 17, can change)")
 
     def set_defcon(self, axis: int, value: float) -> None:
@@ -224,7 +224,7 @@ class VariablesAPI(TwinBase):
         axis = self._axis_number(axis, "MFLAGS axis")
         self.write_guard.check("MFLAGS")
         if self.axi[axis, E.MST] & B.MST_ENABLE:
-            raise ControllerError(B.ERR_MFLAGS_WHILE_ENABLED, f"MFLAGS({axis}) cannot change while the motor is enabled")
+            raise ControllerError(B.MFLAGS_WHILE_ENABLED, f"MFLAGS({axis}) cannot change while the motor is enabled")
         if value:
             self._formulas.pop(axis, None)
             self.axi[axis, E.CONNECT_MODE] = E.CONNECT_NONE
@@ -243,14 +243,14 @@ class VariablesAPI(TwinBase):
         """
         axis = self._axis_number(axis, "SET axis")
         if name.upper() != "APOS":
-            raise ControllerError(B.ERR_COMMAND_REFUSED, f"SET {name.upper()}({axis}) is not supported by the twin; "
+            raise ControllerError(B.COMMAND_REFUSED, f"SET {name.upper()}({axis}) is not supported by the twin; "
                                   "SET APOS only")
         if not np.isfinite(value):
             raise InputError(f"SET APOS({axis}) = {value}: give a finite value")
         if self.axis_moving(axis):
-            raise ControllerError(B.ERR_MOTION_IN_PROGRESS, f"SET APOS({axis}) refused: axis is moving")
+            raise ControllerError(B.MOTION_IN_PROGRESS, f"SET APOS({axis}) refused: axis is moving")
         if axis in B.POSE_AXES and np.any(self.enabled):
-            raise ControllerError(B.ERR_COMMAND_REFUSED, f"SET APOS({axis}) refused: the pose axes carry the "
+            raise ControllerError(B.COMMAND_REFUSED, f"SET APOS({axis}) refused: the pose axes carry the "
                                   "platform pose while motors are enabled")
         self.axr[axis, E.APOS] = float(value)
 
