@@ -2,7 +2,8 @@
 
 The robot model, the ACSPL+ language and motion planning stand below the back ends; the Controller
 contract (control/) knows no back end, planner or face; the link client never borrows the twin; io
-stays below analysis; and no two subpackages import each other. Source only: no kernel is compiled.
+stays below analysis; no two subpackages import each other; nothing outside sim/ reads the twin's
+engine; and no two files import each other, however long the loop. Source only: no kernel is compiled.
 """
 
 from __future__ import annotations
@@ -79,3 +80,57 @@ def test_no_two_subpackages_import_each_other():
     pairs = {(s, t) for s, t, _ in EDGES}
     cycles = sorted({tuple(sorted(p)) for p in pairs if (p[1], p[0]) in pairs})
     assert not cycles, cycles
+
+
+def test_nothing_outside_the_twin_reads_its_engine():
+    hits = sorted({rel for path in ROOT.rglob("*.py") for rel in [str(path.relative_to(ROOT))]
+                   if not rel.startswith("sim/") and any(n.startswith("hexaband.sim.engine") for n in _imports(path))})
+    assert not hits, hits
+
+
+def _runtime_edges() -> dict[str, set[str]]:
+    """File-level import graph (module -> hexaband modules it imports when it runs; imports under
+    ``if TYPE_CHECKING`` left out, and a module's own parent packages, which Python has imported
+    before it whatever it names)."""
+    files = {".".join(p.relative_to(ROOT.parent).with_suffix("").parts).removesuffix(".__init__"): p
+             for p in ROOT.rglob("*.py")}
+    graph: dict[str, set[str]] = {}
+    for module, path in files.items():
+        tree = ast.parse(path.read_text())
+        typing_only = {id(n) for node in ast.walk(tree)
+                       if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test)
+                       for n in ast.walk(node)}
+        package = module.split(".") if path.name == "__init__.py" else module.split(".")[:-1]
+        out = set()
+        for node in ast.walk(tree):
+            if id(node) in typing_only:
+                continue
+            if isinstance(node, ast.ImportFrom):
+                base = package[: len(package) - node.level + 1] if node.level else []
+                name = ".".join(base + ([node.module] if node.module else [])) if node.level else node.module or ""
+                out.update(c for c in [name] + [f"{name}.{a.name}" for a in node.names] if c in files)
+            elif isinstance(node, ast.Import):
+                out.update(a.name for a in node.names if a.name in files)
+        parents = {".".join(module.split(".")[:k]) for k in range(1, module.count(".") + 1)}
+        graph[module] = out - {module} - parents
+    return graph
+
+
+def test_no_import_cycle_between_files():
+    graph = _runtime_edges()
+    state: dict[str, int] = {}
+    cycles = []
+
+    def visit(module: str, trail: list[str]) -> None:
+        state[module] = 1
+        for other in sorted(graph[module]):
+            if state.get(other) == 1:
+                cycles.append(trail[trail.index(other):] + [other])
+            elif other not in state:
+                visit(other, trail + [other])
+        state[module] = 2
+
+    for module in sorted(graph):
+        if module not in state:
+            visit(module, [module])
+    assert not cycles, [" -> ".join(c) for c in cycles[:5]]
