@@ -34,3 +34,23 @@ def test_thermal_program_follows_hxtemp():
     cold = robot.transmission("elastic").motor_lengths(poses)
     warm = robot.at_temperature(25.0).transmission("elastic").motor_lengths(poses)
     assert 10e-6 < np.abs(warm - cold).max() < 200e-6
+
+
+def test_the_temperature_input_feeds_hxtemp_from_the_plant():
+    """AIN(0) is the twin's temperature sensor (°C, with its lag): a buffer that copies it into HXTEMP
+    makes the generated thermal program command the robot at the plant's temperature; AIN is read-only."""
+    robot = hexaband.load_robot()
+    ctl = hexaband.connect("sim", robot=robot, temperature=26.0)
+    ctl.load_program(0, generate_connect_program(robot, "thermal"))
+    ctl.load_program(1, "WHILE 1\n  HXTEMP = AIN(0)\nEND\n")
+    ctl.start(0)
+    ctl.sleep(0.02)
+    ctl.start(1)
+    ctl.sleep(30.0)                                   # the sensor's lag is 2 s
+    reading = float(ctl.terminal("?AIN(0)"))
+    assert abs(reading - 26.0) < 0.05 and abs(reading - ctl.state().temperature) < 0.05
+    assert float(ctl.terminal("?AIN(1)")) == 0.0 and ctl.terminal("AIN(0) = 3").startswith("?")
+    assert abs(ctl.read("HXTEMP") - 26.0) < 0.05
+    want = robot.at_temperature(ctl.read("HXTEMP")).transmission("elastic").motor_lengths(robot.home_pose)
+    got = ctl.state().motor_lengths_command
+    assert ctl.program_status(0)["error"] is None and np.abs(got - want).max() < 1e-9

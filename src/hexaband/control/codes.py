@@ -117,9 +117,11 @@ ERROR_TEXT = {
 # ----- per-axis variables ----------------------------------------------------------------------------
 # Reals in user units (mm, deg, mm/s, ...). EPOS/F2POS/ROFFS/EOFFS/E2OFFS/E_AOFFS/STEPF/EFAC/E2FAC/XVEL/XACC
 # are the ones EPICS motorAcsMotion polls (public names); what the twin gives for each is in docs/protocol.md.
+# AIN(n) is the controller's analog input n (public name), indexed as an axis variable is: on the twin
+# AIN(0) carries the temperature sensor, conditioned to read °C (hexaband's choice), the rest read 0.
 REAL_AXIS_VARIABLES = ("APOS", "RPOS", "FPOS", "FVEL", "PE", "VEL", "ACC", "DEC", "JERK", "KDEC", "SLLIMIT",
                        "SRLIMIT", "CERRV", "TARGRAD", "EFAC", "E2FAC", "STEPF", "EPOS", "F2POS", "ROFFS", "EOFFS",
-                       "E2OFFS", "E_AOFFS", "XVEL", "XACC", "RVEL", "RACC")
+                       "E2OFFS", "E_AOFFS", "XVEL", "XACC", "RVEL", "RACC", "AIN")
 INT_AXIS_VARIABLES = ("MST", "AST", "FAULT", "FMASK", "FDEF", "MERR", "MFLAGS", "MFLAGSX", "E_TYPE", "E2_TYPE",
                       "PST")
 # Servo tuning, drive and index settings that controller programs write (the older EPICS driver's

@@ -35,6 +35,7 @@ _WRITABLE = B.WRITABLE_AXIS_VARIABLES
 # factory values of a card before its program writes the envelope) and the servo tuning and drive
 # settings a controller's programs write (B.TUNING_AXIS_VARIABLES: stored and read back, no effect on
 # the twin's servo).
+TEMPERATURE_INPUT = 0      # the analog input (AIN) the twin's temperature sensor is wired to
 _SETTINGS = {"XVEL": 1e4, "XACC": 1e6, **{name: 0.0 for name in B.TUNING_AXIS_VARIABLES}}
 # Profile variables and the maximum that bounds each (JERK: XACC / JERK_RAMP_S, hexaband's choice).
 _BOUNDED_BY = {"VEL": "XVEL", "ACC": "XACC", "DEC": "XACC", "KDEC": "XACC", "JERK": "XACC"}
@@ -106,6 +107,10 @@ class VariablesAPI(TwinBase):
             return float(self.mot[motor, E.MPC] * 1e3) if motor >= 0 else 1.0
         if key == "PST":
             return float(self.programs.state_bits(axis))
+        if key == "AIN":
+            # Analog inputs: the temperature sensor on input 0, in °C as conditioned (the thermal
+            # level's program reads HXTEMP from it); nothing wired to the others.
+            return float(self.sensors[E.SENSOR_TEMPERATURE]) if axis == TEMPERATURE_INPUT else 0.0
         if key == "MFLAGS":
             # Bit 17 (#DEFCON) is 1 while RPOS simply follows APOS; bit 3 (#HOME) once homed.
             defcon = (1 << 17) if self.axi[axis, E.CONNECT_MODE] == E.CONNECT_NONE else 0
