@@ -2,11 +2,17 @@
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
+import signal
+import subprocess
+import sys
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
+from ..errors import HexabandError
 from .common import (PlantOption, RobotOption, TemperatureOption, console, err_console, plant_from_option,
                      readable_file, robot_from_option, temperature_from_option)
 
@@ -57,25 +63,58 @@ def sim_server(host: HostOption = "127.0.0.1", port: PortOption = 701, robot_fil
     ?FPOS(0)). Stop with Ctrl-C.
     """
     from ..link.server import TwinServer
-    from ..sim.controller import SimController
+    from .warm_cmd import kernel_cache_cold
 
-    robot = robot_from_option(robot_file)
-    twin = SimController(robot, realtime=False, plant=plant_from_option(plant_file),
-                         temperature=temperature_from_option(temperature))
-    if envelope:
-        from ..motion.envelope import install_envelope
-        install_envelope(twin, robot)          # before serving: the server's own programs
-    server = TwinServer(robot, host=host, port=port, realtime=realtime, max_connections=max_connections,
-                        protect=protect, log=str(log) if log is not None else None, controller=twin,
-                        max_per_peer=max_per_peer, idle_timeout=idle_timeout)
+    if robot_file is not None:
+        readable_file("--robot", robot_file)
+    for path in program or []:
+        readable_file("--program", path)
+
+    def make_twin():
+        """The twin to serve: the robot, the plant, the envelope and the programs asked for."""
+        from ..sim.controller import SimController
+
+        robot = robot_from_option(robot_file)
+        twin = SimController(robot, realtime=False, plant=plant_from_option(plant_file),
+                             temperature=temperature_from_option(temperature))
+        if envelope:
+            from ..motion.envelope import install_envelope
+            install_envelope(twin, robot)          # before serving: the server's own programs
+        for path in program or []:
+            buffers = twin.load_program_file(path.read_text(encoding="utf-8", errors="replace"))
+            console.print(f"{path}: loaded into buffers {', '.join(map(str, buffers))}", highlight=False)
+        return twin
+
+    options = dict(host=host, port=port, realtime=realtime, max_connections=max_connections, protect=protect,
+                   log=str(log) if log is not None else None, max_per_peer=max_per_peer, idle_timeout=idle_timeout)
+    if kernel_cache_cold():
+        # The first start after installing: listen now and answer ?3106 while another process
+        # compiles the kernels into the cache, then make the twin from it (seconds).
+        server = TwinServer(factory=lambda: (_warm_in_child(robot_file), make_twin())[1], **options)
+        state = "starting: the kernels compile in another process first (?3106 until the twin is ready)"
+    else:
+        server = TwinServer(controller=make_twin(), **options)
+        state = f"robot: {server.controller.robot.config.name}"
     if server.warning:
         err_console.print(f"[bold yellow]{server.warning}[/]", highlight=False)
-    for path in program or []:
-        with server.twin.locked():
-            buffers = server.controller.load_program_file(readable_file("--program", path).read_text(encoding="utf-8", errors="replace"))
-        console.print(f"{path}: loaded into buffers {', '.join(map(str, buffers))}", highlight=False)
+    server.start()
     bound_host, bound_port = server.address
     mode = "real time" if realtime else "fast (not paced to the wall clock)"
-    console.print(f"hexaband twin server on {bound_host}:{bound_port} ({server.url}), {mode}; robot: "
-                  f"{robot.config.name}. Ctrl-C stops it.", highlight=False, soft_wrap=True)
+    console.print(f"hexaband twin server on {bound_host}:{bound_port} ({server.url}), {mode}; {state}. "
+                  "Ctrl-C stops it.", highlight=False, soft_wrap=True)
     server.serve_forever()
+    if server.twin.error:
+        raise HexabandError(f"sim-server: the twin could not be made: {server.twin.error}")
+
+
+def _warm_in_child(robot_file: Path | None) -> None:
+    """Run ``hexaband warm`` in a child process that ends with this one (Linux: the parent-death signal)."""
+    def die_with_parent() -> None:
+        with contextlib.suppress(OSError, AttributeError):
+            ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)    # PR_SET_PDEATHSIG
+
+    command = [sys.executable, "-c", "from hexaband.cli import main; main()", "warm", "--quiet"]
+    if robot_file is not None:
+        command += ["--robot", str(robot_file)]
+    subprocess.run(command, check=False, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                   preexec_fn=die_with_parent if sys.platform.startswith("linux") else None)

@@ -86,6 +86,7 @@ HOME_METHOD_REFUSED = 3102      # hexaband: a HOME method a band axis without li
 PROTECTED = 3103                # hexaband: a write refused by the server's protect mode
 TOO_MANY_CONNECTIONS = 3104     # hexaband: the server's connection limit is reached
 NOT_AVAILABLE = 3105            # hexaband: the back end cannot do this (see Controller.capabilities)
+STARTING = 3106                 # hexaband: the twin server is still making its twin (kernels compiling)
 MOTOR_DISABLED = 3254
 # hexaband's limits (docs/acspl.md, "Limits"): a program too large or too slow to compile, a buffer
 # that spends more than its instruction budget in one controller cycle.
@@ -108,6 +109,7 @@ ERROR_TEXT = {
     HOME_METHOD_REFUSED: "homing method needs limit switches or an index the band axis does not have",
     PROTECTED: "write refused: the server protects safety masks and configuration",
     TOO_MANY_CONNECTIONS: "too many connections", NOT_AVAILABLE: "not available on this back end",
+    STARTING: "the controller is starting (its kernels compile on the first start after installing); ask again",
     MOTOR_DISABLED: "motor must be enabled", PROGRAM_TOO_LARGE: "program too large",
     COMPILE_TIME_LIMIT: "program takes too long to compile",
     EXPRESSION_TOO_DEEP: "expression or blocks nested too deeply", CALL_TOO_DEEP: "CALL nested too deeply",

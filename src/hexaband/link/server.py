@@ -24,16 +24,19 @@ import socket
 import sys
 import threading
 import time
+from typing import TYPE_CHECKING
 
-from ..control.codes import PROTECTED_VARIABLES
-from ..errors import InputError
-from ..robot import Robot
+from ..control.codes import PROTECTED_VARIABLES, STARTING, code_text
+from ..errors import ControllerRefused, HexabandError, InputError
 from .binary import Frame
 from .protocol import DEFAULT_PORT, LinkError
 from .serving import ConnectionLoop
 from .trial import TrialCompiler
 
-__all__ = ["TwinHost", "TwinServer", "bind_warning"]
+if TYPE_CHECKING:
+    from ..robot import Robot
+
+__all__ = ["TwinHost", "StartingHost", "TwinServer", "bind_warning"]
 
 REALTIME_CHUNK_CYCLES = 5     # cycles per wake-up of the stepper in real time (5 ms at the 1 ms cycle)
 FAST_CHUNK_CYCLES = 20        # cycles per wake-up in fast mode
@@ -166,6 +169,44 @@ class TwinHost:
             time.sleep(MOTION_POLL_S)
 
 
+class StartingHost:
+    """The twin's place while the server makes it (``TwinServer(factory=...)``), then the twin's host.
+
+    Until :meth:`attach` every request that needs the twin is refused at once with ``?3106``
+    (``codes.STARTING``) and ``?VR`` is answered, so no client waits while kernels compile elsewhere;
+    afterwards every attribute is the attached :class:`TwinHost`'s.
+    """
+
+    def __init__(self) -> None:
+        self._host: TwinHost | None = None
+        self._stop = threading.Event()
+        self.error: str | None = None
+
+    @property
+    def ready(self) -> bool:
+        """True once the twin is attached."""
+        return self._host is not None
+
+    def attach(self, host: TwinHost) -> None:
+        """Serve ``host`` from now on (started by the caller)."""
+        self._host = host
+
+    @property
+    def stopped(self) -> bool:
+        return self._host.stopped if self._host is not None else self._stop.is_set()
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._host is not None:
+            self._host.stop()
+
+    def __getattr__(self, name: str):
+        host = self.__dict__.get("_host")
+        if host is None:
+            raise ControllerRefused(STARTING, code_text(STARTING))
+        return getattr(host, name)
+
+
 class TwinServer:
     """The twin behind a TCP listener; its clients served by one event loop (:mod:`.serving`).
 
@@ -196,6 +237,10 @@ class TwinServer:
         connections open.
     partial_timeout : float
         s a begun line or binary frame may wait for its end; then the connection closes.
+    factory : callable, optional
+        Makes the twin in a background thread once the server listens (``sim-server`` on a cold
+        kernel cache, where the kernels compile in another process first); meanwhile clients get
+        ``?3106`` at once (:class:`StartingHost`). The twin it returns must have ``realtime=False``.
 
     Examples
     --------
@@ -203,18 +248,22 @@ class TwinServer:
     ...     ctl = hexaband.connect(server.url)
     """
 
-    def __init__(self, robot: Robot | None = None, host: str = "127.0.0.1", port: int = DEFAULT_PORT,
+    def __init__(self, robot: "Robot | None" = None, host: str = "127.0.0.1", port: int = DEFAULT_PORT,
                  realtime: bool = True, controller=None, max_connections: int = MAX_CONNECTIONS,
                  protect: bool = False, log: str | None = None, max_per_peer: int | None = None,
-                 idle_timeout: float | None = None, partial_timeout: float = PARTIAL_TIMEOUT_S):
-        from ..sim.controller import SimController
-
-        if controller is None:
+                 idle_timeout: float | None = None, partial_timeout: float = PARTIAL_TIMEOUT_S,
+                 factory=None):
+        if factory is not None:
+            if controller is not None:
+                raise InputError("controller and factory: give one, the twin or how to make it")
+        elif controller is None:
             from ..robot import load_robot
+            from ..sim.controller import SimController
 
             controller = SimController(robot if robot is not None else load_robot(), realtime=False)
         elif controller.realtime:
             raise InputError("controller: give a twin with realtime=False; the server paces it")
+        self._factory, self._realtime, self._protect = factory, realtime, protect
         if not 0 <= int(port) <= 65535:
             raise InputError(f"port {port}: give 0..65535 (0 picks a free port)")
         if isinstance(max_connections, bool) or not 1 <= int(max_connections) <= 1024:
@@ -231,7 +280,7 @@ class TwinServer:
                                                                                 else ""))
         self.idle_timeout = None if idle_timeout is None else float(idle_timeout)
         self.partial_timeout = float(partial_timeout)
-        self.twin = TwinHost(controller, realtime, protect)
+        self.twin = StartingHost() if factory is not None else TwinHost(controller, realtime, protect)
         self.log = CommandLog(log) if log is not None else None
         self.warning = bind_warning(host)
         try:
@@ -264,10 +313,28 @@ class TwinServer:
         # A thread that computes (a compile, a long reply) hands the interpreter over after this long,
         # not Python's default 5 ms: a waiting client's query then runs within a fraction of a ms.
         sys.setswitchinterval(min(sys.getswitchinterval(), SWITCH_INTERVAL_S))
-        self.twin.start()
+        if self._factory is None:
+            self.twin.start()
+        else:
+            threading.Thread(target=self._make_twin, name="hexaband-twin-maker", daemon=True).start()
         self._loop = ConnectionLoop(self)
         self._loop.start()
         return self
+
+    def _make_twin(self) -> None:
+        """Make the twin with the factory, then serve it; a failure stops the server with its reason."""
+        starting = self.twin
+        try:
+            controller = self._factory()
+            if controller.realtime:
+                raise InputError("factory: it must make a twin with realtime=False; the server paces it")
+            host = TwinHost(controller, self._realtime, self._protect)
+        except Exception as exc:    # noqa: BLE001 - the thread's boundary: the server stops with the reason
+            starting.error = str(exc) if isinstance(exc, HexabandError) else f"{type(exc).__name__}: {exc}"
+            starting.stop()
+            return
+        host.start()
+        starting.attach(host)
 
     def serve_forever(self) -> None:
         """Serve until interrupted (Ctrl-C) or closed from another thread."""

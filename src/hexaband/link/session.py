@@ -14,7 +14,7 @@ from ..control import codes
 from ..control.codes import code_text, error_of
 from ..control.vocabulary import answer
 from ..errors import HexabandError, InputError
-from .binary import Frame, handle_frame
+from .binary import Frame, error_frame, handle_frame
 from .protocol import frame, frame_error
 from .trial import TRIAL_CHARS
 
@@ -56,6 +56,10 @@ class Session:
 
     def handle_frame(self, frame: "Frame") -> bytes:
         """The reply to one binary request (a buffer write in progress is not disturbed by it)."""
+        if not getattr(self.host, "ready", True):
+            self.last_code = codes.STARTING
+            self.last_error = (codes.STARTING, code_text(codes.STARTING))
+            return error_frame(frame.command, codes.STARTING)
         with self.host.for_client():
             reply, code = handle_frame(self.host.controller, frame, self.host.protect_write)
         self.last_code = code
@@ -89,6 +93,8 @@ class Session:
         explain = _EXPLAIN.match(line) if line[:2] == "??" else None
         if explain:
             return self._explain(explain.group(1))
+        if not getattr(self.host, "ready", True) and line.replace(" ", "").upper() == "?VR":
+            return codes.FIRMWARE_VERSION          # the one reply that needs no twin, while it is made
         if line.startswith("#") and not line[1:].lstrip().upper().startswith("VGV"):
             return self._buffer_command(line)
         # Compiling is pure and a 4 kB line takes tens of ms: outside the lock, so the twin goes on.
