@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy import signal
 
 from hexaband.analysis.modal.measured import analyse_measured
+from hexaband.data import write_shaker_csv
 from hexaband.analysis.modal.resolution import (LINES_PER_BANDWIDTH, choose_segment, longest_segment,
                                                 resolution_warnings, segment_for)
 
@@ -14,17 +14,8 @@ MODES = ((12.0, 0.02, 1.0), (47.0, 0.015, 0.6))
 
 
 def two_mode_csv(path, seconds: float, rate: float = 500.0, seed: int = 5):
-    """A shaker test on MODES (zero-order hold: the poles are exactly the modes'), force → acceleration."""
-    n = int(seconds * rate)
-    force = np.random.default_rng(seed).normal(0, 1, n)
-    acc = np.zeros(n)
-    for fn, zeta, gain in MODES:
-        w = 2 * np.pi * fn
-        b, a, _ = signal.cont2discrete(([gain, 0, 0], [1, 2 * zeta * w, w * w]), 1 / rate, method="zoh")
-        acc += signal.lfilter(np.ravel(b), np.ravel(a), force)
-    np.savetxt(path, np.c_[np.arange(n) / rate, force, acc], delimiter=",", header="time,force,acc1", comments="",
-               fmt="%.9g")
-    return path
+    """A shaker test on MODES, force → acceleration (the sample data's generator)."""
+    return write_shaker_csv(path, MODES, seconds, rate, seed, fmt="%.9g")
 
 
 def test_segment_rules():

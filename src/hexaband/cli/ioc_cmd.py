@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+
 from typing import Annotated
 
 import typer
@@ -45,7 +47,5 @@ def ioc(controller: ControllerOption = "sim", prefix: PrefixOption = "HB:", robo
                       f"port {port}, controller {controller}; robot: {robot.config.name}. Ctrl-C stops it.",
                       highlight=False, soft_wrap=True)
 
-    try:
+    with contextlib.suppress(KeyboardInterrupt):        # Ctrl-C is the normal way to stop the IOC
         serve(controller, prefix, robot, realtime=realtime, enable=enable, ready=ready)
-    except KeyboardInterrupt:
-        pass

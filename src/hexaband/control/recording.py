@@ -16,6 +16,7 @@ in the file, and ``stop()`` afterwards does nothing more.
 
 from __future__ import annotations
 
+import contextlib
 import os
 from pathlib import Path
 from typing import Callable
@@ -173,7 +174,9 @@ class Recording:
         file, self._file = self._file, None
         if file is None:
             return
-        try:
+        # Closing is best effort: the write error already raised is the one reported, and a second
+        # failure of h5py's close (the disk still full) must not replace it.
+        with contextlib.suppress(Exception):
             if failed:
                 scratch = os.memfd_create("hexaband-failed-recording") if hasattr(os, "memfd_create") \
                     else os.open(os.devnull, os.O_RDWR)
@@ -181,8 +184,6 @@ class Recording:
                 os.close(scratch)
             self._datasets = []              # their close flushes too: after the descriptor moved
             file.close()
-        except Exception:   # noqa: BLE001 - the write error is the one reported; closing is best effort
-            pass
         self._datasets = []
 
     def stop(self) -> None:

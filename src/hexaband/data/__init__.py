@@ -31,7 +31,7 @@ import numpy as np
 
 from ..errors import InputError
 
-__all__ = ["SAMPLES", "sample_path", "copy_samples", "generate_samples"]
+__all__ = ["SAMPLES", "sample_path", "copy_samples", "generate_samples", "write_shaker_csv"]
 
 GENERATED = ("run.h5", "lab.uff", "daq.csv", "measured.csv")
 SAMPLES = GENERATED + ("move.prg",)
@@ -93,22 +93,31 @@ def _twin_experiment(directory: Path, robot) -> list[Path]:
     return [run, lab]
 
 
-def _daq_csv(path: Path) -> Path:
-    """A shaker test: white-noise force, the sum of DAQ_MODES' accelerances (seeded)."""
+def write_shaker_csv(path: Path, modes: tuple[tuple[float, float, float], ...], seconds: float, rate: float,
+                     seed: int, fmt: str = "%.7g") -> Path:
+    """A DAQ CSV of a shaker test: white-noise force (N, seeded) and the acceleration (m/s²) of the sum
+    of ``modes`` (Hz, damping ratio, gain) it excites; columns ``time``, ``force``, ``acc1``.
+
+    Zero-order hold maps the poles exactly (z = e^{sT}), so the file's modes are the given frequencies
+    and damping ratios, where a bilinear map would warp both near the Nyquist frequency.
+    """
     from scipy import signal
 
-    n = int(DAQ_RATE * DAQ_SECONDS)
-    t = np.arange(n) / DAQ_RATE
-    force = np.random.default_rng(SEED).normal(0.0, 1.0, n)
+    n = int(round(rate * seconds))
+    force = np.random.default_rng(seed).normal(0.0, 1.0, n)
     acc = np.zeros(n)
-    for fn, zeta, gain in DAQ_MODES:
+    for fn, zeta, gain in modes:
         w = 2 * np.pi * fn
-        # Zero-order hold maps the poles exactly (z = e^{sT}): the file's modes are DAQ_MODES' frequencies
-        # and damping ratios, where a bilinear map would warp both this close to the Nyquist frequency.
-        b, a, _ = signal.cont2discrete(([gain, 0.0, 0.0], [1.0, 2 * zeta * w, w * w]), 1 / DAQ_RATE, method="zoh")
+        b, a, _ = signal.cont2discrete(([gain, 0.0, 0.0], [1.0, 2 * zeta * w, w * w]), 1 / rate, method="zoh")
         acc += signal.lfilter(np.ravel(b), np.ravel(a), force)
-    np.savetxt(path, np.c_[t, force, acc], delimiter=",", header="time,force,acc1", comments="", fmt="%.7g")
+    np.savetxt(path, np.c_[np.arange(n) / rate, force, acc], delimiter=",", header="time,force,acc1", comments="",
+               fmt=fmt)
     return path
+
+
+def _daq_csv(path: Path) -> Path:
+    """The shipped shaker test: DAQ_MODES at DAQ_RATE for DAQ_SECONDS."""
+    return write_shaker_csv(path, DAQ_MODES, DAQ_SECONDS, DAQ_RATE, SEED)
 
 
 def _measured_csv(path: Path, robot) -> Path:

@@ -92,6 +92,12 @@ class ConnectionLoop:
             self._wake_w.close()
         self._selector.close()
 
+    def _empty_wake_pipe(self) -> None:
+        """Read every wake-up byte (the pipe is non-blocking): what woke the loop is rescanned after."""
+        with contextlib.suppress(BlockingIOError, OSError):
+            while len(self._wake_r.recv(4096)) == 4096:
+                continue
+
     def count(self, address: str | None = None) -> int:
         """Connections open (from ``address``, when given)."""
         return sum(1 for c in list(self.clients.values()) if address is None or c.address == address)
@@ -104,9 +110,7 @@ class ConnectionLoop:
                 if key.data == "accept":
                     self._accept()
                 elif key.data == "wake":
-                    with contextlib.suppress(OSError):
-                        while self._wake_r.recv(4096):
-                            pass
+                    self._empty_wake_pipe()
                 else:
                     client = key.data
                     if mask & selectors.EVENT_READ and not client.closed:

@@ -13,6 +13,7 @@ bound and a margin, the server compiles the program itself as before.
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing
 import threading
 import time
@@ -129,10 +130,8 @@ class TrialCompiler:
     def _stop_child(self) -> None:
         process, conn, self._process, self._conn = self._process, self._conn, None, None
         if conn is not None:
-            try:
+            with contextlib.suppress(OSError, ValueError):    # the child may be gone already: kill below
                 conn.send(None)
-            except (OSError, ValueError):
-                pass
             conn.close()
         if process is not None:
             process.join(timeout=1.0)
